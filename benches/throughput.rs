@@ -1,0 +1,57 @@
+//! Robot-steps per second (groups × robots × steps) of each backend, at the
+//! sizes of a default generation (640 groups) and of `--groups 8192`, N = 4.
+//! Trials are shortened to 300 steps (1/5 of T) so a sample stays short;
+//! the per-step cost does not depend on T.
+//!
+//! `cargo bench --bench throughput`; `GPU_ALIGN_BENCH_GROUPS=640,8192,65536`
+//! changes the sizes.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use gpu_align::cpu::CpuEvaluator;
+use gpu_align::evaluator::groups_on_trials;
+use gpu_align::model::random::{pcg4d, unit};
+use gpu_align::model::genotype::GENES;
+use gpu_align::{Config, Evaluator, Genotype, Model, TrialKey};
+
+const STEPS: u32 = 300;
+const TRIALS: u32 = 8;
+
+fn random_genotypes(count: usize) -> Vec<Genotype> {
+    (0..count as u32)
+        .map(|g| Genotype::new((0..GENES as u32).map(|i| unit(pcg4d([g, i, 99, 7])[0])).collect()).unwrap())
+        .collect()
+}
+
+fn sizes() -> Vec<usize> {
+    std::env::var("GPU_ALIGN_BENCH_GROUPS")
+        .ok()
+        .map(|s| s.split(',').map(|x| x.trim().parse().expect("group counts")).collect())
+        .unwrap_or(vec![640, 8192])
+}
+
+fn model() -> Model {
+    let mut config = Config::default();
+    config.arena.steps = STEPS;
+    Model::new(config).unwrap()
+}
+
+fn throughput(c: &mut Criterion) {
+    let mut bench = c.benchmark_group("robot_steps");
+    bench.sample_size(10);
+    let model = model();
+    let mut cpu = CpuEvaluator::new(model.clone(), None).unwrap();
+    for groups in sizes() {
+        let genotypes = random_genotypes(groups / TRIALS as usize);
+        let keys: Vec<TrialKey> = (0..TRIALS).map(|e| TrialKey::evolution(1, 0, TRIALS, e)).collect();
+        let batch = groups_on_trials(genotypes.len(), &keys);
+        let robot_steps = batch.len() as u64 * model.params.robots as u64 * STEPS as u64;
+        bench.throughput(Throughput::Elements(robot_steps));
+        bench.bench_with_input(BenchmarkId::new("cpu", groups), &batch, |b, batch| {
+            b.iter(|| cpu.evaluate(&genotypes, batch).unwrap())
+        });
+    }
+    bench.finish();
+}
+
+criterion_group!(benches, throughput);
+criterion_main!(benches);

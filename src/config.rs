@@ -1,0 +1,303 @@
+//! Every parameter of the model (SPEC §1–7), with the spec's defaults.
+//!
+//! A config file is TOML with the sections below; any key may be left out.
+//! Unknown keys and out-of-range values are errors that name the key.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Most robots a group may have: robot indices are packed into 16 bits of the
+/// pcg4d counter (SPEC §6), and 0xFFFF marks a robot draw.
+pub const MAX_ROBOTS: u32 = 65534;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    pub arena: Arena,
+    pub channel: Channel,
+    pub controller: Controller,
+    pub fitness: Fitness,
+}
+
+/// SPEC §1: arena, robots and time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Arena {
+    /// Robots per group N.
+    pub robots: u32,
+    pub layout: Layout,
+    pub body_radius_m: f64,
+    /// Neighbour spacing s.
+    pub spacing_m: f64,
+    /// Wheel axle L.
+    pub axle_m: f64,
+    pub max_wheel_speed_m_s: f64,
+    /// Control step dt.
+    pub dt_s: f64,
+    /// Trial length T in control steps (even).
+    pub steps: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Layout {
+    Ring,
+    Grid,
+    Line,
+}
+
+/// SPEC §2–3: sensors and the infrared channel.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Channel {
+    pub medium: Medium,
+    /// A signal is a candidate if distance + noise is below this.
+    pub range_m: f64,
+    /// Bearing noise is uniform in ±this.
+    pub bearing_noise_deg: f64,
+    /// Distance noise is uniform in ±this.
+    pub distance_noise_m: f64,
+    /// Loss probability at `loss_near_m` and below ...
+    pub loss_near: f64,
+    /// ... and at `loss_far_m` and beyond, linear in between.
+    pub loss_far: f64,
+    pub loss_near_m: f64,
+    pub loss_far_m: f64,
+    /// Sensor bearings S1..S8 relative to the heading, counter-clockwise.
+    pub sensor_bearings_deg: [f64; 8],
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Medium {
+    /// Every candidate is received (less the loss draw).
+    Ideal,
+    /// A robot is deaf in its own emission slot.
+    HalfDuplex,
+    /// Half-duplex, and candidates in the same slot destroy each other.
+    Slotted,
+}
+
+/// SPEC §4–5: the genotype mapping and the motors.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Controller {
+    /// Connection weights map linearly from a gene in [0, 1] into this range.
+    pub weight_range: [f64; 2],
+    /// τ = 10^e with e linear in the gene over this range (SPEC §9.4).
+    pub tau_log10_range: [f64; 2],
+    /// Biases of the inter-neurons (printed as [−4, −2]; SPEC §9.3).
+    pub bias_range: [f64; 2],
+    /// The one bias shared by the output neurons.
+    pub output_bias_range: [f64; 2],
+    pub gain_range: [f64; 2],
+    /// Additive uniform noise on the wheel command, ±this (SPEC §9.8).
+    pub motor_noise: f64,
+}
+
+/// SPEC §7: fitness.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Fitness {
+    /// How H_t combines the angular distances of the pairs.
+    pub pairs: FitnessPairs,
+    /// Trials per genotype E.
+    pub trials: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum FitnessPairs {
+    /// H_t is the largest angular distance of any pair: all must align.
+    Max,
+    /// H_t is the mean over pairs.
+    Mean,
+}
+
+impl Default for Arena {
+    fn default() -> Self {
+        Arena {
+            robots: 4,
+            layout: Layout::Ring,
+            body_radius_m: 0.035,
+            spacing_m: 0.10,
+            axle_m: 0.053,
+            max_wheel_speed_m_s: 0.128,
+            dt_s: 0.2,
+            steps: 1500,
+        }
+    }
+}
+
+impl Default for Channel {
+    fn default() -> Self {
+        Channel {
+            medium: Medium::Slotted,
+            range_m: 0.25,
+            bearing_noise_deg: 45.0,
+            distance_noise_m: 0.025,
+            loss_near: 0.01,
+            loss_far: 0.50,
+            loss_near_m: 0.01,
+            loss_far_m: 0.25,
+            sensor_bearings_deg: [-17.0, -50.0, -90.0, -150.0, 150.0, 90.0, 50.0, 17.0],
+        }
+    }
+}
+
+impl Default for Controller {
+    fn default() -> Self {
+        Controller {
+            weight_range: [-6.0, 6.0],
+            tau_log10_range: [0.2f64.log10(), 1.2],
+            bias_range: [-4.0, -2.0],
+            output_bias_range: [-4.0, -2.0],
+            gain_range: [1.0, 10.0],
+            motor_noise: 0.1,
+        }
+    }
+}
+
+impl Default for Fitness {
+    fn default() -> Self {
+        Fitness {
+            pairs: FitnessPairs::Max,
+            trials: 8,
+        }
+    }
+}
+
+impl Config {
+    /// Reads and validates a TOML config file.
+    pub fn load(path: &Path) -> Result<Config> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Config::from_toml(&text).map_err(|e| match e {
+            Error::ConfigFile { message, .. } => Error::ConfigFile {
+                path: path.to_owned(),
+                message,
+            },
+            other => other,
+        })
+    }
+
+    pub fn from_toml(text: &str) -> Result<Config> {
+        let config: Config = toml::from_str(text).map_err(|e| Error::ConfigFile {
+            path: "<text>".into(),
+            message: e.to_string(),
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a Config always serialises")
+    }
+
+    /// Checks every value against its range; the error names the key.
+    pub fn validate(&self) -> Result<()> {
+        let a = &self.arena;
+        if !(2..=MAX_ROBOTS).contains(&a.robots) {
+            return Err(Error::config(
+                "arena.robots",
+                format!("must be in 2..={MAX_ROBOTS}, got {}", a.robots),
+            ));
+        }
+        if a.steps < 2 || a.steps % 2 != 0 {
+            return Err(Error::config(
+                "arena.steps",
+                format!("must be even and at least 2, got {}", a.steps),
+            ));
+        }
+        positive("arena.body_radius_m", a.body_radius_m)?;
+        positive("arena.spacing_m", a.spacing_m)?;
+        positive("arena.axle_m", a.axle_m)?;
+        non_negative("arena.max_wheel_speed_m_s", a.max_wheel_speed_m_s)?;
+        positive("arena.dt_s", a.dt_s)?;
+
+        let c = &self.channel;
+        non_negative("channel.range_m", c.range_m)?;
+        within("channel.bearing_noise_deg", c.bearing_noise_deg, 0.0, 180.0)?;
+        non_negative("channel.distance_noise_m", c.distance_noise_m)?;
+        within("channel.loss_near", c.loss_near, 0.0, 1.0)?;
+        within("channel.loss_far", c.loss_far, 0.0, 1.0)?;
+        non_negative("channel.loss_near_m", c.loss_near_m)?;
+        if !(c.loss_far_m > c.loss_near_m) {
+            return Err(Error::config(
+                "channel.loss_far_m",
+                format!("must exceed channel.loss_near_m, got {}", c.loss_far_m),
+            ));
+        }
+        for (i, &b) in c.sensor_bearings_deg.iter().enumerate() {
+            if !(b > -180.0 && b <= 180.0) {
+                return Err(Error::config(
+                    "channel.sensor_bearings_deg",
+                    format!("sensor {} must lie in (-180, 180], got {b}", i + 1),
+                ));
+            }
+        }
+
+        let k = &self.controller;
+        range("controller.weight_range", k.weight_range)?;
+        range("controller.tau_log10_range", k.tau_log10_range)?;
+        range("controller.bias_range", k.bias_range)?;
+        range("controller.output_bias_range", k.output_bias_range)?;
+        range("controller.gain_range", k.gain_range)?;
+        within("controller.motor_noise", k.motor_noise, 0.0, 2.0)?;
+
+        if self.fitness.trials == 0 {
+            return Err(Error::config("fitness.trials", "must be at least 1, got 0"));
+        }
+        Ok(())
+    }
+}
+
+fn finite(key: &str, x: f64) -> Result<()> {
+    if x.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::config(key, format!("must be finite, got {x}")))
+    }
+}
+
+fn positive(key: &str, x: f64) -> Result<()> {
+    finite(key, x)?;
+    if x > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::config(key, format!("must be positive, got {x}")))
+    }
+}
+
+fn non_negative(key: &str, x: f64) -> Result<()> {
+    finite(key, x)?;
+    if x >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::config(key, format!("must not be negative, got {x}")))
+    }
+}
+
+fn within(key: &str, x: f64, lo: f64, hi: f64) -> Result<()> {
+    finite(key, x)?;
+    if (lo..=hi).contains(&x) {
+        Ok(())
+    } else {
+        Err(Error::config(key, format!("must be in [{lo}, {hi}], got {x}")))
+    }
+}
+
+fn range(key: &str, [lo, hi]: [f64; 2]) -> Result<()> {
+    finite(key, lo)?;
+    finite(key, hi)?;
+    if lo <= hi {
+        Ok(())
+    } else {
+        Err(Error::config(key, format!("must be [low, high] with low ≤ high, got [{lo}, {hi}]")))
+    }
+}

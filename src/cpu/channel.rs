@@ -1,0 +1,134 @@
+//! SPEC §3 "Per step": which emitted signals each receiver picks up, on
+//! which sensor, and the message it latches. Twin: shaders/channel.wgsl.
+
+use std::f32::consts::{PI, TAU};
+
+use super::lanes::{F32s, Mask, U32s};
+use super::random::{pair_draw, KeyLanes};
+use super::trial::RobotLanes;
+use crate::model::random::unit;
+use crate::model::{Geometry, Params};
+use crate::model::params::{MEDIUM_IDEAL, MEDIUM_SLOTTED};
+
+/// Reduces an angle in (−3π, 3π) into (−π, π].
+#[inline(always)]
+pub fn wrap_pi(mut phi: f32) -> f32 {
+    while phi <= -PI {
+        phi += TAU;
+    }
+    if phi > PI {
+        phi -= TAU;
+    }
+    phi
+}
+
+/// SPEC §2: the sensor with the smallest angular distance to relative
+/// bearing φ, scanning S1..S8 and keeping the first minimum.
+#[inline(always)]
+pub fn nearest_sensor(phi: f32, bearings: &[f32; 8]) -> u32 {
+    let mut best = 0;
+    let mut best_d = crate::model::metrics::angular_distance(phi, bearings[0]);
+    for (i, &b) in bearings.iter().enumerate().skip(1) {
+        let d = crate::model::metrics::angular_distance(phi, b);
+        if d < best_d {
+            best = i as u32;
+            best_d = d;
+        }
+    }
+    best
+}
+
+/// Per-sender results of the first pass, reused by the second.
+#[derive(Clone, Copy)]
+pub struct Candidate {
+    pub mask: Mask,
+    pub bearing_draw: U32s,
+    pub loss_draw: U32s,
+}
+
+impl Default for Candidate {
+    fn default() -> Self {
+        Candidate {
+            mask: Mask::splat(false),
+            bearing_draw: U32s::splat(0),
+            loss_draw: U32s::splat(0),
+        }
+    }
+}
+
+/// Sets every robot's `sensors` and latched `message_in` for step `t` from
+/// who emits (`emitting`, `message_out`) and in which slot.
+/// `scratch` holds one `Candidate` per robot.
+#[inline(always)]
+pub fn receive(
+    params: &Params,
+    geometry: &Geometry,
+    keys: &KeyLanes,
+    t: u32,
+    slots: &[U32s],
+    robots: &mut [RobotLanes],
+    scratch: &mut [Candidate],
+) {
+    let n = robots.len();
+    let range = F32s::splat(params.range_m);
+    for r in 0..n {
+        // Pass 1: candidates (emitting, in range with distance noise, in sight),
+        // and per lane which slots hold one candidate or more than one.
+        let mut seen = U32s::splat(0);
+        let mut collided = U32s::splat(0);
+        for s in 0..n {
+            scratch[s].mask = Mask::splat(false);
+            if s == r || !robots[s].emitting.any() {
+                continue;
+            }
+            let pair = geometry.pair(r, s);
+            let [x, y, z, _] = pair_draw(keys, t, r as u32, s as u32);
+            let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
+            let mask = robots[s].emitting
+                & (F32s::splat(pair.distance_m) + noise).lt(range)
+                & Mask::splat(pair.occluded == 0);
+            let bit = slots[s].map(|k| 1 << k);
+            collided = collided | mask.select_u32(seen & bit, U32s::splat(0));
+            seen = seen | mask.select_u32(bit, U32s::splat(0));
+            scratch[s] = Candidate {
+                mask,
+                bearing_draw: x,
+                loss_draw: z,
+            };
+        }
+
+        // Pass 2: in r's distance ranking, so the first received sets the message.
+        let me = robots[r];
+        let mut sensors = U32s::splat(0);
+        let mut message = me.message_in;
+        let mut got = Mask::splat(false);
+        for &s in geometry.ranking(r) {
+            let s = s as usize;
+            let c = scratch[s];
+            if !c.mask.any() {
+                continue;
+            }
+            let pair = geometry.pair(r, s);
+            let mut blocked = Mask::splat(false);
+            if params.medium != MEDIUM_IDEAL {
+                blocked = me.emitting & slots[s].eq(slots[r]);
+            }
+            if params.medium == MEDIUM_SLOTTED {
+                blocked = blocked | U32s(std::array::from_fn(|l| collided.0[l] >> slots[s].0[l])).bit(0);
+            }
+            let kept = c.loss_draw.map_f32(unit).ge(F32s::splat(pair.loss_probability));
+            let received = c.mask & !blocked & kept;
+            if !received.any() {
+                continue;
+            }
+            let noise = c.bearing_draw.map_f32(|x| (2.0 * unit(x) - 1.0) * params.bearing_noise_rad);
+            let phi = ((F32s::splat(pair.bearing_rad) - me.heading) + noise).map(wrap_pi);
+            let sensor = U32s(std::array::from_fn(|l| nearest_sensor(phi.0[l], &params.sensor_bearing_rad)));
+            sensors = sensors | received.select_u32(sensor.map(|k| 1 << k), U32s::splat(0));
+            message = (received & !got).select_u32(robots[s].message_out, message);
+            got = got | received;
+        }
+        robots[r].sensors = sensors;
+        robots[r].message_in = message;
+    }
+}

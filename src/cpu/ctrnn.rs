@@ -1,0 +1,88 @@
+//! SPEC §4: one forward-Euler step of the CTRNN, and the emission rule.
+//! Twin: shaders/ctrnn.wgsl (same loops, one robot per invocation there,
+//! LANES groups per call here).
+
+use super::lanes::F32s;
+use super::trial::RobotLanes;
+use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS, SENSOR_NEURONS};
+use crate::model::sigmoid::sigmoid;
+use crate::model::Network;
+
+/// A `Network` per lane, field by field.
+pub struct NetworkLanes {
+    pub input_weight: [F32s; INPUT_NEURONS * INTER_NEURONS],
+    pub inter_weight: [F32s; INTER_NEURONS * INTER_NEURONS],
+    pub output_weight: [F32s; INTER_NEURONS * OUTPUT_NEURONS],
+    pub inter_rate: [F32s; INTER_NEURONS],
+    pub output_rate: [F32s; OUTPUT_NEURONS],
+    pub inter_bias: [F32s; INTER_NEURONS],
+    pub output_bias: F32s,
+    pub input_on: F32s,
+}
+
+impl NetworkLanes {
+    pub fn new(nets: &[&Network; super::lanes::LANES]) -> Self {
+        let lanes = |f: &dyn Fn(&Network) -> f32| F32s(std::array::from_fn(|l| f(nets[l])));
+        NetworkLanes {
+            input_weight: std::array::from_fn(|i| lanes(&|n| n.input_weight[i])),
+            inter_weight: std::array::from_fn(|i| lanes(&|n| n.inter_weight[i])),
+            output_weight: std::array::from_fn(|i| lanes(&|n| n.output_weight[i])),
+            inter_rate: std::array::from_fn(|i| lanes(&|n| n.inter_rate[i])),
+            output_rate: std::array::from_fn(|i| lanes(&|n| n.output_rate[i])),
+            inter_bias: std::array::from_fn(|i| lanes(&|n| n.inter_bias[i])),
+            output_bias: lanes(&|n| n.output_bias),
+            input_on: lanes(&|n| n.input_on),
+        }
+    }
+}
+
+#[inline(always)]
+fn sigmoids(x: F32s) -> F32s {
+    x.map(sigmoid)
+}
+
+/// Reads the robot's sensor and message inputs of this step, updates its
+/// potentials, and sets its wheel command and what it emits next step.
+#[inline(always)]
+pub fn update(net: &NetworkLanes, robot: &mut RobotLanes) {
+    // Input neurons follow their input within the step: σ(g·1) or σ(0).
+    let half = F32s::splat(0.5);
+    let input_rate: [F32s; INPUT_NEURONS] = std::array::from_fn(|j| {
+        let on = if j < SENSOR_NEURONS {
+            robot.sensors.bit(j as u32)
+        } else {
+            robot.message_in.bit((j - SENSOR_NEURONS) as u32)
+        };
+        on.select(net.input_on, half)
+    });
+    // Synchronous: every right-hand side sees the inter potentials from before the update.
+    let inter_rate: [F32s; INTER_NEURONS] =
+        std::array::from_fn(|j| sigmoids(robot.inter[j] + net.inter_bias[j]));
+
+    for i in 0..INTER_NEURONS {
+        let mut rhs = net.input_weight[i] * input_rate[0];
+        for j in 1..INPUT_NEURONS {
+            rhs = rhs + net.input_weight[j * INTER_NEURONS + i] * input_rate[j];
+        }
+        for j in 0..INTER_NEURONS {
+            rhs = rhs + net.inter_weight[j * INTER_NEURONS + i] * inter_rate[j];
+        }
+        let y = robot.inter[i];
+        robot.inter[i] = y + net.inter_rate[i] * (rhs - y);
+    }
+    for i in 0..OUTPUT_NEURONS {
+        let mut rhs = net.output_weight[i] * inter_rate[0];
+        for j in 1..INTER_NEURONS {
+            rhs = rhs + net.output_weight[j * OUTPUT_NEURONS + i] * inter_rate[j];
+        }
+        let y = robot.output[i];
+        robot.output[i] = y + net.output_rate[i] * (rhs - y);
+    }
+
+    let o: [F32s; OUTPUT_NEURONS] = std::array::from_fn(|i| sigmoids(robot.output[i] + net.output_bias));
+    robot.command = o[0] * 2.0 - 1.0;
+    robot.emitting = o[1].gt(half);
+    robot.message_out = o[2].gt(half).to_u32()
+        | (o[3].gt(half).to_u32().map(|b| b << 1))
+        | (o[4].gt(half).to_u32().map(|b| b << 2));
+}

@@ -1,0 +1,141 @@
+//! Values of LANES groups side by side, so that the compiler turns each
+//! model operation into one vector instruction (8 f32 lanes fill AVX2).
+//! The CPU path runs LANES groups in lockstep; each lane is one group.
+
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
+
+pub const LANES: usize = 8;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct F32s(pub [f32; LANES]);
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct U32s(pub [u32; LANES]);
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Mask(pub [bool; LANES]);
+
+impl F32s {
+    #[inline(always)]
+    pub fn splat(x: f32) -> Self {
+        F32s([x; LANES])
+    }
+    #[inline(always)]
+    pub fn map(self, f: impl Fn(f32) -> f32) -> Self {
+        F32s(self.0.map(f))
+    }
+    #[inline(always)]
+    pub fn zip(self, other: Self, f: impl Fn(f32, f32) -> f32) -> Self {
+        F32s(std::array::from_fn(|l| f(self.0[l], other.0[l])))
+    }
+    #[inline(always)]
+    fn test(self, other: Self, f: impl Fn(f32, f32) -> bool) -> Mask {
+        Mask(std::array::from_fn(|l| f(self.0[l], other.0[l])))
+    }
+    #[inline(always)]
+    pub fn lt(self, other: Self) -> Mask {
+        self.test(other, |a, b| a < b)
+    }
+    #[inline(always)]
+    pub fn ge(self, other: Self) -> Mask {
+        self.test(other, |a, b| a >= b)
+    }
+    #[inline(always)]
+    pub fn gt(self, other: Self) -> Mask {
+        self.test(other, |a, b| a > b)
+    }
+}
+
+impl U32s {
+    #[inline(always)]
+    pub fn splat(x: u32) -> Self {
+        U32s([x; LANES])
+    }
+    #[inline(always)]
+    pub fn map(self, f: impl Fn(u32) -> u32) -> Self {
+        U32s(self.0.map(f))
+    }
+    #[inline(always)]
+    pub fn map_f32(self, f: impl Fn(u32) -> f32) -> F32s {
+        F32s(self.0.map(f))
+    }
+    /// Whether bit `i` is set, lane by lane.
+    #[inline(always)]
+    pub fn bit(self, i: u32) -> Mask {
+        Mask(self.0.map(|x| (x >> i) & 1 != 0))
+    }
+    #[inline(always)]
+    pub fn eq(self, other: Self) -> Mask {
+        Mask(std::array::from_fn(|l| self.0[l] == other.0[l]))
+    }
+}
+
+impl Mask {
+    #[inline(always)]
+    pub fn splat(b: bool) -> Self {
+        Mask([b; LANES])
+    }
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        self.0.iter().any(|&b| b)
+    }
+    #[inline(always)]
+    pub fn select(self, yes: F32s, no: F32s) -> F32s {
+        F32s(std::array::from_fn(|l| if self.0[l] { yes.0[l] } else { no.0[l] }))
+    }
+    #[inline(always)]
+    pub fn select_u32(self, yes: U32s, no: U32s) -> U32s {
+        U32s(std::array::from_fn(|l| if self.0[l] { yes.0[l] } else { no.0[l] }))
+    }
+    /// 1 where set, 0 elsewhere.
+    #[inline(always)]
+    pub fn to_u32(self) -> U32s {
+        U32s(self.0.map(u32::from))
+    }
+}
+
+macro_rules! lanewise {
+    ($ty:ident, $elem:ty, $($trait:ident $method:ident $op:tt),*) => {$(
+        impl $trait for $ty {
+            type Output = $ty;
+            #[inline(always)]
+            fn $method(self, rhs: $ty) -> $ty {
+                $ty(std::array::from_fn(|l| self.0[l] $op rhs.0[l]))
+            }
+        }
+        impl $trait<$elem> for $ty {
+            type Output = $ty;
+            #[inline(always)]
+            fn $method(self, rhs: $elem) -> $ty {
+                $ty(self.0.map(|x| x $op rhs))
+            }
+        }
+    )*};
+}
+
+lanewise!(F32s, f32, Add add +, Sub sub -, Mul mul *, Div div /);
+lanewise!(U32s, u32, BitOr bitor |, BitAnd bitand &);
+
+impl BitAnd for Mask {
+    type Output = Mask;
+    #[inline(always)]
+    fn bitand(self, rhs: Mask) -> Mask {
+        Mask(std::array::from_fn(|l| self.0[l] & rhs.0[l]))
+    }
+}
+
+impl BitOr for Mask {
+    type Output = Mask;
+    #[inline(always)]
+    fn bitor(self, rhs: Mask) -> Mask {
+        Mask(std::array::from_fn(|l| self.0[l] | rhs.0[l]))
+    }
+}
+
+impl Not for Mask {
+    type Output = Mask;
+    #[inline(always)]
+    fn not(self) -> Mask {
+        Mask(self.0.map(|b| !b))
+    }
+}

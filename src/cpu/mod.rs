@@ -1,0 +1,104 @@
+//! The CPU reference path: the model of SPEC §1–7 on all cores, LANES
+//! groups per vector. Each stage has its WGSL twin in shaders/.
+
+pub mod channel;
+pub mod ctrnn;
+pub mod fitness;
+pub mod kinematics;
+pub mod lanes;
+pub mod random;
+pub mod trial;
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::evaluator::{Evaluator, Group};
+use crate::model::{Genotype, Model, Network, TrialKey};
+use lanes::{F32s, LANES};
+use trial::TrialLanes;
+
+pub struct CpuEvaluator {
+    model: Model,
+    pool: rayon::ThreadPool,
+}
+
+impl CpuEvaluator {
+    /// `threads = None` uses every core.
+    pub fn new(model: Model, threads: Option<usize>) -> Result<Self> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.unwrap_or(0))
+            .build()
+            .map_err(|e| Error::Config {
+                key: "threads".into(),
+                message: e.to_string(),
+            })?;
+        Ok(CpuEvaluator { model, pool })
+    }
+
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+}
+
+impl Evaluator for CpuEvaluator {
+    fn describe(&self) -> String {
+        format!("cpu, {} threads, {}", self.pool.current_num_threads(), simd_name())
+    }
+
+    fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {
+        let networks = self.model.decode_all(genotypes, groups)?;
+        let model = &self.model;
+        let fitness: Vec<[f32; LANES]> = self.pool.install(|| {
+            groups
+                .par_chunks(LANES)
+                .map(|chunk| {
+                    // A short last chunk is padded with its own last group.
+                    let pick = |l: usize| chunk[l.min(chunk.len() - 1)];
+                    let nets = std::array::from_fn(|l| &networks[pick(l).genotype as usize]);
+                    let keys = std::array::from_fn(|l| pick(l).key);
+                    run_trial(model, &nets, &keys).0
+                })
+                .collect()
+        });
+        Ok(fitness.into_iter().flatten().take(groups.len()).collect())
+    }
+}
+
+/// A whole trial of LANES groups; F_e per lane.
+pub fn run_trial(model: &Model, nets: &[&Network; LANES], keys: &[TrialKey; LANES]) -> F32s {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { run_trial_avx2(model, nets, keys) };
+    }
+    run_trial_portable(model, nets, keys)
+}
+
+fn simd_name() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        return "avx2";
+    }
+    "portable"
+}
+
+/// The same code compiled for AVX2: no FMA is enabled, so the results are
+/// the portable build's bit for bit.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn run_trial_avx2(model: &Model, nets: &[&Network; LANES], keys: &[TrialKey; LANES]) -> F32s {
+    run_trial_inline(model, nets, keys)
+}
+
+pub fn run_trial_portable(model: &Model, nets: &[&Network; LANES], keys: &[TrialKey; LANES]) -> F32s {
+    run_trial_inline(model, nets, keys)
+}
+
+#[inline(always)]
+fn run_trial_inline(model: &Model, nets: &[&Network; LANES], keys: &[TrialKey; LANES]) -> F32s {
+    let mut trial = TrialLanes::new(&model.params, &model.geometry, nets, keys);
+    for t in 0..model.params.steps {
+        trial.step(t);
+    }
+    trial.fitness()
+}

@@ -1,0 +1,36 @@
+//! SPEC §6 draws for LANES groups at once: lane l draws with its own key.
+//! Each lane is exactly `model::random::pcg4d`; shaders/random.wgsl is the twin.
+
+use super::lanes::U32s;
+use crate::model::random::{pair_counter, pcg4d, robot_counter};
+
+/// The trial keys of the groups in the lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct KeyLanes {
+    pub seed: U32s,
+    pub trial: U32s,
+}
+
+#[inline(always)]
+fn draw(keys: &KeyLanes, t: u32, counter: u32) -> [U32s; 4] {
+    let mut out = [U32s::splat(0); 4];
+    for l in 0..super::lanes::LANES {
+        let v = pcg4d([keys.seed.0[l], keys.trial.0[l], t, counter]);
+        for (o, x) in out.iter_mut().zip(v) {
+            o.0[l] = x;
+        }
+    }
+    out
+}
+
+/// `.x` motor noise, `.y` emission slot.
+#[inline(always)]
+pub fn robot_draw(keys: &KeyLanes, t: u32, i: u32) -> [U32s; 4] {
+    draw(keys, t, robot_counter(i))
+}
+
+/// `.x` bearing noise, `.y` distance noise, `.z` loss.
+#[inline(always)]
+pub fn pair_draw(keys: &KeyLanes, t: u32, r: u32, s: u32) -> [U32s; 4] {
+    draw(keys, t, pair_counter(r, s))
+}

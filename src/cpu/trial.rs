@@ -1,0 +1,125 @@
+//! SPEC §5: one trial of LANES groups (same N and layout, each lane its own
+//! genotype and trial key), stepped in lockstep. Twin: shaders/trial.wgsl.
+
+use std::f32::consts::TAU;
+
+use super::channel::{self, Candidate};
+use super::ctrnn::{self, NetworkLanes};
+use super::fitness::alignment_term;
+use super::kinematics::turn;
+use super::lanes::{F32s, Mask, U32s, LANES};
+use super::random::{robot_draw, KeyLanes};
+use crate::model::genotype::{INTER_NEURONS, OUTPUT_NEURONS};
+use crate::model::random::{slot, unit, INIT_STEP};
+use crate::model::{Geometry, Network, Params, TrialKey};
+
+/// One robot in each of the LANES groups. Mirrors `RobotState` in
+/// shaders/trial.wgsl, plus what a trace reads of the last step.
+#[derive(Clone, Copy, Debug)]
+pub struct RobotLanes {
+    pub heading: F32s,
+    /// Potentials y_12..y_18 and y_19..y_23; all 0 at the start.
+    pub inter: [F32s; INTER_NEURONS],
+    pub output: [F32s; OUTPUT_NEURONS],
+    /// Whether the robot emits at the next step, and its 3 message bits.
+    pub emitting: Mask,
+    pub message_out: U32s,
+    /// The latched message input M_1..M_3 (bit j−1 is M_j).
+    pub message_in: U32s,
+    /// This step's sensor bits (bit i is S_{i+1}).
+    pub sensors: U32s,
+    /// This step's wheel command c ∈ [−1, 1] before motor noise.
+    pub command: F32s,
+}
+
+pub struct TrialLanes<'m> {
+    params: &'m Params,
+    geometry: &'m Geometry,
+    network: NetworkLanes,
+    keys: KeyLanes,
+    robots: Vec<RobotLanes>,
+    slots: Vec<U32s>,
+    motor_draws: Vec<U32s>,
+    candidates: Vec<Candidate>,
+    fitness_sum: F32s,
+}
+
+impl<'m> TrialLanes<'m> {
+    pub fn new(
+        params: &'m Params,
+        geometry: &'m Geometry,
+        networks: &[&Network; LANES],
+        keys: &[TrialKey; LANES],
+    ) -> Self {
+        let keys = KeyLanes {
+            seed: U32s(keys.map(|k| k.seed)),
+            trial: U32s(keys.map(|k| k.trial)),
+        };
+        let n = params.robots as usize;
+        let robots = (0..n)
+            .map(|i| RobotLanes {
+                heading: robot_draw(&keys, INIT_STEP, i as u32)[0].map_f32(|x| TAU * unit(x)),
+                inter: [F32s::splat(0.0); INTER_NEURONS],
+                output: [F32s::splat(0.0); OUTPUT_NEURONS],
+                emitting: Mask::splat(false),
+                message_out: U32s::splat(0),
+                message_in: U32s::splat(0),
+                sensors: U32s::splat(0),
+                command: F32s::splat(0.0),
+            })
+            .collect();
+        TrialLanes {
+            params,
+            geometry,
+            network: NetworkLanes::new(networks),
+            keys,
+            robots,
+            slots: vec![U32s::splat(0); n],
+            motor_draws: vec![U32s::splat(0); n],
+            candidates: vec![Candidate::default(); n],
+            fitness_sum: F32s::splat(0.0),
+        }
+    }
+
+    pub fn robots(&self) -> &[RobotLanes] {
+        &self.robots
+    }
+
+    /// Step `t` of SPEC §5; the headings afterwards are θ(t + 1).
+    #[inline(always)]
+    pub fn step(&mut self, t: u32) {
+        let n = self.robots.len();
+        // 1. Who emits was set by the last step's outputs; each emitter draws its slot.
+        for i in 0..n {
+            let [x, y, _, _] = robot_draw(&self.keys, t, i as u32);
+            self.motor_draws[i] = x;
+            self.slots[i] = y.map(slot);
+        }
+        // 2. The channel sets each robot's sensor bits and message.
+        channel::receive(
+            self.params,
+            self.geometry,
+            &self.keys,
+            t,
+            &self.slots,
+            &mut self.robots,
+            &mut self.candidates,
+        );
+        // 3–4. The network, then the wheels.
+        for (robot, x) in self.robots.iter_mut().zip(&self.motor_draws) {
+            ctrnn::update(&self.network, robot);
+            for l in 0..LANES {
+                robot.heading.0[l] = turn(self.params, robot.heading.0[l], robot.command.0[l], x.0[l]);
+            }
+        }
+        // 5. The fitness reads the second half of the trial.
+        if t >= self.params.steps / 2 {
+            self.fitness_sum = self.fitness_sum + alignment_term(self.params, &self.robots);
+        }
+    }
+
+    /// F_e of each lane: the mean of 1 − H_t/π over the second half.
+    pub fn fitness(&self) -> F32s {
+        self.fitness_sum / (self.params.steps / 2) as f32
+    }
+}

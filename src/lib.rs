@@ -1,0 +1,16 @@
+//! gpu-align: evolution of CTRNN controllers for e-puck alignment
+//! (../shared/SPEC.md), simulated for thousands of groups at once.
+//!
+//! Data flows down: `cli` → `experiments` → `evaluator` (the one interface)
+//! → `cpu` / `gpu` → `model`. The model knows nothing of backends or files.
+
+pub mod config;
+pub mod cpu;
+pub mod error;
+pub mod evaluator;
+pub mod model;
+
+pub use config::Config;
+pub use error::{Error, Result};
+pub use evaluator::{Evaluator, Group};
+pub use model::{Genotype, Model, Network, TrialKey};

@@ -1,0 +1,125 @@
+//! SPEC §7: angular distance, the fitness term H_t and polarisation.
+//! Twin of the group reduction: shaders/fitness.wgsl.
+
+use std::f32::consts::{PI, TAU};
+
+use crate::config::FitnessPairs;
+
+/// d(a, b) ∈ [0, π] for headings in [0, 2π): the shorter arc.
+#[inline(always)]
+pub fn angular_distance(a: f32, b: f32) -> f32 {
+    let d = (a - b).abs();
+    if d > PI {
+        TAU - d
+    } else {
+        d
+    }
+}
+
+/// H_t over the pairs r < c. `mean` sums each r's row in ascending c, then
+/// the rows in ascending r (the order the shader reduces in), then divides.
+pub fn heading_spread(headings: &[f32], pairs: FitnessPairs) -> f32 {
+    let n = headings.len();
+    let rows = (0..n).map(|r| {
+        let row = (r + 1..n).map(|c| angular_distance(headings[r], headings[c]));
+        match pairs {
+            FitnessPairs::Max => row.fold(0.0, f32::max),
+            FitnessPairs::Mean => row.fold(0.0, |acc, d| acc + d),
+        }
+    });
+    match pairs {
+        FitnessPairs::Max => rows.fold(0.0, f32::max),
+        FitnessPairs::Mean => rows.fold(0.0, |acc, d| acc + d) / (n * (n - 1) / 2) as f32,
+    }
+}
+
+/// One term of the fitness sum: 1 − H_t/π, 1 when aligned.
+#[inline(always)]
+pub fn alignment(spread: f32) -> f32 {
+    1.0 - spread / PI
+}
+
+/// P = Σ_i min_{c≠i} d(θ_i, θ_c): 0 aligned, 2π evenly spread, π on average at random.
+pub fn polarisation(headings: &[f32]) -> f32 {
+    (0..headings.len())
+        .map(|i| {
+            (0..headings.len())
+                .filter(|&c| c != i)
+                .map(|c| angular_distance(headings[i], headings[c]))
+                .fold(f32::INFINITY, f32::min)
+        })
+        .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::random::{pcg4d, unit};
+
+    fn spread_evenly(n: usize) -> Vec<f32> {
+        (0..n).map(|i| TAU * i as f32 / n as f32).collect()
+    }
+
+    #[test]
+    fn aligned_headings() {
+        let h = vec![1.25f32; 5];
+        assert_eq!(polarisation(&h), 0.0);
+        for pairs in [FitnessPairs::Max, FitnessPairs::Mean] {
+            assert_eq!(alignment(heading_spread(&h, pairs)), 1.0);
+        }
+    }
+
+    #[test]
+    fn evenly_spread_headings() {
+        for n in [2, 3, 4, 6, 8] {
+            let h = spread_evenly(n);
+            assert!((polarisation(&h) - TAU).abs() < 1e-5, "N = {n}");
+        }
+        // Two opposite robots: the worst pair, fitness 0.
+        assert!(alignment(heading_spread(&[0.0, PI], FitnessPairs::Max)).abs() < 1e-7);
+    }
+
+    #[test]
+    fn angular_distance_takes_the_shorter_arc() {
+        assert!((angular_distance(0.1, TAU - 0.1) - 0.2).abs() < 1e-6);
+        assert_eq!(angular_distance(1.0, 1.0), 0.0);
+        assert!((angular_distance(0.0, PI) - PI).abs() < 1e-7);
+    }
+
+    #[test]
+    fn mean_polarisation_of_random_headings_is_pi() {
+        for n in [3, 4, 6] {
+            let trials = 20_000;
+            let mean = (0..trials)
+                .map(|k| {
+                    let h: Vec<f32> = (0..n).map(|i| TAU * unit(pcg4d([7, k, i, 0])[0])).collect();
+                    polarisation(&h) as f64
+                })
+                .sum::<f64>()
+                / trials as f64;
+            assert!((mean - std::f64::consts::PI).abs() < 0.03, "N = {n}: {mean}");
+        }
+    }
+
+    #[test]
+    fn random_headings_score_the_spec_baselines() {
+        // SPEC §7: E[1 − H/π] for independent uniform headings.
+        for (n, pairs, expected) in [
+            (2, FitnessPairs::Max, 0.5),
+            (3, FitnessPairs::Max, 0.278),
+            (4, FitnessPairs::Max, 0.167),
+            (6, FitnessPairs::Max, 0.072),
+            (4, FitnessPairs::Mean, 0.5),
+        ] {
+            let trials = 50_000;
+            let mean = (0..trials)
+                .map(|k| {
+                    let h: Vec<f32> = (0..n).map(|i| TAU * unit(pcg4d([9, k, i, 1])[1])).collect();
+                    alignment(heading_spread(&h, pairs)) as f64
+                })
+                .sum::<f64>()
+                / trials as f64;
+            assert!((mean - expected).abs() < 0.006, "N = {n} {pairs:?}: {mean}");
+        }
+    }
+}
