@@ -8,6 +8,7 @@ pub mod config;
 pub mod cpu;
 pub mod error;
 pub mod evaluator;
+pub mod experiments;
 pub mod model;
 
 pub use config::Config;

@@ -1,0 +1,88 @@
+//! Arguments that several commands share: the model and where output goes.
+
+use std::fs::File;
+use std::io::{self, Write};
+use std::path::PathBuf;
+
+use gpu_align::config::{Layout, Medium};
+use gpu_align::{Config, Error, Model};
+
+#[derive(clap::Args, Debug)]
+pub struct ModelArgs {
+    /// TOML config file (see `gpu-align config`); flags below override it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Robots per group N.
+    #[arg(long)]
+    pub robots: Option<u32>,
+    #[arg(long, value_enum)]
+    pub layout: Option<Layout>,
+    #[arg(long, value_enum)]
+    pub medium: Option<Medium>,
+    /// Trial length T in steps (even).
+    #[arg(long)]
+    pub steps: Option<u32>,
+}
+
+impl ModelArgs {
+    pub fn config(&self) -> gpu_align::Result<Config> {
+        let mut config = match &self.config {
+            Some(path) => Config::load(path)?,
+            None => Config::default(),
+        };
+        if let Some(n) = self.robots {
+            config.arena.robots = n;
+        }
+        if let Some(layout) = self.layout {
+            config.arena.layout = layout;
+        }
+        if let Some(medium) = self.medium {
+            config.channel.medium = medium;
+        }
+        if let Some(steps) = self.steps {
+            config.arena.steps = steps;
+        }
+        config.validate()?;
+        Ok(config)
+    }
+
+    pub fn model(&self) -> gpu_align::Result<Model> {
+        Model::new(self.config()?)
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct OutputArgs {
+    /// Write here instead of standard output.
+    #[arg(long, short, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Replace the output file if it exists.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl OutputArgs {
+    /// The output, refusing to overwrite an existing file without --force.
+    pub fn open(&self) -> gpu_align::Result<Box<dyn Write>> {
+        let Some(path) = &self.output else {
+            return Ok(Box::new(io::stdout().lock()));
+        };
+        let io_error = |source| Error::Io {
+            path: path.clone(),
+            source,
+        };
+        let file = if self.force {
+            File::create(path)
+        } else {
+            File::create_new(path)
+        };
+        match file {
+            Ok(f) => Ok(Box::new(io::BufWriter::new(f))),
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => Err(io_error(io::Error::new(
+                e.kind(),
+                "already exists (pass --force to replace it)",
+            ))),
+            Err(e) => Err(io_error(e)),
+        }
+    }
+}

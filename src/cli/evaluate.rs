@@ -1,0 +1,95 @@
+use std::io::Write;
+use std::path::PathBuf;
+
+use serde::Serialize;
+
+use super::args::{ModelArgs, OutputArgs};
+use gpu_align::cpu::CpuEvaluator;
+use gpu_align::evaluator::groups_on_trials;
+use gpu_align::{Evaluator, Genotype, TrialKey};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// JSON genotype file: {"genes": [182 numbers in 0..1]} or a list of them.
+    #[arg(long, value_name = "FILE")]
+    genotype: PathBuf,
+    #[arg(long, default_value_t = 1)]
+    seed: u32,
+    /// The first trial K; trials K..K+N−1 run.
+    #[arg(long, default_value_t = 0)]
+    first_trial: u32,
+    /// How many trials N [default: the config's fitness.trials].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    trials: Option<u32>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// CPU threads [default: all cores].
+    #[arg(long)]
+    threads: Option<usize>,
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    output: OutputArgs,
+}
+
+#[derive(Serialize)]
+struct Evaluation {
+    genotype: usize,
+    /// (trial, F_e) for every trial.
+    trials: Vec<TrialFitness>,
+    mean: f64,
+}
+
+#[derive(Serialize)]
+struct TrialFitness {
+    trial: u32,
+    fitness: f32,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let model = args.model.model()?;
+    let genotypes = Genotype::load_all(&args.genotype)?;
+    let trials = args.trials.unwrap_or(model.config.fitness.trials);
+    let keys: Vec<TrialKey> = (0..trials)
+        .map(|e| TrialKey {
+            seed: args.seed,
+            trial: args.first_trial + e,
+        })
+        .collect();
+    let groups = groups_on_trials(genotypes.len(), &keys);
+    let mut out = args.output.open()?;
+    let mut evaluator = CpuEvaluator::new(model, args.threads)?;
+    let fitness = evaluator.evaluate(&genotypes, &groups)?;
+
+    let evaluations: Vec<Evaluation> = fitness
+        .chunks(keys.len())
+        .enumerate()
+        .map(|(genotype, f)| Evaluation {
+            genotype,
+            trials: keys
+                .iter()
+                .zip(f)
+                .map(|(k, &fitness)| TrialFitness {
+                    trial: k.trial,
+                    fitness,
+                })
+                .collect(),
+            mean: f.iter().map(|&x| x as f64).sum::<f64>() / f.len() as f64,
+        })
+        .collect();
+    if args.json {
+        serde_json::to_writer_pretty(&mut out, &evaluations)?;
+        writeln!(out)?;
+    } else {
+        writeln!(out, "# {}; seed {}", evaluator.describe(), args.seed)?;
+        for e in &evaluations {
+            for t in &e.trials {
+                writeln!(out, "genotype {:>3}  trial {:>6}  F_e {:.6}", e.genotype, t.trial, t.fitness)?;
+            }
+            writeln!(out, "genotype {:>3}  mean over {} trials  {:.6}", e.genotype, e.trials.len(), e.mean)?;
+        }
+    }
+    out.flush()?;
+    Ok(())
+}

@@ -1,0 +1,42 @@
+//! One module per subcommand; each turns its arguments into library calls.
+
+mod args;
+mod config;
+mod evaluate;
+mod trace;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(version, about = "Evolve and evaluate neuro-controllers for robots' alignment (CPU or GPU)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the default config (or the one given, validated) as TOML.
+    Config(config::Args),
+    /// Evaluate genotypes on trials and print F_e per trial and the mean.
+    Evaluate(evaluate::Args),
+    /// Write one trial step by step as CSV.
+    Trace(trace::Args),
+}
+
+pub fn run() -> anyhow::Result<()> {
+    match Cli::parse().command {
+        Command::Config(args) => config::run(args),
+        Command::Evaluate(args) => evaluate::run(args),
+        Command::Trace(args) => trace::run(args),
+    }
+}
+
+/// 2 for what the user can fix (input, config, device choice), 1 otherwise.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    use gpu_align::Error;
+    match e.downcast_ref::<Error>() {
+        Some(Error::Gpu(_)) | None => 1,
+        Some(_) => 2,
+    }
+}

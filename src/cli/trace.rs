@@ -1,0 +1,44 @@
+use std::path::PathBuf;
+
+use super::args::{ModelArgs, OutputArgs};
+use gpu_align::experiments::trace::trace;
+use gpu_align::{Error, Genotype, TrialKey};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// JSON genotype file holding one genotype.
+    #[arg(long, value_name = "FILE")]
+    genotype: PathBuf,
+    #[arg(long, default_value_t = 1)]
+    seed: u32,
+    #[arg(long, default_value_t = 0)]
+    trial: u32,
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    output: OutputArgs,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let model = args.model.model()?;
+    let genotypes = Genotype::load_all(&args.genotype)?;
+    let [genotype] = genotypes.as_slice() else {
+        return Err(Error::GenotypeFile {
+            path: args.genotype.clone(),
+            message: format!("holds {} genotypes; trace takes one", genotypes.len()),
+        }
+        .into());
+    };
+    let key = TrialKey {
+        seed: args.seed,
+        trial: args.trial,
+    };
+    let trace = trace(&model, &model.decode(genotype), key);
+    let mut csv = csv::Writer::from_writer(args.output.open()?);
+    for row in &trace.rows {
+        csv.serialize(row)?;
+    }
+    csv.flush()?;
+    eprintln!("F_e = {:.6} over {} steps, {} robots", trace.fitness, model.params.steps, model.params.robots);
+    Ok(())
+}

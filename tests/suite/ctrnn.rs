@@ -1,0 +1,107 @@
+//! SPEC §4: the lane-vectorised CTRNN step against a one-robot version
+//! written straight from the spec's equations with its 1-based numbering.
+
+use gpu_align::cpu::ctrnn::{update, NetworkLanes};
+use gpu_align::cpu::lanes::U32s;
+use gpu_align::model::sigmoid::sigmoid;
+use gpu_align::model::Network;
+
+use crate::util::{model, random_genotype, robot};
+
+struct Neurons {
+    y: [f32; 24], // y[12..=23] used, 1-based as in the spec
+}
+
+/// τ_i ẏ_i = −y_i + Σ_j w_ji σ(·), forward Euler, synchronous.
+fn reference_step(net: &Network, n: &mut Neurons, sensors: u32, message: u32) -> ([f32; 5], bool, u32) {
+    let input = |j: usize| -> f32 {
+        let bit = if j <= 8 { (sensors >> (j - 1)) & 1 } else { (message >> (j - 9)) & 1 };
+        if bit == 1 { net.input_on } else { 0.5 }
+    };
+    let inter = |y: &[f32; 24], j: usize| sigmoid(y[j] + net.inter_bias[j - 12]);
+    let old = n.y;
+    for i in 12..=18 {
+        let mut rhs = net.w_input(1, i) * input(1);
+        for j in 2..=11 {
+            rhs = rhs + net.w_input(j, i) * input(j);
+        }
+        for j in 12..=18 {
+            rhs = rhs + net.w_inter(j, i) * inter(&old, j);
+        }
+        n.y[i] = old[i] + net.inter_rate[i - 12] * (rhs - old[i]);
+    }
+    for i in 19..=23 {
+        let mut rhs = net.w_output(12, i) * inter(&old, 12);
+        for j in 13..=18 {
+            rhs = rhs + net.w_output(j, i) * inter(&old, j);
+        }
+        n.y[i] = old[i] + net.output_rate[i - 19] * (rhs - old[i]);
+    }
+    let o: [f32; 5] = std::array::from_fn(|k| sigmoid(n.y[19 + k] + net.output_bias));
+    let message_out = (o[2] > 0.5) as u32 | ((o[3] > 0.5) as u32) << 1 | ((o[4] > 0.5) as u32) << 2;
+    (o, o[1] > 0.5, message_out)
+}
+
+#[test]
+fn lanes_match_the_equations_bit_for_bit() {
+    let m = model(gpu_align::config::Layout::Ring, 4, gpu_align::config::Medium::Slotted);
+    let nets: Vec<Network> = (0..8).map(|l| m.decode(&random_genotype(100 + l))).collect();
+    let refs: [&Network; 8] = std::array::from_fn(|l| &nets[l]);
+    let lanes = NetworkLanes::new(&refs);
+    let mut state = robot(0.0);
+    let mut reference: Vec<Neurons> = (0..8).map(|_| Neurons { y: [0.0; 24] }).collect();
+    let mut emitted = 0;
+    for step in 0..200u32 {
+        // Inputs vary per lane and per step.
+        let sensors = U32s(std::array::from_fn(|l| (step * 37 + l as u32 * 11) % 256));
+        let message = U32s(std::array::from_fn(|l| (step / 3 + l as u32) % 8));
+        state.sensors = sensors;
+        state.message_in = message;
+        update(&lanes, &mut state);
+        for l in 0..8 {
+            let (o, emits, bits) = reference_step(&nets[l], &mut reference[l], sensors.0[l], message.0[l]);
+            for k in 0..7 {
+                assert_eq!(state.inter[k].0[l], reference[l].y[12 + k], "lane {l} step {step} inter {k}");
+            }
+            for k in 0..5 {
+                assert_eq!(state.output[k].0[l], reference[l].y[19 + k], "lane {l} step {step} output {k}");
+            }
+            assert_eq!(state.command.0[l], 2.0 * o[0] - 1.0);
+            assert_eq!(state.emitting.0[l], emits);
+            if emits {
+                assert_eq!(state.message_out.0[l], bits);
+                emitted += 1;
+            }
+        }
+    }
+    assert!(emitted > 0, "some lane must emit for the emission rule to be checked");
+}
+
+#[test]
+fn a_sensor_input_reaches_emission_two_steps_later() {
+    // One strong path: S1 → inter 12 → output 20, with τ = dt (k = 1) and gain 10.
+    // Every weight 0 (gene 0.5) but these. M_1 never fires, so it cancels
+    // the drive that a silent S1 (rate 0.5) gives inter 12.
+    let mut genes = vec![0.5f32; 182];
+    genes[0] = 1.0; // w(1 → 12) = +6
+    genes[(9 - 1) * 7] = 0.0; // w(9 → 12) = −6
+    genes[126 + 1] = 1.0; // w(12 → 20) = +6
+    for g in &mut genes[161..173] {
+        *g = 0.0; // τ = dt
+    }
+    genes[173] = 1.0; // β_12 = −2
+    genes[180] = 1.0; // β_o = −2
+    genes[181] = 1.0; // g = 10
+    let m = model(gpu_align::config::Layout::Ring, 4, gpu_align::config::Medium::Slotted);
+    let net = m.decode(&gpu_align::Genotype::new(genes).unwrap());
+    let lanes = NetworkLanes::new(&[&net; 8]);
+    let mut state = robot(0.0);
+    let mut emits = vec![];
+    for step in 0..4 {
+        state.sensors = U32s::splat(if step == 1 { 1 } else { 0 });
+        update(&lanes, &mut state);
+        emits.push(state.emitting.0[0]);
+    }
+    // Step 1: the inter rises; step 2: the output follows, so the robot emits at step 3.
+    assert_eq!(emits, vec![false, false, true, false]);
+}

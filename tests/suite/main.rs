@@ -1,0 +1,8 @@
+//! gpu-align's integration tests; each module names what it checks.
+
+mod channel;
+mod cli;
+mod ctrnn;
+mod determinism;
+mod fitness;
+mod util;

@@ -1,0 +1,56 @@
+//! Shared helpers: configs, random genotypes, hand-built robot states.
+
+use gpu_align::config::{Layout, Medium};
+use gpu_align::cpu::lanes::{F32s, Mask, U32s};
+use gpu_align::cpu::trial::RobotLanes;
+use gpu_align::model::genotype::GENES;
+use gpu_align::model::random::{pcg4d, unit};
+use gpu_align::{Config, Genotype, Model};
+
+pub fn model(layout: Layout, robots: u32, medium: Medium) -> Model {
+    let mut config = Config::default();
+    config.arena.layout = layout;
+    config.arena.robots = robots;
+    config.channel.medium = medium;
+    Model::new(config).unwrap()
+}
+
+/// A channel without noise or loss: what is received follows from the rules alone.
+pub fn noiseless(layout: Layout, robots: u32, medium: Medium) -> Model {
+    let mut config = model(layout, robots, medium).config;
+    config.channel.bearing_noise_deg = 0.0;
+    config.channel.distance_noise_m = 0.0;
+    config.channel.loss_near = 0.0;
+    config.channel.loss_far = 0.0;
+    Model::new(config).unwrap()
+}
+
+pub fn random_genotype(seed: u32) -> Genotype {
+    Genotype::new((0..GENES as u32).map(|i| unit(pcg4d([seed, i, 0xC0FFEE, 3])[0])).collect()).unwrap()
+}
+
+pub fn random_genotypes(count: u32, seed: u32) -> Vec<Genotype> {
+    (0..count).map(|g| random_genotype(seed.wrapping_mul(7919).wrapping_add(g))).collect()
+}
+
+/// A robot with the given heading in every lane, silent, all else 0.
+pub fn robot(heading: f32) -> RobotLanes {
+    RobotLanes {
+        heading: F32s::splat(heading),
+        inter: [F32s::splat(0.0); 7],
+        output: [F32s::splat(0.0); 5],
+        emitting: Mask::splat(false),
+        message_out: U32s::splat(0),
+        message_in: U32s::splat(0),
+        sensors: U32s::splat(0),
+        command: F32s::splat(0.0),
+    }
+}
+
+pub fn emitting(heading: f32, message: u32) -> RobotLanes {
+    RobotLanes {
+        emitting: Mask::splat(true),
+        message_out: U32s::splat(message),
+        ..robot(heading)
+    }
+}
