@@ -9,6 +9,7 @@ pub mod cpu;
 pub mod error;
 pub mod evaluator;
 pub mod experiments;
+pub mod gpu;
 pub mod model;
 
 pub use config::Config;

@@ -5,4 +5,5 @@ mod cli;
 mod ctrnn;
 mod determinism;
 mod fitness;
+mod gpu;
 mod util;

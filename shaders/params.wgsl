@@ -1,0 +1,29 @@
+// The constants every stage reads. Mirrors `gpu_align::model::Params`.
+struct Params {
+    robots: u32,
+    steps: u32,
+    medium: u32,
+    fitness_pairs: u32,
+    range_m: f32,
+    distance_noise_m: f32,
+    bearing_noise_rad: f32,
+    motor_noise: f32,
+    max_wheel_speed_m_s: f32,
+    axle_m: f32,
+    dt_s: f32,
+    _pad: u32,
+    sensor_bearing_rad: array<f32, 8>,
+}
+
+const MEDIUM_IDEAL: u32 = 0u;
+const MEDIUM_HALF_DUPLEX: u32 = 1u;
+const MEDIUM_SLOTTED: u32 = 2u;
+const PAIRS_MAX: u32 = 0u;
+
+const PI: f32 = 3.14159265358979323846;
+const TAU: f32 = 6.28318530717958647692;
+
+// One invocation per robot; a workgroup holds ⌊WORKGROUP / N⌋ whole groups.
+const WORKGROUP: u32 = 64u;
+
+@group(0) @binding(0) var<storage, read> params: Params;

@@ -1,0 +1,95 @@
+// Entry points that run one stage on given state, for the cross-check
+// tests (tests/suite/gpu.rs) against the CPU twins. Not used in evolution.
+// Input and output are raw u32 words; floats travel as their bits.
+
+@group(1) @binding(0) var<storage, read> test_in: array<u32>;
+@group(1) @binding(1) var<storage, read_write> test_out: array<u32>;
+
+// 4 words in, 4 out per invocation.
+@compute @workgroup_size(WORKGROUP)
+fn test_pcg4d(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if (4u * i + 3u >= arrayLength(&test_in)) {
+        return;
+    }
+    let v = pcg4d(vec4<u32>(test_in[4u * i], test_in[4u * i + 1u], test_in[4u * i + 2u], test_in[4u * i + 3u]));
+    test_out[4u * i] = v.x;
+    test_out[4u * i + 1u] = v.y;
+    test_out[4u * i + 2u] = v.z;
+    test_out[4u * i + 3u] = v.w;
+}
+
+// In per invocation: genotype, sensors, message, then 12 potentials.
+// Out: 12 potentials, command, emitting, message.
+const CTRNN_IN: u32 = 15u;
+const CTRNN_OUT: u32 = 15u;
+
+@compute @workgroup_size(WORKGROUP)
+fn test_ctrnn(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if (CTRNN_IN * (i + 1u) > arrayLength(&test_in)) {
+        return;
+    }
+    let at = CTRNN_IN * i;
+    var robot: Robot;
+    for (var k = 0u; k < 7u; k++) {
+        robot.inter[k] = bitcast<f32>(test_in[at + 3u + k]);
+    }
+    for (var k = 0u; k < 5u; k++) {
+        robot.output[k] = bitcast<f32>(test_in[at + 10u + k]);
+    }
+    let d = ctrnn_update(test_in[at], &robot, test_in[at + 1u], test_in[at + 2u]);
+    let out = CTRNN_OUT * i;
+    for (var k = 0u; k < 7u; k++) {
+        test_out[out + k] = bitcast<u32>(robot.inter[k]);
+    }
+    for (var k = 0u; k < 5u; k++) {
+        test_out[out + 7u + k] = bitcast<u32>(robot.output[k]);
+    }
+    test_out[out + 12u] = bitcast<u32>(d.command);
+    test_out[out + 13u] = d.emitting;
+    test_out[out + 14u] = d.message;
+}
+
+// In: heading, command, draw. Out: heading.
+@compute @workgroup_size(WORKGROUP)
+fn test_kinematics(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if (3u * (i + 1u) > arrayLength(&test_in)) {
+        return;
+    }
+    test_out[i] = bitcast<u32>(turn(bitcast<f32>(test_in[3u * i]), bitcast<f32>(test_in[3u * i + 1u]), test_in[3u * i + 2u]));
+}
+
+// One group per workgroup. In per group: seed, trial, t, then per robot
+// emitting, message, slot, heading, message_in. Out per robot: sensors, message.
+@compute @workgroup_size(WORKGROUP)
+fn test_channel(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id) wg: vec3<u32>) {
+    let n = params.robots;
+    let at = wg.x * (3u + 5u * n);
+    let key = TrialKey(test_in[at], test_in[at + 1u]);
+    let t = test_in[at + 2u];
+    let me = at + 3u + 5u * r;
+    if (r < n) {
+        signals[r] = Signal(test_in[me], test_in[me + 1u], test_in[me + 2u]);
+    }
+    workgroupBarrier();
+    if (r < n) {
+        let heard = receive(0u, r, key, t, bitcast<f32>(test_in[me + 3u]), test_in[me + 4u]);
+        test_out[2u * (wg.x * n + r)] = heard.x;
+        test_out[2u * (wg.x * n + r) + 1u] = heard.y;
+    }
+}
+
+// One group per workgroup. In: N headings per group. Out: 1 − H/π.
+@compute @workgroup_size(WORKGROUP)
+fn test_fitness(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id) wg: vec3<u32>) {
+    let n = params.robots;
+    if (r < n) {
+        headings[r] = bitcast<f32>(test_in[wg.x * n + r]);
+    }
+    workgroupBarrier();
+    if (r == 0u) {
+        test_out[wg.x] = bitcast<u32>(alignment_term(0u));
+    }
+}

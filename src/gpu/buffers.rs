@@ -1,0 +1,34 @@
+//! Types that cross to the GPU and exist only there (the model's own,
+//! `Params`, `Network`, `Pair`, `TrialKey`, are in `model`).
+
+use crate::model::TrialKey;
+
+/// One robot's state between dispatches. Mirrors `Robot` in shaders/trial.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct RobotState {
+    pub inter: [f32; 7],
+    pub output: [f32; 5],
+    pub heading: f32,
+    /// Bit 0: emits at the next step; bits 1–3 its message; bits 4–6 the latched message input.
+    pub flags: u32,
+}
+
+/// A group as the kernel reads it. Mirrors `Group` in shaders/trial.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GroupSpec {
+    pub genotype: u32,
+    pub key: TrialKey,
+}
+
+/// The steps one dispatch runs. Mirrors `Chunk` in shaders/trial.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Chunk {
+    pub first_step: u32,
+    pub step_count: u32,
+    pub groups: u32,
+    pub groups_per_workgroup: u32,
+    pub workgroups_x: u32,
+}

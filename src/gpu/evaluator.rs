@@ -1,0 +1,251 @@
+//! The GPU evaluator: a whole batch of trials on the device, fitness read back.
+//!
+//! Per pass: upload networks and group specs, then dispatch `run_steps`
+//! over chunks of steps (each short enough for a desktop driver's
+//! watchdog), with the robots' state left in a device buffer between
+//! chunks; at the end copy the per-group fitness sums to a readback buffer.
+//! One submit and one wait per pass. Buffers and pipelines live as long as
+//! the evaluator and grow only when a batch needs more.
+
+use super::buffers::{Chunk, GroupSpec, RobotState};
+use super::kernel::{BatchBindings, Kernel};
+use super::shaders::trial_source;
+use super::{GpuContext, WORKGROUP};
+use crate::error::{Error, Result};
+use crate::evaluator::{Evaluator, Group};
+use crate::model::{Genotype, Model, Network};
+
+/// Robot-steps one dispatch may run: ~1 ms on a large discrete GPU, well
+/// under a second on lavapipe, so no watchdog fires.
+pub const ROBOT_STEPS_PER_DISPATCH: u64 = 1 << 24;
+
+/// Steps × N² one invocation may loop through in a dispatch. llvmpipe
+/// (lavapipe) silently skips loop iterations past ~30k per invocation, and
+/// a step loops over pairs of robots, so longer dispatches give wrong
+/// results there with no error.
+pub const PAIR_LOOPS_PER_DISPATCH: u64 = 1 << 14;
+
+pub struct GpuEvaluator {
+    ctx: GpuContext,
+    model: Model,
+    kernel: Kernel,
+    pipeline: wgpu::ComputePipeline,
+    batch: Option<BatchBuffers>,
+}
+
+struct BatchBuffers {
+    groups_capacity: u64,
+    networks_capacity: u64,
+    chunks_capacity: u64,
+    networks: wgpu::Buffer,
+    groups: wgpu::Buffer,
+    fitness_sums: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    chunks: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+}
+
+/// How one pass lays its groups out on the device.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Layout {
+    pub groups_per_workgroup: u32,
+    pub workgroups_x: u32,
+    pub workgroups_y: u32,
+    pub steps_per_chunk: u32,
+    pub chunks: u32,
+}
+
+impl GpuEvaluator {
+    pub fn new(ctx: GpuContext, model: Model) -> Result<GpuEvaluator> {
+        let kernel = Kernel::new(&ctx, &model)?;
+        let pipeline = kernel.pipeline(&ctx, &trial_source(), "run_steps", &[])?;
+        Ok(GpuEvaluator {
+            ctx,
+            model,
+            kernel,
+            pipeline,
+            batch: None,
+        })
+    }
+
+    pub fn context(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    /// The most groups one pass holds within the adapter's limits.
+    pub fn max_groups_per_pass(&self) -> u64 {
+        let limits = self.ctx.limits();
+        let binding = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        let n = self.model.params.robots as u64;
+        let per_workgroup = (WORKGROUP / self.model.params.robots) as u64;
+        let dim = limits.max_compute_workgroups_per_dimension as u64;
+        [
+            binding / (n * size_of::<RobotState>() as u64),
+            binding / size_of::<GroupSpec>() as u64,
+            per_workgroup * dim * dim,
+        ]
+        .into_iter()
+        .min()
+        .unwrap()
+    }
+
+    /// The dispatch grid and step chunks for `groups` groups.
+    pub fn layout(&self, groups: u64) -> Layout {
+        let n = self.model.params.robots;
+        let per_workgroup = WORKGROUP / n;
+        let workgroups = groups.div_ceil(per_workgroup as u64);
+        let dim = self.ctx.limits().max_compute_workgroups_per_dimension as u64;
+        let x = workgroups.min(dim);
+        let steps = self.model.params.steps;
+        let per_chunk = (ROBOT_STEPS_PER_DISPATCH / (groups * n as u64))
+            .min(PAIR_LOOPS_PER_DISPATCH / (n as u64 * n as u64))
+            .clamp(1, steps as u64) as u32;
+        Layout {
+            groups_per_workgroup: per_workgroup,
+            workgroups_x: x as u32,
+            workgroups_y: workgroups.div_ceil(x) as u32,
+            steps_per_chunk: per_chunk,
+            chunks: steps.div_ceil(per_chunk),
+        }
+    }
+
+    fn chunk_stride(&self) -> u64 {
+        let align = self.ctx.limits().min_uniform_buffer_offset_alignment as u64;
+        (size_of::<Chunk>() as u64).div_ceil(align) * align
+    }
+
+    fn ensure_buffers(&mut self, groups: u64, networks: u64, chunks: u64) -> Result<()> {
+        if let Some(b) = &self.batch {
+            if b.groups_capacity >= groups && b.networks_capacity >= networks && b.chunks_capacity >= chunks {
+                return Ok(());
+            }
+        }
+        let old = self.batch.take();
+        let groups = groups.max(old.as_ref().map_or(0, |b| b.groups_capacity));
+        let networks = networks.max(old.as_ref().map_or(0, |b| b.networks_capacity));
+        let chunks = chunks.max(old.as_ref().map_or(0, |b| b.chunks_capacity));
+        let n = self.model.params.robots as u64;
+        let stride = self.chunk_stride();
+        let device = &self.ctx.device;
+        use wgpu::BufferUsages as U;
+        let buffer = |label, size: u64, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let batch = self.ctx.checked("allocating the batch buffers", || {
+            let networks_buf = buffer("networks", networks * size_of::<Network>() as u64, U::STORAGE | U::COPY_DST);
+            let groups_buf = buffer("groups", groups * size_of::<GroupSpec>() as u64, U::STORAGE | U::COPY_DST);
+            // Only the kernel touches the robots' state; the bind group keeps it alive.
+            let robots = buffer("robots", groups * n * size_of::<RobotState>() as u64, U::STORAGE);
+            let fitness_sums = buffer("fitness sums", groups * 4, U::STORAGE | U::COPY_SRC);
+            let readback = buffer("readback", groups * 4, U::MAP_READ | U::COPY_DST);
+            let chunks_buf = buffer("chunks", chunks * stride, U::UNIFORM | U::COPY_DST);
+            let bind_group = self.kernel.bind_group(
+                &self.ctx,
+                BatchBindings {
+                    networks: &networks_buf,
+                    groups: &groups_buf,
+                    robots: &robots,
+                    fitness_sums: &fitness_sums,
+                    chunks: &chunks_buf,
+                },
+            );
+            BatchBuffers {
+                groups_capacity: groups,
+                networks_capacity: networks,
+                chunks_capacity: chunks,
+                networks: networks_buf,
+                groups: groups_buf,
+                fitness_sums,
+                readback,
+                chunks: chunks_buf,
+                bind_group,
+            }
+        })?;
+        self.batch = Some(batch);
+        Ok(())
+    }
+
+    fn run_pass(&mut self, networks: &[Network], part: &[Group]) -> Result<Vec<f32>> {
+        let groups = part.len() as u64;
+        let layout = self.layout(groups);
+        self.ensure_buffers(groups, networks.len() as u64, layout.chunks as u64)?;
+        let stride = self.chunk_stride();
+        let batch = self.batch.as_ref().expect("ensured above");
+        let queue = &self.ctx.queue;
+
+        let specs: Vec<GroupSpec> = part
+            .iter()
+            .map(|g| GroupSpec {
+                genotype: g.genotype,
+                key: g.key,
+            })
+            .collect();
+        let steps = self.model.params.steps;
+        let mut chunk_bytes = vec![0u8; (layout.chunks as u64 * stride) as usize];
+        for c in 0..layout.chunks {
+            let first = c * layout.steps_per_chunk;
+            let chunk = Chunk {
+                first_step: first,
+                step_count: layout.steps_per_chunk.min(steps - first),
+                groups: groups as u32,
+                groups_per_workgroup: layout.groups_per_workgroup,
+                workgroups_x: layout.workgroups_x,
+            };
+            let at = (c as u64 * stride) as usize;
+            chunk_bytes[at..at + size_of::<Chunk>()].copy_from_slice(bytemuck::bytes_of(&chunk));
+        }
+
+        self.ctx.checked("running the trial kernel", || {
+            queue.write_buffer(&batch.networks, 0, bytemuck::cast_slice(networks));
+            queue.write_buffer(&batch.groups, 0, bytemuck::cast_slice(&specs));
+            queue.write_buffer(&batch.chunks, 0, &chunk_bytes);
+            let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = encoder.begin_compute_pass(&Default::default());
+                pass.set_pipeline(&self.pipeline);
+                for c in 0..layout.chunks {
+                    pass.set_bind_group(0, &batch.bind_group, &[(c as u64 * stride) as u32]);
+                    pass.dispatch_workgroups(layout.workgroups_x, layout.workgroups_y, 1);
+                }
+            }
+            encoder.copy_buffer_to_buffer(&batch.fitness_sums, 0, &batch.readback, 0, groups * 4);
+            queue.submit([encoder.finish()]);
+        })?;
+        let bytes = self.ctx.read(&batch.readback, groups * 4)?;
+        let half = (steps / 2) as f32;
+        Ok(bytemuck::cast_slice::<u8, f32>(&bytes).iter().map(|s| s / half).collect())
+    }
+}
+
+impl Evaluator for GpuEvaluator {
+    fn describe(&self) -> String {
+        format!("gpu, {}", self.ctx.describe())
+    }
+
+    fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {
+        let networks = self.model.decode_all(genotypes, groups)?;
+        if groups.is_empty() {
+            return Ok(Vec::new());
+        }
+        let limits = self.ctx.limits();
+        let bytes = (networks.len() * size_of::<Network>()) as u64;
+        if bytes > limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) {
+            return Err(Error::DoesNotFit(format!(
+                "{} genotypes take {bytes} bytes; the adapter binds at most {} (evaluate fewer at a time)",
+                networks.len(),
+                limits.max_storage_buffer_binding_size
+            )));
+        }
+        let per_pass = self.max_groups_per_pass() as usize;
+        let mut fitness = Vec::with_capacity(groups.len());
+        for part in groups.chunks(per_pass) {
+            fitness.extend(self.run_pass(&networks, part)?);
+        }
+        Ok(fitness)
+    }
+}

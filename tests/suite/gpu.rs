@@ -1,0 +1,275 @@
+//! The GPU path against the CPU reference: pcg4d bit for bit, each stage on
+//! the same random state, and whole trials. These tests need a Vulkan (or
+//! Metal, DX12) adapter — lavapipe in CI — and fail without one: a GPU test
+//! never passes by skipping.
+
+use gpu_align::config::{Layout, Medium};
+use gpu_align::cpu::channel::{receive, Candidate};
+use gpu_align::cpu::ctrnn::{update, NetworkLanes};
+use gpu_align::cpu::kinematics::turn;
+use gpu_align::cpu::lanes::{F32s, Mask, U32s, LANES};
+use gpu_align::cpu::random::KeyLanes;
+use gpu_align::cpu::{fitness::alignment_term, CpuEvaluator};
+use gpu_align::evaluator::groups_on_trials;
+use gpu_align::experiments::trace::trace;
+use gpu_align::gpu::stages::StageHarness;
+use gpu_align::gpu::{GpuContext, GpuEvaluator};
+use gpu_align::model::metrics::angular_distance;
+use gpu_align::model::random::{pcg4d, unit};
+use gpu_align::{Evaluator, Genotype, Model, Network, TrialKey};
+
+use crate::util::{model, random_genotype, random_genotypes, robot};
+
+pub fn context() -> GpuContext {
+    GpuContext::new().unwrap_or_else(|e| {
+        panic!("{e}. The GPU tests need an adapter: on Debian, apt-get install mesa-vulkan-drivers (lavapipe)")
+    })
+}
+
+fn harness(m: &Model) -> StageHarness {
+    StageHarness::new(context(), m).unwrap()
+}
+
+/// A stream of test inputs.
+fn word(i: u32, salt: u32) -> u32 {
+    pcg4d([i, salt, 0xABCD, 17])[0]
+}
+
+#[test]
+fn pcg4d_is_bit_exact() {
+    let m = model(Layout::Ring, 4, Medium::Slotted);
+    let mut input = vec![];
+    let edges = [0u32, 1, 2, 0x7FFF_FFFF, 0x8000_0000, 0xFFFF_FFFE, u32::MAX];
+    for &a in &edges {
+        for &b in &edges {
+            for c in [0u32, 3, 1499, u32::MAX] {
+                for d in [0u32, 0xFFFF, (5 << 16) | 3, (31 << 16) | 0xFFFF] {
+                    input.extend([a, b, c, d]);
+                }
+            }
+        }
+    }
+    for i in 0..5000 {
+        input.extend([word(i, 0), word(i, 1), i, word(i, 3)]);
+    }
+    let items = input.len() / 4;
+    let out = harness(&m).run("test_pcg4d", &[], &input, input.len(), StageHarness::workgroups_for(items)).unwrap();
+    for (i, (v, o)) in input.chunks(4).zip(out.chunks(4)).enumerate() {
+        assert_eq!(pcg4d([v[0], v[1], v[2], v[3]]), [o[0], o[1], o[2], o[3]], "item {i}: {v:x?}");
+    }
+}
+
+#[test]
+fn ctrnn_stage_matches_to_rounding() {
+    // 1003 robots (not a multiple of 64), each its own genotype and state.
+    let m = model(Layout::Ring, 4, Medium::Slotted);
+    let items = 1003;
+    let nets: Vec<Network> = (0..items).map(|i| m.decode(&random_genotype(500 + i))).collect();
+    let mut input = vec![];
+    let mut states = vec![];
+    for i in 0..items {
+        let mut r = robot(0.0);
+        let sensors = word(i, 10) & 0xFF;
+        let message = word(i, 11) & 7;
+        input.extend([i, sensors, message]);
+        for k in 0..12 {
+            let y = (unit(word(i, 20 + k)) - 0.5) * 20.0;
+            input.push(y.to_bits());
+            if k < 7 { r.inter[k as usize] = F32s::splat(y) } else { r.output[k as usize - 7] = F32s::splat(y) }
+        }
+        r.sensors = U32s::splat(sensors);
+        r.message_in = U32s::splat(message);
+        states.push(r);
+    }
+    let out = harness(&m).run("test_ctrnn", &nets, &input, 15 * items as usize, StageHarness::workgroups_for(items as usize)).unwrap();
+    // Tolerance: the GPU's exp is within 3 + 2|x| ulp and the driver may fuse
+    // a multiply and an add, so potentials agree to a few ulp of the
+    // largest term in their sum (|w·σ| ≤ 6, 18 terms): 2e-5 absolute. A
+    // threshold (o > 0.5) may flip only where o is that close to 0.5.
+    let mut flips = 0;
+    for i in 0..items as usize {
+        let net = NetworkLanes::new(&[&nets[i]; LANES]);
+        let mut cpu = states[i];
+        update(&net, &mut cpu);
+        let o = &out[15 * i..15 * (i + 1)];
+        for k in 0..7 {
+            let (g, c) = (f32::from_bits(o[k]), cpu.inter[k].0[0]);
+            assert!((g - c).abs() <= 2e-5, "robot {i} inter {k}: gpu {g} cpu {c}");
+        }
+        for k in 0..5 {
+            let (g, c) = (f32::from_bits(o[7 + k]), cpu.output[k].0[0]);
+            assert!((g - c).abs() <= 2e-5, "robot {i} output {k}: gpu {g} cpu {c}");
+        }
+        assert!((f32::from_bits(o[12]) - cpu.command.0[0]).abs() <= 1e-5, "robot {i} command");
+        if (o[13] != 0) != cpu.emitting.0[0] || o[14] != cpu.message_out.0[0] {
+            flips += 1;
+        }
+    }
+    assert!(flips <= 1, "{flips} of {items} robots decided otherwise on the GPU");
+}
+
+#[test]
+fn kinematics_stage_matches_to_rounding() {
+    let m = model(Layout::Ring, 4, Medium::Slotted);
+    let items = 2001u32;
+    let mut input = vec![];
+    for i in 0..items {
+        let heading = std::f32::consts::TAU * unit(word(i, 30));
+        let command = 2.0 * unit(word(i, 31)) - 1.0;
+        input.extend([heading.to_bits(), command.to_bits(), word(i, 32)]);
+    }
+    let out = harness(&m).run("test_kinematics", &[], &input, items as usize, StageHarness::workgroups_for(items as usize)).unwrap();
+    for (i, v) in input.chunks(3).enumerate() {
+        let cpu = turn(&m.params, f32::from_bits(v[0]), f32::from_bits(v[1]), v[2]);
+        let gpu = f32::from_bits(out[i]);
+        // A fused multiply-add in θ + ω·dt: a few ulp of 2π, across the wrap too.
+        assert!(angular_distance(cpu, gpu) <= 2e-6, "item {i}: gpu {gpu} cpu {cpu}");
+        assert!((0.0..std::f32::consts::TAU).contains(&gpu));
+    }
+}
+
+#[test]
+fn channel_stage_matches() {
+    for medium in [Medium::Ideal, Medium::HalfDuplex, Medium::Slotted] {
+        let n = 6u32;
+        let m = model(Layout::Ring, n, medium);
+        let groups = 400u32;
+        let mut input = vec![];
+        let mut cpu = vec![];
+        for g in 0..groups {
+            let (seed, trial, t) = (word(g, 40), word(g, 41), word(g, 42) % 1500);
+            input.extend([seed, trial, t]);
+            let mut robots = vec![];
+            let mut slots = vec![];
+            for r in 0..n {
+                let w = word(g * 64 + r, 43);
+                let emitting = w & 1 == 1;
+                let (message, slot, message_in) = ((w >> 1) & 7, (w >> 4) & 7, (w >> 7) & 7);
+                let heading = std::f32::consts::TAU * unit(word(g * 64 + r, 44));
+                input.extend([emitting as u32, message, slot, heading.to_bits(), message_in]);
+                let mut rl = robot(heading);
+                rl.emitting = Mask::splat(emitting);
+                rl.message_out = U32s::splat(message);
+                rl.message_in = U32s::splat(message_in);
+                robots.push(rl);
+                slots.push(U32s::splat(slot));
+            }
+            let keys = KeyLanes {
+                seed: U32s::splat(seed),
+                trial: U32s::splat(trial),
+            };
+            let mut scratch = vec![Candidate::default(); n as usize];
+            receive(&m.params, &m.geometry, &keys, t, &slots, &mut robots, &mut scratch);
+            cpu.extend(robots.iter().map(|r| (r.sensors.0[0], r.message_in.0[0])));
+        }
+        let out = harness(&m).run("test_channel", &[], &input, (2 * n * groups) as usize, groups).unwrap();
+        // Exact but for the sensor choice: φ = (b − θ) + n_b may be rounded
+        // differently (a fused multiply-add in n_b), which matters only within
+        // an ulp of a boundary between sensors.
+        let differ = cpu
+            .iter()
+            .enumerate()
+            .filter(|&(i, &(s, msg))| out[2 * i] != s || out[2 * i + 1] != msg)
+            .count();
+        let heard = cpu.iter().filter(|(s, _)| *s != 0).count();
+        assert!(heard > cpu.len() / 3, "{medium:?}: too few receptions ({heard}) to exercise the channel");
+        assert!(differ <= 1, "{medium:?}: {differ} of {} receivers differ", cpu.len());
+    }
+}
+
+#[test]
+fn fitness_stage_matches() {
+    for (n, pairs) in [(2, "max"), (4, "max"), (6, "mean"), (16, "max")] {
+        let mut config = model(Layout::Ring, n, Medium::Slotted).config;
+        config.fitness.pairs = if pairs == "max" { gpu_align::config::FitnessPairs::Max } else { gpu_align::config::FitnessPairs::Mean };
+        let m = Model::new(config).unwrap();
+        let groups = 300u32;
+        let headings: Vec<f32> = (0..groups * n).map(|i| std::f32::consts::TAU * unit(word(i, 50 + n))).collect();
+        let input: Vec<u32> = headings.iter().map(|h| h.to_bits()).collect();
+        let out = harness(&m).run("test_fitness", &[], &input, groups as usize, groups).unwrap();
+        for g in 0..groups as usize {
+            let robots: Vec<_> = headings[g * n as usize..(g + 1) * n as usize].iter().map(|&h| robot(h)).collect();
+            let cpu = alignment_term(&m.params, &robots).0[0];
+            let gpu = f32::from_bits(out[g]);
+            // Same operations in the same order; only the division may round differently.
+            assert!((cpu - gpu).abs() <= 1e-6, "N = {n} {pairs} group {g}: gpu {gpu} cpu {cpu}");
+        }
+    }
+}
+
+/// A random genotype whose output 20 is driven hard, so its robots emit
+/// often and what they hear changes what they do.
+fn talkative(seed: u32) -> Genotype {
+    let mut genes = random_genotype(seed).genes().to_vec();
+    for j in 0..7 {
+        genes[126 + j * 5 + 1] = 1.0; // w(inter → output 20) = +6
+    }
+    genes[180] = 1.0; // β_o = −2
+    Genotype::new(genes).unwrap()
+}
+
+/// Runs both backends on the same groups; returns (fraction within 1e-4, largest difference, mean difference).
+fn compare(m: &Model, genotypes: &[Genotype], keys: &[TrialKey]) -> (f64, f32, f64) {
+    let groups = groups_on_trials(genotypes.len(), keys);
+    let cpu = CpuEvaluator::new(m.clone(), None).unwrap().evaluate(genotypes, &groups).unwrap();
+    let gpu = GpuEvaluator::new(context(), m.clone()).unwrap().evaluate(genotypes, &groups).unwrap();
+    assert_eq!(gpu.len(), groups.len());
+    let diff: Vec<f32> = cpu.iter().zip(&gpu).map(|(c, g)| (c - g).abs()).collect();
+    let close = diff.iter().filter(|&&d| d <= 1e-4).count() as f64 / diff.len() as f64;
+    let largest = diff.iter().cloned().fold(0.0, f32::max);
+    let mean_cpu = cpu.iter().map(|&x| x as f64).sum::<f64>() / cpu.len() as f64;
+    let mean_gpu = gpu.iter().map(|&x| x as f64).sum::<f64>() / gpu.len() as f64;
+    (close, largest, (mean_cpu - mean_gpu).abs())
+}
+
+/// Fraction of robot-steps with a reception, over a few traced trials.
+fn reception_rate(m: &Model, genotypes: &[Genotype], keys: &[TrialKey]) -> f64 {
+    let (mut heard, mut total) = (0, 0);
+    for g in genotypes.iter().take(5) {
+        let t = trace(m, &m.decode(g), keys[0]);
+        heard += t.rows.iter().filter(|r| r.s1 + r.s2 + r.s3 + r.s4 + r.s5 + r.s6 + r.s7 + r.s8 > 0).count();
+        total += t.rows.len();
+    }
+    heard as f64 / total as f64
+}
+
+#[test]
+fn whole_trials_agree_with_the_cpu() {
+    // 1001 groups per case: 143 genotypes × 7 trials, not a multiple of any workgroup's group count.
+    let keys: Vec<TrialKey> = (0..7).map(|e| TrialKey::evolution(2024, 1, 7, e)).collect();
+    let random = random_genotypes(143, 77);
+    let talking: Vec<Genotype> = (0..143).map(|i| talkative(9000 + i)).collect();
+    for n in [2, 4, 6] {
+        for medium in [Medium::Ideal, Medium::HalfDuplex, Medium::Slotted] {
+            let m = model(Layout::Ring, n, medium);
+            let rate = reception_rate(&m, &talking, &keys);
+            assert!(rate > 0.2, "N = {n} {medium:?}: the talking genotypes hear on only {rate:.3} of robot-steps");
+            for (kind, genotypes, min_close) in [("random", &random, 0.95), ("talking", &talking, 0.85)] {
+                let (close, largest, mean) = compare(&m, genotypes, &keys);
+                eprintln!("N = {n} {medium:?} {kind}: {:.1}% within 1e-4, largest {largest:.2e}, means differ by {mean:.2e}", 100.0 * close);
+                assert!(close >= min_close, "N = {n} {medium:?} {kind}: only {:.1}% of trials agree to 1e-4", 100.0 * close);
+                assert!(largest <= 0.35, "N = {n} {medium:?} {kind}: a trial differs by {largest}");
+                assert!(mean <= 2e-3, "N = {n} {medium:?} {kind}: the means differ by {mean}");
+            }
+        }
+    }
+}
+
+#[test]
+fn any_batch_size_and_group_size() {
+    // One group, and N up to the GPU's 32 robots, a group count that leaves
+    // workgroups part-empty.
+    for (n, groups) in [(2, 1), (3, 5), (16, 37), (32, 9)] {
+        let mut config = model(Layout::Grid, n, Medium::Slotted).config;
+        config.arena.steps = 60;
+        let m = Model::new(config).unwrap();
+        let genotypes: Vec<Genotype> = (0..groups).map(|i| talkative(300 + i)).collect();
+        let keys = [TrialKey { seed: 5, trial: 1 }];
+        let (close, largest, _) = compare(&m, &genotypes, &keys);
+        assert!(close >= 0.8, "N = {n}, {groups} groups: {close} agree, largest {largest}");
+    }
+    // More robots than the shaders take is a clear error.
+    let m = model(Layout::Ring, 33, Medium::Slotted);
+    let err = GpuEvaluator::new(context(), m).err().expect("N = 33 must not fit");
+    assert!(err.to_string().contains("at most 32"), "{err}");
+}
