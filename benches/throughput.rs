@@ -4,10 +4,12 @@
 //! the per-step cost does not depend on T.
 //!
 //! `cargo bench --bench throughput`; `GPU_ALIGN_BENCH_GROUPS=640,8192,65536`
-//! changes the sizes.
+//! changes the sizes, `GPU_ALIGN_BENCH_NO_CPU=1` leaves the CPU out. The
+//! GPU runs are skipped, with a line saying so, where no adapter is found.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use gpu_align::cpu::CpuEvaluator;
+use gpu_align::gpu::{GpuContext, GpuEvaluator};
 use gpu_align::evaluator::groups_on_trials;
 use gpu_align::model::random::{pcg4d, unit};
 use gpu_align::model::genotype::GENES;
@@ -40,15 +42,34 @@ fn throughput(c: &mut Criterion) {
     bench.sample_size(10);
     let model = model();
     let mut cpu = CpuEvaluator::new(model.clone(), None).unwrap();
+    // The GPU side runs on whatever adapter wgpu picks (WGPU_ADAPTER_NAME, WGPU_BACKEND).
+    let mut gpu = match GpuContext::new() {
+        Ok(ctx) => {
+            eprintln!("gpu: {}", ctx.describe());
+            Some(GpuEvaluator::new(ctx, model.clone()).unwrap())
+        }
+        Err(e) => {
+            eprintln!("no GPU benchmark: {e}");
+            None
+        }
+    };
+    eprintln!("cpu: {}", cpu.describe());
     for groups in sizes() {
         let genotypes = random_genotypes(groups / TRIALS as usize);
         let keys: Vec<TrialKey> = (0..TRIALS).map(|e| TrialKey::evolution(1, 0, TRIALS, e)).collect();
         let batch = groups_on_trials(genotypes.len(), &keys);
         let robot_steps = batch.len() as u64 * model.params.robots as u64 * STEPS as u64;
         bench.throughput(Throughput::Elements(robot_steps));
-        bench.bench_with_input(BenchmarkId::new("cpu", groups), &batch, |b, batch| {
-            b.iter(|| cpu.evaluate(&genotypes, batch).unwrap())
-        });
+        if std::env::var_os("GPU_ALIGN_BENCH_NO_CPU").is_none() {
+            bench.bench_with_input(BenchmarkId::new("cpu", groups), &batch, |b, batch| {
+                b.iter(|| cpu.evaluate(&genotypes, batch).unwrap())
+            });
+        }
+        if let Some(gpu) = gpu.as_mut() {
+            bench.bench_with_input(BenchmarkId::new("gpu", groups), &batch, |b, batch| {
+                b.iter(|| gpu.evaluate(&genotypes, batch).unwrap())
+            });
+        }
     }
     bench.finish();
 }

@@ -5,7 +5,9 @@ use std::io::{self, Write};
 use std::path::PathBuf;
 
 use gpu_align::config::{Layout, Medium};
-use gpu_align::{Config, Error, Model};
+use gpu_align::cpu::CpuEvaluator;
+use gpu_align::gpu::{GpuContext, GpuEvaluator};
+use gpu_align::{Config, Error, Evaluator, Model};
 
 #[derive(clap::Args, Debug)]
 pub struct ModelArgs {
@@ -83,6 +85,64 @@ impl OutputArgs {
                 "already exists (pass --force to replace it)",
             ))),
             Err(e) => Err(io_error(e)),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// A real GPU if there is one, else the CPU path (a software adapter
+    /// such as lavapipe is slower than the CPU path: it is used only when
+    /// named with WGPU_ADAPTER_NAME).
+    Auto,
+    Cpu,
+    Gpu,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct BackendArgs {
+    /// Where the model runs; the GPU adapter follows WGPU_BACKEND and WGPU_ADAPTER_NAME.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// CPU threads [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+impl BackendArgs {
+    pub fn evaluator(&self, model: Model) -> gpu_align::Result<Box<dyn Evaluator>> {
+        let cpu = |model| -> gpu_align::Result<Box<dyn Evaluator>> { Ok(Box::new(CpuEvaluator::new(model, self.threads)?)) };
+        let gpu = |model| -> gpu_align::Result<Box<dyn Evaluator>> {
+            Ok(Box::new(GpuEvaluator::new(GpuContext::new()?, model)?))
+        };
+        match self.backend {
+            Backend::Cpu => cpu(model),
+            Backend::Gpu => gpu(model),
+            Backend::Auto => {
+                let named = std::env::var_os("WGPU_ADAPTER_NAME").is_some();
+                match GpuContext::new() {
+                    Ok(ctx) if named || ctx.adapter.get_info().device_type != wgpu::DeviceType::Cpu => {
+                        match GpuEvaluator::new(ctx, model.clone()) {
+                            Ok(g) => Ok(Box::new(g)),
+                            Err(e) => {
+                                eprintln!("gpu-align: warning: {e}; running on the CPU");
+                                cpu(model)
+                            }
+                        }
+                    }
+                    Ok(ctx) => {
+                        eprintln!(
+                            "gpu-align: warning: only a software adapter ({}); running on the CPU path",
+                            ctx.describe()
+                        );
+                        cpu(model)
+                    }
+                    Err(e) => {
+                        eprintln!("gpu-align: warning: {e}; running on the CPU");
+                        cpu(model)
+                    }
+                }
+            }
         }
     }
 }

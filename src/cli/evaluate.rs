@@ -3,10 +3,9 @@ use std::path::PathBuf;
 
 use serde::Serialize;
 
-use super::args::{ModelArgs, OutputArgs};
-use gpu_align::cpu::CpuEvaluator;
+use super::args::{BackendArgs, ModelArgs, OutputArgs};
 use gpu_align::evaluator::groups_on_trials;
-use gpu_align::{Evaluator, Genotype, TrialKey};
+use gpu_align::{Genotype, TrialKey};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -24,9 +23,8 @@ pub struct Args {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
-    /// CPU threads [default: all cores].
-    #[arg(long)]
-    threads: Option<usize>,
+    #[command(flatten)]
+    backend: BackendArgs,
     #[command(flatten)]
     model: ModelArgs,
     #[command(flatten)]
@@ -59,7 +57,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .collect();
     let groups = groups_on_trials(genotypes.len(), &keys);
     let mut out = args.output.open()?;
-    let mut evaluator = CpuEvaluator::new(model, args.threads)?;
+    let mut evaluator = args.backend.evaluator(model)?;
     let fitness = evaluator.evaluate(&genotypes, &groups)?;
 
     let evaluations: Vec<Evaluation> = fitness

@@ -2,6 +2,7 @@
 
 mod args;
 mod config;
+mod devices;
 mod evaluate;
 mod trace;
 
@@ -22,6 +23,8 @@ enum Command {
     Evaluate(evaluate::Args),
     /// Write one trial step by step as CSV.
     Trace(trace::Args),
+    /// List the GPU adapters wgpu finds, with the limits that size a batch.
+    Devices(devices::Args),
 }
 
 pub fn run() -> anyhow::Result<()> {
@@ -29,6 +32,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Config(args) => config::run(args),
         Command::Evaluate(args) => evaluate::run(args),
         Command::Trace(args) => trace::run(args),
+        Command::Devices(args) => devices::run(args),
     }
 }
 

@@ -6,4 +6,5 @@ mod ctrnn;
 mod determinism;
 mod fitness;
 mod gpu;
+mod shaders;
 mod util;
