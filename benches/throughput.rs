@@ -9,10 +9,10 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use gpu_align::cpu::CpuEvaluator;
-use gpu_align::gpu::{GpuContext, GpuEvaluator};
 use gpu_align::evaluator::groups_on_trials;
-use gpu_align::model::random::{pcg4d, unit};
+use gpu_align::gpu::{GpuContext, GpuEvaluator};
 use gpu_align::model::genotype::GENES;
+use gpu_align::model::random::{pcg4d, unit};
 use gpu_align::{Config, Evaluator, Genotype, Model, TrialKey};
 
 const STEPS: u32 = 300;
@@ -20,14 +20,25 @@ const TRIALS: u32 = 8;
 
 fn random_genotypes(count: usize) -> Vec<Genotype> {
     (0..count as u32)
-        .map(|g| Genotype::new((0..GENES as u32).map(|i| unit(pcg4d([g, i, 99, 7])[0])).collect()).unwrap())
+        .map(|g| {
+            Genotype::new(
+                (0..GENES as u32)
+                    .map(|i| unit(pcg4d([g, i, 99, 7])[0]))
+                    .collect(),
+            )
+            .unwrap()
+        })
         .collect()
 }
 
 fn sizes() -> Vec<usize> {
     std::env::var("GPU_ALIGN_BENCH_GROUPS")
         .ok()
-        .map(|s| s.split(',').map(|x| x.trim().parse().expect("group counts")).collect())
+        .map(|s| {
+            s.split(',')
+                .map(|x| x.trim().parse().expect("group counts"))
+                .collect()
+        })
         .unwrap_or(vec![640, 8192])
 }
 
@@ -56,7 +67,9 @@ fn throughput(c: &mut Criterion) {
     eprintln!("cpu: {}", cpu.describe());
     for groups in sizes() {
         let genotypes = random_genotypes(groups / TRIALS as usize);
-        let keys: Vec<TrialKey> = (0..TRIALS).map(|e| TrialKey::evolution(1, 0, TRIALS, e)).collect();
+        let keys: Vec<TrialKey> = (0..TRIALS)
+            .map(|e| TrialKey::evolution(1, 0, TRIALS, e))
+            .collect();
         let batch = groups_on_trials(genotypes.len(), &keys);
         let robot_steps = batch.len() as u64 * model.params.robots as u64 * STEPS as u64;
         bench.throughput(Throughput::Elements(robot_steps));

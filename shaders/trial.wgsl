@@ -23,12 +23,23 @@ struct Chunk {
     groups: u32,
     groups_per_workgroup: u32,
     workgroups_x: u32,
+    // 1: write a StepRecord of every robot and step (for traces).
+    record: u32,
+}
+
+// Mirrors `gpu_align::evaluator::StepRecord`.
+struct StepRecord {
+    heading: f32,
+    command: f32,
+    sensors: u32,
+    flags: u32,
 }
 
 @group(0) @binding(4) var<storage, read> groups: array<Group>;
 @group(0) @binding(5) var<storage, read_write> robots: array<Robot>;
 @group(0) @binding(6) var<storage, read_write> fitness_sums: array<f32>;
 @group(0) @binding(7) var<uniform> chunk: Chunk;
+@group(0) @binding(8) var<storage, read_write> records: array<StepRecord>;
 
 @compute @workgroup_size(WORKGROUP)
 fn run_steps(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec3<u32>) {
@@ -63,11 +74,15 @@ fn run_steps(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg
         workgroupBarrier();
         if (working) {
             // 2–4. Channel, network, wheels.
+            let sent = robot.flags & 15u;
             let heard = receive(base, r, spec.key, t, robot.heading, (robot.flags >> 4u) & 7u);
             let d = ctrnn_update(spec.genotype, &robot, heard.x, heard.y);
             robot.heading = turn(robot.heading, d.command, draw.x);
             robot.flags = d.emitting | (d.message << 1u) | (heard.y << 4u);
             headings[li] = robot.heading;
+            if (chunk.record != 0u) {
+                records[(t * chunk.groups + g) * n + r] = StepRecord(robot.heading, d.command, heard.x, sent | (heard.y << 4u));
+            }
         }
         workgroupBarrier();
         // 5. Fitness on θ(t + 1), second half only.

@@ -288,7 +288,10 @@ fn within(key: &str, x: f64, lo: f64, hi: f64) -> Result<()> {
     if (lo..=hi).contains(&x) {
         Ok(())
     } else {
-        Err(Error::config(key, format!("must be in [{lo}, {hi}], got {x}")))
+        Err(Error::config(
+            key,
+            format!("must be in [{lo}, {hi}], got {x}"),
+        ))
     }
 }
 
@@ -298,6 +301,9 @@ fn range(key: &str, [lo, hi]: [f64; 2]) -> Result<()> {
     if lo <= hi {
         Ok(())
     } else {
-        Err(Error::config(key, format!("must be [low, high] with low ≤ high, got [{lo}, {hi}]")))
+        Err(Error::config(
+            key,
+            format!("must be [low, high] with low ≤ high, got [{lo}, {hi}]"),
+        ))
     }
 }

@@ -3,6 +3,22 @@
 use crate::error::Result;
 use crate::model::{Genotype, TrialKey};
 
+/// One robot after one step, as either backend records it for a trace.
+/// Mirrors `StepRecord` in shaders/trial.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct StepRecord {
+    /// θ(t + 1).
+    pub heading: f32,
+    /// The right-wheel command of step t, before motor noise.
+    pub command: f32,
+    /// Sensor bits of step t (bit i is S_{i+1}).
+    pub sensors: u32,
+    /// Bit 0: emitted at step t; bits 1–3 the message it would send;
+    /// bits 4–6 the latched message input after step t.
+    pub flags: u32,
+}
+
 /// One group: N clones of `genotypes[genotype]` on trial `key`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Group {
@@ -17,6 +33,9 @@ pub trait Evaluator {
     /// F_e of every group, in the order given. The result of a group
     /// depends only on its genotype and key, never on the batch around it.
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>>;
+
+    /// One trial step by step: `steps × N` records, step-major.
+    fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>>;
 }
 
 /// Every genotype on every key, genotype-major: group `g * keys.len() + e`

@@ -111,7 +111,9 @@ pub struct BackendArgs {
 
 impl BackendArgs {
     pub fn evaluator(&self, model: Model) -> gpu_align::Result<Box<dyn Evaluator>> {
-        let cpu = |model| -> gpu_align::Result<Box<dyn Evaluator>> { Ok(Box::new(CpuEvaluator::new(model, self.threads)?)) };
+        let cpu = |model| -> gpu_align::Result<Box<dyn Evaluator>> {
+            Ok(Box::new(CpuEvaluator::new(model, self.threads)?))
+        };
         let gpu = |model| -> gpu_align::Result<Box<dyn Evaluator>> {
             Ok(Box::new(GpuEvaluator::new(GpuContext::new()?, model)?))
         };
@@ -121,7 +123,9 @@ impl BackendArgs {
             Backend::Auto => {
                 let named = std::env::var_os("WGPU_ADAPTER_NAME").is_some();
                 match GpuContext::new() {
-                    Ok(ctx) if named || ctx.adapter.get_info().device_type != wgpu::DeviceType::Cpu => {
+                    Ok(ctx)
+                        if named || ctx.adapter.get_info().device_type != wgpu::DeviceType::Cpu =>
+                    {
                         match GpuEvaluator::new(ctx, model.clone()) {
                             Ok(g) => Ok(Box::new(g)),
                             Err(e) => {

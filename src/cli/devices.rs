@@ -14,12 +14,27 @@ pub fn run(_: Args) -> anyhow::Result<()> {
     for (i, a) in all.iter().enumerate() {
         let info = a.get_info();
         let l = a.limits();
-        println!("{i}: {} ({:?}, {:?}; driver {} {})", info.name, info.backend, info.device_type, info.driver, info.driver_info);
-        println!("   max storage buffer binding  {} bytes", l.max_storage_buffer_binding_size);
+        println!(
+            "{i}: {} ({:?}, {:?}; driver {} {})",
+            info.name, info.backend, info.device_type, info.driver, info.driver_info
+        );
+        println!(
+            "   max storage buffer binding  {} bytes",
+            l.max_storage_buffer_binding_size
+        );
         println!("   max buffer size             {} bytes", l.max_buffer_size);
-        println!("   max workgroups / dimension  {}", l.max_compute_workgroups_per_dimension);
-        println!("   max invocations / workgroup {} (gpu-align uses {WORKGROUP}, N ≤ {MAX_ROBOTS})", l.max_compute_invocations_per_workgroup);
-        println!("   max workgroup storage       {} bytes", l.max_compute_workgroup_storage_size);
+        println!(
+            "   max workgroups / dimension  {}",
+            l.max_compute_workgroups_per_dimension
+        );
+        println!(
+            "   max invocations / workgroup {} (gpu-align uses {WORKGROUP}, N ≤ {MAX_ROBOTS})",
+            l.max_compute_invocations_per_workgroup
+        );
+        println!(
+            "   max workgroup storage       {} bytes",
+            l.max_compute_workgroup_storage_size
+        );
     }
     println!("choose with WGPU_ADAPTER_NAME=<part of the name> and WGPU_BACKEND=vulkan|metal|dx12");
     Ok(())

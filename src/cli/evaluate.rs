@@ -83,9 +83,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         writeln!(out, "# {}; seed {}", evaluator.describe(), args.seed)?;
         for e in &evaluations {
             for t in &e.trials {
-                writeln!(out, "genotype {:>3}  trial {:>6}  F_e {:.6}", e.genotype, t.trial, t.fitness)?;
+                writeln!(
+                    out,
+                    "genotype {:>3}  trial {:>6}  F_e {:.6}",
+                    e.genotype, t.trial, t.fitness
+                )?;
             }
-            writeln!(out, "genotype {:>3}  mean over {} trials  {:.6}", e.genotype, e.trials.len(), e.mean)?;
+            writeln!(
+                out,
+                "genotype {:>3}  mean over {} trials  {:.6}",
+                e.genotype,
+                e.trials.len(),
+                e.mean
+            )?;
         }
     }
     out.flush()?;

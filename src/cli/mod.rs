@@ -9,7 +9,10 @@ mod trace;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(version, about = "Evolve and evaluate neuro-controllers for robots' alignment (CPU or GPU)")]
+#[command(
+    version,
+    about = "Evolve and evaluate neuro-controllers for robots' alignment (CPU or GPU)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -1,6 +1,6 @@
 use std::path::PathBuf;
 
-use super::args::{ModelArgs, OutputArgs};
+use super::args::{BackendArgs, ModelArgs, OutputArgs};
 use gpu_align::experiments::trace::trace;
 use gpu_align::{Error, Genotype, TrialKey};
 
@@ -13,6 +13,8 @@ pub struct Args {
     seed: u32,
     #[arg(long, default_value_t = 0)]
     trial: u32,
+    #[command(flatten)]
+    backend: BackendArgs,
     #[command(flatten)]
     model: ModelArgs,
     #[command(flatten)]
@@ -33,12 +35,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         seed: args.seed,
         trial: args.trial,
     };
-    let trace = trace(&model, &model.decode(genotype), key);
+    let mut evaluator = args.backend.evaluator(model.clone())?;
+    let trace = trace(&model, evaluator.as_mut(), genotype, key)?;
     let mut csv = csv::Writer::from_writer(args.output.open()?);
     for row in &trace.rows {
         csv.serialize(row)?;
     }
     csv.flush()?;
-    eprintln!("F_e = {:.6} over {} steps, {} robots", trace.fitness, model.params.steps, model.params.robots);
+    eprintln!(
+        "F_e = {:.6} over {} steps, {} robots ({})",
+        trace.fitness,
+        model.params.steps,
+        model.params.robots,
+        evaluator.describe()
+    );
     Ok(())
 }

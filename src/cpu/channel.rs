@@ -6,9 +6,9 @@ use std::f32::consts::{PI, TAU};
 use super::lanes::{F32s, Mask, U32s};
 use super::random::{pair_draw, KeyLanes};
 use super::trial::RobotLanes;
+use crate::model::params::{MEDIUM_IDEAL, MEDIUM_SLOTTED};
 use crate::model::random::unit;
 use crate::model::{Geometry, Params};
-use crate::model::params::{MEDIUM_IDEAL, MEDIUM_SLOTTED};
 
 /// Reduces an angle in (−3π, 3π) into (−π, π].
 #[inline(always)]
@@ -114,16 +114,24 @@ pub fn receive(
                 blocked = me.emitting & slots[s].eq(slots[r]);
             }
             if params.medium == MEDIUM_SLOTTED {
-                blocked = blocked | U32s(std::array::from_fn(|l| collided.0[l] >> slots[s].0[l])).bit(0);
+                blocked =
+                    blocked | U32s(std::array::from_fn(|l| collided.0[l] >> slots[s].0[l])).bit(0);
             }
-            let kept = c.loss_draw.map_f32(unit).ge(F32s::splat(pair.loss_probability));
+            let kept = c
+                .loss_draw
+                .map_f32(unit)
+                .ge(F32s::splat(pair.loss_probability));
             let received = c.mask & !blocked & kept;
             if !received.any() {
                 continue;
             }
-            let noise = c.bearing_draw.map_f32(|x| (2.0 * unit(x) - 1.0) * params.bearing_noise_rad);
+            let noise = c
+                .bearing_draw
+                .map_f32(|x| (2.0 * unit(x) - 1.0) * params.bearing_noise_rad);
             let phi = ((F32s::splat(pair.bearing_rad) - me.heading) + noise).map(wrap_pi);
-            let sensor = U32s(std::array::from_fn(|l| nearest_sensor(phi.0[l], &params.sensor_bearing_rad)));
+            let sensor = U32s(std::array::from_fn(|l| {
+                nearest_sensor(phi.0[l], &params.sensor_bearing_rad)
+            }));
             sensors = sensors | received.select_u32(sensor.map(|k| 1 << k), U32s::splat(0));
             message = (received & !got).select_u32(robots[s].message_out, message);
             got = got | received;

@@ -79,7 +79,8 @@ pub fn update(net: &NetworkLanes, robot: &mut RobotLanes) {
         robot.output[i] = y + net.output_rate[i] * (rhs - y);
     }
 
-    let o: [F32s; OUTPUT_NEURONS] = std::array::from_fn(|i| sigmoids(robot.output[i] + net.output_bias));
+    let o: [F32s; OUTPUT_NEURONS] =
+        std::array::from_fn(|i| sigmoids(robot.output[i] + net.output_bias));
     robot.command = o[0] * 2.0 - 1.0;
     robot.emitting = o[1].gt(half);
     robot.message_out = o[2].gt(half).to_u32()

@@ -29,7 +29,11 @@ mod tests {
     #[test]
     fn stays_in_zero_two_pi() {
         let p = Params::new(&Config::default());
-        for (h, c, x) in [(0.0, -1.0, 0u32), (TAU - 1e-7, 1.0, u32::MAX), (1e-9, -0.01, 0x8000_0000)] {
+        for (h, c, x) in [
+            (0.0, -1.0, 0u32),
+            (TAU - 1e-7, 1.0, u32::MAX),
+            (1e-9, -0.01, 0x8000_0000),
+        ] {
             let theta = turn(&p, h, c, x);
             assert!((0.0..TAU).contains(&theta), "{h} {c} -> {theta}");
         }

@@ -81,11 +81,23 @@ impl Mask {
     }
     #[inline(always)]
     pub fn select(self, yes: F32s, no: F32s) -> F32s {
-        F32s(std::array::from_fn(|l| if self.0[l] { yes.0[l] } else { no.0[l] }))
+        F32s(std::array::from_fn(|l| {
+            if self.0[l] {
+                yes.0[l]
+            } else {
+                no.0[l]
+            }
+        }))
     }
     #[inline(always)]
     pub fn select_u32(self, yes: U32s, no: U32s) -> U32s {
-        U32s(std::array::from_fn(|l| if self.0[l] { yes.0[l] } else { no.0[l] }))
+        U32s(std::array::from_fn(|l| {
+            if self.0[l] {
+                yes.0[l]
+            } else {
+                no.0[l]
+            }
+        }))
     }
     /// 1 where set, 0 elsewhere.
     #[inline(always)]

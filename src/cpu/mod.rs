@@ -12,7 +12,7 @@ pub mod trial;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::evaluator::{Evaluator, Group};
+use crate::evaluator::{Evaluator, Group, StepRecord};
 use crate::model::{Genotype, Model, Network, TrialKey};
 use lanes::{F32s, LANES};
 use trial::TrialLanes;
@@ -42,7 +42,11 @@ impl CpuEvaluator {
 
 impl Evaluator for CpuEvaluator {
     fn describe(&self) -> String {
-        format!("cpu, {} threads, {}", self.pool.current_num_threads(), simd_name())
+        format!(
+            "cpu, {} threads, {}",
+            self.pool.current_num_threads(),
+            simd_name()
+        )
     }
 
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {
@@ -61,6 +65,33 @@ impl Evaluator for CpuEvaluator {
                 .collect()
         });
         Ok(fitness.into_iter().flatten().take(groups.len()).collect())
+    }
+
+    fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>> {
+        let network = self.model.decode(genotype);
+        let mut trial = TrialLanes::new(
+            &self.model.params,
+            &self.model.geometry,
+            &[&network; LANES],
+            &[key; LANES],
+        );
+        let mut records =
+            Vec::with_capacity((self.model.params.steps * self.model.params.robots) as usize);
+        for t in 0..self.model.params.steps {
+            let sent: Vec<u32> = trial
+                .robots()
+                .iter()
+                .map(|r| r.emitting.0[0] as u32 | r.message_out.0[0] << 1)
+                .collect();
+            trial.step(t);
+            records.extend(trial.robots().iter().zip(sent).map(|(r, sent)| StepRecord {
+                heading: r.heading.0[0],
+                command: r.command.0[0],
+                sensors: r.sensors.0[0],
+                flags: sent | r.message_in.0[0] << 4,
+            }));
+        }
+        Ok(records)
     }
 }
 
@@ -86,11 +117,19 @@ fn simd_name() -> &'static str {
 /// the portable build's bit for bit.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn run_trial_avx2(model: &Model, nets: &[&Network; LANES], keys: &[TrialKey; LANES]) -> F32s {
+unsafe fn run_trial_avx2(
+    model: &Model,
+    nets: &[&Network; LANES],
+    keys: &[TrialKey; LANES],
+) -> F32s {
     run_trial_inline(model, nets, keys)
 }
 
-pub fn run_trial_portable(model: &Model, nets: &[&Network; LANES], keys: &[TrialKey; LANES]) -> F32s {
+pub fn run_trial_portable(
+    model: &Model,
+    nets: &[&Network; LANES],
+    keys: &[TrialKey; LANES],
+) -> F32s {
     run_trial_inline(model, nets, keys)
 }
 

@@ -1,8 +1,6 @@
 //! SPEC §5: one trial of LANES groups (same N and layout, each lane its own
 //! genotype and trial key), stepped in lockstep. Twin: shaders/trial.wgsl.
 
-use std::f32::consts::TAU;
-
 use super::channel::{self, Candidate};
 use super::ctrnn::{self, NetworkLanes};
 use super::fitness::alignment_term;
@@ -10,7 +8,7 @@ use super::kinematics::turn;
 use super::lanes::{F32s, Mask, U32s, LANES};
 use super::random::{robot_draw, KeyLanes};
 use crate::model::genotype::{INTER_NEURONS, OUTPUT_NEURONS};
-use crate::model::random::{slot, unit, INIT_STEP};
+use crate::model::random::{initial_heading, slot};
 use crate::model::{Geometry, Network, Params, TrialKey};
 
 /// One robot in each of the LANES groups. Mirrors `RobotState` in
@@ -51,14 +49,10 @@ impl<'m> TrialLanes<'m> {
         networks: &[&Network; LANES],
         keys: &[TrialKey; LANES],
     ) -> Self {
-        let keys = KeyLanes {
-            seed: U32s(keys.map(|k| k.seed)),
-            trial: U32s(keys.map(|k| k.trial)),
-        };
         let n = params.robots as usize;
         let robots = (0..n)
             .map(|i| RobotLanes {
-                heading: robot_draw(&keys, INIT_STEP, i as u32)[0].map_f32(|x| TAU * unit(x)),
+                heading: F32s(keys.map(|k| initial_heading(k, i as u32))),
                 inter: [F32s::splat(0.0); INTER_NEURONS],
                 output: [F32s::splat(0.0); OUTPUT_NEURONS],
                 emitting: Mask::splat(false),
@@ -72,7 +66,10 @@ impl<'m> TrialLanes<'m> {
             params,
             geometry,
             network: NetworkLanes::new(networks),
-            keys,
+            keys: KeyLanes {
+                seed: U32s(keys.map(|k| k.seed)),
+                trial: U32s(keys.map(|k| k.trial)),
+            },
             robots,
             slots: vec![U32s::splat(0); n],
             motor_draws: vec![U32s::splat(0); n],
@@ -109,7 +106,8 @@ impl<'m> TrialLanes<'m> {
         for (robot, x) in self.robots.iter_mut().zip(&self.motor_draws) {
             ctrnn::update(&self.network, robot);
             for l in 0..LANES {
-                robot.heading.0[l] = turn(self.params, robot.heading.0[l], robot.command.0[l], x.0[l]);
+                robot.heading.0[l] =
+                    turn(self.params, robot.heading.0[l], robot.command.0[l], x.0[l]);
             }
         }
         // 5. The fitness reads the second half of the trial.

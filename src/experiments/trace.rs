@@ -1,12 +1,14 @@
 //! One trial step by step (SPEC §5, §7): what each robot sent, sensed and
-//! commanded, with H_t and polarisation of every step.
+//! commanded, with H_t and polarisation of every step. Either backend
+//! records the trial; the rows are made here from its records.
 
 use serde::Serialize;
 
-use crate::cpu::lanes::LANES;
-use crate::cpu::trial::TrialLanes;
+use crate::error::Result;
+use crate::evaluator::{Evaluator, StepRecord};
 use crate::model::metrics::{alignment, heading_spread, polarisation};
-use crate::model::{Model, Network, TrialKey};
+use crate::model::random::initial_heading;
+use crate::model::{Genotype, Model, TrialKey};
 
 /// One robot at one step; the CSV row of `gpu-align trace`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -15,7 +17,7 @@ pub struct TraceRow {
     pub robot: u32,
     /// θ(t + 1), after the step, in radians.
     pub heading: f32,
-    /// Whether it emitted at step t, and the bits m1..m3 of that message.
+    /// Whether it emitted at step t, and the bits m1..m3 of that message (0 if silent).
     pub emitted: u8,
     pub m1: u8,
     pub m2: u8,
@@ -46,40 +48,39 @@ pub struct Trace {
     pub fitness: f32,
 }
 
-/// Runs one trial of one genotype on the CPU path and records every step.
-pub fn trace(model: &Model, network: &Network, key: TrialKey) -> Trace {
-    let nets = [network; LANES];
-    let mut trial = TrialLanes::new(&model.params, &model.geometry, &nets, &[key; LANES]);
+/// Records one trial of one genotype on `evaluator` and makes its rows.
+pub fn trace(
+    model: &Model,
+    evaluator: &mut dyn Evaluator,
+    genotype: &Genotype,
+    key: TrialKey,
+) -> Result<Trace> {
+    let records = evaluator.record(genotype, key)?;
     let n = model.params.robots as usize;
     let steps = model.params.steps;
-    let mut rows = Vec::with_capacity(n * steps as usize);
-    let mut fitness_sum = 0.0f32;
     let bit = |x: u32, i: u32| ((x >> i) & 1) as u8;
-    for t in 0..steps {
-        let sent: Vec<(bool, u32)> = trial
-            .robots()
-            .iter()
-            .map(|r| (r.emitting.0[0], r.message_out.0[0]))
-            .collect();
-        trial.step(t);
-        let headings: Vec<f32> = trial.robots().iter().map(|r| r.heading.0[0]).collect();
+    let mut rows = Vec::with_capacity(records.len());
+    let mut fitness_sum = 0.0f32;
+    for (t, step) in records.chunks(n).enumerate() {
+        let t = t as u32;
+        let headings: Vec<f32> = step.iter().map(|r| r.heading).collect();
         let spread = heading_spread(&headings, model.config.fitness.pairs);
         let p = polarisation(&headings);
         if t >= steps / 2 {
             fitness_sum += alignment(spread);
         }
-        for (i, robot) in trial.robots().iter().enumerate() {
-            let (emitted, message) = sent[i];
-            let (s, m) = (robot.sensors.0[0], robot.message_in.0[0]);
-            let m_out = if emitted { message } else { 0 };
+        for (i, r) in step.iter().enumerate() {
+            let emitted = r.flags & 1;
+            let sent = if emitted == 1 { r.flags >> 1 } else { 0 };
+            let (s, m) = (r.sensors, r.flags >> 4);
             rows.push(TraceRow {
                 step: t,
                 robot: i as u32,
-                heading: headings[i],
+                heading: r.heading,
                 emitted: emitted as u8,
-                m1: bit(m_out, 0),
-                m2: bit(m_out, 1),
-                m3: bit(m_out, 2),
+                m1: bit(sent, 0),
+                m2: bit(sent, 1),
+                m3: bit(sent, 2),
                 s1: bit(s, 0),
                 s2: bit(s, 1),
                 s3: bit(s, 2),
@@ -91,29 +92,30 @@ pub fn trace(model: &Model, network: &Network, key: TrialKey) -> Trace {
                 in1: bit(m, 0),
                 in2: bit(m, 1),
                 in3: bit(m, 2),
-                command: robot.command.0[0],
+                command: r.command,
                 spread,
                 polarisation: p,
             });
         }
     }
-    Trace {
+    Ok(Trace {
         rows,
         fitness: fitness_sum / (steps / 2) as f32,
-    }
+    })
 }
 
-/// SPEC §7: P(θ(0)), then P after every 5 steps, θ(5k) for 5k ≤ T.
-pub fn polarisation_series(model: &Model, network: &Network, key: TrialKey) -> Vec<f32> {
-    let nets = [network; LANES];
-    let mut trial = TrialLanes::new(&model.params, &model.geometry, &nets, &[key; LANES]);
-    let headings = |trial: &TrialLanes| trial.robots().iter().map(|r| r.heading.0[0]).collect::<Vec<_>>();
-    let mut series = vec![polarisation(&headings(&trial))];
-    for t in 0..model.params.steps {
-        trial.step(t);
-        if (t + 1) % 5 == 0 {
-            series.push(polarisation(&headings(&trial)));
-        }
-    }
-    series
+/// SPEC §7: P(θ(0)), then P after every 5 steps, θ(5k) for 5k ≤ T, from a
+/// trial's records.
+pub fn polarisation_series(model: &Model, key: TrialKey, records: &[StepRecord]) -> Vec<f32> {
+    let n = model.params.robots;
+    let start: Vec<f32> = (0..n).map(|i| initial_heading(key, i)).collect();
+    std::iter::once(polarisation(&start))
+        .chain(
+            records
+                .chunks(n as usize)
+                .skip(4)
+                .step_by(5)
+                .map(|step| polarisation(&step.iter().map(|r| r.heading).collect::<Vec<_>>())),
+        )
+        .collect()
 }

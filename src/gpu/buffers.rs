@@ -31,4 +31,6 @@ pub struct Chunk {
     pub groups: u32,
     pub groups_per_workgroup: u32,
     pub workgroups_x: u32,
+    /// 1: write a `StepRecord` of every robot and step (for traces).
+    pub record: u32,
 }

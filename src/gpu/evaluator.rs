@@ -12,8 +12,8 @@ use super::kernel::{BatchBindings, Kernel};
 use super::shaders::trial_source;
 use super::{GpuContext, WORKGROUP};
 use crate::error::{Error, Result};
-use crate::evaluator::{Evaluator, Group};
-use crate::model::{Genotype, Model, Network};
+use crate::evaluator::{Evaluator, Group, StepRecord};
+use crate::model::{Genotype, Model, Network, TrialKey};
 
 /// Robot-steps one dispatch may run: ~1 ms on a large discrete GPU, well
 /// under a second on lavapipe, so no watchdog fires.
@@ -31,17 +31,45 @@ pub struct GpuEvaluator {
     kernel: Kernel,
     pipeline: wgpu::ComputePipeline,
     batch: Option<BatchBuffers>,
+    pass_limit: Option<u64>,
+}
+
+/// How many of each thing the batch buffers hold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Capacity {
+    groups: u64,
+    networks: u64,
+    chunks: u64,
+    records: u64,
+}
+
+impl Capacity {
+    fn holds(&self, other: &Capacity) -> bool {
+        self.groups >= other.groups
+            && self.networks >= other.networks
+            && self.chunks >= other.chunks
+            && self.records >= other.records
+    }
+
+    fn max(&self, other: &Capacity) -> Capacity {
+        Capacity {
+            groups: self.groups.max(other.groups),
+            networks: self.networks.max(other.networks),
+            chunks: self.chunks.max(other.chunks),
+            records: self.records.max(other.records),
+        }
+    }
 }
 
 struct BatchBuffers {
-    groups_capacity: u64,
-    networks_capacity: u64,
-    chunks_capacity: u64,
+    capacity: Capacity,
     networks: wgpu::Buffer,
     groups: wgpu::Buffer,
     fitness_sums: wgpu::Buffer,
-    readback: wgpu::Buffer,
+    fitness_readback: wgpu::Buffer,
     chunks: wgpu::Buffer,
+    records: wgpu::Buffer,
+    records_readback: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
 }
 
@@ -65,7 +93,14 @@ impl GpuEvaluator {
             kernel,
             pipeline,
             batch: None,
+            pass_limit: None,
         })
+    }
+
+    /// Caps the groups of one pass below what the adapter allows, so a test
+    /// can see a batch split into passes.
+    pub fn limit_groups_per_pass(&mut self, groups: u64) {
+        self.pass_limit = Some(groups.max(1));
     }
 
     pub fn context(&self) -> &GpuContext {
@@ -75,7 +110,9 @@ impl GpuEvaluator {
     /// The most groups one pass holds within the adapter's limits.
     pub fn max_groups_per_pass(&self) -> u64 {
         let limits = self.ctx.limits();
-        let binding = limits.max_storage_buffer_binding_size.min(limits.max_buffer_size);
+        let binding = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
         let n = self.model.params.robots as u64;
         let per_workgroup = (WORKGROUP / self.model.params.robots) as u64;
         let dim = limits.max_compute_workgroups_per_dimension as u64;
@@ -83,6 +120,7 @@ impl GpuEvaluator {
             binding / (n * size_of::<RobotState>() as u64),
             binding / size_of::<GroupSpec>() as u64,
             per_workgroup * dim * dim,
+            self.pass_limit.unwrap_or(u64::MAX),
         ]
         .into_iter()
         .min()
@@ -114,16 +152,12 @@ impl GpuEvaluator {
         (size_of::<Chunk>() as u64).div_ceil(align) * align
     }
 
-    fn ensure_buffers(&mut self, groups: u64, networks: u64, chunks: u64) -> Result<()> {
-        if let Some(b) = &self.batch {
-            if b.groups_capacity >= groups && b.networks_capacity >= networks && b.chunks_capacity >= chunks {
-                return Ok(());
-            }
+    fn ensure_buffers(&mut self, needed: Capacity) -> Result<()> {
+        let old = self.batch.as_ref().map(|b| b.capacity);
+        if old.is_some_and(|c| c.holds(&needed)) {
+            return Ok(());
         }
-        let old = self.batch.take();
-        let groups = groups.max(old.as_ref().map_or(0, |b| b.groups_capacity));
-        let networks = networks.max(old.as_ref().map_or(0, |b| b.networks_capacity));
-        let chunks = chunks.max(old.as_ref().map_or(0, |b| b.chunks_capacity));
+        let capacity = old.map_or(needed, |c| c.max(&needed));
         let n = self.model.params.robots as u64;
         let stride = self.chunk_stride();
         let device = &self.ctx.device;
@@ -136,33 +170,60 @@ impl GpuEvaluator {
                 mapped_at_creation: false,
             })
         };
+        let record_bytes = capacity.records * size_of::<StepRecord>() as u64;
+        self.batch = None;
         let batch = self.ctx.checked("allocating the batch buffers", || {
-            let networks_buf = buffer("networks", networks * size_of::<Network>() as u64, U::STORAGE | U::COPY_DST);
-            let groups_buf = buffer("groups", groups * size_of::<GroupSpec>() as u64, U::STORAGE | U::COPY_DST);
+            let networks = buffer(
+                "networks",
+                capacity.networks * size_of::<Network>() as u64,
+                U::STORAGE | U::COPY_DST,
+            );
+            let groups = buffer(
+                "groups",
+                capacity.groups * size_of::<GroupSpec>() as u64,
+                U::STORAGE | U::COPY_DST,
+            );
             // Only the kernel touches the robots' state; the bind group keeps it alive.
-            let robots = buffer("robots", groups * n * size_of::<RobotState>() as u64, U::STORAGE);
-            let fitness_sums = buffer("fitness sums", groups * 4, U::STORAGE | U::COPY_SRC);
-            let readback = buffer("readback", groups * 4, U::MAP_READ | U::COPY_DST);
-            let chunks_buf = buffer("chunks", chunks * stride, U::UNIFORM | U::COPY_DST);
+            let robots = buffer(
+                "robots",
+                capacity.groups * n * size_of::<RobotState>() as u64,
+                U::STORAGE,
+            );
+            let fitness_sums = buffer(
+                "fitness sums",
+                capacity.groups * 4,
+                U::STORAGE | U::COPY_SRC,
+            );
+            let chunks = buffer("chunks", capacity.chunks * stride, U::UNIFORM | U::COPY_DST);
+            let records = buffer("records", record_bytes, U::STORAGE | U::COPY_SRC);
             let bind_group = self.kernel.bind_group(
                 &self.ctx,
                 BatchBindings {
-                    networks: &networks_buf,
-                    groups: &groups_buf,
+                    networks: &networks,
+                    groups: &groups,
                     robots: &robots,
                     fitness_sums: &fitness_sums,
-                    chunks: &chunks_buf,
+                    chunks: &chunks,
+                    records: &records,
                 },
             );
             BatchBuffers {
-                groups_capacity: groups,
-                networks_capacity: networks,
-                chunks_capacity: chunks,
-                networks: networks_buf,
-                groups: groups_buf,
+                capacity,
+                networks,
+                groups,
+                fitness_readback: buffer(
+                    "fitness readback",
+                    capacity.groups * 4,
+                    U::MAP_READ | U::COPY_DST,
+                ),
                 fitness_sums,
-                readback,
-                chunks: chunks_buf,
+                chunks,
+                records_readback: buffer(
+                    "records readback",
+                    record_bytes,
+                    U::MAP_READ | U::COPY_DST,
+                ),
+                records,
                 bind_group,
             }
         })?;
@@ -170,10 +231,27 @@ impl GpuEvaluator {
         Ok(())
     }
 
-    fn run_pass(&mut self, networks: &[Network], part: &[Group]) -> Result<Vec<f32>> {
+    /// Runs whole trials of `part`; with `record`, also returns every robot's step records.
+    fn run_pass(
+        &mut self,
+        networks: &[Network],
+        part: &[Group],
+        record: bool,
+    ) -> Result<(Vec<f32>, Vec<StepRecord>)> {
         let groups = part.len() as u64;
         let layout = self.layout(groups);
-        self.ensure_buffers(groups, networks.len() as u64, layout.chunks as u64)?;
+        let steps = self.model.params.steps;
+        let records = if record {
+            groups * (steps * self.model.params.robots) as u64
+        } else {
+            1
+        };
+        self.ensure_buffers(Capacity {
+            groups,
+            networks: networks.len() as u64,
+            chunks: layout.chunks as u64,
+            records,
+        })?;
         let stride = self.chunk_stride();
         let batch = self.batch.as_ref().expect("ensured above");
         let queue = &self.ctx.queue;
@@ -185,7 +263,6 @@ impl GpuEvaluator {
                 key: g.key,
             })
             .collect();
-        let steps = self.model.params.steps;
         let mut chunk_bytes = vec![0u8; (layout.chunks as u64 * stride) as usize];
         for c in 0..layout.chunks {
             let first = c * layout.steps_per_chunk;
@@ -195,6 +272,7 @@ impl GpuEvaluator {
                 groups: groups as u32,
                 groups_per_workgroup: layout.groups_per_workgroup,
                 workgroups_x: layout.workgroups_x,
+                record: record as u32,
             };
             let at = (c as u64 * stride) as usize;
             chunk_bytes[at..at + size_of::<Chunk>()].copy_from_slice(bytemuck::bytes_of(&chunk));
@@ -213,12 +291,35 @@ impl GpuEvaluator {
                     pass.dispatch_workgroups(layout.workgroups_x, layout.workgroups_y, 1);
                 }
             }
-            encoder.copy_buffer_to_buffer(&batch.fitness_sums, 0, &batch.readback, 0, groups * 4);
+            encoder.copy_buffer_to_buffer(
+                &batch.fitness_sums,
+                0,
+                &batch.fitness_readback,
+                0,
+                groups * 4,
+            );
+            if record {
+                let bytes = records * size_of::<StepRecord>() as u64;
+                encoder.copy_buffer_to_buffer(&batch.records, 0, &batch.records_readback, 0, bytes);
+            }
             queue.submit([encoder.finish()]);
         })?;
-        let bytes = self.ctx.read(&batch.readback, groups * 4)?;
+        let bytes = self.ctx.read(&batch.fitness_readback, groups * 4)?;
         let half = (steps / 2) as f32;
-        Ok(bytemuck::cast_slice::<u8, f32>(&bytes).iter().map(|s| s / half).collect())
+        let fitness = bytemuck::pod_collect_to_vec::<u8, f32>(&bytes)
+            .iter()
+            .map(|s| s / half)
+            .collect();
+        let records = if record {
+            let bytes = self.ctx.read(
+                &batch.records_readback,
+                records * size_of::<StepRecord>() as u64,
+            )?;
+            bytemuck::pod_collect_to_vec(&bytes)
+        } else {
+            Vec::new()
+        };
+        Ok((fitness, records))
     }
 }
 
@@ -234,7 +335,11 @@ impl Evaluator for GpuEvaluator {
         }
         let limits = self.ctx.limits();
         let bytes = (networks.len() * size_of::<Network>()) as u64;
-        if bytes > limits.max_storage_buffer_binding_size.min(limits.max_buffer_size) {
+        if bytes
+            > limits
+                .max_storage_buffer_binding_size
+                .min(limits.max_buffer_size)
+        {
             return Err(Error::DoesNotFit(format!(
                 "{} genotypes take {bytes} bytes; the adapter binds at most {} (evaluate fewer at a time)",
                 networks.len(),
@@ -244,8 +349,14 @@ impl Evaluator for GpuEvaluator {
         let per_pass = self.max_groups_per_pass() as usize;
         let mut fitness = Vec::with_capacity(groups.len());
         for part in groups.chunks(per_pass) {
-            fitness.extend(self.run_pass(&networks, part)?);
+            fitness.extend(self.run_pass(&networks, part, false)?.0);
         }
         Ok(fitness)
+    }
+
+    fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>> {
+        let network = self.model.decode(genotype);
+        let group = Group { genotype: 0, key };
+        Ok(self.run_pass(&[network], &[group], true)?.1)
     }
 }

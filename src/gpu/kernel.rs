@@ -22,6 +22,7 @@ pub struct BatchBindings<'a> {
     pub robots: &'a wgpu::Buffer,
     pub fitness_sums: &'a wgpu::Buffer,
     pub chunks: &'a wgpu::Buffer,
+    pub records: &'a wgpu::Buffer,
 }
 
 fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -65,6 +66,7 @@ impl Kernel {
                 },
                 count: None,
             });
+            entries.push(storage(8, false));
             Kernel {
                 layout: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                     label: Some("trial"),
@@ -91,8 +93,9 @@ impl Kernel {
                 label: Some(entry),
                 source: wgpu::ShaderSource::Wgsl(source.into()),
             });
-            let layouts: Vec<Option<&wgpu::BindGroupLayout>> =
-                std::iter::once(Some(&self.layout)).chain(extra.iter().map(|l| Some(*l))).collect();
+            let layouts: Vec<Option<&wgpu::BindGroupLayout>> = std::iter::once(Some(&self.layout))
+                .chain(extra.iter().map(|l| Some(*l)))
+                .collect();
             let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(entry),
                 bind_group_layouts: &layouts,
@@ -135,6 +138,7 @@ impl Kernel {
                         size: wgpu::BufferSize::new(size_of::<Chunk>() as u64),
                     }),
                 },
+                whole(8, batch.records),
             ],
         })
     }

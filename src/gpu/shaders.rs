@@ -6,12 +6,18 @@ const STAGES: [(&str, &str); 7] = [
     ("random.wgsl", include_str!("../../shaders/random.wgsl")),
     ("channel.wgsl", include_str!("../../shaders/channel.wgsl")),
     ("ctrnn.wgsl", include_str!("../../shaders/ctrnn.wgsl")),
-    ("kinematics.wgsl", include_str!("../../shaders/kinematics.wgsl")),
+    (
+        "kinematics.wgsl",
+        include_str!("../../shaders/kinematics.wgsl"),
+    ),
     ("fitness.wgsl", include_str!("../../shaders/fitness.wgsl")),
     ("trial.wgsl", include_str!("../../shaders/trial.wgsl")),
 ];
 
-const STAGE_TESTS: (&str, &str) = ("stage_tests.wgsl", include_str!("../../shaders/stage_tests.wgsl"));
+const STAGE_TESTS: (&str, &str) = (
+    "stage_tests.wgsl",
+    include_str!("../../shaders/stage_tests.wgsl"),
+);
 
 fn join<'a>(files: impl IntoIterator<Item = &'a (&'a str, &'a str)>) -> String {
     files

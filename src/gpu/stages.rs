@@ -31,10 +31,12 @@ impl StageHarness {
             },
             count: None,
         };
-        let io_layout = ctx.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("stage test io"),
-            entries: &[io(0, true), io(1, false)],
-        });
+        let io_layout = ctx
+            .device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("stage test io"),
+                entries: &[io(0, true), io(1, false)],
+            });
         Ok(StageHarness {
             ctx,
             kernel,
@@ -54,7 +56,9 @@ impl StageHarness {
         workgroups: u32,
     ) -> Result<Vec<u32>> {
         if !self.pipelines.contains_key(entry) {
-            let p = self.kernel.pipeline(&self.ctx, &stage_test_source(), entry, &[&self.io_layout])?;
+            let p =
+                self.kernel
+                    .pipeline(&self.ctx, &stage_test_source(), entry, &[&self.io_layout])?;
             self.pipelines.insert(entry.to_owned(), p);
         }
         let pipeline = &self.pipelines[entry];
@@ -69,9 +73,19 @@ impl StageHarness {
         };
         let empty = |label| init(label, &[0u8; 256], U::STORAGE | U::UNIFORM);
         let placeholder = [bytemuck::Zeroable::zeroed()];
-        let networks = if networks.is_empty() { &placeholder[..] } else { networks };
+        let networks = if networks.is_empty() {
+            &placeholder[..]
+        } else {
+            networks
+        };
         let out_bytes = (output_words.max(1) * 4) as u64;
-        let (groups, robots, sums, chunks) = (empty("groups"), empty("robots"), empty("sums"), empty("chunk"));
+        let (groups, robots, sums, chunks, records) = (
+            empty("groups"),
+            empty("robots"),
+            empty("sums"),
+            empty("chunk"),
+            empty("records"),
+        );
         let networks = init("networks", bytemuck::cast_slice(networks), U::STORAGE);
         let test_in = init("test in", bytemuck::cast_slice(input), U::STORAGE);
         let test_out = device.create_buffer(&wgpu::BufferDescriptor {
@@ -94,6 +108,7 @@ impl StageHarness {
                 robots: &robots,
                 fitness_sums: &sums,
                 chunks: &chunks,
+                records: &records,
             },
         );
         let io_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -123,7 +138,9 @@ impl StageHarness {
             self.ctx.queue.submit([encoder.finish()]);
         })?;
         let bytes = self.ctx.read(&readback, out_bytes)?;
-        Ok(bytemuck::cast_slice(&bytes)[..output_words].to_vec())
+        let mut words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes);
+        words.truncate(output_words);
+        Ok(words)
     }
 
     /// Workgroups for one invocation per item.

@@ -187,10 +187,20 @@ mod tests {
         let dt = 0.2;
         let lo = Network::decode(&uniform(0.0), &c, dt);
         let hi = Network::decode(&uniform(1.0), &c, dt);
-        for w in lo.input_weight.iter().chain(&lo.inter_weight).chain(&lo.output_weight) {
+        for w in lo
+            .input_weight
+            .iter()
+            .chain(&lo.inter_weight)
+            .chain(&lo.output_weight)
+        {
             assert_eq!(*w, -6.0);
         }
-        for w in hi.input_weight.iter().chain(&hi.inter_weight).chain(&hi.output_weight) {
+        for w in hi
+            .input_weight
+            .iter()
+            .chain(&hi.inter_weight)
+            .chain(&hi.output_weight)
+        {
             assert_eq!(*w, 6.0);
         }
         // τ = 0.2 s = dt at gene 0, so k = 1; τ = 10^1.2 s at gene 1.
@@ -231,14 +241,19 @@ mod tests {
         assert!(Genotype::new(vec![0.5; 181]).is_err());
         let mut g = vec![0.5; GENES];
         g[7] = 1.5;
-        assert!(Genotype::new(g.clone()).unwrap_err().to_string().contains("gene 7"));
+        assert!(Genotype::new(g.clone())
+            .unwrap_err()
+            .to_string()
+            .contains("gene 7"));
         g[7] = f32::NAN;
         assert!(Genotype::new(g).is_err());
     }
 
     #[test]
     fn json_round_trips_every_f32() {
-        let genes: Vec<f32> = (0..GENES).map(|i| (i as f32 * 0.377).fract() / 3.0).collect();
+        let genes: Vec<f32> = (0..GENES)
+            .map(|i| (i as f32 * 0.377).fract() / 3.0)
+            .collect();
         let g = Genotype::new(genes).unwrap();
         let back: Genotype = serde_json::from_str(&g.to_json()).unwrap();
         assert_eq!(back, g);
@@ -247,7 +262,10 @@ mod tests {
         let above_midpoint = "0.50000002980232238769531250001";
         let nearest: f32 = above_midpoint.parse().unwrap();
         assert_ne!(nearest, above_midpoint.parse::<f64>().unwrap() as f32);
-        let text = format!("{{\"genes\": [{above_midpoint}{}]}}", ", 0.5".repeat(GENES - 1));
+        let text = format!(
+            "{{\"genes\": [{above_midpoint}{}]}}",
+            ", 0.5".repeat(GENES - 1)
+        );
         let g: Genotype = serde_json::from_str(&text).unwrap();
         assert_eq!(g.genes()[0], nearest);
     }

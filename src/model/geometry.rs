@@ -21,10 +21,17 @@ pub fn positions(layout: Layout, robots: u32, spacing_m: f64) -> Vec<DVec2> {
         Layout::Grid => {
             let columns = ceil_sqrt(n);
             (0..n)
-                .map(|i| DVec2::new(spacing_m * (i % columns) as f64, spacing_m * (i / columns) as f64))
+                .map(|i| {
+                    DVec2::new(
+                        spacing_m * (i % columns) as f64,
+                        spacing_m * (i / columns) as f64,
+                    )
+                })
                 .collect()
         }
-        Layout::Line => (0..n).map(|i| DVec2::new(spacing_m * i as f64, 0.0)).collect(),
+        Layout::Line => (0..n)
+            .map(|i| DVec2::new(spacing_m * i as f64, 0.0))
+            .collect(),
     }
 }
 
@@ -169,7 +176,10 @@ mod tests {
 
     #[test]
     fn ring_occludes_from_nine() {
-        assert!(geometry(Layout::Ring, 8).pairs.iter().all(|p| p.occluded == 0));
+        assert!(geometry(Layout::Ring, 8)
+            .pairs
+            .iter()
+            .all(|p| p.occluded == 0));
         let g = geometry(Layout::Ring, 9);
         assert_eq!(g.pair(0, 2).occluded, 1);
         assert_eq!(g.pair(0, 1).occluded, 0);
@@ -180,10 +190,19 @@ mod tests {
         let mut config = Config::default();
         config.arena.layout = Layout::Line;
         config.arena.robots = 2;
-        for (spacing, p) in [(0.01, 0.01), (0.25, 0.5), (0.005, 0.01), (0.30, 0.5), (0.13, 0.255)] {
+        for (spacing, p) in [
+            (0.01, 0.01),
+            (0.25, 0.5),
+            (0.005, 0.01),
+            (0.30, 0.5),
+            (0.13, 0.255),
+        ] {
             config.arena.spacing_m = spacing;
             let g = Geometry::new(&config);
-            assert!((g.pair(0, 1).loss_probability - p).abs() < 1e-7, "{spacing} m");
+            assert!(
+                (g.pair(0, 1).loss_probability - p).abs() < 1e-7,
+                "{spacing} m"
+            );
         }
     }
 

@@ -97,7 +97,10 @@ mod tests {
                 })
                 .sum::<f64>()
                 / trials as f64;
-            assert!((mean - std::f64::consts::PI).abs() < 0.03, "N = {n}: {mean}");
+            assert!(
+                (mean - std::f64::consts::PI).abs() < 0.03,
+                "N = {n}: {mean}"
+            );
         }
     }
 

@@ -42,7 +42,10 @@ impl Model {
 
     /// Decodes every genotype once, after checking that each group names one.
     pub fn decode_all(&self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<Network>> {
-        if let Some(g) = groups.iter().find(|g| g.genotype as usize >= genotypes.len()) {
+        if let Some(g) = groups
+            .iter()
+            .find(|g| g.genotype as usize >= genotypes.len())
+        {
             return Err(Error::Genotype(format!(
                 "a group names genotype {} of {}",
                 g.genotype,

@@ -72,6 +72,12 @@ pub fn pair_draw(key: TrialKey, t: u32, r: u32, s: u32) -> [u32; 4] {
     pcg4d([key.seed, key.trial, t, pair_counter(r, s)])
 }
 
+/// SPEC §1: θ_i(0) = 2π·u.
+#[inline(always)]
+pub fn initial_heading(key: TrialKey, i: u32) -> f32 {
+    std::f32::consts::TAU * unit(robot_draw(key, INIT_STEP, i)[0])
+}
+
 /// Uniform in [0, 1) from the top 24 bits.
 #[inline(always)]
 pub fn unit(x: u32) -> f32 {
@@ -91,9 +97,18 @@ mod tests {
     #[test]
     fn spec_test_vectors() {
         let cases: [([u32; 4], [u32; 4]); 4] = [
-            ([0, 0, 0, 0], [0x0f02f829, 0x2d568769, 0x32b0c43b, 0xd32548ea]),
-            ([1, 2, 3, 4], [0x3622cd16, 0xf11471d8, 0xe1109b3f, 0x02b94c2f]),
-            ([0x2a, 7, 0x5db, 0x3ffff], [0xe9a65c1e, 0x6764b396, 0xdbf0612f, 0x059605e9]),
+            (
+                [0, 0, 0, 0],
+                [0x0f02f829, 0x2d568769, 0x32b0c43b, 0xd32548ea],
+            ),
+            (
+                [1, 2, 3, 4],
+                [0x3622cd16, 0xf11471d8, 0xe1109b3f, 0x02b94c2f],
+            ),
+            (
+                [0x2a, 7, 0x5db, 0x3ffff],
+                [0xe9a65c1e, 0x6764b396, 0xdbf0612f, 0x059605e9],
+            ),
             (
                 [0xdeadbeef, 0x1e240, 0xffffffff, 0xffff],
                 [0x37dd2198, 0x84838a1d, 0x6571519a, 0x6b0b798c],
@@ -106,7 +121,10 @@ mod tests {
 
     #[test]
     fn slot_is_floor_of_eight_u() {
-        for x in (0..=u32::MAX).step_by(65_521).chain([u32::MAX, 0xE000_0000, 0xDFFF_FFFF]) {
+        for x in (0..=u32::MAX)
+            .step_by(65_521)
+            .chain([u32::MAX, 0xE000_0000, 0xDFFF_FFFF])
+        {
             assert_eq!(slot(x), (8.0 * unit(x)).floor() as u32, "x = {x:#x}");
         }
     }

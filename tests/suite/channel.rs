@@ -24,7 +24,15 @@ fn keys() -> KeyLanes {
 fn channel(model: &Model, robots: &mut [RobotLanes], slots: &[u32]) {
     let slots: Vec<U32s> = slots.iter().map(|&k| U32s::splat(k)).collect();
     let mut scratch = vec![Candidate::default(); robots.len()];
-    receive(&model.params, &model.geometry, &keys(), 3, &slots, robots, &mut scratch);
+    receive(
+        &model.params,
+        &model.geometry,
+        &keys(),
+        3,
+        &slots,
+        robots,
+        &mut scratch,
+    );
 }
 
 fn deg(d: f32) -> f32 {
@@ -86,7 +94,11 @@ fn a_line_of_three_hides_its_ends_from_each_other() {
     let model = noiseless(Layout::Line, 3, Medium::Ideal);
     let mut robots = [robot(0.0), robot(0.0), emitting(0.0, 0b101)];
     channel(&model, &mut robots, &[0, 1, 2]);
-    assert_eq!(robots[0].sensors, U32s::splat(0), "robot 1 blocks the line of sight");
+    assert_eq!(
+        robots[0].sensors,
+        U32s::splat(0),
+        "robot 1 blocks the line of sight"
+    );
     assert_eq!(robots[0].message_in, U32s::splat(0));
     assert_ne!(robots[1].sensors, U32s::splat(0));
     assert_eq!(robots[1].message_in, U32s::splat(0b101));
@@ -102,7 +114,10 @@ fn a_sender_is_deaf_only_in_its_own_slot() {
             channel(&model, &mut robots, &[3, slot1]);
             let got = robots[0].sensors != U32s::splat(0);
             assert_eq!(got, heard, "{medium:?}, sender in slot {slot1}");
-            assert_eq!(robots[0].message_in, U32s::splat(if heard { 0b110 } else { 0 }));
+            assert_eq!(
+                robots[0].message_in,
+                U32s::splat(if heard { 0b110 } else { 0 })
+            );
         }
         // A silent receiver hears a sender in any slot.
         let mut robots = [robot(0.0), emitting(0.0, 0b110)];
@@ -116,14 +131,30 @@ fn signals_in_the_same_slot_collide_when_slotted() {
     // A 2×2 grid: robot 0 at the origin hears 1 (east), 2 (north), 3 (diagonal).
     for medium in [Medium::HalfDuplex, Medium::Slotted] {
         let model = noiseless(Layout::Grid, 4, medium);
-        let mut robots = [robot(0.0), emitting(0.0, 1), emitting(0.0, 2), emitting(0.0, 3)];
+        let mut robots = [
+            robot(0.0),
+            emitting(0.0, 1),
+            emitting(0.0, 2),
+            emitting(0.0, 3),
+        ];
         // 1 and 2 share slot 5; 3 is alone in slot 6.
         channel(&model, &mut robots, &[0, 5, 5, 6]);
         let heard_east = robots[0].sensors.bit(0).any() || robots[0].sensors.bit(7).any();
         if medium == Medium::Slotted {
-            assert!(!heard_east, "the collided signal from robot 1 sets no sensor bit");
-            assert_eq!(robots[0].message_in, U32s::splat(3), "only robot 3 gets through");
-            assert_eq!(robots[0].sensors, U32s::splat(1 << 6), "robot 3 at +45° is seen by S7");
+            assert!(
+                !heard_east,
+                "the collided signal from robot 1 sets no sensor bit"
+            );
+            assert_eq!(
+                robots[0].message_in,
+                U32s::splat(3),
+                "only robot 3 gets through"
+            );
+            assert_eq!(
+                robots[0].sensors,
+                U32s::splat(1 << 6),
+                "robot 3 at +45° is seen by S7"
+            );
         } else {
             assert!(heard_east);
             // Robots 1 and 2 are equally near; the lower index ranks first.
@@ -136,10 +167,19 @@ fn signals_in_the_same_slot_collide_when_slotted() {
 fn the_message_comes_from_the_nearest_sender_and_is_latched() {
     let model = noiseless(Layout::Grid, 4, Medium::Slotted);
     // Robot 3 (diagonal) and robot 2 (north) send different messages in different slots.
-    let mut robots = [robot(0.0), robot(0.0), emitting(0.0, 0b010), emitting(0.0, 0b111)];
+    let mut robots = [
+        robot(0.0),
+        robot(0.0),
+        emitting(0.0, 0b010),
+        emitting(0.0, 0b111),
+    ];
     channel(&model, &mut robots, &[0, 1, 2, 3]);
     assert_eq!(robots[0].message_in, U32s::splat(0b010));
-    assert_eq!(robots[0].sensors, U32s::splat((1 << 5) | (1 << 6)), "S6 (north) and S7 (north-east)");
+    assert_eq!(
+        robots[0].sensors,
+        U32s::splat((1 << 5) | (1 << 6)),
+        "S6 (north) and S7 (north-east)"
+    );
     // Nobody emits: the sensors clear, the message stays.
     for r in robots.iter_mut() {
         r.emitting = gpu_align::cpu::lanes::Mask::splat(false);
@@ -165,7 +205,15 @@ fn losses_follow_the_distance() {
             let mut robots = [robot(0.0), emitting(0.0, 0)];
             let slots = [U32s::splat(0), U32s::splat(1)];
             let mut scratch = vec![Candidate::default(); 2];
-            receive(&model.params, &model.geometry, &keys(), t, &slots, &mut robots, &mut scratch);
+            receive(
+                &model.params,
+                &model.geometry,
+                &keys(),
+                t,
+                &slots,
+                &mut robots,
+                &mut scratch,
+            );
             received += robots[0].sensors.0.iter().filter(|&&s| s != 0).count();
         }
         let lost = 1.0 - received as f64 / (8 * trials) as f64;
@@ -187,7 +235,15 @@ fn range_is_checked_with_distance_noise() {
             let mut robots = [robot(0.0), emitting(0.0, 0)];
             let slots = [U32s::splat(0), U32s::splat(1)];
             let mut scratch = vec![Candidate::default(); 2];
-            receive(&model.params, &model.geometry, &keys(), t, &slots, &mut robots, &mut scratch);
+            receive(
+                &model.params,
+                &model.geometry,
+                &keys(),
+                t,
+                &slots,
+                &mut robots,
+                &mut scratch,
+            );
             heard[k] += robots[0].sensors.0.iter().filter(|&&s| s != 0).count();
         }
     }

@@ -4,7 +4,10 @@
 use std::process::Command;
 
 fn gpu_align(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_gpu-align")).args(args).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 fn temp(name: &str) -> std::path::PathBuf {
@@ -34,7 +37,15 @@ fn bad_genotype_files_exit_2() {
         (malformed.to_str().unwrap(), "malformed.json"),
         (missing.to_str().unwrap(), "missing.json"),
     ] {
-        let out = gpu_align(&["evaluate", "--genotype", path, "--trials", "1", "--steps", "4"]);
+        let out = gpu_align(&[
+            "evaluate",
+            "--genotype",
+            path,
+            "--trials",
+            "1",
+            "--steps",
+            "4",
+        ]);
         assert_eq!(out.status.code(), Some(2), "{path}");
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(stderr.contains(says), "{path}: {stderr}");
@@ -44,13 +55,30 @@ fn bad_genotype_files_exit_2() {
 #[test]
 fn evaluate_prints_json_per_trial_and_mean() {
     let g = write_genotype("one.json", &[0.3; 182]);
-    let out = gpu_align(&["evaluate", "--genotype", &g, "--trials", "3", "--first-trial", "5", "--json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = gpu_align(&[
+        "evaluate",
+        "--genotype",
+        &g,
+        "--trials",
+        "3",
+        "--first-trial",
+        "5",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let trials = v[0]["trials"].as_array().unwrap();
     assert_eq!(trials.len(), 3);
     assert_eq!(trials[0]["trial"], 5);
-    let mean: f64 = trials.iter().map(|t| t["fitness"].as_f64().unwrap()).sum::<f64>() / 3.0;
+    let mean: f64 = trials
+        .iter()
+        .map(|t| t["fitness"].as_f64().unwrap())
+        .sum::<f64>()
+        / 3.0;
     assert!((v[0]["mean"].as_f64().unwrap() - mean).abs() < 1e-6);
 }
 
@@ -60,14 +88,32 @@ fn trace_writes_csv_and_never_overwrites() {
     let csv = temp("trace.csv");
     let _ = std::fs::remove_file(&csv);
     let csv_s = csv.to_str().unwrap();
-    let out = gpu_align(&["trace", "--genotype", &g, "--robots", "3", "--steps", "10", "-o", csv_s]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = gpu_align(&[
+        "trace",
+        "--genotype",
+        &g,
+        "--robots",
+        "3",
+        "--steps",
+        "10",
+        "-o",
+        csv_s,
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 1 + 3 * 10);
     assert!(text.starts_with("step,robot,heading,emitted"));
     let again = gpu_align(&["trace", "--genotype", &g, "--steps", "4", "-o", csv_s]);
     assert_eq!(again.status.code(), Some(2));
-    assert_eq!(std::fs::read_to_string(&csv).unwrap(), text, "the existing file is untouched");
+    assert_eq!(
+        std::fs::read_to_string(&csv).unwrap(),
+        text,
+        "the existing file is untouched"
+    );
 }
 
 #[test]
@@ -84,5 +130,8 @@ fn config_errors_name_the_key() {
     // The default config round-trips through its own TOML.
     let out = gpu_align(&["config"]);
     let text = String::from_utf8(out.stdout).unwrap();
-    assert_eq!(gpu_align::Config::from_toml(&text).unwrap(), gpu_align::Config::default());
+    assert_eq!(
+        gpu_align::Config::from_toml(&text).unwrap(),
+        gpu_align::Config::default()
+    );
 }

@@ -13,10 +13,23 @@ struct Neurons {
 }
 
 /// τ_i ẏ_i = −y_i + Σ_j w_ji σ(·), forward Euler, synchronous.
-fn reference_step(net: &Network, n: &mut Neurons, sensors: u32, message: u32) -> ([f32; 5], bool, u32) {
+fn reference_step(
+    net: &Network,
+    n: &mut Neurons,
+    sensors: u32,
+    message: u32,
+) -> ([f32; 5], bool, u32) {
     let input = |j: usize| -> f32 {
-        let bit = if j <= 8 { (sensors >> (j - 1)) & 1 } else { (message >> (j - 9)) & 1 };
-        if bit == 1 { net.input_on } else { 0.5 }
+        let bit = if j <= 8 {
+            (sensors >> (j - 1)) & 1
+        } else {
+            (message >> (j - 9)) & 1
+        };
+        if bit == 1 {
+            net.input_on
+        } else {
+            0.5
+        }
     };
     let inter = |y: &[f32; 24], j: usize| sigmoid(y[j] + net.inter_bias[j - 12]);
     let old = n.y;
@@ -44,8 +57,14 @@ fn reference_step(net: &Network, n: &mut Neurons, sensors: u32, message: u32) ->
 
 #[test]
 fn lanes_match_the_equations_bit_for_bit() {
-    let m = model(gpu_align::config::Layout::Ring, 4, gpu_align::config::Medium::Slotted);
-    let nets: Vec<Network> = (0..8).map(|l| m.decode(&random_genotype(100 + l))).collect();
+    let m = model(
+        gpu_align::config::Layout::Ring,
+        4,
+        gpu_align::config::Medium::Slotted,
+    );
+    let nets: Vec<Network> = (0..8)
+        .map(|l| m.decode(&random_genotype(100 + l)))
+        .collect();
     let refs: [&Network; 8] = std::array::from_fn(|l| &nets[l]);
     let lanes = NetworkLanes::new(&refs);
     let mut state = robot(0.0);
@@ -59,12 +78,21 @@ fn lanes_match_the_equations_bit_for_bit() {
         state.message_in = message;
         update(&lanes, &mut state);
         for l in 0..8 {
-            let (o, emits, bits) = reference_step(&nets[l], &mut reference[l], sensors.0[l], message.0[l]);
+            let (o, emits, bits) =
+                reference_step(&nets[l], &mut reference[l], sensors.0[l], message.0[l]);
             for k in 0..7 {
-                assert_eq!(state.inter[k].0[l], reference[l].y[12 + k], "lane {l} step {step} inter {k}");
+                assert_eq!(
+                    state.inter[k].0[l],
+                    reference[l].y[12 + k],
+                    "lane {l} step {step} inter {k}"
+                );
             }
             for k in 0..5 {
-                assert_eq!(state.output[k].0[l], reference[l].y[19 + k], "lane {l} step {step} output {k}");
+                assert_eq!(
+                    state.output[k].0[l],
+                    reference[l].y[19 + k],
+                    "lane {l} step {step} output {k}"
+                );
             }
             assert_eq!(state.command.0[l], 2.0 * o[0] - 1.0);
             assert_eq!(state.emitting.0[l], emits);
@@ -74,7 +102,10 @@ fn lanes_match_the_equations_bit_for_bit() {
             }
         }
     }
-    assert!(emitted > 0, "some lane must emit for the emission rule to be checked");
+    assert!(
+        emitted > 0,
+        "some lane must emit for the emission rule to be checked"
+    );
 }
 
 #[test]
@@ -92,7 +123,11 @@ fn a_sensor_input_reaches_emission_two_steps_later() {
     genes[173] = 1.0; // β_12 = −2
     genes[180] = 1.0; // β_o = −2
     genes[181] = 1.0; // g = 10
-    let m = model(gpu_align::config::Layout::Ring, 4, gpu_align::config::Medium::Slotted);
+    let m = model(
+        gpu_align::config::Layout::Ring,
+        4,
+        gpu_align::config::Medium::Slotted,
+    );
     let net = m.decode(&gpu_align::Genotype::new(genes).unwrap());
     let lanes = NetworkLanes::new(&[&net; 8]);
     let mut state = robot(0.0);

@@ -11,7 +11,9 @@ use gpu_align::{Evaluator, Group, TrialKey};
 use crate::util::{model, random_genotypes};
 
 fn keys(count: u32) -> Vec<TrialKey> {
-    (0..count).map(|e| TrialKey::evolution(42, 3, count, e)).collect()
+    (0..count)
+        .map(|e| TrialKey::evolution(42, 3, count, e))
+        .collect()
 }
 
 #[test]
@@ -19,19 +21,31 @@ fn threads_batch_order_and_lanes_do_not_change_fitness() {
     let m = model(Layout::Ring, 4, Medium::Slotted);
     let genotypes = random_genotypes(13, 5);
     let groups = groups_on_trials(genotypes.len(), &keys(3)); // 39 groups: not a multiple of LANES
-    let one = CpuEvaluator::new(m.clone(), Some(1)).unwrap().evaluate(&genotypes, &groups).unwrap();
-    let many = CpuEvaluator::new(m.clone(), Some(4)).unwrap().evaluate(&genotypes, &groups).unwrap();
+    let one = CpuEvaluator::new(m.clone(), Some(1))
+        .unwrap()
+        .evaluate(&genotypes, &groups)
+        .unwrap();
+    let many = CpuEvaluator::new(m.clone(), Some(4))
+        .unwrap()
+        .evaluate(&genotypes, &groups)
+        .unwrap();
     assert_eq!(one, many);
 
     let mut reversed: Vec<Group> = groups.clone();
     reversed.reverse();
-    let back = CpuEvaluator::new(m.clone(), Some(2)).unwrap().evaluate(&genotypes, &reversed).unwrap();
+    let back = CpuEvaluator::new(m.clone(), Some(2))
+        .unwrap()
+        .evaluate(&genotypes, &reversed)
+        .unwrap();
     let back: Vec<f32> = back.into_iter().rev().collect();
     assert_eq!(one, back);
 
     // Alone, in every lane of its own block.
     for (g, &f) in groups.iter().zip(&one).step_by(7) {
-        let alone = CpuEvaluator::new(m.clone(), Some(1)).unwrap().evaluate(&genotypes, &[*g]).unwrap();
+        let alone = CpuEvaluator::new(m.clone(), Some(1))
+            .unwrap()
+            .evaluate(&genotypes, &[*g])
+            .unwrap();
         assert_eq!(alone, vec![f]);
     }
 }
@@ -42,8 +56,14 @@ fn the_avx2_build_equals_the_portable_one() {
     let genotypes = random_genotypes(LANES as u32, 8);
     let nets: Vec<_> = genotypes.iter().map(|g| m.decode(g)).collect();
     let refs = std::array::from_fn(|l| &nets[l]);
-    let keys = std::array::from_fn(|l| TrialKey { seed: 9, trial: l as u32 });
-    assert_eq!(run_trial(&m, &refs, &keys), run_trial_portable(&m, &refs, &keys));
+    let keys = std::array::from_fn(|l| TrialKey {
+        seed: 9,
+        trial: l as u32,
+    });
+    assert_eq!(
+        run_trial(&m, &refs, &keys),
+        run_trial_portable(&m, &refs, &keys)
+    );
 }
 
 #[test]
@@ -52,12 +72,19 @@ fn the_trace_is_the_trial_the_evaluator_scores() {
     let genotypes = random_genotypes(6, 11);
     let key = TrialKey { seed: 7, trial: 12 };
     let groups: Vec<Group> = (0..6).map(|g| Group { genotype: g, key }).collect();
-    let fitness = CpuEvaluator::new(m.clone(), Some(2)).unwrap().evaluate(&genotypes, &groups).unwrap();
+    let mut cpu = CpuEvaluator::new(m.clone(), Some(2)).unwrap();
+    let fitness = cpu.evaluate(&genotypes, &groups).unwrap();
     for (g, f) in genotypes.iter().zip(fitness) {
-        let t = trace(&m, &m.decode(g), key);
+        let t = trace(&m, &mut cpu, g, key).unwrap();
         assert_eq!(t.fitness, f);
         assert_eq!(t.rows.len(), 3 * 1500);
-        let again = trace(&m, &m.decode(g), key);
+        let again = trace(
+            &m,
+            &mut CpuEvaluator::new(m.clone(), Some(1)).unwrap(),
+            g,
+            key,
+        )
+        .unwrap();
         assert_eq!(t.rows, again.rows);
     }
 }

@@ -53,9 +53,21 @@ fn pcg4d_is_bit_exact() {
         input.extend([word(i, 0), word(i, 1), i, word(i, 3)]);
     }
     let items = input.len() / 4;
-    let out = harness(&m).run("test_pcg4d", &[], &input, input.len(), StageHarness::workgroups_for(items)).unwrap();
+    let out = harness(&m)
+        .run(
+            "test_pcg4d",
+            &[],
+            &input,
+            input.len(),
+            StageHarness::workgroups_for(items),
+        )
+        .unwrap();
     for (i, (v, o)) in input.chunks(4).zip(out.chunks(4)).enumerate() {
-        assert_eq!(pcg4d([v[0], v[1], v[2], v[3]]), [o[0], o[1], o[2], o[3]], "item {i}: {v:x?}");
+        assert_eq!(
+            pcg4d([v[0], v[1], v[2], v[3]]),
+            [o[0], o[1], o[2], o[3]],
+            "item {i}: {v:x?}"
+        );
     }
 }
 
@@ -64,7 +76,9 @@ fn ctrnn_stage_matches_to_rounding() {
     // 1003 robots (not a multiple of 64), each its own genotype and state.
     let m = model(Layout::Ring, 4, Medium::Slotted);
     let items = 1003;
-    let nets: Vec<Network> = (0..items).map(|i| m.decode(&random_genotype(500 + i))).collect();
+    let nets: Vec<Network> = (0..items)
+        .map(|i| m.decode(&random_genotype(500 + i)))
+        .collect();
     let mut input = vec![];
     let mut states = vec![];
     for i in 0..items {
@@ -75,13 +89,25 @@ fn ctrnn_stage_matches_to_rounding() {
         for k in 0..12 {
             let y = (unit(word(i, 20 + k)) - 0.5) * 20.0;
             input.push(y.to_bits());
-            if k < 7 { r.inter[k as usize] = F32s::splat(y) } else { r.output[k as usize - 7] = F32s::splat(y) }
+            if k < 7 {
+                r.inter[k as usize] = F32s::splat(y)
+            } else {
+                r.output[k as usize - 7] = F32s::splat(y)
+            }
         }
         r.sensors = U32s::splat(sensors);
         r.message_in = U32s::splat(message);
         states.push(r);
     }
-    let out = harness(&m).run("test_ctrnn", &nets, &input, 15 * items as usize, StageHarness::workgroups_for(items as usize)).unwrap();
+    let out = harness(&m)
+        .run(
+            "test_ctrnn",
+            &nets,
+            &input,
+            15 * items as usize,
+            StageHarness::workgroups_for(items as usize),
+        )
+        .unwrap();
     // Tolerance: the GPU's exp is within 3 + 2|x| ulp and the driver may fuse
     // a multiply and an add, so potentials agree to a few ulp of the
     // largest term in their sum (|w·σ| ≤ 6, 18 terms): 2e-5 absolute. A
@@ -94,18 +120,30 @@ fn ctrnn_stage_matches_to_rounding() {
         let o = &out[15 * i..15 * (i + 1)];
         for k in 0..7 {
             let (g, c) = (f32::from_bits(o[k]), cpu.inter[k].0[0]);
-            assert!((g - c).abs() <= 2e-5, "robot {i} inter {k}: gpu {g} cpu {c}");
+            assert!(
+                (g - c).abs() <= 2e-5,
+                "robot {i} inter {k}: gpu {g} cpu {c}"
+            );
         }
         for k in 0..5 {
             let (g, c) = (f32::from_bits(o[7 + k]), cpu.output[k].0[0]);
-            assert!((g - c).abs() <= 2e-5, "robot {i} output {k}: gpu {g} cpu {c}");
+            assert!(
+                (g - c).abs() <= 2e-5,
+                "robot {i} output {k}: gpu {g} cpu {c}"
+            );
         }
-        assert!((f32::from_bits(o[12]) - cpu.command.0[0]).abs() <= 1e-5, "robot {i} command");
+        assert!(
+            (f32::from_bits(o[12]) - cpu.command.0[0]).abs() <= 1e-5,
+            "robot {i} command"
+        );
         if (o[13] != 0) != cpu.emitting.0[0] || o[14] != cpu.message_out.0[0] {
             flips += 1;
         }
     }
-    assert!(flips <= 1, "{flips} of {items} robots decided otherwise on the GPU");
+    assert!(
+        flips <= 1,
+        "{flips} of {items} robots decided otherwise on the GPU"
+    );
 }
 
 #[test]
@@ -118,12 +156,23 @@ fn kinematics_stage_matches_to_rounding() {
         let command = 2.0 * unit(word(i, 31)) - 1.0;
         input.extend([heading.to_bits(), command.to_bits(), word(i, 32)]);
     }
-    let out = harness(&m).run("test_kinematics", &[], &input, items as usize, StageHarness::workgroups_for(items as usize)).unwrap();
+    let out = harness(&m)
+        .run(
+            "test_kinematics",
+            &[],
+            &input,
+            items as usize,
+            StageHarness::workgroups_for(items as usize),
+        )
+        .unwrap();
     for (i, v) in input.chunks(3).enumerate() {
         let cpu = turn(&m.params, f32::from_bits(v[0]), f32::from_bits(v[1]), v[2]);
         let gpu = f32::from_bits(out[i]);
         // A fused multiply-add in θ + ω·dt: a few ulp of 2π, across the wrap too.
-        assert!(angular_distance(cpu, gpu) <= 2e-6, "item {i}: gpu {gpu} cpu {cpu}");
+        assert!(
+            angular_distance(cpu, gpu) <= 2e-6,
+            "item {i}: gpu {gpu} cpu {cpu}"
+        );
         assert!((0.0..std::f32::consts::TAU).contains(&gpu));
     }
 }
@@ -146,7 +195,13 @@ fn channel_stage_matches() {
                 let emitting = w & 1 == 1;
                 let (message, slot, message_in) = ((w >> 1) & 7, (w >> 4) & 7, (w >> 7) & 7);
                 let heading = std::f32::consts::TAU * unit(word(g * 64 + r, 44));
-                input.extend([emitting as u32, message, slot, heading.to_bits(), message_in]);
+                input.extend([
+                    emitting as u32,
+                    message,
+                    slot,
+                    heading.to_bits(),
+                    message_in,
+                ]);
                 let mut rl = robot(heading);
                 rl.emitting = Mask::splat(emitting);
                 rl.message_out = U32s::splat(message);
@@ -159,10 +214,26 @@ fn channel_stage_matches() {
                 trial: U32s::splat(trial),
             };
             let mut scratch = vec![Candidate::default(); n as usize];
-            receive(&m.params, &m.geometry, &keys, t, &slots, &mut robots, &mut scratch);
+            receive(
+                &m.params,
+                &m.geometry,
+                &keys,
+                t,
+                &slots,
+                &mut robots,
+                &mut scratch,
+            );
             cpu.extend(robots.iter().map(|r| (r.sensors.0[0], r.message_in.0[0])));
         }
-        let out = harness(&m).run("test_channel", &[], &input, (2 * n * groups) as usize, groups).unwrap();
+        let out = harness(&m)
+            .run(
+                "test_channel",
+                &[],
+                &input,
+                (2 * n * groups) as usize,
+                groups,
+            )
+            .unwrap();
         // Exact but for the sensor choice: φ = (b − θ) + n_b may be rounded
         // differently (a fused multiply-add in n_b), which matters only within
         // an ulp of a boundary between sensors.
@@ -172,8 +243,15 @@ fn channel_stage_matches() {
             .filter(|&(i, &(s, msg))| out[2 * i] != s || out[2 * i + 1] != msg)
             .count();
         let heard = cpu.iter().filter(|(s, _)| *s != 0).count();
-        assert!(heard > cpu.len() / 3, "{medium:?}: too few receptions ({heard}) to exercise the channel");
-        assert!(differ <= 1, "{medium:?}: {differ} of {} receivers differ", cpu.len());
+        assert!(
+            heard > cpu.len() / 3,
+            "{medium:?}: too few receptions ({heard}) to exercise the channel"
+        );
+        assert!(
+            differ <= 1,
+            "{medium:?}: {differ} of {} receivers differ",
+            cpu.len()
+        );
     }
 }
 
@@ -181,20 +259,48 @@ fn channel_stage_matches() {
 fn fitness_stage_matches() {
     for (n, pairs) in [(2, "max"), (4, "max"), (6, "mean"), (16, "max")] {
         let mut config = model(Layout::Ring, n, Medium::Slotted).config;
-        config.fitness.pairs = if pairs == "max" { gpu_align::config::FitnessPairs::Max } else { gpu_align::config::FitnessPairs::Mean };
+        config.fitness.pairs = if pairs == "max" {
+            gpu_align::config::FitnessPairs::Max
+        } else {
+            gpu_align::config::FitnessPairs::Mean
+        };
         let m = Model::new(config).unwrap();
         let groups = 300u32;
-        let headings: Vec<f32> = (0..groups * n).map(|i| std::f32::consts::TAU * unit(word(i, 50 + n))).collect();
+        let headings: Vec<f32> = (0..groups * n)
+            .map(|i| std::f32::consts::TAU * unit(word(i, 50 + n)))
+            .collect();
         let input: Vec<u32> = headings.iter().map(|h| h.to_bits()).collect();
-        let out = harness(&m).run("test_fitness", &[], &input, groups as usize, groups).unwrap();
+        let out = harness(&m)
+            .run("test_fitness", &[], &input, groups as usize, groups)
+            .unwrap();
         for g in 0..groups as usize {
-            let robots: Vec<_> = headings[g * n as usize..(g + 1) * n as usize].iter().map(|&h| robot(h)).collect();
+            let robots: Vec<_> = headings[g * n as usize..(g + 1) * n as usize]
+                .iter()
+                .map(|&h| robot(h))
+                .collect();
             let cpu = alignment_term(&m.params, &robots).0[0];
             let gpu = f32::from_bits(out[g]);
             // Same operations in the same order; only the division may round differently.
-            assert!((cpu - gpu).abs() <= 1e-6, "N = {n} {pairs} group {g}: gpu {gpu} cpu {cpu}");
+            assert!(
+                (cpu - gpu).abs() <= 1e-6,
+                "N = {n} {pairs} group {g}: gpu {gpu} cpu {cpu}"
+            );
         }
     }
+}
+
+#[test]
+fn a_batch_split_into_passes_gives_the_same_fitness() {
+    let mut config = model(Layout::Ring, 4, Medium::Slotted).config;
+    config.arena.steps = 100;
+    let m = Model::new(config).unwrap();
+    let genotypes: Vec<Genotype> = (0..25).map(|i| talkative(600 + i)).collect();
+    let keys: Vec<TrialKey> = (0..4).map(|e| TrialKey { seed: 2, trial: e }).collect();
+    let groups = groups_on_trials(genotypes.len(), &keys);
+    let mut gpu = GpuEvaluator::new(context(), m).unwrap();
+    let whole = gpu.evaluate(&genotypes, &groups).unwrap();
+    gpu.limit_groups_per_pass(33);
+    assert_eq!(gpu.evaluate(&genotypes, &groups).unwrap(), whole);
 }
 
 /// A random genotype whose output 20 is driven hard, so its robots emit
@@ -211,8 +317,14 @@ fn talkative(seed: u32) -> Genotype {
 /// Runs both backends on the same groups; returns (fraction within 1e-4, largest difference, mean difference).
 fn compare(m: &Model, genotypes: &[Genotype], keys: &[TrialKey]) -> (f64, f32, f64) {
     let groups = groups_on_trials(genotypes.len(), keys);
-    let cpu = CpuEvaluator::new(m.clone(), None).unwrap().evaluate(genotypes, &groups).unwrap();
-    let gpu = GpuEvaluator::new(context(), m.clone()).unwrap().evaluate(genotypes, &groups).unwrap();
+    let cpu = CpuEvaluator::new(m.clone(), None)
+        .unwrap()
+        .evaluate(genotypes, &groups)
+        .unwrap();
+    let gpu = GpuEvaluator::new(context(), m.clone())
+        .unwrap()
+        .evaluate(genotypes, &groups)
+        .unwrap();
     assert_eq!(gpu.len(), groups.len());
     let diff: Vec<f32> = cpu.iter().zip(&gpu).map(|(c, g)| (c - g).abs()).collect();
     let close = diff.iter().filter(|&&d| d <= 1e-4).count() as f64 / diff.len() as f64;
@@ -225,9 +337,14 @@ fn compare(m: &Model, genotypes: &[Genotype], keys: &[TrialKey]) -> (f64, f32, f
 /// Fraction of robot-steps with a reception, over a few traced trials.
 fn reception_rate(m: &Model, genotypes: &[Genotype], keys: &[TrialKey]) -> f64 {
     let (mut heard, mut total) = (0, 0);
+    let mut cpu = CpuEvaluator::new(m.clone(), None).unwrap();
     for g in genotypes.iter().take(5) {
-        let t = trace(m, &m.decode(g), keys[0]);
-        heard += t.rows.iter().filter(|r| r.s1 + r.s2 + r.s3 + r.s4 + r.s5 + r.s6 + r.s7 + r.s8 > 0).count();
+        let t = trace(m, &mut cpu, g, keys[0]).unwrap();
+        heard += t
+            .rows
+            .iter()
+            .filter(|r| r.s1 + r.s2 + r.s3 + r.s4 + r.s5 + r.s6 + r.s7 + r.s8 > 0)
+            .count();
         total += t.rows.len();
     }
     heard as f64 / total as f64
@@ -243,13 +360,28 @@ fn whole_trials_agree_with_the_cpu() {
         for medium in [Medium::Ideal, Medium::HalfDuplex, Medium::Slotted] {
             let m = model(Layout::Ring, n, medium);
             let rate = reception_rate(&m, &talking, &keys);
-            assert!(rate > 0.2, "N = {n} {medium:?}: the talking genotypes hear on only {rate:.3} of robot-steps");
-            for (kind, genotypes, min_close) in [("random", &random, 0.95), ("talking", &talking, 0.85)] {
+            assert!(
+                rate > 0.2,
+                "N = {n} {medium:?}: the talking genotypes hear on only {rate:.3} of robot-steps"
+            );
+            for (kind, genotypes, min_close) in
+                [("random", &random, 0.95), ("talking", &talking, 0.85)]
+            {
                 let (close, largest, mean) = compare(&m, genotypes, &keys);
                 eprintln!("N = {n} {medium:?} {kind}: {:.1}% within 1e-4, largest {largest:.2e}, means differ by {mean:.2e}", 100.0 * close);
-                assert!(close >= min_close, "N = {n} {medium:?} {kind}: only {:.1}% of trials agree to 1e-4", 100.0 * close);
-                assert!(largest <= 0.35, "N = {n} {medium:?} {kind}: a trial differs by {largest}");
-                assert!(mean <= 2e-3, "N = {n} {medium:?} {kind}: the means differ by {mean}");
+                assert!(
+                    close >= min_close,
+                    "N = {n} {medium:?} {kind}: only {:.1}% of trials agree to 1e-4",
+                    100.0 * close
+                );
+                assert!(
+                    largest <= 0.35,
+                    "N = {n} {medium:?} {kind}: a trial differs by {largest}"
+                );
+                assert!(
+                    mean <= 2e-3,
+                    "N = {n} {medium:?} {kind}: the means differ by {mean}"
+                );
             }
         }
     }
@@ -266,10 +398,73 @@ fn any_batch_size_and_group_size() {
         let genotypes: Vec<Genotype> = (0..groups).map(|i| talkative(300 + i)).collect();
         let keys = [TrialKey { seed: 5, trial: 1 }];
         let (close, largest, _) = compare(&m, &genotypes, &keys);
-        assert!(close >= 0.8, "N = {n}, {groups} groups: {close} agree, largest {largest}");
+        assert!(
+            close >= 0.8,
+            "N = {n}, {groups} groups: {close} agree, largest {largest}"
+        );
+    }
+    // 65536 groups in one pass, short trials.
+    for n in [2, 16] {
+        let mut config = model(Layout::Ring, n, Medium::Slotted).config;
+        config.arena.steps = 6;
+        let m = Model::new(config).unwrap();
+        let genotypes: Vec<Genotype> = (0..256).map(|i| talkative(400 + i)).collect();
+        let keys: Vec<TrialKey> = (0..256).map(|e| TrialKey { seed: 8, trial: e }).collect();
+        let (close, largest, _) = compare(&m, &genotypes, &keys);
+        assert!(
+            close >= 0.99,
+            "N = {n}, 65536 groups: {close} agree, largest {largest}"
+        );
     }
     // More robots than the shaders take is a clear error.
     let m = model(Layout::Ring, 33, Medium::Slotted);
-    let err = GpuEvaluator::new(context(), m).err().expect("N = 33 must not fit");
+    let err = GpuEvaluator::new(context(), m)
+        .err()
+        .expect("N = 33 must not fit");
     assert!(err.to_string().contains("at most 32"), "{err}");
+}
+
+#[test]
+fn gpu_traces_follow_the_cpu_trace() {
+    // Step by step, the records agree until an ulp tips a threshold; most
+    // trials of talking robots stay identical in their discrete parts for
+    // the first 200 steps, and headings agree to 1e-4 while they do.
+    let m = model(Layout::Ring, 4, Medium::Slotted);
+    let mut cpu = CpuEvaluator::new(m.clone(), Some(1)).unwrap();
+    let mut gpu = GpuEvaluator::new(context(), m.clone()).unwrap();
+    let (mut same, mut heard) = (0, 0);
+    let trials = 20;
+    for k in 0..trials {
+        let g = talkative(70 + k);
+        let key = TrialKey { seed: 3, trial: k };
+        let (c, d) = (cpu.record(&g, key).unwrap(), gpu.record(&g, key).unwrap());
+        assert_eq!(c.len(), d.len());
+        let early = 200 * 4;
+        heard += c[..early].iter().filter(|r| r.sensors != 0).count();
+        let discrete = c[..early]
+            .iter()
+            .zip(&d[..early])
+            .all(|(a, b)| a.flags == b.flags && a.sensors == b.sensors);
+        if discrete {
+            same += 1;
+            for (a, b) in c[..early].iter().zip(&d[..early]) {
+                assert!(
+                    angular_distance(a.heading, b.heading) < 1e-4,
+                    "trial {k}: {a:?} vs {b:?}"
+                );
+                assert!(
+                    (a.command - b.command).abs() < 1e-4,
+                    "trial {k}: {a:?} vs {b:?}"
+                );
+            }
+        }
+    }
+    assert!(
+        heard > 200,
+        "the traced robots must talk ({heard} receptions)"
+    );
+    assert!(
+        same >= 15,
+        "only {same} of {trials} GPU traces follow the CPU's for 200 steps"
+    );
 }

@@ -26,11 +26,18 @@ pub fn noiseless(layout: Layout, robots: u32, medium: Medium) -> Model {
 }
 
 pub fn random_genotype(seed: u32) -> Genotype {
-    Genotype::new((0..GENES as u32).map(|i| unit(pcg4d([seed, i, 0xC0FFEE, 3])[0])).collect()).unwrap()
+    Genotype::new(
+        (0..GENES as u32)
+            .map(|i| unit(pcg4d([seed, i, 0xC0FFEE, 3])[0]))
+            .collect(),
+    )
+    .unwrap()
 }
 
 pub fn random_genotypes(count: u32, seed: u32) -> Vec<Genotype> {
-    (0..count).map(|g| random_genotype(seed.wrapping_mul(7919).wrapping_add(g))).collect()
+    (0..count)
+        .map(|g| random_genotype(seed.wrapping_mul(7919).wrapping_add(g)))
+        .collect()
 }
 
 /// A robot with the given heading in every lane, silent, all else 0.
