@@ -227,7 +227,8 @@ impl Config {
         within("channel.loss_near", c.loss_near, 0.0, 1.0)?;
         within("channel.loss_far", c.loss_far, 0.0, 1.0)?;
         non_negative("channel.loss_near_m", c.loss_near_m)?;
-        if !(c.loss_far_m > c.loss_near_m) {
+        finite("channel.loss_far_m", c.loss_far_m)?;
+        if c.loss_far_m <= c.loss_near_m {
             return Err(Error::config(
                 "channel.loss_far_m",
                 format!("must exceed channel.loss_near_m, got {}", c.loss_far_m),

@@ -2,6 +2,9 @@
 //! Twin: shaders/ctrnn.wgsl (same loops, one robot per invocation there,
 //! LANES groups per call here).
 
+// The loops index several arrays by the spec's neuron numbers, as the shader does.
+#![allow(clippy::needless_range_loop)]
+
 use super::lanes::F32s;
 use super::trial::RobotLanes;
 use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS, SENSOR_NEURONS};

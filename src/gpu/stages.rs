@@ -5,7 +5,7 @@ use std::collections::HashMap;
 
 use wgpu::util::DeviceExt;
 
-use super::kernel::{BatchBindings, Kernel};
+use super::kernel::{storage, BatchBindings, Kernel};
 use super::shaders::stage_test_source;
 use super::{GpuContext, WORKGROUP};
 use crate::error::Result;
@@ -21,21 +21,11 @@ pub struct StageHarness {
 impl StageHarness {
     pub fn new(ctx: GpuContext, model: &Model) -> Result<StageHarness> {
         let kernel = Kernel::new(&ctx, model)?;
-        let io = |binding, read_only| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
         let io_layout = ctx
             .device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("stage test io"),
-                entries: &[io(0, true), io(1, false)],
+                entries: &[storage(0, true), storage(1, false)],
             });
         Ok(StageHarness {
             ctx,
@@ -45,8 +35,8 @@ impl StageHarness {
         })
     }
 
-    /// Runs `entry` over `workgroups` workgroups (or enough for one
-    /// invocation per `per_invocation` input words, if `workgroups` is None).
+    /// Runs `entry` of shaders/stage_tests.wgsl over `workgroups`
+    /// workgroups on `input`; returns `output_words` words.
     pub fn run(
         &mut self,
         entry: &str,

@@ -143,7 +143,7 @@ impl Network {
 
         let gain = lerp(controller.gain_range, GAIN_GENE);
         Network {
-            input_weight: std::array::from_fn(|i| weight(i)),
+            input_weight: std::array::from_fn(weight),
             inter_weight: std::array::from_fn(|i| weight(INPUT_WEIGHTS + i)),
             output_weight: std::array::from_fn(|i| weight(INPUT_WEIGHTS + INTER_WEIGHTS + i)),
             inter_rate: std::array::from_fn(|i| rate(TAU_GENES + i)),
@@ -217,6 +217,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::identity_op)] // the table's formulas, kept as written
     fn each_gene_lands_where_the_table_says() {
         let c = Controller::default();
         let mut genes = vec![0.5f32; GENES];

@@ -1,6 +1,9 @@
 //! SPEC §4: the lane-vectorised CTRNN step against a one-robot version
 //! written straight from the spec's equations with its 1-based numbering.
 
+// `rhs = rhs + …` spells out the summation order the spec fixes.
+#![allow(clippy::assign_op_pattern)]
+
 use gpu_align::cpu::ctrnn::{update, NetworkLanes};
 use gpu_align::cpu::lanes::U32s;
 use gpu_align::model::sigmoid::sigmoid;
