@@ -10,26 +10,12 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use gpu_align::cpu::CpuEvaluator;
 use gpu_align::evaluator::groups_on_trials;
+use gpu_align::experiments::bench::random_genotypes;
 use gpu_align::gpu::{GpuContext, GpuEvaluator};
-use gpu_align::model::genotype::GENES;
-use gpu_align::model::random::{pcg4d, unit};
-use gpu_align::{Config, Evaluator, Genotype, Model, TrialKey};
+use gpu_align::{Config, Evaluator, Model, TrialKey};
 
 const STEPS: u32 = 300;
 const TRIALS: u32 = 8;
-
-fn random_genotypes(count: usize) -> Vec<Genotype> {
-    (0..count as u32)
-        .map(|g| {
-            Genotype::new(
-                (0..GENES as u32)
-                    .map(|i| unit(pcg4d([g, i, 99, 7])[0]))
-                    .collect(),
-            )
-            .unwrap()
-        })
-        .collect()
-}
 
 fn sizes() -> Vec<usize> {
     std::env::var("GPU_ALIGN_BENCH_GROUPS")
@@ -66,7 +52,7 @@ fn throughput(c: &mut Criterion) {
     };
     eprintln!("cpu: {}", cpu.describe());
     for groups in sizes() {
-        let genotypes = random_genotypes(groups / TRIALS as usize);
+        let genotypes = random_genotypes(groups / TRIALS as usize, 1);
         let keys: Vec<TrialKey> = (0..TRIALS)
             .map(|e| TrialKey::evolution(1, 0, TRIALS, e))
             .collect();

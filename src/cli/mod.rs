@@ -1,6 +1,7 @@
 //! One module per subcommand; each turns its arguments into library calls.
 
 mod args;
+mod bench;
 mod config;
 mod devices;
 mod evaluate;
@@ -26,6 +27,8 @@ enum Command {
     Evaluate(evaluate::Args),
     /// Write one trial step by step as CSV.
     Trace(trace::Args),
+    /// Measure robot-steps per second of each backend on random generations.
+    Bench(bench::Args),
     /// List the GPU adapters wgpu finds, with the limits that size a batch.
     Devices(devices::Args),
 }
@@ -36,6 +39,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Evaluate(args) => evaluate::run(args),
         Command::Trace(args) => trace::run(args),
         Command::Devices(args) => devices::run(args),
+        Command::Bench(args) => bench::run(args),
     }
 }
 

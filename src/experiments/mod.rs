@@ -1,4 +1,5 @@
-//! What the commands run on top of the evaluator: step-by-step traces (and,
-//! later, evolution and post-evaluation).
+//! What the commands run on top of the evaluator: step-by-step traces and
+//! throughput measurements.
 
+pub mod bench;
 pub mod trace;

@@ -135,3 +135,17 @@ fn config_errors_name_the_key() {
         gpu_align::Config::default()
     );
 }
+
+#[test]
+fn bench_reports_robot_steps_per_second() {
+    let out = gpu_align(&["bench", "--backends", "cpu", "--groups", "16,24", "--steps", "10", "--repeats", "2", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[1]["groups"], 24);
+    assert_eq!(rows[1]["seconds"].as_array().unwrap().len(), 2);
+    let rate = rows[0]["robot_steps_per_second"].as_f64().unwrap();
+    let median = rows[0]["median_seconds"].as_f64().unwrap();
+    assert!((rate * median - 16.0 * 4.0 * 10.0).abs() < 1e-6 * rate * median);
+}

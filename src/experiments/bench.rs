@@ -1,0 +1,74 @@
+//! `gpu-align bench`: robot-steps per second (groups × N × steps) of a
+//! backend on generations of random genotypes, timed end to end (upload,
+//! all steps, readback), as the GA would see it.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::evaluator::{groups_on_trials, Evaluator};
+use crate::model::genotype::GENES;
+use crate::model::random::{pcg4d, unit};
+use crate::model::{Genotype, Model, TrialKey};
+
+/// `count` genotypes with genes uniform in [0, 1), a pure function of `seed`.
+pub fn random_genotypes(count: usize, seed: u32) -> Vec<Genotype> {
+    (0..count as u32)
+        .map(|g| {
+            let genes = (0..GENES as u32)
+                .map(|i| unit(pcg4d([seed, g, i, 0xB3AC])[0]))
+                .collect();
+            Genotype::new(genes).expect("unit() is in [0, 1)")
+        })
+        .collect()
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Measurement {
+    pub backend: String,
+    pub groups: usize,
+    pub robots: u32,
+    pub steps: u32,
+    /// Wall time of each timed repeat, in seconds.
+    pub seconds: Vec<f64>,
+    pub median_seconds: f64,
+    pub robot_steps_per_second: f64,
+}
+
+/// One untimed warm-up (pipelines, buffers), then `repeats` timed
+/// evaluations of `groups` groups: E trials of ⌈groups / E⌉ genotypes.
+pub fn measure(
+    model: &Model,
+    evaluator: &mut dyn Evaluator,
+    groups: usize,
+    repeats: usize,
+) -> Result<Measurement> {
+    let trials = model.config.fitness.trials;
+    let genotypes = random_genotypes(groups.div_ceil(trials as usize), 1);
+    let keys: Vec<TrialKey> = (0..trials)
+        .map(|e| TrialKey::evolution(1, 0, trials, e))
+        .collect();
+    let mut batch = groups_on_trials(genotypes.len(), &keys);
+    batch.truncate(groups);
+    evaluator.evaluate(&genotypes, &batch)?;
+    let mut seconds = Vec::with_capacity(repeats);
+    for _ in 0..repeats.max(1) {
+        let start = Instant::now();
+        evaluator.evaluate(&genotypes, &batch)?;
+        seconds.push(start.elapsed().as_secs_f64());
+    }
+    let mut sorted = seconds.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    let (robots, steps) = (model.params.robots, model.params.steps);
+    Ok(Measurement {
+        backend: evaluator.describe(),
+        groups,
+        robots,
+        steps,
+        seconds,
+        median_seconds: median,
+        robot_steps_per_second: groups as f64 * robots as f64 * steps as f64 / median,
+    })
+}
