@@ -189,6 +189,28 @@ fn the_message_comes_from_the_nearest_sender_and_is_latched() {
     assert_eq!(robots[0].message_in, U32s::splat(0b010));
 }
 
+/// Robot 0, silent, listens to robot 1 over `steps` steps (8 lanes each):
+/// the fraction of signals it picks up.
+fn heard_fraction(model: &Model, steps: u32) -> f64 {
+    let mut heard = 0;
+    for t in 0..steps {
+        let mut robots = [robot(0.0), emitting(0.0, 0)];
+        let slots = [U32s::splat(0), U32s::splat(1)];
+        let mut scratch = vec![Candidate::default(); 2];
+        receive(
+            &model.params,
+            &model.geometry,
+            &keys(),
+            t,
+            &slots,
+            &mut robots,
+            &mut scratch,
+        );
+        heard += robots[0].sensors.0.iter().filter(|&&s| s != 0).count();
+    }
+    heard as f64 / (8 * steps) as f64
+}
+
 #[test]
 fn losses_follow_the_distance() {
     // With the spec's loss, two robots 25 cm apart lose half the signals, 1 cm apart 1%.
@@ -198,25 +220,7 @@ fn losses_follow_the_distance() {
         config.channel.loss_far = 0.5;
         config.channel.range_m = 0.3;
         config.arena.spacing_m = spacing;
-        let model = Model::new(config).unwrap();
-        let mut received = 0;
-        let trials = 4000;
-        for t in 0..trials {
-            let mut robots = [robot(0.0), emitting(0.0, 0)];
-            let slots = [U32s::splat(0), U32s::splat(1)];
-            let mut scratch = vec![Candidate::default(); 2];
-            receive(
-                &model.params,
-                &model.geometry,
-                &keys(),
-                t,
-                &slots,
-                &mut robots,
-                &mut scratch,
-            );
-            received += robots[0].sensors.0.iter().filter(|&&s| s != 0).count();
-        }
-        let lost = 1.0 - received as f64 / (8 * trials) as f64;
+        let lost = 1.0 - heard_fraction(&Model::new(config).unwrap(), 4000);
         assert!((lost - expected).abs() < 0.015, "{spacing} m: lost {lost}");
     }
 }
@@ -226,29 +230,12 @@ fn range_is_checked_with_distance_noise() {
     // 26 cm apart: out of range without noise, sometimes in range with ±2.5 cm.
     let mut config = noiseless(Layout::Line, 2, Medium::Ideal).config;
     config.arena.spacing_m = 0.26;
-    let quiet = Model::new(config.clone()).unwrap();
+    assert_eq!(
+        heard_fraction(&Model::new(config.clone()).unwrap(), 1000),
+        0.0
+    );
     config.channel.distance_noise_m = 0.025;
-    let noisy = Model::new(config).unwrap();
-    let mut heard = [0, 0];
-    for t in 0..1000 {
-        for (k, model) in [&quiet, &noisy].into_iter().enumerate() {
-            let mut robots = [robot(0.0), emitting(0.0, 0)];
-            let slots = [U32s::splat(0), U32s::splat(1)];
-            let mut scratch = vec![Candidate::default(); 2];
-            receive(
-                &model.params,
-                &model.geometry,
-                &keys(),
-                t,
-                &slots,
-                &mut robots,
-                &mut scratch,
-            );
-            heard[k] += robots[0].sensors.0.iter().filter(|&&s| s != 0).count();
-        }
-    }
-    assert_eq!(heard[0], 0);
     // P(26 cm + n < 25 cm) = P(n < −1 cm) = 0.3.
-    let p = heard[1] as f64 / 8000.0;
+    let p = heard_fraction(&Model::new(config).unwrap(), 1000);
     assert!((p - 0.3).abs() < 0.03, "{p}");
 }

@@ -138,8 +138,23 @@ fn config_errors_name_the_key() {
 
 #[test]
 fn bench_reports_robot_steps_per_second() {
-    let out = gpu_align(&["bench", "--backends", "cpu", "--groups", "16,24", "--steps", "10", "--repeats", "2", "--json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = gpu_align(&[
+        "bench",
+        "--backends",
+        "cpu",
+        "--groups",
+        "16,24",
+        "--steps",
+        "10",
+        "--repeats",
+        "2",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let rows = v.as_array().unwrap();
     assert_eq!(rows.len(), 2);
