@@ -42,4 +42,15 @@ fn shaders_validate_and_structs_match_their_rust_twins() {
             .unwrap_or_else(|| panic!("no struct {name} in the WGSL"));
         assert_eq!(span as usize, size, "WGSL {name} vs its Rust twin");
     }
+    let workgroup = m
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some("WORKGROUP"))
+        .map(|(_, c)| &m.global_expressions[c.init])
+        .expect("WORKGROUP is declared");
+    assert!(
+        matches!(workgroup, naga::Expression::Literal(naga::Literal::U32(n)) if *n == gpu_align::gpu::WORKGROUP),
+        "shaders/params.wgsl WORKGROUP is {workgroup:?}, the Rust side says {}",
+        gpu_align::gpu::WORKGROUP
+    );
 }
