@@ -360,6 +360,10 @@ fn whole_trials_agree_with_the_cpu() {
         for medium in [Medium::Ideal, Medium::HalfDuplex, Medium::Slotted] {
             let m = model(Layout::Ring, n, medium);
             let rate = reception_rate(&m, &talking, &keys);
+            eprintln!(
+                "N = {n} {medium:?}: talking robots receive on {:.1}% of robot-steps",
+                100.0 * rate
+            );
             assert!(
                 rate > 0.2,
                 "N = {n} {medium:?}: the talking genotypes hear on only {rate:.3} of robot-steps"
