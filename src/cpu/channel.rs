@@ -3,7 +3,7 @@
 
 use std::f32::consts::{PI, TAU};
 
-use super::lanes::{F32s, Mask, U32s};
+use super::lanes::{each, F32s, Mask, U32s};
 use super::random::{pair_draw, KeyLanes};
 use super::trial::RobotLanes;
 use crate::model::params::{MEDIUM_IDEAL, MEDIUM_SLOTTED};
@@ -114,8 +114,7 @@ pub fn receive(
                 blocked = me.emitting & slots[s].eq(slots[r]);
             }
             if params.medium == MEDIUM_SLOTTED {
-                blocked =
-                    blocked | U32s(std::array::from_fn(|l| collided.0[l] >> slots[s].0[l])).bit(0);
+                blocked = blocked | U32s(each(|l| collided.0[l] >> slots[s].0[l])).bit(0);
             }
             let kept = c
                 .loss_draw
@@ -129,7 +128,7 @@ pub fn receive(
                 .bearing_draw
                 .map_f32(|x| (2.0 * unit(x) - 1.0) * params.bearing_noise_rad);
             let phi = ((F32s::splat(pair.bearing_rad) - me.heading) + noise).map(wrap_pi);
-            let sensor = U32s(std::array::from_fn(|l| {
+            let sensor = U32s(each(|l| {
                 nearest_sensor(phi.0[l], &params.sensor_bearing_rad)
             }));
             sensors = sensors | received.select_u32(sensor.map(|k| 1 << k), U32s::splat(0));

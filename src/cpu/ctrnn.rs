@@ -7,7 +7,9 @@
 
 use super::lanes::F32s;
 use super::trial::RobotLanes;
-use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS, SENSOR_NEURONS};
+use crate::model::genotype::{
+    INPUT_NEURONS, INTER_NEURONS, MESSAGE_NEURONS, OUTPUT_NEURONS, SENSOR_NEURONS,
+};
 use crate::model::sigmoid::sigmoid;
 use crate::model::Network;
 
@@ -49,18 +51,21 @@ fn sigmoids(x: F32s) -> F32s {
 #[inline(always)]
 pub fn update(net: &NetworkLanes, robot: &mut RobotLanes) {
     // Input neurons follow their input within the step: σ(g·1) or σ(0).
+    // (Loops rather than closures: a closure may be compiled out of line,
+    // without the caller's AVX2.)
     let half = F32s::splat(0.5);
-    let input_rate: [F32s; INPUT_NEURONS] = std::array::from_fn(|j| {
-        let on = if j < SENSOR_NEURONS {
-            robot.sensors.bit(j as u32)
-        } else {
-            robot.message_in.bit((j - SENSOR_NEURONS) as u32)
-        };
-        on.select(net.input_on, half)
-    });
+    let mut input_rate = [half; INPUT_NEURONS];
+    for j in 0..SENSOR_NEURONS {
+        input_rate[j] = robot.sensors.bit(j as u32).select(net.input_on, half);
+    }
+    for j in 0..MESSAGE_NEURONS {
+        input_rate[SENSOR_NEURONS + j] = robot.message_in.bit(j as u32).select(net.input_on, half);
+    }
     // Synchronous: every right-hand side sees the inter potentials from before the update.
-    let inter_rate: [F32s; INTER_NEURONS] =
-        std::array::from_fn(|j| sigmoids(robot.inter[j] + net.inter_bias[j]));
+    let mut inter_rate = [half; INTER_NEURONS];
+    for j in 0..INTER_NEURONS {
+        inter_rate[j] = sigmoids(robot.inter[j] + net.inter_bias[j]);
+    }
 
     for i in 0..INTER_NEURONS {
         let mut rhs = net.input_weight[i] * input_rate[0];
@@ -82,8 +87,10 @@ pub fn update(net: &NetworkLanes, robot: &mut RobotLanes) {
         robot.output[i] = y + net.output_rate[i] * (rhs - y);
     }
 
-    let o: [F32s; OUTPUT_NEURONS] =
-        std::array::from_fn(|i| sigmoids(robot.output[i] + net.output_bias));
+    let mut o = [half; OUTPUT_NEURONS];
+    for i in 0..OUTPUT_NEURONS {
+        o[i] = sigmoids(robot.output[i] + net.output_bias);
+    }
     robot.command = o[0] * 2.0 - 1.0;
     robot.emitting = o[1].gt(half);
     robot.message_out = o[2].gt(half).to_u32()

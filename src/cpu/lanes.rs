@@ -6,13 +6,25 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 
 pub const LANES: usize = 8;
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// `std::array::from_fn` in a form that is always inlined. The standard one
+/// may be left out of line, and an out-of-line copy is compiled without the
+/// caller's AVX2: a third of the time went there before.
+#[inline(always)]
+pub fn each<T: Copy + Default, const N: usize>(f: impl Fn(usize) -> T) -> [T; N] {
+    let mut out = [T::default(); N];
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = f(i);
+    }
+    out
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct F32s(pub [f32; LANES]);
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct U32s(pub [u32; LANES]);
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Mask(pub [bool; LANES]);
 
 impl F32s {
@@ -22,15 +34,15 @@ impl F32s {
     }
     #[inline(always)]
     pub fn map(self, f: impl Fn(f32) -> f32) -> Self {
-        F32s(self.0.map(f))
+        F32s(each(|l| f(self.0[l])))
     }
     #[inline(always)]
     pub fn zip(self, other: Self, f: impl Fn(f32, f32) -> f32) -> Self {
-        F32s(std::array::from_fn(|l| f(self.0[l], other.0[l])))
+        F32s(each(|l| f(self.0[l], other.0[l])))
     }
     #[inline(always)]
     fn test(self, other: Self, f: impl Fn(f32, f32) -> bool) -> Mask {
-        Mask(std::array::from_fn(|l| f(self.0[l], other.0[l])))
+        Mask(each(|l| f(self.0[l], other.0[l])))
     }
     #[inline(always)]
     pub fn lt(self, other: Self) -> Mask {
@@ -53,20 +65,20 @@ impl U32s {
     }
     #[inline(always)]
     pub fn map(self, f: impl Fn(u32) -> u32) -> Self {
-        U32s(self.0.map(f))
+        U32s(each(|l| f(self.0[l])))
     }
     #[inline(always)]
     pub fn map_f32(self, f: impl Fn(u32) -> f32) -> F32s {
-        F32s(self.0.map(f))
+        F32s(each(|l| f(self.0[l])))
     }
     /// Whether bit `i` is set, lane by lane.
     #[inline(always)]
     pub fn bit(self, i: u32) -> Mask {
-        Mask(self.0.map(|x| (x >> i) & 1 != 0))
+        Mask(each(|l| (self.0[l] >> i) & 1 != 0))
     }
     #[inline(always)]
     pub fn eq(self, other: Self) -> Mask {
-        Mask(std::array::from_fn(|l| self.0[l] == other.0[l]))
+        Mask(each(|l| self.0[l] == other.0[l]))
     }
 }
 
@@ -81,28 +93,16 @@ impl Mask {
     }
     #[inline(always)]
     pub fn select(self, yes: F32s, no: F32s) -> F32s {
-        F32s(std::array::from_fn(|l| {
-            if self.0[l] {
-                yes.0[l]
-            } else {
-                no.0[l]
-            }
-        }))
+        F32s(each(|l| if self.0[l] { yes.0[l] } else { no.0[l] }))
     }
     #[inline(always)]
     pub fn select_u32(self, yes: U32s, no: U32s) -> U32s {
-        U32s(std::array::from_fn(|l| {
-            if self.0[l] {
-                yes.0[l]
-            } else {
-                no.0[l]
-            }
-        }))
+        U32s(each(|l| if self.0[l] { yes.0[l] } else { no.0[l] }))
     }
     /// 1 where set, 0 elsewhere.
     #[inline(always)]
     pub fn to_u32(self) -> U32s {
-        U32s(self.0.map(u32::from))
+        U32s(each(|l| u32::from(self.0[l])))
     }
 }
 
@@ -112,14 +112,14 @@ macro_rules! lanewise {
             type Output = $ty;
             #[inline(always)]
             fn $method(self, rhs: $ty) -> $ty {
-                $ty(std::array::from_fn(|l| self.0[l] $op rhs.0[l]))
+                $ty(each(|l| self.0[l] $op rhs.0[l]))
             }
         }
         impl $trait<$elem> for $ty {
             type Output = $ty;
             #[inline(always)]
             fn $method(self, rhs: $elem) -> $ty {
-                $ty(self.0.map(|x| x $op rhs))
+                $ty(each(|l| self.0[l] $op rhs))
             }
         }
     )*};
@@ -132,7 +132,7 @@ impl BitAnd for Mask {
     type Output = Mask;
     #[inline(always)]
     fn bitand(self, rhs: Mask) -> Mask {
-        Mask(std::array::from_fn(|l| self.0[l] & rhs.0[l]))
+        Mask(each(|l| self.0[l] & rhs.0[l]))
     }
 }
 
@@ -140,7 +140,7 @@ impl BitOr for Mask {
     type Output = Mask;
     #[inline(always)]
     fn bitor(self, rhs: Mask) -> Mask {
-        Mask(std::array::from_fn(|l| self.0[l] | rhs.0[l]))
+        Mask(each(|l| self.0[l] | rhs.0[l]))
     }
 }
 
@@ -148,6 +148,6 @@ impl Not for Mask {
     type Output = Mask;
     #[inline(always)]
     fn not(self) -> Mask {
-        Mask(self.0.map(|b| !b))
+        Mask(each(|l| !self.0[l]))
     }
 }

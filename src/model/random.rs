@@ -4,9 +4,16 @@
 /// pcg4d (Jarzynski & Olano 2020), all arithmetic wrapping u32.
 #[inline(always)]
 pub fn pcg4d(v: [u32; 4]) -> [u32; 4] {
-    let mut v = v.map(|x| x.wrapping_mul(1664525).wrapping_add(1013904223));
+    // Plain loops rather than `map`, which may stay out of line in the
+    // vectorised callers.
+    let mut v = v;
+    for x in &mut v {
+        *x = x.wrapping_mul(1664525).wrapping_add(1013904223);
+    }
     mix(&mut v);
-    v = v.map(|x| x ^ (x >> 16));
+    for x in &mut v {
+        *x ^= *x >> 16;
+    }
     mix(&mut v);
     v
 }
