@@ -164,3 +164,81 @@ fn bench_reports_robot_steps_per_second() {
     let median = rows[0]["median_seconds"].as_f64().unwrap();
     assert!((rate * median - 16.0 * 4.0 * 10.0).abs() < 1e-6 * rate * median);
 }
+
+#[test]
+fn gpu_backend_errors_are_exit_2_and_auto_falls_back() {
+    let g = write_genotype("backend.json", &[0.4; 182]);
+    let run = |backend: &str, adapter: &str| {
+        Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+            .args([
+                "evaluate",
+                "--genotype",
+                &g,
+                "--trials",
+                "1",
+                "--steps",
+                "4",
+                "--backend",
+                backend,
+            ])
+            .env("WGPU_ADAPTER_NAME", adapter)
+            .output()
+            .unwrap()
+    };
+    let gpu = run("gpu", "no-such-adapter");
+    assert_eq!(gpu.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&gpu.stderr).contains("no-such-adapter"));
+    let auto = run("auto", "no-such-adapter");
+    assert!(auto.status.success());
+    let stderr = String::from_utf8_lossy(&auto.stderr);
+    assert_eq!(
+        stderr.lines().filter(|l| l.contains("warning")).count(),
+        1,
+        "{stderr}"
+    );
+    assert!(String::from_utf8_lossy(&auto.stdout).contains("cpu,"));
+    let too_many = gpu_align(&[
+        "evaluate",
+        "--genotype",
+        &g,
+        "--trials",
+        "1",
+        "--backend",
+        "gpu",
+        "--robots",
+        "33",
+    ]);
+    assert_eq!(too_many.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&too_many.stderr).contains("at most 32"));
+}
+
+#[test]
+fn gpu_trace_writes_the_same_columns() {
+    let g = write_genotype("gputrace.json", &[0.7; 182]);
+    let (cpu, gpu) = (temp("cpu-trace.csv"), temp("gpu-trace.csv"));
+    for (backend, path) in [("cpu", &cpu), ("gpu", &gpu)] {
+        let out = gpu_align(&[
+            "trace",
+            "--genotype",
+            &g,
+            "--steps",
+            "20",
+            "--backend",
+            backend,
+            "--force",
+            "-o",
+            path.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{backend}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let (cpu, gpu) = (
+        std::fs::read_to_string(cpu).unwrap(),
+        std::fs::read_to_string(gpu).unwrap(),
+    );
+    assert_eq!(cpu.lines().next(), gpu.lines().next());
+    assert_eq!(cpu.lines().count(), gpu.lines().count());
+}
