@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use gpu_align::config::{Layout, Medium};
 use gpu_align::cpu::CpuEvaluator;
 use gpu_align::gpu::{GpuContext, GpuEvaluator};
-use gpu_align::{Config, Error, Evaluator, Model};
+use gpu_align::{Config, Error, Evaluator, Genotype, Model};
 
 #[derive(clap::Args, Debug)]
 pub struct ModelArgs {
@@ -50,6 +50,22 @@ impl ModelArgs {
 
     pub fn model(&self) -> gpu_align::Result<Model> {
         Model::new(self.config()?)
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct GenotypeArgs {
+    /// JSON genotype file: {"genes": [182 numbers in 0..1]}, or a list of them.
+    #[arg(long, value_name = "FILE")]
+    pub genotype: PathBuf,
+    /// The seed of the trial keys (seed, trial).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u32,
+}
+
+impl GenotypeArgs {
+    pub fn load(&self) -> gpu_align::Result<Vec<Genotype>> {
+        Genotype::load_all(&self.genotype)
     }
 }
 

@@ -1,19 +1,15 @@
 use std::io::Write;
-use std::path::PathBuf;
 
 use serde::Serialize;
 
-use super::args::{BackendArgs, ModelArgs, OutputArgs};
+use super::args::{BackendArgs, GenotypeArgs, ModelArgs, OutputArgs};
 use gpu_align::evaluator::groups_on_trials;
-use gpu_align::{Genotype, TrialKey};
+use gpu_align::TrialKey;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// JSON genotype file: {"genes": [182 numbers in 0..1]} or a list of them.
-    #[arg(long, value_name = "FILE")]
-    genotype: PathBuf,
-    #[arg(long, default_value_t = 1)]
-    seed: u32,
+    #[command(flatten)]
+    genotypes: GenotypeArgs,
     /// The first trial K; trials K..K+N−1 run.
     #[arg(long, default_value_t = 0)]
     first_trial: u32,
@@ -47,11 +43,11 @@ struct TrialFitness {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let model = args.model.model()?;
-    let genotypes = Genotype::load_all(&args.genotype)?;
+    let genotypes = args.genotypes.load()?;
     let trials = args.trials.unwrap_or(model.config.fitness.trials);
     let keys: Vec<TrialKey> = (0..trials)
         .map(|e| TrialKey {
-            seed: args.seed,
+            seed: args.genotypes.seed,
             trial: args.first_trial + e,
         })
         .collect();
@@ -80,7 +76,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         serde_json::to_writer_pretty(&mut out, &evaluations)?;
         writeln!(out)?;
     } else {
-        writeln!(out, "# {}; seed {}", evaluator.describe(), args.seed)?;
+        writeln!(
+            out,
+            "# {}; seed {}",
+            evaluator.describe(),
+            args.genotypes.seed
+        )?;
         for e in &evaluations {
             for t in &e.trials {
                 writeln!(

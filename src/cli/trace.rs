@@ -1,16 +1,12 @@
-use std::path::PathBuf;
-
-use super::args::{BackendArgs, ModelArgs, OutputArgs};
+use super::args::{BackendArgs, GenotypeArgs, ModelArgs, OutputArgs};
 use gpu_align::experiments::trace::trace;
-use gpu_align::{Error, Genotype, TrialKey};
+use gpu_align::{Error, TrialKey};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// JSON genotype file holding one genotype.
-    #[arg(long, value_name = "FILE")]
-    genotype: PathBuf,
-    #[arg(long, default_value_t = 1)]
-    seed: u32,
+    // The file must hold exactly one genotype.
+    #[command(flatten)]
+    genotypes: GenotypeArgs,
     #[arg(long, default_value_t = 0)]
     trial: u32,
     #[command(flatten)]
@@ -23,16 +19,16 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let model = args.model.model()?;
-    let genotypes = Genotype::load_all(&args.genotype)?;
+    let genotypes = args.genotypes.load()?;
     let [genotype] = genotypes.as_slice() else {
         return Err(Error::GenotypeFile {
-            path: args.genotype.clone(),
+            path: args.genotypes.genotype.clone(),
             message: format!("holds {} genotypes; trace takes one", genotypes.len()),
         }
         .into());
     };
     let key = TrialKey {
-        seed: args.seed,
+        seed: args.genotypes.seed,
         trial: args.trial,
     };
     let mut evaluator = args.backend.evaluator(model.clone())?;

@@ -83,6 +83,11 @@ pub struct Layout {
     pub chunks: u32,
 }
 
+/// Whole groups in a workgroup of WORKGROUP invocations.
+fn groups_per_workgroup(robots: u32) -> u32 {
+    WORKGROUP / robots
+}
+
 impl GpuEvaluator {
     pub fn new(ctx: GpuContext, model: Model) -> Result<GpuEvaluator> {
         let kernel = Kernel::new(&ctx, &model)?;
@@ -114,7 +119,7 @@ impl GpuEvaluator {
             .max_storage_buffer_binding_size
             .min(limits.max_buffer_size);
         let n = self.model.params.robots as u64;
-        let per_workgroup = (WORKGROUP / self.model.params.robots) as u64;
+        let per_workgroup = groups_per_workgroup(self.model.params.robots) as u64;
         let dim = limits.max_compute_workgroups_per_dimension as u64;
         [
             binding / (n * size_of::<RobotState>() as u64),
@@ -130,7 +135,7 @@ impl GpuEvaluator {
     /// The dispatch grid and step chunks for `groups` groups.
     pub fn layout(&self, groups: u64) -> Layout {
         let n = self.model.params.robots;
-        let per_workgroup = WORKGROUP / n;
+        let per_workgroup = groups_per_workgroup(n);
         let workgroups = groups.div_ceil(per_workgroup as u64);
         let dim = self.ctx.limits().max_compute_workgroups_per_dimension as u64;
         let x = workgroups.min(dim);

@@ -10,6 +10,17 @@ fn gpu_align(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// Runs a command that must succeed and print JSON.
+fn gpu_align_json(args: &[&str]) -> serde_json::Value {
+    let out = gpu_align(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 fn temp(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("gpu-align-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -55,7 +66,7 @@ fn bad_genotype_files_exit_2() {
 #[test]
 fn evaluate_prints_json_per_trial_and_mean() {
     let g = write_genotype("one.json", &[0.3; 182]);
-    let out = gpu_align(&[
+    let v = gpu_align_json(&[
         "evaluate",
         "--genotype",
         &g,
@@ -65,12 +76,6 @@ fn evaluate_prints_json_per_trial_and_mean() {
         "5",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let trials = v[0]["trials"].as_array().unwrap();
     assert_eq!(trials.len(), 3);
     assert_eq!(trials[0]["trial"], 5);
@@ -138,7 +143,7 @@ fn config_errors_name_the_key() {
 
 #[test]
 fn bench_reports_robot_steps_per_second() {
-    let out = gpu_align(&[
+    let v = gpu_align_json(&[
         "bench",
         "--backends",
         "cpu",
@@ -150,12 +155,6 @@ fn bench_reports_robot_steps_per_second() {
         "2",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let rows = v.as_array().unwrap();
     assert_eq!(rows.len(), 2);
     assert_eq!(rows[1]["groups"], 24);
