@@ -1,4 +1,4 @@
-//! Every parameter of the model (SPEC §1–7), with the spec's defaults.
+//! Every parameter of the model (SPEC §1–7) and of its GA (§8), with the spec's defaults.
 //!
 //! A config file is TOML with the sections below; any key may be left out.
 //! Unknown keys and out-of-range values are errors that name the key.
@@ -20,6 +20,7 @@ pub struct Config {
     pub channel: Channel,
     pub controller: Controller,
     pub fitness: Fitness,
+    pub ga: Ga,
 }
 
 /// SPEC §1: arena, robots and time.
@@ -117,6 +118,36 @@ pub enum FitnessPairs {
     Mean,
 }
 
+/// SPEC §8: the generational genetic algorithm on the host.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ga {
+    /// Genotypes per generation (80 in the paper; `--groups G` sets G / E).
+    pub population: u32,
+    pub generations: u32,
+    /// The best this many genotypes are copied unchanged into the next generation.
+    pub elite: u32,
+    /// Chance that a child is a one-point crossover of two parents rather than a copy of one.
+    pub crossover_probability: f64,
+    /// Chance that a gene of a non-elite child is mutated.
+    pub mutation_probability: f64,
+    /// Standard deviation of the Gaussian offset of a mutated gene (before clamping to [0, 1]).
+    pub mutation_sigma: f64,
+}
+
+impl Default for Ga {
+    fn default() -> Self {
+        Ga {
+            population: 80,
+            generations: 1000,
+            elite: 5,
+            crossover_probability: 0.3,
+            mutation_probability: 0.15,
+            mutation_sigma: 0.1,
+        }
+    }
+}
+
 impl Default for Arena {
     fn default() -> Self {
         Arena {
@@ -173,10 +204,7 @@ impl Default for Fitness {
 impl Config {
     /// Reads and validates a TOML config file.
     pub fn load(path: &Path) -> Result<Config> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(Error::io(path))?;
         Config::from_toml(&text).map_err(|e| match e {
             Error::ConfigFile { message, .. } => Error::ConfigFile {
                 path: path.to_owned(),
@@ -189,7 +217,7 @@ impl Config {
     pub fn from_toml(text: &str) -> Result<Config> {
         let config: Config = toml::from_str(text).map_err(|e| Error::ConfigFile {
             path: "<text>".into(),
-            message: e.to_string(),
+            message: one_line(text, &e),
         })?;
         config.validate()?;
         Ok(config)
@@ -254,7 +282,40 @@ impl Config {
         if self.fitness.trials == 0 {
             return Err(Error::config("fitness.trials", "must be at least 1, got 0"));
         }
+
+        let ga = &self.ga;
+        if ga.population <= ga.elite {
+            return Err(Error::config(
+                "ga.population",
+                format!("must exceed ga.elite ({}), got {}", ga.elite, ga.population),
+            ));
+        }
+        if ga.generations == 0 {
+            return Err(Error::config("ga.generations", "must be at least 1, got 0"));
+        }
+        within(
+            "ga.crossover_probability",
+            ga.crossover_probability,
+            0.0,
+            1.0,
+        )?;
+        within("ga.mutation_probability", ga.mutation_probability, 0.0, 1.0)?;
+        non_negative("ga.mutation_sigma", ga.mutation_sigma)?;
         Ok(())
+    }
+}
+
+/// toml's message without its multi-line excerpt: "line L, column C: message".
+fn one_line(text: &str, e: &toml::de::Error) -> String {
+    let message = e.message().trim().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("line {line}, column {column}: {message}")
+        }
+        None => message,
     }
 }
 

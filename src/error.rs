@@ -1,6 +1,6 @@
 //! The library's error type. Every variant says what the user can fix.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -19,12 +19,29 @@ pub enum Error {
     #[error("genotype: {0}")]
     Genotype(String),
 
-    #[error("{path}: {source}")]
+    /// A file could not be read or written. The I/O error is part of the
+    /// message, not a separate source, so it is printed once.
+    #[error("{path}: {error}")]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
+
+    /// A run directory that cannot be started or resumed as asked.
+    #[error("{path}: {message}")]
+    RunDir { path: PathBuf, message: String },
+
+    /// A checkpoint that is missing, truncated, corrupt or of another format version.
+    #[error("checkpoint {path}: {message}")]
+    Checkpoint { path: PathBuf, message: String },
+
+    /// An evaluator returned a fitness that cannot be (NaN, or outside [0, 1]).
+    #[error("{0}")]
+    BadFitness(String),
+
+    /// SIGINT or SIGTERM: the work done so far is saved; the message says how to go on.
+    #[error("{0}")]
+    Interrupted(String),
 
     /// No GPU adapter could be had (or none matched WGPU_ADAPTER_NAME / WGPU_BACKEND).
     #[error("no usable GPU adapter: {0}")]
@@ -40,6 +57,14 @@ pub enum Error {
 }
 
 impl Error {
+    /// For `map_err`: an I/O error on `path`.
+    pub fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
+        move |error| Error::Io {
+            path: path.to_owned(),
+            error,
+        }
+    }
+
     pub(crate) fn config(key: &str, message: impl Into<String>) -> Self {
         Error::Config {
             key: key.to_owned(),

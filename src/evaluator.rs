@@ -30,6 +30,10 @@ pub trait Evaluator {
     /// What runs the model, for logs and benches ("cpu, 2 threads").
     fn describe(&self) -> String;
 
+    /// Which backend this is: "cpu" or "gpu". Results are reproducible per
+    /// backend (SPEC §6), so run directories record it.
+    fn backend(&self) -> &'static str;
+
     /// F_e of every group, in the order given. The result of a group
     /// depends only on its genotype and key, never on the batch around it.
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>>;

@@ -1,16 +1,19 @@
 //! gpu-align: evolution of CTRNN controllers for e-puck alignment
 //! (../shared/SPEC.md), simulated for thousands of groups at once.
 //!
-//! Data flows down: `cli` → `experiments` → `evaluator` (the one interface)
+//! Data flows down: `cli` → `evolution` / `experiments` → `evaluator` (the one interface)
 //! → `cpu` / `gpu` → `model`. The model knows nothing of backends or files.
 
 pub mod config;
 pub mod cpu;
 pub mod error;
 pub mod evaluator;
+pub mod evolution;
 pub mod experiments;
+pub mod files;
 pub mod gpu;
 pub mod model;
+pub mod plots;
 
 pub use config::Config;
 pub use error::{Error, Result};

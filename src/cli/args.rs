@@ -85,9 +85,9 @@ impl OutputArgs {
         let Some(path) = &self.output else {
             return Ok(Box::new(io::stdout().lock()));
         };
-        let io_error = |source| Error::Io {
+        let io_error = |error| Error::Io {
             path: path.clone(),
-            source,
+            error,
         };
         let file = if self.force {
             File::create(path)

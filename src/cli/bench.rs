@@ -5,12 +5,12 @@ use gpu_align::experiments::bench::measure;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Group counts to measure.
-    #[arg(long, value_delimiter = ',', default_values_t = [640, 8192],
+    /// Group counts to measure (`640,8192` or `640 8192`).
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = [640, 8192],
           value_parser = clap::value_parser!(u64).range(1..))]
     groups: Vec<u64>,
-    /// Backends to measure, in turn.
-    #[arg(long = "backends", value_enum, value_delimiter = ',', default_values_t = [Backend::Cpu, Backend::Gpu])]
+    /// Backends to measure, in turn (`cpu,gpu` or `cpu gpu`).
+    #[arg(long = "backends", value_enum, value_delimiter = ',', num_args = 1.., default_values_t = [Backend::Cpu, Backend::Gpu])]
     backends: Vec<Backend>,
     /// Timed evaluations per size (after one warm-up); the median is reported.
     #[arg(long, default_value_t = 3)]

@@ -5,6 +5,7 @@ mod bench;
 mod config;
 mod devices;
 mod evaluate;
+mod evolve;
 mod trace;
 
 use clap::{Parser, Subcommand};
@@ -21,6 +22,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Evolve controllers with the paper's GA (SPEC §8), checkpointed every generation.
+    Evolve(evolve::Args),
     /// Print the default config (or the one given, validated) as TOML.
     Config(config::Args),
     /// Evaluate genotypes on trials and print F_e per trial and the mean.
@@ -35,6 +38,7 @@ enum Command {
 
 pub fn run() -> anyhow::Result<()> {
     match Cli::parse().command {
+        Command::Evolve(args) => evolve::run(args),
         Command::Config(args) => config::run(args),
         Command::Evaluate(args) => evaluate::run(args),
         Command::Trace(args) => trace::run(args),
@@ -43,11 +47,13 @@ pub fn run() -> anyhow::Result<()> {
     }
 }
 
-/// 2 for what the user can fix (input, config, device choice), 1 otherwise.
+/// 2 for what the user can fix (input, config, device choice), 130 for an
+/// interrupted run (saved, resumable), 1 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> u8 {
     use gpu_align::Error;
     match e.downcast_ref::<Error>() {
-        Some(Error::Gpu(_)) | None => 1,
+        Some(Error::Interrupted(_)) => 130,
+        Some(Error::Gpu(_) | Error::BadFitness(_)) | None => 1,
         Some(_) => 2,
     }
 }

@@ -49,6 +49,10 @@ impl Evaluator for CpuEvaluator {
         )
     }
 
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {
         let networks = self.model.decode_all(genotypes, groups)?;
         let model = &self.model;

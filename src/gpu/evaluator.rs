@@ -333,6 +333,10 @@ impl Evaluator for GpuEvaluator {
         format!("gpu, {}", self.ctx.describe())
     }
 
+    fn backend(&self) -> &'static str {
+        "gpu"
+    }
+
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {
         let networks = self.model.decode_all(genotypes, groups)?;
         if groups.is_empty() {

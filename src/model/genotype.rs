@@ -58,10 +58,7 @@ impl Genotype {
 
     /// Reads a file holding one genotype object or a JSON list of them.
     pub fn load_all(path: &Path) -> Result<Vec<Genotype>> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(Error::io(path))?;
         let bad = |message: String| Error::GenotypeFile {
             path: path.to_owned(),
             message,
@@ -86,8 +83,9 @@ impl Genotype {
 
 impl<'de> Deserialize<'de> for Genotype {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        // Other keys (`fitness`, `generation`, `seed` in the files `evolve`
+        // writes) are allowed and ignored.
         #[derive(Deserialize)]
-        #[serde(deny_unknown_fields)]
         struct Raw {
             genes: Vec<Box<serde_json::value::RawValue>>,
         }

@@ -4,6 +4,7 @@ mod channel;
 mod cli;
 mod ctrnn;
 mod determinism;
+mod evolve;
 mod fitness;
 mod gpu;
 mod shaders;

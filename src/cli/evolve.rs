@@ -1,0 +1,337 @@
+//! `gpu-align evolve`: R evolutionary runs in one batch per generation,
+//! with progress, a checkpoint after every generation and `--resume`.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::args::{BackendArgs, ModelArgs};
+use gpu_align::evolution::{Evolution, Report};
+use gpu_align::{Config, Error};
+
+/// Flags that would change a run, which `--resume` takes from the run directory instead.
+const RUN_FLAGS: [&str; 12] = [
+    "groups",
+    "population",
+    "generations",
+    "trials",
+    "seed",
+    "runs",
+    "out",
+    "config",
+    "robots",
+    "layout",
+    "medium",
+    "steps",
+];
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Groups per generation and run, G = population × trials; sets the population to G / trials.
+    #[arg(long, conflicts_with = "population", value_parser = clap::value_parser!(u32).range(1..))]
+    groups: Option<u32>,
+    /// Genotypes per generation [default: the config's ga.population, 80].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    population: Option<u32>,
+    /// Generations to evolve [default: the config's ga.generations, 1000].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    generations: Option<u32>,
+    /// Trials per genotype E [default: the config's fitness.trials, 8].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    trials: Option<u32>,
+    /// Seed of the first run; run r has seed S + r.
+    #[arg(long, default_value_t = 1)]
+    seed: u32,
+    /// Independent runs, evaluated together in one batch per generation.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    runs: u32,
+    /// The run directory [default: runs/DATE-seedS]; it must not exist or be empty.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Continue the run in DIR from its last checkpoint, with its own config.
+    #[arg(long, value_name = "DIR", conflicts_with_all = RUN_FLAGS)]
+    resume: Option<PathBuf>,
+    /// No progress bar or log lines.
+    #[arg(long, short)]
+    quiet: bool,
+    /// When the output is not a terminal: one log line every K generations
+    /// [default: 1 up to 100 generations, else generations / 100].
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(1..))]
+    log_every: Option<u32>,
+    #[command(flatten)]
+    backend: BackendArgs,
+    #[command(flatten)]
+    model: ModelArgs,
+}
+
+impl Args {
+    fn config(&self) -> gpu_align::Result<Config> {
+        let mut config = self.model.config()?;
+        if let Some(trials) = self.trials {
+            config.fitness.trials = trials;
+        }
+        if let Some(generations) = self.generations {
+            config.ga.generations = generations;
+        }
+        let trials = config.fitness.trials;
+        if let Some(groups) = self.groups {
+            if groups % trials != 0 {
+                return Err(gpu_align::Error::Config {
+                    key: "groups".into(),
+                    message: format!(
+                        "must be a multiple of the trials per genotype ({trials}), got {groups}"
+                    ),
+                });
+            }
+            config.ga.population = groups / trials;
+            if config.ga.population <= config.ga.elite {
+                return Err(gpu_align::Error::Config {
+                    key: "groups".into(),
+                    message: format!(
+                        "gives a population of {groups} / {trials} = {}, which must exceed the elite ({})",
+                        config.ga.population, config.ga.elite
+                    ),
+                });
+            }
+        }
+        if let Some(population) = self.population {
+            config.ga.population = population;
+        }
+        config.validate()?;
+        Ok(config)
+    }
+
+    fn seeds(&self) -> gpu_align::Result<Vec<u32>> {
+        (0..self.runs)
+            .map(|r| {
+                self.seed
+                    .checked_add(r)
+                    .ok_or_else(|| gpu_align::Error::Config {
+                        key: "seed".into(),
+                        message: format!("{} + {} runs passes u32::MAX", self.seed, self.runs),
+                    })
+            })
+            .collect()
+    }
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let interrupted = catch_signals();
+    let mut evolution = match &args.resume {
+        Some(dir) => Evolution::resume(dir)?,
+        None => {
+            let config = args.config()?;
+            let seeds = args.seeds()?;
+            let dir = args.out.clone().unwrap_or_else(|| default_dir(args.seed));
+            gpu_align::evolution::run::check_new_dir(&dir)?;
+            // The evaluator first: a GPU that cannot take the model fails before any file is made.
+            let evaluator = args
+                .backend
+                .evaluator(gpu_align::Model::new(config.clone())?)?;
+            let command = std::env::args().collect::<Vec<_>>().join(" ");
+            let mut evolution =
+                Evolution::create(&dir, config, &seeds, evaluator.backend(), &command)?;
+            return evolve(&mut evolution, evaluator, &args, &interrupted);
+        }
+    };
+    if evolution.is_finished() {
+        evolution.plot()?;
+        if !args.quiet {
+            eprintln!(
+                "{}: all {} generations are done; plots redrawn",
+                evolution.dir().display(),
+                evolution.config().ga.generations
+            );
+        }
+        return Ok(());
+    }
+    let evaluator = args
+        .backend
+        .evaluator(gpu_align::Model::new(evolution.config().clone())?)?;
+    if !evolution.backend().ends_with(evaluator.backend()) && !args.quiet {
+        eprintln!(
+            "gpu-align: warning: generations so far ran on {}, the rest runs on {}: results are reproducible per backend only",
+            evolution.backend(),
+            evaluator.backend()
+        );
+    }
+    evolve(&mut evolution, evaluator, &args, &interrupted)
+}
+
+fn evolve(
+    evolution: &mut Evolution,
+    mut evaluator: Box<dyn gpu_align::Evaluator>,
+    args: &Args,
+    interrupted: &AtomicBool,
+) -> anyhow::Result<()> {
+    let generations = evolution.config().ga.generations;
+    let mut progress = Progress::new(args, evolution, evaluator.describe());
+    let start = Instant::now();
+    let (mut eval_seconds, mut host_seconds) = (0.0, 0.0);
+    while !evolution.is_finished() {
+        if interrupted.load(Ordering::SeqCst) {
+            progress.finish();
+            return Err(Error::Interrupted(format!(
+                "interrupted: stopped after generation {} of {generations}, saved; resume with `gpu-align evolve --resume {}`",
+                evolution.generations_done(),
+                evolution.dir().display()
+            ))
+            .into());
+        }
+        let report = evolution.step(evaluator.as_mut())?;
+        eval_seconds += report.eval_seconds;
+        host_seconds += report.host_seconds;
+        progress.update(&report);
+    }
+    evolution.plot()?;
+    progress.finish();
+    if !args.quiet {
+        let best = evolution_bests(evolution);
+        eprintln!(
+            "evolved {} run(s) × {generations} generations in {:.1} s: evaluation {eval_seconds:.1} s ({}), host (GA, files, checkpoints) {host_seconds:.2} s = {:.1}% of evaluation; best FF {}; results in {}",
+            evolution.seeds().len(),
+            start.elapsed().as_secs_f64(),
+            evaluator.describe(),
+            100.0 * host_seconds / eval_seconds.max(1e-9),
+            best,
+            evolution.dir().display()
+        );
+    }
+    Ok(())
+}
+
+fn evolution_bests(evolution: &Evolution) -> String {
+    evolution
+        .seeds()
+        .iter()
+        .map(|&seed| {
+            let path =
+                gpu_align::evolution::run::run_dir(evolution.dir(), seed, evolution.seeds().len())
+                    .join(gpu_align::evolution::run::BEST);
+            let fitness = std::fs::read_to_string(path)
+                .ok()
+                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+                .and_then(|v| v["fitness"].as_f64());
+            match fitness {
+                Some(f) => format!("{f:.4} (seed {seed})"),
+                None => format!("- (seed {seed})"),
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn default_dir(seed: u32) -> PathBuf {
+    let now = humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string();
+    // 2026-12-13T19:40:36Z → 20261213-194036
+    let stamp: String = now
+        .chars()
+        .filter(|c| c.is_ascii_digit() || *c == 'T')
+        .map(|c| if c == 'T' { '-' } else { c })
+        .collect();
+    Path::new("runs").join(format!("{stamp}-seed{seed}"))
+}
+
+/// SIGINT and SIGTERM set the flag; the loop stops after the generation in
+/// flight. A second signal exits at once: the last checkpoint is still whole.
+fn catch_signals() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let set = flag.clone();
+    // Fails only if a handler is already installed (a second call in one process).
+    let _ = ctrlc::set_handler(move || {
+        if set.swap(true, Ordering::SeqCst) {
+            eprintln!("gpu-align: second interrupt, exiting now; the last checkpoint is whole");
+            std::process::exit(130);
+        }
+    });
+    flag
+}
+
+/// A progress bar on a terminal, a plain line every K generations otherwise.
+enum Progress {
+    Quiet,
+    Bar(ProgressBar),
+    Lines { every: u32 },
+}
+
+impl Progress {
+    fn new(args: &Args, evolution: &Evolution, backend: String) -> Progress {
+        let generations = evolution.config().ga.generations;
+        if args.quiet {
+            return Progress::Quiet;
+        }
+        eprintln!(
+            "evolving {} run(s) (seeds {:?}) × {} generations of {} groups each, on {backend}, into {}",
+            evolution.seeds().len(),
+            evolution.seeds(),
+            generations,
+            evolution.groups_per_generation() / evolution.seeds().len() as u64,
+            evolution.dir().display()
+        );
+        if std::io::stderr().is_terminal() {
+            let bar = ProgressBar::new(generations as u64).with_style(
+                ProgressStyle::with_template(
+                    "{prefix} [{bar:30}] {pos}/{len} generations  {msg}  ETA {eta}",
+                )
+                .expect("a valid template")
+                .progress_chars("=> "),
+            );
+            bar.set_position(evolution.generations_done() as u64);
+            Progress::Bar(bar)
+        } else {
+            let every = args.log_every.unwrap_or(if generations <= 100 {
+                1
+            } else {
+                generations / 100
+            });
+            Progress::Lines { every }
+        }
+    }
+
+    fn update(&mut self, report: &Report) {
+        let best = report
+            .runs
+            .iter()
+            .map(|r| r.1)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let this = report
+            .runs
+            .iter()
+            .map(|r| r.0.best)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let mean = report.runs.iter().map(|r| r.0.mean).sum::<f64>() / report.runs.len() as f64;
+        let share = 100.0 * report.host_seconds / report.eval_seconds.max(1e-9);
+        match self {
+            Progress::Quiet => {}
+            Progress::Bar(bar) => {
+                bar.set_position(report.generation as u64 + 1);
+                bar.set_message(format!(
+                    "best FF {best:.4}  {:.1} M robot-steps/s  host {share:.1}%",
+                    report.robot_steps_per_s / 1e6
+                ));
+            }
+            Progress::Lines { every } => {
+                let done = report.generation + 1;
+                if done % *every == 0 || done == report.generations {
+                    eprintln!(
+                        "generation {done}/{}  best {this:.4}  mean {mean:.4}  best so far {best:.4}  |  eval {:.3} s, {:.1} M robot-steps/s, host {:.4} s ({share:.1}%)",
+                        report.generations,
+                        report.eval_seconds,
+                        report.robot_steps_per_s / 1e6,
+                        report.host_seconds
+                    );
+                }
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Progress::Bar(bar) = self {
+            bar.finish();
+        }
+    }
+}

@@ -1,0 +1,9 @@
+//! Evolution (SPEC §8): the GA on the host, many runs in one batch, and
+//! their run directory with its exact resume.
+
+pub mod checkpoint;
+pub mod ga;
+pub mod run;
+
+pub use ga::{Population, Summary};
+pub use run::{Evolution, Report};

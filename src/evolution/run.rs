@@ -1,0 +1,488 @@
+//! A batch of evolutionary runs in a run directory: every generation of
+//! every run evaluated in one batch, its results appended to the runs'
+//! files, the whole state checkpointed, and an exact resume from there.
+//!
+//! The run directory (one run: everything in DIR; R runs: DIR/seed-S/ per run):
+//! - `config.toml` (the resolved config), `command.txt` (the command line that made it);
+//! - `checkpoint.bin`, replaced whole after every generation;
+//! - per run: `fitness.csv`, `best-per-generation.jsonl`, `best.json`, `fitness.svg`;
+//! - R > 1: `fitness-runs.svg`, every run's best FF together.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use super::checkpoint::{self, Best, Header, RngState, RunState};
+use super::ga::{Population, Summary};
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::evaluator::{Evaluator, Group};
+use crate::files::{write_atomic, AppendFile};
+use crate::model::{Genotype, TrialKey};
+use crate::plots::{Chart, Series};
+
+pub const CHECKPOINT: &str = "checkpoint.bin";
+pub const CONFIG: &str = "config.toml";
+pub const COMMAND: &str = "command.txt";
+pub const FITNESS_CSV: &str = "fitness.csv";
+pub const BESTS: &str = "best-per-generation.jsonl";
+pub const BEST: &str = "best.json";
+
+/// One row of fitness.csv. `seconds`, `ga_seconds` and
+/// `robot_steps_per_s` are wall-clock figures; every other column is a
+/// pure function of the seed, the config and the backend.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct FitnessRow {
+    pub generation: u32,
+    pub best: f64,
+    pub mean: f64,
+    pub worst: f64,
+    pub sd: f64,
+    /// Wall time of the generation's evaluation (the whole batch of runs).
+    pub seconds: f64,
+    /// Wall time of selection, crossover and mutation of this run.
+    pub ga_seconds: f64,
+    /// Robot-steps per second of the evaluation (the whole batch).
+    pub robot_steps_per_s: f64,
+}
+
+/// One line of best-per-generation.jsonl; its `genes` make it a genotype
+/// file that `gpu-align evaluate --genotype` reads.
+#[derive(Serialize, Deserialize)]
+pub struct BestOfGeneration {
+    pub generation: u32,
+    pub seed: u32,
+    pub fitness: f64,
+    pub genes: Vec<f32>,
+}
+
+/// What one generation did, for progress lines.
+#[derive(Clone, Debug)]
+pub struct Report {
+    pub generation: u32,
+    pub generations: u32,
+    /// Per run: this generation's summary, and the best FF of any generation so far.
+    pub runs: Vec<(Summary, f64)>,
+    pub eval_seconds: f64,
+    /// Selection, crossover, mutation, files and checkpoint.
+    pub host_seconds: f64,
+    pub robot_steps_per_s: f64,
+}
+
+struct RunFiles {
+    dir: PathBuf,
+    seed: u32,
+    fitness_csv: AppendFile,
+    bests: AppendFile,
+    best: Option<Best>,
+}
+
+pub struct Evolution {
+    dir: PathBuf,
+    config: Config,
+    config_toml: String,
+    backend: String,
+    next_generation: u32,
+    populations: Vec<Population>,
+    runs: Vec<RunFiles>,
+}
+
+/// Where run `seed` of a batch of `runs` writes its files.
+pub fn run_dir(dir: &Path, seed: u32, runs: usize) -> PathBuf {
+    if runs == 1 {
+        dir.to_owned()
+    } else {
+        dir.join(format!("seed-{seed}"))
+    }
+}
+
+const CSV_HEADER: &str = "generation,best,mean,worst,sd,seconds,ga_seconds,robot_steps_per_s\n";
+
+impl Evolution {
+    /// Starts runs of `seeds` in `dir`, which must not exist or be empty.
+    /// `backend` is the kind ("cpu" or "gpu") that will evaluate them.
+    pub fn create(
+        dir: &Path,
+        config: Config,
+        seeds: &[u32],
+        backend: &str,
+        command: &str,
+    ) -> Result<Evolution> {
+        config.validate()?;
+        if seeds.is_empty() {
+            return Err(Error::config("runs", "must be at least 1"));
+        }
+        check_new_dir(dir)?;
+        std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
+        let config_toml = config.to_toml();
+        write_atomic(&dir.join(CONFIG), config_toml.as_bytes())?;
+        write_atomic(&dir.join(COMMAND), format!("{command}\n").as_bytes())?;
+        let population = config.ga.population as usize;
+        let mut runs = Vec::with_capacity(seeds.len());
+        for &seed in seeds {
+            let run = run_dir(dir, seed, seeds.len());
+            std::fs::create_dir_all(&run).map_err(Error::io(&run))?;
+            runs.push(RunFiles {
+                seed,
+                fitness_csv: AppendFile::create(&run.join(FITNESS_CSV), CSV_HEADER.as_bytes())?,
+                bests: AppendFile::create(&run.join(BESTS), b"")?,
+                best: None,
+                dir: run,
+            });
+        }
+        let evolution = Evolution {
+            dir: dir.to_owned(),
+            populations: seeds
+                .iter()
+                .map(|&s| Population::random(s, population))
+                .collect(),
+            config,
+            config_toml,
+            backend: backend.to_owned(),
+            next_generation: 0,
+            runs,
+        };
+        evolution.checkpoint()?;
+        Ok(evolution)
+    }
+
+    /// Opens `dir` at its last checkpoint and cuts its files back to it.
+    pub fn resume(dir: &Path) -> Result<Evolution> {
+        let path = dir.join(CHECKPOINT);
+        let bytes = match std::fs::read(&path) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(Error::RunDir {
+                    path: dir.to_owned(),
+                    message: format!("has no {CHECKPOINT}: it is not a run directory of `gpu-align evolve`, or its run never started"),
+                })
+            }
+            Err(e) => return Err(Error::io(&path)(e)),
+        };
+        let (header, populations) = checkpoint::decode(&path, &bytes)?;
+        if header.runs.is_empty() {
+            return Err(Error::Checkpoint {
+                path,
+                message: "holds no runs".into(),
+            });
+        }
+        let config_path = dir.join(CONFIG);
+        let config_toml = std::fs::read_to_string(&config_path).map_err(Error::io(&config_path))?;
+        if config_toml != header.config {
+            return Err(Error::RunDir {
+                path: config_path,
+                message:
+                    "differs from the config the checkpoint was made with; restore it to resume"
+                        .into(),
+            });
+        }
+        let config = Config::load(&config_path)?;
+        if header.population != config.ga.population {
+            return Err(Error::Checkpoint {
+                path,
+                message: format!(
+                    "holds populations of {}, config.toml says {}",
+                    header.population, config.ga.population
+                ),
+            });
+        }
+        let count = header.runs.len();
+        remove_partial_files(dir)?;
+        let runs = header
+            .runs
+            .into_iter()
+            .map(|state| {
+                let run = run_dir(dir, state.seed, count);
+                Ok(RunFiles {
+                    seed: state.seed,
+                    fitness_csv: AppendFile::resume(
+                        &run.join(FITNESS_CSV),
+                        state.fitness_csv_bytes,
+                    )?,
+                    bests: AppendFile::resume(&run.join(BESTS), state.bests_bytes)?,
+                    best: state.best,
+                    dir: run,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Evolution {
+            dir: dir.to_owned(),
+            config,
+            config_toml,
+            backend: header.backend,
+            next_generation: header.next_generation,
+            populations,
+            runs,
+        })
+    }
+
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn seeds(&self) -> Vec<u32> {
+        self.runs.iter().map(|r| r.seed).collect()
+    }
+
+    /// The backend kind that evaluated the generations so far.
+    pub fn backend(&self) -> &str {
+        &self.backend
+    }
+
+    /// Generations done so far.
+    pub fn generations_done(&self) -> u32 {
+        self.next_generation
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.next_generation >= self.config.ga.generations
+    }
+
+    /// Groups a generation simulates, over all runs.
+    pub fn groups_per_generation(&self) -> u64 {
+        self.runs.len() as u64
+            * self.config.ga.population as u64
+            * self.config.fitness.trials as u64
+    }
+
+    /// Evaluates the next generation of every run in one batch, records it,
+    /// breeds the following one and checkpoints.
+    pub fn step(&mut self, evaluator: &mut dyn Evaluator) -> Result<Report> {
+        let generation = self.next_generation;
+        let trials = self.config.fitness.trials;
+        let population = self.config.ga.population as usize;
+        let genotypes: Vec<Genotype> = self
+            .populations
+            .iter()
+            .flat_map(|p| p.genotypes.iter().cloned())
+            .collect();
+        // Run-major, then genotype-major: group (r·P + i)·E + e is genotype
+        // i of run r on trial g·E + e of that run's seed.
+        let groups: Vec<Group> = self
+            .runs
+            .iter()
+            .enumerate()
+            .flat_map(|(r, run)| {
+                (0..population as u32).flat_map(move |i| {
+                    (0..trials).map(move |e| Group {
+                        genotype: r as u32 * population as u32 + i,
+                        key: TrialKey::evolution(run.seed, generation, trials, e),
+                    })
+                })
+            })
+            .collect();
+
+        let start = Instant::now();
+        let fitness = evaluator.evaluate(&genotypes, &groups)?;
+        let eval_seconds = start.elapsed().as_secs_f64();
+        let host_start = Instant::now();
+        check_fitness(&fitness, evaluator)?;
+        let robot_steps =
+            groups.len() as f64 * self.config.arena.robots as f64 * self.config.arena.steps as f64;
+        let robot_steps_per_s = robot_steps / eval_seconds;
+
+        let mut reports = Vec::with_capacity(self.runs.len());
+        for (r, (run, pop)) in self.runs.iter_mut().zip(&mut self.populations).enumerate() {
+            // FF: the mean of F_e over the genotype's E trials, summed in f64.
+            let ff: Vec<f64> = fitness[r * population * trials as usize..]
+                [..population * trials as usize]
+                .chunks(trials as usize)
+                .map(|f| f.iter().map(|&x| x as f64).sum::<f64>() / trials as f64)
+                .collect();
+            let summary = Summary::of(&ff);
+            let best_genotype = pop.genotypes[summary.best_index].clone();
+            let ga_start = Instant::now();
+            let next = pop.breed(&ff, &self.config.ga);
+            let ga_seconds = ga_start.elapsed().as_secs_f64();
+
+            let row = FitnessRow {
+                generation,
+                best: summary.best,
+                mean: summary.mean,
+                worst: summary.worst,
+                sd: summary.sd,
+                seconds: eval_seconds,
+                ga_seconds,
+                robot_steps_per_s,
+            };
+            let mut csv = csv::WriterBuilder::new()
+                .has_headers(false)
+                .from_writer(vec![]);
+            csv.serialize(&row).map_err(|e| Error::Io {
+                path: run.dir.join(FITNESS_CSV),
+                error: std::io::Error::other(e),
+            })?;
+            let mut line = serde_json::to_vec(&BestOfGeneration {
+                generation,
+                seed: run.seed,
+                fitness: summary.best,
+                genes: best_genotype.genes().to_vec(),
+            })
+            .expect("a best genotype always serialises");
+            line.push(b'\n');
+            run.bests.append(&line)?;
+            run.fitness_csv
+                .append(&csv.into_inner().expect("writing to a Vec"))?;
+            if run.best.as_ref().is_none_or(|b| summary.best > b.fitness) {
+                let best = Best::new(generation, summary.best, &best_genotype);
+                write_best(&run.dir.join(BEST), &best, run.seed)?;
+                run.best = Some(best);
+            }
+            pop.genotypes = next;
+            reports.push((
+                summary,
+                run.best.as_ref().map_or(summary.best, |b| b.fitness),
+            ));
+        }
+        self.next_generation += 1;
+        let backend = evaluator.backend();
+        if !self.backend.ends_with(backend) {
+            self.backend = format!("{} then {backend}", self.backend);
+        }
+        self.checkpoint()?;
+        Ok(Report {
+            generation,
+            generations: self.config.ga.generations,
+            runs: reports,
+            eval_seconds,
+            host_seconds: host_start.elapsed().as_secs_f64(),
+            robot_steps_per_s,
+        })
+    }
+
+    fn checkpoint(&self) -> Result<()> {
+        let header = Header {
+            written_by: env!("CARGO_PKG_VERSION").into(),
+            config: self.config_toml.clone(),
+            backend: self.backend.clone(),
+            next_generation: self.next_generation,
+            population: self.config.ga.population,
+            runs: self
+                .runs
+                .iter()
+                .zip(&self.populations)
+                .map(|(run, pop)| RunState {
+                    seed: run.seed,
+                    rng: RngState::of(&pop.rng),
+                    best: run.best.clone(),
+                    fitness_csv_bytes: run.fitness_csv.bytes(),
+                    bests_bytes: run.bests.bytes(),
+                })
+                .collect(),
+        };
+        write_atomic(
+            &self.dir.join(CHECKPOINT),
+            &checkpoint::encode(&header, &self.populations),
+        )
+    }
+
+    /// Draws the fitness plots from the runs' fitness.csv files.
+    pub fn plot(&self) -> Result<()> {
+        let mut bests = vec![];
+        for run in &self.runs {
+            let rows = read_fitness_csv(&run.dir.join(FITNESS_CSV))?;
+            let line = |label: &str, f: fn(&FitnessRow) -> f64| Series {
+                label: label.into(),
+                points: rows.iter().map(|r| (r.generation as f64, f(r))).collect(),
+            };
+            Chart {
+                title: &format!("Fitness, seed {}", run.seed),
+                x_label: "generation",
+                y_label: "FF",
+                y_range: Some((0.0, 1.0)),
+                series: vec![line("best", |r| r.best), line("mean", |r| r.mean)],
+            }
+            .write_svg(&run.dir.join("fitness.svg"))?;
+            bests.push(line(&format!("seed {}", run.seed), |r| r.best));
+        }
+        if self.runs.len() > 1 {
+            Chart {
+                title: "Best fitness of each run",
+                x_label: "generation",
+                y_label: "best FF",
+                y_range: Some((0.0, 1.0)),
+                series: bests,
+            }
+            .write_svg(&self.dir.join("fitness-runs.svg"))?;
+        }
+        Ok(())
+    }
+}
+
+/// A new run may go in `dir` if it does not exist or is empty.
+pub fn check_new_dir(dir: &Path) -> Result<()> {
+    match std::fs::read_dir(dir).map(|mut entries| entries.next().is_some()) {
+        Ok(false) => Ok(()),
+        Ok(true) => Err(Error::RunDir {
+            path: dir.to_owned(),
+            message: "is not empty: resume it with `gpu-align evolve --resume DIR`, or pass another --out".into(),
+        }),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(Error::io(dir)(e)),
+    }
+}
+
+/// Drops what a write cut short by a crash left beside its file (the
+/// resumed run writes it again), in `dir` and its run subfolders.
+fn remove_partial_files(dir: &Path) -> Result<()> {
+    let mut dirs = vec![dir.to_owned()];
+    while let Some(d) = dirs.pop() {
+        for entry in std::fs::read_dir(&d).map_err(Error::io(&d))? {
+            let path = entry.map_err(Error::io(&d))?.path();
+            if path.is_dir() && d == dir {
+                dirs.push(path);
+            } else if path.extension().is_some_and(|e| e == "partial") {
+                std::fs::remove_file(&path).map_err(Error::io(&path))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A fitness outside [0, 1] (or NaN) is a broken evaluator, never a result.
+fn check_fitness(fitness: &[f32], evaluator: &dyn Evaluator) -> Result<()> {
+    match fitness.iter().position(|f| !(0.0..=1.0).contains(f)) {
+        None => Ok(()),
+        Some(i) => Err(Error::BadFitness(format!(
+            "{} returned F_e = {} for group {i}, outside [0, 1]",
+            evaluator.describe(),
+            fitness[i]
+        ))),
+    }
+}
+
+fn write_best(path: &Path, best: &Best, seed: u32) -> Result<()> {
+    #[derive(Serialize)]
+    struct BestFile {
+        genes: Vec<f32>,
+        fitness: f64,
+        generation: u32,
+        seed: u32,
+    }
+    let file = BestFile {
+        genes: best.gene_bits.iter().map(|&b| f32::from_bits(b)).collect(),
+        fitness: best.fitness,
+        generation: best.generation,
+        seed,
+    };
+    let mut json = serde_json::to_vec_pretty(&file).expect("a best genotype always serialises");
+    json.push(b'\n');
+    write_atomic(path, &json)
+}
+
+pub fn read_fitness_csv(path: &Path) -> Result<Vec<FitnessRow>> {
+    let bad = |e: csv::Error| Error::RunDir {
+        path: path.to_owned(),
+        message: e.to_string(),
+    };
+    csv::Reader::from_path(path)
+        .map_err(bad)?
+        .deserialize()
+        .collect::<std::result::Result<Vec<FitnessRow>, _>>()
+        .map_err(bad)
+}

@@ -1,0 +1,115 @@
+//! Files that survive a crash: whole-file replacement by rename, and
+//! appends that a resume can cut back to a known length.
+
+use std::fs::{File, OpenOptions};
+use std::io::{Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// Replaces `path` with `bytes` so that a reader (or a crash at any moment)
+/// sees the old file or the new one, never a mix: write a temporary file
+/// beside it, sync it, rename it over `path`, sync the directory.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let temporary = temporary_path(path);
+    let written = (|| {
+        let mut file = File::create(&temporary)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        std::fs::rename(&temporary, path)
+    })();
+    if let Err(error) = written {
+        let _ = std::fs::remove_file(&temporary);
+        return Err(Error::Io {
+            path: path.to_owned(),
+            error,
+        });
+    }
+    sync_dir(path)
+}
+
+/// The name `write_atomic` writes to before the rename.
+pub fn temporary_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_owned();
+    name.push(".partial");
+    path.with_file_name(name)
+}
+
+/// Makes a rename or a new file in `path`'s directory durable.
+fn sync_dir(path: &Path) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    File::open(dir)
+        .and_then(|d| d.sync_all())
+        .map_err(Error::io(dir))
+}
+
+/// A file written only by appending whole records, each synced before the
+/// checkpoint that counts it. A resume cuts it back to the length that
+/// checkpoint recorded, which drops a half-written record.
+pub struct AppendFile {
+    path: PathBuf,
+    file: File,
+    len: u64,
+}
+
+impl AppendFile {
+    /// Creates `path` holding `header` (it must not exist).
+    pub fn create(path: &Path, header: &[u8]) -> Result<AppendFile> {
+        let mut file = File::create_new(path).map_err(Error::io(path))?;
+        file.write_all(header)
+            .and_then(|()| file.sync_all())
+            .map_err(Error::io(path))?;
+        sync_dir(path)?;
+        Ok(AppendFile {
+            path: path.to_owned(),
+            file,
+            len: header.len() as u64,
+        })
+    }
+
+    /// Opens `path` and cuts it to `len` bytes, what a checkpoint counted.
+    pub fn resume(path: &Path, len: u64) -> Result<AppendFile> {
+        let file = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(path)
+            .map_err(Error::io(path))?;
+        let actual = file.metadata().map_err(Error::io(path))?.len();
+        if actual < len {
+            return Err(Error::RunDir {
+                path: path.to_owned(),
+                message: format!(
+                    "holds {actual} bytes but the checkpoint counted {len}: it was changed after the checkpoint"
+                ),
+            });
+        }
+        file.set_len(len)
+            .and_then(|()| file.sync_all())
+            .map_err(Error::io(path))?;
+        let mut file = file;
+        file.seek(SeekFrom::End(0)).map_err(Error::io(path))?;
+        Ok(AppendFile {
+            path: path.to_owned(),
+            file,
+            len,
+        })
+    }
+
+    /// Appends one record and syncs it.
+    pub fn append(&mut self, record: &[u8]) -> Result<()> {
+        self.file
+            .write_all(record)
+            .and_then(|()| self.file.sync_data())
+            .map_err(Error::io(&self.path))?;
+        self.len += record.len() as u64;
+        Ok(())
+    }
+
+    /// Bytes written so far, for the checkpoint.
+    pub fn bytes(&self) -> u64 {
+        self.len
+    }
+}

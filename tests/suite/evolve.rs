@@ -1,0 +1,446 @@
+//! `gpu-align evolve`: runs batched together equal runs alone, the same
+//! files whatever the thread count, exact resume after SIGKILL and SIGINT,
+//! and bad input refused without touching the run directory.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn gpu_align(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn succeeds(args: &[&str]) -> Output {
+    let out = gpu_align(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// A fresh, absent directory for one test.
+fn fresh(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir()
+        .join(format!("gpu-align-evolve-{}", std::process::id()))
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.parent().unwrap()).unwrap();
+    dir
+}
+
+/// A small evolution: 8 genotypes × 2 trials of 60 steps.
+const SMALL: [&str; 8] = [
+    "evolve",
+    "--population",
+    "8",
+    "--trials",
+    "2",
+    "--steps",
+    "60",
+    "--quiet",
+];
+
+/// A small evolution on the CPU path.
+fn evolve(out: &Path, extra: &[&str]) -> Output {
+    evolve_on("cpu", out, extra)
+}
+
+fn evolve_on(backend: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args: Vec<&str> = SMALL.to_vec();
+    args.extend_from_slice(&["--backend", backend]);
+    args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+    args.extend_from_slice(extra);
+    succeeds(&args)
+}
+
+/// Every file under `dir` by relative path, with fitness.csv's wall-clock
+/// columns dropped and command.txt (which names the directory) left out.
+fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut all = BTreeMap::new();
+    let mut stack = vec![dir.to_owned()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+                continue;
+            }
+            let name = path.strip_prefix(dir).unwrap().to_str().unwrap().to_owned();
+            let bytes = std::fs::read(&path).unwrap();
+            match path.file_name().unwrap().to_str().unwrap() {
+                "command.txt" => {}
+                "fitness.csv" => {
+                    all.insert(name, without_wall_clock(&bytes));
+                }
+                // The checkpoint counts fitness.csv's bytes, which include wall-clock figures.
+                "checkpoint.bin" => {}
+                _ => {
+                    all.insert(name, bytes);
+                }
+            }
+        }
+    }
+    all
+}
+
+fn without_wall_clock(csv: &[u8]) -> Vec<u8> {
+    let text = String::from_utf8(csv.to_vec()).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let wall = ["seconds", "ga_seconds", "robot_steps_per_s"];
+    let keep: Vec<usize> = (0..header.len())
+        .filter(|&i| !wall.contains(&header[i]))
+        .collect();
+    std::iter::once(header.join(","))
+        .chain(lines.map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            keep.iter().map(|&i| cells[i]).collect::<Vec<_>>().join(",")
+        }))
+        .collect::<Vec<_>>()
+        .join("\n")
+        .into_bytes()
+}
+
+fn rows(csv: &Path) -> usize {
+    std::fs::read_to_string(csv)
+        .map(|t| t.lines().count().saturating_sub(1))
+        .unwrap_or(0)
+}
+
+#[test]
+fn writes_the_run_directory() {
+    let dir = fresh("layout");
+    evolve(&dir, &["--generations", "6", "--seed", "3"]);
+    let csv = std::fs::read_to_string(dir.join("fitness.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "generation,best,mean,worst,sd,seconds,ga_seconds,robot_steps_per_s"
+    );
+    assert_eq!(rows(&dir.join("fitness.csv")), 6);
+    for line in csv.lines().skip(1) {
+        let c: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        assert!(
+            c[4] >= 0.0 && c[3] <= c[2] && c[2] <= c[1] && c[1] <= 1.0,
+            "{line}"
+        );
+    }
+    let bests = std::fs::read_to_string(dir.join("best-per-generation.jsonl")).unwrap();
+    assert_eq!(bests.lines().count(), 6);
+    // best.json is a genotype file that evaluate reads, with the FF it had.
+    let best: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("best.json")).unwrap()).unwrap();
+    assert_eq!(best["seed"], 3);
+    let generation = best["generation"].as_u64().unwrap() as usize;
+    let row: Vec<f64> = csv
+        .lines()
+        .nth(1 + generation)
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert_eq!(best["fitness"].as_f64().unwrap(), row[1]);
+    let all_best = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap());
+    assert_eq!(all_best.fold(0.0, f64::max), row[1]);
+    // The best's FF is the mean of its trials of that generation: E = 2, so trials 2g, 2g + 1.
+    let evaluated = succeeds(&[
+        "evaluate",
+        "--genotype",
+        dir.join("best.json").to_str().unwrap(),
+        "--seed",
+        "3",
+        "--first-trial",
+        &(2 * generation).to_string(),
+        "--trials",
+        "2",
+        "--steps",
+        "60",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&evaluated.stdout).unwrap();
+    assert!((v[0]["mean"].as_f64().unwrap() - row[1]).abs() < 1e-12);
+    let config = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    let config = gpu_align::Config::from_toml(&config).unwrap();
+    assert_eq!(
+        (
+            config.ga.population,
+            config.fitness.trials,
+            config.arena.steps
+        ),
+        (8, 2, 60)
+    );
+    assert!(std::fs::read_to_string(dir.join("command.txt"))
+        .unwrap()
+        .contains("evolve"));
+    let svg = std::fs::read_to_string(dir.join("fitness.svg")).unwrap();
+    assert!(
+        svg.starts_with("<svg") && svg.contains("<polyline"),
+        "{svg}"
+    );
+}
+
+#[test]
+fn batched_runs_equal_runs_alone_and_threads_do_not_matter() {
+    let batch = fresh("batch");
+    evolve(
+        &batch,
+        &["--generations", "5", "--seed", "7", "--runs", "3"],
+    );
+    let all = files(&batch);
+    assert!(all.contains_key("fitness-runs.svg"));
+    for seed in [7, 8, 9] {
+        let alone = fresh(&format!("alone-{seed}"));
+        evolve(
+            &alone,
+            &[
+                "--generations",
+                "5",
+                "--seed",
+                &seed.to_string(),
+                "--threads",
+                "1",
+            ],
+        );
+        let alone = files(&alone);
+        for (name, bytes) in &alone {
+            if name != "config.toml" {
+                assert_eq!(
+                    all.get(&format!("seed-{seed}/{name}")),
+                    Some(bytes),
+                    "seed {seed}: {name}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn gpu_runs_batched_equal_runs_alone() {
+    let batch = fresh("gpu-batch");
+    evolve_on(
+        "gpu",
+        &batch,
+        &["--generations", "3", "--seed", "4", "--runs", "2"],
+    );
+    let alone = fresh("gpu-alone");
+    evolve_on("gpu", &alone, &["--generations", "3", "--seed", "5"]);
+    let batch = files(&batch);
+    for (name, bytes) in files(&alone) {
+        if name != "config.toml" {
+            assert_eq!(batch.get(&format!("seed-5/{name}")), Some(&bytes), "{name}");
+        }
+    }
+}
+
+/// Starts a run that takes a while: 24 genotypes × 4 trials of 600 steps a generation.
+fn spawn_long(out: &Path) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+        .args([
+            "evolve",
+            "--population",
+            "24",
+            "--trials",
+            "4",
+            "--steps",
+            "600",
+            "--generations",
+            "30",
+            "--seed",
+            "11",
+            "--runs",
+            "2",
+            "--backend",
+            "cpu",
+            "--out",
+        ])
+        .arg(out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn wait_for_rows(csv: &Path, at_least: usize) {
+    let start = Instant::now();
+    while rows(csv) < at_least {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the run made no progress"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+fn resume(dir: &Path) -> Output {
+    succeeds(&[
+        "evolve",
+        "--resume",
+        dir.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--quiet",
+    ])
+}
+
+#[test]
+fn resumes_exactly_after_sigkill_and_sigint() {
+    let whole = fresh("whole");
+    let mut child = spawn_long(&whole);
+    assert!(child.wait().unwrap().success());
+    let expected = files(&whole);
+
+    // SIGKILL at several moments, resuming each time.
+    let killed = fresh("killed");
+    let mut child = spawn_long(&killed);
+    wait_for_rows(&killed.join("seed-12/fitness.csv"), 3);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let at_kill = rows(&killed.join("seed-11/fitness.csv"));
+    assert!(
+        at_kill > 1 && at_kill < 30,
+        "killed after {at_kill} generations"
+    );
+    for at_least in [8, 15] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+            .args([
+                "evolve",
+                "--resume",
+                killed.to_str().unwrap(),
+                "--backend",
+                "cpu",
+                "--quiet",
+            ])
+            .spawn()
+            .unwrap();
+        wait_for_rows(&killed.join("seed-11/fitness.csv"), at_least);
+        child.kill().unwrap();
+        child.wait().unwrap();
+    }
+    resume(&killed);
+    assert_eq!(files(&killed), expected);
+
+    // SIGINT: the generation in flight finishes, is saved, exit 130 with how to resume.
+    let interrupted = fresh("interrupted");
+    let child = spawn_long(&interrupted);
+    wait_for_rows(&interrupted.join("seed-11/fitness.csv"), 4);
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("--resume"), "{stderr}");
+    let saved = rows(&interrupted.join("seed-11/fitness.csv"));
+    assert!(saved < 30, "SIGINT came too late to test anything");
+    resume(&interrupted);
+    assert_eq!(files(&interrupted), expected);
+}
+
+fn refused(args: &[&str], says: &str) {
+    let out = gpu_align(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    // One line (clap adds a usage hint below its own errors).
+    assert!(
+        stderr.lines().next().unwrap_or("").contains(says),
+        "{args:?}: {stderr}"
+    );
+}
+
+#[test]
+fn bad_input_is_refused_and_changes_nothing() {
+    let dir = fresh("existing");
+    evolve(&dir, &["--generations", "2"]);
+    let before = std::fs::read_dir(&dir).unwrap().count();
+    let snapshot = files(&dir);
+    let checkpoint = std::fs::read(dir.join("checkpoint.bin")).unwrap();
+    let d = dir.to_str().unwrap();
+
+    refused(
+        &["evolve", "--out", d, "--generations", "1"],
+        "is not empty",
+    );
+    refused(&["evolve", "--resume", d, "--seed", "3"], "--seed");
+    refused(&["evolve", "--groups", "641"], "multiple of the trials");
+    refused(&["evolve", "--groups", "40"], "must exceed the elite");
+    refused(
+        &["evolve", "--groups", "640", "--population", "80"],
+        "--population",
+    );
+    refused(&["evolve", "--population", "0"], "population");
+    refused(&["evolve", "--population", "5"], "ga.population");
+    refused(&["evolve", "--robots", "1"], "arena.robots");
+    refused(&["evolve", "--runs", "2", "--seed", "4294967295"], "seed");
+    let fresh_out = fresh("gpu-too-many");
+    refused(
+        &[
+            "evolve",
+            "--robots",
+            "40",
+            "--backend",
+            "gpu",
+            "--out",
+            fresh_out.to_str().unwrap(),
+        ],
+        "at most 32",
+    );
+    assert!(
+        !fresh_out.exists(),
+        "nothing is made when the GPU cannot take the model"
+    );
+    let config = fresh("bad-config").with_extension("toml");
+    std::fs::write(&config, "[ga]\nelitism = 3\n").unwrap();
+    refused(&["evolve", "--config", config.to_str().unwrap()], "elitism");
+
+    // A checkpoint that is missing, truncated, corrupt or of another version.
+    let no_checkpoint = fresh("no-checkpoint");
+    std::fs::create_dir_all(&no_checkpoint).unwrap();
+    refused(
+        &["evolve", "--resume", no_checkpoint.to_str().unwrap()],
+        "checkpoint.bin",
+    );
+    let path = dir.join("checkpoint.bin");
+    let mut newer = checkpoint.clone();
+    newer[8] = 9;
+    for (bytes, says) in [
+        (
+            checkpoint[..checkpoint.len() / 2].to_vec(),
+            "truncated or corrupt",
+        ),
+        (newer, "format version 9"),
+    ] {
+        std::fs::write(&path, &bytes).unwrap();
+        refused(&["evolve", "--resume", d], says);
+        assert_eq!(
+            std::fs::read(&path).unwrap(),
+            bytes,
+            "the checkpoint is left as it was"
+        );
+    }
+    std::fs::write(&path, &checkpoint).unwrap();
+    // config.toml changed under the run.
+    let config_path = dir.join("config.toml");
+    let original = std::fs::read_to_string(&config_path).unwrap();
+    std::fs::write(&config_path, original.replace("elite = 5", "elite = 4")).unwrap();
+    refused(&["evolve", "--resume", d], "differs from the config");
+    std::fs::write(&config_path, &original).unwrap();
+
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), before);
+    assert_eq!(files(&dir), snapshot);
+    // A finished run resumes to nothing to do.
+    let out = succeeds(&["evolve", "--resume", d]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("done"));
+    assert_eq!(files(&dir), snapshot);
+}
