@@ -47,9 +47,10 @@ fn nearest_sensor(phi: f32) -> u32 {
     return best;
 }
 
-// Receiver r of the group whose signals start at signals[base]:
-// returns (sensor bits, latched message). N ≤ 32: candidates fit one u32.
-fn receive(base: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec2<u32> {
+// Receiver r of the group whose signals start at signals[base]: returns
+// (sensor bits, latched message, senders received from). N ≤ 32:
+// candidates and senders fit one u32.
+fn receive(base: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3<u32> {
     let n = params.robots;
     // Pass 1: candidates, and which slots hold one or more than one.
     var candidates = 0u;
@@ -74,6 +75,7 @@ fn receive(base: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u
     // The draw is made again rather than kept: registers are scarcer than ALU.
     let me = signals[base + r];
     var sensors = 0u;
+    var senders = 0u;
     var message = message_in;
     var got = false;
     for (var k = 0u; k + 1u < n; k++) {
@@ -97,10 +99,11 @@ fn receive(base: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u
         let noise = (2.0 * unit(draw.x) - 1.0) * params.bearing_noise_rad;
         let phi = wrap_pi((pair.bearing_rad - heading) + noise);
         sensors |= 1u << nearest_sensor(phi);
+        senders |= 1u << s;
         if (!got) {
             message = sender.message;
             got = true;
         }
     }
-    return vec2<u32>(sensors, message);
+    return vec3<u32>(sensors, message, senders);
 }

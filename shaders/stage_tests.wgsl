@@ -62,7 +62,7 @@ fn test_kinematics(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 
 // One group per workgroup. In per group: seed, trial, t, then per robot
-// emitting, message, slot, heading, message_in. Out per robot: sensors, message.
+// emitting, message, slot, heading, message_in. Out per robot: sensors, message, senders.
 @compute @workgroup_size(WORKGROUP)
 fn test_channel(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id) wg: vec3<u32>) {
     let n = params.robots;
@@ -76,8 +76,9 @@ fn test_channel(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id) 
     workgroupBarrier();
     if (r < n) {
         let heard = receive(0u, r, key, t, bitcast<f32>(test_in[me + 3u]), test_in[me + 4u]);
-        test_out[2u * (wg.x * n + r)] = heard.x;
-        test_out[2u * (wg.x * n + r) + 1u] = heard.y;
+        test_out[3u * (wg.x * n + r)] = heard.x;
+        test_out[3u * (wg.x * n + r) + 1u] = heard.y;
+        test_out[3u * (wg.x * n + r) + 2u] = heard.z;
     }
 }
 

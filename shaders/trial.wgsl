@@ -33,6 +33,7 @@ struct StepRecord {
     command: f32,
     sensors: u32,
     flags: u32,
+    senders: u32,
 }
 
 @group(0) @binding(4) var<storage, read> groups: array<Group>;
@@ -81,7 +82,7 @@ fn run_steps(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg
             robot.flags = d.emitting | (d.message << 1u) | (heard.y << 4u);
             headings[li] = robot.heading;
             if (chunk.record != 0u) {
-                records[(t * chunk.groups + g) * n + r] = StepRecord(robot.heading, d.command, heard.x, sent | (heard.y << 4u));
+                records[(t * chunk.groups + g) * n + r] = StepRecord(robot.heading, d.command, heard.x, sent | (heard.y << 4u), heard.z);
             }
         }
         workgroupBarrier();

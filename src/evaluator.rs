@@ -17,6 +17,8 @@ pub struct StepRecord {
     /// Bit 0: emitted at step t; bits 1–3 the message it would send;
     /// bits 4–6 the latched message input after step t.
     pub flags: u32,
+    /// The senders it received from at step t: bit s for robot s (s < 32).
+    pub senders: u32,
 }
 
 /// One group: N clones of `genotypes[genotype]` on trial `key`.

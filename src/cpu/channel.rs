@@ -56,7 +56,7 @@ impl Default for Candidate {
     }
 }
 
-/// Sets every robot's `sensors` and latched `message_in` for step `t` from
+/// Sets every robot's `sensors`, `senders` and latched `message_in` for step `t` from
 /// who emits (`emitting`, `message_out`) and in which slot.
 /// `scratch` holds one `Candidate` per robot.
 #[inline(always)]
@@ -100,6 +100,7 @@ pub fn receive(
         // Pass 2: in r's distance ranking, so the first received sets the message.
         let me = robots[r];
         let mut sensors = U32s::splat(0);
+        let mut senders = U32s::splat(0);
         let mut message = me.message_in;
         let mut got = Mask::splat(false);
         for &s in geometry.ranking(r) {
@@ -132,10 +133,14 @@ pub fn receive(
                 nearest_sensor(phi.0[l], &params.sensor_bearing_rad)
             }));
             sensors = sensors | received.select_u32(sensor.map(|k| 1 << k), U32s::splat(0));
+            if s < 32 {
+                senders = senders | received.select_u32(U32s::splat(1 << s), U32s::splat(0));
+            }
             message = (received & !got).select_u32(robots[s].message_out, message);
             got = got | received;
         }
         robots[r].sensors = sensors;
+        robots[r].senders = senders;
         robots[r].message_in = message;
     }
 }

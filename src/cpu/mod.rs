@@ -92,6 +92,7 @@ impl Evaluator for CpuEvaluator {
                 heading: r.heading.0[0],
                 command: r.command.0[0],
                 sensors: r.sensors.0[0],
+                senders: r.senders.0[0],
                 flags: sent | r.message_in.0[0] << 4,
             }));
         }

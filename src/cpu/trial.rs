@@ -26,6 +26,8 @@ pub struct RobotLanes {
     pub message_in: U32s,
     /// This step's sensor bits (bit i is S_{i+1}).
     pub sensors: U32s,
+    /// Whom it received from this step: bit s for sender s < 32 (for traces).
+    pub senders: U32s,
     /// This step's wheel command c ∈ [−1, 1] before motor noise.
     pub command: F32s,
 }
@@ -59,6 +61,7 @@ impl<'m> TrialLanes<'m> {
                 message_out: U32s::splat(0),
                 message_in: U32s::splat(0),
                 sensors: U32s::splat(0),
+                senders: U32s::splat(0),
                 command: F32s::splat(0.0),
             })
             .collect();

@@ -35,6 +35,8 @@ pub struct TraceRow {
     pub in1: u8,
     pub in2: u8,
     pub in3: u8,
+    /// Whom it received from at step t: bit s for robot s (s < 32).
+    pub senders: u32,
     /// The right-wheel command c ∈ [−1, 1] before motor noise.
     pub command: f32,
     /// H_t and P of the group on θ(t + 1), repeated on each robot's row.
@@ -92,6 +94,7 @@ pub fn trace(
                 in1: bit(m, 0),
                 in2: bit(m, 1),
                 in3: bit(m, 2),
+                senders: r.senders,
                 command: r.command,
                 spread,
                 polarisation: p,

@@ -155,10 +155,16 @@ fn signals_in_the_same_slot_collide_when_slotted() {
                 U32s::splat(1 << 6),
                 "robot 3 at +45° is seen by S7"
             );
+            assert_eq!(robots[0].senders, U32s::splat(1 << 3), "heard from 3 only");
         } else {
             assert!(heard_east);
             // Robots 1 and 2 are equally near; the lower index ranks first.
             assert_eq!(robots[0].message_in, U32s::splat(1));
+            assert_eq!(
+                robots[0].senders,
+                U32s::splat(0b1110),
+                "heard from 1, 2 and 3"
+            );
         }
     }
 }
@@ -186,6 +192,7 @@ fn the_message_comes_from_the_nearest_sender_and_is_latched() {
     }
     channel(&model, &mut robots, &[0, 1, 2, 3]);
     assert_eq!(robots[0].sensors, U32s::splat(0));
+    assert_eq!(robots[0].senders, U32s::splat(0));
     assert_eq!(robots[0].message_in, U32s::splat(0b010));
 }
 

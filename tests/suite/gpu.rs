@@ -223,14 +223,18 @@ fn channel_stage_matches() {
                 &mut robots,
                 &mut scratch,
             );
-            cpu.extend(robots.iter().map(|r| (r.sensors.0[0], r.message_in.0[0])));
+            cpu.extend(
+                robots
+                    .iter()
+                    .map(|r| (r.sensors.0[0], r.message_in.0[0], r.senders.0[0])),
+            );
         }
         let out = harness(&m)
             .run(
                 "test_channel",
                 &[],
                 &input,
-                (2 * n * groups) as usize,
+                (3 * n * groups) as usize,
                 groups,
             )
             .unwrap();
@@ -240,9 +244,11 @@ fn channel_stage_matches() {
         let differ = cpu
             .iter()
             .enumerate()
-            .filter(|&(i, &(s, msg))| out[2 * i] != s || out[2 * i + 1] != msg)
+            .filter(|&(i, &(s, msg, from))| {
+                out[3 * i] != s || out[3 * i + 1] != msg || out[3 * i + 2] != from
+            })
             .count();
-        let heard = cpu.iter().filter(|(s, _)| *s != 0).count();
+        let heard = cpu.iter().filter(|(s, _, _)| *s != 0).count();
         assert!(
             heard > cpu.len() / 3,
             "{medium:?}: too few receptions ({heard}) to exercise the channel"

@@ -50,6 +50,7 @@ pub fn robot(heading: f32) -> RobotLanes {
         message_out: U32s::splat(0),
         message_in: U32s::splat(0),
         sensors: U32s::splat(0),
+        senders: U32s::splat(0),
         command: F32s::splat(0.0),
     }
 }
