@@ -7,10 +7,21 @@ use plotters::prelude::*;
 use crate::error::{Error, Result};
 use crate::files::write_atomic;
 
-/// One line of a chart.
+/// One line of a chart, with an optional shaded band (x, low, high) around it.
 pub struct Series {
     pub label: String,
     pub points: Vec<(f64, f64)>,
+    pub band: Vec<(f64, f64, f64)>,
+}
+
+impl Series {
+    pub fn line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Series {
+        Series {
+            label: label.into(),
+            points,
+            band: vec![],
+        }
+    }
 }
 
 /// A chart of lines against a shared x axis.
@@ -71,6 +82,18 @@ impl Chart<'_> {
             .draw()?;
         for (i, series) in self.series.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
+            if !series.band.is_empty() {
+                let outline: Vec<(f64, f64)> = series
+                    .band
+                    .iter()
+                    .map(|&(x, lo, _)| (x, lo))
+                    .chain(series.band.iter().rev().map(|&(x, _, hi)| (x, hi)))
+                    .collect();
+                chart.draw_series(std::iter::once(Polygon::new(
+                    outline,
+                    color.mix(0.2).filled(),
+                )))?;
+            }
             chart
                 .draw_series(LineSeries::new(
                     series.points.iter().copied(),
@@ -89,6 +112,85 @@ impl Chart<'_> {
                 .position(SeriesLabelPosition::LowerRight)
                 .draw()?;
         }
+        root.present()?;
+        Ok(())
+    }
+}
+
+/// Panels of on/off events against time (one row per channel, a mark
+/// where it is on) above one line panel: the paper's Fig. 8.
+pub struct EventChart<'a> {
+    pub title: &'a str,
+    /// Row labels, bottom to top.
+    pub rows: Vec<String>,
+    /// Per panel: its name and its events (row, start, end).
+    pub panels: Vec<(String, Vec<(usize, f64, f64)>)>,
+    /// The line panel at the bottom: its y label and points.
+    pub line: (&'a str, Vec<(f64, f64)>),
+    pub x_label: &'a str,
+    pub x_range: (f64, f64),
+}
+
+impl EventChart<'_> {
+    pub fn write_svg(&self, path: &Path) -> Result<()> {
+        let mut svg = String::new();
+        self.draw(&mut svg).map_err(|e| Error::Io {
+            path: path.to_owned(),
+            error: std::io::Error::other(format!("drawing the plot: {e}")),
+        })?;
+        write_atomic(path, svg.as_bytes())
+    }
+
+    fn draw(&self, svg: &mut String) -> std::result::Result<(), Box<dyn std::error::Error + '_>> {
+        let panels = self.panels.len() + 1;
+        let height = 60 + 170 * panels as u32;
+        let root = SVGBackend::with_string(svg, (900, height)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let root = root.titled(self.title, ("sans-serif", 20))?;
+        let areas = root.split_evenly((panels, 1));
+        let rows = self.rows.len();
+        let (x0, x1) = self.x_range;
+        for (area, (name, events)) in areas.iter().zip(&self.panels) {
+            let mut chart = ChartBuilder::on(area)
+                .caption(name, ("sans-serif", 14))
+                .margin(6)
+                .x_label_area_size(24)
+                .y_label_area_size(56)
+                .build_cartesian_2d(x0..x1, -0.5..rows as f64 - 0.5)?;
+            chart
+                .configure_mesh()
+                .y_labels(rows)
+                .y_label_formatter(&|y| {
+                    let i = y.round();
+                    if (y - i).abs() < 1e-6 && i >= 0.0 {
+                        self.rows.get(i as usize).cloned().unwrap_or_default()
+                    } else {
+                        String::new()
+                    }
+                })
+                .light_line_style(WHITE.mix(0.0))
+                .draw()?;
+            chart.draw_series(events.iter().map(|&(row, a, b)| {
+                let y = row as f64;
+                Rectangle::new([(a, y - 0.35), (b, y + 0.35)], BLACK.filled())
+            }))?;
+        }
+        let area = areas.last().expect("at least the line panel");
+        let mut chart = ChartBuilder::on(area)
+            .margin(6)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(x0..x1, 0.0..1.0)?;
+        chart
+            .configure_mesh()
+            .x_desc(self.x_label)
+            .y_desc(self.line.0)
+            .light_line_style(WHITE.mix(0.0))
+            .draw()?;
+        chart.draw_series(LineSeries::new(
+            self.line.1.iter().copied(),
+            BLUE.stroke_width(1),
+        ))?;
         root.present()?;
         Ok(())
     }

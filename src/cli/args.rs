@@ -11,12 +11,19 @@ use gpu_align::{Config, Error, Evaluator, Genotype, Model};
 
 #[derive(clap::Args, Debug)]
 pub struct ModelArgs {
-    /// TOML config file (see `gpu-align config`); flags below override it.
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
     /// Robots per group N.
     #[arg(long)]
     pub robots: Option<u32>,
+    #[command(flatten)]
+    pub arena: ArenaArgs,
+}
+
+/// The model flags apart from N, for commands that sweep N.
+#[derive(clap::Args, Debug)]
+pub struct ArenaArgs {
+    /// TOML config file (see `gpu-align config`); flags below override it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
     #[arg(long, value_enum)]
     pub layout: Option<Layout>,
     #[arg(long, value_enum)]
@@ -26,13 +33,14 @@ pub struct ModelArgs {
     pub steps: Option<u32>,
 }
 
-impl ModelArgs {
-    pub fn config(&self) -> gpu_align::Result<Config> {
+impl ArenaArgs {
+    /// The config file (or the defaults) with these flags and N applied, validated.
+    pub fn config_with(&self, robots: Option<u32>) -> gpu_align::Result<Config> {
         let mut config = match &self.config {
             Some(path) => Config::load(path)?,
             None => Config::default(),
         };
-        if let Some(n) = self.robots {
+        if let Some(n) = robots {
             config.arena.robots = n;
         }
         if let Some(layout) = self.layout {
@@ -46,6 +54,12 @@ impl ModelArgs {
         }
         config.validate()?;
         Ok(config)
+    }
+}
+
+impl ModelArgs {
+    pub fn config(&self) -> gpu_align::Result<Config> {
+        self.arena.config_with(self.robots)
     }
 
     pub fn model(&self) -> gpu_align::Result<Model> {

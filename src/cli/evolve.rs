@@ -4,7 +4,6 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -120,7 +119,7 @@ impl Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let interrupted = catch_signals();
+    let interrupted = super::signals::catch();
     let mut evolution = match &args.resume {
         Some(dir) => Evolution::resume(dir)?,
         None => {
@@ -234,21 +233,6 @@ fn default_dir(seed: u32) -> PathBuf {
         .map(|c| if c == 'T' { '-' } else { c })
         .collect();
     Path::new("runs").join(format!("{stamp}-seed{seed}"))
-}
-
-/// SIGINT and SIGTERM set the flag; the loop stops after the generation in
-/// flight. A second signal exits at once: the last checkpoint is still whole.
-fn catch_signals() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
-    let set = flag.clone();
-    // Fails only if a handler is already installed (a second call in one process).
-    let _ = ctrlc::set_handler(move || {
-        if set.swap(true, Ordering::SeqCst) {
-            eprintln!("gpu-align: second interrupt, exiting now; the last checkpoint is whole");
-            std::process::exit(130);
-        }
-    });
-    flag
 }
 
 /// A progress bar on a terminal, a plain line every K generations otherwise.

@@ -6,6 +6,10 @@ mod config;
 mod devices;
 mod evaluate;
 mod evolve;
+mod polarisation;
+mod post_evaluate;
+mod replay;
+mod signals;
 mod trace;
 
 use clap::{Parser, Subcommand};
@@ -26,6 +30,12 @@ enum Command {
     Evolve(evolve::Args),
     /// Print the default config (or the one given, validated) as TOML.
     Config(config::Args),
+    /// Post-evaluate the best genotype of every generation of a run directory on fresh trials.
+    PostEvaluate(post_evaluate::Args),
+    /// Polarisation over time for group sizes N, like the paper's Figs. 5–7.
+    Polarisation(polarisation::Args),
+    /// Write one trial as an animated SVG that a browser plays.
+    Replay(replay::Args),
     /// Evaluate genotypes on trials and print F_e per trial and the mean.
     Evaluate(evaluate::Args),
     /// Write one trial step by step as CSV.
@@ -39,6 +49,9 @@ enum Command {
 pub fn run() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Evolve(args) => evolve::run(args),
+        Command::PostEvaluate(args) => post_evaluate::run(args),
+        Command::Polarisation(args) => polarisation::run(args),
+        Command::Replay(args) => replay::run(args),
         Command::Config(args) => config::run(args),
         Command::Evaluate(args) => evaluate::run(args),
         Command::Trace(args) => trace::run(args),

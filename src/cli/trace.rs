@@ -1,6 +1,6 @@
 use super::args::{BackendArgs, GenotypeArgs, ModelArgs, OutputArgs};
-use gpu_align::experiments::trace::trace;
-use gpu_align::{Error, TrialKey};
+use gpu_align::experiments::trace::{trace, trace_chart, MessageSummary};
+use gpu_align::{Error, Genotype, TrialKey};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -9,6 +9,9 @@ pub struct Args {
     genotypes: GenotypeArgs,
     #[arg(long, default_value_t = 0)]
     trial: u32,
+    /// Also draw the trial like the paper's Fig. 8 (sensors, emission, H_t/π per robot) as SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<std::path::PathBuf>,
     #[command(flatten)]
     backend: BackendArgs,
     #[command(flatten)]
@@ -19,18 +22,14 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let model = args.model.model()?;
-    let genotypes = args.genotypes.load()?;
-    let [genotype] = genotypes.as_slice() else {
-        return Err(Error::GenotypeFile {
-            path: args.genotypes.genotype.clone(),
-            message: format!("holds {} genotypes; trace takes one", genotypes.len()),
-        }
-        .into());
-    };
+    let genotype = &one_genotype(&args.genotypes)?;
     let key = TrialKey {
         seed: args.genotypes.seed,
         trial: args.trial,
     };
+    if let Some(plot) = &args.plot {
+        super::polarisation::refuse_existing(std::slice::from_ref(plot), args.output.force)?;
+    }
     let mut evaluator = args.backend.evaluator(model.clone())?;
     let trace = trace(&model, evaluator.as_mut(), genotype, key)?;
     let mut csv = csv::Writer::from_writer(args.output.open()?);
@@ -38,6 +37,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         csv.serialize(row)?;
     }
     csv.flush()?;
+    if let Some(plot) = &args.plot {
+        trace_chart(&model, &trace, plot)?;
+    }
     eprintln!(
         "F_e = {:.6} over {} steps, {} robots ({})",
         trace.fitness,
@@ -45,5 +47,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         model.params.robots,
         evaluator.describe()
     );
+    eprintln!("messages: {}", MessageSummary::of(&trace).line());
     Ok(())
+}
+
+/// The one genotype of a file that must hold exactly one.
+pub fn one_genotype(args: &GenotypeArgs) -> gpu_align::Result<Genotype> {
+    let mut genotypes = args.load()?;
+    if genotypes.len() != 1 {
+        return Err(Error::GenotypeFile {
+            path: args.genotype.clone(),
+            message: format!(
+                "holds {} genotypes; this command takes one",
+                genotypes.len()
+            ),
+        });
+    }
+    Ok(genotypes.remove(0))
 }

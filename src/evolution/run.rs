@@ -88,6 +88,101 @@ pub struct Evolution {
     runs: Vec<RunFiles>,
 }
 
+/// A run directory's config and last checkpoint, read without changing anything.
+pub struct Saved {
+    pub config: Config,
+    pub config_toml: String,
+    pub header: Header,
+    pub populations: Vec<Population>,
+}
+
+impl Saved {
+    pub fn read(dir: &Path) -> Result<Saved> {
+        let path = dir.join(CHECKPOINT);
+        let bytes = match std::fs::read(&path) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(Error::RunDir {
+                    path: dir.to_owned(),
+                    message: format!("has no {CHECKPOINT}: it is not a run directory of `gpu-align evolve`, or its run never started"),
+                })
+            }
+            Err(e) => return Err(Error::io(&path)(e)),
+        };
+        let (header, populations) = checkpoint::decode(&path, &bytes)?;
+        if header.runs.is_empty() {
+            return Err(Error::Checkpoint {
+                path,
+                message: "holds no runs".into(),
+            });
+        }
+        let config_path = dir.join(CONFIG);
+        let config_toml = std::fs::read_to_string(&config_path).map_err(Error::io(&config_path))?;
+        if config_toml != header.config {
+            return Err(Error::RunDir {
+                path: config_path,
+                message:
+                    "differs from the config the checkpoint was made with; restore it to resume"
+                        .into(),
+            });
+        }
+        let config = Config::load(&config_path)?;
+        if header.population != config.ga.population {
+            return Err(Error::Checkpoint {
+                path,
+                message: format!(
+                    "holds populations of {}, config.toml says {}",
+                    header.population, config.ga.population
+                ),
+            });
+        }
+        Ok(Saved {
+            config,
+            config_toml,
+            header,
+            populations,
+        })
+    }
+
+    /// Each run's directory and its best genotype of every generation done.
+    pub fn bests(&self, dir: &Path) -> Result<Vec<(PathBuf, Vec<BestOfGeneration>)>> {
+        let runs = self.header.runs.len();
+        self.header
+            .runs
+            .iter()
+            .map(|state| {
+                let run = run_dir(dir, state.seed, runs);
+                let path = run.join(BESTS);
+                let bytes = std::fs::read(&path).map_err(Error::io(&path))?;
+                let counted =
+                    bytes
+                        .get(..state.bests_bytes as usize)
+                        .ok_or_else(|| Error::RunDir {
+                            path: path.clone(),
+                            message: format!(
+                                "is shorter than the {} bytes its checkpoint counted",
+                                state.bests_bytes
+                            ),
+                        })?;
+                let bests = counted
+                    .split(|&b| b == b'\n')
+                    .filter(|l| !l.is_empty())
+                    .enumerate()
+                    .map(|(i, line)| {
+                        serde_json::from_slice::<BestOfGeneration>(line).map_err(|e| {
+                            Error::RunDir {
+                                path: path.clone(),
+                                message: format!("line {}: {e}", i + 1),
+                            }
+                        })
+                    })
+                    .collect::<Result<Vec<_>>>()?;
+                Ok((run, bests))
+            })
+            .collect()
+    }
+}
+
 /// Where run `seed` of a batch of `runs` writes its files.
 pub fn run_dir(dir: &Path, seed: u32, runs: usize) -> PathBuf {
     if runs == 1 {
@@ -149,44 +244,12 @@ impl Evolution {
 
     /// Opens `dir` at its last checkpoint and cuts its files back to it.
     pub fn resume(dir: &Path) -> Result<Evolution> {
-        let path = dir.join(CHECKPOINT);
-        let bytes = match std::fs::read(&path) {
-            Ok(b) => b,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                return Err(Error::RunDir {
-                    path: dir.to_owned(),
-                    message: format!("has no {CHECKPOINT}: it is not a run directory of `gpu-align evolve`, or its run never started"),
-                })
-            }
-            Err(e) => return Err(Error::io(&path)(e)),
-        };
-        let (header, populations) = checkpoint::decode(&path, &bytes)?;
-        if header.runs.is_empty() {
-            return Err(Error::Checkpoint {
-                path,
-                message: "holds no runs".into(),
-            });
-        }
-        let config_path = dir.join(CONFIG);
-        let config_toml = std::fs::read_to_string(&config_path).map_err(Error::io(&config_path))?;
-        if config_toml != header.config {
-            return Err(Error::RunDir {
-                path: config_path,
-                message:
-                    "differs from the config the checkpoint was made with; restore it to resume"
-                        .into(),
-            });
-        }
-        let config = Config::load(&config_path)?;
-        if header.population != config.ga.population {
-            return Err(Error::Checkpoint {
-                path,
-                message: format!(
-                    "holds populations of {}, config.toml says {}",
-                    header.population, config.ga.population
-                ),
-            });
-        }
+        let Saved {
+            config,
+            config_toml,
+            header,
+            populations,
+        } = Saved::read(dir)?;
         let count = header.runs.len();
         remove_partial_files(dir)?;
         let runs = header
@@ -386,9 +449,11 @@ impl Evolution {
         let mut bests = vec![];
         for run in &self.runs {
             let rows = read_fitness_csv(&run.dir.join(FITNESS_CSV))?;
-            let line = |label: &str, f: fn(&FitnessRow) -> f64| Series {
-                label: label.into(),
-                points: rows.iter().map(|r| (r.generation as f64, f(r))).collect(),
+            let line = |label: &str, f: fn(&FitnessRow) -> f64| {
+                Series::line(
+                    label,
+                    rows.iter().map(|r| (r.generation as f64, f(r))).collect(),
+                )
             };
             Chart {
                 title: &format!("Fitness, seed {}", run.seed),

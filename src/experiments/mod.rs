@@ -1,5 +1,8 @@
-//! What the commands run on top of the evaluator: step-by-step traces and
-//! throughput measurements.
+//! What the commands run on top of the evaluator: post-evaluation,
+//! step-by-step traces and throughput measurements.
 
 pub mod bench;
+pub mod polarisation;
+pub mod post_evaluation;
+pub mod replay;
 pub mod trace;

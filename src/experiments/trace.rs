@@ -122,3 +122,118 @@ pub fn polarisation_series(model: &Model, key: TrialKey, records: &[StepRecord])
         )
         .collect()
 }
+
+/// What the robots of a trace said to each other (the paper's §10 asks
+/// whether the messages carry information).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MessageSummary {
+    pub robot_steps: u64,
+    pub emissions: u64,
+    /// Emissions of each 3-bit message, m1 as bit 0.
+    pub counts: [u64; 8],
+    /// Robot-steps in which a robot received at least one signal.
+    pub receptions: u64,
+}
+
+impl MessageSummary {
+    pub fn of(trace: &Trace) -> MessageSummary {
+        let mut counts = [0; 8];
+        let mut receptions = 0;
+        for row in &trace.rows {
+            if row.emitted == 1 {
+                counts[(row.m1 | row.m2 << 1 | row.m3 << 2) as usize] += 1;
+            }
+            receptions += (row.senders != 0) as u64;
+        }
+        MessageSummary {
+            robot_steps: trace.rows.len() as u64,
+            emissions: counts.iter().sum(),
+            counts,
+            receptions,
+        }
+    }
+
+    pub fn distinct(&self) -> usize {
+        self.counts.iter().filter(|&&c| c > 0).count()
+    }
+
+    /// Shannon entropy of the emitted messages in bits: 0 when every
+    /// emission says the same, 3 when all eight are equally used.
+    pub fn entropy_bits(&self) -> f64 {
+        let n = self.emissions as f64;
+        self.counts
+            .iter()
+            .filter(|&&c| c > 0)
+            .map(|&c| {
+                let p = c as f64 / n;
+                -p * p.log2()
+            })
+            .sum::<f64>()
+            .max(0.0)
+    }
+
+    /// One line: emissions, the messages used and their entropy, receptions.
+    pub fn line(&self) -> String {
+        let used: Vec<String> = (0..8)
+            .filter(|&m| self.counts[m] > 0)
+            .map(|m| format!("{m:03b}×{}", self.counts[m]))
+            .collect();
+        format!(
+            "{} emissions in {} robot-steps ({:.1}%); {} distinct message(s) [m3m2m1: {}], entropy {:.3} bits; a signal received in {:.1}% of robot-steps",
+            self.emissions,
+            self.robot_steps,
+            100.0 * self.emissions as f64 / self.robot_steps.max(1) as f64,
+            self.distinct(),
+            if used.is_empty() { "none".to_owned() } else { used.join(", ") },
+            self.entropy_bits(),
+            100.0 * self.receptions as f64 / self.robot_steps.max(1) as f64,
+        )
+    }
+}
+
+/// The paper's Fig. 8 for any N: per robot, which sensors are active and
+/// when it emits; below, H_t / π.
+pub fn trace_chart(model: &Model, trace: &Trace, path: &std::path::Path) -> Result<()> {
+    let n = model.params.robots as usize;
+    let dt = model.config.arena.dt_s;
+    let mut rows: Vec<String> = (1..=8).map(|i| format!("S{i}")).collect();
+    rows.push("emit".into());
+    let panels = (0..n)
+        .map(|i| {
+            let events = trace
+                .rows
+                .iter()
+                .filter(|r| r.robot as usize == i)
+                .flat_map(|r| {
+                    let bits = [r.s1, r.s2, r.s3, r.s4, r.s5, r.s6, r.s7, r.s8, r.emitted];
+                    let t = r.step as f64 * dt;
+                    bits.into_iter()
+                        .enumerate()
+                        .filter(|&(_, b)| b == 1)
+                        .map(move |(row, _)| (row, t, t + dt))
+                })
+                .collect();
+            (format!("robot {}", i + 1), events)
+        })
+        .collect();
+    let spread = trace
+        .rows
+        .iter()
+        .filter(|r| r.robot == 0)
+        .map(|r| {
+            (
+                (r.step + 1) as f64 * dt,
+                r.spread as f64 / std::f64::consts::PI,
+            )
+        })
+        .collect();
+    crate::plots::EventChart {
+        title: &format!("{n} robots: sensors, emission and H_t / π"),
+        rows,
+        panels,
+        line: ("H_t / π", spread),
+        x_label: "time (s)",
+        x_range: (0.0, model.params.steps as f64 * dt),
+    }
+    .write_svg(path)
+}

@@ -5,6 +5,7 @@ mod cli;
 mod ctrnn;
 mod determinism;
 mod evolve;
+mod experiments;
 mod fitness;
 mod gpu;
 mod shaders;

@@ -1,0 +1,123 @@
+//! The paper's Figs. 5–7 (SPEC §7–8): polarisation of a genotype's group
+//! at every simulated second, mean ± standard error over trials, per group
+//! size; the negotiation time and the mean F over the same trials.
+
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::evaluator::{Evaluator, Group};
+use crate::experiments::post_evaluation::mean_and_sem;
+use crate::experiments::trace::polarisation_series;
+use crate::model::{Genotype, Model, TrialKey};
+
+/// One group size's results.
+#[derive(Clone, Debug)]
+pub struct SizeResult {
+    pub robots: u32,
+    pub trials: u32,
+    /// (second, mean P, standard error) at θ(0), θ(5), θ(10), …
+    pub series: Vec<(f64, f64, f64)>,
+    /// Mean F_e over the trials and its standard error.
+    pub fitness: (f64, f64),
+    /// The first second from which the mean polarisation stays below the
+    /// threshold to the end of the trial; `None` if it never does.
+    pub negotiation_s: Option<f64>,
+}
+
+/// One row of summary.csv.
+#[derive(Serialize)]
+pub struct SummaryRow {
+    pub robots: u32,
+    pub trials: u32,
+    pub mean_f: f64,
+    pub sem_f: f64,
+    pub threshold: f64,
+    /// Empty when the mean polarisation never settles below the threshold.
+    pub negotiation_s: Option<f64>,
+    pub final_polarisation: f64,
+}
+
+/// One row of polarisation.csv.
+#[derive(Serialize)]
+pub struct SeriesRow {
+    pub robots: u32,
+    pub second: f64,
+    pub mean: f64,
+    pub sem: f64,
+    pub trials: u32,
+}
+
+/// Runs `genotype` on trials (seed, first_trial + k), k < trials, on
+/// `evaluator` (whose model sets N): the polarisation series of every trial
+/// from its records, and F_e of the same trials.
+pub fn polarisation_of(
+    model: &Model,
+    evaluator: &mut dyn Evaluator,
+    genotype: &Genotype,
+    seed: u32,
+    first_trial: u32,
+    trials: u32,
+    threshold: f64,
+) -> Result<SizeResult> {
+    let keys: Vec<TrialKey> = (0..trials)
+        .map(|k| TrialKey {
+            seed,
+            trial: first_trial + k,
+        })
+        .collect();
+    let mut series: Vec<Vec<f32>> = vec![];
+    for &key in &keys {
+        let records = evaluator.record(genotype, key)?;
+        series.push(polarisation_series(model, key, &records));
+    }
+    let groups: Vec<Group> = keys.iter().map(|&key| Group { genotype: 0, key }).collect();
+    let fitness = evaluator.evaluate(std::slice::from_ref(genotype), &groups)?;
+    let seconds_per_sample = 5.0 * model.config.arena.dt_s;
+    let points: Vec<(f64, f64, f64)> = (0..series[0].len())
+        .map(|i| {
+            let at: Vec<f32> = series.iter().map(|s| s[i]).collect();
+            let (mean, sem) = mean_and_sem(&at);
+            (i as f64 * seconds_per_sample, mean, sem)
+        })
+        .collect();
+    Ok(SizeResult {
+        robots: model.params.robots,
+        trials,
+        negotiation_s: negotiation_time(&points, threshold),
+        series: points,
+        fitness: mean_and_sem(&fitness),
+    })
+}
+
+/// The first sample time after which every mean stays below `threshold`.
+pub fn negotiation_time(series: &[(f64, f64, f64)], threshold: f64) -> Option<f64> {
+    let settled_from = series
+        .iter()
+        .rposition(|&(_, mean, _)| mean >= threshold)
+        .map_or(0, |i| i + 1);
+    series.get(settled_from).map(|&(t, _, _)| t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::negotiation_time;
+
+    #[test]
+    fn negotiation_time_is_when_it_settles_for_good() {
+        let s = |means: &[f64]| -> Vec<(f64, f64, f64)> {
+            means
+                .iter()
+                .enumerate()
+                .map(|(i, &m)| (i as f64, m, 0.0))
+                .collect()
+        };
+        assert_eq!(negotiation_time(&s(&[3.0, 1.0, 0.2, 0.1]), 0.5), Some(2.0));
+        // Dipping below and coming back up does not count.
+        assert_eq!(
+            negotiation_time(&s(&[3.0, 0.1, 0.9, 0.2, 0.1]), 0.5),
+            Some(3.0)
+        );
+        assert_eq!(negotiation_time(&s(&[0.1, 0.1]), 0.5), Some(0.0));
+        assert_eq!(negotiation_time(&s(&[3.0, 0.1, 0.9]), 0.5), None);
+    }
+}

@@ -1,0 +1,376 @@
+//! SPEC §8 post-evaluation: the best genotype of every generation (or of
+//! every K-th) of every run in a run directory, on K fresh trials with the
+//! post-evaluation key, in large batches; resumable.
+//!
+//! Writes, per run: `post.csv` (generation, mean, sem, trials), `post.svg`
+//! (beside the training curve) and `best-evolved.json` (the highest
+//! post-evaluated mean, ties to the earlier generation). With several runs
+//! also, in the run directory: `best-evolved.json` of all runs (ties to the
+//! lower seed) and `post-runs.svg`. `post-progress.json` says how far it got.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::evaluator::{Evaluator, Group};
+use crate::evolution::run::{read_fitness_csv, Saved, FITNESS_CSV};
+use crate::files::{write_atomic, AppendFile};
+use crate::model::{Genotype, TrialKey};
+use crate::plots::{Chart, Series};
+
+pub const POST_CSV: &str = "post.csv";
+pub const PROGRESS: &str = "post-progress.json";
+pub const BEST_EVOLVED: &str = "best-evolved.json";
+const CSV_HEADER: &str = "generation,mean,sem,trials\n";
+
+/// How far a post-evaluation got: replaced whole after every batch.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Progress {
+    trials: u32,
+    every: u32,
+    /// Genotypes done, in the order of `PostEvaluation::items`.
+    done: usize,
+    /// Bytes of each run's post.csv that count.
+    csv_bytes: Vec<u64>,
+}
+
+/// One row of post.csv.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PostRow {
+    pub generation: u32,
+    /// Mean F_e over the trials.
+    pub mean: f64,
+    /// Standard error of that mean (sample standard deviation / √trials).
+    pub sem: f64,
+    pub trials: u32,
+}
+
+struct Item {
+    run: usize,
+    generation: u32,
+    genotype: Genotype,
+}
+
+pub struct PostEvaluation {
+    dir: PathBuf,
+    trials: u32,
+    every: u32,
+    seeds: Vec<u32>,
+    run_dirs: Vec<PathBuf>,
+    items: Vec<Item>,
+    csv: Vec<AppendFile>,
+    done: usize,
+}
+
+impl PostEvaluation {
+    /// Opens the post-evaluation of the finished run directory `dir`: a new
+    /// one, or the one under way with the same `trials` and `every`.
+    /// `force` starts over, replacing what an earlier one wrote.
+    pub fn open(dir: &Path, trials: u32, every: u32, force: bool) -> Result<PostEvaluation> {
+        if trials == 0 || every == 0 {
+            return Err(Error::config("trials/every", "must be at least 1"));
+        }
+        let saved = Saved::read(dir)?;
+        let generations = saved.config.ga.generations;
+        if saved.header.next_generation < generations {
+            return Err(Error::RunDir {
+                path: dir.to_owned(),
+                message: format!(
+                    "has evolved {} of {generations} generations; finish it with `gpu-align evolve --resume` first",
+                    saved.header.next_generation
+                ),
+            });
+        }
+        let seeds: Vec<u32> = saved.header.runs.iter().map(|r| r.seed).collect();
+        let bests = saved.bests(dir)?;
+        let run_dirs: Vec<PathBuf> = bests.iter().map(|(d, _)| d.clone()).collect();
+        // Generation-major, so every batch holds every run's generations.
+        let mut items = vec![];
+        for g in (0..generations).filter(|g| g % every == 0 || g + 1 == generations) {
+            for (run, (path, list)) in bests.iter().enumerate() {
+                let best = list
+                    .get(g as usize)
+                    .filter(|b| b.generation == g)
+                    .ok_or_else(|| Error::RunDir {
+                        path: path.join(crate::evolution::run::BESTS),
+                        message: format!("has no best genotype of generation {g}"),
+                    })?;
+                items.push(Item {
+                    run,
+                    generation: g,
+                    genotype: Genotype::new(best.genes.clone())?,
+                });
+            }
+        }
+
+        let progress_path = dir.join(PROGRESS);
+        let progress = match std::fs::read(&progress_path) {
+            Ok(bytes) if !force => {
+                let p: Progress = serde_json::from_slice(&bytes).map_err(|e| Error::RunDir {
+                    path: progress_path.clone(),
+                    message: format!(
+                        "is corrupt ({e}); pass --force to start the post-evaluation over"
+                    ),
+                })?;
+                if (p.trials, p.every) != (trials, every) {
+                    return Err(Error::RunDir {
+                        path: dir.to_owned(),
+                        message: format!(
+                            "was post-evaluated with --trials {} --every {}; pass those to go on, or --force to start over",
+                            p.trials, p.every
+                        ),
+                    });
+                }
+                if p.csv_bytes.len() != run_dirs.len() || p.done > items.len() {
+                    return Err(Error::RunDir {
+                        path: progress_path,
+                        message: "does not match the runs; pass --force to start over".into(),
+                    });
+                }
+                Some(p)
+            }
+            Ok(_) => None,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+            Err(e) => return Err(Error::io(&progress_path)(e)),
+        };
+        let outputs = |run: &Path| {
+            [
+                run.join(POST_CSV),
+                run.join(BEST_EVOLVED),
+                run.join("post.svg"),
+            ]
+        };
+        let csv = match &progress {
+            Some(p) => run_dirs
+                .iter()
+                .zip(&p.csv_bytes)
+                .map(|(run, &bytes)| AppendFile::resume(&run.join(POST_CSV), bytes))
+                .collect::<Result<Vec<_>>>()?,
+            None => {
+                let mut all: Vec<PathBuf> = run_dirs.iter().flat_map(|r| outputs(r)).collect();
+                all.extend([dir.join(BEST_EVOLVED), dir.join("post-runs.svg")]);
+                for path in &all {
+                    if path.exists() {
+                        if !force {
+                            return Err(Error::RunDir {
+                                path: path.clone(),
+                                message: "already exists (pass --force to replace it)".into(),
+                            });
+                        }
+                        std::fs::remove_file(path).map_err(Error::io(path))?;
+                    }
+                }
+                run_dirs
+                    .iter()
+                    .map(|run| AppendFile::create(&run.join(POST_CSV), CSV_HEADER.as_bytes()))
+                    .collect::<Result<Vec<_>>>()?
+            }
+        };
+        let post = PostEvaluation {
+            dir: dir.to_owned(),
+            trials,
+            every,
+            seeds,
+            run_dirs,
+            items,
+            csv,
+            done: progress.map_or(0, |p| p.done),
+        };
+        post.save_progress()?;
+        Ok(post)
+    }
+
+    /// Genotypes to post-evaluate, and how many are done.
+    pub fn size(&self) -> (usize, usize) {
+        (self.done, self.items.len())
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.done == self.items.len()
+    }
+
+    pub fn trials(&self) -> u32 {
+        self.trials
+    }
+
+    /// Post-evaluates the next `genotypes` genotypes in one batch and records them.
+    pub fn step(&mut self, evaluator: &mut dyn Evaluator, genotypes: usize) -> Result<()> {
+        let end = (self.done + genotypes.max(1)).min(self.items.len());
+        let batch = &self.items[self.done..end];
+        let list: Vec<Genotype> = batch.iter().map(|i| i.genotype.clone()).collect();
+        let groups: Vec<Group> = batch
+            .iter()
+            .enumerate()
+            .flat_map(|(g, item)| {
+                let seed = self.seeds[item.run];
+                (0..self.trials).map(move |k| Group {
+                    genotype: g as u32,
+                    key: TrialKey::post_evaluation(seed, k),
+                })
+            })
+            .collect();
+        let fitness = evaluator.evaluate(&list, &groups)?;
+        if let Some(i) = fitness.iter().position(|f| !(0.0..=1.0).contains(f)) {
+            return Err(Error::BadFitness(format!(
+                "{} returned F_e = {} for group {i}, outside [0, 1]",
+                evaluator.describe(),
+                fitness[i]
+            )));
+        }
+        let mut lines: Vec<Vec<u8>> = vec![vec![]; self.run_dirs.len()];
+        for (item, f) in batch.iter().zip(fitness.chunks(self.trials as usize)) {
+            let (mean, sem) = mean_and_sem(f);
+            let row = PostRow {
+                generation: item.generation,
+                mean,
+                sem,
+                trials: self.trials,
+            };
+            let mut csv = csv::WriterBuilder::new()
+                .has_headers(false)
+                .from_writer(vec![]);
+            csv.serialize(row).expect("a row always serialises");
+            lines[item.run].extend(csv.into_inner().expect("writing to a Vec"));
+        }
+        for (file, bytes) in self.csv.iter_mut().zip(&lines) {
+            if !bytes.is_empty() {
+                file.append(bytes)?;
+            }
+        }
+        self.done = end;
+        self.save_progress()
+    }
+
+    fn save_progress(&self) -> Result<()> {
+        let progress = Progress {
+            trials: self.trials,
+            every: self.every,
+            done: self.done,
+            csv_bytes: self.csv.iter().map(|c| c.bytes()).collect(),
+        };
+        let json = serde_json::to_vec_pretty(&progress).expect("progress always serialises");
+        write_atomic(&self.dir.join(PROGRESS), &json)
+    }
+
+    /// Writes best-evolved.json and the plots from the finished post.csv
+    /// files; returns the best of all runs: (seed, row).
+    pub fn finish(&self) -> Result<(u32, PostRow)> {
+        assert!(self.is_finished());
+        let mut overall: Option<(u32, PostRow, &Genotype)> = None;
+        let mut curves = vec![];
+        for (run, dir) in self.run_dirs.iter().enumerate() {
+            let rows = read_post_csv(&dir.join(POST_CSV))?;
+            let seed = self.seeds[run];
+            // Highest mean; `>` keeps the earlier generation on ties.
+            let best = rows
+                .iter()
+                .fold(None::<&PostRow>, |b, r| match b {
+                    Some(b) if b.mean >= r.mean => Some(b),
+                    _ => Some(r),
+                })
+                .ok_or_else(|| Error::RunDir {
+                    path: dir.join(POST_CSV),
+                    message: "has no rows".into(),
+                })?;
+            let genotype = &self
+                .items
+                .iter()
+                .find(|i| i.run == run && i.generation == best.generation)
+                .expect("every row comes from an item")
+                .genotype;
+            write_best_evolved(&dir.join(BEST_EVOLVED), genotype, seed, best)?;
+            if overall.is_none_or(|(_, o, _)| best.mean > o.mean) {
+                overall = Some((seed, *best, genotype));
+            }
+            let training = read_fitness_csv(&dir.join(FITNESS_CSV))?;
+            let post = Series::line(
+                format!("post-evaluated best ({} trials)", self.trials),
+                rows.iter().map(|r| (r.generation as f64, r.mean)).collect(),
+            );
+            Chart {
+                title: &format!("Best of each generation, seed {seed}"),
+                x_label: "generation",
+                y_label: "fitness",
+                y_range: Some((0.0, 1.0)),
+                series: vec![
+                    Series::line(
+                        "training FF (best of the generation)",
+                        training
+                            .iter()
+                            .map(|r| (r.generation as f64, r.best))
+                            .collect(),
+                    ),
+                    post,
+                ],
+            }
+            .write_svg(&dir.join("post.svg"))?;
+            curves.push(Series::line(
+                format!("seed {seed}"),
+                rows.iter().map(|r| (r.generation as f64, r.mean)).collect(),
+            ));
+        }
+        let (seed, row, genotype) = overall.expect("at least one run");
+        if self.run_dirs.len() > 1 {
+            write_best_evolved(&self.dir.join(BEST_EVOLVED), genotype, seed, &row)?;
+            Chart {
+                title: &format!(
+                    "Post-evaluated best of each generation ({} trials)",
+                    self.trials
+                ),
+                x_label: "generation",
+                y_label: "mean F",
+                y_range: Some((0.0, 1.0)),
+                series: curves,
+            }
+            .write_svg(&self.dir.join("post-runs.svg"))?;
+        }
+        Ok((seed, row))
+    }
+}
+
+/// Mean of the F_e (summed in f64) and its standard error.
+pub fn mean_and_sem(f: &[f32]) -> (f64, f64) {
+    let n = f.len() as f64;
+    let mean = f.iter().map(|&x| x as f64).sum::<f64>() / n;
+    if f.len() < 2 {
+        return (mean, 0.0);
+    }
+    let var = f.iter().map(|&x| (x as f64 - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
+
+fn write_best_evolved(path: &Path, genotype: &Genotype, seed: u32, row: &PostRow) -> Result<()> {
+    #[derive(Serialize)]
+    struct BestEvolved<'a> {
+        genes: &'a [f32],
+        seed: u32,
+        generation: u32,
+        post_mean: f64,
+        post_sem: f64,
+        post_trials: u32,
+    }
+    let mut json = serde_json::to_vec_pretty(&BestEvolved {
+        genes: genotype.genes(),
+        seed,
+        generation: row.generation,
+        post_mean: row.mean,
+        post_sem: row.sem,
+        post_trials: row.trials,
+    })
+    .expect("a genotype always serialises");
+    json.push(b'\n');
+    write_atomic(path, &json)
+}
+
+pub fn read_post_csv(path: &Path) -> Result<Vec<PostRow>> {
+    let bad = |e: csv::Error| Error::RunDir {
+        path: path.to_owned(),
+        message: e.to_string(),
+    };
+    csv::Reader::from_path(path)
+        .map_err(bad)?
+        .deserialize()
+        .collect::<std::result::Result<Vec<PostRow>, _>>()
+        .map_err(bad)
+}

@@ -1,0 +1,174 @@
+//! One trial as an animated SVG that a browser plays: robots as discs
+//! with a heading mark, emitters highlighted, received signals drawn from
+//! sender to receiver, time and polarisation shown.
+//!
+//! Frame k shows the group after step k·every (and frame 0 before any
+//! step, from θ(0) only). Each frame is a `<g class="frame">` hidden until
+//! an `<animate>` of its visibility shows it for its slot of the timeline;
+//! it holds one
+//! `<g class="robot">` per robot (with `data-robot` and `data-heading`,
+//! θ in radians) and one `<line class="signal">` per received signal.
+
+use svg::node::element::{Animate, Circle, Group, Line, Rectangle, Text};
+use svg::Document;
+
+use crate::experiments::trace::Trace;
+use crate::model::random::initial_heading;
+use crate::model::{Model, TrialKey};
+
+pub struct Replay {
+    /// Steps per frame.
+    pub every: u32,
+    /// Simulated seconds per second of playback.
+    pub speed: f64,
+}
+
+const PIXELS_PER_M: f64 = 2500.0;
+const MARGIN_M: f64 = 0.06;
+
+/// The animated SVG of `trace` (a trial of `key` on `model`).
+pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) -> String {
+    let n = model.params.robots as usize;
+    let radius = model.config.arena.body_radius_m;
+    let positions = &model.geometry.positions;
+    let (min_x, max_x) = extent(positions.iter().map(|p| p.x));
+    let (min_y, max_y) = extent(positions.iter().map(|p| p.y));
+    let width = (max_x - min_x + 2.0 * MARGIN_M) * PIXELS_PER_M;
+    let height = (max_y - min_y + 2.0 * MARGIN_M) * PIXELS_PER_M + 40.0;
+    // World metres (y up) to screen pixels (y down), below a 40 px banner.
+    let screen = |x: f64, y: f64| {
+        (
+            (x - min_x + MARGIN_M) * PIXELS_PER_M,
+            40.0 + (max_y - y + MARGIN_M) * PIXELS_PER_M,
+        )
+    };
+    let steps = model.params.steps as usize;
+    let every = replay.every.max(1) as usize;
+    let frame_s = every as f64 * model.config.arena.dt_s / replay.speed;
+    let frames = steps / every + 1;
+
+    let mut doc = Document::new()
+        .set("width", width.round())
+        .set("height", height.round())
+        .set("viewBox", (0, 0, width.round(), height.round()))
+        .set("data-frames", frames)
+        .set("data-robots", n)
+        .add(
+            Rectangle::new()
+                .set("width", "100%")
+                .set("height", "100%")
+                .set("fill", "white"),
+        );
+    for (i, p) in positions.iter().enumerate() {
+        let (x, y) = screen(p.x, p.y);
+        doc = doc.add(
+            Text::new(format!("{}", i + 1))
+                .set("x", x)
+                .set("y", y + radius * PIXELS_PER_M + 14.0)
+                .set("text-anchor", "middle")
+                .set("font-family", "sans-serif")
+                .set("font-size", 12),
+        );
+    }
+    for frame in 0..frames {
+        // θ(0) for frame 0, else the rows of step frame·every − 1 (θ after it).
+        let (headings, rows): (Vec<f64>, Option<&[_]>) = if frame == 0 {
+            (
+                (0..n as u32)
+                    .map(|i| initial_heading(key, i) as f64)
+                    .collect(),
+                None,
+            )
+        } else {
+            let step = &trace.rows[(frame * every - 1) * n..][..n];
+            (step.iter().map(|r| r.heading as f64).collect(), Some(step))
+        };
+        let time_s = (frame * every) as f64 * model.config.arena.dt_s;
+        let polarisation = crate::model::metrics::polarisation(
+            &headings.iter().map(|&h| h as f32).collect::<Vec<_>>(),
+        );
+        // A one-value animation holds that value for its whole duration.
+        let mut show = Animate::new()
+            .set("attributeName", "visibility")
+            .set("values", "visible")
+            .set("begin", format!("{:.3}s", frame as f64 * frame_s))
+            .set("dur", format!("{frame_s:.3}s"));
+        if frame + 1 == frames {
+            show = show.set("fill", "freeze");
+        }
+        let mut group = Group::new()
+            .set("class", "frame")
+            .set("data-step", frame * every)
+            .set("visibility", "hidden")
+            .add(show)
+            .add(
+                Text::new(format!("t = {time_s:.1} s    P = {polarisation:.2} rad"))
+                    .set("x", 10)
+                    .set("y", 26)
+                    .set("font-family", "sans-serif")
+                    .set("font-size", 16),
+            );
+        if let Some(rows) = rows {
+            for (r, row) in rows.iter().enumerate() {
+                for s in (0..n.min(32)).filter(|&s| row.senders >> s & 1 == 1) {
+                    let (x0, y0) = screen(positions[s].x, positions[s].y);
+                    let (x1, y1) = screen(positions[r].x, positions[r].y);
+                    group = group.add(
+                        Line::new()
+                            .set("class", "signal")
+                            .set("data-from", s)
+                            .set("data-to", r)
+                            .set("x1", x0)
+                            .set("y1", y0)
+                            .set("x2", x1)
+                            .set("y2", y1)
+                            .set("stroke", "#d62728")
+                            .set("stroke-width", 2)
+                            .set("stroke-dasharray", "6 4"),
+                    );
+                }
+            }
+        }
+        for (i, &heading) in headings.iter().enumerate() {
+            let emitting = rows.is_some_and(|rows| rows[i].emitted == 1);
+            let (x, y) = screen(positions[i].x, positions[i].y);
+            let tip = (
+                x + radius * PIXELS_PER_M * heading.cos(),
+                y - radius * PIXELS_PER_M * heading.sin(),
+            );
+            group = group.add(
+                Group::new()
+                    .set("class", "robot")
+                    .set("data-robot", i)
+                    .set("data-heading", format!("{}", heading as f32))
+                    .set("data-emitting", emitting as u8)
+                    .add(
+                        Circle::new()
+                            .set("cx", x)
+                            .set("cy", y)
+                            .set("r", radius * PIXELS_PER_M)
+                            .set("fill", if emitting { "#ffb000" } else { "#dddddd" })
+                            .set("stroke", "black")
+                            .set("stroke-width", 2),
+                    )
+                    .add(
+                        Line::new()
+                            .set("x1", x)
+                            .set("y1", y)
+                            .set("x2", tip.0)
+                            .set("y2", tip.1)
+                            .set("stroke", "black")
+                            .set("stroke-width", 4),
+                    ),
+            );
+        }
+        doc = doc.add(group);
+    }
+    doc.to_string()
+}
+
+fn extent(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    values.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    })
+}

@@ -1,0 +1,489 @@
+//! The paper's experiments on a run directory: post-evaluation (and its
+//! resume), polarisation per group size, the Fig. 8 trace and its message
+//! summary, and the replay animation checked against the trace.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn gpu_align(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn succeeds(args: &[&str]) -> Output {
+    let out = gpu_align(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn fresh(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir()
+        .join(format!("gpu-align-experiments-{}", std::process::id()))
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.parent().unwrap()).unwrap();
+    dir
+}
+
+/// A finished batch of two small runs (seeds 3 and 4), 6 generations of 60 steps.
+fn evolved(name: &str) -> PathBuf {
+    let dir = fresh(name);
+    succeeds(&[
+        "evolve",
+        "--population",
+        "8",
+        "--trials",
+        "2",
+        "--steps",
+        "60",
+        "--generations",
+        "6",
+        "--seed",
+        "3",
+        "--runs",
+        "2",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    dir
+}
+
+fn post_csv(dir: &Path) -> Vec<(u32, f64, f64)> {
+    std::fs::read_to_string(dir.join("post.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (
+                c[0].parse().unwrap(),
+                c[1].parse().unwrap(),
+                c[2].parse().unwrap(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn post_evaluation_scores_every_kth_best_on_fresh_trials() {
+    let dir = evolved("post");
+    let d = dir.to_str().unwrap();
+    succeeds(&[
+        "post-evaluate",
+        d,
+        "--trials",
+        "20",
+        "--every",
+        "2",
+        "--backend",
+        "cpu",
+        "-q",
+    ]);
+    for seed in [3u32, 4] {
+        let run = dir.join(format!("seed-{seed}"));
+        let rows = post_csv(&run);
+        // Generations 0, 2, 4 and the last, 5.
+        assert_eq!(rows.iter().map(|r| r.0).collect::<Vec<_>>(), [0, 2, 4, 5]);
+        // Row g is generation g's best on the post-evaluation key (seed ^ 0x9E3779B9, k).
+        let bests = std::fs::read_to_string(run.join("best-per-generation.jsonl")).unwrap();
+        let line = bests.lines().nth(4).unwrap();
+        let genotype = run.join("g4.json");
+        std::fs::write(&genotype, line).unwrap();
+        let out = succeeds(&[
+            "evaluate",
+            "--genotype",
+            genotype.to_str().unwrap(),
+            "--seed",
+            &(seed ^ 0x9E37_79B9).to_string(),
+            "--trials",
+            "20",
+            "--steps",
+            "60",
+            "--backend",
+            "cpu",
+            "--json",
+        ]);
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let f: Vec<f64> = v[0]["trials"]
+            .as_array()
+            .unwrap()
+            .iter()
+            // The JSON holds f32s: parse each to its f32, as the evaluator had it.
+            .map(|t| t["fitness"].as_f64().unwrap() as f32 as f64)
+            .collect();
+        let mean = f.iter().sum::<f64>() / 20.0;
+        let sd = (f.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 19.0).sqrt();
+        assert!((rows[2].1 - mean).abs() < 1e-12, "{} vs {mean}", rows[2].1);
+        assert!((rows[2].2 - sd / 20f64.sqrt()).abs() < 1e-12);
+        // best-evolved.json is the highest mean, the earlier generation on ties.
+        let best: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(run.join("best-evolved.json")).unwrap()).unwrap();
+        let top = rows
+            .iter()
+            .fold(rows[0], |b, r| if r.1 > b.1 { *r } else { b });
+        assert_eq!(best["generation"], top.0);
+        assert_eq!(best["post_mean"].as_f64().unwrap(), top.1);
+        assert!(run.join("post.svg").exists());
+    }
+    assert!(dir.join("best-evolved.json").exists() && dir.join("post-runs.svg").exists());
+
+    // Other settings need --force; done is done; --force redoes it the same.
+    let before = post_csv(&dir.join("seed-3"));
+    let out = gpu_align(&["post-evaluate", d, "--trials", "10", "--backend", "cpu"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--force"));
+    succeeds(&[
+        "post-evaluate",
+        d,
+        "--trials",
+        "20",
+        "--every",
+        "2",
+        "--backend",
+        "cpu",
+        "-q",
+    ]);
+    succeeds(&[
+        "post-evaluate",
+        d,
+        "--trials",
+        "20",
+        "--every",
+        "2",
+        "--force",
+        "--backend",
+        "cpu",
+        "-q",
+    ]);
+    assert_eq!(post_csv(&dir.join("seed-3")), before);
+}
+
+#[test]
+fn post_evaluation_resumes_after_sigkill() {
+    let dir = evolved("post-killed");
+    let whole = evolved("post-whole");
+    let args = [
+        "--trials",
+        "400",
+        "--batch-groups",
+        "400",
+        "--backend",
+        "cpu",
+        "-q",
+    ];
+    succeeds(&[&["post-evaluate", whole.to_str().unwrap()][..], &args].concat());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+        .arg("post-evaluate")
+        .arg(&dir)
+        .args(args)
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let csv = dir.join("seed-4/post.csv");
+    let start = Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(start.elapsed() < Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let partial = post_csv(&dir.join("seed-4")).len();
+    assert!(partial < 6, "killed too late ({partial} rows)");
+    succeeds(&[&["post-evaluate", dir.to_str().unwrap()][..], &args].concat());
+    for seed in ["seed-3", "seed-4"] {
+        assert_eq!(
+            post_csv(&dir.join(seed)),
+            post_csv(&whole.join(seed)),
+            "{seed}"
+        );
+        assert_eq!(
+            std::fs::read(dir.join(seed).join("best-evolved.json")).unwrap(),
+            std::fs::read(whole.join(seed).join("best-evolved.json")).unwrap()
+        );
+    }
+}
+
+#[test]
+fn post_evaluation_refuses_unfinished_or_foreign_directories() {
+    let dir = fresh("not-a-run");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = gpu_align(&["post-evaluate", dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("checkpoint.bin"));
+    // Evolution killed half-way: post-evaluation says to finish it first.
+    let run = fresh("unfinished");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+        .args([
+            "evolve",
+            "--population",
+            "24",
+            "--steps",
+            "600",
+            "--generations",
+            "200",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&run)
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while std::fs::read_to_string(run.join("fitness.csv")).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(start.elapsed() < Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let out = gpu_align(&["post-evaluate", run.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("of 200 generations") && stderr.contains("--resume"),
+        "{stderr}"
+    );
+    assert!(!run.join("post.csv").exists() && !run.join("post-progress.json").exists());
+}
+
+fn genotype_file(name: &str) -> PathBuf {
+    let path = fresh(name).with_extension("json");
+    std::fs::write(&path, std::fs::read("examples/talking.json").unwrap()).unwrap();
+    path
+}
+
+#[test]
+fn polarisation_gives_a_curve_per_size_and_a_summary() {
+    let g = genotype_file("pol-genotype");
+    let out_dir = fresh("pol");
+    let out = succeeds(&[
+        "polarisation",
+        "--genotype",
+        g.to_str().unwrap(),
+        "--robots",
+        "2,3",
+        "--trials",
+        "4",
+        "--steps",
+        "100",
+        "--seed",
+        "9",
+        "--backend",
+        "cpu",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.lines().count() >= 3, "{stdout}");
+    let csv = std::fs::read_to_string(out_dir.join("polarisation.csv")).unwrap();
+    // P(θ(0)) and one value per simulated second: 100 steps = 20 s, so 21 per size.
+    assert_eq!(csv.lines().count(), 1 + 2 * 21);
+    let first: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(&first[..2], &["2", "0.0"]);
+    // The mean F matches evaluate on the same trials.
+    let summary = std::fs::read_to_string(out_dir.join("summary.csv")).unwrap();
+    let row: Vec<&str> = summary.lines().nth(2).unwrap().split(',').collect();
+    assert_eq!(row[0], "3");
+    let eval = succeeds(&[
+        "evaluate",
+        "--genotype",
+        g.to_str().unwrap(),
+        "--robots",
+        "3",
+        "--trials",
+        "4",
+        "--steps",
+        "100",
+        "--seed",
+        "9",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&eval.stdout).unwrap();
+    let mean_f: f64 = row[2].parse().unwrap();
+    assert!((mean_f - v[0]["mean"].as_f64().unwrap()).abs() < 1e-9);
+    for f in [
+        "polarisation.svg",
+        "polarisation-n2.svg",
+        "polarisation-n3.svg",
+    ] {
+        assert!(out_dir.join(f).exists(), "{f}");
+    }
+    // Nothing is overwritten without --force.
+    let again = gpu_align(&[
+        "polarisation",
+        "--genotype",
+        g.to_str().unwrap(),
+        "--robots",
+        "2",
+        "--trials",
+        "1",
+        "--steps",
+        "10",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(again.status.code(), Some(2));
+    assert_eq!(
+        std::fs::read_to_string(out_dir.join("polarisation.csv")).unwrap(),
+        csv
+    );
+}
+
+#[test]
+fn trace_plots_fig8_and_summarises_the_messages() {
+    let g = genotype_file("trace-genotype");
+    let dir = fresh("trace");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (csv, plot) = (dir.join("t.csv"), dir.join("t.svg"));
+    let out = succeeds(&[
+        "trace",
+        "--genotype",
+        g.to_str().unwrap(),
+        "--robots",
+        "2",
+        "--steps",
+        "200",
+        "--backend",
+        "cpu",
+        "-o",
+        csv.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let line = stderr.lines().find(|l| l.starts_with("messages:")).unwrap();
+    // Count the emitted messages in the CSV and compare with the summary.
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut header = text.lines().next().unwrap().split(',');
+    let col = |name: &str| header.clone().position(|c| c == name).unwrap();
+    let (emitted, m1, m2, m3) = (col("emitted"), col("m1"), col("m2"), col("m3"));
+    assert!(header.any(|c| c == "senders"));
+    let mut counts = [0usize; 8];
+    for row in text.lines().skip(1) {
+        let c: Vec<&str> = row.split(',').collect();
+        if c[emitted] == "1" {
+            let m = c[m1].parse::<usize>().unwrap()
+                | c[m2].parse::<usize>().unwrap() << 1
+                | c[m3].parse::<usize>().unwrap() << 2;
+            counts[m] += 1;
+        }
+    }
+    let total: usize = counts.iter().sum();
+    assert!(total > 0, "examples/talking.json talks");
+    assert!(
+        line.starts_with(&format!("messages: {total} emissions in 400 robot-steps")),
+        "{line}"
+    );
+    let distinct = counts.iter().filter(|&&c| c > 0).count();
+    assert!(line.contains(&format!("{distinct} distinct")), "{line}");
+    let entropy: f64 = counts
+        .iter()
+        .filter(|&&c| c > 0)
+        .map(|&c| -(c as f64 / total as f64) * (c as f64 / total as f64).log2())
+        .sum::<f64>()
+        .abs();
+    assert!(
+        line.contains(&format!("entropy {entropy:.3} bits")),
+        "{line}"
+    );
+    let svg = std::fs::read_to_string(&plot).unwrap();
+    assert!(svg.contains("robot 1") && svg.contains("robot 2") && svg.contains("H_t / π"));
+}
+
+#[test]
+fn replay_has_a_frame_per_step_and_the_trace_headings() {
+    let g = genotype_file("replay-genotype");
+    let dir = fresh("replay");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (csv, svg) = (dir.join("t.csv"), dir.join("r.svg"));
+    let common = [
+        "--genotype",
+        g.to_str().unwrap(),
+        "--robots",
+        "3",
+        "--steps",
+        "40",
+        "--seed",
+        "5",
+        "--trial",
+        "2",
+        "--backend",
+        "cpu",
+    ];
+    succeeds(&[&["trace"][..], &common, &["-o", csv.to_str().unwrap()]].concat());
+    succeeds(
+        &[
+            &["replay"][..],
+            &common,
+            &["--every", "2", "-o", svg.to_str().unwrap()],
+        ]
+        .concat(),
+    );
+
+    // Headings (and emission) of every robot after every step, from the trace.
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|&c| c == name).unwrap();
+    let (heading, emitted, senders) = (col("heading"), col("emitted"), col("senders"));
+    let trace: Vec<(f32, u8, u32)> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (
+                c[heading].parse().unwrap(),
+                c[emitted].parse().unwrap(),
+                c[senders].parse().unwrap(),
+            )
+        })
+        .collect();
+
+    let content = std::fs::read_to_string(&svg).unwrap();
+    let mut frames: Vec<(u32, Vec<(f32, u8)>, usize)> = vec![];
+    for event in svg::read(&content).unwrap() {
+        if let svg::parser::Event::Tag(name, kind, attrs) = event {
+            if kind == svg::node::element::tag::Type::End {
+                continue;
+            }
+            match (name, attrs.get("class").map(|c| c.to_string())) {
+                ("g", Some(c)) if c == "frame" => {
+                    frames.push((attrs["data-step"].parse().unwrap(), vec![], 0));
+                }
+                ("g", Some(c)) if c == "robot" => frames.last_mut().unwrap().1.push((
+                    attrs["data-heading"].parse().unwrap(),
+                    attrs["data-emitting"].parse().unwrap(),
+                )),
+                ("line", Some(c)) if c == "signal" => frames.last_mut().unwrap().2 += 1,
+                _ => {}
+            }
+        }
+    }
+    // θ(0), then after steps 2, 4, …, 40: 21 frames of 3 robots.
+    assert_eq!(frames.len(), 21);
+    for (k, (step, robots, signals)) in frames.iter().enumerate() {
+        assert_eq!(*step, 2 * k as u32);
+        assert_eq!(robots.len(), 3, "frame {k}");
+        if k > 0 {
+            let rows = &trace[(2 * k - 1) * 3..][..3];
+            for (r, (&(heading, emitting), row)) in robots.iter().zip(rows).enumerate() {
+                assert_eq!(heading, row.0, "frame {k}, robot {r}");
+                assert_eq!(emitting, row.1, "frame {k}, robot {r}");
+            }
+            let heard: u32 = rows.iter().map(|r| r.2.count_ones()).sum();
+            assert_eq!(*signals as u32, heard, "frame {k}");
+        }
+    }
+    assert!(frames.iter().any(|f| f.2 > 0), "some signal is drawn");
+}
