@@ -14,6 +14,7 @@ pub mod files;
 pub mod gpu;
 pub mod model;
 pub mod plots;
+pub mod stats;
 
 pub use config::Config;
 pub use error::{Error, Result};

@@ -2,6 +2,7 @@
 
 mod args;
 mod bench;
+mod compare;
 mod config;
 mod devices;
 mod evaluate;
@@ -36,6 +37,8 @@ enum Command {
     Polarisation(polarisation::Args),
     /// Write one trial as an animated SVG that a browser plays.
     Replay(replay::Args),
+    /// Compare post-evaluated run directories across seeds (Mann–Whitney U, bootstrap CI).
+    Compare(compare::Args),
     /// Evaluate genotypes on trials and print F_e per trial and the mean.
     Evaluate(evaluate::Args),
     /// Write one trial step by step as CSV.
@@ -52,6 +55,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::PostEvaluate(args) => post_evaluate::run(args),
         Command::Polarisation(args) => polarisation::run(args),
         Command::Replay(args) => replay::run(args),
+        Command::Compare(args) => compare::run(args),
         Command::Config(args) => config::run(args),
         Command::Evaluate(args) => evaluate::run(args),
         Command::Trace(args) => trace::run(args),

@@ -2,6 +2,7 @@
 //! step-by-step traces and throughput measurements.
 
 pub mod bench;
+pub mod compare;
 pub mod polarisation;
 pub mod post_evaluation;
 pub mod replay;

@@ -487,3 +487,100 @@ fn replay_has_a_frame_per_step_and_the_trace_headings() {
     }
     assert!(frames.iter().any(|f| f.2 > 0), "some signal is drawn");
 }
+
+#[test]
+fn compare_tests_conditions_against_the_base() {
+    let a = evolved("compare-a");
+    let b = fresh("compare-b");
+    succeeds(&[
+        "evolve",
+        "--population",
+        "8",
+        "--trials",
+        "2",
+        "--steps",
+        "60",
+        "--generations",
+        "4",
+        "--seed",
+        "3",
+        "--runs",
+        "3",
+        "--medium",
+        "ideal",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    for dir in [&a, &b] {
+        succeeds(&[
+            "post-evaluate",
+            dir.to_str().unwrap(),
+            "--trials",
+            "30",
+            "--backend",
+            "cpu",
+            "-q",
+        ]);
+    }
+    let csv = a.join("compare.csv");
+    let out = succeeds(&[
+        "compare",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("| compare-a | 2 |") && table.contains("| compare-b | 3 |"),
+        "{table}"
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let col = |name: &str| header.iter().position(|&c| c == name).unwrap();
+    let mean = |dir: &Path, seeds: &[u32]| {
+        seeds
+            .iter()
+            .map(|s| {
+                let p = dir.join(format!("seed-{s}/best-evolved.json"));
+                let v: serde_json::Value =
+                    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
+                v["post_mean"].as_f64().unwrap()
+            })
+            .sum::<f64>()
+            / seeds.len() as f64
+    };
+    let (ma, mb) = (mean(&a, &[3, 4]), mean(&b, &[3, 4, 5]));
+    assert!((rows[0][col("mean")].parse::<f64>().unwrap() - ma).abs() < 1e-12);
+    assert!((rows[1][col("difference")].parse::<f64>().unwrap() - (mb - ma)).abs() < 1e-12);
+    let p: f64 = rows[1][col("p")].parse().unwrap();
+    assert!((0.0..=1.0).contains(&p));
+    assert_eq!(rows[0][col("p")], "", "no test of the base against itself");
+
+    // Re-evaluated under the runs' own model on the same trials: the post-evaluation again.
+    let out = succeeds(&[
+        "compare",
+        a.to_str().unwrap(),
+        "--reevaluate",
+        "30",
+        "--steps",
+        "60",
+        "--backend",
+        "cpu",
+    ]);
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains(&format!("| {ma:.4} |")), "{table}\n{ma}");
+    // Not post-evaluated: a clear error.
+    let c = evolved("compare-c");
+    let out = gpu_align(&["compare", a.to_str().unwrap(), c.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("post-evaluate"));
+}
