@@ -113,3 +113,31 @@ impl AppendFile {
         self.len
     }
 }
+
+/// An exclusive lock on a directory for as long as the value lives, so two
+/// processes never write one run directory at once.
+pub struct DirLock {
+    _file: File,
+}
+
+pub const LOCK_FILE: &str = ".gpu-align.lock";
+
+impl DirLock {
+    pub fn acquire(dir: &Path) -> Result<DirLock> {
+        let path = dir.join(LOCK_FILE);
+        let file = OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .map_err(Error::io(&path))?;
+        match file.try_lock() {
+            Ok(()) => Ok(DirLock { _file: file }),
+            Err(std::fs::TryLockError::WouldBlock) => Err(Error::RunDir {
+                path: dir.to_owned(),
+                message: "is in use by another gpu-align process".into(),
+            }),
+            Err(std::fs::TryLockError::Error(e)) => Err(Error::io(&path)(e)),
+        }
+    }
+}

@@ -18,7 +18,7 @@ use super::ga::{Population, Summary};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, Group};
-use crate::files::{write_atomic, AppendFile};
+use crate::files::{write_atomic, AppendFile, DirLock, LOCK_FILE};
 use crate::model::{Genotype, TrialKey};
 use crate::plots::{Chart, Series};
 
@@ -86,6 +86,7 @@ pub struct Evolution {
     next_generation: u32,
     populations: Vec<Population>,
     runs: Vec<RunFiles>,
+    _lock: DirLock,
 }
 
 /// A run directory's config and last checkpoint, read without changing anything.
@@ -210,6 +211,7 @@ impl Evolution {
         }
         check_new_dir(dir)?;
         std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
+        let lock = DirLock::acquire(dir)?;
         let config_toml = config.to_toml();
         write_atomic(&dir.join(CONFIG), config_toml.as_bytes())?;
         write_atomic(&dir.join(COMMAND), format!("{command}\n").as_bytes())?;
@@ -237,6 +239,7 @@ impl Evolution {
             backend: backend.to_owned(),
             next_generation: 0,
             runs,
+            _lock: lock,
         };
         evolution.checkpoint()?;
         Ok(evolution)
@@ -244,6 +247,9 @@ impl Evolution {
 
     /// Opens `dir` at its last checkpoint and cuts its files back to it.
     pub fn resume(dir: &Path) -> Result<Evolution> {
+        // Only a run directory gets a lock file; read it again under the lock.
+        Saved::read(dir)?;
+        let lock = DirLock::acquire(dir)?;
         let Saved {
             config,
             config_toml,
@@ -277,6 +283,7 @@ impl Evolution {
             next_generation: header.next_generation,
             populations,
             runs,
+            _lock: lock,
         })
     }
 
@@ -481,7 +488,10 @@ impl Evolution {
 
 /// A new run may go in `dir` if it does not exist or is empty.
 pub fn check_new_dir(dir: &Path) -> Result<()> {
-    match std::fs::read_dir(dir).map(|mut entries| entries.next().is_some()) {
+    let used = |mut entries: std::fs::ReadDir| {
+        entries.any(|e| e.map_or(true, |e| e.file_name() != LOCK_FILE))
+    };
+    match std::fs::read_dir(dir).map(used) {
         Ok(false) => Ok(()),
         Ok(true) => Err(Error::RunDir {
             path: dir.to_owned(),

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, Group};
 use crate::evolution::run::{read_fitness_csv, Saved, FITNESS_CSV};
-use crate::files::{write_atomic, AppendFile};
+use crate::files::{write_atomic, AppendFile, DirLock};
 use crate::model::{Genotype, TrialKey};
 use crate::plots::{Chart, Series};
 
@@ -61,6 +61,7 @@ pub struct PostEvaluation {
     items: Vec<Item>,
     csv: Vec<AppendFile>,
     done: usize,
+    _lock: DirLock,
 }
 
 impl PostEvaluation {
@@ -71,6 +72,9 @@ impl PostEvaluation {
         if trials == 0 || every == 0 {
             return Err(Error::config("trials/every", "must be at least 1"));
         }
+        // Only a run directory gets a lock file; read it again under the lock.
+        Saved::read(dir)?;
+        let lock = DirLock::acquire(dir)?;
         let saved = Saved::read(dir)?;
         let generations = saved.config.ga.generations;
         if saved.header.next_generation < generations {
@@ -176,6 +180,7 @@ impl PostEvaluation {
             items,
             csv,
             done: progress.map_or(0, |p| p.done),
+            _lock: lock,
         };
         post.save_progress()?;
         Ok(post)

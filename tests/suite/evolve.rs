@@ -60,7 +60,8 @@ fn evolve_on(backend: &str, out: &Path, extra: &[&str]) -> Output {
 }
 
 /// Every file under `dir` by relative path, with fitness.csv's wall-clock
-/// columns dropped and command.txt (which names the directory) left out.
+/// columns dropped; command.txt (which names the directory) and the
+/// (empty) lock file left out.
 fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut all = BTreeMap::new();
     let mut stack = vec![dir.to_owned()];
@@ -74,7 +75,7 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
             let name = path.strip_prefix(dir).unwrap().to_str().unwrap().to_owned();
             let bytes = std::fs::read(&path).unwrap();
             match path.file_name().unwrap().to_str().unwrap() {
-                "command.txt" => {}
+                "command.txt" | ".gpu-align.lock" => {}
                 "fitness.csv" => {
                     all.insert(name, without_wall_clock(&bytes));
                 }
@@ -443,4 +444,41 @@ fn bad_input_is_refused_and_changes_nothing() {
     let out = succeeds(&["evolve", "--resume", d]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("done"));
     assert_eq!(files(&dir), snapshot);
+}
+
+#[test]
+fn one_process_at_a_time_per_run_directory() {
+    let dir = fresh("locked");
+    let mut child = spawn_long(&dir);
+    wait_for_rows(&dir.join("seed-11/fitness.csv"), 1);
+    refused(
+        &[
+            "evolve",
+            "--resume",
+            dir.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ],
+        "in use by another gpu-align process",
+    );
+    refused(
+        &["post-evaluate", dir.to_str().unwrap(), "--backend", "cpu"],
+        "in use",
+    );
+    child.kill().unwrap();
+    child.wait().unwrap();
+    // The lock goes with the process: the run resumes.
+    let out = gpu_align(&[
+        "evolve",
+        "--resume",
+        dir.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "-q",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

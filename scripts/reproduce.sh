@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# The reproduction study of docs/REPRODUCTION.md, step by step. Every step
+# resumes or skips what is done, so the script can be run again after an
+# interruption. Usage: scripts/reproduce.sh [WORK_DIR]  (default: study/)
+#
+# GPU_ALIGN names the binary (default: target/release/gpu-align);
+# BACKEND is passed as --backend (default: auto).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+W=${1:-study}
+G=${GPU_ALIGN:-target/release/gpu-align}
+B=${BACKEND:-auto}
+mkdir -p "$W"
+step() { echo "== $(date -u +%H:%M:%S) $*" >&2; }
+timed() { local start=$SECONDS; "$@"; echo "   $((SECONDS - start)) s" >&2; }
+
+evolve() { # DIR, then extra flags
+    local dir=$1; shift
+    if [ -f "$W/$dir/checkpoint.bin" ]; then
+        timed "$G" evolve --resume "$W/$dir" --backend "$B" --log-every 100
+    else
+        timed "$G" evolve --runs 10 --seed 1 --out "$W/$dir" --backend "$B" --log-every 100 "$@"
+    fi
+}
+
+# 1. The paper's protocol: 10 runs × 1000 generations of 80 genotypes × 8 trials, N = 4, slotted medium.
+step "evolve: paper"
+evolve paper
+# 2. Every generation's best on 1000 fresh trials (SPEC §8).
+step "post-evaluate: paper"
+timed "$G" post-evaluate "$W/paper" --trials 1000 --backend "$B"
+
+# 3. The best evolved genotype: polarisation for N = 3, 4, 6 over 30 trials (Figs. 5–7),
+#    the communication analysis for N = 2 (Fig. 8), a replay, and the message ablation.
+best="$W/paper/best-evolved.json"
+A="$W/analysis"
+mkdir -p "$A"
+step "polarisation"
+timed "$G" polarisation --genotype "$best" --robots 3,4,6 --trials 30 --seed 2026 \
+    --out "$A/polarisation" --backend "$B" --force | tee "$A/polarisation.txt"
+step "communication (N = 2)"
+"$G" trace --genotype "$best" --robots 2 --seed 2026 --trial 0 --backend "$B" --force \
+    -o "$A/trace-n2.csv" --plot "$A/fig8-n2.svg" 2> >(tee "$A/trace-n2.txt" >&2)
+"$G" trace --genotype "$best" --robots 4 --seed 2026 --trial 0 --backend "$B" --force \
+    -o "$A/trace-n4.csv" --plot "$A/fig8-n4.svg" 2> >(tee "$A/trace-n4.txt" >&2)
+"$G" replay --genotype "$best" --robots 4 --seed 2026 --trial 0 --every 2 --backend "$B" \
+    --force -o "$A/replay-n4.svg"
+# Messages ablated: the weights from the three message neurons (genes 56..=76) set to
+# 0 (gene 0.5), then both genotypes on the same 1000 post-evaluation trials, N = 2, 4, 6.
+python3 - "$best" "$A/ablated.json" <<'EOF'
+import json, sys
+g = json.load(open(sys.argv[1]))
+genes = g["genes"]
+for i in range(56, 77):
+    genes[i] = 0.5
+json.dump({"genes": genes, "seed": g["seed"]}, open(sys.argv[2], "w"))
+EOF
+seed=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['seed'] ^ 0x9E3779B9)" "$best")
+for n in 2 4 6; do
+    for which in "$best" "$A/ablated.json"; do
+        "$G" evaluate --genotype "$which" --robots $n --seed "$seed" --trials 1000 --json \
+            --backend "$B" > "$A/ablation-n$n-$(basename "$which" .json).json"
+    done
+done
+
+# 4. Variants, 10 seeds each: the medium, and how pairs combine into H_t.
+printf '[fitness]\npairs = "mean"\n' > "$W/pairs-mean.toml"
+step "evolve: variants"
+evolve ideal --medium ideal
+evolve half-duplex --medium half-duplex
+evolve pairs-mean --config "$W/pairs-mean.toml"
+for v in ideal half-duplex pairs-mean; do
+    step "post-evaluate: $v (every 10th generation)"
+    timed "$G" post-evaluate "$W/$v" --trials 1000 --every 10 --backend "$B"
+done
+
+# 5. The comparisons: each condition on its own post-evaluation, and every
+#    best evolved genotype re-evaluated under the paper's condition (slotted, max).
+step "compare"
+"$G" compare "$W/paper" "$W/ideal" "$W/half-duplex" "$W/pairs-mean" \
+    --csv "$A/compare-own.csv" --force | tee "$A/compare-own.md"
+"$G" compare "$W/paper" "$W/ideal" "$W/half-duplex" "$W/pairs-mean" --reevaluate 1000 \
+    --backend "$B" --csv "$A/compare-slotted-max.csv" --force | tee "$A/compare-slotted-max.md"
+for n in 6; do
+    "$G" compare "$W/paper" "$W/ideal" "$W/half-duplex" "$W/pairs-mean" --reevaluate 1000 \
+        --robots $n --backend "$B" --csv "$A/compare-slotted-max-n$n.csv" --force \
+        | tee "$A/compare-slotted-max-n$n.md"
+done
+
+# 6. The small files the report needs, into docs/reproduction/.
+step "summarise"
+python3 scripts/summarise.py "$W" docs/reproduction
