@@ -43,7 +43,7 @@ step "communication (N = 2)"
     -o "$A/trace-n2.csv" --plot "$A/fig8-n2.svg" 2> >(tee "$A/trace-n2.txt" >&2)
 "$G" trace --genotype "$best" --robots 4 --seed 2026 --trial 0 --backend "$B" --force \
     -o "$A/trace-n4.csv" --plot "$A/fig8-n4.svg" 2> >(tee "$A/trace-n4.txt" >&2)
-"$G" replay --genotype "$best" --robots 4 --seed 2026 --trial 0 --every 2 --backend "$B" \
+"$G" replay --genotype "$best" --robots 4 --seed 2026 --trial 0 --every 5 --backend "$B" \
     --force -o "$A/replay-n4.svg"
 # Messages ablated: the weights from the three message neurons (genes 56..=76) set to
 # 0 (gene 0.5), then both genotypes on the same 1000 post-evaluation trials, N = 2, 4, 6.
