@@ -117,14 +117,17 @@ impl Chart<'_> {
     }
 }
 
+/// A channel on from one time to another: (row, start, end).
+pub type Event = (usize, f64, f64);
+
 /// Panels of on/off events against time (one row per channel, a mark
 /// where it is on) above one line panel: the paper's Fig. 8.
 pub struct EventChart<'a> {
     pub title: &'a str,
     /// Row labels, bottom to top.
     pub rows: Vec<String>,
-    /// Per panel: its name and its events (row, start, end).
-    pub panels: Vec<(String, Vec<(usize, f64, f64)>)>,
+    /// Per panel: its name and its events.
+    pub panels: Vec<(String, Vec<Event>)>,
     /// The line panel at the bottom: its y label and points.
     pub line: (&'a str, Vec<(f64, f64)>),
     pub x_label: &'a str,

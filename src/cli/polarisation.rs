@@ -3,9 +3,7 @@
 use std::path::PathBuf;
 
 use super::args::{ArenaArgs, BackendArgs, GenotypeArgs};
-use gpu_align::experiments::polarisation::{polarisation_of, SeriesRow, SummaryRow};
-use gpu_align::files::write_atomic;
-use gpu_align::plots::{Chart, Series};
+use gpu_align::experiments::polarisation::{output_paths, polarisation_of, write_results};
 use gpu_align::{Error, Model};
 
 #[derive(clap::Args)]
@@ -48,15 +46,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         .into());
     }
-    let mut paths: Vec<PathBuf> = ["polarisation.csv", "summary.csv", "polarisation.svg"]
-        .iter()
-        .map(|f| args.out.join(f))
-        .collect();
-    paths.extend(
-        args.robots
-            .iter()
-            .map(|n| args.out.join(format!("polarisation-n{n}.svg"))),
-    );
+    let paths = output_paths(&args.out, &args.robots);
     refuse_existing(&paths, args.force)?;
     // Every size's config first: a bad N fails before anything runs.
     let configs = args
@@ -80,77 +70,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )?);
     }
 
-    std::fs::create_dir_all(&args.out).map_err(Error::io(&args.out))?;
-    let mut series_csv = csv::Writer::from_writer(vec![]);
-    let mut summary_csv = csv::Writer::from_writer(vec![]);
+    let summary = write_results(&args.out, &results, threshold)?;
     println!("robots  trials  mean F ± s.e.      negotiation (P < {threshold:.3})  final P");
-    for r in &results {
-        for &(second, mean, sem) in &r.series {
-            series_csv.serialize(SeriesRow {
-                robots: r.robots,
-                second,
-                mean,
-                sem,
-                trials: r.trials,
-            })?;
-        }
-        let final_polarisation = r.series.last().map_or(f64::NAN, |p| p.1);
-        summary_csv.serialize(SummaryRow {
-            robots: r.robots,
-            trials: r.trials,
-            mean_f: r.fitness.0,
-            sem_f: r.fitness.1,
-            threshold,
-            negotiation_s: r.negotiation_s,
-            final_polarisation,
-        })?;
+    for r in &summary {
         println!(
             "{:>6}  {:>6}  {:.4} ± {:.4}    {:>24}  {:.3}",
             r.robots,
             r.trials,
-            r.fitness.0,
-            r.fitness.1,
+            r.mean_f,
+            r.sem_f,
             r.negotiation_s
                 .map_or("never".to_owned(), |s| format!("{s:.0} s")),
-            final_polarisation
+            r.final_polarisation
         );
     }
-    write_atomic(&paths[0], &series_csv.into_inner()?)?;
-    write_atomic(&paths[1], &summary_csv.into_inner()?)?;
-    let line = |r: &gpu_align::experiments::polarisation::SizeResult| Series {
-        label: format!("N = {}", r.robots),
-        points: r.series.iter().map(|&(t, m, _)| (t, m)).collect(),
-        band: r
-            .series
-            .iter()
-            .map(|&(t, m, s)| (t, m - s, m + s))
-            .collect(),
-    };
-    let y_max = results
-        .iter()
-        .flat_map(|r| r.series.iter().map(|p| p.1 + p.2))
-        .fold(std::f64::consts::PI, f64::max);
-    for (r, path) in results.iter().zip(&paths[3..]) {
-        Chart {
-            title: &format!(
-                "Polarisation, {} robots, mean ± s.e. over {} trials",
-                r.robots, r.trials
-            ),
-            x_label: "time (s)",
-            y_label: "polarisation (rad)",
-            y_range: Some((0.0, y_max)),
-            series: vec![line(r)],
-        }
-        .write_svg(path)?;
-    }
-    Chart {
-        title: &format!("Polarisation, mean ± s.e. over {} trials", args.trials),
-        x_label: "time (s)",
-        y_label: "polarisation (rad)",
-        y_range: Some((0.0, y_max)),
-        series: results.iter().map(line).collect(),
-    }
-    .write_svg(&paths[2])?;
     eprintln!("wrote {}", args.out.display());
     Ok(())
 }

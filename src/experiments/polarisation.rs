@@ -2,13 +2,17 @@
 //! at every simulated second, mean ± standard error over trials, per group
 //! size; the negotiation time and the mean F over the same trials.
 
-use serde::Serialize;
+use std::path::{Path, PathBuf};
 
-use crate::error::Result;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, Group};
 use crate::experiments::post_evaluation::mean_and_sem;
 use crate::experiments::trace::polarisation_series;
+use crate::files::write_atomic;
 use crate::model::{Genotype, Model, TrialKey};
+use crate::plots::{Chart, Series};
 
 /// One group size's results.
 #[derive(Clone, Debug)]
@@ -25,7 +29,7 @@ pub struct SizeResult {
 }
 
 /// One row of summary.csv.
-#[derive(Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SummaryRow {
     pub robots: u32,
     pub trials: u32,
@@ -87,6 +91,100 @@ pub fn polarisation_of(
         series: points,
         fitness: mean_and_sem(&fitness),
     })
+}
+
+/// The files `write_results` writes into `dir` for sizes `robots`:
+/// polarisation.csv, summary.csv, polarisation.svg, then polarisation-nN.svg per size.
+pub fn output_paths(dir: &Path, robots: &[u32]) -> Vec<PathBuf> {
+    ["polarisation.csv", "summary.csv", "polarisation.svg"]
+        .iter()
+        .map(|f| dir.join(f))
+        .chain(
+            robots
+                .iter()
+                .map(|n| dir.join(format!("polarisation-n{n}.svg"))),
+        )
+        .collect()
+}
+
+/// Writes the series and summary as CSV and the plots (one per size and
+/// all sizes together); returns the summary rows.
+pub fn write_results(
+    dir: &Path,
+    results: &[SizeResult],
+    threshold: f64,
+) -> Result<Vec<SummaryRow>> {
+    std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
+    let robots: Vec<u32> = results.iter().map(|r| r.robots).collect();
+    let paths = output_paths(dir, &robots);
+    let mut series_csv = csv::Writer::from_writer(vec![]);
+    let mut summary_csv = csv::Writer::from_writer(vec![]);
+    let mut summary = vec![];
+    for r in results {
+        for &(second, mean, sem) in &r.series {
+            series_csv
+                .serialize(SeriesRow {
+                    robots: r.robots,
+                    second,
+                    mean,
+                    sem,
+                    trials: r.trials,
+                })
+                .expect("a row always serialises");
+        }
+        let row = SummaryRow {
+            robots: r.robots,
+            trials: r.trials,
+            mean_f: r.fitness.0,
+            sem_f: r.fitness.1,
+            threshold,
+            negotiation_s: r.negotiation_s,
+            final_polarisation: r.series.last().map_or(f64::NAN, |p| p.1),
+        };
+        summary_csv
+            .serialize(&row)
+            .expect("a row always serialises");
+        summary.push(row);
+    }
+    let bytes = |w: csv::Writer<Vec<u8>>| w.into_inner().expect("writing to a Vec");
+    write_atomic(&paths[0], &bytes(series_csv))?;
+    write_atomic(&paths[1], &bytes(summary_csv))?;
+    let line = |r: &SizeResult| Series {
+        label: format!("N = {}", r.robots),
+        points: r.series.iter().map(|&(t, m, _)| (t, m)).collect(),
+        band: r
+            .series
+            .iter()
+            .map(|&(t, m, s)| (t, m - s, m + s))
+            .collect(),
+    };
+    let y_max = results
+        .iter()
+        .flat_map(|r| r.series.iter().map(|p| p.1 + p.2))
+        .fold(std::f64::consts::PI, f64::max);
+    for (r, path) in results.iter().zip(&paths[3..]) {
+        Chart {
+            title: &format!(
+                "Polarisation, {} robots, mean ± s.e. over {} trials",
+                r.robots, r.trials
+            ),
+            x_label: "time (s)",
+            y_label: "polarisation (rad)",
+            y_range: Some((0.0, y_max)),
+            series: vec![line(r)],
+        }
+        .write_svg(path)?;
+    }
+    let trials = results.first().map_or(0, |r| r.trials);
+    Chart {
+        title: &format!("Polarisation, mean ± s.e. over {trials} trials"),
+        x_label: "time (s)",
+        y_label: "polarisation (rad)",
+        y_range: Some((0.0, y_max)),
+        series: results.iter().map(line).collect(),
+    }
+    .write_svg(&paths[2])?;
+    Ok(summary)
 }
 
 /// The first sample time after which every mean stays below `threshold`.
