@@ -236,7 +236,7 @@ impl Config {
                 format!("must be in 2..={MAX_ROBOTS}, got {}", a.robots),
             ));
         }
-        if a.steps < 2 || a.steps % 2 != 0 {
+        if a.steps < 2 || !a.steps.is_multiple_of(2) {
             return Err(Error::config(
                 "arena.steps",
                 format!("must be even and at least 2, got {}", a.steps),

@@ -451,7 +451,9 @@ fn replay_has_a_frame_per_step_and_the_trace_headings() {
         .collect();
 
     let content = std::fs::read_to_string(&svg).unwrap();
-    let mut frames: Vec<(u32, Vec<(f32, u8)>, usize)> = vec![];
+    // Per frame: its step, (heading, emitting) per robot, and its signal lines.
+    type Frame = (u32, Vec<(f32, u8)>, usize);
+    let mut frames: Vec<Frame> = vec![];
     for event in svg::read(&content).unwrap() {
         if let svg::parser::Event::Tag(name, kind, attrs) = event {
             if kind == svg::node::element::tag::Type::End {
