@@ -306,7 +306,7 @@ impl Config {
 }
 
 /// toml's message without its multi-line excerpt: "line L, column C: message".
-fn one_line(text: &str, e: &toml::de::Error) -> String {
+pub(crate) fn one_line(text: &str, e: &toml::de::Error) -> String {
     let message = e.message().trim().replace('\n', " ");
     match e.span() {
         Some(span) => {

@@ -15,6 +15,7 @@ pub mod gpu;
 pub mod model;
 pub mod plots;
 pub mod stats;
+pub mod study;
 
 pub use config::Config;
 pub use error::{Error, Result};

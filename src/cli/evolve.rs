@@ -300,7 +300,7 @@ impl Progress {
             }
             Progress::Lines { every } => {
                 let done = report.generation + 1;
-                if done % *every == 0 || done == report.generations {
+                if done.is_multiple_of(*every) || done == report.generations {
                     eprintln!(
                         "generation {done}/{}  best {this:.4}  mean {mean:.4}  best so far {best:.4}  |  eval {:.3} s, {:.1} M robot-steps/s, host {:.4} s ({share:.1}%)",
                         report.generations,

@@ -11,6 +11,7 @@ mod polarisation;
 mod post_evaluate;
 mod replay;
 mod signals;
+mod study;
 mod trace;
 
 use clap::{Parser, Subcommand};
@@ -39,6 +40,8 @@ enum Command {
     Replay(replay::Args),
     /// Compare post-evaluated run directories across seeds (Mann–Whitney U, bootstrap CI).
     Compare(compare::Args),
+    /// Studies: conditions × seeds from a study file, locally or as a Slurm job array.
+    Study(study::Args),
     /// Evaluate genotypes on trials and print F_e per trial and the mean.
     Evaluate(evaluate::Args),
     /// Write one trial step by step as CSV.
@@ -56,6 +59,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Polarisation(args) => polarisation::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Compare(args) => compare::run(args),
+        Command::Study(args) => study::run(args),
         Command::Config(args) => config::run(args),
         Command::Evaluate(args) => evaluate::run(args),
         Command::Trace(args) => trace::run(args),

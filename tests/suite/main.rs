@@ -9,4 +9,5 @@ mod experiments;
 mod fitness;
 mod gpu;
 mod shaders;
+mod study;
 mod util;

@@ -1,0 +1,274 @@
+//! `study collect`: the study's results from whatever tasks are done,
+//! whoever ran them, as one CSV, a Markdown table and a plot.
+
+use std::path::Path;
+
+use super::task::{stage, Messages, Stage, MESSAGES, POLARISATION_DIR};
+use super::Study;
+use crate::error::Result;
+use crate::evolution::run::run_dir;
+use crate::experiments::compare::{compare, BestEvolved, Row};
+use crate::experiments::polarisation::SummaryRow;
+use crate::experiments::post_evaluation::{read_post_csv, BEST_EVOLVED, POST_CSV};
+use crate::files::write_atomic;
+use crate::plots::{Chart, Series};
+
+pub const RESULTS_CSV: &str = "results.csv";
+pub const RESULTS_MD: &str = "results.md";
+pub const RESULTS_SVG: &str = "results.svg";
+
+/// What collect found: the rows, and the tasks that are not done.
+pub struct Collected {
+    pub rows: Vec<Row>,
+    pub missing: Vec<String>,
+    pub markdown: String,
+}
+
+/// Builds the results of the done tasks of `study` in `dir` and writes
+/// results.csv, results.md and results.svg there.
+pub fn collect(
+    study: &Study,
+    dir: &Path,
+    seeds_per_task: Option<usize>,
+    success: f64,
+) -> Result<Collected> {
+    let mut missing = vec![];
+    let mut labels = vec![];
+    let mut values = vec![];
+    let mut negotiation: Vec<Vec<(u32, Vec<Option<f64>>)>> = vec![];
+    let mut entropy: Vec<Vec<f64>> = vec![];
+    let mut curves = vec![];
+    for (c, condition) in study.conditions.iter().enumerate() {
+        let mut v = vec![];
+        let mut times: Vec<(u32, Vec<Option<f64>>)> = study
+            .analyses
+            .polarisation
+            .iter()
+            .flat_map(|p| p.robots.iter().map(|&n| (n, vec![])))
+            .collect();
+        let mut bits = vec![];
+        let mut curve: Vec<Vec<(f64, f64)>> = vec![];
+        for task in study
+            .tasks(seeds_per_task)
+            .into_iter()
+            .filter(|t| t.condition == c)
+        {
+            let state = stage(study, dir, &task);
+            if state != Stage::Done {
+                missing.push(format!(
+                    "{} seeds {:?}: {}",
+                    condition.label,
+                    task.seeds,
+                    describe(&state)
+                ));
+                continue;
+            }
+            let run = study.task_dir(dir, &task);
+            for &seed in &task.seeds {
+                let seed_dir = run_dir(&run, seed, task.seeds.len());
+                let best: BestEvolved = read_json(&seed_dir.join(BEST_EVOLVED))?;
+                v.push(best.post_mean);
+                curve.push(
+                    read_post_csv(&seed_dir.join(POST_CSV))?
+                        .iter()
+                        .map(|r| (r.generation as f64, r.mean))
+                        .collect(),
+                );
+                if study.analyses.polarisation.is_some() {
+                    let path = seed_dir.join(POLARISATION_DIR).join("summary.csv");
+                    let rows: Vec<SummaryRow> = csv::Reader::from_path(&path)
+                        .and_then(|mut r| r.deserialize().collect())
+                        .map_err(|e| crate::error::Error::RunDir {
+                            path: path.clone(),
+                            message: e.to_string(),
+                        })?;
+                    for (slot, row) in times.iter_mut().zip(&rows) {
+                        slot.1.push(row.negotiation_s);
+                    }
+                }
+                if study.analyses.communication.is_some() {
+                    let m: Messages = read_json(&seed_dir.join(MESSAGES))?;
+                    bits.push(m.entropy_bits);
+                }
+            }
+        }
+        labels.push(condition.label.clone());
+        values.push(v);
+        negotiation.push(times);
+        entropy.push(bits);
+        curves.push(mean_curve(&condition.label, &curve));
+    }
+
+    // Conditions with no finished run are listed as missing, not compared.
+    let present: Vec<usize> = (0..labels.len())
+        .filter(|&i| !values[i].is_empty())
+        .collect();
+    let rows = if present.is_empty() || present[0] != 0 {
+        vec![]
+    } else {
+        let l: Vec<String> = present.iter().map(|&i| labels[i].clone()).collect();
+        let v: Vec<Vec<f64>> = present.iter().map(|&i| values[i].clone()).collect();
+        compare(&l, &v, success)
+    };
+
+    let mut csv = csv::Writer::from_writer(vec![]);
+    let sizes: Vec<u32> = study
+        .analyses
+        .polarisation
+        .iter()
+        .flat_map(|p| p.robots.clone())
+        .collect();
+    let mut header: Vec<String> = [
+        "condition",
+        "runs",
+        "mean",
+        "sd",
+        "median",
+        "q1",
+        "q3",
+        "successes",
+        "difference",
+        "ci_low",
+        "ci_high",
+        "u",
+        "p",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for n in &sizes {
+        header.push(format!("negotiation_s_n{n}"));
+        header.push(format!("negotiated_n{n}"));
+    }
+    if study.analyses.communication.is_some() {
+        header.push("message_entropy_bits".into());
+    }
+    csv.write_record(&header).expect("writing to a Vec");
+    let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+    let mut md = format!(
+        "# Study {}\n\nPost-evaluated best of each run ({} trials): success = at least {success}.\n\n| condition | runs | mean | sd | median | IQR | successes | Δ mean vs {} [95% CI] | Mann–Whitney p |",
+        study.name,
+        study.post_trials,
+        labels[0]
+    );
+    for n in &sizes {
+        md += &format!(" negotiation N = {n} |");
+    }
+    if study.analyses.communication.is_some() {
+        md += " message entropy |";
+    }
+    md += "\n|---|---|---|---|---|---|---|---|---|";
+    md += &"---|".repeat(sizes.len() + study.analyses.communication.is_some() as usize);
+    md += "\n";
+    for (row, &i) in rows.iter().zip(&present) {
+        let mut record = vec![
+            row.condition.clone(),
+            row.n.to_string(),
+            row.mean.to_string(),
+            row.sd.to_string(),
+            row.median.to_string(),
+            row.q1.to_string(),
+            row.q3.to_string(),
+            row.successes.to_string(),
+            opt(row.difference),
+            opt(row.ci_low),
+            opt(row.ci_high),
+            opt(row.u),
+            opt(row.p),
+        ];
+        md += &format!(
+            "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4}–{:.4} | {}/{} | {} | {} |",
+            row.condition,
+            row.n,
+            row.mean,
+            row.sd,
+            row.median,
+            row.q1,
+            row.q3,
+            row.successes,
+            row.n,
+            match (row.difference, row.ci_low, row.ci_high) {
+                (Some(d), Some(lo), Some(hi)) => format!("{d:+.4} [{lo:+.4}, {hi:+.4}]"),
+                _ => "(base)".into(),
+            },
+            row.p.map_or(String::new(), |p| format!("{p:.3}"))
+        );
+        for (_, times) in &negotiation[i] {
+            let done: Vec<f64> = times.iter().flatten().copied().collect();
+            let mean = (!done.is_empty()).then(|| done.iter().sum::<f64>() / done.len() as f64);
+            record.push(opt(mean));
+            record.push(done.len().to_string());
+            md += &format!(
+                " {} ({}/{}) |",
+                mean.map_or("never".into(), |m| format!("{m:.0} s")),
+                done.len(),
+                times.len()
+            );
+        }
+        if study.analyses.communication.is_some() {
+            let e = &entropy[i];
+            let mean = e.iter().sum::<f64>() / e.len().max(1) as f64;
+            record.push(mean.to_string());
+            md += &format!(" {mean:.3} bits |");
+        }
+        csv.write_record(&record).expect("writing to a Vec");
+        md += "\n";
+    }
+    if !missing.is_empty() {
+        md += "\nNot done yet:\n";
+        for m in &missing {
+            md += &format!("- {m}\n");
+        }
+    }
+    write_atomic(
+        &dir.join(RESULTS_CSV),
+        &csv.into_inner().expect("writing to a Vec"),
+    )?;
+    write_atomic(&dir.join(RESULTS_MD), md.as_bytes())?;
+    Chart {
+        title: &format!("Study {}: post-evaluated best, mean over seeds", study.name),
+        x_label: "generation",
+        y_label: "mean F",
+        y_range: Some((0.0, 1.0)),
+        series: curves.into_iter().flatten().collect(),
+    }
+    .write_svg(&dir.join(RESULTS_SVG))?;
+    Ok(Collected {
+        rows,
+        missing,
+        markdown: md,
+    })
+}
+
+fn describe(stage: &Stage) -> String {
+    match stage {
+        Stage::NotStarted => "not started".into(),
+        Stage::Evolving { done, of } => format!("evolving ({done} of {of} generations)"),
+        Stage::PostEvaluating => "post-evaluating".into(),
+        Stage::Analysing => "analysing".into(),
+        Stage::Done => "done".into(),
+    }
+}
+
+/// The mean over seeds at each generation they all have.
+fn mean_curve(label: &str, curves: &[Vec<(f64, f64)>]) -> Option<Series> {
+    let len = curves.iter().map(Vec::len).min()?;
+    let points = (0..len)
+        .map(|i| {
+            let x = curves[0][i].0;
+            (
+                x,
+                curves.iter().map(|c| c[i].1).sum::<f64>() / curves.len() as f64,
+            )
+        })
+        .collect();
+    Some(Series::line(label, points))
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let bytes = std::fs::read(path).map_err(crate::error::Error::io(path))?;
+    serde_json::from_slice(&bytes).map_err(|e| crate::error::Error::RunDir {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })
+}

@@ -1,0 +1,226 @@
+//! One task of a study, from wherever it stopped: evolve the chunk of
+//! seeds, post-evaluate it, analyse each run's best evolved genotype.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use serde::{Deserialize, Serialize};
+
+use super::{Study, Task};
+use crate::error::{Error, Result};
+use crate::evaluator::Evaluator;
+use crate::evolution::run::{run_dir, CHECKPOINT};
+use crate::evolution::Evolution;
+use crate::experiments::compare::BestEvolved;
+use crate::experiments::polarisation::{polarisation_of, write_results};
+use crate::experiments::post_evaluation::{PostEvaluation, BEST_EVOLVED};
+use crate::experiments::trace::{trace, MessageSummary};
+use crate::files::write_atomic;
+use crate::model::{Model, TrialKey};
+
+/// Makes the evaluator for a model (the caller's backend choice).
+pub type Backend<'a> = &'a dyn Fn(Model) -> Result<Box<dyn Evaluator>>;
+
+pub const DONE: &str = "task-done.json";
+pub const MESSAGES: &str = "messages.json";
+pub const POLARISATION_DIR: &str = "polarisation";
+
+/// messages.json of a run: what its best evolved genotype's robots said.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Messages {
+    pub robots: u32,
+    pub emissions: u64,
+    pub robot_steps: u64,
+    pub distinct: usize,
+    pub entropy_bits: f64,
+}
+
+/// Where the task is, for progress lines and `study collect`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Stage {
+    NotStarted,
+    Evolving { done: u32, of: u32 },
+    PostEvaluating,
+    Analysing,
+    Done,
+}
+
+pub fn stage(study: &Study, dir: &Path, task: &Task) -> Stage {
+    let run = study.task_dir(dir, task);
+    if run.join(DONE).exists() {
+        return Stage::Done;
+    }
+    match crate::evolution::run::Saved::read(&run) {
+        Err(_) => Stage::NotStarted,
+        Ok(saved) if saved.header.next_generation < saved.config.ga.generations => {
+            Stage::Evolving {
+                done: saved.header.next_generation,
+                of: saved.config.ga.generations,
+            }
+        }
+        Ok(_)
+            if run_dirs(&run, task)
+                .iter()
+                .all(|d| d.join(BEST_EVOLVED).exists()) =>
+        {
+            Stage::Analysing
+        }
+        Ok(_) => Stage::PostEvaluating,
+    }
+}
+
+fn run_dirs(run: &Path, task: &Task) -> Vec<PathBuf> {
+    task.seeds
+        .iter()
+        .map(|&s| run_dir(run, s, task.seeds.len()))
+        .collect()
+}
+
+/// Runs (or finishes) one task. `interrupted` is checked between
+/// generations and batches; `log` gets one line per step of the task.
+pub fn run_task(
+    study: &Study,
+    dir: &Path,
+    task: &Task,
+    backend: Backend,
+    interrupted: &AtomicBool,
+    log: &dyn Fn(&str),
+) -> Result<()> {
+    let run = study.task_dir(dir, task);
+    if run.join(DONE).exists() {
+        return Ok(());
+    }
+    let condition = &study.conditions[task.condition];
+    let stop = || -> Result<()> {
+        if interrupted.load(Ordering::SeqCst) {
+            Err(Error::Interrupted(format!(
+                "interrupted in {}, saved; run the same command again to go on",
+                run.display()
+            )))
+        } else {
+            Ok(())
+        }
+    };
+
+    // 1. Evolution. A folder without a checkpoint holds nothing a run
+    // needs (the checkpoint is the last thing a new run writes): start over.
+    if run.exists() && !run.join(CHECKPOINT).exists() {
+        std::fs::remove_dir_all(&run).map_err(Error::io(&run))?;
+    }
+    let mut evaluator = None;
+    let mut evolution = if run.join(CHECKPOINT).exists() {
+        Evolution::resume(&run)?
+    } else {
+        let command = format!(
+            "gpu-align study task ({}, seeds {:?})",
+            condition.label, task.seeds
+        );
+        let e = backend(Model::new(condition.config.clone())?)?;
+        let created = Evolution::create(
+            &run,
+            condition.config.clone(),
+            &task.seeds,
+            e.backend(),
+            &command,
+        )?;
+        evaluator = Some(e);
+        created
+    };
+    if !evolution.is_finished() {
+        log(&format!(
+            "{}: evolving seeds {:?} from generation {} of {}",
+            condition.label,
+            task.seeds,
+            evolution.generations_done(),
+            condition.config.ga.generations
+        ));
+        let mut evaluator = match evaluator.take() {
+            Some(e) => e,
+            None => backend(Model::new(condition.config.clone())?)?,
+        };
+        while !evolution.is_finished() {
+            stop()?;
+            evolution.step(evaluator.as_mut())?;
+        }
+    }
+    evolution.plot()?;
+    drop(evolution);
+
+    // 2. Post-evaluation.
+    let mut post = PostEvaluation::open(&run, study.post_trials, study.post_every, false)?;
+    if !post.is_finished() {
+        log(&format!(
+            "{}: post-evaluating seeds {:?}",
+            condition.label, task.seeds
+        ));
+        let mut evaluator = backend(Model::new(condition.config.clone())?)?;
+        let per_batch = (65536 / study.post_trials).max(1) as usize;
+        while !post.is_finished() {
+            stop()?;
+            post.step(evaluator.as_mut(), per_batch)?;
+        }
+    }
+    post.finish()?;
+    drop(post);
+
+    // 3. Analyses of each run's best evolved genotype.
+    log(&format!(
+        "{}: analysing seeds {:?}",
+        condition.label, task.seeds
+    ));
+    for run_dir in run_dirs(&run, task) {
+        stop()?;
+        let best_path = run_dir.join(BEST_EVOLVED);
+        let best: BestEvolved =
+            serde_json::from_slice(&std::fs::read(&best_path).map_err(Error::io(&best_path))?)
+                .map_err(|e| Error::RunDir {
+                    path: best_path.clone(),
+                    message: e.to_string(),
+                })?;
+        let genotype = best.genotype()?;
+        if let Some(p) = &study.analyses.polarisation {
+            let threshold = p.threshold.unwrap_or(std::f64::consts::FRAC_PI_4);
+            let mut results = vec![];
+            for &n in &p.robots {
+                let mut config = condition.config.clone();
+                config.arena.robots = n;
+                let model = Model::new(config)?;
+                let mut evaluator = backend(model.clone())?;
+                results.push(polarisation_of(
+                    &model,
+                    evaluator.as_mut(),
+                    &genotype,
+                    p.seed,
+                    0,
+                    p.trials,
+                    threshold,
+                )?);
+            }
+            write_results(&run_dir.join(POLARISATION_DIR), &results, threshold)?;
+        }
+        if let Some(c) = &study.analyses.communication {
+            let mut config = condition.config.clone();
+            config.arena.robots = c.robots;
+            let model = Model::new(config)?;
+            let mut evaluator = backend(model.clone())?;
+            let key = TrialKey {
+                seed: c.seed,
+                trial: c.trial,
+            };
+            let t = trace(&model, evaluator.as_mut(), &genotype, key)?;
+            let m = MessageSummary::of(&t);
+            let messages = Messages {
+                robots: c.robots,
+                emissions: m.emissions,
+                robot_steps: m.robot_steps,
+                distinct: m.distinct(),
+                entropy_bits: m.entropy_bits(),
+            };
+            write_atomic(
+                &run_dir.join(MESSAGES),
+                &serde_json::to_vec_pretty(&messages).expect("serialises"),
+            )?;
+        }
+    }
+    write_atomic(&run.join(DONE), b"{}\n")
+}

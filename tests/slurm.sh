@@ -1,0 +1,154 @@
+#!/usr/bin/env bash
+# `gpu-align study slurm` against a real Slurm on this one machine: installs
+# slurm-wlm and munge if missing, starts munged, slurmctld and slurmd with a
+# minimal config (one node, localhost), submits a tiny study (2 conditions ×
+# 2 seeds, one array task per seed), requeues one array task mid-run, waits
+# (bounded), and checks the collected results against `study run` of the
+# same file, bit for bit on the CPU path. Stops the daemons it started.
+# Needs root. Usage: tests/slurm.sh [path/to/gpu-align]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+G=$(realpath "${1:-target/release/gpu-align}")
+W=$(mktemp -d /tmp/gpu-align-slurm.XXXXXX)
+chmod 755 "$W"
+say() { echo "slurm test: $*" >&2; }
+
+if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
+    say "installing slurm-wlm and munge"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq slurm-wlm munge >/dev/null
+fi
+
+started=()
+cleanup() {
+    for pid in "${started[@]}"; do kill "$pid" 2>/dev/null || true; done
+    sleep 1
+    for pid in "${started[@]}"; do kill -9 "$pid" 2>/dev/null || true; done
+}
+trap cleanup EXIT
+
+# munge: a key if there is none, and a daemon of our own on its own socket.
+if [ ! -s /etc/munge/munge.key ]; then
+    mkdir -p /etc/munge
+    dd if=/dev/urandom bs=1 count=1024 of=/etc/munge/munge.key 2>/dev/null
+fi
+chmod 400 /etc/munge/munge.key
+mkdir -p /run/munge /var/log/munge /var/lib/munge
+chown -R munge:munge /etc/munge /run/munge /var/log/munge /var/lib/munge 2>/dev/null || true
+if ! munge -n >/dev/null 2>&1; then
+    runuser -u munge -- munged --force
+    sleep 1
+    started+=("$(cat /run/munge/munged.pid)")
+fi
+munge -n | unmunge >/dev/null
+
+# Slurm: one node with this machine's CPUs, as root, no cgroups.
+S="$W/slurm-state"
+mkdir -p "$S/ctld" "$S/d" /etc/slurm
+cpus=$(nproc)
+host=$(hostname -s)
+cat > /etc/slurm/slurm.conf <<EOF
+ClusterName=gpu-align-test
+SlurmctldHost=$host
+SlurmUser=root
+SlurmdUser=root
+AuthType=auth/munge
+StateSaveLocation=$S/ctld
+SlurmdSpoolDir=$S/d
+SlurmctldPidFile=$S/slurmctld.pid
+SlurmdPidFile=$S/slurmd.pid
+SlurmctldLogFile=$S/slurmctld.log
+SlurmdLogFile=$S/slurmd.log
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+JobAcctGatherType=jobacct_gather/none
+SchedulerType=sched/backfill
+SelectType=select/cons_tres
+SelectTypeParameters=CR_CPU
+ReturnToService=2
+JobRequeue=1
+MpiDefault=none
+SlurmctldTimeout=30
+SlurmdTimeout=30
+NodeName=$host CPUs=$cpus State=UNKNOWN
+PartitionName=test Nodes=$host Default=YES MaxTime=INFINITE State=UP OverSubscribe=YES
+EOF
+slurmctld -i
+slurmd
+sleep 2
+started+=("$(cat "$S/slurmd.pid")" "$(cat "$S/slurmctld.pid")")
+for _ in $(seq 30); do
+    sinfo -h -o %T 2>/dev/null | grep -qE "idle|mix|alloc" && break
+    sleep 1
+done
+sinfo
+
+# The tiny study: the second condition's tasks run long enough to requeue one mid-run.
+cat > "$W/tiny.toml" <<'EOF'
+name = "tiny"
+seeds = [1, 2]
+generations = 40
+post_trials = 20
+
+[base.arena]
+steps = 200
+
+[base.ga]
+population = 16
+
+[base.fitness]
+trials = 4
+
+[[conditions]]
+label = "slotted"
+
+[[conditions]]
+label = "ideal"
+overrides = { "channel.medium" = "ideal" }
+
+[analyses]
+polarisation = { robots = [3, 4], trials = 3, seed = 7 }
+communication = { robots = 2, seed = 7 }
+EOF
+
+say "study run (local reference)"
+"$G" study run "$W/tiny.toml" --out "$W/local" --backend cpu > /dev/null
+
+say "study slurm"
+ids=$("$G" study slurm "$W/tiny.toml" --out "$W/cluster" --seeds-per-task 1 --cpus 1 --time 00:10:00)
+array=${ids%% *}
+collector=${ids##* }
+say "array $array, collection $collector"
+
+# Requeue array task 3 (ideal, seed 2) once it has evolved a few generations.
+csv="$W/cluster/ideal/seeds-2-2/fitness.csv"
+deadline=$((SECONDS + 120))
+until [ -f "$csv" ] && [ "$(wc -l < "$csv")" -ge 4 ]; do
+    [ $SECONDS -lt $deadline ] || { say "task 3 never got going"; squeue; cat "$W"/cluster/slurm/*.out || true; exit 1; }
+    sleep 0.2
+done
+before=$(($(wc -l < "$csv") - 1))
+scontrol requeue "${array}_3"
+say "requeued task 3 after $before generations"
+
+deadline=$((SECONDS + 240))
+while squeue -h -j "$array,$collector" 2>/dev/null | grep -q .; do
+    [ $SECONDS -lt $deadline ] || { say "timed out"; squeue; exit 1; }
+    sleep 1
+done
+sacct_state=$(scontrol show job "$collector" 2>/dev/null | grep -o "JobState=[A-Z]*" || true)
+say "collection job: ${sacct_state:-gone}"
+
+# Task 3 resumed: its log says it went on from a generation after the first.
+log=$(ls "$W"/cluster/slurm/"${array}"_3.out)
+grep -q "from generation [1-9]" "$log" || { say "task 3 did not resume"; cat "$log"; exit 1; }
+grep "from generation" "$log" >&2
+
+# The collected results equal the local study's, bit for bit.
+for f in results.csv results.md; do
+    cmp "$W/local/$f" "$W/cluster/$f" || { say "$f differs"; diff "$W/local/$f" "$W/cluster/$f" || true; exit 1; }
+done
+cat "$W/cluster/results.md"
+rm -rf "$W"
+say "passed"
