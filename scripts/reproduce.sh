@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
 # The reproduction study of docs/REPRODUCTION.md, step by step. Every step
 # resumes or skips what is done, so the script can be run again after an
-# interruption. Usage: scripts/reproduce.sh [WORK_DIR]  (default: study/)
+# interruption. Usage: scripts/reproduce.sh [WORK_DIR [STEP…]]  (default:
+# study/, all steps: paper analysis variants compare summarise)
 #
 # GPU_ALIGN names the binary (default: target/release/gpu-align);
 # BACKEND is passed as --backend (default: auto).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 W=${1:-study}
+shift || true
+STEPS=${*:-paper analysis variants compare summarise}
+want() { [[ " $STEPS " == *" $1 "* ]]; }
 G=${GPU_ALIGN:-target/release/gpu-align}
 B=${BACKEND:-auto}
 mkdir -p "$W"
@@ -19,22 +23,25 @@ evolve() { # DIR, then extra flags
     if [ -f "$W/$dir/checkpoint.bin" ]; then
         timed "$G" evolve --resume "$W/$dir" --backend "$B" --log-every 100
     else
-        timed "$G" evolve --runs 10 --seed 1 --out "$W/$dir" --backend "$B" --log-every 100 "$@"
+        timed "$G" evolve --seed 1 --out "$W/$dir" --backend "$B" --log-every 100 "$@"
     fi
 }
 
-# 1. The paper's protocol: 10 runs × 1000 generations of 80 genotypes × 8 trials, N = 4, slotted medium.
-step "evolve: paper"
-evolve paper
-# 2. Every generation's best on 1000 fresh trials (SPEC §8).
-step "post-evaluate: paper"
-timed "$G" post-evaluate "$W/paper" --trials 1000 --backend "$B"
+# 1. The paper's protocol: 10 runs × 1000 generations of 80 genotypes × 8 trials, N = 4, slotted medium,
+#    then every generation's best on 1000 fresh trials (SPEC §8).
+if want paper; then
+    step "evolve: paper"
+    evolve paper --runs 10
+    step "post-evaluate: paper"
+    timed "$G" post-evaluate "$W/paper" --trials 1000 --backend "$B"
+fi
 
 # 3. The best evolved genotype: polarisation for N = 3, 4, 6 over 30 trials (Figs. 5–7),
 #    the communication analysis for N = 2 (Fig. 8), a replay, and the message ablation.
 best="$W/paper/best-evolved.json"
 A="$W/analysis"
 mkdir -p "$A"
+if want analysis; then
 step "polarisation"
 timed "$G" polarisation --genotype "$best" --robots 3,4,6 --trials 30 --seed 2026 \
     --out "$A/polarisation" --backend "$B" --force | tee "$A/polarisation.txt"
@@ -62,20 +69,25 @@ for n in 2 4 6; do
             --backend "$B" > "$A/ablation-n$n-$(basename "$which" .json).json"
     done
 done
+fi
 
-# 4. Variants, 10 seeds each: the medium, and how pairs combine into H_t.
-printf '[fitness]\npairs = "mean"\n' > "$W/pairs-mean.toml"
-step "evolve: variants"
-evolve ideal --medium ideal
-evolve half-duplex --medium half-duplex
-evolve pairs-mean --config "$W/pairs-mean.toml"
-for v in ideal half-duplex pairs-mean; do
-    step "post-evaluate: $v (every 10th generation)"
-    timed "$G" post-evaluate "$W/$v" --trials 1000 --every 10 --backend "$B"
-done
+# 4. Variants, VARIANT_RUNS seeds each (default 10): the medium, and how pairs combine into H_t.
+if want variants; then
+    printf '[fitness]\npairs = "mean"\n' > "$W/pairs-mean.toml"
+    step "evolve: variants"
+    R=${VARIANT_RUNS:-10}
+    evolve ideal --runs "$R" --medium ideal
+    evolve half-duplex --runs "$R" --medium half-duplex
+    evolve pairs-mean --runs "$R" --config "$W/pairs-mean.toml"
+    for v in ideal half-duplex pairs-mean; do
+        step "post-evaluate: $v (every 10th generation)"
+        timed "$G" post-evaluate "$W/$v" --trials 1000 --every 10 --backend "$B"
+    done
+fi
 
 # 5. The comparisons: each condition on its own post-evaluation, and every
 #    best evolved genotype re-evaluated under the paper's condition (slotted, max).
+if want compare; then
 step "compare"
 "$G" compare "$W/paper" "$W/ideal" "$W/half-duplex" "$W/pairs-mean" \
     --csv "$A/compare-own.csv" --force | tee "$A/compare-own.md"
@@ -86,7 +98,10 @@ for n in 6; do
         --robots $n --backend "$B" --csv "$A/compare-slotted-max-n$n.csv" --force \
         | tee "$A/compare-slotted-max-n$n.md"
 done
+fi
 
 # 6. The small files the report needs, into docs/reproduction/.
-step "summarise"
-python3 scripts/summarise.py "$W" docs/reproduction
+if want summarise; then
+    step "summarise"
+    python3 scripts/summarise.py "$W" docs/reproduction
+fi
