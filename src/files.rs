@@ -5,6 +5,8 @@ use std::fs::{File, OpenOptions};
 use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
+use serde::de::DeserializeOwned;
+
 use crate::error::{Error, Result};
 
 /// Replaces `path` with `bytes` so that a reader (or a crash at any moment)
@@ -140,4 +142,17 @@ impl DirLock {
             Err(std::fs::TryLockError::Error(e)) => Err(Error::io(&path)(e)),
         }
     }
+}
+
+/// Every row of a CSV file with a header row, or an error naming the file.
+pub fn read_csv<T: DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
+    let bad = |e: csv::Error| Error::RunDir {
+        path: path.to_owned(),
+        message: e.to_string(),
+    };
+    csv::Reader::from_path(path)
+        .map_err(bad)?
+        .deserialize()
+        .collect::<std::result::Result<Vec<T>, _>>()
+        .map_err(bad)
 }

@@ -7,6 +7,19 @@ use plotters::prelude::*;
 use crate::error::{Error, Result};
 use crate::files::write_atomic;
 
+/// Draws into an SVG string and replaces `path` with it.
+fn save(
+    path: &Path,
+    draw: impl FnOnce(&mut String) -> std::result::Result<(), String>,
+) -> Result<()> {
+    let mut svg = String::new();
+    draw(&mut svg).map_err(|e| Error::Io {
+        path: path.to_owned(),
+        error: std::io::Error::other(format!("drawing the plot: {e}")),
+    })?;
+    write_atomic(path, svg.as_bytes())
+}
+
 /// One line of a chart, with an optional shaded band (x, low, high) around it.
 pub struct Series {
     pub label: String,
@@ -37,12 +50,7 @@ pub struct Chart<'a> {
 impl Chart<'_> {
     /// Draws the chart and replaces `path` with it.
     pub fn write_svg(&self, path: &Path) -> Result<()> {
-        let mut svg = String::new();
-        self.draw(&mut svg).map_err(|e| Error::Io {
-            path: path.to_owned(),
-            error: std::io::Error::other(format!("drawing the plot: {e}")),
-        })?;
-        write_atomic(path, svg.as_bytes())
+        save(path, |svg| self.draw(svg).map_err(|e| e.to_string()))
     }
 
     fn draw(&self, svg: &mut String) -> std::result::Result<(), Box<dyn std::error::Error + '_>> {
@@ -136,12 +144,7 @@ pub struct EventChart<'a> {
 
 impl EventChart<'_> {
     pub fn write_svg(&self, path: &Path) -> Result<()> {
-        let mut svg = String::new();
-        self.draw(&mut svg).map_err(|e| Error::Io {
-            path: path.to_owned(),
-            error: std::io::Error::other(format!("drawing the plot: {e}")),
-        })?;
-        write_atomic(path, svg.as_bytes())
+        save(path, |svg| self.draw(svg).map_err(|e| e.to_string()))
     }
 
     fn draw(&self, svg: &mut String) -> std::result::Result<(), Box<dyn std::error::Error + '_>> {

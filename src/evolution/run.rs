@@ -551,13 +551,5 @@ fn write_best(path: &Path, best: &Best, seed: u32) -> Result<()> {
 }
 
 pub fn read_fitness_csv(path: &Path) -> Result<Vec<FitnessRow>> {
-    let bad = |e: csv::Error| Error::RunDir {
-        path: path.to_owned(),
-        message: e.to_string(),
-    };
-    csv::Reader::from_path(path)
-        .map_err(bad)?
-        .deserialize()
-        .collect::<std::result::Result<Vec<FitnessRow>, _>>()
-        .map_err(bad)
+    crate::files::read_csv(path)
 }

@@ -369,13 +369,5 @@ fn write_best_evolved(path: &Path, genotype: &Genotype, seed: u32, row: &PostRow
 }
 
 pub fn read_post_csv(path: &Path) -> Result<Vec<PostRow>> {
-    let bad = |e: csv::Error| Error::RunDir {
-        path: path.to_owned(),
-        message: e.to_string(),
-    };
-    csv::Reader::from_path(path)
-        .map_err(bad)?
-        .deserialize()
-        .collect::<std::result::Result<Vec<PostRow>, _>>()
-        .map_err(bad)
+    crate::files::read_csv(path)
 }

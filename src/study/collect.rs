@@ -76,12 +76,7 @@ pub fn collect(
                 );
                 if study.analyses.polarisation.is_some() {
                     let path = seed_dir.join(POLARISATION_DIR).join("summary.csv");
-                    let rows: Vec<SummaryRow> = csv::Reader::from_path(&path)
-                        .and_then(|mut r| r.deserialize().collect())
-                        .map_err(|e| crate::error::Error::RunDir {
-                            path: path.clone(),
-                            message: e.to_string(),
-                        })?;
+                    let rows: Vec<SummaryRow> = crate::files::read_csv(&path)?;
                     for (slot, row) in times.iter_mut().zip(&rows) {
                         slot.1.push(row.negotiation_s);
                     }

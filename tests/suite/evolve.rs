@@ -7,31 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-fn gpu_align(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gpu-align"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use super::util::{gpu_align, succeeds};
 
-fn succeeds(args: &[&str]) -> Output {
-    let out = gpu_align(args);
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-/// A fresh, absent directory for one test.
 fn fresh(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir()
-        .join(format!("gpu-align-evolve-{}", std::process::id()))
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(dir.parent().unwrap()).unwrap();
-    dir
+    super::util::fresh("evolve", name)
 }
 
 /// A small evolution: 8 genotypes × 2 trials of 60 steps.

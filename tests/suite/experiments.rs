@@ -3,33 +3,13 @@
 //! summary, and the replay animation checked against the trace.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn gpu_align(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gpu-align"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn succeeds(args: &[&str]) -> Output {
-    let out = gpu_align(args);
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+use super::util::{gpu_align, succeeds};
 
 fn fresh(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir()
-        .join(format!("gpu-align-experiments-{}", std::process::id()))
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(dir.parent().unwrap()).unwrap();
-    dir
+    super::util::fresh("experiments", name)
 }
 
 /// A finished batch of two small runs (seeds 3 and 4), 6 generations of 60 steps.

@@ -7,20 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-fn gpu_align(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gpu-align"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use super::util::gpu_align;
 
 fn fresh(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir()
-        .join(format!("gpu-align-study-{}", std::process::id()))
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(dir.parent().unwrap()).unwrap();
-    dir
+    super::util::fresh("study", name)
 }
 
 const STUDY: &str = r#"

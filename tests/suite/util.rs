@@ -1,4 +1,5 @@
-//! Shared helpers: configs, random genotypes, hand-built robot states.
+//! Shared helpers: configs, random genotypes, hand-built robot states, and
+//! running the binary.
 
 use gpu_align::config::{Layout, Medium};
 use gpu_align::cpu::lanes::{F32s, Mask, U32s};
@@ -61,4 +62,33 @@ pub fn emitting(heading: f32, message: u32) -> RobotLanes {
         message_out: U32s::splat(message),
         ..robot(heading)
     }
+}
+
+/// Runs the gpu-align binary.
+pub fn gpu_align(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// Runs the gpu-align binary, which must succeed.
+pub fn succeeds(args: &[&str]) -> std::process::Output {
+    let out = gpu_align(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// A path that does not exist yet, in a temporary folder of this test run.
+pub fn fresh(module: &str, name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir()
+        .join(format!("gpu-align-{module}-{}", std::process::id()))
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.parent().unwrap()).unwrap();
+    dir
 }
