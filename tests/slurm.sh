@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # `gpu-align study slurm` against a real Slurm on this one machine: installs
 # slurm-wlm and munge if missing, starts munged, slurmctld and slurmd with a
-# minimal config (one node, localhost), submits a tiny study (2 conditions ×
+# minimal config of its own (one node, this host), submits a tiny study (2 conditions ×
 # 2 seeds, one array task per seed), requeues one array task mid-run, waits
 # (bounded), and checks the collected results against `study run` of the
 # same file, bit for bit on the CPU path. Stops the daemons it started.
@@ -43,14 +43,19 @@ if ! munge -n >/dev/null 2>&1; then
 fi
 munge -n | unmunge >/dev/null
 
-# Slurm: one node with this machine's CPUs, as root, no cgroups.
+# Slurm: one node with this machine's CPUs, as root, no cgroups, from a
+# config of its own (SLURM_CONF) on ports of its own, so a Slurm already
+# set up on this machine is left alone.
 S="$W/slurm-state"
-mkdir -p "$S/ctld" "$S/d" /etc/slurm
+mkdir -p "$S/ctld" "$S/d"
 cpus=$(nproc)
 host=$(hostname -s)
-cat > /etc/slurm/slurm.conf <<EOF
+export SLURM_CONF="$W/slurm.conf"
+cat > "$SLURM_CONF" <<EOF
 ClusterName=gpu-align-test
 SlurmctldHost=$host
+SlurmctldPort=6917
+SlurmdPort=6918
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
