@@ -69,6 +69,13 @@ for n in 2 4 6; do
             --backend "$B" > "$A/ablation-n$n-$(basename "$which" .json).json"
     done
 done
+# What the medium does to the same controller: N = 4 and 6 under each medium, same 1000 trials.
+for n in 4 6; do
+    for m in slotted half-duplex ideal; do
+        "$G" evaluate --genotype "$best" --robots $n --medium $m --seed "$seed" --trials 1000 \
+            --json --backend "$B" > "$A/medium-n$n-$m.json"
+    done
+done
 fi
 
 # 4. Variants, VARIANT_RUNS seeds each (default 10): the medium, and how pairs combine into H_t.
@@ -83,18 +90,30 @@ if want variants; then
         step "post-evaluate: $v (every 10th generation)"
         timed "$G" post-evaluate "$W/$v" --trials 1000 --every 10 --backend "$B"
     done
+    # The paper's runs post-evaluated like the variants (every 10th generation), so that
+    # every condition picks its best evolved genotype among as many candidates.
+    step "post-evaluate: paper-every10"
+    if [ ! -f "$W/paper-every10/post-progress.json" ]; then
+        mkdir -p "$W/paper-every10"
+        cp "$W"/paper/{config.toml,command.txt,checkpoint.bin} "$W/paper-every10/"
+        for s in $(seq 1 10); do
+            mkdir -p "$W/paper-every10/seed-$s"
+            cp "$W"/paper/seed-$s/{fitness.csv,best-per-generation.jsonl,best.json} "$W/paper-every10/seed-$s/"
+        done
+    fi
+    timed "$G" post-evaluate "$W/paper-every10" --trials 1000 --every 10 --backend "$B"
 fi
 
 # 5. The comparisons: each condition on its own post-evaluation, and every
 #    best evolved genotype re-evaluated under the paper's condition (slotted, max).
 if want compare; then
 step "compare"
-"$G" compare "$W/paper" "$W/ideal" "$W/half-duplex" "$W/pairs-mean" \
+"$G" compare "$W/paper-every10" "$W/ideal" "$W/half-duplex" "$W/pairs-mean" \
     --csv "$A/compare-own.csv" --force | tee "$A/compare-own.md"
-"$G" compare "$W/paper" "$W/ideal" "$W/half-duplex" "$W/pairs-mean" --reevaluate 1000 \
+"$G" compare "$W/paper-every10" "$W/ideal" "$W/half-duplex" "$W/pairs-mean" --reevaluate 1000 \
     --backend "$B" --csv "$A/compare-slotted-max.csv" --force | tee "$A/compare-slotted-max.md"
 for n in 6; do
-    "$G" compare "$W/paper" "$W/ideal" "$W/half-duplex" "$W/pairs-mean" --reevaluate 1000 \
+    "$G" compare "$W/paper-every10" "$W/ideal" "$W/half-duplex" "$W/pairs-mean" --reevaluate 1000 \
         --robots $n --backend "$B" --csv "$A/compare-slotted-max-n$n.csv" --force \
         | tee "$A/compare-slotted-max-n$n.md"
 done

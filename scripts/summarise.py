@@ -91,6 +91,16 @@ def main(work, out):
                     v = json.loads(path.read_text())[0]
                     w.writerow([n, which, len(v["trials"]), v["mean"]])
 
+    with open(out / "medium.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["robots", "medium", "trials", "mean_f"])
+        for n in (4, 6):
+            for m in ("slotted", "half-duplex", "ideal"):
+                path = analysis / f"medium-n{n}-{m}.json"
+                if path.exists():
+                    v = json.loads(path.read_text())[0]
+                    w.writerow([n, m, len(v["trials"]), v["mean"]])
+
     copies = [
         (work / "paper" / "fitness-runs.svg", "fitness-runs.svg"),
         (work / "paper" / "post-runs.svg", "post-runs.svg"),
