@@ -44,6 +44,8 @@ pub struct Chart<'a> {
     pub y_label: &'a str,
     /// The y range; `None` fits the data.
     pub y_range: Option<(f64, f64)>,
+    /// Where the legend goes: the upper right for falling curves, else the lower right.
+    pub legend_top: bool,
     pub series: Vec<Series>,
 }
 
@@ -117,7 +119,11 @@ impl Chart<'_> {
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
-                .position(SeriesLabelPosition::LowerRight)
+                .position(if self.legend_top {
+                    SeriesLabelPosition::UpperRight
+                } else {
+                    SeriesLabelPosition::LowerRight
+                })
                 .draw()?;
         }
         root.present()?;

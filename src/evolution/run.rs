@@ -467,6 +467,7 @@ impl Evolution {
                 x_label: "generation",
                 y_label: "FF",
                 y_range: Some((0.0, 1.0)),
+                legend_top: false,
                 series: vec![line("best", |r| r.best), line("mean", |r| r.mean)],
             }
             .write_svg(&run.dir.join("fitness.svg"))?;
@@ -478,6 +479,7 @@ impl Evolution {
                 x_label: "generation",
                 y_label: "best FF",
                 y_range: Some((0.0, 1.0)),
+                legend_top: false,
                 series: bests,
             }
             .write_svg(&self.dir.join("fitness-runs.svg"))?;

@@ -171,6 +171,7 @@ pub fn write_results(
             x_label: "time (s)",
             y_label: "polarisation (rad)",
             y_range: Some((0.0, y_max)),
+            legend_top: true,
             series: vec![line(r)],
         }
         .write_svg(path)?;
@@ -181,6 +182,7 @@ pub fn write_results(
         x_label: "time (s)",
         y_label: "polarisation (rad)",
         y_range: Some((0.0, y_max)),
+        legend_top: true,
         series: results.iter().map(line).collect(),
     }
     .write_svg(&paths[2])?;

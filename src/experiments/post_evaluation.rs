@@ -298,6 +298,7 @@ impl PostEvaluation {
                 x_label: "generation",
                 y_label: "fitness",
                 y_range: Some((0.0, 1.0)),
+                legend_top: false,
                 series: vec![
                     Series::line(
                         "training FF (best of the generation)",
@@ -326,6 +327,7 @@ impl PostEvaluation {
                 x_label: "generation",
                 y_label: "mean F",
                 y_range: Some((0.0, 1.0)),
+                legend_top: false,
                 series: curves,
             }
             .write_svg(&self.dir.join("post-runs.svg"))?;

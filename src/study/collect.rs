@@ -225,6 +225,7 @@ pub fn collect(
         x_label: "generation",
         y_label: "mean F",
         y_range: Some((0.0, 1.0)),
+        legend_top: false,
         series: curves.into_iter().flatten().collect(),
     }
     .write_svg(&dir.join(RESULTS_SVG))?;
