@@ -69,6 +69,15 @@ for n in 2 4 6; do
             --backend "$B" > "$A/ablation-n$n-$(basename "$which" .json).json"
     done
 done
+# Message content ablated instead: every received message read as one constant
+# (channel.received_message), the pathway and its drive left in place.
+for m in 0 6; do
+    printf '[channel]\nreceived_message = %d\n' $m > "$A/received-$m.toml"
+    for n in 2 4 6; do
+        "$G" evaluate --genotype "$best" --robots $n --config "$A/received-$m.toml" --seed "$seed" \
+            --trials 1000 --json --backend "$B" > "$A/content-n$n-m$m.json"
+    done
+done
 # What the medium does to the same controller: N = 4 and 6 under each medium, same 1000 trials.
 for n in 4 6; do
     for m in slotted half-duplex ideal; do

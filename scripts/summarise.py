@@ -90,6 +90,11 @@ def main(work, out):
                 if path.exists():
                     v = json.loads(path.read_text())[0]
                     w.writerow([n, which, len(v["trials"]), v["mean"]])
+            for m in (0, 6):
+                path = analysis / f"content-n{n}-m{m}.json"
+                if path.exists():
+                    v = json.loads(path.read_text())[0]
+                    w.writerow([n, f"received-message-{m:03b}", len(v["trials"]), v["mean"]])
 
     with open(out / "medium.csv", "w", newline="") as f:
         w = csv.writer(f)

@@ -101,7 +101,7 @@ fn receive(base: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u
         sensors |= 1u << nearest_sensor(phi);
         senders |= 1u << s;
         if (!got) {
-            message = sender.message;
+            message = select(params.received_message, sender.message, params.received_message == AS_SENT);
             got = true;
         }
     }

@@ -11,7 +11,8 @@ struct Params {
     max_wheel_speed_m_s: f32,
     axle_m: f32,
     dt_s: f32,
-    _pad: u32,
+    // AS_SENT, or the 3 bits every received message reads as (an ablation).
+    received_message: u32,
     sensor_bearing_rad: array<f32, 8>,
 }
 
@@ -19,6 +20,7 @@ const MEDIUM_IDEAL: u32 = 0u;
 const MEDIUM_HALF_DUPLEX: u32 = 1u;
 const MEDIUM_SLOTTED: u32 = 2u;
 const PAIRS_MAX: u32 = 0u;
+const AS_SENT: u32 = 0xFFFFFFFFu;
 
 const PI: f32 = 3.14159265358979323846;
 const TAU: f32 = 6.28318530717958647692;

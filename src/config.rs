@@ -69,6 +69,11 @@ pub struct Channel {
     pub loss_far_m: f64,
     /// Sensor bearings S1..S8 relative to the heading, counter-clockwise.
     pub sensor_bearings_deg: [f64; 8],
+    /// An ablation of message content, not in the paper: every received
+    /// message reads as these 3 bits (0–7, m1 as bit 0) instead of what its
+    /// sender sent; range, bearing and reception are unchanged. Absent: as sent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub received_message: Option<u32>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -175,6 +180,7 @@ impl Default for Channel {
             loss_near_m: 0.01,
             loss_far_m: 0.25,
             sensor_bearings_deg: [-17.0, -50.0, -90.0, -150.0, 150.0, 90.0, 50.0, 17.0],
+            received_message: None,
         }
     }
 }
@@ -269,6 +275,13 @@ impl Config {
                     format!("sensor {} must lie in (-180, 180], got {b}", i + 1),
                 ));
             }
+        }
+
+        if let Some(m) = c.received_message.filter(|&m| m > 7) {
+            return Err(Error::config(
+                "channel.received_message",
+                format!("must be 3 bits, 0..=7, got {m}"),
+            ));
         }
 
         let k = &self.controller;

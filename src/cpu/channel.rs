@@ -6,7 +6,7 @@ use std::f32::consts::{PI, TAU};
 use super::lanes::{each, F32s, Mask, U32s};
 use super::random::{pair_draw, KeyLanes};
 use super::trial::RobotLanes;
-use crate::model::params::{MEDIUM_IDEAL, MEDIUM_SLOTTED};
+use crate::model::params::{AS_SENT, MEDIUM_IDEAL, MEDIUM_SLOTTED};
 use crate::model::random::unit;
 use crate::model::{Geometry, Params};
 
@@ -136,7 +136,12 @@ pub fn receive(
             if s < 32 {
                 senders = senders | received.select_u32(U32s::splat(1 << s), U32s::splat(0));
             }
-            message = (received & !got).select_u32(robots[s].message_out, message);
+            let sent = if params.received_message == AS_SENT {
+                robots[s].message_out
+            } else {
+                U32s::splat(params.received_message)
+            };
+            message = (received & !got).select_u32(sent, message);
             got = got | received;
         }
         robots[r].sensors = sensors;

@@ -19,7 +19,9 @@ pub struct Params {
     pub max_wheel_speed_m_s: f32,
     pub axle_m: f32,
     pub dt_s: f32,
-    pub _pad: u32,
+    /// What every received message reads as, or `AS_SENT` (config
+    /// `channel.received_message`, an ablation).
+    pub received_message: u32,
     /// S1..S8, relative to the heading.
     pub sensor_bearing_rad: [f32; 8],
 }
@@ -28,6 +30,8 @@ pub const MEDIUM_IDEAL: u32 = 0;
 pub const MEDIUM_HALF_DUPLEX: u32 = 1;
 pub const MEDIUM_SLOTTED: u32 = 2;
 pub const PAIRS_MAX: u32 = 0;
+/// `received_message` when messages arrive as they were sent.
+pub const AS_SENT: u32 = 0xFFFF_FFFF;
 pub const PAIRS_MEAN: u32 = 1;
 
 impl Params {
@@ -54,7 +58,7 @@ impl Params {
             max_wheel_speed_m_s: a.max_wheel_speed_m_s as f32,
             axle_m: a.axle_m as f32,
             dt_s: a.dt_s as f32,
-            _pad: 0,
+            received_message: c.received_message.unwrap_or(AS_SENT),
             sensor_bearing_rad: c.sensor_bearings_deg.map(radians),
         }
     }

@@ -186,6 +186,20 @@ fn the_message_comes_from_the_nearest_sender_and_is_latched() {
         U32s::splat((1 << 5) | (1 << 6)),
         "S6 (north) and S7 (north-east)"
     );
+    // The content ablation: the same reception, every message read as 0b101.
+    let mut config = model.config.clone();
+    config.channel.received_message = Some(0b101);
+    let ablated = Model::new(config).unwrap();
+    let mut heard = [
+        robot(0.0),
+        robot(0.0),
+        emitting(0.0, 0b010),
+        emitting(0.0, 0b111),
+    ];
+    channel(&ablated, &mut heard, &[0, 1, 2, 3]);
+    assert_eq!(heard[0].message_in, U32s::splat(0b101));
+    assert_eq!(heard[0].sensors, robots[0].sensors);
+    assert_eq!(heard[0].senders, robots[0].senders);
     // Nobody emits: the sensors clear, the message stays.
     for r in robots.iter_mut() {
         r.emitting = gpu_align::cpu::lanes::Mask::splat(false);

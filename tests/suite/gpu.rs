@@ -179,9 +179,17 @@ fn kinematics_stage_matches_to_rounding() {
 
 #[test]
 fn channel_stage_matches() {
-    for medium in [Medium::Ideal, Medium::HalfDuplex, Medium::Slotted] {
+    // The three media, and the slotted one with message content ablated.
+    for (medium, received) in [
+        (Medium::Ideal, None),
+        (Medium::HalfDuplex, None),
+        (Medium::Slotted, None),
+        (Medium::Slotted, Some(0b011)),
+    ] {
         let n = 6u32;
-        let m = model(Layout::Ring, n, medium);
+        let mut config = model(Layout::Ring, n, medium).config;
+        config.channel.received_message = received;
+        let m = Model::new(config).unwrap();
         let groups = 400u32;
         let mut input = vec![];
         let mut cpu = vec![];
