@@ -118,8 +118,8 @@ fn ctrnn_stage_matches_to_rounding() {
         let mut cpu = states[i];
         update(&net, &mut cpu);
         let o = &out[15 * i..15 * (i + 1)];
-        for k in 0..7 {
-            let (g, c) = (f32::from_bits(o[k]), cpu.inter[k].0[0]);
+        for (k, &bits) in o[..7].iter().enumerate() {
+            let (g, c) = (f32::from_bits(bits), cpu.inter[k].0[0]);
             assert!(
                 (g - c).abs() <= 2e-5,
                 "robot {i} inter {k}: gpu {g} cpu {c}"
