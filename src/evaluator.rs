@@ -44,6 +44,18 @@ pub trait Evaluator {
     fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>>;
 }
 
+/// A fitness outside [0, 1] (or NaN) is a broken evaluator, never a result.
+pub fn check_fitness(fitness: &[f32], evaluator: &dyn Evaluator) -> Result<()> {
+    match fitness.iter().position(|f| !(0.0..=1.0).contains(f)) {
+        None => Ok(()),
+        Some(i) => Err(crate::error::Error::BadFitness(format!(
+            "{} returned F_e = {} for group {i}, outside [0, 1]",
+            evaluator.describe(),
+            fitness[i]
+        ))),
+    }
+}
+
 /// Every genotype on every key, genotype-major: group `g * keys.len() + e`
 /// is genotype g on `keys[e]`.
 pub fn groups_on_trials(genotypes: usize, keys: &[TrialKey]) -> Vec<Group> {

@@ -81,6 +81,21 @@ impl GenotypeArgs {
     pub fn load(&self) -> gpu_align::Result<Vec<Genotype>> {
         Genotype::load_all(&self.genotype)
     }
+
+    /// The one genotype of a file that must hold exactly one.
+    pub fn load_one(&self) -> gpu_align::Result<Genotype> {
+        let mut genotypes = self.load()?;
+        if genotypes.len() != 1 {
+            return Err(Error::GenotypeFile {
+                path: self.genotype.clone(),
+                message: format!(
+                    "holds {} genotypes; this command takes one",
+                    genotypes.len()
+                ),
+            });
+        }
+        Ok(genotypes.remove(0))
+    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -178,5 +193,19 @@ impl BackendArgs {
                 }
             }
         }
+    }
+}
+
+/// An error naming the first of `paths` that exists, unless `force`.
+pub fn refuse_existing(paths: &[PathBuf], force: bool) -> gpu_align::Result<()> {
+    match paths.iter().find(|p| p.exists()) {
+        Some(p) if !force => Err(Error::Io {
+            path: p.clone(),
+            error: std::io::Error::new(
+                std::io::ErrorKind::AlreadyExists,
+                "already exists (pass --force to replace it)",
+            ),
+        }),
+        _ => Ok(()),
     }
 }

@@ -36,7 +36,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(csv) = &args.csv {
-        super::polarisation::refuse_existing(std::slice::from_ref(csv), args.force)?;
+        super::args::refuse_existing(std::slice::from_ref(csv), args.force)?;
     }
     let conditions = args
         .run_dirs

@@ -189,7 +189,14 @@ fn evolve(
     evolution.plot()?;
     progress.finish();
     if !args.quiet {
-        let best = evolution_bests(evolution);
+        let best = evolution
+            .bests()
+            .map(|(seed, f)| match f {
+                Some(f) => format!("{f:.4} (seed {seed})"),
+                None => format!("- (seed {seed})"),
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
         eprintln!(
             "evolved {} run(s) × {generations} generations in {:.1} s: evaluation {eval_seconds:.1} s ({}), host (GA, files, checkpoints) {host_seconds:.2} s = {:.1}% of evaluation; best FF {}; results in {}",
             evolution.seeds().len(),
@@ -201,27 +208,6 @@ fn evolve(
         );
     }
     Ok(())
-}
-
-fn evolution_bests(evolution: &Evolution) -> String {
-    evolution
-        .seeds()
-        .iter()
-        .map(|&seed| {
-            let path =
-                gpu_align::evolution::run::run_dir(evolution.dir(), seed, evolution.seeds().len())
-                    .join(gpu_align::evolution::run::BEST);
-            let fitness = std::fs::read_to_string(path)
-                .ok()
-                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-                .and_then(|v| v["fitness"].as_f64());
-            match fitness {
-                Some(f) => format!("{f:.4} (seed {seed})"),
-                None => format!("- (seed {seed})"),
-            }
-        })
-        .collect::<Vec<_>>()
-        .join(", ")
 }
 
 fn default_dir(seed: u32) -> PathBuf {

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use super::args::{ArenaArgs, BackendArgs, GenotypeArgs};
+use super::args::{refuse_existing, ArenaArgs, BackendArgs, GenotypeArgs};
 use gpu_align::experiments::polarisation::{output_paths, polarisation_of, write_results};
 use gpu_align::{Error, Model};
 
@@ -37,7 +37,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let genotype = super::trace::one_genotype(&args.genotypes)?;
+    let genotype = args.genotypes.load_one()?;
     let threshold = args.threshold.unwrap_or(std::f64::consts::FRAC_PI_4);
     if !(threshold.is_finite() && threshold > 0.0) {
         return Err(Error::Config {
@@ -86,18 +86,4 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     eprintln!("wrote {}", args.out.display());
     Ok(())
-}
-
-/// An error naming the first of `paths` that exists, unless `force`.
-pub fn refuse_existing(paths: &[PathBuf], force: bool) -> gpu_align::Result<()> {
-    match paths.iter().find(|p| p.exists()) {
-        Some(p) if !force => Err(Error::Io {
-            path: p.clone(),
-            error: std::io::Error::new(
-                std::io::ErrorKind::AlreadyExists,
-                "already exists (pass --force to replace it)",
-            ),
-        }),
-        _ => Ok(()),
-    }
 }

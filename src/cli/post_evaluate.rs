@@ -9,7 +9,6 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::args::BackendArgs;
-use gpu_align::evolution::run::Saved;
 use gpu_align::experiments::post_evaluation::PostEvaluation;
 use gpu_align::{Error, Model};
 
@@ -37,8 +36,8 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let interrupted = super::signals::catch();
-    let config = Saved::read(&args.run_dir)?.config;
     let mut post = PostEvaluation::open(&args.run_dir, args.trials, args.every, args.force)?;
+    let config = post.config().clone();
     let per_batch = (args.batch_groups / args.trials).max(1) as usize;
     let start = Instant::now();
     if !post.is_finished() {

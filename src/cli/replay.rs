@@ -41,8 +41,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .into());
     }
     let model = args.model.model()?;
-    let genotype = super::trace::one_genotype(&args.genotypes)?;
-    super::polarisation::refuse_existing(std::slice::from_ref(&args.output), args.force)?;
+    let genotype = args.genotypes.load_one()?;
+    super::args::refuse_existing(std::slice::from_ref(&args.output), args.force)?;
     let key = TrialKey {
         seed: args.genotypes.seed,
         trial: args.trial,

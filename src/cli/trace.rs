@@ -1,6 +1,6 @@
 use super::args::{BackendArgs, GenotypeArgs, ModelArgs, OutputArgs};
 use gpu_align::experiments::trace::{trace, trace_chart, MessageSummary};
-use gpu_align::{Error, Genotype, TrialKey};
+use gpu_align::TrialKey;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -22,13 +22,13 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let model = args.model.model()?;
-    let genotype = &one_genotype(&args.genotypes)?;
+    let genotype = &args.genotypes.load_one()?;
     let key = TrialKey {
         seed: args.genotypes.seed,
         trial: args.trial,
     };
     if let Some(plot) = &args.plot {
-        super::polarisation::refuse_existing(std::slice::from_ref(plot), args.output.force)?;
+        super::args::refuse_existing(std::slice::from_ref(plot), args.output.force)?;
     }
     let mut evaluator = args.backend.evaluator(model.clone())?;
     let trace = trace(&model, evaluator.as_mut(), genotype, key)?;
@@ -49,19 +49,4 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     eprintln!("messages: {}", MessageSummary::of(&trace).line());
     Ok(())
-}
-
-/// The one genotype of a file that must hold exactly one.
-pub fn one_genotype(args: &GenotypeArgs) -> gpu_align::Result<Genotype> {
-    let mut genotypes = args.load()?;
-    if genotypes.len() != 1 {
-        return Err(Error::GenotypeFile {
-            path: args.genotype.clone(),
-            message: format!(
-                "holds {} genotypes; this command takes one",
-                genotypes.len()
-            ),
-        });
-    }
-    Ok(genotypes.remove(0))
 }

@@ -299,6 +299,13 @@ impl Evolution {
         self.runs.iter().map(|r| r.seed).collect()
     }
 
+    /// Each run's seed and the FF of its best genotype so far.
+    pub fn bests(&self) -> impl Iterator<Item = (u32, Option<f64>)> + '_ {
+        self.runs
+            .iter()
+            .map(|r| (r.seed, r.best.as_ref().map(|b| b.fitness)))
+    }
+
     /// The backend kind that evaluated the generations so far.
     pub fn backend(&self) -> &str {
         &self.backend
@@ -351,7 +358,7 @@ impl Evolution {
         let fitness = evaluator.evaluate(&genotypes, &groups)?;
         let eval_seconds = start.elapsed().as_secs_f64();
         let host_start = Instant::now();
-        check_fitness(&fitness, evaluator)?;
+        crate::evaluator::check_fitness(&fitness, evaluator)?;
         let robot_steps =
             groups.len() as f64 * self.config.arena.robots as f64 * self.config.arena.steps as f64;
         let robot_steps_per_s = robot_steps / eval_seconds;
@@ -519,18 +526,6 @@ fn remove_partial_files(dir: &Path) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// A fitness outside [0, 1] (or NaN) is a broken evaluator, never a result.
-fn check_fitness(fitness: &[f32], evaluator: &dyn Evaluator) -> Result<()> {
-    match fitness.iter().position(|f| !(0.0..=1.0).contains(f)) {
-        None => Ok(()),
-        Some(i) => Err(Error::BadFitness(format!(
-            "{} returned F_e = {} for group {i}, outside [0, 1]",
-            evaluator.describe(),
-            fitness[i]
-        ))),
-    }
 }
 
 fn write_best(path: &Path, best: &Best, seed: u32) -> Result<()> {

@@ -129,22 +129,35 @@ pub fn compare(labels: &[String], values: &[Vec<f64>], success: f64) -> Vec<Row>
 
 /// The rows as a Markdown table.
 pub fn markdown(rows: &[Row], success: f64) -> String {
-    let mut out = format!(
-        "| condition | runs | mean | sd | median | IQR | success (≥ {success}) | Δ mean vs {} [95% CI] | Mann–Whitney U, p |\n|---|---|---|---|---|---|---|---|---|\n",
-        rows[0].condition
-    );
+    let (header, rule) = table_header(&rows[0].condition, success);
+    let mut out = format!("{header}\n{rule}\n");
     for r in rows {
-        let vs = match (r.difference, r.ci_low, r.ci_high, r.u, r.p) {
-            (Some(diff), Some(lo), Some(hi), Some(u), Some(p)) => (
-                format!("{diff:+.4} [{lo:+.4}, {hi:+.4}]"),
-                format!("U = {u}, p = {p:.3}"),
-            ),
-            _ => ("(base)".into(), "".into()),
-        };
-        out += &format!(
-            "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4}–{:.4} | {}/{} | {} | {} |\n",
-            r.condition, r.n, r.mean, r.sd, r.median, r.q1, r.q3, r.successes, r.n, vs.0, vs.1
-        );
+        out += &table_cells(r);
+        out += "\n";
     }
     out
+}
+
+/// The header and rule lines of the table, each ending in `|`, so more
+/// columns can follow.
+pub fn table_header(base: &str, success: f64) -> (String, String) {
+    (
+        format!("| condition | runs | mean | sd | median | IQR | success (≥ {success}) | Δ mean vs {base} [95% CI] | Mann–Whitney U, p |"),
+        "|---|---|---|---|---|---|---|---|---|".into(),
+    )
+}
+
+/// One row's cells, ending in `|`.
+pub fn table_cells(r: &Row) -> String {
+    let (vs, test) = match (r.difference, r.ci_low, r.ci_high, r.u, r.p) {
+        (Some(diff), Some(lo), Some(hi), Some(u), Some(p)) => (
+            format!("{diff:+.4} [{lo:+.4}, {hi:+.4}]"),
+            format!("U = {u}, p = {p:.3}"),
+        ),
+        _ => ("(base)".into(), "".into()),
+    };
+    format!(
+        "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4}–{:.4} | {}/{} | {vs} | {test} |",
+        r.condition, r.n, r.mean, r.sd, r.median, r.q1, r.q3, r.successes, r.n
+    )
 }

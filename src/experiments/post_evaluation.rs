@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, Group};
 use crate::evolution::run::{read_fitness_csv, Saved, FITNESS_CSV};
@@ -54,6 +55,7 @@ struct Item {
 
 pub struct PostEvaluation {
     dir: PathBuf,
+    config: Config,
     trials: u32,
     every: u32,
     seeds: Vec<u32>,
@@ -173,6 +175,7 @@ impl PostEvaluation {
         };
         let post = PostEvaluation {
             dir: dir.to_owned(),
+            config: saved.config,
             trials,
             every,
             seeds,
@@ -193,6 +196,11 @@ impl PostEvaluation {
 
     pub fn is_finished(&self) -> bool {
         self.done == self.items.len()
+    }
+
+    /// The config the runs were evolved with, which post-evaluation simulates.
+    pub fn config(&self) -> &Config {
+        &self.config
     }
 
     pub fn trials(&self) -> u32 {
@@ -216,13 +224,7 @@ impl PostEvaluation {
             })
             .collect();
         let fitness = evaluator.evaluate(&list, &groups)?;
-        if let Some(i) = fitness.iter().position(|f| !(0.0..=1.0).contains(f)) {
-            return Err(Error::BadFitness(format!(
-                "{} returned F_e = {} for group {i}, outside [0, 1]",
-                evaluator.describe(),
-                fitness[i]
-            )));
-        }
+        crate::evaluator::check_fitness(&fitness, evaluator)?;
         let mut lines: Vec<Vec<u8>> = vec![vec![]; self.run_dirs.len()];
         for (item, f) in batch.iter().zip(fitness.chunks(self.trials as usize)) {
             let (mean, sem) = mean_and_sem(f);

@@ -7,7 +7,7 @@ use super::task::{stage, Messages, Stage, MESSAGES, POLARISATION_DIR};
 use super::Study;
 use crate::error::Result;
 use crate::evolution::run::run_dir;
-use crate::experiments::compare::{compare, BestEvolved, Row};
+use crate::experiments::compare::{compare, table_cells, table_header, BestEvolved, Row};
 use crate::experiments::polarisation::SummaryRow;
 use crate::experiments::post_evaluation::{read_post_csv, BEST_EVOLVED, POST_CSV};
 use crate::files::write_atomic;
@@ -140,11 +140,10 @@ pub fn collect(
     }
     csv.write_record(&header).expect("writing to a Vec");
     let opt = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+    let (header, rule) = table_header(&labels[0], success);
     let mut md = format!(
-        "# Study {}\n\nPost-evaluated best of each run ({} trials): success = at least {success}.\n\n| condition | runs | mean | sd | median | IQR | successes | Δ mean vs {} [95% CI] | Mann–Whitney p |",
-        study.name,
-        study.post_trials,
-        labels[0]
+        "# Study {}\n\nPost-evaluated best of each run ({} trials).\n\n{header}",
+        study.name, study.post_trials
     );
     for n in &sizes {
         md += &format!(" negotiation N = {n} |");
@@ -152,7 +151,8 @@ pub fn collect(
     if study.analyses.communication.is_some() {
         md += " message entropy |";
     }
-    md += "\n|---|---|---|---|---|---|---|---|---|";
+    md += "\n";
+    md += &rule;
     md += &"---|".repeat(sizes.len() + study.analyses.communication.is_some() as usize);
     md += "\n";
     for (row, &i) in rows.iter().zip(&present) {
@@ -171,23 +171,7 @@ pub fn collect(
             opt(row.u),
             opt(row.p),
         ];
-        md += &format!(
-            "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4}–{:.4} | {}/{} | {} | {} |",
-            row.condition,
-            row.n,
-            row.mean,
-            row.sd,
-            row.median,
-            row.q1,
-            row.q3,
-            row.successes,
-            row.n,
-            match (row.difference, row.ci_low, row.ci_high) {
-                (Some(d), Some(lo), Some(hi)) => format!("{d:+.4} [{lo:+.4}, {hi:+.4}]"),
-                _ => "(base)".into(),
-            },
-            row.p.map_or(String::new(), |p| format!("{p:.3}"))
-        );
+        md += &table_cells(row);
         for (_, times) in &negotiation[i] {
             let done: Vec<f64> = times.iter().flatten().copied().collect();
             let mean = (!done.is_empty()).then(|| done.iter().sum::<f64>() / done.len() as f64);
