@@ -73,6 +73,7 @@ SelectType=select/cons_tres
 SelectTypeParameters=CR_CPU
 ReturnToService=2
 JobRequeue=1
+KillWait=5
 MpiDefault=none
 SlurmctldTimeout=30
 SlurmdTimeout=30
@@ -89,7 +90,8 @@ for _ in $(seq 30); do
 done
 sinfo
 
-# The tiny study: the second condition's tasks run long enough to requeue one mid-run.
+# The tiny study. The second condition's trials are ten times longer, so
+# that its tasks take a second or so to evolve rather than a few milliseconds.
 cat > "$W/tiny.toml" <<'EOF'
 name = "tiny"
 seeds = [1, 2]
@@ -110,7 +112,7 @@ label = "slotted"
 
 [[conditions]]
 label = "ideal"
-overrides = { "channel.medium" = "ideal" }
+overrides = { "channel.medium" = "ideal", "arena.steps" = 2000 }
 
 [analyses]
 polarisation = { robots = [3, 4], trials = 3, seed = 7 }
@@ -126,13 +128,19 @@ array=${ids%% *}
 collector=${ids##* }
 say "array $array, collection $collector"
 
-# Requeue array task 3 (ideal, seed 2) once it has evolved a few generations.
+# Requeue array task 3 (ideal, seed 2) mid-evolution. Evolution is fast,
+# so the task is frozen (SIGSTOP) as soon as it has logged a few
+# generations and stays frozen until Slurm kills it: the requeue cannot
+# race the end of the run. The frozen process saves nothing more, so the
+# requeued task must resume from its last checkpoint.
 csv="$W/cluster/ideal/seeds-2-2/fitness.csv"
+task3="study task .* --out $W/cluster --index 3 "
 deadline=$((SECONDS + 120))
 until [ -f "$csv" ] && [ "$(wc -l < "$csv")" -ge 4 ]; do
     [ $SECONDS -lt $deadline ] || { say "task 3 never got going"; squeue; cat "$W"/cluster/slurm/*.out || true; exit 1; }
-    sleep 0.2
+    sleep 0.01
 done
+pkill -STOP -f -- "$task3" || { say "task 3 ended before it could be frozen"; exit 1; }
 before=$(($(wc -l < "$csv") - 1))
 scontrol requeue "${array}_3"
 say "requeued task 3 after $before generations"
