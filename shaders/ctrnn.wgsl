@@ -21,48 +21,48 @@ struct Decision {
     message: u32,
 }
 
-@group(0) @binding(1) var<storage, read> networks: array<Network>;
+@group(0) @binding(0) var<storage, read> networks: array<Network>;
 
 fn sigmoid(x: f32) -> f32 {
     return 1.0 / (1.0 + exp(-x));
 }
 
-fn ctrnn_update(g: u32, robot: ptr<function, Robot>, sensors: u32, message_in: u32) -> Decision {
+fn ctrnn_update(net: ptr<function, Network>, robot: ptr<function, Robot>, sensors: u32, message_in: u32) -> Decision {
     // Input neurons follow their input within the step: σ(g·1) or σ(0).
     var input_rate: array<f32, 11>;
     for (var j = 0u; j < 8u; j++) {
-        input_rate[j] = select(0.5, networks[g].input_on, ((sensors >> j) & 1u) != 0u);
+        input_rate[j] = select(0.5, (*net).input_on, ((sensors >> j) & 1u) != 0u);
     }
     for (var j = 0u; j < 3u; j++) {
-        input_rate[8u + j] = select(0.5, networks[g].input_on, ((message_in >> j) & 1u) != 0u);
+        input_rate[8u + j] = select(0.5, (*net).input_on, ((message_in >> j) & 1u) != 0u);
     }
     // Synchronous: every right-hand side sees the inter potentials from before the update.
     var inter_rate: array<f32, 7>;
     for (var j = 0u; j < 7u; j++) {
-        inter_rate[j] = sigmoid((*robot).inter[j] + networks[g].inter_bias[j]);
+        inter_rate[j] = sigmoid((*robot).inter[j] + (*net).inter_bias[j]);
     }
     for (var i = 0u; i < 7u; i++) {
-        var rhs = networks[g].input_weight[i] * input_rate[0];
+        var rhs = (*net).input_weight[i] * input_rate[0];
         for (var j = 1u; j < 11u; j++) {
-            rhs = rhs + networks[g].input_weight[j * 7u + i] * input_rate[j];
+            rhs = rhs + (*net).input_weight[j * 7u + i] * input_rate[j];
         }
         for (var j = 0u; j < 7u; j++) {
-            rhs = rhs + networks[g].inter_weight[j * 7u + i] * inter_rate[j];
+            rhs = rhs + (*net).inter_weight[j * 7u + i] * inter_rate[j];
         }
         let y = (*robot).inter[i];
-        (*robot).inter[i] = y + networks[g].inter_rate[i] * (rhs - y);
+        (*robot).inter[i] = y + (*net).inter_rate[i] * (rhs - y);
     }
     for (var i = 0u; i < 5u; i++) {
-        var rhs = networks[g].output_weight[i] * inter_rate[0];
+        var rhs = (*net).output_weight[i] * inter_rate[0];
         for (var j = 1u; j < 7u; j++) {
-            rhs = rhs + networks[g].output_weight[j * 5u + i] * inter_rate[j];
+            rhs = rhs + (*net).output_weight[j * 5u + i] * inter_rate[j];
         }
         let y = (*robot).output[i];
-        (*robot).output[i] = y + networks[g].output_rate[i] * (rhs - y);
+        (*robot).output[i] = y + (*net).output_rate[i] * (rhs - y);
     }
     var o: array<f32, 5>;
     for (var i = 0u; i < 5u; i++) {
-        o[i] = sigmoid((*robot).output[i] + networks[g].output_bias);
+        o[i] = sigmoid((*robot).output[i] + (*net).output_bias);
     }
     var d: Decision;
     d.command = o[0] * 2.0 - 1.0;

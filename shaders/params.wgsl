@@ -1,4 +1,6 @@
-// The constants every stage reads. Mirrors `gpu_align::model::Params`.
+// The constants every stage reads. Mirrors `gpu_align::model::Params`; the
+// values come as `const PARAMS` in the first lines of the module, written
+// by src/gpu/shaders.rs from the model.
 struct Params {
     robots: u32,
     steps: u32,
@@ -27,5 +29,3 @@ const TAU: f32 = 6.28318530717958647692;
 
 // One invocation per robot; a workgroup holds ⌊WORKGROUP / N⌋ whole groups.
 const WORKGROUP: u32 = 64u;
-
-@group(0) @binding(0) var<storage, read> params: Params;

@@ -38,7 +38,8 @@ fn test_ctrnn(@builtin(global_invocation_id) id: vec3<u32>) {
     for (var k = 0u; k < 5u; k++) {
         robot.output[k] = bitcast<f32>(test_in[at + 10u + k]);
     }
-    let d = ctrnn_update(test_in[at], &robot, test_in[at + 1u], test_in[at + 2u]);
+    var net = networks[test_in[at]];
+    let d = ctrnn_update(&net, &robot, test_in[at + 1u], test_in[at + 2u]);
     let out = CTRNN_OUT * i;
     for (var k = 0u; k < 7u; k++) {
         test_out[out + k] = bitcast<u32>(robot.inter[k]);
@@ -65,17 +66,18 @@ fn test_kinematics(@builtin(global_invocation_id) id: vec3<u32>) {
 // emitting, message, slot, heading, message_in. Out per robot: sensors, message, senders.
 @compute @workgroup_size(WORKGROUP)
 fn test_channel(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id) wg: vec3<u32>) {
-    let n = params.robots;
+    let n = ROBOTS;
     let at = wg.x * (3u + 5u * n);
     let key = TrialKey(test_in[at], test_in[at + 1u]);
     let t = test_in[at + 2u];
     let me = at + 3u + 5u * r;
-    if (r < n) {
-        signals[r] = Signal(test_in[me], test_in[me + 1u], test_in[me + 2u]);
+    var signals: array<Signal, ROBOTS>;
+    for (var s = 0u; s < n; s++) {
+        let sender = at + 3u + 5u * s;
+        signals[s] = Signal(test_in[sender], test_in[sender + 1u], test_in[sender + 2u]);
     }
-    workgroupBarrier();
     if (r < n) {
-        let heard = receive(0u, r, key, t, bitcast<f32>(test_in[me + 3u]), test_in[me + 4u]);
+        let heard = receive(&signals, r, key, t, bitcast<f32>(test_in[me + 3u]), test_in[me + 4u]);
         test_out[3u * (wg.x * n + r)] = heard.x;
         test_out[3u * (wg.x * n + r) + 1u] = heard.y;
         test_out[3u * (wg.x * n + r) + 2u] = heard.z;
@@ -85,12 +87,12 @@ fn test_channel(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id) 
 // One group per workgroup. In: N headings per group. Out: 1 − H/π.
 @compute @workgroup_size(WORKGROUP)
 fn test_fitness(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id) wg: vec3<u32>) {
-    let n = params.robots;
-    if (r < n) {
-        headings[r] = bitcast<f32>(test_in[wg.x * n + r]);
-    }
-    workgroupBarrier();
+    let n = ROBOTS;
     if (r == 0u) {
-        test_out[wg.x] = bitcast<u32>(alignment_term(0u));
+        var headings: array<f32, ROBOTS>;
+        for (var s = 0u; s < n; s++) {
+            headings[s] = bitcast<f32>(test_in[wg.x * n + s]);
+        }
+        test_out[wg.x] = bitcast<u32>(alignment_term(&headings));
     }
 }

@@ -1,5 +1,8 @@
-// SPEC §5: steps of every group, one invocation per robot, the state kept
-// in this buffer between dispatches. Twin: src/cpu/trial.rs.
+// SPEC §5: steps of every group, the state kept in the robots buffer
+// between dispatches. Two thread layouts of the same steps: one invocation
+// per robot (`run_robots`, the group's robots exchange signals through
+// workgroup memory) and one invocation per group (`run_groups`, the whole
+// group in one invocation's registers, no barriers). Twin: src/cpu/trial.rs.
 
 // Mirrors `gpu_align::gpu::buffers::RobotState`.
 struct Robot {
@@ -36,59 +39,97 @@ struct StepRecord {
     senders: u32,
 }
 
-@group(0) @binding(4) var<storage, read> groups: array<Group>;
-@group(0) @binding(5) var<storage, read_write> robots: array<Robot>;
-@group(0) @binding(6) var<storage, read_write> fitness_sums: array<f32>;
-@group(0) @binding(7) var<uniform> chunk: Chunk;
-@group(0) @binding(8) var<storage, read_write> records: array<StepRecord>;
+@group(0) @binding(1) var<storage, read> groups: array<Group>;
+@group(0) @binding(2) var<storage, read_write> robots: array<Robot>;
+@group(0) @binding(3) var<storage, read_write> fitness_sums: array<f32>;
+@group(0) @binding(4) var<uniform> chunk: Chunk;
+@group(0) @binding(5) var<storage, read_write> records: array<StepRecord>;
+
+// The group `member` of workgroup `wg` works on.
+fn group_index(wg: vec3<u32>, member: u32) -> u32 {
+    return (wg.x + wg.y * chunk.workgroups_x) * chunk.groups_per_workgroup + member;
+}
+
+// SPEC §5 step 1: a robot's state at t = 0.
+fn start(key: TrialKey, r: u32) -> Robot {
+    var robot: Robot;
+    robot.heading = TAU * unit(robot_draw(key, INIT_STEP, r).x);
+    return robot;
+}
+
+// SPEC §5 step 2 at t: what a robot sends, decided at the step before.
+fn signal_of(robot: Robot, slot_draw: u32) -> Signal {
+    return Signal(robot.flags & 1u, (robot.flags >> 1u) & 7u, slot(slot_draw));
+}
+
+// SPEC §5 steps 2–4 of robot r: channel, network, wheels. Returns the
+// step's record (written only for traces).
+fn step_robot(net: ptr<function, Network>, robot: ptr<function, Robot>, signals: ptr<function, array<Signal, ROBOTS>>, r: u32, key: TrialKey, t: u32, motor_draw: u32) -> StepRecord {
+    let sent = (*robot).flags & 15u;
+    let heard = receive(signals, r, key, t, (*robot).heading, ((*robot).flags >> 4u) & 7u);
+    let d = ctrnn_update(net, robot, heard.x, heard.y);
+    (*robot).heading = turn((*robot).heading, d.command, motor_draw);
+    (*robot).flags = d.emitting | (d.message << 1u) | (heard.y << 4u);
+    return StepRecord((*robot).heading, d.command, heard.x, sent | (heard.y << 4u), heard.z);
+}
+
+fn record_step(t: u32, g: u32, r: u32, record: StepRecord) {
+    records[(t * chunk.groups + g) * ROBOTS + r] = record;
+}
+
+// One invocation per robot; a workgroup holds ⌊WORKGROUP / N⌋ whole groups.
+var<workgroup> shared_signals: array<Signal, WORKGROUP>;
+var<workgroup> shared_headings: array<f32, WORKGROUP>;
 
 @compute @workgroup_size(WORKGROUP)
-fn run_steps(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec3<u32>) {
-    let n = params.robots;
-    let member = li / n;
-    let r = li % n;
-    let base = member * n;
-    let group = (wg.x + wg.y * chunk.workgroups_x) * chunk.groups_per_workgroup + member;
+fn run_robots(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec3<u32>) {
+    let member = li / ROBOTS;
+    let r = li % ROBOTS;
+    let base = member * ROBOTS;
+    let group = group_index(wg, member);
     // Idle invocations (the workgroup's remainder, or past the last group)
     // still meet every barrier but do no work.
     let working = member < chunk.groups_per_workgroup && group < chunk.groups;
     let g = min(group, chunk.groups - 1u);
     let spec = groups[g];
-    let index = g * n + r;
+    var net = networks[spec.genotype];
+    let index = g * ROBOTS + r;
 
     var robot: Robot;
     var fitness_sum = 0.0;
     if (chunk.first_step == 0u) {
-        robot.heading = TAU * unit(robot_draw(spec.key, INIT_STEP, r).x);
+        robot = start(spec.key, r);
     } else {
         robot = robots[index];
         fitness_sum = fitness_sums[g];
     }
 
-    let half = params.steps / 2u;
+    let half = PARAMS.steps / 2u;
     for (var t = chunk.first_step; t < chunk.first_step + chunk.step_count; t++) {
-        // 1. Emission decided last step; the slot is drawn afresh.
         let draw = robot_draw(spec.key, t, r);
         if (working) {
-            signals[li] = Signal(robot.flags & 1u, (robot.flags >> 1u) & 7u, slot(draw.y));
+            shared_signals[li] = signal_of(robot, draw.y);
         }
         workgroupBarrier();
         if (working) {
-            // 2–4. Channel, network, wheels.
-            let sent = robot.flags & 15u;
-            let heard = receive(base, r, spec.key, t, robot.heading, (robot.flags >> 4u) & 7u);
-            let d = ctrnn_update(spec.genotype, &robot, heard.x, heard.y);
-            robot.heading = turn(robot.heading, d.command, draw.x);
-            robot.flags = d.emitting | (d.message << 1u) | (heard.y << 4u);
-            headings[li] = robot.heading;
+            var signals: array<Signal, ROBOTS>;
+            for (var s = 0u; s < ROBOTS; s++) {
+                signals[s] = shared_signals[base + s];
+            }
+            let record = step_robot(&net, &robot, &signals, r, spec.key, t, draw.x);
+            shared_headings[li] = robot.heading;
             if (chunk.record != 0u) {
-                records[(t * chunk.groups + g) * n + r] = StepRecord(robot.heading, d.command, heard.x, sent | (heard.y << 4u), heard.z);
+                record_step(t, g, r, record);
             }
         }
         workgroupBarrier();
-        // 5. Fitness on θ(t + 1), second half only.
+        // SPEC §5 step 5: fitness on θ(t + 1), second half only.
         if (working && r == 0u && t >= half) {
-            fitness_sum += alignment_term(base);
+            var headings: array<f32, ROBOTS>;
+            for (var s = 0u; s < ROBOTS; s++) {
+                headings[s] = shared_headings[base + s];
+            }
+            fitness_sum += alignment_term(&headings);
         }
     }
 
@@ -98,4 +139,56 @@ fn run_steps(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg
             fitness_sums[g] = fitness_sum;
         }
     }
+}
+
+// One invocation per group, its robots stepped in turn.
+@compute @workgroup_size(WORKGROUP)
+fn run_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec3<u32>) {
+    let g = group_index(wg, li);
+    if (g >= chunk.groups) {
+        return;
+    }
+    let spec = groups[g];
+    var net = networks[spec.genotype];
+    var group: array<Robot, ROBOTS>;
+    var fitness_sum = 0.0;
+    for (var r = 0u; r < ROBOTS; r++) {
+        if (chunk.first_step == 0u) {
+            group[r] = start(spec.key, r);
+        } else {
+            group[r] = robots[g * ROBOTS + r];
+        }
+    }
+    if (chunk.first_step != 0u) {
+        fitness_sum = fitness_sums[g];
+    }
+
+    let half = PARAMS.steps / 2u;
+    for (var t = chunk.first_step; t < chunk.first_step + chunk.step_count; t++) {
+        var signals: array<Signal, ROBOTS>;
+        var motor_draws: array<u32, ROBOTS>;
+        for (var r = 0u; r < ROBOTS; r++) {
+            let draw = robot_draw(spec.key, t, r);
+            signals[r] = signal_of(group[r], draw.y);
+            motor_draws[r] = draw.x;
+        }
+        var headings: array<f32, ROBOTS>;
+        for (var r = 0u; r < ROBOTS; r++) {
+            var robot = group[r];
+            let record = step_robot(&net, &robot, &signals, r, spec.key, t, motor_draws[r]);
+            group[r] = robot;
+            headings[r] = robot.heading;
+            if (chunk.record != 0u) {
+                record_step(t, g, r, record);
+            }
+        }
+        if (t >= half) {
+            fitness_sum += alignment_term(&headings);
+        }
+    }
+
+    for (var r = 0u; r < ROBOTS; r++) {
+        robots[g * ROBOTS + r] = group[r];
+    }
+    fitness_sums[g] = fitness_sum;
 }

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use gpu_align::config::{Layout, Medium};
 use gpu_align::cpu::CpuEvaluator;
-use gpu_align::gpu::{GpuContext, GpuEvaluator};
+use gpu_align::gpu::{GpuContext, GpuEvaluator, GpuOptions, ThreadLayout};
 use gpu_align::{Config, Error, Evaluator, Genotype, Model};
 
 #[derive(clap::Args, Debug)]
@@ -152,6 +152,29 @@ pub struct BackendArgs {
     /// CPU threads [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
+    #[command(flatten)]
+    pub gpu: GpuArgs,
+}
+
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
+pub struct GpuArgs {
+    /// The GPU kernel's thread layout [default: per group on a CPU-like
+    /// adapter such as lavapipe, per robot on a real GPU].
+    #[arg(long, value_enum)]
+    pub gpu_layout: Option<ThreadLayout>,
+    /// Build the GPU kernel with wgpu's runtime checks (index clamping, loop
+    /// bounds): a debugging aid, slower, with the same results.
+    #[arg(long)]
+    pub gpu_checks: bool,
+}
+
+impl GpuArgs {
+    pub fn options(&self) -> GpuOptions {
+        GpuOptions {
+            layout: self.gpu_layout,
+            checked: self.gpu_checks,
+        }
+    }
 }
 
 impl BackendArgs {
@@ -160,7 +183,11 @@ impl BackendArgs {
             Ok(Box::new(CpuEvaluator::new(model, self.threads)?))
         };
         let gpu = |model| -> gpu_align::Result<Box<dyn Evaluator>> {
-            Ok(Box::new(GpuEvaluator::new(GpuContext::new()?, model)?))
+            Ok(Box::new(GpuEvaluator::with_options(
+                GpuContext::new()?,
+                model,
+                self.gpu.options(),
+            )?))
         };
         match self.backend {
             Backend::Cpu => cpu(model),
@@ -171,7 +198,7 @@ impl BackendArgs {
                     Ok(ctx)
                         if named || ctx.adapter.get_info().device_type != wgpu::DeviceType::Cpu =>
                     {
-                        match GpuEvaluator::new(ctx, model.clone()) {
+                        match GpuEvaluator::with_options(ctx, model.clone(), self.gpu.options()) {
                             Ok(g) => Ok(Box::new(g)),
                             Err(e) => {
                                 eprintln!("gpu-align: warning: {e}; running on the CPU");

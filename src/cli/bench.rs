@@ -1,7 +1,11 @@
 use std::io::Write;
+use std::path::PathBuf;
 
-use super::args::{Backend, BackendArgs, ModelArgs, OutputArgs};
-use gpu_align::experiments::bench::measure;
+use super::args::{refuse_existing, ArenaArgs, Backend, BackendArgs, GpuArgs, OutputArgs};
+use gpu_align::experiments::bench::{add_ratios, measure, Measurement};
+use gpu_align::gpu::ThreadLayout;
+use gpu_align::plots::{Chart, Series};
+use gpu_align::Model;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -9,56 +13,134 @@ pub struct Args {
     #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = [640, 8192],
           value_parser = clap::value_parser!(u64).range(1..))]
     groups: Vec<u64>,
-    /// Backends to measure, in turn (`cpu,gpu` or `cpu gpu`).
+    /// Robots per group N to measure, in turn [default: the config's].
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    robots: Vec<u32>,
+    /// Backends to measure, in turn (`cpu,gpu` or `cpu gpu`); `gpu` runs each
+    /// of --gpu-layouts.
     #[arg(long = "backends", value_enum, value_delimiter = ',', num_args = 1.., default_values_t = [Backend::Cpu, Backend::Gpu])]
     backends: Vec<Backend>,
+    /// The GPU kernel's thread layouts to measure.
+    #[arg(long, value_enum, value_delimiter = ',', num_args = 1..,
+          default_values_t = [ThreadLayout::Robots, ThreadLayout::Groups])]
+    gpu_layouts: Vec<ThreadLayout>,
+    /// Build the GPU kernel with wgpu's runtime checks.
+    #[arg(long)]
+    gpu_checks: bool,
     /// Timed evaluations per size (after one warm-up); the median is reported.
     #[arg(long, default_value_t = 3)]
     repeats: usize,
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Also plot robot-steps/s against groups, one line per backend and N (SVG).
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
     /// CPU threads [default: all cores].
     #[arg(long)]
     threads: Option<usize>,
     #[command(flatten)]
-    model: ModelArgs,
+    arena: ArenaArgs,
     #[command(flatten)]
     output: OutputArgs,
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let model = args.model.model()?;
-    let mut out = args.output.open()?;
-    let mut results = vec![];
+/// What one row runs on: a backend, and for the GPU a thread layout.
+fn evaluators(args: &Args) -> Vec<BackendArgs> {
+    let mut out = vec![];
     for &backend in &args.backends {
-        let mut evaluator = BackendArgs {
-            backend,
-            threads: args.threads,
+        let layouts: Vec<Option<ThreadLayout>> = match backend {
+            Backend::Cpu => vec![None],
+            _ => args.gpu_layouts.iter().map(|&l| Some(l)).collect(),
+        };
+        for gpu_layout in layouts {
+            out.push(BackendArgs {
+                backend,
+                threads: args.threads,
+                gpu: GpuArgs {
+                    gpu_layout,
+                    gpu_checks: args.gpu_checks,
+                },
+            });
         }
-        .evaluator(model.clone())?;
-        for &groups in &args.groups {
-            let m = measure(&model, evaluator.as_mut(), groups as usize, args.repeats)?;
-            if !args.json {
-                writeln!(
-                    out,
-                    "{:<48} {:>7} groups  N = {}  T = {}  {:>8.3} s  {:>8.2} M robot-steps/s",
-                    m.backend,
-                    m.groups,
-                    m.robots,
-                    m.steps,
-                    m.median_seconds,
-                    m.robot_steps_per_second / 1e6
-                )?;
-                out.flush()?;
+    }
+    out
+}
+
+fn row(m: &Measurement) -> String {
+    let ratio = m
+        .gpu_over_cpu
+        .map_or(String::new(), |r| format!("  {r:>6.2}× cpu"));
+    format!(
+        "{:<4} {:<64} {:>6} groups  N = {:<2}  T = {}  {:>8.3} s [{:.3}, {:.3}]  {:>8.2} M robot-steps/s{ratio}",
+        m.backend,
+        m.adapter,
+        m.groups,
+        m.robots,
+        m.steps,
+        m.median_seconds,
+        m.min_seconds,
+        m.max_seconds,
+        m.robot_steps_per_second / 1e6
+    )
+}
+
+fn plot(rows: &[Measurement], path: &std::path::Path) -> gpu_align::Result<()> {
+    let mut series: Vec<Series> = vec![];
+    for m in rows {
+        let label = format!("{}, N = {}", m.adapter, m.robots);
+        let point = ((m.groups as f64).log2(), m.robot_steps_per_second / 1e6);
+        match series.iter_mut().find(|s| s.label == label) {
+            Some(s) => s.points.push(point),
+            None => series.push(Series::line(label, vec![point])),
+        }
+    }
+    Chart {
+        title: "Throughput",
+        x_label: "log2 groups",
+        y_label: "M robot-steps/s",
+        y_range: None,
+        legend_top: true,
+        series,
+    }
+    .write_svg(path)
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(path) = &args.plot {
+        refuse_existing(std::slice::from_ref(path), args.output.force)?;
+    }
+    let base = args.arena.config_with(None)?;
+    let sizes = if args.robots.is_empty() {
+        vec![base.arena.robots]
+    } else {
+        args.robots.clone()
+    };
+    let mut out = args.output.open()?;
+    let mut rows = vec![];
+    for &robots in &sizes {
+        let model = Model::new(args.arena.config_with(Some(robots))?)?;
+        for backend in evaluators(&args) {
+            let mut evaluator = backend.evaluator(model.clone())?;
+            for &groups in &args.groups {
+                let m = measure(&model, evaluator.as_mut(), groups as usize, args.repeats)?;
+                rows.push(m);
+                // A GPU row's ratio needs the CPU row of its size, measured first.
+                add_ratios(&mut rows);
+                if !args.json {
+                    writeln!(out, "{}", row(rows.last().expect("just pushed")))?;
+                    out.flush()?;
+                }
             }
-            results.push(m);
         }
     }
     if args.json {
-        serde_json::to_writer_pretty(&mut out, &results)?;
+        serde_json::to_writer_pretty(&mut out, &rows)?;
         writeln!(out)?;
     }
     out.flush()?;
+    if let Some(path) = &args.plot {
+        plot(&rows, path)?;
+    }
     Ok(())
 }

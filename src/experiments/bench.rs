@@ -26,14 +26,39 @@ pub fn random_genotypes(count: usize, seed: u32) -> Vec<Genotype> {
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Measurement {
-    pub backend: String,
+    /// "cpu" or "gpu".
+    pub backend: &'static str,
+    /// What ran it: the CPU's threads and SIMD, or the GPU adapter, its
+    /// thread layout and whether the kernel was checked.
+    pub adapter: String,
     pub groups: usize,
     pub robots: u32,
     pub steps: u32,
     /// Wall time of each timed repeat, in seconds.
     pub seconds: Vec<f64>,
     pub median_seconds: f64,
+    /// The fastest and slowest repeat.
+    pub min_seconds: f64,
+    pub max_seconds: f64,
     pub robot_steps_per_second: f64,
+    /// This row's robot-steps/s over the CPU row of the same groups and N
+    /// in the same run (GPU rows, where the run measured the CPU).
+    pub gpu_over_cpu: Option<f64>,
+}
+
+/// Fills `gpu_over_cpu` of every GPU row that has a CPU row beside it.
+pub fn add_ratios(rows: &mut [Measurement]) {
+    let cpu: Vec<(usize, u32, f64)> = rows
+        .iter()
+        .filter(|m| m.backend == "cpu")
+        .map(|m| (m.groups, m.robots, m.robot_steps_per_second))
+        .collect();
+    for m in rows.iter_mut().filter(|m| m.backend == "gpu") {
+        m.gpu_over_cpu = cpu
+            .iter()
+            .find(|&&(g, n, _)| g == m.groups && n == m.robots)
+            .map(|&(_, _, rate)| m.robot_steps_per_second / rate);
+    }
 }
 
 /// One untimed warm-up (pipelines, buffers), then `repeats` timed
@@ -63,12 +88,16 @@ pub fn measure(
     let median = sorted[sorted.len() / 2];
     let (robots, steps) = (model.params.robots, model.params.steps);
     Ok(Measurement {
-        backend: evaluator.describe(),
+        backend: evaluator.backend(),
+        adapter: evaluator.describe(),
         groups,
         robots,
         steps,
-        seconds,
         median_seconds: median,
+        min_seconds: sorted[0],
+        max_seconds: sorted[sorted.len() - 1],
+        seconds,
         robot_steps_per_second: groups as f64 * robots as f64 * steps as f64 / median,
+        gpu_over_cpu: None,
     })
 }

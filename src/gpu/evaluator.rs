@@ -1,6 +1,6 @@
 //! The GPU evaluator: a whole batch of trials on the device, fitness read back.
 //!
-//! Per pass: upload networks and group specs, then dispatch `run_steps`
+//! Per pass: upload networks and group specs, then dispatch the kernel
 //! over chunks of steps (each short enough for a desktop driver's
 //! watchdog), with the robots' state left in a device buffer between
 //! chunks; at the end copy the per-group fitness sums to a readback buffer.
@@ -19,16 +19,82 @@ use crate::model::{Genotype, Model, Network, TrialKey};
 /// under a second on lavapipe, so no watchdog fires.
 pub const ROBOT_STEPS_PER_DISPATCH: u64 = 1 << 24;
 
-/// Steps × N² one invocation may loop through in a dispatch. llvmpipe
-/// (lavapipe) silently skips loop iterations past ~30k per invocation, and
-/// a step loops over pairs of robots, so longer dispatches give wrong
-/// results there with no error.
-pub const PAIR_LOOPS_PER_DISPATCH: u64 = 1 << 14;
+/// Loop iterations one invocation may run in a dispatch. llvmpipe
+/// (lavapipe) counts the back-edges of every loop an invocation takes
+/// against one limit of 65535 and silently ends its loops past it, so
+/// longer dispatches give wrong results there with no error. Half of it.
+pub const LOOPS_PER_DISPATCH: u64 = 1 << 15;
+
+/// Which invocation runs what (shaders/trial.wgsl).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum ThreadLayout {
+    /// One invocation per robot: many light threads, for a real GPU.
+    Robots,
+    /// One invocation per group: no barriers, for a CPU-like adapter
+    /// (lavapipe) whose invocations are SIMD lanes of a few cores.
+    Groups,
+}
+
+impl ThreadLayout {
+    /// Per group on a CPU adapter, per robot anywhere else.
+    pub fn for_adapter(info: &wgpu::AdapterInfo) -> ThreadLayout {
+        if info.device_type == wgpu::DeviceType::Cpu {
+            ThreadLayout::Groups
+        } else {
+            ThreadLayout::Robots
+        }
+    }
+
+    fn entry(self) -> &'static str {
+        match self {
+            ThreadLayout::Robots => "run_robots",
+            ThreadLayout::Groups => "run_groups",
+        }
+    }
+
+    /// At least the loop iterations of one invocation's step (see
+    /// `LOOPS_PER_DISPATCH`). The checked build unrolls nothing: the CTRNN's
+    /// ~200 per robot, the channel's 10 per sender, the fitness term's N²/2.
+    /// Unchecked, lavapipe (Mesa 22.3) unrolls the fixed loops and leaves
+    /// fewer than 4·N² (groups) and 16·N (robots): found by lengthening the
+    /// dispatches until the fitness went wrong (N = 4, 6, 16, 32). Four times
+    /// that, plus room, is still a few hundred steps per dispatch at N = 4.
+    fn loops_per_step(self, robots: u32, checked: bool) -> u64 {
+        let n = robots as u64;
+        match (self, checked) {
+            (ThreadLayout::Robots, true) => 200 + 10 * n + n * n / 2,
+            (ThreadLayout::Groups, true) => n * (200 + 10 * n + n * n / 2),
+            (ThreadLayout::Robots, false) => 16 * n + 32,
+            (ThreadLayout::Groups, false) => 16 * n * n,
+        }
+    }
+
+    /// Whole groups in a workgroup of WORKGROUP invocations.
+    fn groups_per_workgroup(self, robots: u32) -> u32 {
+        match self {
+            ThreadLayout::Robots => WORKGROUP / robots,
+            ThreadLayout::Groups => WORKGROUP,
+        }
+    }
+}
+
+/// How the kernel is built; the default is what runs fastest.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GpuOptions {
+    /// None: chosen from the adapter.
+    pub layout: Option<ThreadLayout>,
+    /// Compile with wgpu's runtime checks (index clamping, loop bounds), for
+    /// debugging; the results are the same, only slower.
+    pub checked: bool,
+}
 
 pub struct GpuEvaluator {
     ctx: GpuContext,
     model: Model,
     kernel: Kernel,
+    layout: ThreadLayout,
+    checked: bool,
     pipeline: wgpu::ComputePipeline,
     batch: Option<BatchBuffers>,
     pass_limit: Option<u64>,
@@ -83,23 +149,36 @@ pub struct Layout {
     pub chunks: u32,
 }
 
-/// Whole groups in a workgroup of WORKGROUP invocations.
-fn groups_per_workgroup(robots: u32) -> u32 {
-    WORKGROUP / robots
-}
-
 impl GpuEvaluator {
     pub fn new(ctx: GpuContext, model: Model) -> Result<GpuEvaluator> {
-        let kernel = Kernel::new(&ctx, &model)?;
-        let pipeline = kernel.pipeline(&ctx, &trial_source(), "run_steps", &[])?;
+        GpuEvaluator::with_options(ctx, model, GpuOptions::default())
+    }
+
+    pub fn with_options(
+        ctx: GpuContext,
+        model: Model,
+        options: GpuOptions,
+    ) -> Result<GpuEvaluator> {
+        let layout = options
+            .layout
+            .unwrap_or_else(|| ThreadLayout::for_adapter(&ctx.adapter.get_info()));
+        let kernel = Kernel::new(&ctx, &model, options.checked)?;
+        let source = trial_source(&model);
+        let pipeline = kernel.pipeline(&ctx, &source, layout.entry(), &[])?;
         Ok(GpuEvaluator {
             ctx,
             model,
             kernel,
+            layout,
+            checked: options.checked,
             pipeline,
             batch: None,
             pass_limit: None,
         })
+    }
+
+    pub fn thread_layout(&self) -> ThreadLayout {
+        self.layout
     }
 
     /// Caps the groups of one pass below what the adapter allows, so a test
@@ -119,7 +198,7 @@ impl GpuEvaluator {
             .max_storage_buffer_binding_size
             .min(limits.max_buffer_size);
         let n = self.model.params.robots as u64;
-        let per_workgroup = groups_per_workgroup(self.model.params.robots) as u64;
+        let per_workgroup = self.layout.groups_per_workgroup(self.model.params.robots) as u64;
         let dim = limits.max_compute_workgroups_per_dimension as u64;
         [
             binding / (n * size_of::<RobotState>() as u64),
@@ -135,13 +214,13 @@ impl GpuEvaluator {
     /// The dispatch grid and step chunks for `groups` groups.
     pub fn layout(&self, groups: u64) -> Layout {
         let n = self.model.params.robots;
-        let per_workgroup = groups_per_workgroup(n);
+        let per_workgroup = self.layout.groups_per_workgroup(n);
         let workgroups = groups.div_ceil(per_workgroup as u64);
         let dim = self.ctx.limits().max_compute_workgroups_per_dimension as u64;
         let x = workgroups.min(dim);
         let steps = self.model.params.steps;
         let per_chunk = (ROBOT_STEPS_PER_DISPATCH / (groups * n as u64))
-            .min(PAIR_LOOPS_PER_DISPATCH / (n as u64 * n as u64))
+            .min(LOOPS_PER_DISPATCH / self.layout.loops_per_step(n, self.checked))
             .clamp(1, steps as u64) as u32;
         Layout {
             groups_per_workgroup: per_workgroup,
@@ -330,7 +409,12 @@ impl GpuEvaluator {
 
 impl Evaluator for GpuEvaluator {
     fn describe(&self) -> String {
-        format!("gpu, {}", self.ctx.describe())
+        let layout = match self.layout {
+            ThreadLayout::Robots => "a thread per robot",
+            ThreadLayout::Groups => "a thread per group",
+        };
+        let checks = if self.checked { ", checked" } else { "" };
+        format!("gpu, {}, {layout}{checks}", self.ctx.describe())
     }
 
     fn backend(&self) -> &'static str {

@@ -1,7 +1,6 @@
 //! What every pipeline shares: the bind group layout of shaders/*.wgsl
-//! (group 0) and the buffers that never change for a model.
-
-use wgpu::util::DeviceExt;
+//! (group 0) and how the modules are built. What never changes for a model
+//! is not a buffer but part of the module (src/gpu/shaders.rs).
 
 use super::buffers::Chunk;
 use super::{GpuContext, MAX_ROBOTS};
@@ -10,12 +9,10 @@ use crate::model::Model;
 
 pub struct Kernel {
     pub layout: wgpu::BindGroupLayout,
-    pub params: wgpu::Buffer,
-    pub pairs: wgpu::Buffer,
-    pub ranking: wgpu::Buffer,
+    checks: wgpu::ShaderRuntimeChecks,
 }
 
-/// The buffers that change with the batch, bound beside the model's.
+/// The buffers of a batch.
 pub struct BatchBindings<'a> {
     pub networks: &'a wgpu::Buffer,
     pub groups: &'a wgpu::Buffer,
@@ -39,7 +36,10 @@ pub(crate) fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEnt
 }
 
 impl Kernel {
-    pub fn new(ctx: &GpuContext, model: &Model) -> Result<Kernel> {
+    /// `checked`: compile with wgpu's runtime checks (index clamping, loop
+    /// bounds). Without them every index the shaders use is in range by
+    /// construction (group < chunk.groups, genotype < networks, r and s < N).
+    pub fn new(ctx: &GpuContext, model: &Model, checked: bool) -> Result<Kernel> {
         if model.params.robots > MAX_ROBOTS {
             return Err(Error::DoesNotFit(format!(
                 "{} robots per group; the GPU path takes at most {MAX_ROBOTS} (use --backend cpu)",
@@ -47,17 +47,10 @@ impl Kernel {
             )));
         }
         let device = &ctx.device;
-        let init = |label, contents: &[u8]| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage: wgpu::BufferUsages::STORAGE,
-            })
-        };
-        ctx.checked("creating the model's buffers", || {
-            let mut entries: Vec<_> = (0..=6).map(|b| storage(b, b < 5)).collect();
+        ctx.checked("creating the bind group layout", || {
+            let mut entries: Vec<_> = (0..=3).map(|b| storage(b, b < 2)).collect();
             entries.push(wgpu::BindGroupLayoutEntry {
-                binding: 7,
+                binding: 4,
                 visibility: wgpu::ShaderStages::COMPUTE,
                 ty: wgpu::BindingType::Buffer {
                     ty: wgpu::BufferBindingType::Uniform,
@@ -66,15 +59,17 @@ impl Kernel {
                 },
                 count: None,
             });
-            entries.push(storage(8, false));
+            entries.push(storage(5, false));
             Kernel {
                 layout: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                     label: Some("trial"),
                     entries: &entries,
                 }),
-                params: init("params", bytemuck::bytes_of(&model.params)),
-                pairs: init("pairs", bytemuck::cast_slice(&model.geometry.pairs)),
-                ranking: init("ranking", bytemuck::cast_slice(&model.geometry.ranking)),
+                checks: if checked {
+                    wgpu::ShaderRuntimeChecks::checked()
+                } else {
+                    wgpu::ShaderRuntimeChecks::unchecked()
+                },
             }
         })
     }
@@ -89,10 +84,13 @@ impl Kernel {
     ) -> Result<wgpu::ComputePipeline> {
         let device = &ctx.device;
         ctx.checked(&format!("compiling {entry}"), || {
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            let descriptor = wgpu::ShaderModuleDescriptor {
                 label: Some(entry),
                 source: wgpu::ShaderSource::Wgsl(source.into()),
-            });
+            };
+            // SAFETY: the indices the shaders use are in range by
+            // construction (see `new`), and every loop has a bound.
+            let module = unsafe { device.create_shader_module_trusted(descriptor, self.checks) };
             let layouts: Vec<Option<&wgpu::BindGroupLayout>> = std::iter::once(Some(&self.layout))
                 .chain(extra.iter().map(|l| Some(*l)))
                 .collect();
@@ -123,22 +121,19 @@ impl Kernel {
             label: Some("trial"),
             layout: &self.layout,
             entries: &[
-                whole(0, &self.params),
-                whole(1, batch.networks),
-                whole(2, &self.pairs),
-                whole(3, &self.ranking),
-                whole(4, batch.groups),
-                whole(5, batch.robots),
-                whole(6, batch.fitness_sums),
+                whole(0, batch.networks),
+                whole(1, batch.groups),
+                whole(2, batch.robots),
+                whole(3, batch.fitness_sums),
                 wgpu::BindGroupEntry {
-                    binding: 7,
+                    binding: 4,
                     resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                         buffer: batch.chunks,
                         offset: 0,
                         size: wgpu::BufferSize::new(size_of::<Chunk>() as u64),
                     }),
                 },
-                whole(8, batch.records),
+                whole(5, batch.records),
             ],
         })
     }

@@ -1,6 +1,7 @@
 //! The GPU path: the model of SPEC §1–7 as WGSL compute shaders (shaders/),
-//! one invocation per robot, every group of a batch at once, the state kept
-//! on the device for the whole trial and only the fitness read back.
+//! one invocation per robot or per group, every group of a batch at once,
+//! the state kept on the device for the whole trial and only the fitness
+//! read back.
 
 pub mod buffers;
 pub mod context;
@@ -10,7 +11,7 @@ pub mod shaders;
 pub mod stages;
 
 pub use context::GpuContext;
-pub use evaluator::GpuEvaluator;
+pub use evaluator::{GpuEvaluator, GpuOptions, ThreadLayout};
 
 /// Invocations per workgroup; shaders/params.wgsl says the same.
 pub const WORKGROUP: u32 = 64;

@@ -1,5 +1,8 @@
 //! The WGSL sources. WGSL has no includes: the stage files are joined into
-//! one module (module-scope declarations may come in any order).
+//! one module (module-scope declarations may come in any order), after the
+//! model's constants.
+
+use crate::model::Model;
 
 const STAGES: [(&str, &str); 7] = [
     ("params.wgsl", include_str!("../../shaders/params.wgsl")),
@@ -19,19 +22,98 @@ const STAGE_TESTS: (&str, &str) = (
     include_str!("../../shaders/stage_tests.wgsl"),
 );
 
-fn join<'a>(files: impl IntoIterator<Item = &'a (&'a str, &'a str)>) -> String {
-    files
-        .into_iter()
-        .map(|(name, text)| format!("// ---- shaders/{name}\n{text}\n"))
-        .collect()
+/// A WGSL literal of exactly `x` (Rust prints the shortest decimal that
+/// reads back as the same f32, and naga reads it correctly rounded).
+fn f32_literal(x: f32) -> String {
+    format!("{x:?}f")
 }
 
-/// The module with the `run_steps` kernel.
-pub fn trial_source() -> String {
-    join(&STAGES)
+/// The model as WGSL constants, ahead of the stage files. N fixes every
+/// loop over a group's robots to a constant bound, so it unrolls and the
+/// per-robot arrays stay in registers; the parameters and the geometry fold
+/// into the code instead of being loaded at every step.
+pub fn model_constants(model: &Model) -> String {
+    let p = &model.params;
+    let n = p.robots;
+    let bearings: Vec<String> = p
+        .sensor_bearing_rad
+        .iter()
+        .map(|&b| f32_literal(b))
+        .collect();
+    let mut s =
+        format!("// The model, written by src/gpu/shaders.rs.\nconst ROBOTS: u32 = {n}u;\n");
+    s += &format!(
+        "const PARAMS = Params({}u, {}u, {}u, {}u, {}, {}, {}, {}, {}, {}, {}, {}u, array<f32, 8>({}));\n",
+        p.robots,
+        p.steps,
+        p.medium,
+        p.fitness_pairs,
+        f32_literal(p.range_m),
+        f32_literal(p.distance_noise_m),
+        f32_literal(p.bearing_noise_rad),
+        f32_literal(p.motor_noise),
+        f32_literal(p.max_wheel_speed_m_s),
+        f32_literal(p.axle_m),
+        f32_literal(p.dt_s),
+        p.received_message,
+        bearings.join(", ")
+    );
+    let pairs: Vec<String> = model
+        .geometry
+        .pairs
+        .iter()
+        .map(|q| {
+            format!(
+                "Pair({}, {}, {}, {}u)",
+                f32_literal(q.distance_m),
+                f32_literal(q.bearing_rad),
+                f32_literal(q.loss_probability),
+                q.occluded
+            )
+        })
+        .collect();
+    s += &format!(
+        "const PAIRS = array<Pair, {}>({});\n",
+        n * n,
+        pairs.join(", ")
+    );
+    let places: Vec<String> = rank_of(model).iter().map(|k| format!("{k}u")).collect();
+    s += &format!(
+        "const RANK_OF = array<u32, {}>({});\n",
+        n * n,
+        places.join(", ")
+    );
+    s
+}
+
+fn join<'a>(model: &Model, files: impl IntoIterator<Item = &'a (&'a str, &'a str)>) -> String {
+    let mut source = model_constants(model);
+    for (name, text) in files {
+        source += &format!("// ---- shaders/{name}\n{text}\n");
+    }
+    source
+}
+
+/// The module with the `run_robots` and `run_groups` kernels for `model`.
+pub fn trial_source(model: &Model) -> String {
+    join(model, &STAGES)
 }
 
 /// The same, plus the one-stage entry points of the cross-check tests.
-pub fn stage_test_source() -> String {
-    join(STAGES.iter().chain([&STAGE_TESTS]))
+pub fn stage_test_source(model: &Model) -> String {
+    join(model, STAGES.iter().chain([&STAGE_TESTS]))
+}
+
+/// Where each sender stands in each receiver's ranking (0 = nearest), at
+/// r·N + s; the receiver's own place is N. The channel shader walks senders
+/// in index order and keeps the message of the best-placed one.
+pub fn rank_of(model: &Model) -> Vec<u32> {
+    let n = model.params.robots as usize;
+    let mut places = vec![n as u32; n * n];
+    for r in 0..n {
+        for (k, &s) in model.geometry.ranking(r).iter().enumerate() {
+            places[r * n + s as usize] = k as u32;
+        }
+    }
+    places
 }

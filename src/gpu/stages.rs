@@ -16,11 +16,13 @@ pub struct StageHarness {
     kernel: Kernel,
     io_layout: wgpu::BindGroupLayout,
     pipelines: HashMap<String, wgpu::ComputePipeline>,
+    source: String,
 }
 
 impl StageHarness {
     pub fn new(ctx: GpuContext, model: &Model) -> Result<StageHarness> {
-        let kernel = Kernel::new(&ctx, model)?;
+        // As the evaluator builds it: without wgpu's runtime checks.
+        let kernel = Kernel::new(&ctx, model, false)?;
         let io_layout = ctx
             .device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -32,6 +34,7 @@ impl StageHarness {
             kernel,
             io_layout,
             pipelines: HashMap::new(),
+            source: stage_test_source(model),
         })
     }
 
@@ -46,9 +49,9 @@ impl StageHarness {
         workgroups: u32,
     ) -> Result<Vec<u32>> {
         if !self.pipelines.contains_key(entry) {
-            let p =
-                self.kernel
-                    .pipeline(&self.ctx, &stage_test_source(), entry, &[&self.io_layout])?;
+            let p = self
+                .kernel
+                .pipeline(&self.ctx, &self.source, entry, &[&self.io_layout])?;
             self.pipelines.insert(entry.to_owned(), p);
         }
         let pipeline = &self.pipelines[entry];

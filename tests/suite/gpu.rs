@@ -13,7 +13,7 @@ use gpu_align::cpu::{fitness::alignment_term, CpuEvaluator};
 use gpu_align::evaluator::groups_on_trials;
 use gpu_align::experiments::trace::trace;
 use gpu_align::gpu::stages::StageHarness;
-use gpu_align::gpu::{GpuContext, GpuEvaluator};
+use gpu_align::gpu::{GpuContext, GpuEvaluator, GpuOptions, ThreadLayout};
 use gpu_align::model::metrics::angular_distance;
 use gpu_align::model::random::{pcg4d, unit};
 use gpu_align::{Evaluator, Genotype, Model, Network, TrialKey};
@@ -328,24 +328,52 @@ fn talkative(seed: u32) -> Genotype {
     Genotype::new(genes).unwrap()
 }
 
-/// Runs both backends on the same groups; returns (fraction within 1e-4, largest difference, mean difference).
-fn compare(m: &Model, genotypes: &[Genotype], keys: &[TrialKey]) -> (f64, f32, f64) {
+/// Both thread layouts of the GPU kernel: every whole-trial test runs each.
+const LAYOUTS: [ThreadLayout; 2] = [ThreadLayout::Robots, ThreadLayout::Groups];
+
+fn gpu(m: &Model, layout: ThreadLayout) -> GpuEvaluator {
+    let options = GpuOptions {
+        layout: Some(layout),
+        checked: false,
+    };
+    GpuEvaluator::with_options(context(), m.clone(), options).unwrap()
+}
+
+/// How closely a GPU layout's fitness follows the CPU's on the same groups.
+#[derive(Debug)]
+struct Agreement {
+    layout: ThreadLayout,
+    /// Fraction of trials within 1e-4.
+    close: f64,
+    largest: f32,
+    /// Difference of the means over all trials.
+    mean: f64,
+}
+
+/// Runs the CPU and each GPU layout on the same groups.
+fn compare(m: &Model, genotypes: &[Genotype], keys: &[TrialKey]) -> Vec<Agreement> {
     let groups = groups_on_trials(genotypes.len(), keys);
     let cpu = CpuEvaluator::new(m.clone(), None)
         .unwrap()
         .evaluate(genotypes, &groups)
         .unwrap();
-    let gpu = GpuEvaluator::new(context(), m.clone())
-        .unwrap()
-        .evaluate(genotypes, &groups)
-        .unwrap();
-    assert_eq!(gpu.len(), groups.len());
-    let diff: Vec<f32> = cpu.iter().zip(&gpu).map(|(c, g)| (c - g).abs()).collect();
-    let close = diff.iter().filter(|&&d| d <= 1e-4).count() as f64 / diff.len() as f64;
-    let largest = diff.iter().cloned().fold(0.0, f32::max);
     let mean_cpu = cpu.iter().map(|&x| x as f64).sum::<f64>() / cpu.len() as f64;
-    let mean_gpu = gpu.iter().map(|&x| x as f64).sum::<f64>() / gpu.len() as f64;
-    (close, largest, (mean_cpu - mean_gpu).abs())
+    LAYOUTS
+        .iter()
+        .map(|&layout| {
+            let gpu = gpu(m, layout).evaluate(genotypes, &groups).unwrap();
+            assert_eq!(gpu.len(), groups.len());
+            let diff: Vec<f32> = cpu.iter().zip(&gpu).map(|(c, g)| (c - g).abs()).collect();
+            let close = diff.iter().filter(|&&d| d <= 1e-4).count() as f64 / diff.len() as f64;
+            let mean_gpu = gpu.iter().map(|&x| x as f64).sum::<f64>() / gpu.len() as f64;
+            Agreement {
+                layout,
+                close,
+                largest: diff.iter().cloned().fold(0.0, f32::max),
+                mean: (mean_cpu - mean_gpu).abs(),
+            }
+        })
+        .collect()
 }
 
 /// Fraction of robot-steps with a reception, over a few traced trials.
@@ -385,21 +413,23 @@ fn whole_trials_agree_with_the_cpu() {
             for (kind, genotypes, min_close) in
                 [("random", &random, 0.95), ("talking", &talking, 0.85)]
             {
-                let (close, largest, mean) = compare(&m, genotypes, &keys);
-                eprintln!("N = {n} {medium:?} {kind}: {:.1}% within 1e-4, largest {largest:.2e}, means differ by {mean:.2e}", 100.0 * close);
-                assert!(
-                    close >= min_close,
-                    "N = {n} {medium:?} {kind}: only {:.1}% of trials agree to 1e-4",
-                    100.0 * close
-                );
-                assert!(
-                    largest <= 0.35,
-                    "N = {n} {medium:?} {kind}: a trial differs by {largest}"
-                );
-                assert!(
-                    mean <= 2e-3,
-                    "N = {n} {medium:?} {kind}: the means differ by {mean}"
-                );
+                for a in compare(&m, genotypes, &keys) {
+                    let Agreement {
+                        layout,
+                        close,
+                        largest,
+                        mean,
+                    } = a;
+                    let case = format!("N = {n} {medium:?} {kind}, {layout:?}");
+                    eprintln!("{case}: {:.1}% within 1e-4, largest {largest:.2e}, means differ by {mean:.2e}", 100.0 * close);
+                    assert!(
+                        close >= min_close,
+                        "{case}: only {:.1}% of trials agree to 1e-4",
+                        100.0 * close
+                    );
+                    assert!(largest <= 0.35, "{case}: a trial differs by {largest}");
+                    assert!(mean <= 2e-3, "{case}: the means differ by {mean}");
+                }
             }
         }
     }
@@ -415,11 +445,9 @@ fn any_batch_size_and_group_size() {
         let m = Model::new(config).unwrap();
         let genotypes: Vec<Genotype> = (0..groups).map(|i| talkative(300 + i)).collect();
         let keys = [TrialKey { seed: 5, trial: 1 }];
-        let (close, largest, _) = compare(&m, &genotypes, &keys);
-        assert!(
-            close >= 0.8,
-            "N = {n}, {groups} groups: {close} agree, largest {largest}"
-        );
+        for a in compare(&m, &genotypes, &keys) {
+            assert!(a.close >= 0.8, "N = {n}, {groups} groups: {a:?}");
+        }
     }
     // 65536 groups in one pass, short trials.
     for n in [2, 16] {
@@ -428,11 +456,9 @@ fn any_batch_size_and_group_size() {
         let m = Model::new(config).unwrap();
         let genotypes: Vec<Genotype> = (0..256).map(|i| talkative(400 + i)).collect();
         let keys: Vec<TrialKey> = (0..256).map(|e| TrialKey { seed: 8, trial: e }).collect();
-        let (close, largest, _) = compare(&m, &genotypes, &keys);
-        assert!(
-            close >= 0.99,
-            "N = {n}, 65536 groups: {close} agree, largest {largest}"
-        );
+        for a in compare(&m, &genotypes, &keys) {
+            assert!(a.close >= 0.99, "N = {n}, 65536 groups: {a:?}");
+        }
     }
     // More robots than the shaders take is a clear error.
     let m = model(Layout::Ring, 33, Medium::Slotted);
@@ -485,4 +511,30 @@ fn gpu_traces_follow_the_cpu_trace() {
         same >= 15,
         "only {same} of {trials} GPU traces follow the CPU's for 200 steps"
     );
+}
+
+#[test]
+fn checked_and_unchecked_kernels_agree_bit_for_bit() {
+    // wgpu's runtime checks change no arithmetic: with every index in range
+    // both builds give the same bits. Whole default-length trials, so a
+    // dispatch that ran past llvmpipe's loop limit would show here too.
+    for n in [3, 6, 16] {
+        let m = model(Layout::Ring, n, Medium::Slotted);
+        let genotypes: Vec<Genotype> = (0..5).map(|i| talkative(800 + i)).collect();
+        let keys: Vec<TrialKey> = (0..3).map(|e| TrialKey { seed: 4, trial: e }).collect();
+        let groups = groups_on_trials(genotypes.len(), &keys);
+        for layout in LAYOUTS {
+            let run = |checked| {
+                let options = GpuOptions {
+                    layout: Some(layout),
+                    checked,
+                };
+                GpuEvaluator::with_options(context(), m.clone(), options)
+                    .unwrap()
+                    .evaluate(&genotypes, &groups)
+                    .unwrap()
+            };
+            assert_eq!(run(true), run(false), "N = {n}, {layout:?}");
+        }
+    }
 }

@@ -20,8 +20,13 @@ fn module(source: &str) -> naga::Module {
 
 #[test]
 fn shaders_validate_and_structs_match_their_rust_twins() {
-    let _ = module(&stage_test_source());
-    let m = module(&trial_source());
+    let m = crate::util::model(
+        gpu_align::config::Layout::Ring,
+        4,
+        gpu_align::config::Medium::Slotted,
+    );
+    let _ = module(&stage_test_source(&m));
+    let m = module(&trial_source(&m));
     let twins = [
         ("Params", size_of::<Params>()),
         ("Network", size_of::<Network>()),
