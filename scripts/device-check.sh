@@ -1,19 +1,70 @@
 #!/usr/bin/env bash
-# The real-GPU check, for a machine that has a GPU but no Rust toolchain.
-# Build here first:   cargo build --release && cargo test --release --no-run
-# then carry target/release/gpu-align and the suite test binary there and run
-#   bash scripts/device-check.sh [OUT_DIR]
-# The machine needs a Vulkan loader (libvulkan1) and its GPU driver's ICD.
-# It lists the adapters, runs the GPU cross-check tests, and writes the
-# CPU-vs-GPU throughput as JSON.
+# The real-GPU check of docs/PERFORMANCE.md, in two halves.
+#
+#   scripts/device-check.sh prepare   here: stripped copies of the release
+#                                     binary and the test suite in .device/
+#                                     (ignored by git), small enough to carry
+#   scripts/device-check.sh run [OUT] there: the GPU cross-check tests, the
+#                                     bench and the paper's protocol, JSON in OUT
+#
+# `run` needs only what `prepare` left and a Vulkan adapter. Where the
+# Vulkan loader is missing it unpacks .gl/*.deb (see the device README), and
+# it points VK_DRIVER_FILES at NVIDIA's ICD when that file exists. Sizes:
+# GPU_ALIGN_PROTOCOL_GENERATIONS (default 1000) shortens the protocol for
+# a smoke test on lavapipe.
 set -euo pipefail
-out="${1:-${OUT:-.}}"
-bin=target/release/gpu-align
-suite=$(ls -t target/release/deps/suite-* 2>/dev/null | grep -v '\.d$' | head -n 1)
+cd "$(dirname "$0")/.."
 
-"$bin" devices | tee "$out/devices.txt"
-# No adapter here is a failure, as in CI: the tests never pass by skipping.
-"$suite" gpu:: --test-threads 1 2>&1 | tee "$out/gpu-tests.txt"
-"$bin" bench --backends cpu,gpu --groups 640,8192,65536 --steps 300 --repeats 5 --json \
-    --output "$out/bench.json" --force
-cat "$out/bench.json"
+case "${1:-}" in
+prepare)
+    cargo build --release --bins --tests
+    mkdir -p .device
+    grep -qx '/.device/' .git/info/exclude 2>/dev/null || echo /.device/ >> .git/info/exclude
+    suite=$(ls -t target/release/deps/suite-* | grep -v '\.d$' | head -1)
+    strip -o .device/gpu-align target/release/gpu-align
+    strip -o .device/suite "$suite"
+    ls -la .device
+    ;;
+run)
+    out=${2:-${OUT:-device-check}}
+    mkdir -p "$out"
+    if ! ldconfig -p | grep -q libvulkan && ls .gl/*.deb >/dev/null 2>&1; then
+        for f in .gl/*.deb; do dpkg -x "$f" /; done
+        ldconfig
+    fi
+    icd=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
+    [ -f "$icd" ] && export VK_DRIVER_FILES=$icd
+    export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
+    G=$PWD/.device/gpu-align
+    "$G" devices > "$out/devices.txt" 2>&1 || true
+    cat "$out/devices.txt"
+
+    # The cross-check tests of the GPU path (both thread layouts).
+    start=$SECONDS
+    if .device/suite gpu:: --test-threads 1 > "$out/tests.txt" 2>&1; then tests=passed; else tests=failed; fi
+    tail -3 "$out/tests.txt"
+    echo "gpu tests: $tests in $((SECONDS - start)) s"
+
+    # Throughput of both layouts against the CPU path, same run.
+    "$G" bench --groups 640,8192,65536 --steps 300 --repeats 5 --json -o "$out/bench.json" --force
+    "$G" bench --groups 8192 --robots 2,4,8,16 --steps 300 --repeats 3 --json -o "$out/bench-robots.json" --force
+
+    # The paper's protocol: 10 runs of 80 genotypes × 8 trials, all in one batch per generation.
+    gens=${GPU_ALIGN_PROTOCOL_GENERATIONS:-1000}
+    rm -rf "$out/protocol"
+    start=$SECONDS
+    "$G" evolve --runs 10 --generations "$gens" --backend gpu --quiet --out "$out/protocol"
+    wall=$((SECONDS - start))
+    # Evaluation time: the batch's seconds, the same in every run's fitness.csv.
+    evaluation=$(awk -F, 'NR > 1 { s += $6 } END { printf "%.3f", s }' "$out/protocol/seed-1/fitness.csv")
+    cat > "$out/summary.json" <<JSON
+{"gpu_tests": "$tests", "protocol_generations": $gens, "protocol_wall_seconds": $wall, "protocol_evaluation_seconds": $evaluation}
+JSON
+    rm -f "$out"/protocol/seed-*/checkpoint.bin
+    cat "$out/summary.json"
+    ;;
+*)
+    echo "usage: $0 prepare | run [OUT]" >&2
+    exit 2
+    ;;
+esac

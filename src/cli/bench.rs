@@ -85,19 +85,38 @@ fn row(m: &Measurement) -> String {
     )
 }
 
+/// Robot-steps/s against the group count, one line per adapter and N; or
+/// against N, one line per adapter, when the rows have one group count.
 fn plot(rows: &[Measurement], path: &std::path::Path) -> gpu_align::Result<()> {
+    let one_size = rows.iter().all(|m| m.groups == rows[0].groups);
     let mut series: Vec<Series> = vec![];
     for m in rows {
-        let label = format!("{}, N = {}", m.adapter, m.robots);
-        let point = ((m.groups as f64).log2(), m.robot_steps_per_second / 1e6);
+        let (label, x) = if one_size {
+            (m.adapter.clone(), m.robots as f64)
+        } else {
+            (
+                format!("{}, N = {}", m.adapter, m.robots),
+                (m.groups as f64).log2(),
+            )
+        };
+        let point = (x, m.robot_steps_per_second / 1e6);
         match series.iter_mut().find(|s| s.label == label) {
             Some(s) => s.points.push(point),
             None => series.push(Series::line(label, vec![point])),
         }
     }
+    let title = if one_size {
+        format!("Throughput at {} groups", rows[0].groups)
+    } else {
+        "Throughput".to_owned()
+    };
     Chart {
-        title: "Throughput",
-        x_label: "log2 groups",
+        title: &title,
+        x_label: if one_size {
+            "robots per group N"
+        } else {
+            "log2 groups"
+        },
         y_label: "M robot-steps/s",
         y_range: None,
         legend_top: true,

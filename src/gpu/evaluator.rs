@@ -56,17 +56,18 @@ impl ThreadLayout {
     /// At least the loop iterations of one invocation's step (see
     /// `LOOPS_PER_DISPATCH`). The checked build unrolls nothing: the CTRNN's
     /// ~200 per robot, the channel's 10 per sender, the fitness term's N²/2.
-    /// Unchecked, lavapipe (Mesa 22.3) unrolls the fixed loops and leaves
-    /// fewer than 4·N² (groups) and 16·N (robots): found by lengthening the
-    /// dispatches until the fitness went wrong (N = 4, 6, 16, 32). Four times
-    /// that, plus room, is still a few hundred steps per dispatch at N = 4.
+    /// Unchecked, lavapipe (Mesa 22.3) unrolls the fixed loops, and
+    /// lengthening the dispatches until the fitness went wrong (N = 4, 6,
+    /// 16, 32) put the rest below 3·N² (groups) and 6·N (robots). The
+    /// counts here leave dispatches 2.6 to 10 times shorter than those that
+    /// failed, and still hundreds of steps long at N = 4.
     fn loops_per_step(self, robots: u32, checked: bool) -> u64 {
         let n = robots as u64;
         match (self, checked) {
             (ThreadLayout::Robots, true) => 200 + 10 * n + n * n / 2,
             (ThreadLayout::Groups, true) => n * (200 + 10 * n + n * n / 2),
             (ThreadLayout::Robots, false) => 16 * n + 32,
-            (ThreadLayout::Groups, false) => 16 * n * n,
+            (ThreadLayout::Groups, false) => 8 * n * n,
         }
     }
 
