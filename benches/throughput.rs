@@ -1,5 +1,6 @@
-//! Robot-steps per second (groups × robots × steps) of each backend, at the
-//! sizes of a default generation (640 groups) and of `--groups 8192`, N = 4.
+//! Robot-steps per second (groups × robots × steps) of the CPU path and of
+//! both GPU thread layouts, at the sizes of a default generation (640
+//! groups) and of `--groups 8192`, N = 4: the cases of `gpu-align bench`.
 //! Trials are shortened to 300 steps (1/5 of T) so a sample stays short;
 //! the per-step cost does not depend on T.
 //!
@@ -11,7 +12,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use gpu_align::cpu::CpuEvaluator;
 use gpu_align::evaluator::groups_on_trials;
 use gpu_align::experiments::bench::random_genotypes;
-use gpu_align::gpu::{GpuContext, GpuEvaluator};
+use gpu_align::gpu::{GpuContext, GpuEvaluator, GpuOptions, ThreadLayout};
 use gpu_align::{Config, Evaluator, Model, TrialKey};
 
 const STEPS: u32 = 300;
@@ -40,16 +41,26 @@ fn throughput(c: &mut Criterion) {
     let model = model();
     let mut cpu = CpuEvaluator::new(model.clone(), None).unwrap();
     // The GPU side runs on whatever adapter wgpu picks (WGPU_ADAPTER_NAME, WGPU_BACKEND).
-    let mut gpu = match GpuContext::new() {
-        Ok(ctx) => {
-            eprintln!("gpu: {}", ctx.describe());
-            Some(GpuEvaluator::new(ctx, model.clone()).unwrap())
+    let mut gpus: Vec<(&str, GpuEvaluator)> = vec![];
+    for (name, layout) in [
+        ("gpu-robots", ThreadLayout::Robots),
+        ("gpu-groups", ThreadLayout::Groups),
+    ] {
+        match GpuContext::new() {
+            Ok(ctx) => {
+                eprintln!("{name}: {}", ctx.describe());
+                let options = GpuOptions {
+                    layout: Some(layout),
+                    checked: false,
+                };
+                gpus.push((
+                    name,
+                    GpuEvaluator::with_options(ctx, model.clone(), options).unwrap(),
+                ));
+            }
+            Err(e) => eprintln!("no GPU benchmark: {e}"),
         }
-        Err(e) => {
-            eprintln!("no GPU benchmark: {e}");
-            None
-        }
-    };
+    }
     eprintln!("cpu: {}", cpu.describe());
     for groups in sizes() {
         let genotypes = random_genotypes(groups / TRIALS as usize, 1);
@@ -64,8 +75,8 @@ fn throughput(c: &mut Criterion) {
                 b.iter(|| cpu.evaluate(&genotypes, batch).unwrap())
             });
         }
-        if let Some(gpu) = gpu.as_mut() {
-            bench.bench_with_input(BenchmarkId::new("gpu", groups), &batch, |b, batch| {
+        for (name, gpu) in gpus.iter_mut() {
+            bench.bench_with_input(BenchmarkId::new(*name, groups), &batch, |b, batch| {
                 b.iter(|| gpu.evaluate(&genotypes, batch).unwrap())
             });
         }

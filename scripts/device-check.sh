@@ -60,7 +60,7 @@ run)
     cat > "$out/summary.json" <<JSON
 {"gpu_tests": "$tests", "protocol_generations": $gens, "protocol_wall_seconds": $wall, "protocol_evaluation_seconds": $evaluation}
 JSON
-    rm -f "$out"/protocol/seed-*/checkpoint.bin
+    rm -f "$out"/protocol/checkpoint.bin "$out"/protocol/seed-*/checkpoint.bin
     cat "$out/summary.json"
     ;;
 *)

@@ -29,3 +29,19 @@ fi
 "$G" bench "${common[@]}" --groups 8192 --robots 2,4,8,16 \
     --json -o "$out/robots.json" --plot "$out/robots.svg"
 echo "wrote $out/groups.{json,svg} and $out/robots.{json,svg}" >&2
+
+# The same rows as Markdown tables, for docs/PERFORMANCE.md.
+python3 - "$out" <<'PY' > "$out/tables.md"
+import json, sys
+out = sys.argv[1]
+for name, title in [("groups", "against the group count, N = 4"), ("robots", "against N, 8192 groups")]:
+    rows = json.load(open(f"{out}/{name}.json"))
+    print(f"Robot-steps/s {title}, T = {rows[0]['steps']} (median of {len(rows[0]['seconds'])}, [fastest, slowest]):\n")
+    print("| backend | groups | N | median s | spread s | M robot-steps/s | × CPU |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for m in rows:
+        ratio = f"{m['gpu_over_cpu']:.2f}" if m["gpu_over_cpu"] else ""
+        print(f"| {m['adapter']} | {m['groups']} | {m['robots']} | {m['median_seconds']:.3f} | "
+              f"{m['min_seconds']:.3f}–{m['max_seconds']:.3f} | {m['robot_steps_per_second'] / 1e6:.2f} | {ratio} |")
+    print()
+PY

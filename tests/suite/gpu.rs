@@ -352,26 +352,35 @@ struct Agreement {
 
 /// Runs the CPU and each GPU layout on the same groups.
 fn compare(m: &Model, genotypes: &[Genotype], keys: &[TrialKey]) -> Vec<Agreement> {
-    let groups = groups_on_trials(genotypes.len(), keys);
-    let cpu = CpuEvaluator::new(m.clone(), None)
-        .unwrap()
-        .evaluate(genotypes, &groups)
-        .unwrap();
-    let mean_cpu = cpu.iter().map(|&x| x as f64).sum::<f64>() / cpu.len() as f64;
-    LAYOUTS
-        .iter()
-        .map(|&layout| {
-            let gpu = gpu(m, layout).evaluate(genotypes, &groups).unwrap();
-            assert_eq!(gpu.len(), groups.len());
-            let diff: Vec<f32> = cpu.iter().zip(&gpu).map(|(c, g)| (c - g).abs()).collect();
-            let close = diff.iter().filter(|&&d| d <= 1e-4).count() as f64 / diff.len() as f64;
-            let mean_gpu = gpu.iter().map(|&x| x as f64).sum::<f64>() / gpu.len() as f64;
-            Agreement {
-                layout,
-                close,
-                largest: diff.iter().cloned().fold(0.0, f32::max),
-                mean: (mean_cpu - mean_gpu).abs(),
-            }
+    compare_sets(m, &[genotypes], keys).remove(0)
+}
+
+/// `compare` for several sets of genotypes, one GPU pipeline per layout
+/// for all of them (building one is most of a small test's time).
+fn compare_sets(m: &Model, sets: &[&[Genotype]], keys: &[TrialKey]) -> Vec<Vec<Agreement>> {
+    let mut cpu = CpuEvaluator::new(m.clone(), None).unwrap();
+    let mut gpus: Vec<_> = LAYOUTS.iter().map(|&l| (l, gpu(m, l))).collect();
+    sets.iter()
+        .map(|genotypes| {
+            let groups = groups_on_trials(genotypes.len(), keys);
+            let cpu = cpu.evaluate(genotypes, &groups).unwrap();
+            let mean_cpu = cpu.iter().map(|&x| x as f64).sum::<f64>() / cpu.len() as f64;
+            gpus.iter_mut()
+                .map(|(layout, evaluator)| {
+                    let gpu = evaluator.evaluate(genotypes, &groups).unwrap();
+                    assert_eq!(gpu.len(), groups.len());
+                    let diff: Vec<f32> = cpu.iter().zip(&gpu).map(|(c, g)| (c - g).abs()).collect();
+                    let close =
+                        diff.iter().filter(|&&d| d <= 1e-4).count() as f64 / diff.len() as f64;
+                    let mean_gpu = gpu.iter().map(|&x| x as f64).sum::<f64>() / gpu.len() as f64;
+                    Agreement {
+                        layout: *layout,
+                        close,
+                        largest: diff.iter().cloned().fold(0.0, f32::max),
+                        mean: (mean_cpu - mean_gpu).abs(),
+                    }
+                })
+                .collect()
         })
         .collect()
 }
@@ -410,10 +419,12 @@ fn whole_trials_agree_with_the_cpu() {
                 rate > 0.2,
                 "N = {n} {medium:?}: the talking genotypes hear on only {rate:.3} of robot-steps"
             );
-            for (kind, genotypes, min_close) in
-                [("random", &random, 0.95), ("talking", &talking, 0.85)]
+            let agreements = compare_sets(&m, &[&random, &talking], &keys);
+            for ((kind, min_close), by_layout) in [("random", 0.95), ("talking", 0.85)]
+                .into_iter()
+                .zip(agreements)
             {
-                for a in compare(&m, genotypes, &keys) {
+                for a in by_layout {
                     let Agreement {
                         layout,
                         close,
