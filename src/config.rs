@@ -234,6 +234,56 @@ impl Config {
     }
 
     /// Checks every value against its range; the error names the key.
+    /// This config with each dotted key of `overrides` (`"channel.medium"`)
+    /// replaced; the key must name a config value, and the result must be a
+    /// valid config. Study files and the Python module use it.
+    pub fn with_overrides(&self, overrides: &toml::Table) -> std::result::Result<Config, String> {
+        let mut table = toml::Table::try_from(self).expect("a Config serialises to a table");
+        for (key, value) in overrides {
+            let mut parts = key.split('.').peekable();
+            let mut at = &mut table;
+            loop {
+                let part = parts.next().expect("split yields at least one part");
+                let Some(slot) = at.get_mut(part) else {
+                    return Err(format!("override `{key}` names no config key"));
+                };
+                if parts.peek().is_none() {
+                    if slot.is_table() {
+                        return Err(format!("override `{key}` names a section, not a value"));
+                    }
+                    *slot = value.clone();
+                    break;
+                }
+                match slot {
+                    toml::Value::Table(t) => at = t,
+                    _ => return Err(format!("override `{key}` names no config key")),
+                }
+            }
+        }
+        let config: Config = match toml::Value::Table(table).try_into() {
+            Ok(config) => config,
+            // Name the override whose value was refused: the one, or the
+            // first that fails alone.
+            Err(e) => {
+                let e: toml::de::Error = e;
+                let key = if overrides.len() == 1 {
+                    overrides.keys().next()
+                } else {
+                    overrides.iter().find_map(|(key, value)| {
+                        let alone = toml::Table::from_iter([(key.clone(), value.clone())]);
+                        self.with_overrides(&alone).is_err().then_some(key)
+                    })
+                };
+                return Err(match key {
+                    Some(key) => format!("override `{key}`: {}", e.message().trim()),
+                    None => format!("overrides: {}", e.message().trim()),
+                });
+            }
+        };
+        config.validate().map_err(|e| e.to_string())?;
+        Ok(config)
+    }
+
     pub fn validate(&self) -> Result<()> {
         let a = &self.arena;
         if !(2..=MAX_ROBOTS).contains(&a.robots) {

@@ -192,33 +192,28 @@ impl BackendArgs {
         match self.backend {
             Backend::Cpu => cpu(model),
             Backend::Gpu => gpu(model),
-            Backend::Auto => {
-                let named = std::env::var_os("WGPU_ADAPTER_NAME").is_some();
-                match GpuContext::new() {
-                    Ok(ctx)
-                        if named || ctx.adapter.get_info().device_type != wgpu::DeviceType::Cpu =>
-                    {
-                        match GpuEvaluator::with_options(ctx, model.clone(), self.gpu.options()) {
-                            Ok(g) => Ok(Box::new(g)),
-                            Err(e) => {
-                                eprintln!("gpu-align: warning: {e}; running on the CPU");
-                                cpu(model)
-                            }
+            Backend::Auto => match GpuContext::new() {
+                Ok(ctx) if ctx.preferred_over_cpu() => {
+                    match GpuEvaluator::with_options(ctx, model.clone(), self.gpu.options()) {
+                        Ok(g) => Ok(Box::new(g)),
+                        Err(e) => {
+                            eprintln!("gpu-align: warning: {e}; running on the CPU");
+                            cpu(model)
                         }
                     }
-                    Ok(ctx) => {
-                        eprintln!(
-                            "gpu-align: warning: only a software adapter ({}); running on the CPU path",
-                            ctx.describe()
-                        );
-                        cpu(model)
-                    }
-                    Err(e) => {
-                        eprintln!("gpu-align: warning: {e}; running on the CPU");
-                        cpu(model)
-                    }
                 }
-            }
+                Ok(ctx) => {
+                    eprintln!(
+                        "gpu-align: warning: only a software adapter ({}); running on the CPU path",
+                        ctx.describe()
+                    );
+                    cpu(model)
+                }
+                Err(e) => {
+                    eprintln!("gpu-align: warning: {e}; running on the CPU");
+                    cpu(model)
+                }
+            },
         }
     }
 }

@@ -38,7 +38,9 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let genotype = args.genotypes.load_one()?;
-    let threshold = args.threshold.unwrap_or(std::f64::consts::FRAC_PI_4);
+    let threshold = args
+        .threshold
+        .unwrap_or(gpu_align::experiments::polarisation::DEFAULT_THRESHOLD_RAD);
     if !(threshold.is_finite() && threshold > 0.0) {
         return Err(Error::Config {
             key: "threshold".into(),

@@ -14,6 +14,9 @@ use crate::files::write_atomic;
 use crate::model::{Genotype, Model, TrialKey};
 use crate::plots::{Chart, Series};
 
+/// The default negotiation threshold, π/4 rad (see `gpu-align polarisation --help`).
+pub const DEFAULT_THRESHOLD_RAD: f64 = std::f64::consts::FRAC_PI_4;
+
 /// One group size's results.
 #[derive(Clone, Debug)]
 pub struct SizeResult {

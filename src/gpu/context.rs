@@ -77,6 +77,14 @@ impl GpuContext {
         })
     }
 
+    /// Whether `--backend auto` should use this adapter: a real GPU, or a
+    /// software one (lavapipe, slower than the CPU path) named with
+    /// WGPU_ADAPTER_NAME.
+    pub fn preferred_over_cpu(&self) -> bool {
+        std::env::var_os("WGPU_ADAPTER_NAME").is_some()
+            || self.adapter.get_info().device_type != wgpu::DeviceType::Cpu
+    }
+
     pub fn describe(&self) -> String {
         let info = self.adapter.get_info();
         format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type)

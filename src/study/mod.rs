@@ -175,7 +175,8 @@ impl Study {
             if conditions.iter().any(|d: &Condition| d.label == c.label) {
                 return Err(bad(format!("condition label {:?} is used twice", c.label)));
             }
-            let mut config = apply_overrides(&base, &c.overrides)
+            let mut config = base
+                .with_overrides(&c.overrides)
                 .map_err(|m| bad(format!("condition {:?}: {m}", c.label)))?;
             if let Some(g) = file.generations {
                 config.ga.generations = g;
@@ -330,38 +331,6 @@ pub fn open_existing(dir: &Path) -> Result<(Study, Option<usize>)> {
         })?;
     let per = (layout.seeds_per_task != study.seeds.len()).then_some(layout.seeds_per_task);
     Ok((study, per))
-}
-
-/// `base` with each dotted key of `overrides` replaced; the key must name
-/// a config value, and the result must be a valid config.
-fn apply_overrides(base: &Config, overrides: &toml::Table) -> std::result::Result<Config, String> {
-    let mut table = toml::Table::try_from(base).expect("a Config serialises to a table");
-    for (key, value) in overrides {
-        let mut parts = key.split('.').peekable();
-        let mut at = &mut table;
-        loop {
-            let part = parts.next().expect("split yields at least one part");
-            let Some(slot) = at.get_mut(part) else {
-                return Err(format!("override `{key}` names no config key"));
-            };
-            if parts.peek().is_none() {
-                if slot.is_table() {
-                    return Err(format!("override `{key}` names a section, not a value"));
-                }
-                *slot = value.clone();
-                break;
-            }
-            match slot {
-                toml::Value::Table(t) => at = t,
-                _ => return Err(format!("override `{key}` names no config key")),
-            }
-        }
-    }
-    let config: Config = toml::Value::Table(table)
-        .try_into()
-        .map_err(|e: toml::de::Error| format!("overrides: {}", e.message().trim()))?;
-    config.validate().map_err(|e| e.to_string())?;
-    Ok(config)
 }
 
 #[cfg(test)]

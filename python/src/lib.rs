@@ -1,0 +1,419 @@
+//! `gpu_align._native`: the model and its evaluators for Python. The
+//! Python package (python/gpu_align/) wraps this with docstrings, type
+//! hints and the pandas option; everything that runs the model is here.
+
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use gpu_align::cpu::CpuEvaluator;
+use gpu_align::evaluator::groups_on_trials;
+use gpu_align::experiments::polarisation::{polarisation_of, DEFAULT_THRESHOLD_RAD};
+use gpu_align::experiments::trace::trace;
+use gpu_align::gpu::{GpuContext, GpuEvaluator};
+use gpu_align::model::genotype::GENES;
+use gpu_align::{Config, Error, Evaluator, Genotype, Group, TrialKey};
+
+/// Model errors are the caller's (ValueError), files the system's
+/// (OSError), and the GPU's neither (RuntimeError).
+fn py_error(e: Error) -> PyErr {
+    match e {
+        Error::Io { .. } => PyOSError::new_err(e.to_string()),
+        Error::Gpu(_) | Error::NoAdapter(_) | Error::DoesNotFit(_) => {
+            PyRuntimeError::new_err(e.to_string())
+        }
+        _ => PyValueError::new_err(e.to_string()),
+    }
+}
+
+/// Where a call runs, as the CLI's --backend.
+#[derive(Clone, Copy, PartialEq)]
+enum Backend {
+    Auto,
+    Cpu,
+    Gpu,
+}
+
+impl Backend {
+    fn parse(name: &str) -> PyResult<Backend> {
+        match name {
+            "auto" => Ok(Backend::Auto),
+            "cpu" => Ok(Backend::Cpu),
+            "gpu" => Ok(Backend::Gpu),
+            _ => Err(PyValueError::new_err(format!(
+                "backend must be \"auto\", \"cpu\" or \"gpu\", not {name:?}"
+            ))),
+        }
+    }
+}
+
+/// The evaluators a Model has made so far: one per CPU thread count, and
+/// one GPU context for the Model's life (or the reason there is none).
+#[derive(Default)]
+struct Evaluators {
+    cpu: Vec<(Option<usize>, CpuEvaluator)>,
+    gpu: Option<Result<GpuEvaluator, String>>,
+}
+
+impl Evaluators {
+    fn get(
+        &mut self,
+        model: &gpu_align::Model,
+        backend: Backend,
+        threads: Option<usize>,
+    ) -> PyResult<&mut dyn Evaluator> {
+        let gpu_wanted = match backend {
+            Backend::Cpu => false,
+            Backend::Gpu => true,
+            Backend::Auto => {
+                self.gpu_evaluator(model);
+                matches!(&self.gpu, Some(Ok(g)) if g.context().preferred_over_cpu())
+            }
+        };
+        if gpu_wanted {
+            return match self.gpu_evaluator(model) {
+                Ok(g) => Ok(g),
+                Err(message) => Err(PyRuntimeError::new_err(message.clone())),
+            };
+        }
+        if let Some(at) = self.cpu.iter().position(|(t, _)| *t == threads) {
+            return Ok(&mut self.cpu[at].1);
+        }
+        let cpu = CpuEvaluator::new(model.clone(), threads).map_err(py_error)?;
+        self.cpu.push((threads, cpu));
+        Ok(&mut self.cpu.last_mut().expect("just pushed").1)
+    }
+
+    fn gpu_evaluator(&mut self, model: &gpu_align::Model) -> &mut Result<GpuEvaluator, String> {
+        self.gpu.get_or_insert_with(|| {
+            GpuContext::new()
+                .and_then(|ctx| GpuEvaluator::new(ctx, model.clone()))
+                .map_err(|e| e.to_string())
+        })
+    }
+}
+
+/// The model of SPEC.md with a config; evaluates, traces and measures
+/// polarisation on either backend.
+#[pyclass(module = "gpu_align._native", frozen)]
+struct Model {
+    model: gpu_align::Model,
+    evaluators: Mutex<Evaluators>,
+}
+
+/// A Python scalar as a TOML value, for a config override.
+fn toml_value(key: &str, value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if let Ok(b) = value.extract::<bool>() {
+        return Ok(toml::Value::Boolean(b));
+    }
+    if let Ok(i) = value.extract::<i64>() {
+        return Ok(toml::Value::Integer(i));
+    }
+    if let Ok(f) = value.extract::<f64>() {
+        return Ok(toml::Value::Float(f));
+    }
+    if let Ok(s) = value.extract::<String>() {
+        return Ok(toml::Value::String(s));
+    }
+    if let Ok(list) = value.cast::<PyList>() {
+        let items = list
+            .iter()
+            .map(|item| toml_value(key, &item))
+            .collect::<PyResult<Vec<_>>>()?;
+        return Ok(toml::Value::Array(items));
+    }
+    Err(PyValueError::new_err(format!(
+        "{key}: a bool, number, string or list, not {}",
+        value.get_type().name()?
+    )))
+}
+
+/// (P, 182) genes in [0, 1] from a float32 or float64 array: the one
+/// conversion to f32 happens here, straight into the genotypes.
+fn genotypes(genes: &Bound<'_, PyAny>) -> PyResult<Vec<Genotype>> {
+    fn rows<T: numpy::Element + Copy>(
+        array: PyReadonlyArray2<'_, T>,
+        to_f32: impl Fn(T) -> f32,
+    ) -> PyResult<Vec<Vec<f32>>> {
+        let view = array.as_array();
+        if view.ncols() != GENES {
+            return Err(PyValueError::new_err(format!(
+                "genes must have shape (P, {GENES}) or ({GENES},), not {:?}",
+                array.shape()
+            )));
+        }
+        Ok(view
+            .rows()
+            .into_iter()
+            .map(|row| row.iter().map(|&g| to_f32(g)).collect())
+            .collect())
+    }
+    let rows = if let Ok(a) = genes.extract::<PyReadonlyArray2<'_, f32>>() {
+        rows(a, |g| g)?
+    } else if let Ok(a) = genes.extract::<PyReadonlyArray2<'_, f64>>() {
+        rows(a, |g| g as f32)?
+    } else {
+        return Err(PyValueError::new_err(
+            "genes must be a 2-D float32 or float64 array (the Python wrapper converts array-likes)",
+        ));
+    };
+    rows.into_iter()
+        .enumerate()
+        .map(|(p, genes)| {
+            Genotype::new(genes).map_err(|e| PyValueError::new_err(format!("genotype {p}: {e}")))
+        })
+        .collect()
+}
+
+/// Trial keys (seed, first_trial + e), refusing a range past u32.
+fn keys(seed: u32, first_trial: u32, trials: u32) -> PyResult<Vec<TrialKey>> {
+    if trials == 0 {
+        return Err(PyValueError::new_err("trials must be at least 1"));
+    }
+    if first_trial.checked_add(trials - 1).is_none() {
+        return Err(PyValueError::new_err(
+            "first_trial + trials - 1 must fit in 32 bits",
+        ));
+    }
+    Ok((0..trials)
+        .map(|e| TrialKey {
+            seed,
+            trial: first_trial + e,
+        })
+        .collect())
+}
+
+/// A chunk of an evaluation may take about this long, so that Ctrl-C is
+/// seen within about a second.
+const CHUNK_TIME: Duration = Duration::from_millis(250);
+
+/// Evaluates `groups` in chunks that grow while they stay short, checking
+/// for Python signals between chunks. Each group's fitness depends on
+/// nothing else in its batch, so the chunks give the one-batch result.
+fn evaluate_in_chunks(
+    evaluator: &mut dyn Evaluator,
+    genotypes: &[Genotype],
+    groups: &[Group],
+) -> PyResult<Vec<f32>> {
+    let mut fitness = Vec::with_capacity(groups.len());
+    let mut size = 256;
+    let mut rest = groups;
+    while !rest.is_empty() {
+        let (chunk, after) = rest.split_at(size.min(rest.len()));
+        let start = Instant::now();
+        fitness.extend(evaluator.evaluate(genotypes, chunk).map_err(py_error)?);
+        if start.elapsed() < CHUNK_TIME / 2 {
+            size *= 2;
+        }
+        rest = after;
+        Python::attach(|py| py.check_signals())?;
+    }
+    Ok(fitness)
+}
+
+#[pymethods]
+impl Model {
+    /// `config`: a TOML file's path, a dict of sections (as the TOML), or
+    /// None for the defaults; `overrides`: dotted keys to values.
+    #[new]
+    #[pyo3(signature = (config = None, overrides = None))]
+    fn new(
+        config: Option<&Bound<'_, PyAny>>,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Model> {
+        let base = match config {
+            None => Config::default(),
+            Some(c) if c.is_instance_of::<PyDict>() => {
+                let mut table = toml::Table::new();
+                for (section, values) in c.cast::<PyDict>()?.iter() {
+                    let section: String = section.extract()?;
+                    let values = values.cast::<PyDict>().map_err(|_| {
+                        PyValueError::new_err(format!("config section {section:?} must be a dict"))
+                    })?;
+                    for (key, value) in values.iter() {
+                        let key = format!("{section}.{}", key.extract::<String>()?);
+                        let value = toml_value(&key, &value)?;
+                        table.insert(key, value);
+                    }
+                }
+                Config::default()
+                    .with_overrides(&table)
+                    .map_err(PyValueError::new_err)?
+            }
+            Some(path) => {
+                let path: std::path::PathBuf = path.extract()?;
+                Config::load(&path).map_err(py_error)?
+            }
+        };
+        let mut table = toml::Table::new();
+        if let Some(overrides) = overrides {
+            for (key, value) in overrides.iter() {
+                let key: String = key.extract()?;
+                let value = toml_value(&key, &value)?;
+                table.insert(key, value);
+            }
+        }
+        let config = base.with_overrides(&table).map_err(PyValueError::new_err)?;
+        Ok(Model {
+            model: gpu_align::Model::new(config).map_err(py_error)?,
+            evaluators: Mutex::default(),
+        })
+    }
+
+    /// The resolved config as TOML.
+    fn config_toml(&self) -> String {
+        self.model.config.to_toml()
+    }
+
+    #[getter]
+    fn robots(&self) -> u32 {
+        self.model.params.robots
+    }
+
+    #[getter]
+    fn steps(&self) -> u32 {
+        self.model.params.steps
+    }
+
+    /// What `backend` runs on: "cpu, 2 threads, avx2", or the GPU adapter.
+    #[pyo3(signature = (backend = "auto", threads = None))]
+    fn describe(&self, py: Python<'_>, backend: &str, threads: Option<usize>) -> PyResult<String> {
+        let backend = Backend::parse(backend)?;
+        py.detach(|| {
+            let mut evaluators = self.evaluators.lock().unwrap();
+            Ok(evaluators.get(&self.model, backend, threads)?.describe())
+        })
+    }
+
+    /// F_e of every genotype (rows of `genes`) on trials (seed,
+    /// first_trial + e), e < trials: float32 of shape (P, trials).
+    #[pyo3(signature = (genes, seed = 1, first_trial = 0, trials = 8, backend = "auto", threads = None))]
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        genes: &Bound<'py, PyAny>,
+        seed: u32,
+        first_trial: u32,
+        trials: u32,
+        backend: &str,
+        threads: Option<usize>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let backend = Backend::parse(backend)?;
+        let genotypes = genotypes(genes)?;
+        let keys = keys(seed, first_trial, trials)?;
+        let groups = groups_on_trials(genotypes.len(), &keys);
+        let count = genotypes.len();
+        let fitness = py.detach(|| {
+            let mut evaluators = self.evaluators.lock().unwrap();
+            let evaluator = evaluators.get(&self.model, backend, threads)?;
+            evaluate_in_chunks(evaluator, &genotypes, &groups)
+        })?;
+        let array = numpy::ndarray::Array2::from_shape_vec((count, trials as usize), fitness)
+            .expect("one fitness per group, genotype-major");
+        Ok(array.into_pyarray(py))
+    }
+
+    /// One trial of one genotype, step by step: a dict of column name to
+    /// 1-D array, a row per robot and step (the columns of `gpu-align trace`).
+    #[pyo3(signature = (genes, seed = 1, trial = 0, backend = "auto"))]
+    fn trace<'py>(
+        &self,
+        py: Python<'py>,
+        genes: &Bound<'py, PyAny>,
+        seed: u32,
+        trial: u32,
+        backend: &str,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let backend = Backend::parse(backend)?;
+        let genotype = one(genotypes(genes)?)?;
+        let t = py.detach(|| {
+            let mut evaluators = self.evaluators.lock().unwrap();
+            let evaluator = evaluators.get(&self.model, backend, None)?;
+            trace(&self.model, evaluator, &genotype, TrialKey { seed, trial }).map_err(py_error)
+        })?;
+        let out = PyDict::new(py);
+        let rows = &t.rows;
+        macro_rules! column {
+            ($($name:ident),*) => {$(
+                out.set_item(
+                    stringify!($name),
+                    rows.iter().map(|r| r.$name).collect::<Vec<_>>().into_pyarray(py),
+                )?;
+            )*};
+        }
+        column!(step, robot, heading, emitted, m1, m2, m3, s1, s2, s3, s4, s5, s6, s7, s8);
+        column!(in1, in2, in3, senders, command, spread, polarisation);
+        Ok(out)
+    }
+
+    /// Mean polarisation ± standard error at every simulated second over
+    /// `trials` trials (seed, first_trial + k): a dict with arrays
+    /// "second", "mean", "sem", and the mean F_e ("fitness", "fitness_sem")
+    /// and negotiation time in seconds ("negotiation_s", None if never).
+    #[pyo3(signature = (genes, seed = 1, first_trial = 0, trials = 30, threshold = DEFAULT_THRESHOLD_RAD, backend = "auto"))]
+    #[allow(clippy::too_many_arguments)]
+    fn polarisation<'py>(
+        &self,
+        py: Python<'py>,
+        genes: &Bound<'py, PyAny>,
+        seed: u32,
+        first_trial: u32,
+        trials: u32,
+        threshold: f64,
+        backend: &str,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let backend = Backend::parse(backend)?;
+        let genotype = one(genotypes(genes)?)?;
+        keys(seed, first_trial, trials)?;
+        if !(threshold.is_finite() && threshold > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "threshold must be a positive number of radians, got {threshold}"
+            )));
+        }
+        let result = py.detach(|| {
+            let mut evaluators = self.evaluators.lock().unwrap();
+            let evaluator = evaluators.get(&self.model, backend, None)?;
+            polarisation_of(
+                &self.model,
+                evaluator,
+                &genotype,
+                seed,
+                first_trial,
+                trials,
+                threshold,
+            )
+            .map_err(py_error)
+        })?;
+        let out = PyDict::new(py);
+        let column =
+            |f: fn(&(f64, f64, f64)) -> f64| result.series.iter().map(f).collect::<Vec<f64>>();
+        out.set_item("second", column(|s| s.0).into_pyarray(py))?;
+        out.set_item("mean", column(|s| s.1).into_pyarray(py))?;
+        out.set_item("sem", column(|s| s.2).into_pyarray(py))?;
+        out.set_item("fitness", result.fitness.0)?;
+        out.set_item("fitness_sem", result.fitness.1)?;
+        out.set_item("negotiation_s", result.negotiation_s)?;
+        Ok(out)
+    }
+}
+
+fn one(mut genotypes: Vec<Genotype>) -> PyResult<Genotype> {
+    if genotypes.len() != 1 {
+        return Err(PyValueError::new_err(format!(
+            "one genotype wanted, got {}",
+            genotypes.len()
+        )));
+    }
+    Ok(genotypes.remove(0))
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Model>()?;
+    m.add("GENES", GENES)?;
+    Ok(())
+}

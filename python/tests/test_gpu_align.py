@@ -1,0 +1,212 @@
+"""The Python module against the CLI, and its contract: shapes, dtypes,
+errors, threads, Ctrl-C. The GPU cases need an adapter (lavapipe in CI)
+and fail without one, as the Rust suite's do.
+
+Run from the repository root after `cargo build --release` and
+`pip install ./python`: `python3 -m pytest python/tests`.
+"""
+
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gpu_align
+
+ROOT = Path(__file__).resolve().parents[2]
+CLI = Path(os.environ.get("GPU_ALIGN_BIN", ROOT / "target" / "release" / "gpu-align"))
+
+
+def genes(count, seed=7):
+    return np.random.default_rng(seed).random((count, gpu_align.GENES))
+
+
+def cli_fitness(tmp_path, genotypes, *args):
+    """`gpu-align evaluate --json` on the same genotypes: (P, trials) float32."""
+    path = tmp_path / "genotypes.json"
+    path.write_text(json.dumps([{"genes": [float(np.float32(g)) for g in row]} for row in genotypes]))
+    out = subprocess.run(
+        [str(CLI), "evaluate", "--genotype", str(path), "--json", *args],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    return np.array([[t["fitness"] for t in g["trials"]] for g in json.loads(out)], dtype=np.float32)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return gpu_align.Model()
+
+
+@pytest.mark.parametrize("backend", ["cpu", "gpu"])
+def test_equals_the_cli_bit_for_bit(tmp_path, model, backend):
+    g = genes(5).astype(np.float32)
+    ours = model.evaluate(g, seed=3, first_trial=16, trials=4, backend=backend)
+    theirs = cli_fitness(tmp_path, g, "--seed", "3", "--first-trial", "16", "--trials", "4", "--backend", backend)
+    assert ours.dtype == np.float32
+    np.testing.assert_array_equal(ours, theirs)
+
+
+def test_overrides_reach_the_model(tmp_path):
+    g = genes(3).astype(np.float32)
+    model = gpu_align.Model(robots=6, channel_medium="ideal", **{"arena.steps": 300})
+    assert (model.robots, model.steps) == (6, 300)
+    assert 'medium = "ideal"' in model.config_toml()
+    theirs = cli_fitness(tmp_path, g, "--robots", "6", "--medium", "ideal", "--steps", "300", "--trials", "2", "--backend", "cpu")
+    np.testing.assert_array_equal(model.evaluate(g, trials=2, backend="cpu"), theirs)
+    # A dict of sections and a TOML file give the same model.
+    as_dict = gpu_align.Model({"arena": {"robots": 6, "steps": 300}, "channel": {"medium": "ideal"}})
+    config = tmp_path / "config.toml"
+    config.write_text(model.config_toml())
+    from_file = gpu_align.Model(config)
+    for other in (as_dict, from_file):
+        np.testing.assert_array_equal(other.evaluate(g, trials=2, backend="cpu"), theirs)
+
+
+def test_shapes_and_dtypes(model):
+    g = genes(4)
+    assert model.evaluate(g, trials=3, backend="cpu").shape == (4, 3)
+    one = model.evaluate(g[0], trials=3, backend="cpu")
+    assert one.shape == (3,) and one.dtype == np.float32
+    # float64, float32, lists and non-contiguous views all give the same numbers.
+    g32 = g.astype(np.float32)
+    base = model.evaluate(g32, trials=2, backend="cpu")
+    np.testing.assert_array_equal(model.evaluate(g32.astype(np.float64), trials=2, backend="cpu"), base)
+    np.testing.assert_array_equal(model.evaluate(g32.tolist(), trials=2, backend="cpu"), base)
+    wide = np.zeros((4, 2 * gpu_align.GENES), dtype=np.float32)
+    wide[:, ::2] = g32
+    np.testing.assert_array_equal(model.evaluate(wide[:, ::2], trials=2, backend="cpu"), base)
+    assert model.evaluate(np.zeros((0, gpu_align.GENES)), trials=2, backend="cpu").shape == (0, 2)
+
+
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        (np.full((2, 181), 0.5), "shape"),
+        (np.full((2, 2, 182), 0.5), "shape"),
+        (np.full((2, 182), np.nan), "NaN"),
+        (np.full((2, 182), 1.5), "outside"),
+        (np.full((2, 182), -0.1), "outside"),
+        (["a"] * 182, "numbers"),
+    ],
+)
+def test_bad_genes_raise_value_error(model, bad, message):
+    with pytest.raises(ValueError, match=message):
+        model.evaluate(bad, backend="cpu")
+
+
+def test_bad_calls_raise_value_error(model, tmp_path):
+    g = genes(1)
+    with pytest.raises(ValueError, match="backend"):
+        model.evaluate(g, backend="tpu")
+    with pytest.raises(ValueError, match="trials"):
+        model.evaluate(g, trials=0)
+    with pytest.raises(ValueError, match="32 bits"):
+        model.evaluate(g, first_trial=2**32 - 2, trials=4)
+    with pytest.raises(ValueError, match="threshold"):
+        model.polarisation(g, threshold=-1.0, backend="cpu")
+    with pytest.raises(ValueError, match="one genotype"):
+        model.trace(genes(2), backend="cpu")
+    with pytest.raises(ValueError, match="channel.medium"):
+        gpu_align.Model(channel_medium="loud")
+    with pytest.raises(ValueError, match="arena.robots"):
+        gpu_align.Model(robots=1)
+    with pytest.raises(ValueError, match="channel.volume"):
+        gpu_align.Model(channel_volume=3)
+    with pytest.raises(ValueError, match="colour"):
+        gpu_align.Model(colour="red")
+    with pytest.raises(OSError, match="no_such.toml"):
+        gpu_align.Model(tmp_path / "no_such.toml")
+
+
+def test_trace_and_polarisation(model):
+    g = genes(1)[0]
+    trace = model.trace(g, seed=2, trial=5, backend="cpu", frame=False)
+    rows = model.robots * model.steps
+    assert all(len(column) == rows for column in trace.values())
+    assert np.all((trace["heading"] >= 0) & (trace["heading"] < 2 * np.pi))
+    # The GPU's trace follows the CPU's to rounding over the first steps.
+    gpu = model.trace(g, seed=2, trial=5, backend="gpu", frame=False)
+    early = 40 * model.robots
+    np.testing.assert_allclose(gpu["heading"][:early], trace["heading"][:early], atol=1e-4)
+    p = model.polarisation(g, trials=4, backend="cpu", frame=False)
+    series = p["series"]
+    assert len(series["second"]) == len(series["mean"]) == len(series["sem"])
+    assert series["second"][0] == 0.0
+    fitness = model.evaluate(g, first_trial=0, trials=4, backend="cpu")
+    assert p["fitness"] == pytest.approx(float(np.mean(fitness.astype(np.float64))), abs=1e-6)
+
+
+def test_two_threads_at_once_give_the_results_of_one(model):
+    g = genes(40)
+    alone = [model.evaluate(g, seed=s, trials=8, backend="cpu") for s in (1, 2)]
+    results = {}
+
+    def run(seed):
+        results[seed] = model.evaluate(g, seed=seed, trials=8, backend="cpu")
+
+    threads = [threading.Thread(target=run, args=(s,)) for s in (1, 2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for s, expected in zip((1, 2), alone):
+        np.testing.assert_array_equal(results[s], expected)
+
+
+def test_the_gil_is_released_while_it_runs(model):
+    ticks = []
+    done = threading.Event()
+
+    def tick():
+        while not done.is_set():
+            ticks.append(time.monotonic())
+            time.sleep(0.01)
+
+    ticker = threading.Thread(target=tick)
+    ticker.start()
+    start = time.monotonic()
+    model.evaluate(genes(200), trials=8, backend="cpu", threads=1)
+    end = time.monotonic()
+    done.set()
+    ticker.join()
+    during = [t for t in ticks if start < t < end]
+    # The ticker ran all along, not just before and after.
+    assert len(during) >= 0.5 * (end - start) / 0.01 * 0.5, (len(during), end - start)
+
+
+def test_ctrl_c_interrupts_a_long_evaluation(model):
+    big = genes(20000)
+    import _thread
+
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        model.evaluate(big, trials=8, backend="cpu", threads=1)
+    # 20000 × 8 groups take minutes on one thread; the interrupt came after 0.5 s.
+    assert time.monotonic() - start < 10
+    timer.join()
+    # The model is still usable afterwards.
+    assert model.evaluate(genes(1), trials=1, backend="cpu").shape == (1, 1)
+
+
+def test_cma_es_example_runs(tmp_path):
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "cma_es.py"), "--generations", "3", "--seed", "2",
+         "--steps", "150", "--backend", "cpu", "--csv", str(tmp_path / "cma.csv")],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    lines = (tmp_path / "cma.csv").read_text().splitlines()
+    assert lines[0].startswith("generation,best")
+    assert len(lines) == 4
+    assert "generation 2" in out
