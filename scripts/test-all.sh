@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
 # Every test: the Rust suite (GPU tests need a Vulkan adapter; lavapipe is
-# enough), then the Slurm study test (needs root; installs Slurm if missing).
+# enough), the Python module's suite (needs numpy, pytest and cma; builds
+# and installs the module with pip), then the Slurm study test (needs root;
+# installs Slurm if missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release
+python3 -m pip install --quiet ./python
+python3 -m pytest -q python/tests
 bash tests/slurm.sh target/release/gpu-align

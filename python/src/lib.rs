@@ -292,6 +292,7 @@ impl Model {
     /// F_e of every genotype (rows of `genes`) on trials (seed,
     /// first_trial + e), e < trials: float32 of shape (P, trials).
     #[pyo3(signature = (genes, seed = 1, first_trial = 0, trials = 8, backend = "auto", threads = None))]
+    #[allow(clippy::too_many_arguments)]
     fn evaluate<'py>(
         &self,
         py: Python<'py>,
