@@ -215,6 +215,23 @@ fn evaluate_in_chunks(
     Ok(fitness)
 }
 
+impl Model {
+    /// Runs `f` on the evaluator of `backend` with the GIL released, one
+    /// call at a time per Model.
+    fn with_evaluator<T: Send>(
+        &self,
+        py: Python<'_>,
+        backend: Backend,
+        threads: Option<usize>,
+        f: impl FnOnce(&mut dyn Evaluator) -> PyResult<T> + Send,
+    ) -> PyResult<T> {
+        py.detach(|| {
+            let mut evaluators = self.evaluators.lock().unwrap();
+            f(evaluators.get(&self.model, backend, threads)?)
+        })
+    }
+}
+
 #[pymethods]
 impl Model {
     /// `config`: a TOML file's path, a dict of sections (as the TOML), or
@@ -283,10 +300,7 @@ impl Model {
     #[pyo3(signature = (backend = "auto", threads = None))]
     fn describe(&self, py: Python<'_>, backend: &str, threads: Option<usize>) -> PyResult<String> {
         let backend = Backend::parse(backend)?;
-        py.detach(|| {
-            let mut evaluators = self.evaluators.lock().unwrap();
-            Ok(evaluators.get(&self.model, backend, threads)?.describe())
-        })
+        self.with_evaluator(py, backend, threads, |e| Ok(e.describe()))
     }
 
     /// F_e of every genotype (rows of `genes`) on trials (seed,
@@ -308,10 +322,8 @@ impl Model {
         let keys = keys(seed, first_trial, trials)?;
         let groups = groups_on_trials(genotypes.len(), &keys);
         let count = genotypes.len();
-        let fitness = py.detach(|| {
-            let mut evaluators = self.evaluators.lock().unwrap();
-            let evaluator = evaluators.get(&self.model, backend, threads)?;
-            evaluate_in_chunks(evaluator, &genotypes, &groups)
+        let fitness = self.with_evaluator(py, backend, threads, |e| {
+            evaluate_in_chunks(e, &genotypes, &groups)
         })?;
         let array = numpy::ndarray::Array2::from_shape_vec((count, trials as usize), fitness)
             .expect("one fitness per group, genotype-major");
@@ -331,10 +343,8 @@ impl Model {
     ) -> PyResult<Bound<'py, PyDict>> {
         let backend = Backend::parse(backend)?;
         let genotype = one(genotypes(genes)?)?;
-        let t = py.detach(|| {
-            let mut evaluators = self.evaluators.lock().unwrap();
-            let evaluator = evaluators.get(&self.model, backend, None)?;
-            trace(&self.model, evaluator, &genotype, TrialKey { seed, trial }).map_err(py_error)
+        let t = self.with_evaluator(py, backend, None, |e| {
+            trace(&self.model, e, &genotype, TrialKey { seed, trial }).map_err(py_error)
         })?;
         let out = PyDict::new(py);
         let rows = &t.rows;
@@ -375,9 +385,7 @@ impl Model {
                 "threshold must be a positive number of radians, got {threshold}"
             )));
         }
-        let result = py.detach(|| {
-            let mut evaluators = self.evaluators.lock().unwrap();
-            let evaluator = evaluators.get(&self.model, backend, None)?;
+        let result = self.with_evaluator(py, backend, None, |evaluator| {
             polarisation_of(
                 &self.model,
                 evaluator,
