@@ -27,5 +27,6 @@ const AS_SENT: u32 = 0xFFFFFFFFu;
 const PI: f32 = 3.14159265358979323846;
 const TAU: f32 = 6.28318530717958647692;
 
-// One invocation per robot; a workgroup holds ⌊WORKGROUP / N⌋ whole groups.
+// Invocations per workgroup: ⌊WORKGROUP / N⌋ whole groups in `run_robots`,
+// WORKGROUP groups in `run_groups`.
 const WORKGROUP: u32 = 64u;

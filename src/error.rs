@@ -51,6 +51,10 @@ pub enum Error {
     #[error("does not fit the GPU: {0}")]
     DoesNotFit(String),
 
+    /// The run would need more memory than the machine has (or `--max-memory`).
+    #[error("too large: {0}")]
+    TooLarge(String),
+
     /// A wgpu validation error, out-of-memory or device loss, with wgpu's message.
     #[error("GPU: {0}")]
     Gpu(String),

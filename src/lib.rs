@@ -12,6 +12,7 @@ pub mod evolution;
 pub mod experiments;
 pub mod files;
 pub mod gpu;
+pub mod memory;
 pub mod model;
 pub mod plots;
 pub mod stats;

@@ -6,7 +6,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyMemoryError, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -19,10 +19,12 @@ use gpu_align::model::genotype::GENES;
 use gpu_align::{Config, Error, Evaluator, Genotype, Group, TrialKey};
 
 /// Model errors are the caller's (ValueError), files the system's
-/// (OSError), and the GPU's neither (RuntimeError).
+/// (OSError), sizes past the machine's memory MemoryError, and the GPU's
+/// RuntimeError.
 fn py_error(e: Error) -> PyErr {
     match e {
         Error::Io { .. } => PyOSError::new_err(e.to_string()),
+        Error::TooLarge(_) => PyMemoryError::new_err(e.to_string()),
         Error::Gpu(_) | Error::NoAdapter(_) | Error::DoesNotFit(_) => {
             PyRuntimeError::new_err(e.to_string())
         }

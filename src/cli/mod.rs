@@ -24,6 +24,10 @@ use clap::{Parser, Subcommand};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// The most memory a run may take (512M, 24G) [default: what the OS
+    /// reports available]: a size that needs more is refused up front.
+    #[arg(long, global = true, value_parser = gpu_align::memory::parse)]
+    max_memory: Option<u64>,
 }
 
 #[derive(Subcommand)]
@@ -53,7 +57,11 @@ enum Command {
 }
 
 pub fn run() -> anyhow::Result<()> {
-    match Cli::parse().command {
+    let cli = Cli::parse();
+    if let Some(bytes) = cli.max_memory {
+        gpu_align::memory::set_limit(bytes);
+    }
+    match cli.command {
         Command::Evolve(args) => evolve::run(args),
         Command::PostEvaluate(args) => post_evaluate::run(args),
         Command::Polarisation(args) => polarisation::run(args),

@@ -116,6 +116,13 @@ impl Geometry {
         }
     }
 
+    /// The bytes of the tables `new` builds for N robots: the pairs, the
+    /// rankings and the positions.
+    pub fn table_bytes(robots: u32) -> u64 {
+        let n = robots as u64;
+        n * n * size_of::<Pair>() as u64 + n * n.saturating_sub(1) * 4 + n * 16
+    }
+
     pub fn pair(&self, r: usize, s: usize) -> &Pair {
         &self.pairs[r * self.robots as usize + s]
     }

@@ -29,6 +29,18 @@ pub struct Model {
 impl Model {
     pub fn new(config: Config) -> Result<Model> {
         config.validate()?;
+        let n = config.arena.robots;
+        crate::memory::check(
+            Geometry::table_bytes(n),
+            &format!("N = {n} (its N² pair table)"),
+            |limit| {
+                let fits = (1..=n)
+                    .rev()
+                    .find(|&m| Geometry::table_bytes(m) <= limit)
+                    .unwrap_or(0);
+                format!("the largest N that fits is {fits}")
+            },
+        )?;
         Ok(Model {
             params: Params::new(&config),
             geometry: Geometry::new(&config),

@@ -64,6 +64,46 @@ fn bad_genotype_files_exit_2() {
 }
 
 #[test]
+fn sizes_that_cannot_fit_are_refused_before_allocating() {
+    let g = write_genotype("fit.json", &[0.5; 182]);
+    let run = |robots: &str, cap: &str| {
+        let args = [
+            "evaluate",
+            "--genotype",
+            &g,
+            "--trials",
+            "1",
+            "--steps",
+            "2",
+        ];
+        gpu_align(
+            &[
+                &args[..],
+                &["--backend", "cpu", "--robots", robots, "--max-memory", cap],
+            ]
+            .concat(),
+        )
+    };
+    // N = 65534, the largest accepted, needs 80 GB of pair table.
+    for (robots, cap, says) in [
+        ("65534", "16G", "the largest N that fits is 29308"),
+        ("1000", "1M", "the largest N that fits is 228"),
+    ] {
+        let out = run(robots, cap);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "N = {robots}: {stderr}");
+        assert!(
+            stderr.contains("too large") && stderr.contains(says),
+            "N = {robots}: {stderr}"
+        );
+    }
+    assert!(run("228", "1M").status.success());
+    let out = run("100", "lots");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("512M"));
+}
+
+#[test]
 fn evaluate_prints_json_per_trial_and_mean() {
     let g = write_genotype("one.json", &[0.3; 182]);
     let v = gpu_align_json(&[
