@@ -54,7 +54,7 @@ impl ThreadLayout {
     }
 
     /// At least the loop iterations of one invocation's step (see
-    /// `LOOPS_PER_DISPATCH`). The checked build unrolls nothing: the CTRNN's
+    /// `LOOPS_PER_DISPATCH`). For the checked build, as if nothing unrolled: the CTRNN's
     /// ~200 per robot, the channel's 10 per sender, the fitness term's N²/2.
     /// Unchecked, lavapipe (Mesa 22.3) unrolls the fixed loops, and
     /// lengthening the dispatches until the fitness went wrong (N = 4, 6,
