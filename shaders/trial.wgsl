@@ -152,14 +152,14 @@ fn run_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
     var net = networks[spec.genotype];
     var group: array<Robot, ROBOTS>;
     var fitness_sum = 0.0;
-    for (var r = 0u; r < ROBOTS; r++) {
-        if (chunk.first_step == 0u) {
+    if (chunk.first_step == 0u) {
+        for (var r = 0u; r < ROBOTS; r++) {
             group[r] = start(spec.key, r);
-        } else {
+        }
+    } else {
+        for (var r = 0u; r < ROBOTS; r++) {
             group[r] = robots[g * ROBOTS + r];
         }
-    }
-    if (chunk.first_step != 0u) {
         fitness_sum = fitness_sums[g];
     }
 

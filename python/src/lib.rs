@@ -244,10 +244,11 @@ impl Model {
         config: Option<&Bound<'_, PyAny>>,
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Model> {
+        // A dict config is the defaults with its sections' keys as dotted
+        // overrides; the keyword overrides come after, so they win.
+        let mut table = toml::Table::new();
         let base = match config {
-            None => Config::default(),
             Some(c) if c.is_instance_of::<PyDict>() => {
-                let mut table = toml::Table::new();
                 for (section, values) in c.cast::<PyDict>()?.iter() {
                     let section: String = section.extract()?;
                     let values = values.cast::<PyDict>().map_err(|_| {
@@ -260,21 +261,14 @@ impl Model {
                     }
                 }
                 Config::default()
-                    .with_overrides(&table)
-                    .map_err(PyValueError::new_err)?
             }
-            Some(path) => {
-                let path: std::path::PathBuf = path.extract()?;
-                Config::load(&path).map_err(py_error)?
-            }
+            Some(path) => Config::load(&path.extract::<std::path::PathBuf>()?).map_err(py_error)?,
+            None => Config::default(),
         };
-        let mut table = toml::Table::new();
-        if let Some(overrides) = overrides {
-            for (key, value) in overrides.iter() {
-                let key: String = key.extract()?;
-                let value = toml_value(&key, &value)?;
-                table.insert(key, value);
-            }
+        for (key, value) in overrides.into_iter().flat_map(|o| o.iter()) {
+            let key: String = key.extract()?;
+            let value = toml_value(&key, &value)?;
+            table.insert(key, value);
         }
         let config = base.with_overrides(&table).map_err(PyValueError::new_err)?;
         Ok(Model {

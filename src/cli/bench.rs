@@ -2,7 +2,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use super::args::{refuse_existing, ArenaArgs, Backend, BackendArgs, GpuArgs, OutputArgs};
-use gpu_align::experiments::bench::{add_ratios, measure, Measurement};
+use gpu_align::experiments::bench::{gpu_over_cpu, measure, Measurement};
 use gpu_align::gpu::ThreadLayout;
 use gpu_align::plots::{Chart, Series};
 use gpu_align::Model;
@@ -45,9 +45,10 @@ pub struct Args {
     output: OutputArgs,
 }
 
-/// What one row runs on: a backend, and for the GPU a thread layout.
+/// What one row runs on: a backend, and for the GPU a thread layout. The
+/// CPU comes first, so each GPU row finds the CPU row it is compared with.
 fn evaluators(args: &Args) -> Vec<BackendArgs> {
-    let mut out = vec![];
+    let mut out: Vec<BackendArgs> = vec![];
     for &backend in &args.backends {
         let layouts: Vec<Option<ThreadLayout>> = match backend {
             Backend::Cpu => vec![None],
@@ -64,6 +65,7 @@ fn evaluators(args: &Args) -> Vec<BackendArgs> {
             });
         }
     }
+    out.sort_by_key(|b| b.backend != Backend::Cpu);
     out
 }
 
@@ -142,14 +144,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         for backend in evaluators(&args) {
             let mut evaluator = backend.evaluator(model.clone())?;
             for &groups in &args.groups {
-                let m = measure(&model, evaluator.as_mut(), groups as usize, args.repeats)?;
-                rows.push(m);
-                // A GPU row's ratio needs the CPU row of its size, measured first.
-                add_ratios(&mut rows);
+                let mut m = measure(&model, evaluator.as_mut(), groups as usize, args.repeats)?;
+                m.gpu_over_cpu = gpu_over_cpu(&rows, &m);
                 if !args.json {
-                    writeln!(out, "{}", row(rows.last().expect("just pushed")))?;
+                    writeln!(out, "{}", row(&m))?;
                     out.flush()?;
                 }
+                rows.push(m);
             }
         }
     }

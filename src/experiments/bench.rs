@@ -46,19 +46,15 @@ pub struct Measurement {
     pub gpu_over_cpu: Option<f64>,
 }
 
-/// Fills `gpu_over_cpu` of every GPU row that has a CPU row beside it.
-pub fn add_ratios(rows: &mut [Measurement]) {
-    let cpu: Vec<(usize, u32, f64)> = rows
-        .iter()
-        .filter(|m| m.backend == "cpu")
-        .map(|m| (m.groups, m.robots, m.robot_steps_per_second))
-        .collect();
-    for m in rows.iter_mut().filter(|m| m.backend == "gpu") {
-        m.gpu_over_cpu = cpu
-            .iter()
-            .find(|&&(g, n, _)| g == m.groups && n == m.robots)
-            .map(|&(_, _, rate)| m.robot_steps_per_second / rate);
+/// A GPU row's robot-steps/s over that of the CPU row of the same groups
+/// and N among `rows` (None for a CPU row, or where none was measured).
+pub fn gpu_over_cpu(rows: &[Measurement], m: &Measurement) -> Option<f64> {
+    if m.backend != "gpu" {
+        return None;
     }
+    rows.iter()
+        .find(|c| c.backend == "cpu" && c.groups == m.groups && c.robots == m.robots)
+        .map(|c| m.robot_steps_per_second / c.robot_steps_per_second)
 }
 
 /// One untimed warm-up (pipelines, buffers), then `repeats` timed

@@ -95,7 +95,6 @@ pub struct GpuEvaluator {
     model: Model,
     kernel: Kernel,
     layout: ThreadLayout,
-    checked: bool,
     pipeline: wgpu::ComputePipeline,
     batch: Option<BatchBuffers>,
     pass_limit: Option<u64>,
@@ -171,7 +170,6 @@ impl GpuEvaluator {
             model,
             kernel,
             layout,
-            checked: options.checked,
             pipeline,
             batch: None,
             pass_limit: None,
@@ -221,7 +219,7 @@ impl GpuEvaluator {
         let x = workgroups.min(dim);
         let steps = self.model.params.steps;
         let per_chunk = (ROBOT_STEPS_PER_DISPATCH / (groups * n as u64))
-            .min(LOOPS_PER_DISPATCH / self.layout.loops_per_step(n, self.checked))
+            .min(LOOPS_PER_DISPATCH / self.layout.loops_per_step(n, self.kernel.checked))
             .clamp(1, steps as u64) as u32;
         Layout {
             groups_per_workgroup: per_workgroup,
@@ -414,7 +412,7 @@ impl Evaluator for GpuEvaluator {
             ThreadLayout::Robots => "a thread per robot",
             ThreadLayout::Groups => "a thread per group",
         };
-        let checks = if self.checked { ", checked" } else { "" };
+        let checks = if self.kernel.checked { ", checked" } else { "" };
         format!("gpu, {}, {layout}{checks}", self.ctx.describe())
     }
 

@@ -9,7 +9,8 @@ use crate::model::Model;
 
 pub struct Kernel {
     pub layout: wgpu::BindGroupLayout,
-    checks: wgpu::ShaderRuntimeChecks,
+    /// Built with wgpu's runtime checks (see `new`).
+    pub checked: bool,
 }
 
 /// The buffers of a batch.
@@ -65,11 +66,7 @@ impl Kernel {
                     label: Some("trial"),
                     entries: &entries,
                 }),
-                checks: if checked {
-                    wgpu::ShaderRuntimeChecks::checked()
-                } else {
-                    wgpu::ShaderRuntimeChecks::unchecked()
-                },
+                checked,
             }
         })
     }
@@ -90,7 +87,12 @@ impl Kernel {
             };
             // SAFETY: the indices the shaders use are in range by
             // construction (see `new`), and every loop has a bound.
-            let module = unsafe { device.create_shader_module_trusted(descriptor, self.checks) };
+            let checks = if self.checked {
+                wgpu::ShaderRuntimeChecks::checked()
+            } else {
+                wgpu::ShaderRuntimeChecks::unchecked()
+            };
+            let module = unsafe { device.create_shader_module_trusted(descriptor, checks) };
             let layouts: Vec<Option<&wgpu::BindGroupLayout>> = std::iter::once(Some(&self.layout))
                 .chain(extra.iter().map(|l| Some(*l)))
                 .collect();
