@@ -1,7 +1,10 @@
 //! SPEC §1 layouts and §3 "Static geometry": computed once per layout in
 //! f64, rounded once to f32, and shared by both backends.
 
+use std::f64::consts::{PI, TAU};
+
 use glam::DVec2;
+use rayon::prelude::*;
 
 use crate::config::{Config, Layout};
 
@@ -10,10 +13,10 @@ pub fn positions(layout: Layout, robots: u32, spacing_m: f64) -> Vec<DVec2> {
     let n = robots as usize;
     match layout {
         Layout::Ring => {
-            let rho = spacing_m / (2.0 * (std::f64::consts::PI / n as f64).sin());
+            let rho = spacing_m / (2.0 * (PI / n as f64).sin());
             (0..n)
                 .map(|i| {
-                    let a = std::f64::consts::TAU * i as f64 / n as f64;
+                    let a = TAU * i as f64 / n as f64;
                     DVec2::new(rho * a.cos(), rho * a.sin())
                 })
                 .collect()
@@ -79,34 +82,46 @@ impl Geometry {
             c.loss_near + (c.loss_far - c.loss_near) * x
         };
 
+        // Rows are independent: one receiver per task.
+        let mut ranking = vec![0u32; n * (n - 1)];
+        ranking
+            .par_chunks_mut(n - 1)
+            .enumerate()
+            .for_each(|(r, row)| {
+                let mut senders: Vec<usize> = (0..n).filter(|&s| s != r).collect();
+                // Stable insertion by distance; within 1e-9 m the lower index stays first.
+                senders.sort_by(|&a, &b| {
+                    let (da, db) = (distance(r, a), distance(r, b));
+                    if (da - db).abs() < 1e-9 {
+                        a.cmp(&b)
+                    } else {
+                        da.total_cmp(&db)
+                    }
+                });
+                for (place, s) in row.iter_mut().zip(senders) {
+                    *place = s as u32;
+                }
+            });
+
         let mut pairs = vec![Pair::default(); n * n];
-        for r in 0..n {
+        pairs.par_chunks_mut(n).enumerate().for_each(|(r, row)| {
+            let shadows = Shadows::new(
+                &p,
+                r,
+                &ranking[r * (n - 1)..(r + 1) * (n - 1)],
+                a.body_radius_m,
+            );
             for s in (0..n).filter(|&s| s != r) {
                 let d = distance(r, s);
                 let v = p[s] - p[r];
-                pairs[r * n + s] = Pair {
+                row[s] = Pair {
                     distance_m: d as f32,
                     bearing_rad: v.y.atan2(v.x) as f32,
                     loss_probability: loss(d) as f32,
-                    occluded: occluded(&p, r, s, a.body_radius_m) as u32,
+                    occluded: shadows.occluded(&p, s) as u32,
                 };
             }
-        }
-
-        let mut ranking = Vec::with_capacity(n * (n - 1));
-        for r in 0..n {
-            let mut senders: Vec<usize> = (0..n).filter(|&s| s != r).collect();
-            // Stable insertion by distance; within 1e-9 m the lower index stays first.
-            senders.sort_by(|&a, &b| {
-                let (da, db) = (distance(r, a), distance(r, b));
-                if (da - db).abs() < 1e-9 {
-                    a.cmp(&b)
-                } else {
-                    da.total_cmp(&db)
-                }
-            });
-            ranking.extend(senders.iter().map(|&s| s as u32));
-        }
+        });
 
         Geometry {
             robots: a.robots,
@@ -134,16 +149,102 @@ impl Geometry {
     }
 }
 
-/// Some third robot's centre lies within `radius` of the segment r–s, its
-/// projection strictly inside the segment.
-fn occluded(p: &[DVec2], r: usize, s: usize, radius: f64) -> bool {
+/// Robot k blocks the line of sight r–s: its centre lies within `radius`
+/// of the segment, its projection strictly inside it.
+fn blocks(p: &[DVec2], r: usize, s: usize, k: usize, radius: f64) -> bool {
     let seg = p[s] - p[r];
-    let len2 = seg.length_squared();
-    (0..p.len()).filter(|&k| k != r && k != s).any(|k| {
-        let along = (p[k] - p[r]).dot(seg) / len2;
-        let foot = p[r] + seg * along;
-        along > 0.0 && along < 1.0 && p[k].distance(foot) < radius
-    })
+    let along = (p[k] - p[r]).dot(seg) / seg.length_squared();
+    let foot = p[r] + seg * along;
+    along > 0.0 && along < 1.0 && p[k].distance(foot) < radius
+}
+
+/// Which robots may block receiver r's view in each direction: an angular
+/// sweep instead of testing every third robot against every sender.
+///
+/// Robot k at distance d_k can block a sender only within asin(radius/d_k)
+/// of k's bearing, and only if d_k² < d_s² + radius². The directions are cut
+/// into N bins; each bin lists, nearest first, the robots whose shadow
+/// (widened by a margin far above f64 rounding) reaches it. `occluded` then
+/// applies the exact test `blocks` to the listed robots only, so the answer
+/// is the same as testing all N − 2 of them.
+struct Shadows {
+    r: usize,
+    radius: f64,
+    bins: usize,
+    /// Bin b's robots are `members[starts[b]..starts[b + 1]]`.
+    starts: Vec<usize>,
+    members: Vec<u32>,
+}
+
+/// Angular margin on every shadow, in radians.
+const SHADOW_MARGIN_RAD: f64 = 1e-7;
+
+impl Shadows {
+    /// `nearest_first`: the other robots by distance from r.
+    fn new(p: &[DVec2], r: usize, nearest_first: &[u32], radius: f64) -> Shadows {
+        let bins = p.len();
+        let bin_of = |angle: f64| ((angle + PI) / TAU * bins as f64).floor() as i64;
+        // Each robot's bins, as a range that may wrap; all bins when its shadow is that wide.
+        let spans: Vec<(i64, i64)> = nearest_first
+            .iter()
+            .map(|&k| {
+                let v = p[k as usize] - p[r];
+                let (d, theta) = (v.length(), v.y.atan2(v.x));
+                let ratio = radius / d;
+                if ratio > 0.999 {
+                    return (0, bins as i64 - 1);
+                }
+                let half = ratio.asin() + SHADOW_MARGIN_RAD;
+                let (lo, hi) = (bin_of(theta - half), bin_of(theta + half));
+                if hi - lo + 1 >= bins as i64 {
+                    (0, bins as i64 - 1)
+                } else {
+                    (lo, hi)
+                }
+            })
+            .collect();
+        let mut starts = vec![0usize; bins + 1];
+        for &(lo, hi) in &spans {
+            for b in lo..=hi {
+                starts[b.rem_euclid(bins as i64) as usize + 1] += 1;
+            }
+        }
+        for b in 0..bins {
+            starts[b + 1] += starts[b];
+        }
+        let mut fill = starts.clone();
+        let mut members = vec![0u32; starts[bins]];
+        for (&k, &(lo, hi)) in nearest_first.iter().zip(&spans) {
+            for b in lo..=hi {
+                let b = b.rem_euclid(bins as i64) as usize;
+                members[fill[b]] = k;
+                fill[b] += 1;
+            }
+        }
+        Shadows {
+            r,
+            radius,
+            bins,
+            starts,
+            members,
+        }
+    }
+
+    /// Some third robot blocks the line of sight from r to s.
+    fn occluded(&self, p: &[DVec2], s: usize) -> bool {
+        let v = p[s] - p[self.r];
+        let theta = v.y.atan2(v.x);
+        let b = (((theta + PI) / TAU * self.bins as f64).floor() as i64)
+            .rem_euclid(self.bins as i64) as usize;
+        // Past the ranking's 1e-9 m tie window, so that stopping at the first
+        // robot beyond reach cannot skip a nearer one listed after it.
+        let reach = (v.length_squared() + self.radius * self.radius).sqrt() * (1.0 + 1e-9) + 1e-8;
+        self.members[self.starts[b]..self.starts[b + 1]]
+            .iter()
+            .map(|&k| k as usize)
+            .take_while(|&k| p[k].distance(p[self.r]) < reach)
+            .any(|k| k != s && blocks(p, self.r, s, k, self.radius))
+    }
 }
 
 #[cfg(test)]
@@ -210,6 +311,76 @@ mod tests {
                 (g.pair(0, 1).loss_probability - p).abs() < 1e-7,
                 "{spacing} m"
             );
+        }
+    }
+
+    /// The definition: every third robot tested against every pair.
+    fn occluded_by_any(p: &[DVec2], r: usize, s: usize, radius: f64) -> bool {
+        (0..p.len())
+            .filter(|&k| k != r && k != s)
+            .any(|k| blocks(p, r, s, k, radius))
+    }
+
+    #[test]
+    fn the_sweep_finds_the_occlusions_of_testing_every_third_robot() {
+        for layout in [Layout::Ring, Layout::Grid, Layout::Line] {
+            for robots in [2, 3, 5, 9, 16, 33, 64, 100, 150] {
+                for (spacing, radius) in
+                    [(0.10, 0.035), (0.07, 0.035), (0.03, 0.035), (0.10, 0.0501)]
+                {
+                    let mut config = Config::default();
+                    config.arena.layout = layout;
+                    config.arena.robots = robots;
+                    config.arena.spacing_m = spacing;
+                    config.arena.body_radius_m = radius;
+                    let g = Geometry::new(&config);
+                    let n = robots as usize;
+                    for r in 0..n {
+                        for s in (0..n).filter(|&s| s != r) {
+                            assert_eq!(
+                                g.pair(r, s).occluded == 1,
+                                occluded_by_any(&g.positions, r, s, radius),
+                                "{layout:?} N = {robots}, spacing {spacing}, radius {radius}: {r} → {s}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_sweep_is_exact_on_clustered_random_robots() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for trial in 0..40 {
+            let n = rng.random_range(3..120);
+            let scale = [0.05, 0.3, 2.0][trial % 3];
+            let p: Vec<DVec2> = (0..n)
+                .map(|_| {
+                    DVec2::new(
+                        rng.random_range(-scale..scale),
+                        rng.random_range(-scale..scale),
+                    )
+                })
+                .collect();
+            let radius = 0.035;
+            for r in 0..n {
+                let mut nearest: Vec<u32> = (0..n as u32).filter(|&s| s as usize != r).collect();
+                nearest.sort_by(|&a, &b| {
+                    p[a as usize]
+                        .distance(p[r])
+                        .total_cmp(&p[b as usize].distance(p[r]))
+                });
+                let shadows = Shadows::new(&p, r, &nearest, radius);
+                for s in (0..n).filter(|&s| s != r) {
+                    assert_eq!(
+                        shadows.occluded(&p, s),
+                        occluded_by_any(&p, r, s, radius),
+                        "trial {trial}, N = {n}: {r} → {s}"
+                    );
+                }
+            }
         }
     }
 
