@@ -16,14 +16,6 @@ struct Signal {
     slot: u32,
 }
 
-// The geometry never changes within a model, so it is part of the module:
-// `const PAIRS`, receiver r and sender s at r·N + s, and `const RANK_OF`,
-// where s stands in r's distance ranking (0 = nearest), also at r·N + s.
-// The loops index them at run time, which a const array does not allow
-// cheaply (naga copies it to a local at every access), so they are read
-// from private copies.
-var<private> pairs: array<Pair, ROBOTS * ROBOTS> = PAIRS;
-var<private> rank_of: array<u32, ROBOTS * ROBOTS> = RANK_OF;
 var<private> sensor_bearing_rad: array<f32, 8> = PARAMS.sensor_bearing_rad;
 
 // Into (−π, π].
@@ -52,64 +44,39 @@ fn nearest_sensor(phi: f32) -> u32 {
     return best;
 }
 
-// Receiver r of a group whose robots send `signals`: returns (sensor bits,
-// latched message, senders received from). N ≤ 32: candidates and senders
-// fit one u32. Both passes run over senders in index order, with constant
-// bounds, so that they unroll and `signals` never needs a runtime index.
-fn receive(signals: ptr<function, array<Signal, ROBOTS>>, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3<u32> {
-    // Pass 1: candidates, and which slots hold one or more than one.
-    var candidates = 0u;
-    var seen = 0u;
-    var collided = 0u;
-    for (var s = 0u; s < ROBOTS; s++) {
-        if (s == r || (*signals)[s].emitting == 0u) {
-            continue;
-        }
-        let pair = pairs[r * ROBOTS + s];
-        let draw = pair_draw(key, t, r, s);
-        let noise = (2.0 * unit(draw.y) - 1.0) * PARAMS.distance_noise_m;
-        if (pair.distance_m + noise < PARAMS.range_m && pair.occluded == 0u) {
-            candidates |= 1u << s;
-            let bit = 1u << (*signals)[s].slot;
-            collided |= seen & bit;
-            seen |= bit;
-        }
-    }
+// Pass 1's test: sender s is a candidate of receiver r, in range after the
+// distance noise and in sight. `draw` is pair_draw(key, t, r, s).
+fn in_reach(pair: Pair, draw: vec4<u32>) -> bool {
+    let noise = (2.0 * unit(draw.y) - 1.0) * PARAMS.distance_noise_m;
+    return pair.distance_m + noise < PARAMS.range_m && pair.occluded == 0u;
+}
 
-    // Pass 2: the message is the one of the nearest sender received (the
-    // first in r's ranking, as SPEC §3 walks it). The draw is made again
-    // rather than kept: registers are scarcer than ALU.
-    let me = (*signals)[r];
-    var sensors = 0u;
-    var senders = 0u;
-    var message = message_in;
-    var nearest = ROBOTS;
-    for (var s = 0u; s < ROBOTS; s++) {
-        if ((candidates & (1u << s)) == 0u) {
-            continue;
-        }
-        let sender = (*signals)[s];
-        var blocked = false;
-        if (PARAMS.medium != MEDIUM_IDEAL) {
-            blocked = me.emitting != 0u && sender.slot == me.slot;
-        }
-        if (PARAMS.medium == MEDIUM_SLOTTED) {
-            blocked = blocked || ((collided >> sender.slot) & 1u) != 0u;
-        }
-        let pair = pairs[r * ROBOTS + s];
-        let draw = pair_draw(key, t, r, s);
-        if (blocked || !(unit(draw.z) >= pair.loss_probability)) {
-            continue;
-        }
-        let noise = (2.0 * unit(draw.x) - 1.0) * PARAMS.bearing_noise_rad;
-        let phi = wrap_pi((pair.bearing_rad - heading) + noise);
-        sensors |= 1u << nearest_sensor(phi);
-        senders |= 1u << s;
-        let place = rank_of[r * ROBOTS + s];
-        if (place < nearest) {
-            nearest = place;
-            message = select(PARAMS.received_message, sender.message, PARAMS.received_message == AS_SENT);
-        }
+// The medium drops a candidate: the receiver emits in its slot
+// (half-duplex), or another candidate shares it (slotted; `collided` has
+// bit k set when slot k holds more than one candidate).
+fn drowned(me: Signal, sender: Signal, collided: u32) -> bool {
+    var blocked = false;
+    if (PARAMS.medium != MEDIUM_IDEAL) {
+        blocked = me.emitting != 0u && sender.slot == me.slot;
     }
-    return vec3<u32>(sensors, message, senders);
+    if (PARAMS.medium == MEDIUM_SLOTTED) {
+        blocked = blocked || ((collided >> sender.slot) & 1u) != 0u;
+    }
+    return blocked;
+}
+
+// The loss draw keeps the signal.
+fn survives(pair: Pair, draw: vec4<u32>) -> bool {
+    return unit(draw.z) >= pair.loss_probability;
+}
+
+// The sensor a received signal lands on, by its noisy relative bearing.
+fn sensor_of(pair: Pair, draw: vec4<u32>, heading: f32) -> u32 {
+    let noise = (2.0 * unit(draw.x) - 1.0) * PARAMS.bearing_noise_rad;
+    return nearest_sensor(wrap_pi((pair.bearing_rad - heading) + noise));
+}
+
+// The message a receiver latches from the nearest sender it received.
+fn message_of(sender: Signal) -> u32 {
+    return select(PARAMS.received_message, sender.message, PARAMS.received_message == AS_SENT);
 }

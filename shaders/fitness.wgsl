@@ -6,20 +6,35 @@ fn angular_distance(a: f32, b: f32) -> f32 {
     return select(d, TAU - d, d > PI);
 }
 
+// Adds one pair's (or one row's) spread to a running spread: the sum, or
+// the largest under PAIRS_MAX.
+fn fold_spread(spread: f32, d: f32) -> f32 {
+    return select(spread + d, max(spread, d), PARAMS.fitness_pairs == PAIRS_MAX);
+}
+
+// Row r of the spread: over c > r ascending.
+fn spread_row(headings: ptr<function, array<f32, ROBOTS>>, r: u32) -> f32 {
+    var row = 0.0;
+    for (var c = r + 1u; c < ROBOTS; c++) {
+        row = fold_spread(row, angular_distance((*headings)[r], (*headings)[c]));
+    }
+    return row;
+}
+
+// 1 − H_t/π from the folded rows.
+fn alignment_of(spread: f32) -> f32 {
+    var h = spread;
+    if (PARAMS.fitness_pairs != PAIRS_MAX) {
+        h = h / f32(ROBOTS * (ROBOTS - 1u) / 2u);
+    }
+    return 1.0 - h / PI;
+}
+
 // 1 − H_t/π: rows r in ascending order, each over c > r ascending.
 fn alignment_term(headings: ptr<function, array<f32, ROBOTS>>) -> f32 {
-    let n = ROBOTS;
     var spread = 0.0;
-    for (var r = 0u; r < n; r++) {
-        var row = 0.0;
-        for (var c = r + 1u; c < n; c++) {
-            let d = angular_distance((*headings)[r], (*headings)[c]);
-            row = select(row + d, max(row, d), PARAMS.fitness_pairs == PAIRS_MAX);
-        }
-        spread = select(spread + row, max(spread, row), PARAMS.fitness_pairs == PAIRS_MAX);
+    for (var r = 0u; r < ROBOTS; r++) {
+        spread = fold_spread(spread, spread_row(headings, r));
     }
-    if (PARAMS.fitness_pairs != PAIRS_MAX) {
-        spread = spread / f32(n * (n - 1u) / 2u);
-    }
-    return 1.0 - spread / PI;
+    return alignment_of(spread);
 }

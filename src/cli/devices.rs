@@ -1,5 +1,5 @@
 use gpu_align::gpu::context::adapters;
-use gpu_align::gpu::{MAX_ROBOTS, WORKGROUP};
+use gpu_align::gpu::{max_robots, MAX_NARROW_ROBOTS, WORKGROUP};
 
 #[derive(clap::Args)]
 pub struct Args {}
@@ -28,8 +28,9 @@ pub fn run(_: Args) -> anyhow::Result<()> {
             l.max_compute_workgroups_per_dimension
         );
         println!(
-            "   max invocations / workgroup {} (gpu-align uses {WORKGROUP}, N ≤ {MAX_ROBOTS})",
-            l.max_compute_invocations_per_workgroup
+            "   max invocations / workgroup {} (gpu-align uses {WORKGROUP} for N ≤ {MAX_NARROW_ROBOTS}, N up to {} above)",
+            l.max_compute_invocations_per_workgroup,
+            max_robots(&l)
         );
         println!(
             "   max workgroup storage       {} bytes",

@@ -10,6 +10,7 @@ mod evolve;
 mod polarisation;
 mod post_evaluate;
 mod replay;
+mod scaling;
 mod signals;
 mod study;
 mod trace;
@@ -40,6 +41,8 @@ enum Command {
     PostEvaluate(post_evaluate::Args),
     /// Polarisation over time for group sizes N, like the paper's Figs. 5–7.
     Polarisation(polarisation::Args),
+    /// Polarisation, fitness and negotiation time against group size N, per layout.
+    Scaling(scaling::Args),
     /// Write one trial as an animated SVG that a browser plays.
     Replay(replay::Args),
     /// Compare post-evaluated run directories across seeds (Mann–Whitney U, bootstrap CI).
@@ -65,6 +68,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Evolve(args) => evolve::run(args),
         Command::PostEvaluate(args) => post_evaluate::run(args),
         Command::Polarisation(args) => polarisation::run(args),
+        Command::Scaling(args) => scaling::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Study(args) => study::run(args),

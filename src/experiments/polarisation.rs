@@ -29,6 +29,8 @@ pub struct SizeResult {
     /// The first second from which the mean polarisation stays below the
     /// threshold to the end of the trial; `None` if it never does.
     pub negotiation_s: Option<f64>,
+    /// Fraction of robot-steps in which a robot received a signal.
+    pub reception_rate: f64,
 }
 
 /// One row of summary.csv.
@@ -42,6 +44,7 @@ pub struct SummaryRow {
     /// Empty when the mean polarisation never settles below the threshold.
     pub negotiation_s: Option<f64>,
     pub final_polarisation: f64,
+    pub reception_rate: f64,
 }
 
 /// One row of polarisation.csv.
@@ -73,8 +76,11 @@ pub fn polarisation_of(
         })
         .collect();
     let mut series: Vec<Vec<f32>> = vec![];
+    let (mut heard, mut robot_steps) = (0u64, 0u64);
     for &key in &keys {
         let records = evaluator.record(genotype, key)?;
+        heard += records.iter().filter(|r| r.sensors != 0).count() as u64;
+        robot_steps += records.len() as u64;
         series.push(polarisation_series(model, key, &records));
     }
     let groups: Vec<Group> = keys.iter().map(|&key| Group { genotype: 0, key }).collect();
@@ -93,6 +99,7 @@ pub fn polarisation_of(
         negotiation_s: negotiation_time(&points, threshold),
         series: points,
         fitness: mean_and_sem(&fitness),
+        reception_rate: heard as f64 / robot_steps as f64,
     })
 }
 
@@ -143,6 +150,7 @@ pub fn write_results(
             threshold,
             negotiation_s: r.negotiation_s,
             final_polarisation: r.series.last().map_or(f64::NAN, |p| p.1),
+            reception_rate: r.reception_rate,
         };
         summary_csv
             .serialize(&row)

@@ -94,6 +94,11 @@ impl GpuContext {
         self.device.limits()
     }
 
+    /// The most robots per group the GPU path takes here (`gpu::max_robots`).
+    pub fn max_robots(&self) -> u32 {
+        super::max_robots(&self.limits())
+    }
+
     /// An error if the device was lost since it was made.
     pub fn check_lost(&self) -> Result<()> {
         match self.lost.lock().unwrap().clone() {

@@ -10,7 +10,7 @@
 use super::buffers::{Chunk, GroupSpec, RobotState};
 use super::kernel::{BatchBindings, Kernel};
 use super::shaders::trial_source;
-use super::{GpuContext, WORKGROUP};
+use super::{GpuContext, MAX_NARROW_ROBOTS, WORKGROUP};
 use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, Group, StepRecord};
 use crate::model::{Genotype, Model, Network, TrialKey};
@@ -34,15 +34,30 @@ pub enum ThreadLayout {
     /// One invocation per group: no barriers, for a CPU-like adapter
     /// (lavapipe) whose invocations are SIMD lanes of a few cores.
     Groups,
+    /// One workgroup per group, an invocation per robot, the geometry in
+    /// device memory: for groups of more than 32 robots.
+    Workgroup,
 }
 
 impl ThreadLayout {
-    /// Per group on a CPU adapter, per robot anywhere else.
-    pub fn for_adapter(info: &wgpu::AdapterInfo) -> ThreadLayout {
-        if info.device_type == wgpu::DeviceType::Cpu {
+    /// The workgroup layout past 32 robots; below, per group on a CPU
+    /// adapter and per robot anywhere else.
+    pub fn for_adapter(info: &wgpu::AdapterInfo, robots: u32) -> ThreadLayout {
+        if robots > MAX_NARROW_ROBOTS {
+            ThreadLayout::Workgroup
+        } else if info.device_type == wgpu::DeviceType::Cpu {
             ThreadLayout::Groups
         } else {
             ThreadLayout::Robots
+        }
+    }
+
+    /// As `--gpu-layout` spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ThreadLayout::Robots => "robots",
+            ThreadLayout::Groups => "groups",
+            ThreadLayout::Workgroup => "workgroup",
         }
     }
 
@@ -50,6 +65,7 @@ impl ThreadLayout {
         match self {
             ThreadLayout::Robots => "run_robots",
             ThreadLayout::Groups => "run_groups",
+            ThreadLayout::Workgroup => "run_workgroup",
         }
     }
 
@@ -60,10 +76,14 @@ impl ThreadLayout {
     /// lengthening the dispatches until the fitness went wrong (N = 4, 6,
     /// 16, 32) put the rest below 3·N² (groups) and 6·N (robots). The
     /// counts here leave dispatches 2.6 to 10 times shorter than those that
-    /// failed, and still hundreds of steps long at N = 4.
+    /// failed, and still hundreds of steps long at N = 4. The workgroup
+    /// layout's loops have N iterations and do not unroll: two channel
+    /// passes, the fitness row and robot 0's sum of rows, a sensor search
+    /// of 7 per sender received, the CTRNN's ~200.
     fn loops_per_step(self, robots: u32, checked: bool) -> u64 {
         let n = robots as u64;
         match (self, checked) {
+            (ThreadLayout::Workgroup, _) => 200 + 11 * n,
             (ThreadLayout::Robots, true) => 200 + 10 * n + n * n / 2,
             (ThreadLayout::Groups, true) => n * (200 + 10 * n + n * n / 2),
             (ThreadLayout::Robots, false) => 16 * n + 32,
@@ -76,6 +96,7 @@ impl ThreadLayout {
         match self {
             ThreadLayout::Robots => WORKGROUP / robots,
             ThreadLayout::Groups => WORKGROUP,
+            ThreadLayout::Workgroup => 1,
         }
     }
 }
@@ -159,11 +180,11 @@ impl GpuEvaluator {
         model: Model,
         options: GpuOptions,
     ) -> Result<GpuEvaluator> {
-        let layout = options
-            .layout
-            .unwrap_or_else(|| ThreadLayout::for_adapter(&ctx.adapter.get_info()));
-        let kernel = Kernel::new(&ctx, &model, options.checked)?;
-        let source = trial_source(&model);
+        let layout = options.layout.unwrap_or_else(|| {
+            ThreadLayout::for_adapter(&ctx.adapter.get_info(), model.params.robots)
+        });
+        let kernel = Kernel::new(&ctx, &model, layout, options.checked)?;
+        let source = trial_source(&model, layout);
         let pipeline = kernel.pipeline(&ctx, &source, layout.entry(), &[])?;
         Ok(GpuEvaluator {
             ctx,
@@ -411,6 +432,7 @@ impl Evaluator for GpuEvaluator {
         let layout = match self.layout {
             ThreadLayout::Robots => "a thread per robot",
             ThreadLayout::Groups => "a thread per group",
+            ThreadLayout::Workgroup => "a workgroup per group",
         };
         let checks = if self.kernel.checked { ", checked" } else { "" };
         format!("gpu, {}, {layout}{checks}", self.ctx.describe())

@@ -1,9 +1,13 @@
 //! What every pipeline shares: the bind group layout of shaders/*.wgsl
 //! (group 0) and how the modules are built. What never changes for a model
-//! is not a buffer but part of the module (src/gpu/shaders.rs).
+//! is part of the module (src/gpu/shaders.rs), except the N² geometry of
+//! the workgroup layout, uploaded once here.
+
+use wgpu::util::DeviceExt;
 
 use super::buffers::Chunk;
-use super::{GpuContext, MAX_ROBOTS};
+use super::shaders::rank_of;
+use super::{GpuContext, ThreadLayout, MAX_NARROW_ROBOTS};
 use crate::error::{Error, Result};
 use crate::model::Model;
 
@@ -11,6 +15,8 @@ pub struct Kernel {
     pub layout: wgpu::BindGroupLayout,
     /// Built with wgpu's runtime checks (see `new`).
     pub checked: bool,
+    /// shaders/wide.wgsl's `pairs` and `rank_of` (bindings 6 and 7).
+    geometry: Option<(wgpu::Buffer, wgpu::Buffer)>,
 }
 
 /// The buffers of a batch.
@@ -40,14 +46,31 @@ impl Kernel {
     /// `checked`: compile with wgpu's runtime checks (index clamping, loop
     /// bounds). Without them every index the shaders use is in range by
     /// construction (group < chunk.groups, genotype < networks, r and s < N).
-    pub fn new(ctx: &GpuContext, model: &Model, checked: bool) -> Result<Kernel> {
-        if model.params.robots > MAX_ROBOTS {
+    pub fn new(
+        ctx: &GpuContext,
+        model: &Model,
+        thread_layout: ThreadLayout,
+        checked: bool,
+    ) -> Result<Kernel> {
+        let n = model.params.robots;
+        let most = match thread_layout {
+            ThreadLayout::Robots | ThreadLayout::Groups => MAX_NARROW_ROBOTS,
+            ThreadLayout::Workgroup => ctx.max_robots(),
+        };
+        if n > ctx.max_robots() {
             return Err(Error::DoesNotFit(format!(
-                "{} robots per group; the GPU path takes at most {MAX_ROBOTS} (use --backend cpu)",
-                model.params.robots
+                "{n} robots per group; the GPU path takes at most {} on this adapter (use --backend cpu)",
+                ctx.max_robots()
+            )));
+        }
+        if n > most {
+            return Err(Error::DoesNotFit(format!(
+                "{n} robots per group; the {} layout takes at most {most} (use --gpu-layout workgroup)",
+                thread_layout.name()
             )));
         }
         let device = &ctx.device;
+        let wide = thread_layout == ThreadLayout::Workgroup;
         ctx.checked("creating the bind group layout", || {
             let mut entries: Vec<_> = (0..=3).map(|b| storage(b, b < 2)).collect();
             entries.push(wgpu::BindGroupLayoutEntry {
@@ -61,12 +84,27 @@ impl Kernel {
                 count: None,
             });
             entries.push(storage(5, false));
+            let geometry = wide.then(|| {
+                entries.extend([storage(6, true), storage(7, true)]);
+                let init = |label, contents: &[u8]| {
+                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some(label),
+                        contents,
+                        usage: wgpu::BufferUsages::STORAGE,
+                    })
+                };
+                (
+                    init("pairs", bytemuck::cast_slice(&model.geometry.pairs)),
+                    init("rank of", bytemuck::cast_slice(&rank_of(model))),
+                )
+            });
             Kernel {
                 layout: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                     label: Some("trial"),
                     entries: &entries,
                 }),
                 checked,
+                geometry,
             }
         })
     }
@@ -119,10 +157,7 @@ impl Kernel {
                 resource: buffer.as_entire_binding(),
             }
         }
-        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("trial"),
-            layout: &self.layout,
-            entries: &[
+        let mut entries = vec![
                 whole(0, batch.networks),
                 whole(1, batch.groups),
                 whole(2, batch.robots),
@@ -136,7 +171,14 @@ impl Kernel {
                     }),
                 },
                 whole(5, batch.records),
-            ],
+        ];
+        if let Some((pairs, rank_of)) = &self.geometry {
+            entries.extend([whole(6, pairs), whole(7, rank_of)]);
+        }
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("trial"),
+            layout: &self.layout,
+            entries: &entries,
         })
     }
 }

@@ -16,6 +16,19 @@ pub use evaluator::{GpuEvaluator, GpuOptions, ThreadLayout};
 /// Invocations per workgroup; shaders/params.wgsl says the same.
 pub const WORKGROUP: u32 = 64;
 
-/// The most robots per group the shaders take: a group lives inside one
-/// workgroup and its candidates fit the bits of one u32.
-pub const MAX_ROBOTS: u32 = 32;
+/// The most robots per group of the `robots` and `groups` layouts
+/// (shaders/narrow.wgsl): a group's candidates fit the bits of one u32 and
+/// its N² geometry is part of the module. Larger groups take the
+/// workgroup layout (shaders/wide.wgsl), up to `GpuContext::max_robots`.
+pub const MAX_NARROW_ROBOTS: u32 = 32;
+
+/// The most robots per group the GPU path takes on an adapter with
+/// `limits`: the workgroup layout runs a group in one workgroup, an
+/// invocation per robot, with 20 bytes of workgroup memory per robot
+/// (shaders/wide.wgsl).
+pub fn max_robots(limits: &wgpu::Limits) -> u32 {
+    limits
+        .max_compute_invocations_per_workgroup
+        .min(limits.max_compute_workgroup_size_x)
+        .min(limits.max_compute_workgroup_storage_size / 20)
+}

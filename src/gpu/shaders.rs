@@ -2,8 +2,10 @@
 //! one module (module-scope declarations may come in any order), after the
 //! model's constants.
 
+use super::ThreadLayout;
 use crate::model::Model;
 
+/// What every thread layout's module holds.
 const STAGES: [(&str, &str); 7] = [
     ("params.wgsl", include_str!("../../shaders/params.wgsl")),
     ("random.wgsl", include_str!("../../shaders/random.wgsl")),
@@ -16,6 +18,11 @@ const STAGES: [(&str, &str); 7] = [
     ("fitness.wgsl", include_str!("../../shaders/fitness.wgsl")),
     ("trial.wgsl", include_str!("../../shaders/trial.wgsl")),
 ];
+
+/// The entry points of the layouts for N ≤ 32 (`run_robots`, `run_groups`),
+/// and of the workgroup layout (`run_workgroup`).
+const NARROW: (&str, &str) = ("narrow.wgsl", include_str!("../../shaders/narrow.wgsl"));
+const WIDE: (&str, &str) = ("wide.wgsl", include_str!("../../shaders/wide.wgsl"));
 
 const STAGE_TESTS: (&str, &str) = (
     "stage_tests.wgsl",
@@ -30,9 +37,10 @@ fn f32_literal(x: f32) -> String {
 
 /// The model as WGSL constants, ahead of the stage files. N fixes every
 /// loop over a group's robots to a constant bound, so it unrolls and the
-/// per-robot arrays stay in registers; the parameters and the geometry fold
-/// into the code instead of being loaded at every step.
-pub fn model_constants(model: &Model) -> String {
+/// per-robot arrays stay in registers; the parameters fold into the code
+/// instead of being loaded at every step, and so does the geometry when
+/// `with_geometry` (narrow.wgsl; wide.wgsl reads it from a buffer).
+pub fn model_constants(model: &Model, with_geometry: bool) -> String {
     let p = &model.params;
     let n = p.robots;
     let bearings: Vec<String> = p
@@ -58,6 +66,9 @@ pub fn model_constants(model: &Model) -> String {
         p.received_message,
         bearings.join(", ")
     );
+    if !with_geometry {
+        return s;
+    }
     let pairs: Vec<String> = model
         .geometry
         .pairs
@@ -86,22 +97,31 @@ pub fn model_constants(model: &Model) -> String {
     s
 }
 
-fn join<'a>(model: &Model, files: impl IntoIterator<Item = &'a (&'a str, &'a str)>) -> String {
-    let mut source = model_constants(model);
+fn join<'a>(
+    model: &Model,
+    with_geometry: bool,
+    files: impl IntoIterator<Item = &'a (&'a str, &'a str)>,
+) -> String {
+    let mut source = model_constants(model, with_geometry);
     for (name, text) in files {
         source += &format!("// ---- shaders/{name}\n{text}\n");
     }
     source
 }
 
-/// The module with the `run_robots` and `run_groups` kernels for `model`.
-pub fn trial_source(model: &Model) -> String {
-    join(model, &STAGES)
+/// The module with `layout`'s kernel for `model`.
+pub fn trial_source(model: &Model, layout: ThreadLayout) -> String {
+    match layout {
+        ThreadLayout::Robots | ThreadLayout::Groups => {
+            join(model, true, STAGES.iter().chain([&NARROW]))
+        }
+        ThreadLayout::Workgroup => join(model, false, STAGES.iter().chain([&WIDE])),
+    }
 }
 
-/// The same, plus the one-stage entry points of the cross-check tests.
+/// The narrow module plus the one-stage entry points of the cross-check tests.
 pub fn stage_test_source(model: &Model) -> String {
-    join(model, STAGES.iter().chain([&STAGE_TESTS]))
+    join(model, true, STAGES.iter().chain([&NARROW, &STAGE_TESTS]))
 }
 
 /// Where each sender stands in each receiver's ranking (0 = nearest), at

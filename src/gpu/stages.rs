@@ -7,7 +7,7 @@ use wgpu::util::DeviceExt;
 
 use super::kernel::{storage, BatchBindings, Kernel};
 use super::shaders::stage_test_source;
-use super::{GpuContext, WORKGROUP};
+use super::{GpuContext, ThreadLayout, WORKGROUP};
 use crate::error::Result;
 use crate::model::{Model, Network};
 
@@ -22,7 +22,7 @@ pub struct StageHarness {
 impl StageHarness {
     pub fn new(ctx: GpuContext, model: &Model) -> Result<StageHarness> {
         // As the evaluator builds it: without wgpu's runtime checks.
-        let kernel = Kernel::new(&ctx, model, false)?;
+        let kernel = Kernel::new(&ctx, model, ThreadLayout::Groups, false)?;
         let io_layout = ctx
             .device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {

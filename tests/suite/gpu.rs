@@ -3,7 +3,7 @@
 //! Metal, DX12) adapter — lavapipe in CI — and fail without one: a GPU test
 //! never passes by skipping.
 
-use gpu_align::config::{Layout, Medium};
+use gpu_align::config::{FitnessPairs, Layout, Medium};
 use gpu_align::cpu::channel::{receive, Candidate};
 use gpu_align::cpu::ctrnn::{update, NetworkLanes};
 use gpu_align::cpu::kinematics::turn;
@@ -328,7 +328,10 @@ fn talkative(seed: u32) -> Genotype {
     Genotype::new(genes).unwrap()
 }
 
-/// Both thread layouts of the GPU kernel: every whole-trial test runs each.
+/// The thread layouts of the GPU kernel for N ≤ 32: every whole-trial test
+/// runs each. The workgroup layout, made for larger groups, runs in
+/// `whole_trials_agree_with_the_cpu` and `large_groups_agree_with_the_cpu`
+/// (a workgroup of 2 robots per group is too slow on lavapipe for the rest).
 const LAYOUTS: [ThreadLayout; 2] = [ThreadLayout::Robots, ThreadLayout::Groups];
 
 fn gpu(m: &Model, layout: ThreadLayout) -> GpuEvaluator {
@@ -358,8 +361,17 @@ fn compare(m: &Model, genotypes: &[Genotype], keys: &[TrialKey]) -> Vec<Agreemen
 /// `compare` for several sets of genotypes, one GPU pipeline per layout
 /// for all of them (building one is most of a small test's time).
 fn compare_sets(m: &Model, sets: &[&[Genotype]], keys: &[TrialKey]) -> Vec<Vec<Agreement>> {
+    compare_layouts(m, &LAYOUTS, sets, keys)
+}
+
+fn compare_layouts(
+    m: &Model,
+    layouts: &[ThreadLayout],
+    sets: &[&[Genotype]],
+    keys: &[TrialKey],
+) -> Vec<Vec<Agreement>> {
     let mut cpu = CpuEvaluator::new(m.clone(), None).unwrap();
-    let mut gpus: Vec<_> = LAYOUTS.iter().map(|&l| (l, gpu(m, l))).collect();
+    let mut gpus: Vec<_> = layouts.iter().map(|&l| (l, gpu(m, l))).collect();
     sets.iter()
         .map(|genotypes| {
             let groups = groups_on_trials(genotypes.len(), keys);
@@ -419,7 +431,8 @@ fn whole_trials_agree_with_the_cpu() {
                 rate > 0.2,
                 "N = {n} {medium:?}: the talking genotypes hear on only {rate:.3} of robot-steps"
             );
-            let agreements = compare_sets(&m, &[&random, &talking], &keys);
+            let every = [LAYOUTS[0], LAYOUTS[1], ThreadLayout::Workgroup];
+            let agreements = compare_layouts(&m, &every, &[&random, &talking], &keys);
             for ((kind, min_close), by_layout) in [("random", 0.95), ("talking", 0.85)]
                 .into_iter()
                 .zip(agreements)
@@ -471,12 +484,76 @@ fn any_batch_size_and_group_size() {
             assert!(a.close >= 0.99, "N = {n}, 65536 groups: {a:?}");
         }
     }
-    // More robots than the shaders take is a clear error.
+    // More robots than a layout takes is a clear error.
     let m = model(Layout::Ring, 33, Medium::Slotted);
-    let err = GpuEvaluator::new(context(), m)
+    for layout in [ThreadLayout::Robots, ThreadLayout::Groups] {
+        let options = GpuOptions {
+            layout: Some(layout),
+            checked: false,
+        };
+        let err = GpuEvaluator::with_options(context(), m.clone(), options)
+            .err()
+            .expect("N = 33 must not fit the narrow layouts");
+        assert!(err.to_string().contains("--gpu-layout workgroup"), "{err}");
+    }
+    let ctx = context();
+    let most = ctx.max_robots();
+    assert!(most >= 256, "the adapter takes only {most} robots per group");
+    let err = GpuEvaluator::new(ctx, model(Layout::Ring, most + 1, Medium::Slotted))
         .err()
-        .expect("N = 33 must not fit");
-    assert!(err.to_string().contains("at most 32"), "{err}");
+        .expect("past the adapter's workgroup must not fit");
+    assert!(
+        err.to_string().contains(&format!("at most {most} on this adapter")),
+        "{err}"
+    );
+}
+
+#[test]
+fn large_groups_agree_with_the_cpu() {
+    // The workgroup layout at N = 64 and 256 against the CPU path. H_t is
+    // the mean over pairs here: under the default maximum, F of 64 or more
+    // robots is ~1e-5 whatever they do and could not tell a wrong channel.
+    for (layout, n) in [(Layout::Ring, 64), (Layout::Grid, 64), (Layout::Grid, 256)] {
+        let mut config = model(layout, n, Medium::Slotted).config;
+        config.arena.steps = 200;
+        config.fitness.pairs = FitnessPairs::Mean;
+        let m = Model::new(config).unwrap();
+        let genotypes: Vec<Genotype> = (0..12).map(|i| talkative(500 + i)).collect();
+        let keys: Vec<TrialKey> = (0..2).map(|e| TrialKey { seed: 6, trial: e }).collect();
+        let rate = reception_rate(&m, &genotypes, &keys);
+        assert!(rate > 0.2, "{layout:?} N = {n}: robots hear on only {rate:.3} of robot-steps");
+        let groups = groups_on_trials(genotypes.len(), &keys);
+        let cpu = CpuEvaluator::new(m.clone(), None)
+            .unwrap()
+            .evaluate(&genotypes, &groups)
+            .unwrap();
+        let gpu = gpu(&m, ThreadLayout::Workgroup)
+            .evaluate(&genotypes, &groups)
+            .unwrap();
+        let close = cpu.iter().zip(&gpu).filter(|(c, g)| (*c - *g).abs() <= 1e-4).count();
+        eprintln!("{layout:?} N = {n}: {close} of {} trials within 1e-4, receptions on {:.1}% of robot-steps", cpu.len(), 100.0 * rate);
+        assert!(
+            close * 10 >= cpu.len() * 8,
+            "{layout:?} N = {n}: only {close} of {} trials agree to 1e-4: {cpu:?} vs {gpu:?}",
+            cpu.len()
+        );
+    }
+    // Step by step at N = 64: who hears what, and the messages latched.
+    let mut config = model(Layout::Grid, 64, Medium::Slotted).config;
+    config.arena.steps = 100;
+    let m = Model::new(config).unwrap();
+    let mut cpu = CpuEvaluator::new(m.clone(), Some(1)).unwrap();
+    let mut gpu = gpu(&m, ThreadLayout::Workgroup);
+    let mut same = 0;
+    for k in 0..4 {
+        let (g, key) = (talkative(600 + k), TrialKey { seed: 2, trial: k });
+        let (c, d) = (cpu.record(&g, key).unwrap(), gpu.record(&g, key).unwrap());
+        assert_eq!(c.len(), d.len());
+        same += c.iter().zip(&d).all(|(a, b)| {
+            (a.flags, a.sensors, a.senders) == (b.flags, b.sensors, b.senders)
+        }) as u32;
+    }
+    assert!(same >= 3, "only {same} of 4 traces at N = 64 agree in every discrete part");
 }
 
 #[test]
@@ -529,12 +606,18 @@ fn checked_and_unchecked_kernels_agree_bit_for_bit() {
     // wgpu's runtime checks change no arithmetic: with every index in range
     // both builds give the same bits. Whole default-length trials, so a
     // dispatch that ran past llvmpipe's loop limit would show here too.
-    for n in [3, 6, 16] {
+    let narrow = LAYOUTS.iter().copied().chain([ThreadLayout::Workgroup]);
+    let cases: Vec<(u32, Vec<ThreadLayout>)> = [3, 6, 16]
+        .into_iter()
+        .map(|n| (n, narrow.clone().collect()))
+        .chain([(64, vec![ThreadLayout::Workgroup])])
+        .collect();
+    for (n, layouts) in cases {
         let m = model(Layout::Ring, n, Medium::Slotted);
         let genotypes: Vec<Genotype> = (0..5).map(|i| talkative(800 + i)).collect();
         let keys: Vec<TrialKey> = (0..3).map(|e| TrialKey { seed: 4, trial: e }).collect();
         let groups = groups_on_trials(genotypes.len(), &keys);
-        for layout in LAYOUTS {
+        for layout in layouts {
             let run = |checked| {
                 let options = GpuOptions {
                     layout: Some(layout),

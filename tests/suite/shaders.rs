@@ -3,6 +3,7 @@
 
 use gpu_align::gpu::buffers::{Chunk, GroupSpec, RobotState};
 use gpu_align::gpu::shaders::{stage_test_source, trial_source};
+use gpu_align::gpu::ThreadLayout;
 use gpu_align::model::geometry::Pair;
 use gpu_align::{model::Params, Network, TrialKey};
 
@@ -26,7 +27,8 @@ fn shaders_validate_and_structs_match_their_rust_twins() {
         gpu_align::config::Medium::Slotted,
     );
     let _ = module(&stage_test_source(&m));
-    let m = module(&trial_source(&m));
+    let _ = module(&trial_source(&m, ThreadLayout::Workgroup));
+    let m = module(&trial_source(&m, ThreadLayout::Robots));
     let twins = [
         ("Params", size_of::<Params>()),
         ("Network", size_of::<Network>()),

@@ -1,0 +1,187 @@
+// SPEC §5 for groups of at most 32 robots: a group's candidates fit the
+// bits of one u32 and its geometry is part of the module. Two thread
+// layouts of the same steps: one invocation per robot (`run_robots`, the
+// group's robots exchange signals through workgroup memory) and one
+// invocation per group (`run_groups`, the whole group in one invocation's
+// registers, no barriers). Twin: src/cpu/trial.rs.
+
+// The geometry never changes within a model, so it is part of the module:
+// `const PAIRS`, receiver r and sender s at r·N + s, and `const RANK_OF`,
+// where s stands in r's distance ranking (0 = nearest), also at r·N + s.
+// The loops index them at run time, which a const array does not allow
+// cheaply (naga copies it to a local at every access), so they are read
+// from private copies.
+var<private> pairs: array<Pair, ROBOTS * ROBOTS> = PAIRS;
+var<private> rank_of: array<u32, ROBOTS * ROBOTS> = RANK_OF;
+
+// SPEC §3 for receiver r of a group whose robots send `signals`: returns
+// (sensor bits, latched message, senders received from). Both passes run
+// over senders in index order, with constant bounds, so that they unroll
+// and `signals` never needs a runtime index.
+fn receive(signals: ptr<function, array<Signal, ROBOTS>>, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3<u32> {
+    // Pass 1: candidates, and which slots hold one or more than one.
+    var candidates = 0u;
+    var seen = 0u;
+    var collided = 0u;
+    for (var s = 0u; s < ROBOTS; s++) {
+        if (s == r || (*signals)[s].emitting == 0u) {
+            continue;
+        }
+        if (in_reach(pairs[r * ROBOTS + s], pair_draw(key, t, r, s))) {
+            candidates |= 1u << s;
+            let bit = 1u << (*signals)[s].slot;
+            collided |= seen & bit;
+            seen |= bit;
+        }
+    }
+
+    // Pass 2: the message is the one of the nearest sender received (the
+    // first in r's ranking, as SPEC §3 walks it). The draw is made again
+    // rather than kept: registers are scarcer than ALU.
+    let me = (*signals)[r];
+    var sensors = 0u;
+    var senders = 0u;
+    var message = message_in;
+    var nearest = ROBOTS;
+    for (var s = 0u; s < ROBOTS; s++) {
+        if ((candidates & (1u << s)) == 0u) {
+            continue;
+        }
+        let sender = (*signals)[s];
+        let pair = pairs[r * ROBOTS + s];
+        let draw = pair_draw(key, t, r, s);
+        if (drowned(me, sender, collided) || !survives(pair, draw)) {
+            continue;
+        }
+        sensors |= 1u << sensor_of(pair, draw, heading);
+        senders |= 1u << s;
+        let place = rank_of[r * ROBOTS + s];
+        if (place < nearest) {
+            nearest = place;
+            message = message_of(sender);
+        }
+    }
+    return vec3<u32>(sensors, message, senders);
+}
+
+// SPEC §5 steps 2–4 of robot r: channel, network, wheels.
+fn step_robot(net: ptr<function, Network>, robot: ptr<function, Robot>, signals: ptr<function, array<Signal, ROBOTS>>, r: u32, key: TrialKey, t: u32, motor_draw: u32) -> StepRecord {
+    let heard = receive(signals, r, key, t, (*robot).heading, ((*robot).flags >> 4u) & 7u);
+    return act(net, robot, heard, motor_draw);
+}
+
+// One invocation per robot; a workgroup holds ⌊WORKGROUP / N⌋ whole groups.
+var<workgroup> shared_signals: array<Signal, WORKGROUP>;
+var<workgroup> shared_headings: array<f32, WORKGROUP>;
+
+@compute @workgroup_size(WORKGROUP)
+fn run_robots(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec3<u32>) {
+    let member = li / ROBOTS;
+    let r = li % ROBOTS;
+    let base = member * ROBOTS;
+    let group = group_index(wg, member);
+    // Idle invocations (the workgroup's remainder, or past the last group)
+    // still meet every barrier but do no work.
+    let working = member < chunk.groups_per_workgroup && group < chunk.groups;
+    let g = min(group, chunk.groups - 1u);
+    let spec = groups[g];
+    var net = networks[spec.genotype];
+    let index = g * ROBOTS + r;
+
+    var robot: Robot;
+    var fitness_sum = 0.0;
+    if (chunk.first_step == 0u) {
+        robot = start(spec.key, r);
+    } else {
+        robot = robots[index];
+        fitness_sum = fitness_sums[g];
+    }
+
+    let half = PARAMS.steps / 2u;
+    for (var t = chunk.first_step; t < chunk.first_step + chunk.step_count; t++) {
+        let draw = robot_draw(spec.key, t, r);
+        if (working) {
+            shared_signals[li] = signal_of(robot, draw.y);
+        }
+        workgroupBarrier();
+        if (working) {
+            var signals: array<Signal, ROBOTS>;
+            for (var s = 0u; s < ROBOTS; s++) {
+                signals[s] = shared_signals[base + s];
+            }
+            let record = step_robot(&net, &robot, &signals, r, spec.key, t, draw.x);
+            shared_headings[li] = robot.heading;
+            if (chunk.record != 0u) {
+                record_step(t, g, r, record);
+            }
+        }
+        workgroupBarrier();
+        // SPEC §5 step 5: fitness on θ(t + 1), second half only.
+        if (working && r == 0u && t >= half) {
+            var headings: array<f32, ROBOTS>;
+            for (var s = 0u; s < ROBOTS; s++) {
+                headings[s] = shared_headings[base + s];
+            }
+            fitness_sum += alignment_term(&headings);
+        }
+    }
+
+    if (working) {
+        robots[index] = robot;
+        if (r == 0u) {
+            fitness_sums[g] = fitness_sum;
+        }
+    }
+}
+
+// One invocation per group, its robots stepped in turn.
+@compute @workgroup_size(WORKGROUP)
+fn run_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec3<u32>) {
+    let g = group_index(wg, li);
+    if (g >= chunk.groups) {
+        return;
+    }
+    let spec = groups[g];
+    var net = networks[spec.genotype];
+    var group: array<Robot, ROBOTS>;
+    var fitness_sum = 0.0;
+    if (chunk.first_step == 0u) {
+        for (var r = 0u; r < ROBOTS; r++) {
+            group[r] = start(spec.key, r);
+        }
+    } else {
+        for (var r = 0u; r < ROBOTS; r++) {
+            group[r] = robots[g * ROBOTS + r];
+        }
+        fitness_sum = fitness_sums[g];
+    }
+
+    let half = PARAMS.steps / 2u;
+    for (var t = chunk.first_step; t < chunk.first_step + chunk.step_count; t++) {
+        var signals: array<Signal, ROBOTS>;
+        var motor_draws: array<u32, ROBOTS>;
+        for (var r = 0u; r < ROBOTS; r++) {
+            let draw = robot_draw(spec.key, t, r);
+            signals[r] = signal_of(group[r], draw.y);
+            motor_draws[r] = draw.x;
+        }
+        var headings: array<f32, ROBOTS>;
+        for (var r = 0u; r < ROBOTS; r++) {
+            var robot = group[r];
+            let record = step_robot(&net, &robot, &signals, r, spec.key, t, motor_draws[r]);
+            group[r] = robot;
+            headings[r] = robot.heading;
+            if (chunk.record != 0u) {
+                record_step(t, g, r, record);
+            }
+        }
+        if (t >= half) {
+            fitness_sum += alignment_term(&headings);
+        }
+    }
+
+    for (var r = 0u; r < ROBOTS; r++) {
+        robots[g * ROBOTS + r] = group[r];
+    }
+    fitness_sums[g] = fitness_sum;
+}

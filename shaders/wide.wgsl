@@ -1,0 +1,121 @@
+// SPEC §5 for groups too large for narrow.wgsl: one workgroup per group
+// and one invocation per robot (`run_workgroup`). The geometry, N² entries,
+// is read from device memory; signals, headings and the fitness rows are
+// exchanged through workgroup memory. Twin: src/cpu/trial.rs.
+
+// narrow.wgsl's `PAIRS` and `RANK_OF`, uploaded once per model.
+@group(0) @binding(6) var<storage, read> pairs: array<Pair>;
+@group(0) @binding(7) var<storage, read> rank_of: array<u32>;
+
+var<workgroup> group_signals: array<Signal, ROBOTS>;
+var<workgroup> group_headings: array<f32, ROBOTS>;
+var<workgroup> group_rows: array<f32, ROBOTS>;
+
+// SPEC §3 for receiver r, the group's signals in `group_signals`: returns
+// (sensor bits, latched message, senders received from: bit s for s < 32,
+// as src/cpu/channel.rs records them).
+// Pass 2 tests each sender's reach again rather than keeping N bits.
+fn receive(r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3<u32> {
+    // Pass 1: which slots hold one candidate or more than one.
+    var seen = 0u;
+    var collided = 0u;
+    for (var s = 0u; s < ROBOTS; s++) {
+        let sender = group_signals[s];
+        if (s == r || sender.emitting == 0u) {
+            continue;
+        }
+        if (in_reach(pairs[r * ROBOTS + s], pair_draw(key, t, r, s))) {
+            let bit = 1u << sender.slot;
+            collided |= seen & bit;
+            seen |= bit;
+        }
+    }
+
+    // Pass 2: the message is the one of the best-ranked sender received.
+    let me = group_signals[r];
+    var sensors = 0u;
+    var senders = 0u;
+    var message = message_in;
+    var nearest = ROBOTS;
+    for (var s = 0u; s < ROBOTS; s++) {
+        let sender = group_signals[s];
+        if (s == r || sender.emitting == 0u) {
+            continue;
+        }
+        let pair = pairs[r * ROBOTS + s];
+        let draw = pair_draw(key, t, r, s);
+        if (!in_reach(pair, draw) || drowned(me, sender, collided) || !survives(pair, draw)) {
+            continue;
+        }
+        sensors |= 1u << sensor_of(pair, draw, heading);
+        if (s < 32u) {
+            senders |= 1u << s;
+        }
+        let place = rank_of[r * ROBOTS + s];
+        if (place < nearest) {
+            nearest = place;
+            message = message_of(sender);
+        }
+    }
+    return vec3<u32>(sensors, message, senders);
+}
+
+@compute @workgroup_size(ROBOTS)
+fn run_workgroup(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id) wg: vec3<u32>) {
+    let group = group_index(wg, 0u);
+    // A workgroup past the last group still meets every barrier but writes nothing.
+    let working = group < chunk.groups;
+    let g = min(group, chunk.groups - 1u);
+    let spec = groups[g];
+    var net = networks[spec.genotype];
+    let index = g * ROBOTS + r;
+
+    var robot: Robot;
+    var fitness_sum = 0.0;
+    if (chunk.first_step == 0u) {
+        robot = start(spec.key, r);
+    } else {
+        robot = robots[index];
+        fitness_sum = fitness_sums[g];
+    }
+
+    let half = PARAMS.steps / 2u;
+    for (var t = chunk.first_step; t < chunk.first_step + chunk.step_count; t++) {
+        let draw = robot_draw(spec.key, t, r);
+        group_signals[r] = signal_of(robot, draw.y);
+        workgroupBarrier();
+        let heard = receive(r, spec.key, t, robot.heading, (robot.flags >> 4u) & 7u);
+        let record = act(&net, &robot, heard, draw.x);
+        if (working && chunk.record != 0u) {
+            record_step(t, g, r, record);
+        }
+        group_headings[r] = robot.heading;
+        workgroupBarrier();
+        // SPEC §5 step 5: fitness on θ(t + 1), second half only. Each robot
+        // folds its row of the spread, robot 0 the rows in order: the sums
+        // of alignment_term, in its order.
+        if (t >= half) {
+            let mine = group_headings[r];
+            var row = 0.0;
+            for (var c = r + 1u; c < ROBOTS; c++) {
+                row = fold_spread(row, angular_distance(mine, group_headings[c]));
+            }
+            group_rows[r] = row;
+            workgroupBarrier();
+            if (r == 0u) {
+                var spread = 0.0;
+                for (var k = 0u; k < ROBOTS; k++) {
+                    spread = fold_spread(spread, group_rows[k]);
+                }
+                fitness_sum += alignment_of(spread);
+            }
+        }
+    }
+
+    if (working) {
+        robots[index] = robot;
+        if (r == 0u) {
+            fitness_sums[g] = fitness_sum;
+        }
+    }
+}

@@ -1,0 +1,105 @@
+//! `gpu-align scaling`: a genotype's polarisation, fitness and negotiation
+//! time against group size N, per layout.
+
+use std::path::PathBuf;
+
+use super::args::{refuse_existing, ArenaArgs, BackendArgs, GenotypeArgs};
+use gpu_align::config::Layout;
+use gpu_align::experiments::polarisation::{polarisation_of, DEFAULT_THRESHOLD_RAD};
+use gpu_align::experiments::scaling::{output_paths, write_results, ScalingRow};
+use gpu_align::{Error, Model};
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    genotypes: GenotypeArgs,
+    /// Group sizes N.
+    #[arg(long, value_delimiter = ',', num_args = 1..,
+          default_values_t = [2, 3, 4, 6, 8, 12, 16, 24, 32, 64, 128])]
+    robots: Vec<u32>,
+    /// Layouts, each run at every N.
+    #[arg(long, value_enum, value_delimiter = ',', num_args = 1..,
+          default_values_t = [Layout::Ring, Layout::Grid, Layout::Line])]
+    layouts: Vec<Layout>,
+    /// Trials per layout and size: keys (seed, first-trial + k).
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
+    trials: u32,
+    #[arg(long, default_value_t = 0)]
+    first_trial: u32,
+    /// The negotiation threshold in radians, as for `gpu-align polarisation` [default: π/4].
+    #[arg(long)]
+    threshold: Option<f64>,
+    /// Where scaling.csv and the plots go.
+    #[arg(long, value_name = "DIR", default_value = "scaling")]
+    out: PathBuf,
+    /// Replace files of an earlier run in DIR.
+    #[arg(long)]
+    force: bool,
+    #[command(flatten)]
+    backend: BackendArgs,
+    #[command(flatten)]
+    arena: ArenaArgs,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let genotype = args.genotypes.load_one()?;
+    let threshold = args.threshold.unwrap_or(DEFAULT_THRESHOLD_RAD);
+    if !(threshold.is_finite() && threshold > 0.0) {
+        return Err(Error::Config {
+            key: "threshold".into(),
+            message: format!("must be a positive number of radians, got {threshold}"),
+        }
+        .into());
+    }
+    if args.arena.layout.is_some() {
+        return Err(Error::Config {
+            key: "layout".into(),
+            message: "scaling runs every layout of --layouts".into(),
+        }
+        .into());
+    }
+    refuse_existing(&output_paths(&args.out), args.force)?;
+    // Every config first: a bad N fails before anything runs.
+    let mut configs = vec![];
+    for &layout in &args.layouts {
+        for &n in &args.robots {
+            let mut config = args.arena.config_with(Some(n))?;
+            config.arena.layout = layout;
+            config.validate()?;
+            configs.push((layout, config));
+        }
+    }
+
+    println!("layout  robots  mean F ± s.e.      final P  negotiation  receptions  neighbours");
+    let mut rows = vec![];
+    for (layout, config) in configs {
+        let model = Model::new(config)?;
+        let mut evaluator = args.backend.evaluator(model.clone())?;
+        let result = polarisation_of(
+            &model,
+            evaluator.as_mut(),
+            &genotype,
+            args.genotypes.seed,
+            args.first_trial,
+            args.trials,
+            threshold,
+        )?;
+        let row = ScalingRow::new(layout, &model, &result, threshold);
+        println!(
+            "{:<6}  {:>6}  {:.4} ± {:.4}    {:.3}  {:>11}  {:>9.1}%  {:>10.2}",
+            row.layout,
+            row.robots,
+            row.mean_f,
+            row.sem_f,
+            row.final_polarisation,
+            row.negotiation_s
+                .map_or("never".to_owned(), |s| format!("{s:.0} s")),
+            100.0 * row.reception_rate,
+            row.neighbours_in_range
+        );
+        rows.push(row);
+    }
+    write_results(&args.out, &rows)?;
+    eprintln!("wrote {}", args.out.display());
+    Ok(())
+}

@@ -1,0 +1,145 @@
+//! The scalability experiment the paper claims but never ran (§1–2): one
+//! genotype's polarisation, fitness and negotiation time against N, per
+//! layout, with what the channel offers at each size.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::config::Layout;
+use crate::error::{Error, Result};
+use crate::experiments::polarisation::SizeResult;
+use crate::files::write_atomic;
+use crate::model::Model;
+use crate::plots::{Chart, Series};
+
+/// One row of scaling.csv: a layout and group size.
+#[derive(Clone, Debug, Serialize)]
+pub struct ScalingRow {
+    pub layout: String,
+    pub robots: u32,
+    pub trials: u32,
+    pub mean_f: f64,
+    pub sem_f: f64,
+    /// Mean polarisation at the last sample.
+    pub final_polarisation: f64,
+    pub threshold: f64,
+    /// Empty when the mean polarisation never settles below the threshold.
+    pub negotiation_s: Option<f64>,
+    /// Fraction of robot-steps in which a robot received a signal.
+    pub reception_rate: f64,
+    /// Mean number of robots a robot can hear at all: in range without
+    /// noise, and in sight.
+    pub neighbours_in_range: f64,
+    /// The largest distance between two robots, in metres.
+    pub diameter_m: f64,
+}
+
+impl ScalingRow {
+    pub fn new(layout: Layout, model: &Model, result: &SizeResult, threshold: f64) -> ScalingRow {
+        let g = &model.geometry;
+        let n = g.robots as usize;
+        let range = model.params.range_m;
+        let audible = (0..n)
+            .flat_map(|r| (0..n).filter(move |&s| s != r).map(move |s| (r, s)))
+            .filter(|&(r, s)| {
+                let p = g.pair(r, s);
+                p.distance_m < range && p.occluded == 0
+            })
+            .count();
+        let diameter = g
+            .pairs
+            .iter()
+            .map(|p| p.distance_m as f64)
+            .fold(0.0, f64::max);
+        ScalingRow {
+            layout: format!("{layout:?}").to_lowercase(),
+            robots: result.robots,
+            trials: result.trials,
+            mean_f: result.fitness.0,
+            sem_f: result.fitness.1,
+            final_polarisation: result.series.last().map_or(f64::NAN, |p| p.1),
+            threshold,
+            negotiation_s: result.negotiation_s,
+            reception_rate: result.reception_rate,
+            neighbours_in_range: audible as f64 / n as f64,
+            diameter_m: diameter,
+        }
+    }
+}
+
+/// The files `write_results` writes into `dir`.
+pub fn output_paths(dir: &Path) -> Vec<PathBuf> {
+    [
+        "scaling.csv",
+        "scaling-polarisation.svg",
+        "scaling-fitness.svg",
+        "scaling-negotiation.svg",
+    ]
+    .iter()
+    .map(|f| dir.join(f))
+    .collect()
+}
+
+/// Writes scaling.csv and three plots against log₂ N, a line per layout:
+/// the final polarisation, mean F, and the negotiation time (sizes that
+/// never settle are left out of that one).
+pub fn write_results(dir: &Path, rows: &[ScalingRow]) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
+    let paths = output_paths(dir);
+    let mut csv = csv::Writer::from_writer(vec![]);
+    for row in rows {
+        csv.serialize(row).expect("a row always serialises");
+    }
+    write_atomic(&paths[0], &csv.into_inner().expect("writing to a Vec"))?;
+
+    let mut layouts: Vec<&str> = rows.iter().map(|r| r.layout.as_str()).collect();
+    layouts.dedup();
+    let by_layout = |value: &dyn Fn(&ScalingRow) -> Option<f64>| -> Vec<Series> {
+        layouts
+            .iter()
+            .map(|&layout| {
+                Series::line(
+                    layout,
+                    rows.iter()
+                        .filter(|r| r.layout == layout)
+                        .filter_map(|r| Some(((r.robots as f64).log2(), value(r)?)))
+                        .collect(),
+                )
+            })
+            .collect()
+    };
+    let trials = rows.first().map_or(0, |r| r.trials);
+    let charts = [
+        (
+            "final polarisation (rad)",
+            "Final polarisation against group size",
+            false,
+            by_layout(&|r| Some(r.final_polarisation)),
+        ),
+        (
+            "mean F",
+            "Mean fitness F against group size",
+            true,
+            by_layout(&|r| Some(r.mean_f)),
+        ),
+        (
+            "negotiation time (s)",
+            "Negotiation time against group size (sizes that settle)",
+            false,
+            by_layout(&|r| r.negotiation_s),
+        ),
+    ];
+    for ((y_label, title, legend_top, series), path) in charts.into_iter().zip(&paths[1..]) {
+        Chart {
+            title: &format!("{title}, {trials} trials each"),
+            x_label: "log2 N",
+            y_label,
+            y_range: None,
+            legend_top,
+            series,
+        }
+        .write_svg(path)?;
+    }
+    Ok(())
+}
