@@ -3,9 +3,11 @@
 // is read from device memory; signals, headings and the fitness rows are
 // exchanged through workgroup memory. Twin: src/cpu/trial.rs.
 
-// narrow.wgsl's `PAIRS` and `RANK_OF`, uploaded once per model.
-@group(0) @binding(6) var<storage, read> pairs: array<Pair>;
-@group(0) @binding(7) var<storage, read> rank_of: array<u32>;
+// narrow.wgsl's `PAIRS` and `RANK_OF`, uploaded once per model, but by
+// sender: receiver r of sender s at s·N + r, so that the robots of a group,
+// reading sender s together, read one run of memory.
+@group(0) @binding(6) var<storage, read> pairs_by_sender: array<Pair>;
+@group(0) @binding(7) var<storage, read> rank_by_sender: array<u32>;
 
 var<workgroup> group_signals: array<Signal, ROBOTS>;
 var<workgroup> group_headings: array<f32, ROBOTS>;
@@ -24,7 +26,7 @@ fn receive(r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3
         if (s == r || sender.emitting == 0u) {
             continue;
         }
-        if (in_reach(pairs[r * ROBOTS + s], pair_draw(key, t, r, s))) {
+        if (in_reach(pairs_by_sender[s * ROBOTS + r], pair_draw(key, t, r, s))) {
             let bit = 1u << sender.slot;
             collided |= seen & bit;
             seen |= bit;
@@ -42,7 +44,7 @@ fn receive(r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3
         if (s == r || sender.emitting == 0u) {
             continue;
         }
-        let pair = pairs[r * ROBOTS + s];
+        let pair = pairs_by_sender[s * ROBOTS + r];
         let draw = pair_draw(key, t, r, s);
         if (!in_reach(pair, draw) || drowned(me, sender, collided) || !survives(pair, draw)) {
             continue;
@@ -51,7 +53,7 @@ fn receive(r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3
         if (s < 32u) {
             senders |= 1u << s;
         }
-        let place = rank_of[r * ROBOTS + s];
+        let place = rank_by_sender[s * ROBOTS + r];
         if (place < nearest) {
             nearest = place;
             message = message_of(sender);

@@ -20,9 +20,10 @@ pub struct Args {
     /// of --gpu-layouts.
     #[arg(long = "backends", value_enum, value_delimiter = ',', num_args = 1.., default_values_t = [Backend::Cpu, Backend::Gpu])]
     backends: Vec<Backend>,
-    /// The GPU kernel's thread layouts to measure.
-    #[arg(long, value_enum, value_delimiter = ',', num_args = 1..,
-          default_values_t = [ThreadLayout::Robots, ThreadLayout::Groups])]
+    /// The GPU kernel's thread layouts to measure [default: robots and
+    /// groups up to N = 32, workgroup above]; a layout is skipped at the N
+    /// it does not take.
+    #[arg(long, value_enum, value_delimiter = ',', num_args = 1..)]
     gpu_layouts: Vec<ThreadLayout>,
     /// Build the GPU kernel with wgpu's runtime checks.
     #[arg(long)]
@@ -45,14 +46,39 @@ pub struct Args {
     output: OutputArgs,
 }
 
-/// What one row runs on: a backend, and for the GPU a thread layout. The
-/// CPU comes first, so each GPU row finds the CPU row it is compared with.
-fn evaluators(args: &Args) -> Vec<BackendArgs> {
+/// What one row at N = `robots` runs on: a backend, and for the GPU a
+/// thread layout. The CPU comes first, so each GPU row finds the CPU row it
+/// is compared with.
+fn evaluators(args: &Args, robots: u32) -> Vec<BackendArgs> {
+    let named = if args.gpu_layouts.is_empty() {
+        vec![
+            ThreadLayout::Robots,
+            ThreadLayout::Groups,
+            ThreadLayout::Workgroup,
+        ]
+    } else {
+        args.gpu_layouts.clone()
+    };
+    let mut gpu_layouts = vec![];
+    for layout in named {
+        if layout.takes(robots) {
+            gpu_layouts.push(layout);
+        } else if !args.gpu_layouts.is_empty() {
+            eprintln!(
+                "gpu-align: note: the {} layout does not take N = {robots}; skipped",
+                layout.name()
+            );
+        }
+    }
+    // By default the workgroup layout only where the others cannot go.
+    if args.gpu_layouts.is_empty() && gpu_layouts.len() > 1 {
+        gpu_layouts.retain(|&l| l != ThreadLayout::Workgroup);
+    }
     let mut out: Vec<BackendArgs> = vec![];
     for &backend in &args.backends {
         let layouts: Vec<Option<ThreadLayout>> = match backend {
             Backend::Cpu => vec![None],
-            _ => args.gpu_layouts.iter().map(|&l| Some(l)).collect(),
+            _ => gpu_layouts.iter().map(|&l| Some(l)).collect(),
         };
         for gpu_layout in layouts {
             out.push(BackendArgs {
@@ -74,7 +100,7 @@ fn row(m: &Measurement) -> String {
         .gpu_over_cpu
         .map_or(String::new(), |r| format!("  {r:>6.2}× cpu"));
     format!(
-        "{:<4} {:<64} {:>6} groups  N = {:<2}  T = {}  {:>8.3} s [{:.3}, {:.3}]  {:>8.2} M robot-steps/s{ratio}",
+        "{:<4} {:<64} {:>6} groups  N = {:<4}  T = {}  {:>8.3} s [{:.3}, {:.3}]  {:>8.2} M robot-steps/s{ratio}",
         m.backend,
         m.adapter,
         m.groups,
@@ -141,7 +167,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut rows = vec![];
     for &robots in &sizes {
         let model = Model::new(args.arena.config_with(Some(robots))?)?;
-        for backend in evaluators(&args) {
+        for backend in evaluators(&args, robots) {
             let mut evaluator = backend.evaluator(model.clone())?;
             for &groups in &args.groups {
                 let mut m = measure(&model, evaluator.as_mut(), groups as usize, args.repeats)?;

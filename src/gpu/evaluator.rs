@@ -52,6 +52,12 @@ impl ThreadLayout {
         }
     }
 
+    /// Whether the layout takes groups of `robots` (the workgroup layout
+    /// up to the adapter's `GpuContext::max_robots`).
+    pub fn takes(self, robots: u32) -> bool {
+        self == ThreadLayout::Workgroup || robots <= MAX_NARROW_ROBOTS
+    }
+
     /// As `--gpu-layout` spells it.
     pub fn name(self) -> &'static str {
         match self {

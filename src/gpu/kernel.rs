@@ -15,7 +15,7 @@ pub struct Kernel {
     pub layout: wgpu::BindGroupLayout,
     /// Built with wgpu's runtime checks (see `new`).
     pub checked: bool,
-    /// shaders/wide.wgsl's `pairs` and `rank_of` (bindings 6 and 7).
+    /// shaders/wide.wgsl's `pairs_by_sender` and `rank_by_sender` (bindings 6 and 7).
     geometry: Option<(wgpu::Buffer, wgpu::Buffer)>,
 }
 
@@ -42,6 +42,11 @@ pub(crate) fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEnt
     }
 }
 
+/// An N × N table at r·N + s, rewritten at s·N + r.
+fn transpose<T: Copy>(table: &[T], n: usize) -> Vec<T> {
+    (0..n * n).map(|i| table[(i % n) * n + i / n]).collect()
+}
+
 impl Kernel {
     /// `checked`: compile with wgpu's runtime checks (index clamping, loop
     /// bounds). Without them every index the shaders use is in range by
@@ -53,19 +58,15 @@ impl Kernel {
         checked: bool,
     ) -> Result<Kernel> {
         let n = model.params.robots;
-        let most = match thread_layout {
-            ThreadLayout::Robots | ThreadLayout::Groups => MAX_NARROW_ROBOTS,
-            ThreadLayout::Workgroup => ctx.max_robots(),
-        };
         if n > ctx.max_robots() {
             return Err(Error::DoesNotFit(format!(
                 "{n} robots per group; the GPU path takes at most {} on this adapter (use --backend cpu)",
                 ctx.max_robots()
             )));
         }
-        if n > most {
+        if !thread_layout.takes(n) {
             return Err(Error::DoesNotFit(format!(
-                "{n} robots per group; the {} layout takes at most {most} (use --gpu-layout workgroup)",
+                "{n} robots per group; the {} layout takes at most {MAX_NARROW_ROBOTS} (use --gpu-layout workgroup)",
                 thread_layout.name()
             )));
         }
@@ -93,9 +94,11 @@ impl Kernel {
                         usage: wgpu::BufferUsages::STORAGE,
                     })
                 };
+                let pairs = transpose(&model.geometry.pairs, n as usize);
+                let ranks = transpose(&rank_of(model), n as usize);
                 (
-                    init("pairs", bytemuck::cast_slice(&model.geometry.pairs)),
-                    init("rank of", bytemuck::cast_slice(&rank_of(model))),
+                    init("pairs by sender", bytemuck::cast_slice(&pairs)),
+                    init("rank by sender", bytemuck::cast_slice(&ranks)),
                 )
             });
             Kernel {
