@@ -52,6 +52,7 @@ fn throughput(c: &mut Criterion) {
                 let options = GpuOptions {
                     layout: Some(layout),
                     checked: false,
+                    ..Default::default()
                 };
                 gpus.push((
                     name,

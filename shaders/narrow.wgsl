@@ -98,7 +98,8 @@ fn run_robots(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
     }
 
     let half = PARAMS.steps / 2u;
-    for (var t = chunk.first_step; t < chunk.first_step + chunk.step_count; t++) {
+    var t = chunk.first_step;
+    for (; t < chunk.first_step + chunk.step_count; t++) {
         let draw = robot_draw(spec.key, t, r);
         if (working) {
             shared_signals[li] = signal_of(robot, draw.y);
@@ -131,6 +132,7 @@ fn run_robots(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
         if (r == 0u) {
             fitness_sums[g] = fitness_sum;
         }
+        report_steps(g, t - chunk.first_step, r == 0u);
     }
 }
 
@@ -157,7 +159,8 @@ fn run_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
     }
 
     let half = PARAMS.steps / 2u;
-    for (var t = chunk.first_step; t < chunk.first_step + chunk.step_count; t++) {
+    var t = chunk.first_step;
+    for (; t < chunk.first_step + chunk.step_count; t++) {
         var signals: array<Signal, ROBOTS>;
         var motor_draws: array<u32, ROBOTS>;
         for (var r = 0u; r < ROBOTS; r++) {
@@ -184,4 +187,5 @@ fn run_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
         robots[g * ROBOTS + r] = group[r];
     }
     fitness_sums[g] = fitness_sum;
+    report_steps(g, t - chunk.first_step, true);
 }

@@ -27,6 +27,7 @@ struct Chunk {
     workgroups_x: u32,
     // 1: write a StepRecord of every robot and step (for traces).
     record: u32,
+    canary: u32,
 }
 
 // Mirrors `gpu_align::evaluator::StepRecord`.
@@ -43,6 +44,11 @@ struct StepRecord {
 @group(0) @binding(3) var<storage, read_write> fitness_sums: array<f32>;
 @group(0) @binding(4) var<uniform> chunk: Chunk;
 @group(0) @binding(5) var<storage, read_write> records: array<StepRecord>;
+// Per group, the steps its invocations ran in this pass (the host checks
+// them against T), with CUT_SHORT set if any invocation's loops ended early.
+@group(0) @binding(8) var<storage, read_write> steps_done: array<atomic<u32>>;
+
+const CUT_SHORT: u32 = 0x80000000u;
 
 // The group `member` of workgroup `wg` works on.
 fn group_index(wg: vec3<u32>, member: u32) -> u32 {
@@ -70,6 +76,25 @@ fn act(net: ptr<function, Network>, robot: ptr<function, Robot>, heard: vec3<u32
     (*robot).heading = turn((*robot).heading, d.command, motor_draw);
     (*robot).flags = d.emitting | (d.message << 1u) | (heard.y << 4u);
     return StepRecord((*robot).heading, d.command, heard.x, sent | (heard.y << 4u), heard.z);
+}
+
+// After a dispatch's steps: `done` steps ran of chunk.step_count. A
+// driver that caps the loop iterations of an invocation (llvmpipe: 65535,
+// then every loop exits at its next turn, with no error) cuts the step
+// loop or, past its last turn, the canary loop, whose `chunk.canary` turns
+// the compiler cannot count in advance. The `writer` of the group adds its
+// steps; any invocation that ran short flags the group.
+fn report_steps(g: u32, done: u32, writer: bool) {
+    var turns = 0u;
+    for (var i = 0u; i < chunk.canary; i++) {
+        turns++;
+    }
+    if (writer) {
+        atomicAdd(&steps_done[g], done);
+    }
+    if (done != chunk.step_count || turns != chunk.canary) {
+        atomicOr(&steps_done[g], CUT_SHORT);
+    }
 }
 
 fn record_step(t: u32, g: u32, r: u32, record: StepRecord) {

@@ -82,7 +82,8 @@ fn run_workgroup(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id)
     }
 
     let half = PARAMS.steps / 2u;
-    for (var t = chunk.first_step; t < chunk.first_step + chunk.step_count; t++) {
+    var t = chunk.first_step;
+    for (; t < chunk.first_step + chunk.step_count; t++) {
         let draw = robot_draw(spec.key, t, r);
         group_signals[r] = signal_of(robot, draw.y);
         workgroupBarrier();
@@ -119,5 +120,6 @@ fn run_workgroup(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id)
         if (r == 0u) {
             fitness_sums[g] = fitness_sum;
         }
+        report_steps(g, t - chunk.first_step, r == 0u);
     }
 }

@@ -38,21 +38,43 @@ pub trait Evaluator {
 
     /// F_e of every group, in the order given. The result of a group
     /// depends only on its genotype and key, never on the batch around it.
+    /// Every F_e is in [0, 1] (`check_fitness`), or this is an error.
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>>;
 
     /// One trial step by step: `steps × N` records, step-major.
     fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>>;
 }
 
-/// A fitness outside [0, 1] (or NaN) is a broken evaluator, never a result.
-pub fn check_fitness(fitness: &[f32], evaluator: &dyn Evaluator) -> Result<()> {
+/// A fitness outside [0, 1] (or NaN) is a broken evaluator, never a
+/// result; `evaluator` names it in the error. Both backends check theirs.
+pub fn check_fitness(fitness: Vec<f32>, evaluator: &str) -> Result<Vec<f32>> {
     match fitness.iter().position(|f| !(0.0..=1.0).contains(f)) {
-        None => Ok(()),
+        None => Ok(fitness),
         Some(i) => Err(crate::error::Error::BadFitness(format!(
-            "{} returned F_e = {} for group {i}, outside [0, 1]",
-            evaluator.describe(),
+            "{evaluator} returned F_e = {} for group {i}, outside [0, 1]",
             fitness[i]
         ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_fitness;
+
+    #[test]
+    fn fitness_outside_0_1_or_nan_is_an_error() {
+        assert_eq!(
+            check_fitness(vec![0.0, 0.5, 1.0], "x").unwrap(),
+            [0.0, 0.5, 1.0]
+        );
+        for bad in [f32::NAN, -1e-7, 1.0 + 1e-6, f32::INFINITY] {
+            let err = check_fitness(vec![0.2, bad], "cpu, 2 threads").unwrap_err();
+            assert!(
+                err.to_string().contains("cpu, 2 threads returned F_e"),
+                "{err}"
+            );
+            assert!(err.to_string().contains("group 1"), "{err}");
+        }
     }
 }
 

@@ -9,6 +9,24 @@ use serde::de::DeserializeOwned;
 
 use crate::error::{Error, Result};
 
+/// Fault injection for the kill-and-resume tests (tests/suite/faults.rs):
+/// with `GPU_ALIGN_CRASH_AT_WRITE=K` in the environment, the K-th write
+/// of the process (a `write_atomic` or an `AppendFile::append`, counted
+/// from 1) writes the first half of its bytes, syncs them and aborts, as
+/// a power cut or SIGKILL in the middle of that write would leave it.
+fn crash_if_due(file: &mut File, bytes: &[u8]) {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use std::sync::OnceLock;
+    static DUE: OnceLock<Option<u64>> = OnceLock::new();
+    static WRITES: AtomicU64 = AtomicU64::new(0);
+    let due = *DUE.get_or_init(|| std::env::var("GPU_ALIGN_CRASH_AT_WRITE").ok()?.parse().ok());
+    if due.is_some_and(|k| WRITES.fetch_add(1, Ordering::SeqCst) + 1 == k) {
+        let _ = file.write_all(&bytes[..bytes.len() / 2]);
+        let _ = file.sync_all();
+        std::process::abort();
+    }
+}
+
 /// Replaces `path` with `bytes` so that a reader (or a crash at any moment)
 /// sees the old file or the new one, never a mix: write a temporary file
 /// beside it, sync it, rename it over `path`, sync the directory.
@@ -16,6 +34,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let temporary = temporary_path(path);
     let written = (|| {
         let mut file = File::create(&temporary)?;
+        crash_if_due(&mut file, bytes);
         file.write_all(bytes)?;
         file.sync_all()?;
         std::fs::rename(&temporary, path)
@@ -102,6 +121,7 @@ impl AppendFile {
 
     /// Appends one record and syncs it.
     pub fn append(&mut self, record: &[u8]) -> Result<()> {
+        crash_if_due(&mut self.file, record);
         self.file
             .write_all(record)
             .and_then(|()| self.file.sync_data())

@@ -173,6 +173,7 @@ impl GpuArgs {
         GpuOptions {
             layout: self.gpu_layout,
             checked: self.gpu_checks,
+            ..Default::default()
         }
     }
 }

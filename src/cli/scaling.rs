@@ -70,7 +70,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
 
-    println!("layout  robots  mean F ± s.e.      final P  negotiation  receptions  neighbours");
+    println!(
+        "layout  robots  mean F ± s.e.      final P  order  negotiation  receptions  neighbours"
+    );
     let mut rows = vec![];
     for (layout, config) in configs {
         let model = Model::new(config)?;
@@ -86,12 +88,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )?;
         let row = ScalingRow::new(layout, &model, &result, threshold);
         println!(
-            "{:<6}  {:>6}  {:.4} ± {:.4}    {:.3}  {:>11}  {:>9.1}%  {:>10.2}",
+            "{:<6}  {:>6}  {:.4} ± {:.4}    {:.3}  {:.3}  {:>11}  {:>9.1}%  {:>10.2}",
             row.layout,
             row.robots,
             row.mean_f,
             row.sem_f,
             row.final_polarisation,
+            row.final_order,
             row.negotiation_s
                 .map_or("never".to_owned(), |s| format!("{s:.0} s")),
             100.0 * row.reception_rate,

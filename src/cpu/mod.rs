@@ -12,7 +12,7 @@ pub mod trial;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::evaluator::{Evaluator, Group, StepRecord};
+use crate::evaluator::{check_fitness, Evaluator, Group, StepRecord};
 use crate::model::{Genotype, Model, Network, TrialKey};
 use lanes::{F32s, LANES};
 use trial::TrialLanes;
@@ -68,7 +68,8 @@ impl Evaluator for CpuEvaluator {
                 })
                 .collect()
         });
-        Ok(fitness.into_iter().flatten().take(groups.len()).collect())
+        let fitness = fitness.into_iter().flatten().take(groups.len()).collect();
+        check_fitness(fitness, &self.describe())
     }
 
     fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>> {

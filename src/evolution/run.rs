@@ -358,7 +358,6 @@ impl Evolution {
         let fitness = evaluator.evaluate(&genotypes, &groups)?;
         let eval_seconds = start.elapsed().as_secs_f64();
         let host_start = Instant::now();
-        crate::evaluator::check_fitness(&fitness, evaluator)?;
         let robot_steps =
             groups.len() as f64 * self.config.arena.robots as f64 * self.config.arena.steps as f64;
         let robot_steps_per_s = robot_steps / eval_seconds;

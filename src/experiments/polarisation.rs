@@ -11,6 +11,7 @@ use crate::evaluator::{Evaluator, Group};
 use crate::experiments::post_evaluation::mean_and_sem;
 use crate::experiments::trace::polarisation_series;
 use crate::files::write_atomic;
+use crate::model::metrics::order_parameter;
 use crate::model::{Genotype, Model, TrialKey};
 use crate::plots::{Chart, Series};
 
@@ -31,6 +32,8 @@ pub struct SizeResult {
     pub negotiation_s: Option<f64>,
     /// Fraction of robot-steps in which a robot received a signal.
     pub reception_rate: f64,
+    /// The order parameter (`metrics::order_parameter`) at θ(T), mean over trials.
+    pub final_order: f64,
 }
 
 /// One row of summary.csv.
@@ -76,11 +79,17 @@ pub fn polarisation_of(
         })
         .collect();
     let mut series: Vec<Vec<f32>> = vec![];
-    let (mut heard, mut robot_steps) = (0u64, 0u64);
+    let (mut heard, mut robot_steps, mut order) = (0u64, 0u64, 0.0);
+    let n = model.params.robots as usize;
     for &key in &keys {
         let records = evaluator.record(genotype, key)?;
         heard += records.iter().filter(|r| r.sensors != 0).count() as u64;
         robot_steps += records.len() as u64;
+        let last: Vec<f32> = records[records.len() - n..]
+            .iter()
+            .map(|r| r.heading)
+            .collect();
+        order += order_parameter(&last) / trials as f64;
         series.push(polarisation_series(model, key, &records));
     }
     let groups: Vec<Group> = keys.iter().map(|&key| Group { genotype: 0, key }).collect();
@@ -100,6 +109,7 @@ pub fn polarisation_of(
         series: points,
         fitness: mean_and_sem(&fitness),
         reception_rate: heard as f64 / robot_steps as f64,
+        final_order: order,
     })
 }
 

@@ -224,7 +224,6 @@ impl PostEvaluation {
             })
             .collect();
         let fitness = evaluator.evaluate(&list, &groups)?;
-        crate::evaluator::check_fitness(&fitness, evaluator)?;
         let mut lines: Vec<Vec<u8>> = vec![vec![]; self.run_dirs.len()];
         for (item, f) in batch.iter().zip(fitness.chunks(self.trials as usize)) {
             let (mean, sem) = mean_and_sem(f);

@@ -23,6 +23,8 @@ pub struct ScalingRow {
     pub sem_f: f64,
     /// Mean polarisation at the last sample.
     pub final_polarisation: f64,
+    /// Mean order parameter at θ(T) (`metrics::order_parameter`).
+    pub final_order: f64,
     pub threshold: f64,
     /// Empty when the mean polarisation never settles below the threshold.
     pub negotiation_s: Option<f64>,
@@ -59,6 +61,7 @@ impl ScalingRow {
             mean_f: result.fitness.0,
             sem_f: result.fitness.1,
             final_polarisation: result.series.last().map_or(f64::NAN, |p| p.1),
+            final_order: result.final_order,
             threshold,
             negotiation_s: result.negotiation_s,
             reception_rate: result.reception_rate,
@@ -73,6 +76,7 @@ pub fn output_paths(dir: &Path) -> Vec<PathBuf> {
     [
         "scaling.csv",
         "scaling-polarisation.svg",
+        "scaling-order.svg",
         "scaling-fitness.svg",
         "scaling-negotiation.svg",
     ]
@@ -81,9 +85,9 @@ pub fn output_paths(dir: &Path) -> Vec<PathBuf> {
     .collect()
 }
 
-/// Writes scaling.csv and three plots against log₂ N, a line per layout:
-/// the final polarisation, mean F, and the negotiation time (sizes that
-/// never settle are left out of that one).
+/// Writes scaling.csv and four plots against log₂ N, a line per layout:
+/// the final polarisation, the final order parameter, mean F, and the
+/// negotiation time (sizes that never settle are left out of that one).
 pub fn write_results(dir: &Path, rows: &[ScalingRow]) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
     let paths = output_paths(dir);
@@ -116,6 +120,12 @@ pub fn write_results(dir: &Path, rows: &[ScalingRow]) -> Result<()> {
             "Final polarisation against group size",
             false,
             by_layout(&|r| Some(r.final_polarisation)),
+        ),
+        (
+            "final order parameter",
+            "Order parameter |mean heading vector| at the end, against group size",
+            true,
+            by_layout(&|r| Some(r.final_order)),
         ),
         (
             "mean F",

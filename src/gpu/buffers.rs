@@ -33,4 +33,14 @@ pub struct Chunk {
     pub workgroups_x: u32,
     /// 1: write a `StepRecord` of every robot and step (for traces).
     pub record: u32,
+    /// The iterations of the loop that checks no loop was cut short
+    /// (`report_steps` in shaders/trial.wgsl): `CANARY_LOOPS`.
+    pub canary: u32,
 }
+
+/// See `Chunk::canary`.
+pub const CANARY_LOOPS: u32 = 2;
+
+/// Set in a group's step count when an invocation's loops were cut short.
+/// Mirrors `CUT_SHORT` in shaders/trial.wgsl.
+pub const CUT_SHORT: u32 = 1 << 31;

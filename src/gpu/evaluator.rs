@@ -7,12 +7,12 @@
 //! One submit and one wait per pass. Buffers and pipelines live as long as
 //! the evaluator and grow only when a batch needs more.
 
-use super::buffers::{Chunk, GroupSpec, RobotState};
+use super::buffers::{Chunk, GroupSpec, RobotState, CANARY_LOOPS, CUT_SHORT};
 use super::kernel::{BatchBindings, Kernel};
 use super::shaders::trial_source;
 use super::{GpuContext, MAX_NARROW_ROBOTS, WORKGROUP};
 use crate::error::{Error, Result};
-use crate::evaluator::{Evaluator, Group, StepRecord};
+use crate::evaluator::{check_fitness, Evaluator, Group, StepRecord};
 use crate::model::{Genotype, Model, Network, TrialKey};
 
 /// Robot-steps one dispatch may run: ~1 ms on a large discrete GPU, well
@@ -115,6 +115,10 @@ pub struct GpuOptions {
     /// Compile with wgpu's runtime checks (index clamping, loop bounds), for
     /// debugging; the results are the same, only slower.
     pub checked: bool,
+    /// Steps per dispatch instead of what the loop budget allows
+    /// (`LOOPS_PER_DISPATCH`): for tests of the check that catches a
+    /// dispatch cut short.
+    pub steps_per_dispatch: Option<u32>,
 }
 
 pub struct GpuEvaluator {
@@ -125,6 +129,7 @@ pub struct GpuEvaluator {
     pipeline: wgpu::ComputePipeline,
     batch: Option<BatchBuffers>,
     pass_limit: Option<u64>,
+    steps_per_dispatch: Option<u32>,
 }
 
 /// How many of each thing the batch buffers hold.
@@ -159,6 +164,8 @@ struct BatchBuffers {
     networks: wgpu::Buffer,
     groups: wgpu::Buffer,
     fitness_sums: wgpu::Buffer,
+    steps_done: wgpu::Buffer,
+    /// The fitness sums, then the steps done, of every group.
     fitness_readback: wgpu::Buffer,
     chunks: wgpu::Buffer,
     records: wgpu::Buffer,
@@ -200,6 +207,7 @@ impl GpuEvaluator {
             pipeline,
             batch: None,
             pass_limit: None,
+            steps_per_dispatch: options.steps_per_dispatch,
         })
     }
 
@@ -245,8 +253,11 @@ impl GpuEvaluator {
         let dim = self.ctx.limits().max_compute_workgroups_per_dimension as u64;
         let x = workgroups.min(dim);
         let steps = self.model.params.steps;
-        let per_chunk = (ROBOT_STEPS_PER_DISPATCH / (groups * n as u64))
-            .min(LOOPS_PER_DISPATCH / self.layout.loops_per_step(n, self.kernel.checked))
+        let budget = (ROBOT_STEPS_PER_DISPATCH / (groups * n as u64))
+            .min(LOOPS_PER_DISPATCH / self.layout.loops_per_step(n, self.kernel.checked));
+        let per_chunk = self
+            .steps_per_dispatch
+            .map_or(budget, u64::from)
             .clamp(1, steps as u64) as u32;
         Layout {
             groups_per_workgroup: per_workgroup,
@@ -304,6 +315,11 @@ impl GpuEvaluator {
                 capacity.groups * 4,
                 U::STORAGE | U::COPY_SRC,
             );
+            let steps_done = buffer(
+                "steps done",
+                capacity.groups * 4,
+                U::STORAGE | U::COPY_SRC | U::COPY_DST,
+            );
             let chunks = buffer("chunks", capacity.chunks * stride, U::UNIFORM | U::COPY_DST);
             let records = buffer("records", record_bytes, U::STORAGE | U::COPY_SRC);
             let bind_group = self.kernel.bind_group(
@@ -313,6 +329,7 @@ impl GpuEvaluator {
                     groups: &groups,
                     robots: &robots,
                     fitness_sums: &fitness_sums,
+                    steps_done: &steps_done,
                     chunks: &chunks,
                     records: &records,
                 },
@@ -323,10 +340,11 @@ impl GpuEvaluator {
                 groups,
                 fitness_readback: buffer(
                     "fitness readback",
-                    capacity.groups * 4,
+                    capacity.groups * 8,
                     U::MAP_READ | U::COPY_DST,
                 ),
                 fitness_sums,
+                steps_done,
                 chunks,
                 records_readback: buffer(
                     "records readback",
@@ -383,6 +401,7 @@ impl GpuEvaluator {
                 groups_per_workgroup: layout.groups_per_workgroup,
                 workgroups_x: layout.workgroups_x,
                 record: record as u32,
+                canary: CANARY_LOOPS,
             };
             let at = (c as u64 * stride) as usize;
             chunk_bytes[at..at + size_of::<Chunk>()].copy_from_slice(bytemuck::bytes_of(&chunk));
@@ -393,6 +412,7 @@ impl GpuEvaluator {
             queue.write_buffer(&batch.groups, 0, bytemuck::cast_slice(&specs));
             queue.write_buffer(&batch.chunks, 0, &chunk_bytes);
             let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+            encoder.clear_buffer(&batch.steps_done, 0, Some(groups * 4));
             {
                 let mut pass = encoder.begin_compute_pass(&Default::default());
                 pass.set_pipeline(&self.pipeline);
@@ -408,15 +428,38 @@ impl GpuEvaluator {
                 0,
                 groups * 4,
             );
+            encoder.copy_buffer_to_buffer(
+                &batch.steps_done,
+                0,
+                &batch.fitness_readback,
+                groups * 4,
+                groups * 4,
+            );
             if record {
                 let bytes = records * size_of::<StepRecord>() as u64;
                 encoder.copy_buffer_to_buffer(&batch.records, 0, &batch.records_readback, 0, bytes);
             }
             queue.submit([encoder.finish()]);
         })?;
-        let bytes = self.ctx.read(&batch.fitness_readback, groups * 4)?;
+        let bytes = self.ctx.read(&batch.fitness_readback, groups * 8)?;
+        let (sums, done) = bytes.split_at(groups as usize * 4);
+        let done: Vec<u32> = bytemuck::pod_collect_to_vec(done);
+        if let Some(g) = done.iter().position(|&d| d != steps) {
+            let cut = if done[g] & CUT_SHORT != 0 {
+                ", and loops of its invocations ended early"
+            } else {
+                ""
+            };
+            return Err(Error::Gpu(format!(
+                "group {g} of {groups} ran {} of its {steps} steps{cut}, on {} in dispatches of {} steps \
+                 (a driver limit on loop iterations?); no fitness is returned",
+                done[g] & !CUT_SHORT,
+                self.ctx.describe(),
+                layout.steps_per_chunk
+            )));
+        }
         let half = (steps / 2) as f32;
-        let fitness = bytemuck::pod_collect_to_vec::<u8, f32>(&bytes)
+        let fitness = bytemuck::pod_collect_to_vec::<u8, f32>(sums)
             .iter()
             .map(|s| s / half)
             .collect();
@@ -471,7 +514,7 @@ impl Evaluator for GpuEvaluator {
         for part in groups.chunks(per_pass) {
             fitness.extend(self.run_pass(&networks, part, false)?.0);
         }
-        Ok(fitness)
+        check_fitness(fitness, &self.describe())
     }
 
     fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>> {

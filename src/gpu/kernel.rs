@@ -27,6 +27,7 @@ pub struct BatchBindings<'a> {
     pub fitness_sums: &'a wgpu::Buffer,
     pub chunks: &'a wgpu::Buffer,
     pub records: &'a wgpu::Buffer,
+    pub steps_done: &'a wgpu::Buffer,
 }
 
 pub(crate) fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -84,7 +85,7 @@ impl Kernel {
                 },
                 count: None,
             });
-            entries.push(storage(5, false));
+            entries.extend([storage(5, false), storage(8, false)]);
             let geometry = wide.then(|| {
                 entries.extend([storage(6, true), storage(7, true)]);
                 let init = |label, contents: &[u8]| {
@@ -161,19 +162,20 @@ impl Kernel {
             }
         }
         let mut entries = vec![
-                whole(0, batch.networks),
-                whole(1, batch.groups),
-                whole(2, batch.robots),
-                whole(3, batch.fitness_sums),
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: batch.chunks,
-                        offset: 0,
-                        size: wgpu::BufferSize::new(size_of::<Chunk>() as u64),
-                    }),
-                },
-                whole(5, batch.records),
+            whole(0, batch.networks),
+            whole(1, batch.groups),
+            whole(2, batch.robots),
+            whole(3, batch.fitness_sums),
+            wgpu::BindGroupEntry {
+                binding: 4,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: batch.chunks,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(size_of::<Chunk>() as u64),
+                }),
+            },
+            whole(5, batch.records),
+            whole(8, batch.steps_done),
         ];
         if let Some((pairs, rank_of)) = &self.geometry {
             entries.extend([whole(6, pairs), whole(7, rank_of)]);

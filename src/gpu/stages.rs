@@ -72,12 +72,13 @@ impl StageHarness {
             networks
         };
         let out_bytes = (output_words.max(1) * 4) as u64;
-        let (groups, robots, sums, chunks, records) = (
+        let (groups, robots, sums, chunks, records, steps_done) = (
             empty("groups"),
             empty("robots"),
             empty("sums"),
             empty("chunk"),
             empty("records"),
+            empty("steps done"),
         );
         let networks = init("networks", bytemuck::cast_slice(networks), U::STORAGE);
         let test_in = init("test in", bytemuck::cast_slice(input), U::STORAGE);
@@ -102,6 +103,7 @@ impl StageHarness {
                 fitness_sums: &sums,
                 chunks: &chunks,
                 records: &records,
+                steps_done: &steps_done,
             },
         );
         let io_group = device.create_bind_group(&wgpu::BindGroupDescriptor {

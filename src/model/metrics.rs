@@ -51,6 +51,16 @@ pub fn polarisation(headings: &[f32]) -> f32 {
         .sum()
 }
 
+/// The order parameter |Σ_i (cos θ_i, sin θ_i)| / N of Vicsek et al.: 1 when
+/// all are aligned, near 1/√N for independent uniform headings. Not in the
+/// paper; unlike P, two opposed clusters score 0 rather than aligned.
+pub fn order_parameter(headings: &[f32]) -> f64 {
+    let (x, y) = headings.iter().fold((0.0, 0.0), |(x, y), &h| {
+        (x + (h as f64).cos(), y + (h as f64).sin())
+    });
+    x.hypot(y) / headings.len() as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -124,5 +134,16 @@ mod tests {
                 / trials as f64;
             assert!((mean - expected).abs() < 0.006, "N = {n} {pairs:?}: {mean}");
         }
+    }
+
+    #[test]
+    fn order_is_one_aligned_and_zero_opposed() {
+        assert!((order_parameter(&[1.0, 1.0, 1.0]) - 1.0).abs() < 1e-12);
+        let opposed = [0.0, std::f32::consts::PI, 0.0, std::f32::consts::PI];
+        assert!(order_parameter(&opposed) < 1e-6);
+        assert!(
+            polarisation(&opposed) < 1e-6,
+            "P calls two opposed clusters aligned"
+        );
     }
 }

@@ -239,7 +239,15 @@ fn gpu_backend_errors_are_exit_2_and_auto_falls_back() {
     // 2000 robots: more than any adapter runs in one workgroup (1024 at most).
     let too_many = |backend: &str| {
         Command::new(env!("CARGO_BIN_EXE_gpu-align"))
-            .args(["evaluate", "--genotype", &g, "--trials", "1", "--steps", "2"])
+            .args([
+                "evaluate",
+                "--genotype",
+                &g,
+                "--trials",
+                "1",
+                "--steps",
+                "2",
+            ])
             .args(["--robots", "2000", "--backend", backend])
             .env("WGPU_ADAPTER_NAME", "llvmpipe")
             .output()
@@ -248,7 +256,10 @@ fn gpu_backend_errors_are_exit_2_and_auto_falls_back() {
     let gpu = too_many("gpu");
     assert_eq!(gpu.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&gpu.stderr);
-    assert!(stderr.contains("2000 robots per group") && stderr.contains("at most"), "{stderr}");
+    assert!(
+        stderr.contains("2000 robots per group") && stderr.contains("at most"),
+        "{stderr}"
+    );
     let auto = too_many("auto");
     assert!(auto.status.success());
     let stderr = String::from_utf8_lossy(&auto.stderr);

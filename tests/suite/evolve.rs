@@ -2,12 +2,11 @@
 //! files whatever the thread count, exact resume after SIGKILL and SIGINT,
 //! and bad input refused without touching the run directory.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use super::util::{gpu_align, succeeds};
+use super::util::{files, gpu_align, succeeds};
 
 fn fresh(name: &str) -> PathBuf {
     super::util::fresh("evolve", name)
@@ -36,55 +35,6 @@ fn evolve_on(backend: &str, out: &Path, extra: &[&str]) -> Output {
     args.extend_from_slice(&["--out", out.to_str().unwrap()]);
     args.extend_from_slice(extra);
     succeeds(&args)
-}
-
-/// Every file under `dir` by relative path, with fitness.csv's wall-clock
-/// columns dropped; command.txt (which names the directory) and the
-/// (empty) lock file left out.
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut all = BTreeMap::new();
-    let mut stack = vec![dir.to_owned()];
-    while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path);
-                continue;
-            }
-            let name = path.strip_prefix(dir).unwrap().to_str().unwrap().to_owned();
-            let bytes = std::fs::read(&path).unwrap();
-            match path.file_name().unwrap().to_str().unwrap() {
-                "command.txt" | ".gpu-align.lock" => {}
-                "fitness.csv" => {
-                    all.insert(name, without_wall_clock(&bytes));
-                }
-                // The checkpoint counts fitness.csv's bytes, which include wall-clock figures.
-                "checkpoint.bin" => {}
-                _ => {
-                    all.insert(name, bytes);
-                }
-            }
-        }
-    }
-    all
-}
-
-fn without_wall_clock(csv: &[u8]) -> Vec<u8> {
-    let text = String::from_utf8(csv.to_vec()).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let wall = ["seconds", "ga_seconds", "robot_steps_per_s"];
-    let keep: Vec<usize> = (0..header.len())
-        .filter(|&i| !wall.contains(&header[i]))
-        .collect();
-    std::iter::once(header.join(","))
-        .chain(lines.map(|l| {
-            let cells: Vec<&str> = l.split(',').collect();
-            keep.iter().map(|&i| cells[i]).collect::<Vec<_>>().join(",")
-        }))
-        .collect::<Vec<_>>()
-        .join("\n")
-        .into_bytes()
 }
 
 fn rows(csv: &Path) -> usize {
@@ -368,13 +318,13 @@ fn bad_input_is_refused_and_changes_nothing() {
         &[
             "evolve",
             "--robots",
-            "40",
+            "2000",
             "--backend",
             "gpu",
             "--out",
             fresh_out.to_str().unwrap(),
         ],
-        "at most 32",
+        "robots per group; the GPU path takes at most",
     );
     assert!(
         !fresh_out.exists(),

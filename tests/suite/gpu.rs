@@ -338,6 +338,7 @@ fn gpu(m: &Model, layout: ThreadLayout) -> GpuEvaluator {
     let options = GpuOptions {
         layout: Some(layout),
         checked: false,
+        ..Default::default()
     };
     GpuEvaluator::with_options(context(), m.clone(), options).unwrap()
 }
@@ -490,6 +491,7 @@ fn any_batch_size_and_group_size() {
         let options = GpuOptions {
             layout: Some(layout),
             checked: false,
+            ..Default::default()
         };
         let err = GpuEvaluator::with_options(context(), m.clone(), options)
             .err()
@@ -498,12 +500,16 @@ fn any_batch_size_and_group_size() {
     }
     let ctx = context();
     let most = ctx.max_robots();
-    assert!(most >= 256, "the adapter takes only {most} robots per group");
+    assert!(
+        most >= 256,
+        "the adapter takes only {most} robots per group"
+    );
     let err = GpuEvaluator::new(ctx, model(Layout::Ring, most + 1, Medium::Slotted))
         .err()
         .expect("past the adapter's workgroup must not fit");
     assert!(
-        err.to_string().contains(&format!("at most {most} on this adapter")),
+        err.to_string()
+            .contains(&format!("at most {most} on this adapter")),
         "{err}"
     );
 }
@@ -521,7 +527,10 @@ fn large_groups_agree_with_the_cpu() {
         let genotypes: Vec<Genotype> = (0..12).map(|i| talkative(500 + i)).collect();
         let keys: Vec<TrialKey> = (0..2).map(|e| TrialKey { seed: 6, trial: e }).collect();
         let rate = reception_rate(&m, &genotypes, &keys);
-        assert!(rate > 0.2, "{layout:?} N = {n}: robots hear on only {rate:.3} of robot-steps");
+        assert!(
+            rate > 0.2,
+            "{layout:?} N = {n}: robots hear on only {rate:.3} of robot-steps"
+        );
         let groups = groups_on_trials(genotypes.len(), &keys);
         let cpu = CpuEvaluator::new(m.clone(), None)
             .unwrap()
@@ -530,7 +539,11 @@ fn large_groups_agree_with_the_cpu() {
         let gpu = gpu(&m, ThreadLayout::Workgroup)
             .evaluate(&genotypes, &groups)
             .unwrap();
-        let close = cpu.iter().zip(&gpu).filter(|(c, g)| (*c - *g).abs() <= 1e-4).count();
+        let close = cpu
+            .iter()
+            .zip(&gpu)
+            .filter(|(c, g)| (*c - *g).abs() <= 1e-4)
+            .count();
         eprintln!("{layout:?} N = {n}: {close} of {} trials within 1e-4, receptions on {:.1}% of robot-steps", cpu.len(), 100.0 * rate);
         assert!(
             close * 10 >= cpu.len() * 8,
@@ -549,11 +562,16 @@ fn large_groups_agree_with_the_cpu() {
         let (g, key) = (talkative(600 + k), TrialKey { seed: 2, trial: k });
         let (c, d) = (cpu.record(&g, key).unwrap(), gpu.record(&g, key).unwrap());
         assert_eq!(c.len(), d.len());
-        same += c.iter().zip(&d).all(|(a, b)| {
-            (a.flags, a.sensors, a.senders) == (b.flags, b.sensors, b.senders)
-        }) as u32;
+        same += c
+            .iter()
+            .zip(&d)
+            .all(|(a, b)| (a.flags, a.sensors, a.senders) == (b.flags, b.sensors, b.senders))
+            as u32;
     }
-    assert!(same >= 3, "only {same} of 4 traces at N = 64 agree in every discrete part");
+    assert!(
+        same >= 3,
+        "only {same} of 4 traces at N = 64 agree in every discrete part"
+    );
 }
 
 #[test]
@@ -622,6 +640,7 @@ fn checked_and_unchecked_kernels_agree_bit_for_bit() {
                 let options = GpuOptions {
                     layout: Some(layout),
                     checked,
+                    ..Default::default()
                 };
                 GpuEvaluator::with_options(context(), m.clone(), options)
                     .unwrap()
@@ -629,6 +648,50 @@ fn checked_and_unchecked_kernels_agree_bit_for_bit() {
                     .unwrap()
             };
             assert_eq!(run(true), run(false), "N = {n}, {layout:?}");
+        }
+    }
+}
+
+#[test]
+fn a_dispatch_cut_short_is_an_error_not_a_fitness() {
+    // Whole 1500-step trials in one dispatch: far past llvmpipe's 65535
+    // loop turns per invocation in every layout, so there its loops end
+    // early, and the step counts read back with the fitness must say so.
+    // A driver without that limit runs them whole and gives the fitness of
+    // the usual dispatch sizes.
+    let genotypes: Vec<Genotype> = (0..4).map(|i| talkative(900 + i)).collect();
+    let keys: Vec<TrialKey> = (0..2).map(|e| TrialKey { seed: 9, trial: e }).collect();
+    let groups = groups_on_trials(genotypes.len(), &keys);
+    for (layout, n) in [
+        (ThreadLayout::Groups, 6),
+        (ThreadLayout::Robots, 16),
+        (ThreadLayout::Workgroup, 64),
+    ] {
+        let m = model(Layout::Ring, n, Medium::Slotted);
+        let run = |steps_per_dispatch| {
+            let options = GpuOptions {
+                layout: Some(layout),
+                steps_per_dispatch,
+                ..Default::default()
+            };
+            GpuEvaluator::with_options(context(), m.clone(), options)
+                .unwrap()
+                .evaluate(&genotypes, &groups)
+        };
+        let usual = run(None).expect("the usual dispatches run whole");
+        let whole = run(Some(1500));
+        if context().describe().contains("llvmpipe") {
+            let err = whole.expect_err("llvmpipe cannot run 1500 steps in one dispatch");
+            let message = err.to_string();
+            eprintln!("{layout:?}, N = {n}: {message}");
+            assert!(
+                message.contains("of its 1500 steps")
+                    && message.contains("llvmpipe")
+                    && message.contains("dispatches of 1500 steps"),
+                "{layout:?}: {message}"
+            );
+        } else {
+            assert_eq!(whole.unwrap(), usual, "{layout:?}");
         }
     }
 }

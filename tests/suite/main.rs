@@ -6,6 +6,7 @@ mod ctrnn;
 mod determinism;
 mod evolve;
 mod experiments;
+mod faults;
 mod fitness;
 mod gpu;
 mod shaders;

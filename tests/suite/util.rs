@@ -1,6 +1,9 @@
 //! Shared helpers: configs, random genotypes, hand-built robot states, and
 //! running the binary.
 
+use std::collections::BTreeMap;
+use std::path::Path;
+
 use gpu_align::config::{Layout, Medium};
 use gpu_align::cpu::lanes::{F32s, Mask, U32s};
 use gpu_align::cpu::trial::RobotLanes;
@@ -91,4 +94,53 @@ pub fn fresh(module: &str, name: &str) -> std::path::PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(dir.parent().unwrap()).unwrap();
     dir
+}
+
+/// Every file under `dir` by relative path, with fitness.csv's wall-clock
+/// columns dropped; command.txt (which names the directory) and the
+/// (empty) lock file left out.
+pub fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut all = BTreeMap::new();
+    let mut stack = vec![dir.to_owned()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+                continue;
+            }
+            let name = path.strip_prefix(dir).unwrap().to_str().unwrap().to_owned();
+            let bytes = std::fs::read(&path).unwrap();
+            match path.file_name().unwrap().to_str().unwrap() {
+                "command.txt" | ".gpu-align.lock" => {}
+                "fitness.csv" => {
+                    all.insert(name, without_wall_clock(&bytes));
+                }
+                // The checkpoint counts fitness.csv's bytes, which include wall-clock figures.
+                "checkpoint.bin" => {}
+                _ => {
+                    all.insert(name, bytes);
+                }
+            }
+        }
+    }
+    all
+}
+
+pub fn without_wall_clock(csv: &[u8]) -> Vec<u8> {
+    let text = String::from_utf8(csv.to_vec()).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let wall = ["seconds", "ga_seconds", "robot_steps_per_s"];
+    let keep: Vec<usize> = (0..header.len())
+        .filter(|&i| !wall.contains(&header[i]))
+        .collect();
+    std::iter::once(header.join(","))
+        .chain(lines.map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            keep.iter().map(|&i| cells[i]).collect::<Vec<_>>().join(",")
+        }))
+        .collect::<Vec<_>>()
+        .join("\n")
+        .into_bytes()
 }
