@@ -57,6 +57,14 @@ pub fn check_fitness(fitness: Vec<f32>, evaluator: &str) -> Result<Vec<f32>> {
     }
 }
 
+/// Every genotype on every key, genotype-major: group `g * keys.len() + e`
+/// is genotype g on `keys[e]`.
+pub fn groups_on_trials(genotypes: usize, keys: &[TrialKey]) -> Vec<Group> {
+    (0..genotypes as u32)
+        .flat_map(|genotype| keys.iter().map(move |&key| Group { genotype, key }))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::check_fitness;
@@ -76,12 +84,4 @@ mod tests {
             assert!(err.to_string().contains("group 1"), "{err}");
         }
     }
-}
-
-/// Every genotype on every key, genotype-major: group `g * keys.len() + e`
-/// is genotype g on `keys[e]`.
-pub fn groups_on_trials(genotypes: usize, keys: &[TrialKey]) -> Vec<Group> {
-    (0..genotypes as u32)
-        .flat_map(|genotype| keys.iter().map(move |&key| Group { genotype, key }))
-        .collect()
 }
