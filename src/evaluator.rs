@@ -45,6 +45,35 @@ pub trait Evaluator {
     fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>>;
 }
 
+/// Bytes a command holds per group of a batch: its spec, its F_e and its
+/// share of the output.
+pub const BYTES_PER_GROUP: u64 = 64;
+
+/// An error (exit 2) unless a batch of `groups` fits in memory
+/// (`memory::check`), before anything is allocated for it.
+pub fn check_batch(groups: u64) -> Result<()> {
+    crate::memory::check(
+        groups.saturating_mul(BYTES_PER_GROUP),
+        &format!("a batch of {groups} groups"),
+        |limit| format!("at most {} groups fit", limit / BYTES_PER_GROUP),
+    )
+}
+
+/// The same for the step records of one trial of `model` (`record`).
+pub fn check_records(model: &crate::model::Model) -> Result<()> {
+    let (steps, robots) = (model.params.steps as u64, model.params.robots as u64);
+    crate::memory::check(
+        steps * robots * size_of::<StepRecord>() as u64,
+        &format!("a trace of {steps} steps × {robots} robots"),
+        |limit| {
+            format!(
+                "at most {} steps fit",
+                limit / (robots * size_of::<StepRecord>() as u64)
+            )
+        },
+    )
+}
+
 /// A fitness outside [0, 1] (or NaN) is a broken evaluator, never a
 /// result; `evaluator` names it in the error. Both backends check theirs.
 pub fn check_fitness(fitness: Vec<f32>, evaluator: &str) -> Result<Vec<f32>> {

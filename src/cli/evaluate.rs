@@ -3,7 +3,7 @@ use std::io::Write;
 use serde::Serialize;
 
 use super::args::{BackendArgs, GenotypeArgs, ModelArgs, OutputArgs};
-use gpu_align::evaluator::groups_on_trials;
+use gpu_align::evaluator::{check_batch, groups_on_trials};
 use gpu_align::TrialKey;
 
 #[derive(clap::Args)]
@@ -45,6 +45,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let model = args.model.model()?;
     let genotypes = args.genotypes.load()?;
     let trials = args.trials.unwrap_or(model.config.fitness.trials);
+    check_batch(genotypes.len() as u64 * trials as u64)?;
     let keys: Vec<TrialKey> = (0..trials)
         .map(|e| TrialKey {
             seed: args.genotypes.seed,

@@ -12,7 +12,7 @@ pub mod trial;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::evaluator::{check_fitness, Evaluator, Group, StepRecord};
+use crate::evaluator::{check_fitness, check_records, Evaluator, Group, StepRecord};
 use crate::model::{Genotype, Model, Network, TrialKey};
 use lanes::{F32s, LANES};
 use trial::TrialLanes;
@@ -73,6 +73,7 @@ impl Evaluator for CpuEvaluator {
     }
 
     fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>> {
+        check_records(&self.model)?;
         let network = self.model.decode(genotype);
         let mut trial = TrialLanes::new(
             &self.model.params,

@@ -142,7 +142,7 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<(Header, Vec<Population>)> {
     let json_len = u64::from_le_bytes(body[..8].try_into().unwrap());
     let json = usize::try_from(json_len)
         .ok()
-        .and_then(|n| body.get(8..8 + n))
+        .and_then(|n| body.get(8..8usize.checked_add(n)?))
         .ok_or_else(|| bad("has a header longer than the file".into()))?;
     let header: Header = serde_json::from_slice(json).map_err(|e| bad(format!("header: {e}")))?;
     let genes: &[u8] = &body[8 + json.len()..];

@@ -209,6 +209,15 @@ impl Evolution {
         if seeds.is_empty() {
             return Err(Error::config("runs", "must be at least 1"));
         }
+        // Two generations of genes per run, and each generation's groups.
+        let genotypes = seeds.len() as u64 * config.ga.population as u64;
+        let per_genotype = 2 * crate::model::genotype::GENES as u64 * 4
+            + config.fitness.trials as u64 * crate::evaluator::BYTES_PER_GROUP;
+        crate::memory::check(
+            genotypes.saturating_mul(per_genotype),
+            &format!("{} runs of {} genotypes", seeds.len(), config.ga.population),
+            |limit| format!("at most {} genotypes in all fit", limit / per_genotype),
+        )?;
         check_new_dir(dir)?;
         std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
         let lock = DirLock::acquire(dir)?;

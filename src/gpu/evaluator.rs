@@ -12,7 +12,7 @@ use super::kernel::{BatchBindings, Kernel};
 use super::shaders::trial_source;
 use super::{GpuContext, MAX_NARROW_ROBOTS, WORKGROUP};
 use crate::error::{Error, Result};
-use crate::evaluator::{check_fitness, Evaluator, Group, StepRecord};
+use crate::evaluator::{check_fitness, check_records, Evaluator, Group, StepRecord};
 use crate::model::{Genotype, Model, Network, TrialKey};
 
 /// Robot-steps one dispatch may run: ~1 ms on a large discrete GPU, well
@@ -518,6 +518,7 @@ impl Evaluator for GpuEvaluator {
     }
 
     fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>> {
+        check_records(&self.model)?;
         let network = self.model.decode(genotype);
         let group = Group { genotype: 0, key };
         Ok(self.run_pass(&[network], &[group], true)?.1)

@@ -695,3 +695,68 @@ fn a_dispatch_cut_short_is_an_error_not_a_fitness() {
         }
     }
 }
+
+#[test]
+fn batches_past_the_adapters_limits_split_or_are_refused() {
+    // More groups than one pass's buffers hold: split into passes.
+    let mut config = model(Layout::Ring, 4, Medium::Slotted).config;
+    config.arena.steps = 2;
+    let m = Model::new(config).unwrap();
+    let mut gpu = GpuEvaluator::new(context(), m.clone()).unwrap();
+    let per_pass = gpu.max_groups_per_pass() as usize;
+    let genotypes: Vec<Genotype> = (0..16).map(|i| talkative(1000 + i)).collect();
+    let trials = (2 * per_pass + 1).div_ceil(genotypes.len());
+    let keys: Vec<TrialKey> = (0..trials as u32)
+        .map(|e| TrialKey { seed: 10, trial: e })
+        .collect();
+    let groups = groups_on_trials(genotypes.len(), &keys);
+    assert!(groups.len() > 2 * per_pass);
+    let on_gpu = gpu.evaluate(&genotypes, &groups).unwrap();
+    let on_cpu = CpuEvaluator::new(m.clone(), None)
+        .unwrap()
+        .evaluate(&genotypes, &groups)
+        .unwrap();
+    let close = on_gpu
+        .iter()
+        .zip(&on_cpu)
+        .filter(|(g, c)| (*g - *c).abs() <= 1e-4)
+        .count();
+    assert!(
+        close * 100 >= groups.len() * 99,
+        "{close} of {} groups agree",
+        groups.len()
+    );
+    // More genotypes than one binding holds: a clear error, no panic.
+    let limits = gpu.context().limits();
+    let binding = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    let many = (binding / size_of::<gpu_align::Network>() as u64 + 1) as usize;
+    let genotypes = vec![talkative(5); many];
+    let groups: Vec<_> = (0..many as u32)
+        .map(|g| gpu_align::evaluator::Group {
+            genotype: g,
+            key: TrialKey { seed: 1, trial: 0 },
+        })
+        .collect();
+    let err = gpu.evaluate(&genotypes, &groups).unwrap_err();
+    assert!(
+        err.to_string().contains("evaluate fewer at a time"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_lost_device_is_an_error_not_a_hang_or_a_panic() {
+    let mut config = model(Layout::Ring, 4, Medium::Slotted).config;
+    config.arena.steps = 20;
+    let m = Model::new(config).unwrap();
+    let mut gpu = GpuEvaluator::new(context(), m).unwrap();
+    let genotypes = [talkative(3)];
+    let groups = groups_on_trials(1, &[TrialKey { seed: 1, trial: 0 }]);
+    gpu.evaluate(&genotypes, &groups).unwrap();
+    gpu.context().device.destroy();
+    let err = gpu.evaluate(&genotypes, &groups).unwrap_err();
+    eprintln!("after destroy(): {err}");
+    assert!(err.to_string().starts_with("GPU: "), "{err}");
+}

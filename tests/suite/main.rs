@@ -8,6 +8,7 @@ mod evolve;
 mod experiments;
 mod faults;
 mod fitness;
+mod fuzz;
 mod gpu;
 mod shaders;
 mod study;
