@@ -48,6 +48,7 @@ run)
     # Throughput of both layouts against the CPU path, same run.
     "$G" bench --groups 640,8192,65536 --steps 300 --repeats 5 --json -o "$out/bench.json" --force
     "$G" bench --groups 8192 --robots 2,4,8,16 --steps 300 --repeats 3 --json -o "$out/bench-robots.json" --force
+    "$G" bench --groups 1024 --robots 32,64,128,256,512,1024 --steps 100 --repeats 3 --json -o "$out/bench-large.json" --force
 
     # The paper's protocol: 10 runs of 80 genotypes × 8 trials, all in one batch per generation.
     gens=${GPU_ALIGN_PROTOCOL_GENERATIONS:-1000}
