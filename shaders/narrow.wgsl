@@ -86,16 +86,8 @@ fn run_robots(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
     let g = min(group, chunk.groups - 1u);
     let spec = groups[g];
     var net = networks[spec.genotype];
-    let index = g * ROBOTS + r;
-
-    var robot: Robot;
-    var fitness_sum = 0.0;
-    if (chunk.first_step == 0u) {
-        robot = start(spec.key, r);
-    } else {
-        robot = robots[index];
-        fitness_sum = fitness_sums[g];
-    }
+    var robot = robot_at_dispatch(spec.key, g, r);
+    var fitness_sum = fitness_at_dispatch(g);
 
     let half = PARAMS.steps / 2u;
     var t = chunk.first_step;
@@ -128,11 +120,7 @@ fn run_robots(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
     }
 
     if (working) {
-        robots[index] = robot;
-        if (r == 0u) {
-            fitness_sums[g] = fitness_sum;
-        }
-        report_steps(g, t - chunk.first_step, r == 0u);
+        end_dispatch(g, r, robot, fitness_sum, t - chunk.first_step, r == 0u);
     }
 }
 
@@ -146,17 +134,10 @@ fn run_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
     let spec = groups[g];
     var net = networks[spec.genotype];
     var group: array<Robot, ROBOTS>;
-    var fitness_sum = 0.0;
-    if (chunk.first_step == 0u) {
-        for (var r = 0u; r < ROBOTS; r++) {
-            group[r] = start(spec.key, r);
-        }
-    } else {
-        for (var r = 0u; r < ROBOTS; r++) {
-            group[r] = robots[g * ROBOTS + r];
-        }
-        fitness_sum = fitness_sums[g];
+    for (var r = 0u; r < ROBOTS; r++) {
+        group[r] = robot_at_dispatch(spec.key, g, r);
     }
+    var fitness_sum = fitness_at_dispatch(g);
 
     let half = PARAMS.steps / 2u;
     var t = chunk.first_step;
@@ -184,8 +165,6 @@ fn run_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
     }
 
     for (var r = 0u; r < ROBOTS; r++) {
-        robots[g * ROBOTS + r] = group[r];
+        end_dispatch(g, r, group[r], fitness_sum, t - chunk.first_step, r == 0u);
     }
-    fitness_sums[g] = fitness_sum;
-    report_steps(g, t - chunk.first_step, true);
 }

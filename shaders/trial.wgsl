@@ -62,6 +62,33 @@ fn start(key: TrialKey, r: u32) -> Robot {
     return robot;
 }
 
+// Robot r of group g as this dispatch finds it: SPEC §5 step 1, or where
+// the last dispatch left it.
+fn robot_at_dispatch(key: TrialKey, g: u32, r: u32) -> Robot {
+    if (chunk.first_step == 0u) {
+        return start(key, r);
+    }
+    return robots[g * ROBOTS + r];
+}
+
+// Group g's fitness sum as this dispatch finds it.
+fn fitness_at_dispatch(g: u32) -> f32 {
+    if (chunk.first_step == 0u) {
+        return 0.0;
+    }
+    return fitness_sums[g];
+}
+
+// Leaves robot r of group g for the next dispatch after `done` steps; the
+// group's `writer` also leaves its fitness sum (and counts the steps).
+fn end_dispatch(g: u32, r: u32, robot: Robot, fitness_sum: f32, done: u32, writer: bool) {
+    robots[g * ROBOTS + r] = robot;
+    if (writer) {
+        fitness_sums[g] = fitness_sum;
+    }
+    report_steps(g, done, writer);
+}
+
 // SPEC §5 step 2 at t: what a robot sends, decided at the step before.
 fn signal_of(robot: Robot, slot_draw: u32) -> Signal {
     return Signal(robot.flags & 1u, (robot.flags >> 1u) & 7u, slot(slot_draw));

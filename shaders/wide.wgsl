@@ -70,16 +70,8 @@ fn run_workgroup(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id)
     let g = min(group, chunk.groups - 1u);
     let spec = groups[g];
     var net = networks[spec.genotype];
-    let index = g * ROBOTS + r;
-
-    var robot: Robot;
-    var fitness_sum = 0.0;
-    if (chunk.first_step == 0u) {
-        robot = start(spec.key, r);
-    } else {
-        robot = robots[index];
-        fitness_sum = fitness_sums[g];
-    }
+    var robot = robot_at_dispatch(spec.key, g, r);
+    var fitness_sum = fitness_at_dispatch(g);
 
     let half = PARAMS.steps / 2u;
     var t = chunk.first_step;
@@ -116,10 +108,6 @@ fn run_workgroup(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id)
     }
 
     if (working) {
-        robots[index] = robot;
-        if (r == 0u) {
-            fitness_sums[g] = fitness_sum;
-        }
-        report_steps(g, t - chunk.first_step, r == 0u);
+        end_dispatch(g, r, robot, fitness_sum, t - chunk.first_step, r == 0u);
     }
 }

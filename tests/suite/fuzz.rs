@@ -177,7 +177,7 @@ proptest! {
 
     #[test]
     fn study_files(edits in edits()) {
-        if let Ok(text) = String::from_utf8(mutated(STUDY, &edits)) {
+        if let Ok(text) = String::from_utf8(mutated(super::study::STUDY, &edits)) {
             if let Ok(study) = Study::parse(&text) {
                 prop_assert!(!study.tasks(None).is_empty());
             }
@@ -290,26 +290,3 @@ fn checkpoint_bytes() -> Vec<u8> {
         })
         .clone()
 }
-
-const STUDY: &str = r#"
-name = "fuzz"
-seeds = [1, 2]
-generations = 3
-post_trials = 4
-
-[base.arena]
-steps = 20
-
-[base.ga]
-population = 8
-
-[[conditions]]
-label = "slotted"
-
-[[conditions]]
-label = "ideal"
-overrides = { "channel.medium" = "ideal" }
-
-[analyses]
-polarisation = { robots = [3, 4], trials = 3, seed = 7 }
-"#;

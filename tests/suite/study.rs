@@ -13,7 +13,7 @@ fn fresh(name: &str) -> PathBuf {
     super::util::fresh("study", name)
 }
 
-const STUDY: &str = r#"
+pub const STUDY: &str = r#"
 name = "tiny"
 seeds = [1, 2]
 generations = 12
