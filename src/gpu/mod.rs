@@ -1,5 +1,6 @@
 //! The GPU path: the model of SPEC §1–7 as WGSL compute shaders (shaders/),
-//! one invocation per robot or per group, every group of a batch at once,
+//! one invocation per robot or per group (or a workgroup per group for
+//! large groups), every group of a batch at once,
 //! the state kept on the device for the whole trial and only the fitness
 //! read back.
 
