@@ -77,6 +77,37 @@ pub struct GenotypeArgs {
     pub seed: u32,
 }
 
+/// The trials of a polarisation curve and when a group has negotiated.
+#[derive(clap::Args)]
+pub struct CurveArgs {
+    /// Trials per size: keys (seed, first-trial + k).
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
+    pub trials: u32,
+    #[arg(long, default_value_t = 0)]
+    pub first_trial: u32,
+    /// The group has negotiated a heading once the mean polarisation stays
+    /// below this (radians) [default: π/4, a quarter of E[P] for independent
+    /// random headings (π for every N), and above the ≈0.5 rad at which
+    /// motor noise keeps an aligned group of an evolved controller].
+    #[arg(long)]
+    threshold: Option<f64>,
+}
+
+impl CurveArgs {
+    pub fn threshold(&self) -> gpu_align::Result<f64> {
+        let threshold = self
+            .threshold
+            .unwrap_or(gpu_align::experiments::polarisation::DEFAULT_THRESHOLD_RAD);
+        if !(threshold.is_finite() && threshold > 0.0) {
+            return Err(Error::Config {
+                key: "threshold".into(),
+                message: format!("must be a positive number of radians, got {threshold}"),
+            });
+        }
+        Ok(threshold)
+    }
+}
+
 impl GenotypeArgs {
     pub fn load(&self) -> gpu_align::Result<Vec<Genotype>> {
         Genotype::load_all(&self.genotype)

@@ -2,9 +2,9 @@
 
 use std::path::PathBuf;
 
-use super::args::{refuse_existing, ArenaArgs, BackendArgs, GenotypeArgs};
+use super::args::{refuse_existing, ArenaArgs, BackendArgs, CurveArgs, GenotypeArgs};
 use gpu_align::experiments::polarisation::{output_paths, polarisation_of, write_results};
-use gpu_align::{Error, Model};
+use gpu_align::Model;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -13,17 +13,8 @@ pub struct Args {
     /// Group sizes N (`3,4,6` or `3 4 6`).
     #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = [3, 4, 6])]
     robots: Vec<u32>,
-    /// Trials per size: keys (seed, first-trial + k).
-    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
-    trials: u32,
-    #[arg(long, default_value_t = 0)]
-    first_trial: u32,
-    /// The group has negotiated a heading once the mean polarisation stays
-    /// below this (radians) [default: π/4, a quarter of E[P] for independent
-    /// random headings (π for every N), and above the ≈0.5 rad at which
-    /// motor noise keeps an aligned group of an evolved controller].
-    #[arg(long)]
-    threshold: Option<f64>,
+    #[command(flatten)]
+    curve: CurveArgs,
     /// Where the CSV files and plots go.
     #[arg(long, value_name = "DIR", default_value = "polarisation")]
     out: PathBuf,
@@ -38,16 +29,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let genotype = args.genotypes.load_one()?;
-    let threshold = args
-        .threshold
-        .unwrap_or(gpu_align::experiments::polarisation::DEFAULT_THRESHOLD_RAD);
-    if !(threshold.is_finite() && threshold > 0.0) {
-        return Err(Error::Config {
-            key: "threshold".into(),
-            message: format!("must be a positive number of radians, got {threshold}"),
-        }
-        .into());
-    }
+    let threshold = args.curve.threshold()?;
     let paths = output_paths(&args.out, &args.robots);
     refuse_existing(&paths, args.force)?;
     // Every size's config first: a bad N fails before anything runs.
@@ -66,8 +48,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             evaluator.as_mut(),
             &genotype,
             args.genotypes.seed,
-            args.first_trial,
-            args.trials,
+            args.curve.first_trial,
+            args.curve.trials,
             threshold,
         )?);
     }

@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
-use super::args::{refuse_existing, ArenaArgs, BackendArgs, GenotypeArgs};
+use super::args::{refuse_existing, ArenaArgs, BackendArgs, CurveArgs, GenotypeArgs};
 use gpu_align::config::Layout;
-use gpu_align::experiments::polarisation::{polarisation_of, DEFAULT_THRESHOLD_RAD};
+use gpu_align::experiments::polarisation::polarisation_of;
 use gpu_align::experiments::scaling::{output_paths, write_results, ScalingRow};
 use gpu_align::{Error, Model};
 
@@ -21,14 +21,8 @@ pub struct Args {
     #[arg(long, value_enum, value_delimiter = ',', num_args = 1..,
           default_values_t = [Layout::Ring, Layout::Grid, Layout::Line])]
     layouts: Vec<Layout>,
-    /// Trials per layout and size: keys (seed, first-trial + k).
-    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..))]
-    trials: u32,
-    #[arg(long, default_value_t = 0)]
-    first_trial: u32,
-    /// The negotiation threshold in radians, as for `gpu-align polarisation` [default: π/4].
-    #[arg(long)]
-    threshold: Option<f64>,
+    #[command(flatten)]
+    curve: CurveArgs,
     /// Where scaling.csv and the plots go.
     #[arg(long, value_name = "DIR", default_value = "scaling")]
     out: PathBuf,
@@ -43,14 +37,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let genotype = args.genotypes.load_one()?;
-    let threshold = args.threshold.unwrap_or(DEFAULT_THRESHOLD_RAD);
-    if !(threshold.is_finite() && threshold > 0.0) {
-        return Err(Error::Config {
-            key: "threshold".into(),
-            message: format!("must be a positive number of radians, got {threshold}"),
-        }
-        .into());
-    }
+    let threshold = args.curve.threshold()?;
     if args.arena.layout.is_some() {
         return Err(Error::Config {
             key: "layout".into(),
@@ -82,8 +69,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             evaluator.as_mut(),
             &genotype,
             args.genotypes.seed,
-            args.first_trial,
-            args.trials,
+            args.curve.first_trial,
+            args.curve.trials,
             threshold,
         )?;
         let row = ScalingRow::new(layout, &model, &result, threshold);

@@ -243,6 +243,65 @@ fn genotype_file(name: &str) -> PathBuf {
 }
 
 #[test]
+fn scaling_gives_a_row_per_layout_and_size() {
+    let g = genotype_file("scaling-genotype");
+    let dir = fresh("scaling");
+    let args = [
+        "scaling",
+        "--genotype",
+        g.to_str().unwrap(),
+        "--robots",
+        "3,40",
+        "--layouts",
+        "ring,line",
+        "--trials",
+        "3",
+        "--steps",
+        "40",
+        "--seed",
+        "9",
+        "--backend",
+        "cpu",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    succeeds(&args);
+    let text = std::fs::read_to_string(dir.join("scaling.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "layout,robots,trials,mean_f,sem_f,final_polarisation,final_order,threshold,\
+         negotiation_s,reception_rate,neighbours_in_range,diameter_m"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let cells: Vec<(&str, &str)> = rows.iter().map(|r| (r[0], r[1])).collect();
+    assert_eq!(
+        cells,
+        [("ring", "3"), ("ring", "40"), ("line", "3"), ("line", "40")]
+    );
+    for r in &rows {
+        let order: f64 = r[6].parse().unwrap();
+        assert!((0.0..=1.0).contains(&order), "{r:?}");
+        let hear: f64 = r[10].parse().unwrap();
+        let n: f64 = r[1].parse().unwrap();
+        assert!(hear > 0.0 && hear <= n - 1.0, "{r:?}");
+    }
+    // A line of 40 hears only its neighbours: 2 at most, 78/40 on average.
+    assert_eq!(rows[3][10], "1.95");
+    for svg in ["polarisation", "order", "fitness", "negotiation"] {
+        assert!(dir.join(format!("scaling-{svg}.svg")).exists(), "{svg}");
+    }
+    // Nothing is replaced without --force, and --layout is not its flag.
+    let again = gpu_align(&args);
+    assert_eq!(again.status.code(), Some(2));
+    let mut with_layout = args.to_vec();
+    with_layout.extend(["--force", "--layout", "grid"]);
+    let out = gpu_align(&with_layout);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--layouts"));
+}
+
+#[test]
 fn polarisation_gives_a_curve_per_size_and_a_summary() {
     let g = genotype_file("pol-genotype");
     let out_dir = fresh("pol");
