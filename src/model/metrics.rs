@@ -52,7 +52,7 @@ pub fn polarisation(headings: &[f32]) -> f32 {
 }
 
 /// The order parameter |Σ_i (cos θ_i, sin θ_i)| / N of Vicsek et al.: 1 when
-/// all are aligned, near 1/√N for independent uniform headings. Not in the
+/// all are aligned, about √(π/4N) for independent uniform headings. Not in the
 /// paper; unlike P, two opposed clusters score 0 rather than aligned.
 pub fn order_parameter(headings: &[f32]) -> f64 {
     let (x, y) = headings.iter().fold((0.0, 0.0), |(x, y), &h| {
