@@ -185,24 +185,21 @@ def test_the_gil_is_released_while_it_runs(model):
 def test_ctrl_c_interrupts_a_long_evaluation(model):
     big = genes(20000)
     import _thread
+    import signal
 
-    # Ctrl-C after 0.5 s, and again every 0.5 s until it is seen: one CI
-    # run (of many) saw the evaluation finish as if the first had not come.
-    stop = threading.Event()
-
-    def press_ctrl_c():
-        while not stop.wait(0.5):
-            _thread.interrupt_main()
-
-    presser = threading.Thread(target=press_ctrl_c)
-    presser.start()
+    # As in a terminal: a test run started in the background (`cmd &` in a
+    # script) inherits SIGINT ignored, and Python then installs no handler
+    # for interrupt_main to trip.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
     start = time.monotonic()
     try:
         with pytest.raises(KeyboardInterrupt):
             model.evaluate(big, trials=8, backend="cpu", threads=1)
     finally:
-        stop.set()
-        presser.join()
+        timer.join()
+        signal.signal(signal.SIGINT, previous)
     # 20000 × 8 groups take tens of seconds on one thread; Ctrl-C came after 0.5 s.
     assert time.monotonic() - start < 10
     # The model is still usable afterwards.
