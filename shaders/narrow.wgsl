@@ -120,7 +120,8 @@ fn run_robots(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
     }
 
     if (working) {
-        end_dispatch(g, r, robot, fitness_sum, t - chunk.first_step, r == 0u);
+        leave_robot(g, r, robot);
+        end_dispatch(g, fitness_sum, t - chunk.first_step, r == 0u);
     }
 }
 
@@ -165,6 +166,7 @@ fn run_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
     }
 
     for (var r = 0u; r < ROBOTS; r++) {
-        end_dispatch(g, r, group[r], fitness_sum, t - chunk.first_step, r == 0u);
+        leave_robot(g, r, group[r]);
     }
+    end_dispatch(g, fitness_sum, t - chunk.first_step, true);
 }

@@ -79,10 +79,14 @@ fn fitness_at_dispatch(g: u32) -> f32 {
     return fitness_sums[g];
 }
 
-// Leaves robot r of group g for the next dispatch after `done` steps; the
-// group's `writer` also leaves its fitness sum (and counts the steps).
-fn end_dispatch(g: u32, r: u32, robot: Robot, fitness_sum: f32, done: u32, writer: bool) {
+// Leaves robot r of group g for the next dispatch.
+fn leave_robot(g: u32, r: u32, robot: Robot) {
     robots[g * ROBOTS + r] = robot;
+}
+
+// An invocation of group g ends its dispatch after `done` steps; the
+// group's `writer` also leaves the fitness sum (and counts the steps).
+fn end_dispatch(g: u32, fitness_sum: f32, done: u32, writer: bool) {
     if (writer) {
         fitness_sums[g] = fitness_sum;
     }

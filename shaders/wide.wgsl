@@ -108,6 +108,7 @@ fn run_workgroup(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id)
     }
 
     if (working) {
-        end_dispatch(g, r, robot, fitness_sum, t - chunk.first_step, r == 0u);
+        leave_robot(g, r, robot);
+        end_dispatch(g, fitness_sum, t - chunk.first_step, r == 0u);
     }
 }

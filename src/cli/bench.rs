@@ -50,30 +50,27 @@ pub struct Args {
 /// thread layout. The CPU comes first, so each GPU row finds the CPU row it
 /// is compared with.
 fn evaluators(args: &Args, robots: u32) -> Vec<BackendArgs> {
-    let named = if args.gpu_layouts.is_empty() {
-        vec![
-            ThreadLayout::Robots,
-            ThreadLayout::Groups,
-            ThreadLayout::Workgroup,
-        ]
+    let gpu_layouts: Vec<ThreadLayout> = if args.gpu_layouts.is_empty() {
+        // The workgroup layout only where the others cannot go.
+        if ThreadLayout::Robots.takes(robots) {
+            vec![ThreadLayout::Robots, ThreadLayout::Groups]
+        } else {
+            vec![ThreadLayout::Workgroup]
+        }
     } else {
-        args.gpu_layouts.clone()
-    };
-    let mut gpu_layouts = vec![];
-    for layout in named {
-        if layout.takes(robots) {
-            gpu_layouts.push(layout);
-        } else if !args.gpu_layouts.is_empty() {
+        let (taken, skipped): (Vec<ThreadLayout>, Vec<ThreadLayout>) = args
+            .gpu_layouts
+            .iter()
+            .copied()
+            .partition(|l| l.takes(robots));
+        for layout in skipped {
             eprintln!(
                 "gpu-align: note: the {} layout does not take N = {robots}; skipped",
                 layout.name()
             );
         }
-    }
-    // By default the workgroup layout only where the others cannot go.
-    if args.gpu_layouts.is_empty() && gpu_layouts.len() > 1 {
-        gpu_layouts.retain(|&l| l != ThreadLayout::Workgroup);
-    }
+        taken
+    };
     let mut out: Vec<BackendArgs> = vec![];
     for &backend in &args.backends {
         let layouts: Vec<Option<ThreadLayout>> = match backend {

@@ -66,6 +66,11 @@ pub struct PostEvaluation {
     _lock: DirLock,
 }
 
+fn write_progress(dir: &Path, progress: &Progress) -> Result<()> {
+    let json = serde_json::to_vec_pretty(progress).expect("progress always serialises");
+    write_atomic(&dir.join(PROGRESS), &json)
+}
+
 impl PostEvaluation {
     /// Opens the post-evaluation of the finished run directory `dir`: a new
     /// one, or the one under way with the same `trials` and `every`.
@@ -147,12 +152,28 @@ impl PostEvaluation {
                 run.join("post.svg"),
             ]
         };
+        // A start writes its progress (nothing done) before its post.csv
+        // files, so a crash between the two is resumed, not refused.
+        let start = |run_dirs: &[PathBuf]| -> Result<Vec<AppendFile>> {
+            run_dirs
+                .iter()
+                .map(|run| {
+                    let path = run.join(POST_CSV);
+                    if path.exists() {
+                        std::fs::remove_file(&path).map_err(Error::io(&path))?;
+                    }
+                    AppendFile::create(&path, CSV_HEADER.as_bytes())
+                })
+                .collect()
+        };
         let csv = match &progress {
-            Some(p) => run_dirs
+            Some(p) if p.done > 0 => run_dirs
                 .iter()
                 .zip(&p.csv_bytes)
                 .map(|(run, &bytes)| AppendFile::resume(&run.join(POST_CSV), bytes))
                 .collect::<Result<Vec<_>>>()?,
+            // Started, nothing counted yet: its post.csv files may be missing or half made.
+            Some(_) => start(&run_dirs)?,
             None => {
                 let mut all: Vec<PathBuf> = run_dirs.iter().flat_map(|r| outputs(r)).collect();
                 all.extend([dir.join(BEST_EVOLVED), dir.join("post-runs.svg")]);
@@ -167,10 +188,16 @@ impl PostEvaluation {
                         std::fs::remove_file(path).map_err(Error::io(path))?;
                     }
                 }
-                run_dirs
-                    .iter()
-                    .map(|run| AppendFile::create(&run.join(POST_CSV), CSV_HEADER.as_bytes()))
-                    .collect::<Result<Vec<_>>>()?
+                write_progress(
+                    dir,
+                    &Progress {
+                        trials,
+                        every,
+                        done: 0,
+                        csv_bytes: vec![CSV_HEADER.len() as u64; run_dirs.len()],
+                    },
+                )?;
+                start(&run_dirs)?
             }
         };
         let post = PostEvaluation {
@@ -255,8 +282,7 @@ impl PostEvaluation {
             done: self.done,
             csv_bytes: self.csv.iter().map(|c| c.bytes()).collect(),
         };
-        let json = serde_json::to_vec_pretty(&progress).expect("progress always serialises");
-        write_atomic(&self.dir.join(PROGRESS), &json)
+        write_progress(&self.dir, &progress)
     }
 
     /// Writes best-evolved.json and the plots from the finished post.csv

@@ -170,6 +170,8 @@ fn blocks(p: &[DVec2], r: usize, s: usize, k: usize, radius: f64) -> bool {
 struct Shadows {
     r: usize,
     radius: f64,
+    /// Each robot's distance from r (0 for r itself).
+    distance: Vec<f64>,
     bins: usize,
     /// Bin b's robots are `members[starts[b]..starts[b + 1]]`.
     starts: Vec<usize>,
@@ -184,13 +186,14 @@ impl Shadows {
     fn new(p: &[DVec2], r: usize, nearest_first: &[u32], radius: f64) -> Shadows {
         let bins = p.len();
         let bin_of = |angle: f64| ((angle + PI) / TAU * bins as f64).floor() as i64;
+        let distance: Vec<f64> = p.iter().map(|q| q.distance(p[r])).collect();
         // Each robot's bins, as a range that may wrap; all bins when its shadow is that wide.
         let spans: Vec<(i64, i64)> = nearest_first
             .iter()
             .map(|&k| {
                 let v = p[k as usize] - p[r];
-                let (d, theta) = (v.length(), v.y.atan2(v.x));
-                let ratio = radius / d;
+                let theta = v.y.atan2(v.x);
+                let ratio = radius / distance[k as usize];
                 if ratio > 0.999 {
                     return (0, bins as i64 - 1);
                 }
@@ -224,6 +227,7 @@ impl Shadows {
         Shadows {
             r,
             radius,
+            distance,
             bins,
             starts,
             members,
@@ -242,7 +246,7 @@ impl Shadows {
         self.members[self.starts[b]..self.starts[b + 1]]
             .iter()
             .map(|&k| k as usize)
-            .take_while(|&k| p[k].distance(p[self.r]) < reach)
+            .take_while(|&k| self.distance[k] < reach)
             .any(|k| k != s && blocks(p, self.r, s, k, self.radius))
     }
 }

@@ -207,7 +207,7 @@ fn bench_reports_robot_steps_per_second() {
 #[test]
 fn gpu_backend_errors_are_exit_2_and_auto_falls_back() {
     let g = write_genotype("backend.json", &[0.4; 182]);
-    let run = |backend: &str, adapter: &str| {
+    let run_with = |backend: &str, adapter: &str, extra: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_gpu-align"))
             .args([
                 "evaluate",
@@ -220,10 +220,12 @@ fn gpu_backend_errors_are_exit_2_and_auto_falls_back() {
                 "--backend",
                 backend,
             ])
+            .args(extra)
             .env("WGPU_ADAPTER_NAME", adapter)
             .output()
             .unwrap()
     };
+    let run = |backend: &str, adapter: &str| run_with(backend, adapter, &[]);
     let gpu = run("gpu", "no-such-adapter");
     assert_eq!(gpu.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&gpu.stderr).contains("no-such-adapter"));
@@ -237,22 +239,7 @@ fn gpu_backend_errors_are_exit_2_and_auto_falls_back() {
     );
     assert!(String::from_utf8_lossy(&auto.stdout).contains("cpu,"));
     // 2000 robots: more than any adapter runs in one workgroup (1024 at most).
-    let too_many = |backend: &str| {
-        Command::new(env!("CARGO_BIN_EXE_gpu-align"))
-            .args([
-                "evaluate",
-                "--genotype",
-                &g,
-                "--trials",
-                "1",
-                "--steps",
-                "2",
-            ])
-            .args(["--robots", "2000", "--backend", backend])
-            .env("WGPU_ADAPTER_NAME", "llvmpipe")
-            .output()
-            .unwrap()
-    };
+    let too_many = |backend: &str| run_with(backend, "llvmpipe", &["--robots", "2000"]);
     let gpu = too_many("gpu");
     assert_eq!(gpu.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&gpu.stderr);

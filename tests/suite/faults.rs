@@ -19,7 +19,8 @@ fn fresh(name: &str) -> PathBuf {
     super::util::fresh("faults", name)
 }
 
-/// Lines of every CSV file under `dir`: grows with every generation or batch.
+/// Rows of every CSV file under `dir`, headers aside: grow with every
+/// generation or batch, and only after the command's first checkpoint.
 fn progress(dir: &Path) -> usize {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return 0;
@@ -30,7 +31,7 @@ fn progress(dir: &Path) -> usize {
             if p.is_dir() {
                 progress(&p)
             } else if p.extension().is_some_and(|x| x == "csv") {
-                std::fs::read_to_string(&p).map_or(0, |t| t.lines().count())
+                std::fs::read_to_string(&p).map_or(0, |t| t.lines().count().saturating_sub(1))
             } else {
                 0
             }
@@ -66,7 +67,8 @@ fn fault_and_resume(
             assert_eq!(
                 out.status.signal(),
                 Some(6),
-                "fault {fault}: not aborted at its write {k}: {}",
+                "fault {fault}: not aborted at its write {k} ({}): {}",
+                out.status,
                 String::from_utf8_lossy(&out.stderr)
             );
             aborted_at.push(k);
@@ -180,8 +182,9 @@ fn post_evaluate_survives_20_faults() {
         dir
     };
     let (whole, hit) = (copy("post-whole"), copy("post-hit"));
-    let post = |dir: &Path| -> Vec<String> {
+    let args = |dir: &Path| -> Vec<String> {
         [
+            "post-evaluate",
             dir.to_str().unwrap(),
             "--trials",
             "300",
@@ -195,11 +198,6 @@ fn post_evaluate_survives_20_faults() {
         .map(|s| s.to_string())
         .collect()
     };
-    let args = |dir: &Path| {
-        std::iter::once("post-evaluate".to_owned())
-            .chain(post(dir))
-            .collect::<Vec<_>>()
-    };
     succeeds(&args(&whole).iter().map(String::as_str).collect::<Vec<_>>());
     let again = args(&hit);
     let again: Vec<&str> = again.iter().map(String::as_str).collect();
@@ -207,6 +205,26 @@ fn post_evaluate_survives_20_faults() {
     let aborted = fault_and_resume(&again, &again, &hit, 3, 2);
     eprintln!("post-evaluate: aborted mid-write at writes {aborted:?}");
     assert_eq!(files(&hit), files(&whole));
+
+    // An abort at each of the first writes of a new post-evaluation (its
+    // progress, then its first row): the next run goes on from there.
+    for k in 1..=3 {
+        let started = copy(&format!("post-start-{k}"));
+        let status = Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+            .args(args(&started))
+            .env("GPU_ALIGN_CRASH_AT_WRITE", k.to_string())
+            .stderr(Stdio::null())
+            .status()
+            .unwrap();
+        assert_eq!(status.signal(), Some(6), "write {k}");
+        succeeds(
+            &args(&started)
+                .iter()
+                .map(String::as_str)
+                .collect::<Vec<_>>(),
+        );
+        assert_eq!(files(&started), files(&whole), "aborted at write {k}");
+    }
 }
 
 #[test]
