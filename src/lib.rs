@@ -7,6 +7,7 @@
 pub mod config;
 pub mod cpu;
 pub mod error;
+pub mod escape;
 pub mod evaluator;
 pub mod evolution;
 pub mod experiments;

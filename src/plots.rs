@@ -207,3 +207,37 @@ impl EventChart<'_> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// plotters escapes what reaches the XML: a title or a series label
+    /// cannot open an element.
+    #[test]
+    fn text_in_a_plot_is_escaped() {
+        let path = std::env::temp_dir().join(format!("gpu-align-plot-{}.svg", std::process::id()));
+        Chart {
+            title: "<script>alert(1)</script> & \"q\"",
+            x_label: "x",
+            y_label: "y",
+            y_range: None,
+            legend_top: false,
+            series: ["</svg><x a='", "b"]
+                .map(|label| Series::line(label, vec![(0.0, 0.0), (1.0, 1.0)]))
+                .into(),
+        }
+        .write_svg(&path)
+        .unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert!(
+            !svg.contains("<script") && !svg.contains("</svg><x"),
+            "{svg}"
+        );
+        assert!(
+            svg.contains("&lt;script&gt;") && svg.contains("&lt;/svg&gt;"),
+            "{svg}"
+        );
+    }
+}

@@ -123,7 +123,10 @@ say "study run (local reference)"
 "$G" study run "$W/tiny.toml" --out "$W/local" --backend cpu > /dev/null
 
 say "study slurm"
-ids=$("$G" study slurm "$W/tiny.toml" --out "$W/cluster" --seeds-per-task 1 --cpus 1 --time 00:10:00)
+# A study directory with a space in its path: sbatch must read the quoted
+# #SBATCH --output line, and the shell the quoted exec line.
+C="$W/my cluster"
+ids=$("$G" study slurm "$W/tiny.toml" --out "$C" --seeds-per-task 1 --cpus 1 --time 00:10:00)
 array=${ids%% *}
 collector=${ids##* }
 say "array $array, collection $collector"
@@ -133,11 +136,11 @@ say "array $array, collection $collector"
 # generations and stays frozen until Slurm kills it: the requeue cannot
 # race the end of the run. The frozen process saves nothing more, so the
 # requeued task must resume from its last checkpoint.
-csv="$W/cluster/ideal/seeds-2-2/fitness.csv"
-task3="study task .* --out $W/cluster --index 3 "
+csv="$C/ideal/seeds-2-2/fitness.csv"
+task3="study task .* --out $C --index 3 "
 deadline=$((SECONDS + 120))
 until [ -f "$csv" ] && [ "$(wc -l < "$csv")" -ge 4 ]; do
-    [ $SECONDS -lt $deadline ] || { say "task 3 never got going"; squeue; cat "$W"/cluster/slurm/*.out || true; exit 1; }
+    [ $SECONDS -lt $deadline ] || { say "task 3 never got going"; squeue; cat "$C"/slurm/*.out || true; exit 1; }
     sleep 0.01
 done
 pkill -STOP -f -- "$task3" || { say "task 3 ended before it could be frozen"; exit 1; }
@@ -154,14 +157,14 @@ sacct_state=$(scontrol show job "$collector" 2>/dev/null | grep -o "JobState=[A-
 say "collection job: ${sacct_state:-gone}"
 
 # Task 3 resumed: its log says it went on from a generation after the first.
-log=$(ls "$W"/cluster/slurm/"${array}"_3.out)
+log="$C/slurm/${array}_3.out"
 grep -q "from generation [1-9]" "$log" || { say "task 3 did not resume"; cat "$log"; exit 1; }
 grep "from generation" "$log" >&2
 
 # The collected results equal the local study's, bit for bit.
 for f in results.csv results.md; do
-    cmp "$W/local/$f" "$W/cluster/$f" || { say "$f differs"; diff "$W/local/$f" "$W/cluster/$f" || true; exit 1; }
+    cmp "$W/local/$f" "$C/$f" || { say "$f differs"; diff "$W/local/$f" "$C/$f" || true; exit 1; }
 done
-cat "$W/cluster/results.md"
+cat "$C/results.md"
 rm -rf "$W"
 say "passed"

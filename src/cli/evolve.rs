@@ -131,7 +131,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let evaluator = args
                 .backend
                 .evaluator(gpu_align::Model::new(config.clone())?)?;
-            let command = std::env::args().collect::<Vec<_>>().join(" ");
+            let command = gpu_align::escape::command_line(std::env::args());
             let mut evolution =
                 Evolution::create(&dir, config, &seeds, evaluator.backend(), &command)?;
             return evolve(&mut evolution, evaluator, &args, &interrupted);

@@ -154,7 +154,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             dry_run,
         } => {
             let study = Study::load(&file)?;
-            study.open_dir(&out, tasks.get())?;
             let absolute = |p: &Path| std::path::absolute(p).map_err(Error::io(p));
             let (binary, dir) = (
                 std::env::current_exe().map_err(Error::io(Path::new("gpu-align")))?,
@@ -167,12 +166,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 time,
                 partition,
             };
-            let backend = if gpus > 0 { "gpu" } else { "cpu" };
-            let slurm = dir.join("slurm");
-            std::fs::create_dir_all(&slurm).map_err(Error::io(&slurm))?;
             let n = study.tasks(tasks.get()).len();
-            let array = slurm.join("array.sbatch");
-            let collector = slurm.join("collect.sbatch");
             let job = Job {
                 name: &study.name,
                 binary: &binary,
@@ -180,11 +174,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 dir: &dir,
                 tasks: n,
                 seeds_per_task: tasks.get(),
-                backend,
+                backend: if gpus > 0 { "gpu" } else { "cpu" },
                 resources: &resources,
             };
-            gpu_align::files::write_atomic(&array, job.array_script().as_bytes())?;
-            gpu_align::files::write_atomic(&collector, job.collect_script().as_bytes())?;
+            // Checked before the study directory is made: a value that
+            // cannot be written safely leaves nothing behind.
+            let scripts = job.scripts()?;
+            study.open_dir(&out, tasks.get())?;
+            let slurm = dir.join("slurm");
+            std::fs::create_dir_all(&slurm).map_err(Error::io(&slurm))?;
+            let array = slurm.join("array.sbatch");
+            let collector = slurm.join("collect.sbatch");
+            gpu_align::files::write_atomic(&array, scripts.array.as_bytes())?;
+            gpu_align::files::write_atomic(&collector, scripts.collect.as_bytes())?;
             eprintln!(
                 "wrote {} ({n} array tasks) and {}",
                 array.display(),

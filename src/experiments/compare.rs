@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::escape::markdown_cell;
 use crate::evolution::run::{run_dir, Saved};
 use crate::experiments::post_evaluation::BEST_EVOLVED;
 use crate::model::Genotype;
@@ -142,7 +143,10 @@ pub fn markdown(rows: &[Row], success: f64) -> String {
 /// columns can follow.
 pub fn table_header(base: &str, success: f64) -> (String, String) {
     (
-        format!("| condition | runs | mean | sd | median | IQR | success (≥ {success}) | Δ mean vs {base} [95% CI] | Mann–Whitney U, p |"),
+        format!(
+            "| condition | runs | mean | sd | median | IQR | success (≥ {success}) | Δ mean vs {} [95% CI] | Mann–Whitney U, p |",
+            markdown_cell(base)
+        ),
         "|---|---|---|---|---|---|---|---|---|".into(),
     )
 }
@@ -158,6 +162,44 @@ pub fn table_cells(r: &Row) -> String {
     };
     format!(
         "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4}–{:.4} | {}/{} | {vs} | {test} |",
-        r.condition, r.n, r.mean, r.sd, r.median, r.q1, r.q3, r.successes, r.n
+        markdown_cell(&r.condition),
+        r.n,
+        r.mean,
+        r.sd,
+        r.median,
+        r.q1,
+        r.q3,
+        r.successes,
+        r.n
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run directory's name reaches the table and the CSV as text, never
+    /// as their syntax.
+    #[test]
+    fn hostile_labels_stay_inside_their_cell() {
+        let labels = ["base|x\n| 1 |".to_string(), "a,\"b\"\nc".to_string()];
+        let rows = compare(&labels, &[vec![0.5, 0.6], vec![0.7, 0.8]], 0.5);
+        let md = markdown(&rows, 0.5);
+        assert_eq!(md.lines().count(), 4, "{md}");
+        for line in md.lines() {
+            let unescaped = line.replace("\\|", "");
+            assert_eq!(unescaped.matches('|').count(), 10, "{line}");
+        }
+        let mut csv = csv::Writer::from_writer(vec![]);
+        for row in &rows {
+            csv.serialize(row).unwrap();
+        }
+        let bytes = csv.into_inner().unwrap();
+        let mut reader = csv::Reader::from_reader(bytes.as_slice());
+        let back: Vec<String> = reader
+            .records()
+            .map(|r| r.unwrap()[0].to_string())
+            .collect();
+        assert_eq!(back, labels);
+    }
 }

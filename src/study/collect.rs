@@ -143,7 +143,8 @@ pub fn collect(
     let (header, rule) = table_header(&labels[0], success);
     let mut md = format!(
         "# Study {}\n\nPost-evaluated best of each run ({} trials).\n\n{header}",
-        study.name, study.post_trials
+        crate::escape::markdown_cell(&study.name),
+        study.post_trials
     );
     for n in &sizes {
         md += &format!(" negotiation N = {n} |");

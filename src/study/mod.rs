@@ -19,6 +19,17 @@ use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::files::write_atomic;
 
+/// What a study's name and its condition labels may be: they name folders
+/// and Slurm jobs and head table rows, so nothing there may need quoting.
+const SAFE_NAME: &str = "letters, digits, '-', '_' or '.', not starting with '.' or '-'";
+
+pub fn is_safe_name(s: &str) -> bool {
+    !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+        && !s.starts_with(['.', '-'])
+}
+
 /// The study file, as written (TOML).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -136,8 +147,12 @@ impl Study {
         };
         let file: StudyFile =
             toml::from_str(text).map_err(|e| bad(crate::config::one_line(text, &e)))?;
-        if file.name.trim().is_empty() {
-            return Err(bad("`name` is empty".into()));
+        // The name reaches the Slurm scripts' #SBATCH lines and the reports.
+        if !is_safe_name(&file.name) {
+            return Err(bad(format!(
+                "`name` {:?} must be {SAFE_NAME} (it names the Slurm job)",
+                file.name
+            )));
         }
         if file.seeds.is_empty() {
             return Err(bad(
@@ -161,14 +176,9 @@ impl Study {
             .map_err(|e: toml::de::Error| bad(format!("[base]: {}", e.message().trim())))?;
         let mut conditions = vec![];
         for c in &file.conditions {
-            let label_ok = !c.label.is_empty()
-                && c.label
-                    .chars()
-                    .all(|ch| ch.is_ascii_alphanumeric() || "-_.".contains(ch))
-                && !c.label.starts_with('.');
-            if !label_ok {
+            if !is_safe_name(&c.label) {
                 return Err(bad(format!(
-                    "condition label {:?} must be letters, digits, '-', '_' or '.' (it names a folder)",
+                    "condition label {:?} must be {SAFE_NAME} (it names a folder)",
                     c.label
                 )));
             }

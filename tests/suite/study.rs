@@ -249,6 +249,22 @@ fn bad_study_files_are_refused_before_anything_runs() {
             &STUDY.replace("seeds = [1, 2]", "seeds = []"),
             "seeds",
         ),
+        (
+            "name-injects",
+            &STUDY.replace("name = \"tiny\"", r#"name = "x\ntouch pwned\n#""#),
+            "`name`",
+        ),
+        (
+            "name-substitutes",
+            &STUDY.replace("\"tiny\"", "\"$(id)\""),
+            "`name`",
+        ),
+        ("name-flag", &STUDY.replace("\"tiny\"", "\"-x\""), "`name`"),
+        (
+            "label-flag",
+            &STUDY.replace("label = \"ideal\"", "label = \"-ideal\""),
+            "label",
+        ),
     ] {
         let file = study_file(name, text);
         let out_dir = fresh(&format!("{name}-out"));
@@ -268,5 +284,141 @@ fn bad_study_files_are_refused_before_anything_runs() {
             );
             assert!(!out_dir.exists(), "{name} {command}: nothing is made");
         }
+    }
+}
+
+/// The scripts of `study slurm --dry-run` for an output directory named
+/// `leaf` and the extra flags, or the command's output if it failed.
+fn slurm_scripts(leaf: &str, extra: &[&str]) -> Result<(PathBuf, String, String), Output> {
+    let file = study_file("hostile", STUDY);
+    let parent = fresh("hostile-out");
+    std::fs::create_dir_all(&parent).unwrap();
+    let dir = parent.join(leaf);
+    let mut args = vec![
+        "study",
+        "slurm",
+        file.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--dry-run",
+    ];
+    args.extend_from_slice(extra);
+    let out = gpu_align(&args);
+    if !out.status.success() {
+        assert!(!dir.exists(), "{leaf:?} {extra:?}: nothing is made");
+        return Err(out);
+    }
+    let read = |name: &str| std::fs::read_to_string(dir.join("slurm").join(name)).unwrap();
+    Ok((dir.clone(), read("array.sbatch"), read("collect.sbatch")))
+}
+
+/// bash parses the script, and every `#SBATCH` line comes before the
+/// first command (sbatch reads none after it).
+fn check_script(script: &str) {
+    let out = Command::new("bash")
+        .args(["-n", "-c", script])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "bash -n: {}\n{script}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let first_command = script
+        .lines()
+        .position(|l| !l.trim().is_empty() && !l.starts_with('#'))
+        .unwrap();
+    let lines: Vec<&str> = script.lines().collect();
+    let last_sbatch = lines
+        .iter()
+        .rposition(|l| l.starts_with("#SBATCH"))
+        .unwrap();
+    assert!(last_sbatch < first_command, "{script}");
+}
+
+/// The words bash makes of the script's `exec` line, run in `cwd` (where a
+/// command smuggled into the line would leave a file).
+fn exec_words(script: &str, cwd: &Path) -> Vec<String> {
+    let line = script.lines().find(|l| l.starts_with("exec ")).unwrap();
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg(line.replacen("exec ", "printf '%s\\n' ", 1))
+        .env("SLURM_ARRAY_TASK_ID", "3")
+        .current_dir(cwd)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect()
+}
+
+#[test]
+fn hostile_values_never_reach_a_slurm_script_unquoted() {
+    // Paths the scripts can hold: each lands quoted, as one word.
+    for leaf in [
+        "my dir",
+        "$(touch pwned)",
+        "`touch pwned`",
+        "it's",
+        "a;touch pwned",
+        "-lead",
+        "100%A",
+        "#hash",
+    ] {
+        let (dir, array, collect) = slurm_scripts(leaf, &[])
+            .unwrap_or_else(|out| panic!("{leaf:?}: {}", String::from_utf8_lossy(&out.stderr)));
+        check_script(&array);
+        check_script(&collect);
+        let cwd = fresh("hostile-cwd");
+        std::fs::create_dir_all(&cwd).unwrap();
+        let words = exec_words(&array, &cwd);
+        let dir_s = dir.to_str().unwrap();
+        assert_eq!(
+            words[1..4],
+            ["study", "task", &format!("{dir_s}/study.toml")],
+            "{leaf:?}"
+        );
+        assert_eq!(words[4..8], ["--out", dir_s, "--index", "3"], "{leaf:?}");
+        assert_eq!(
+            exec_words(&collect, &cwd)[1..],
+            ["study", "collect", dir_s],
+            "{leaf:?}"
+        );
+        assert_eq!(
+            std::fs::read_dir(&cwd).unwrap().count(),
+            0,
+            "{leaf:?}: a command ran"
+        );
+        // sbatch reads `"…"` as one argument, and `%%` as a `%`.
+        let output = format!(
+            "#SBATCH --output=\"{}/slurm/%A_%a.out\"",
+            dir_s.replace('%', "%%")
+        );
+        assert!(array.lines().any(|l| l == output), "{output}\n{array}");
+    }
+    // Values that cannot be written safely: refused, naming the flag.
+    let refused: &[(&str, &[&str], &str)] = &[
+        ("new\nline", &[], "--out"),
+        ("quote\"d", &[], "--out"),
+        ("back\\slash", &[], "--out"),
+        ("ok", &["--time", "1:00\ntouch pwned"], "--time"),
+        ("ok", &["--time", "$(id)"], "--time"),
+        ("ok", &["--time=-1"], "--time"),
+        ("ok", &["--partition", "gpu;touch pwned"], "--partition"),
+        ("ok", &["--partition", "gpu\n#SBATCH --x"], "--partition"),
+        ("ok", &["--partition", "a b"], "--partition"),
+        ("ok", &["--partition=-p"], "--partition"),
+    ];
+    for (leaf, extra, says) in refused {
+        let out = slurm_scripts(leaf, extra)
+            .err()
+            .unwrap_or_else(|| panic!("{leaf:?} {extra:?} accepted"));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{leaf:?} {extra:?}: {stderr}");
+        assert!(stderr.contains(says), "{leaf:?} {extra:?}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
     }
 }
