@@ -45,6 +45,19 @@ run)
     tail -3 "$out/tests.txt"
     echo "gpu tests: $tests in $((SECONDS - start)) s"
 
+    # CPU against GPU trial by trial, with the exact SPIR-V and without it
+    # (wgpu's own compilation): an evolved genotype, N = 6, slotted, 200
+    # trials each of seeds 11 and 12.
+    for exact in 1 0; do
+        for s in 11 12; do
+            e=(evaluate --genotype examples/evolved.json --robots 6 --trials 200 --seed "$s" --json)
+            "$G" "${e[@]}" --backend cpu > "$out/cpu-$s.json"
+            GPU_ALIGN_EXACT_SHADERS=$exact "$G" "${e[@]}" --backend gpu > "$out/gpu-$s-exact$exact.json"
+            python3 scripts/agreement.py "$out/cpu-$s.json" "$out/gpu-$s-exact$exact.json" \
+                "seed $s, exact shaders $exact" | tee -a "$out/agreement.txt"
+        done
+    done
+
     # Throughput of both layouts against the CPU path, same run.
     "$G" bench --groups 640,8192,65536 --steps 300 --repeats 5 --json -o "$out/bench.json" --force
     "$G" bench --groups 8192 --robots 2,4,8,16 --steps 300 --repeats 3 --json -o "$out/bench-robots.json" --force

@@ -23,8 +23,27 @@ struct Decision {
 
 @group(0) @binding(0) var<storage, read> networks: array<Network>;
 
+// SPEC §4's exp, the CPU path's (Twin: src/model/sigmoid.rs), operation
+// for operation: Cody–Waite reduction, Cephes' polynomial, the power of two
+// from the exponent bits. The CPU rounds x·log2(e) to an integer by adding
+// and subtracting 1.5·2^23; `round` (to even, like that addition) gives the
+// same n here without an expression a compiler could simplify away.
+fn exp_twin(x_in: f32) -> f32 {
+    let x = clamp(x_in, -87.3, 88.3);
+    let n = round(x * 1.442695);
+    let r = (x - n * 0.6933594) - n * -2.1219444e-4;
+    var p = 1.9875691e-4;
+    p = p * r + 1.3981999e-3;
+    p = p * r + 8.333452e-3;
+    p = p * r + 4.1665796e-2;
+    p = p * r + 1.6666665e-1;
+    p = p * r + 0.5;
+    let y = p * (r * r) + r + 1.0;
+    return y * bitcast<f32>(u32(i32(n) + 127) << 23u);
+}
+
 fn sigmoid(x: f32) -> f32 {
-    return 1.0 / (1.0 + exp(-x));
+    return 1.0 / (1.0 + exp_twin(-x));
 }
 
 fn ctrnn_update(net: ptr<function, Network>, robot: ptr<function, Robot>, sensors: u32, message_in: u32) -> Decision {

@@ -46,7 +46,7 @@ struct StepRecord {
 @group(0) @binding(5) var<storage, read_write> records: array<StepRecord>;
 // Per group, the steps its invocations ran in this pass (the host checks
 // them against T), with CUT_SHORT set if any invocation's loops ended early.
-@group(0) @binding(8) var<storage, read_write> steps_done: array<atomic<u32>>;
+@group(0) @binding(6) var<storage, read_write> steps_done: array<atomic<u32>>;
 
 const CUT_SHORT: u32 = 0x80000000u;
 

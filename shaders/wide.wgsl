@@ -6,8 +6,8 @@
 // narrow.wgsl's `PAIRS` and `RANK_OF`, uploaded once per model, but by
 // sender: receiver r of sender s at s·N + r, so that the robots of a group,
 // reading sender s together, read one run of memory.
-@group(0) @binding(6) var<storage, read> pairs_by_sender: array<Pair>;
-@group(0) @binding(7) var<storage, read> rank_by_sender: array<u32>;
+@group(0) @binding(7) var<storage, read> pairs_by_sender: array<Pair>;
+@group(0) @binding(8) var<storage, read> rank_by_sender: array<u32>;
 
 var<workgroup> group_signals: array<Signal, ROBOTS>;
 var<workgroup> group_headings: array<f32, ROBOTS>;

@@ -132,10 +132,11 @@ def test_trace_and_polarisation(model):
     rows = model.robots * model.steps
     assert all(len(column) == rows for column in trace.values())
     assert np.all((trace["heading"] >= 0) & (trace["heading"] < 2 * np.pi))
-    # The GPU's trace follows the CPU's to rounding over the first steps.
+    # The GPU's trace is the CPU's, bit for bit (the exact path: Vulkan,
+    # lavapipe in CI).
     gpu = model.trace(g, seed=2, trial=5, backend="gpu", frame=False)
-    early = 40 * model.robots
-    np.testing.assert_allclose(gpu["heading"][:early], trace["heading"][:early], atol=1e-4)
+    for column in trace:
+        np.testing.assert_array_equal(gpu[column], trace[column], err_msg=column)
     p = model.polarisation(g, trials=4, backend="cpu", frame=False)
     series = p["series"]
     assert len(series["second"]) == len(series["mean"]) == len(series["sem"])

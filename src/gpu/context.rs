@@ -10,6 +10,10 @@ pub struct GpuContext {
     pub adapter: wgpu::Adapter,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
+    /// The shaders go to the driver as SPIR-V with every float operation
+    /// `NoContraction` (src/gpu/spirv.rs): on Vulkan, which takes SPIR-V
+    /// as it is. Elsewhere they go through wgpu's compilation.
+    pub exact: bool,
     lost: Arc<Mutex<Option<String>>>,
 }
 
@@ -56,8 +60,18 @@ impl GpuContext {
             )
             .map_err(|e| Error::NoAdapter(e.to_string()))?,
         };
+        let exact = std::env::var_os("GPU_ALIGN_EXACT_SHADERS").is_none_or(|v| v != "0")
+            && adapter.get_info().backend == wgpu::Backend::Vulkan
+            && adapter
+                .features()
+                .contains(wgpu::Features::PASSTHROUGH_SHADERS);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("gpu-align"),
+            required_features: if exact {
+                wgpu::Features::PASSTHROUGH_SHADERS
+            } else {
+                wgpu::Features::empty()
+            },
             // Everything the adapter offers: the batch is sized to its limits.
             required_limits: adapter.limits(),
             ..Default::default()
@@ -73,6 +87,7 @@ impl GpuContext {
             adapter,
             device,
             queue,
+            exact,
             lost,
         })
     }

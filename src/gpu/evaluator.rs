@@ -184,6 +184,12 @@ pub struct Layout {
 }
 
 impl GpuEvaluator {
+    /// Whether the shaders run as exact SPIR-V (`GpuContext::exact`), and
+    /// so give the CPU path's bits.
+    pub fn exact(&self) -> bool {
+        self.ctx.exact
+    }
+
     pub fn new(ctx: GpuContext, model: Model) -> Result<GpuEvaluator> {
         GpuEvaluator::with_options(ctx, model, GpuOptions::default())
     }
@@ -484,7 +490,12 @@ impl Evaluator for GpuEvaluator {
             ThreadLayout::Workgroup => "a workgroup per group",
         };
         let checks = if self.kernel.checked { ", checked" } else { "" };
-        format!("gpu, {}, {layout}{checks}", self.ctx.describe())
+        let exact = if self.ctx.exact {
+            ", exact (bit for bit the CPU path)"
+        } else {
+            ""
+        };
+        format!("gpu, {}, {layout}{checks}{exact}", self.ctx.describe())
     }
 
     fn backend(&self) -> &'static str {

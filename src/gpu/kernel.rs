@@ -15,7 +15,7 @@ pub struct Kernel {
     pub layout: wgpu::BindGroupLayout,
     /// Built with wgpu's runtime checks (see `new`).
     pub checked: bool,
-    /// shaders/wide.wgsl's `pairs_by_sender` and `rank_by_sender` (bindings 6 and 7).
+    /// shaders/wide.wgsl's `pairs_by_sender` and `rank_by_sender` (bindings 7 and 8).
     geometry: Option<(wgpu::Buffer, wgpu::Buffer)>,
 }
 
@@ -73,6 +73,9 @@ impl Kernel {
         }
         let device = &ctx.device;
         let wide = thread_layout == ThreadLayout::Workgroup;
+        // The bindings run 0, 1, 2, … in order: wgpu's Vulkan backend
+        // numbers a set's bindings so, and the exact path's SPIR-V
+        // (src/gpu/spirv.rs) keeps the numbers of the WGSL.
         ctx.checked("creating the bind group layout", || {
             let mut entries: Vec<_> = (0..=3).map(|b| storage(b, b < 2)).collect();
             entries.push(wgpu::BindGroupLayoutEntry {
@@ -85,9 +88,9 @@ impl Kernel {
                 },
                 count: None,
             });
-            entries.extend([storage(5, false), storage(8, false)]);
+            entries.extend([storage(5, false), storage(6, false)]);
             let geometry = wide.then(|| {
-                entries.extend([storage(6, true), storage(7, true)]);
+                entries.extend([storage(7, true), storage(8, true)]);
                 let init = |label, contents: &[u8]| {
                     device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                         label: Some(label),
@@ -122,19 +125,43 @@ impl Kernel {
         extra: &[&wgpu::BindGroupLayout],
     ) -> Result<wgpu::ComputePipeline> {
         let device = &ctx.device;
+        let exact = match ctx.exact {
+            true => Some(super::spirv::compile(source, entry, self.checked)?),
+            false => None,
+        };
         ctx.checked(&format!("compiling {entry}"), || {
-            let descriptor = wgpu::ShaderModuleDescriptor {
-                label: Some(entry),
-                source: wgpu::ShaderSource::Wgsl(source.into()),
-            };
-            // SAFETY: the indices the shaders use are in range by
-            // construction (see `new`), and every loop has a bound.
-            let checks = if self.checked {
-                wgpu::ShaderRuntimeChecks::checked()
+            let module = if let Some((words, [x, y, z])) = exact {
+                // SAFETY: naga wrote and validated the module, with the
+                // bounds checks of `checked`; the bindings are those of the
+                // explicit layout below.
+                unsafe {
+                    device.create_shader_module_passthrough(
+                        wgpu::ShaderModuleDescriptorPassthrough {
+                            label: Some(entry),
+                            entry_points: vec![wgpu::PassthroughShaderEntryPoint {
+                                name: entry.into(),
+                                workgroup_size: (x, y, z),
+                            }]
+                            .into(),
+                            spirv: Some(words.into()),
+                            ..Default::default()
+                        },
+                    )
+                }
             } else {
-                wgpu::ShaderRuntimeChecks::unchecked()
+                let descriptor = wgpu::ShaderModuleDescriptor {
+                    label: Some(entry),
+                    source: wgpu::ShaderSource::Wgsl(source.into()),
+                };
+                // SAFETY: the indices the shaders use are in range by
+                // construction (see `new`), and every loop has a bound.
+                let checks = if self.checked {
+                    wgpu::ShaderRuntimeChecks::checked()
+                } else {
+                    wgpu::ShaderRuntimeChecks::unchecked()
+                };
+                unsafe { device.create_shader_module_trusted(descriptor, checks) }
             };
-            let module = unsafe { device.create_shader_module_trusted(descriptor, checks) };
             let layouts: Vec<Option<&wgpu::BindGroupLayout>> = std::iter::once(Some(&self.layout))
                 .chain(extra.iter().map(|l| Some(*l)))
                 .collect();
@@ -175,10 +202,10 @@ impl Kernel {
                 }),
             },
             whole(5, batch.records),
-            whole(8, batch.steps_done),
+            whole(6, batch.steps_done),
         ];
         if let Some((pairs, rank_of)) = &self.geometry {
-            entries.extend([whole(6, pairs), whole(7, rank_of)]);
+            entries.extend([whole(7, pairs), whole(8, rank_of)]);
         }
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trial"),

@@ -9,6 +9,7 @@ pub mod context;
 pub mod evaluator;
 pub mod kernel;
 pub mod shaders;
+pub mod spirv;
 pub mod stages;
 
 pub use context::GpuContext;

@@ -20,6 +20,11 @@ pub struct StageHarness {
 }
 
 impl StageHarness {
+    /// As `GpuEvaluator::exact`.
+    pub fn exact(&self) -> bool {
+        self.ctx.exact
+    }
+
     pub fn new(ctx: GpuContext, model: &Model) -> Result<StageHarness> {
         // As the evaluator builds it: without wgpu's runtime checks.
         let kernel = Kernel::new(&ctx, model, ThreadLayout::Groups, false)?;

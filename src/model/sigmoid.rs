@@ -5,6 +5,11 @@
 //! it vectorises; libm's expf is a call per value. Its error is within
 //! 2 ulp over the whole range the CTRNN can reach (tested below), inside
 //! the 3 + 2|x| ulp that WGSL allows its built-in `exp`.
+//!
+//! Twin: `exp_twin` in shaders/ctrnn.wgsl, operation for operation (the
+//! shader rounds n with `round`, which gives the n of the 1.5·2^23 trick
+//! below for every |x·log2 e| < 2^22), so the GPU path computes the same
+//! bits where its arithmetic is exact (src/gpu/spirv.rs).
 
 /// e^x for x in [−87.3, 88.3]; outside, x is clamped there first, so
 /// e^x never overflows and never underflows to 0 (σ's tails are then

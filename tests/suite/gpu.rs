@@ -2,6 +2,13 @@
 //! the same random state, and whole trials. These tests need a Vulkan (or
 //! Metal, DX12) adapter — lavapipe in CI — and fail without one: a GPU test
 //! never passes by skipping.
+//!
+//! On Vulkan the shaders run as exact SPIR-V (src/gpu/spirv.rs), and every
+//! comparison here is bit for bit: each stage's outputs, each trial's
+//! fitness, each step's record. Elsewhere (Metal, DX12: wgpu compiles the
+//! shaders, and the driver may fuse and reassociate) the tests fall back to
+//! the tolerances written beside them. `vulkan_takes_the_exact_path`
+//! keeps the fallback from ever applying to lavapipe.
 
 use gpu_align::config::{FitnessPairs, Layout, Medium};
 use gpu_align::cpu::channel::{receive, Candidate};
@@ -33,6 +40,27 @@ fn harness(m: &Model) -> StageHarness {
 /// A stream of test inputs.
 fn word(i: u32, salt: u32) -> u32 {
     pcg4d([i, salt, 0xABCD, 17])[0]
+}
+
+#[test]
+fn vulkan_takes_the_exact_path() {
+    let ctx = context();
+    if ctx.adapter.get_info().backend == wgpu::Backend::Vulkan {
+        assert!(
+            ctx.exact,
+            "{}: the shaders must run as exact SPIR-V",
+            ctx.describe()
+        );
+    }
+}
+
+/// Bit for bit on the exact path, else within `tolerance`.
+fn agrees(exact: bool, gpu: f32, cpu: f32, tolerance: f32) -> bool {
+    if exact {
+        gpu.to_bits() == cpu.to_bits()
+    } else {
+        (gpu - cpu).abs() <= tolerance
+    }
 }
 
 #[test]
@@ -72,7 +100,7 @@ fn pcg4d_is_bit_exact() {
 }
 
 #[test]
-fn ctrnn_stage_matches_to_rounding() {
+fn ctrnn_stage_matches() {
     // 1003 robots (not a multiple of 64), each its own genotype and state.
     let m = model(Layout::Ring, 4, Medium::Slotted);
     let items = 1003;
@@ -99,7 +127,9 @@ fn ctrnn_stage_matches_to_rounding() {
         r.message_in = U32s::splat(message);
         states.push(r);
     }
-    let out = harness(&m)
+    let mut harness = harness(&m);
+    let exact = harness.exact();
+    let out = harness
         .run(
             "test_ctrnn",
             &nets,
@@ -108,10 +138,10 @@ fn ctrnn_stage_matches_to_rounding() {
             StageHarness::workgroups_for(items as usize),
         )
         .unwrap();
-    // Tolerance: the GPU's exp is within 3 + 2|x| ulp and the driver may fuse
-    // a multiply and an add, so potentials agree to a few ulp of the
-    // largest term in their sum (|w·σ| ≤ 6, 18 terms): 2e-5 absolute. A
-    // threshold (o > 0.5) may flip only where o is that close to 0.5.
+    // Off the exact path the driver may fuse a multiply and an add, so
+    // potentials agree to a few ulp of the largest term in their sum
+    // (|w·σ| ≤ 6, 18 terms): 2e-5 absolute, and a threshold (o > 0.5) may
+    // flip only where o is that close to 0.5.
     let mut flips = 0;
     for i in 0..items as usize {
         let net = NetworkLanes::new(&[&nets[i]; LANES]);
@@ -121,19 +151,19 @@ fn ctrnn_stage_matches_to_rounding() {
         for (k, &bits) in o[..7].iter().enumerate() {
             let (g, c) = (f32::from_bits(bits), cpu.inter[k].0[0]);
             assert!(
-                (g - c).abs() <= 2e-5,
+                agrees(exact, g, c, 2e-5),
                 "robot {i} inter {k}: gpu {g} cpu {c}"
             );
         }
         for k in 0..5 {
             let (g, c) = (f32::from_bits(o[7 + k]), cpu.output[k].0[0]);
             assert!(
-                (g - c).abs() <= 2e-5,
+                agrees(exact, g, c, 2e-5),
                 "robot {i} output {k}: gpu {g} cpu {c}"
             );
         }
         assert!(
-            (f32::from_bits(o[12]) - cpu.command.0[0]).abs() <= 1e-5,
+            agrees(exact, f32::from_bits(o[12]), cpu.command.0[0], 1e-5),
             "robot {i} command"
         );
         if (o[13] != 0) != cpu.emitting.0[0] || o[14] != cpu.message_out.0[0] {
@@ -141,13 +171,13 @@ fn ctrnn_stage_matches_to_rounding() {
         }
     }
     assert!(
-        flips <= 1,
+        flips <= (!exact) as u32,
         "{flips} of {items} robots decided otherwise on the GPU"
     );
 }
 
 #[test]
-fn kinematics_stage_matches_to_rounding() {
+fn kinematics_stage_matches() {
     let m = model(Layout::Ring, 4, Medium::Slotted);
     let items = 2001u32;
     let mut input = vec![];
@@ -156,7 +186,9 @@ fn kinematics_stage_matches_to_rounding() {
         let command = 2.0 * unit(word(i, 31)) - 1.0;
         input.extend([heading.to_bits(), command.to_bits(), word(i, 32)]);
     }
-    let out = harness(&m)
+    let mut harness = harness(&m);
+    let exact = harness.exact();
+    let out = harness
         .run(
             "test_kinematics",
             &[],
@@ -168,9 +200,14 @@ fn kinematics_stage_matches_to_rounding() {
     for (i, v) in input.chunks(3).enumerate() {
         let cpu = turn(&m.params, f32::from_bits(v[0]), f32::from_bits(v[1]), v[2]);
         let gpu = f32::from_bits(out[i]);
-        // A fused multiply-add in θ + ω·dt: a few ulp of 2π, across the wrap too.
+        // Off the exact path, a fused multiply-add in θ + ω·dt: a few ulp
+        // of 2π, across the wrap too.
         assert!(
-            angular_distance(cpu, gpu) <= 2e-6,
+            if exact {
+                gpu.to_bits() == cpu.to_bits()
+            } else {
+                angular_distance(cpu, gpu) <= 2e-6
+            },
             "item {i}: gpu {gpu} cpu {cpu}"
         );
         assert!((0.0..std::f32::consts::TAU).contains(&gpu));
@@ -347,11 +384,28 @@ fn gpu(m: &Model, layout: ThreadLayout) -> GpuEvaluator {
 #[derive(Debug)]
 struct Agreement {
     layout: ThreadLayout,
+    /// The GPU path ran exact SPIR-V.
+    exact: bool,
+    /// Trials with the CPU's bits, of `trials`.
+    identical: usize,
+    trials: usize,
     /// Fraction of trials within 1e-4.
     close: f64,
     largest: f32,
     /// Difference of the means over all trials.
     mean: f64,
+}
+
+impl Agreement {
+    /// Every trial bit for bit on the exact path; elsewhere at least
+    /// `min_close` of them within 1e-4.
+    fn holds(&self, min_close: f64) -> bool {
+        if self.exact {
+            self.identical == self.trials
+        } else {
+            self.close >= min_close
+        }
+    }
 }
 
 /// Runs the CPU and each GPU layout on the same groups.
@@ -388,6 +442,13 @@ fn compare_layouts(
                     let mean_gpu = gpu.iter().map(|&x| x as f64).sum::<f64>() / gpu.len() as f64;
                     Agreement {
                         layout: *layout,
+                        exact: evaluator.exact(),
+                        identical: cpu
+                            .iter()
+                            .zip(&gpu)
+                            .filter(|(c, g)| c.to_bits() == g.to_bits())
+                            .count(),
+                        trials: gpu.len(),
                         close,
                         largest: diff.iter().cloned().fold(0.0, f32::max),
                         mean: (mean_cpu - mean_gpu).abs(),
@@ -439,21 +500,18 @@ fn whole_trials_agree_with_the_cpu() {
                 .zip(agreements)
             {
                 for a in by_layout {
-                    let Agreement {
-                        layout,
-                        close,
-                        largest,
-                        mean,
-                    } = a;
-                    let case = format!("N = {n} {medium:?} {kind}, {layout:?}");
-                    eprintln!("{case}: {:.1}% within 1e-4, largest {largest:.2e}, means differ by {mean:.2e}", 100.0 * close);
-                    assert!(
-                        close >= min_close,
-                        "{case}: only {:.1}% of trials agree to 1e-4",
-                        100.0 * close
+                    let case = format!("N = {n} {medium:?} {kind}, {:?}", a.layout);
+                    eprintln!(
+                        "{case}: {} of {} trials identical, {:.1}% within 1e-4, largest {:.2e}, means differ by {:.2e}",
+                        a.identical, a.trials, 100.0 * a.close, a.largest, a.mean
                     );
-                    assert!(largest <= 0.35, "{case}: a trial differs by {largest}");
-                    assert!(mean <= 2e-3, "{case}: the means differ by {mean}");
+                    assert!(a.holds(min_close), "{case}: {a:?}");
+                    assert!(
+                        a.largest <= 0.35,
+                        "{case}: a trial differs by {}",
+                        a.largest
+                    );
+                    assert!(a.mean <= 2e-3, "{case}: the means differ by {}", a.mean);
                 }
             }
         }
@@ -471,7 +529,7 @@ fn any_batch_size_and_group_size() {
         let genotypes: Vec<Genotype> = (0..groups).map(|i| talkative(300 + i)).collect();
         let keys = [TrialKey { seed: 5, trial: 1 }];
         for a in compare(&m, &genotypes, &keys) {
-            assert!(a.close >= 0.8, "N = {n}, {groups} groups: {a:?}");
+            assert!(a.holds(0.8), "N = {n}, {groups} groups: {a:?}");
         }
     }
     // 65536 groups in one pass, short trials.
@@ -482,7 +540,7 @@ fn any_batch_size_and_group_size() {
         let genotypes: Vec<Genotype> = (0..256).map(|i| talkative(400 + i)).collect();
         let keys: Vec<TrialKey> = (0..256).map(|e| TrialKey { seed: 8, trial: e }).collect();
         for a in compare(&m, &genotypes, &keys) {
-            assert!(a.close >= 0.99, "N = {n}, 65536 groups: {a:?}");
+            assert!(a.holds(0.99), "N = {n}, 65536 groups: {a:?}");
         }
     }
     // More robots than a layout takes is a clear error.
@@ -536,18 +594,22 @@ fn large_groups_agree_with_the_cpu() {
             .unwrap()
             .evaluate(&genotypes, &groups)
             .unwrap();
-        let gpu = gpu(&m, ThreadLayout::Workgroup)
-            .evaluate(&genotypes, &groups)
-            .unwrap();
-        let close = cpu
-            .iter()
-            .zip(&gpu)
-            .filter(|(c, g)| (*c - *g).abs() <= 1e-4)
-            .count();
-        eprintln!("{layout:?} N = {n}: {close} of {} trials within 1e-4, receptions on {:.1}% of robot-steps", cpu.len(), 100.0 * rate);
+        let mut evaluator = gpu(&m, ThreadLayout::Workgroup);
+        let gpu = evaluator.evaluate(&genotypes, &groups).unwrap();
+        let count = |same: &dyn Fn(f32, f32) -> bool| {
+            cpu.iter().zip(&gpu).filter(|(c, g)| same(**c, **g)).count()
+        };
+        let identical = count(&|c, g| c.to_bits() == g.to_bits());
+        let close = count(&|c, g| (c - g).abs() <= 1e-4);
+        eprintln!("{layout:?} N = {n}: {identical} of {} trials identical, {close} within 1e-4, receptions on {:.1}% of robot-steps", cpu.len(), 100.0 * rate);
+        let holds = if evaluator.exact() {
+            identical == cpu.len()
+        } else {
+            close * 10 >= cpu.len() * 8
+        };
         assert!(
-            close * 10 >= cpu.len() * 8,
-            "{layout:?} N = {n}: only {close} of {} trials agree to 1e-4: {cpu:?} vs {gpu:?}",
+            holds,
+            "{layout:?} N = {n}: {identical} identical, {close} of {} within 1e-4: {cpu:?} vs {gpu:?}",
             cpu.len()
         );
     }
@@ -562,21 +624,31 @@ fn large_groups_agree_with_the_cpu() {
         let (g, key) = (talkative(600 + k), TrialKey { seed: 2, trial: k });
         let (c, d) = (cpu.record(&g, key).unwrap(), gpu.record(&g, key).unwrap());
         assert_eq!(c.len(), d.len());
-        same += c
-            .iter()
-            .zip(&d)
-            .all(|(a, b)| (a.flags, a.sensors, a.senders) == (b.flags, b.sensors, b.senders))
-            as u32;
+        same += if gpu.exact() {
+            bits(&c) == bits(&d)
+        } else {
+            c.iter()
+                .zip(&d)
+                .all(|(a, b)| (a.flags, a.sensors, a.senders) == (b.flags, b.sensors, b.senders))
+        } as u32;
     }
+    let least = if gpu.exact() { 4 } else { 3 };
     assert!(
-        same >= 3,
-        "only {same} of 4 traces at N = 64 agree in every discrete part"
+        same >= least,
+        "only {same} of 4 traces at N = 64 agree (exact: {})",
+        gpu.exact()
     );
+}
+
+/// A trace's records as words, to compare bit for bit.
+fn bits(records: &[gpu_align::evaluator::StepRecord]) -> &[u32] {
+    bytemuck::cast_slice(records)
 }
 
 #[test]
 fn gpu_traces_follow_the_cpu_trace() {
-    // Step by step, the records agree until an ulp tips a threshold; most
+    // On the exact path every record of every step has the CPU's bits.
+    // Elsewhere the records agree until an ulp tips a threshold; most
     // trials of talking robots stay identical in their discrete parts for
     // the first 200 steps, and headings agree to 1e-4 while they do.
     let m = model(Layout::Ring, 4, Medium::Slotted);
@@ -589,6 +661,9 @@ fn gpu_traces_follow_the_cpu_trace() {
         let key = TrialKey { seed: 3, trial: k };
         let (c, d) = (cpu.record(&g, key).unwrap(), gpu.record(&g, key).unwrap());
         assert_eq!(c.len(), d.len());
+        if gpu.exact() {
+            assert!(bits(&c) == bits(&d), "trial {k}: the records differ");
+        }
         let early = 200 * 4;
         heard += c[..early].iter().filter(|r| r.sensors != 0).count();
         let discrete = c[..early]
