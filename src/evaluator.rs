@@ -32,9 +32,12 @@ pub trait Evaluator {
     /// What runs the model, for logs and benches ("cpu, 2 threads").
     fn describe(&self) -> String;
 
-    /// Which backend this is: "cpu" or "gpu". Results are reproducible per
-    /// backend (SPEC §6), so run directories record it.
+    /// Which backend this is: "cpu" or "gpu". Run directories record it.
     fn backend(&self) -> &'static str;
+
+    /// Whether its results are the CPU path's, bit for bit: the CPU path
+    /// itself, and the GPU path on its exact shaders (docs/EXACTNESS.md).
+    fn exact(&self) -> bool;
 
     /// F_e of every group, in the order given. The result of a group
     /// depends only on its genotype and key, never on the batch around it.

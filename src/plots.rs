@@ -81,11 +81,14 @@ impl Chart<'_> {
         let mut chart = ChartBuilder::on(&root)
             .caption(self.title, ("sans-serif", 20))
             .margin(12)
+            .margin_right(24)
             .x_label_area_size(40)
             .y_label_area_size(56)
             .build_cartesian_2d(x0..x1, y0..y1)?;
         chart
             .configure_mesh()
+            .x_label_formatter(&tick_label((x0, x1)))
+            .y_label_formatter(&tick_label((y0, y1)))
             .x_desc(self.x_label)
             .y_desc(self.y_label)
             .light_line_style(WHITE.mix(0.0))
@@ -131,6 +134,20 @@ impl Chart<'_> {
     }
 }
 
+/// Tick labels for an axis over `range`, with as many decimals as its
+/// ticks need: none once it spans 10 or more (generations, seconds,
+/// robots: "300", not plotters' "300.0"), else those of a tenth of it
+/// (plotters puts about ten ticks on 1, 2 or 5 × 10^k).
+fn tick_label(range: (f64, f64)) -> impl Fn(&f64) -> String {
+    let step = (range.1 - range.0) / 10.0;
+    let decimals = if step >= 1.0 {
+        0
+    } else {
+        (-step.log10()).ceil().clamp(0.0, 6.0) as usize
+    };
+    move |v: &f64| format!("{v:.decimals$}")
+}
+
 /// A channel on from one time to another: (row, start, end).
 pub type Event = (usize, f64, f64);
 
@@ -166,12 +183,14 @@ impl EventChart<'_> {
             let mut chart = ChartBuilder::on(area)
                 .caption(name, ("sans-serif", 14))
                 .margin(6)
+                .margin_right(24)
                 .x_label_area_size(24)
                 .y_label_area_size(56)
                 .build_cartesian_2d(x0..x1, -0.5..rows as f64 - 0.5)?;
             chart
                 .configure_mesh()
                 .y_labels(rows)
+                .x_label_formatter(&tick_label((x0, x1)))
                 .y_label_formatter(&|y| {
                     let i = y.round();
                     if (y - i).abs() < 1e-6 && i >= 0.0 {
@@ -190,11 +209,13 @@ impl EventChart<'_> {
         let area = areas.last().expect("at least the line panel");
         let mut chart = ChartBuilder::on(area)
             .margin(6)
+            .margin_right(24)
             .x_label_area_size(36)
             .y_label_area_size(56)
             .build_cartesian_2d(x0..x1, 0.0..1.0)?;
         chart
             .configure_mesh()
+            .x_label_formatter(&tick_label((x0, x1)))
             .x_desc(self.x_label)
             .y_desc(self.line.0)
             .light_line_style(WHITE.mix(0.0))
@@ -239,5 +260,60 @@ mod tests {
             svg.contains("&lt;script&gt;") && svg.contains("&lt;/svg&gt;"),
             "{svg}"
         );
+    }
+}
+
+#[cfg(test)]
+mod tick_tests {
+    use super::*;
+
+    /// Every tick label of a chart of `x` against generations, as (x, text).
+    fn labels(svg: &str) -> Vec<(f64, String)> {
+        svg.split("<text ")
+            .skip(1)
+            .filter_map(|t| {
+                let x = t.split("x=\"").nth(1)?.split('"').next()?.parse().ok()?;
+                let text = t.split('>').nth(1)?.split('<').next()?.trim().to_owned();
+                Some((x, text))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn generations_are_integers_and_no_label_passes_the_edge() {
+        let path = std::env::temp_dir().join(format!("gpu-align-ticks-{}.svg", std::process::id()));
+        let points = (0..=300).map(|g| (g as f64, g as f64 / 300.0)).collect();
+        Chart {
+            title: "t",
+            x_label: "generation",
+            y_label: "FF",
+            y_range: Some((0.0, 1.0)),
+            legend_top: false,
+            series: vec![Series::line("best", points)],
+        }
+        .write_svg(&path)
+        .unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        let labels = labels(&svg);
+        for tick in ["0", "100", "300", "0.5", "1.0"] {
+            assert!(labels.iter().any(|(_, t)| t == tick), "{tick}: {labels:?}");
+        }
+        assert!(!labels.iter().any(|(_, t)| t.ends_with(".0") && t.len() > 3), "{labels:?}");
+        // A centred label of 9.7 px digits ends within the 800 px.
+        for (x, text) in &labels {
+            assert!(x + 3.0 * text.len() as f64 <= 800.0, "{text} at {x}");
+        }
+    }
+
+    #[test]
+    fn whole_numbers_are_labelled_as_integers() {
+        let generations = tick_label((0.0, 300.0));
+        assert_eq!(generations(&100.0), "100");
+        assert_eq!(generations(&0.0), "0");
+        let fitness = tick_label((0.0, 1.0));
+        assert_eq!(fitness(&0.5), "0.5");
+        assert_eq!(fitness(&1.0), "1.0");
+        assert_eq!(tick_label((0.0, 0.05))(&0.005), "0.005");
     }
 }

@@ -12,11 +12,12 @@ use super::args::{BackendArgs, ModelArgs};
 use gpu_align::evolution::{Evolution, Report};
 use gpu_align::{Config, Error};
 
-/// Flags that would change a run, which `--resume` takes from the run directory instead.
-const RUN_FLAGS: [&str; 12] = [
+/// Flags that would change a run, which `--resume` takes from the run
+/// directory instead. `--generations` may come with `--resume`: it extends
+/// the run (or shortens one not yet that far).
+const RUN_FLAGS: [&str; 11] = [
     "groups",
     "population",
-    "generations",
     "trials",
     "seed",
     "runs",
@@ -36,7 +37,8 @@ pub struct Args {
     /// Genotypes per generation [default: the config's ga.population, 80].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     population: Option<u32>,
-    /// Generations to evolve [default: the config's ga.generations, 1000].
+    /// Generations to evolve [default: the config's ga.generations, 1000]; with
+    /// --resume, the run's new total (at least the generations done).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     generations: Option<u32>,
     /// Trials per genotype E [default: the config's fitness.trials, 8].
@@ -120,8 +122,15 @@ impl Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let interrupted = super::signals::catch();
+    let command = gpu_align::escape::command_line(std::env::args());
     let mut evolution = match &args.resume {
-        Some(dir) => Evolution::resume(dir)?,
+        Some(dir) => {
+            let mut evolution = Evolution::resume(dir)?;
+            if let Some(generations) = args.generations {
+                evolution.extend(generations, &command)?;
+            }
+            evolution
+        }
         None => {
             let config = args.config()?;
             let seeds = args.seeds()?;
@@ -131,7 +140,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let evaluator = args
                 .backend
                 .evaluator(gpu_align::Model::new(config.clone())?)?;
-            let command = gpu_align::escape::command_line(std::env::args());
             let mut evolution =
                 Evolution::create(&dir, config, &seeds, evaluator.backend(), &command)?;
             return evolve(&mut evolution, evaluator, &args, &interrupted);
@@ -151,9 +159,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let evaluator = args
         .backend
         .evaluator(gpu_align::Model::new(evolution.config().clone())?)?;
-    if !evolution.backend().ends_with(evaluator.backend()) && !args.quiet {
+    if !evolution.backend().ends_with(evaluator.backend()) && !evaluator.exact() && !args.quiet {
         eprintln!(
-            "gpu-align: warning: generations so far ran on {}, the rest runs on {}: results are reproducible per backend only",
+            "gpu-align: warning: generations so far ran on {}, the rest runs on {} without the exact shaders: results are reproducible per backend only",
             evolution.backend(),
             evaluator.backend()
         );

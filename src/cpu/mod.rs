@@ -53,6 +53,10 @@ impl Evaluator for CpuEvaluator {
         "cpu"
     }
 
+    fn exact(&self) -> bool {
+        true
+    }
+
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {
         let networks = self.model.decode_all(genotypes, groups)?;
         let model = &self.model;

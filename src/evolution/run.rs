@@ -91,8 +91,13 @@ pub struct Evolution {
 
 /// A run directory's config and last checkpoint, read without changing anything.
 pub struct Saved {
+    /// The checkpoint's config, which config.toml repeats.
     pub config: Config,
     pub config_toml: String,
+    /// config.toml still has the generations from before an extension
+    /// whose checkpoint was written (`Evolution::extend`); `resume`
+    /// rewrites it.
+    pub stale_config_toml: bool,
     pub header: Header,
     pub populations: Vec<Population>,
 }
@@ -118,16 +123,28 @@ impl Saved {
             });
         }
         let config_path = dir.join(CONFIG);
-        let config_toml = std::fs::read_to_string(&config_path).map_err(Error::io(&config_path))?;
-        if config_toml != header.config {
+        let on_disk = std::fs::read_to_string(&config_path).map_err(Error::io(&config_path))?;
+        let config = Config::from_toml(&header.config).map_err(|e| Error::Checkpoint {
+            path: path.clone(),
+            message: format!("holds a config that does not parse: {e}"),
+        })?;
+        // An extension writes the checkpoint, then config.toml: a crash
+        // between leaves config.toml with fewer generations, all else equal.
+        let stale_config_toml = on_disk != header.config
+            && Config::from_toml(&on_disk).is_ok_and(|mut c| {
+                let fewer = c.ga.generations < config.ga.generations;
+                c.ga.generations = config.ga.generations;
+                fewer && c == config
+            });
+        if on_disk != header.config && !stale_config_toml {
             return Err(Error::RunDir {
                 path: config_path,
-                message:
-                    "differs from the config the checkpoint was made with; restore it to resume"
-                        .into(),
+                message: "differs from the config the checkpoint was made with; restore it to resume \
+                          (to evolve more generations: `gpu-align evolve --resume DIR --generations N`)"
+                    .into(),
             });
         }
-        let config = Config::load(&config_path)?;
+        let config_toml = header.config.clone();
         if header.population != config.ga.population {
             return Err(Error::Checkpoint {
                 path,
@@ -140,6 +157,7 @@ impl Saved {
         Ok(Saved {
             config,
             config_toml,
+            stale_config_toml,
             header,
             populations,
         })
@@ -262,9 +280,13 @@ impl Evolution {
         let Saved {
             config,
             config_toml,
+            stale_config_toml,
             header,
             populations,
         } = Saved::read(dir)?;
+        if stale_config_toml {
+            write_atomic(&dir.join(CONFIG), config_toml.as_bytes())?;
+        }
         let count = header.runs.len();
         remove_partial_files(dir)?;
         let runs = header
@@ -321,6 +343,37 @@ impl Evolution {
     }
 
     /// Generations done so far.
+    /// Sets the generations to evolve to `generations` (more, for a run
+    /// whose curve still rises): the run then goes on exactly as a run
+    /// started with that many. Fewer than are done is an error. The
+    /// checkpoint is written first, then config.toml, and command.txt
+    /// gains `command`.
+    pub fn extend(&mut self, generations: u32, command: &str) -> Result<()> {
+        let done = self.next_generation;
+        if generations < done {
+            return Err(Error::RunDir {
+                path: self.dir.clone(),
+                message: format!(
+                    "has {done} generations done: --generations {generations} cannot undo them (give at least {done})"
+                ),
+            });
+        }
+        if generations == self.config.ga.generations {
+            return Ok(());
+        }
+        let mut config = self.config.clone();
+        config.ga.generations = generations;
+        config.validate()?;
+        self.config_toml = config.to_toml();
+        self.config = config;
+        self.checkpoint()?;
+        write_atomic(&self.dir.join(CONFIG), self.config_toml.as_bytes())?;
+        let path = self.dir.join(COMMAND);
+        let mut commands = std::fs::read_to_string(&path).unwrap_or_default();
+        commands += &format!("{command}\n");
+        write_atomic(&path, commands.as_bytes())
+    }
+
     pub fn generations_done(&self) -> u32 {
         self.next_generation
     }

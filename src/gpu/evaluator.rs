@@ -184,12 +184,6 @@ pub struct Layout {
 }
 
 impl GpuEvaluator {
-    /// Whether the shaders run as exact SPIR-V (`GpuContext::exact`), and
-    /// so give the CPU path's bits.
-    pub fn exact(&self) -> bool {
-        self.ctx.exact
-    }
-
     pub fn new(ctx: GpuContext, model: Model) -> Result<GpuEvaluator> {
         GpuEvaluator::with_options(ctx, model, GpuOptions::default())
     }
@@ -500,6 +494,10 @@ impl Evaluator for GpuEvaluator {
 
     fn backend(&self) -> &'static str {
         "gpu"
+    }
+
+    fn exact(&self) -> bool {
+        self.ctx.exact
     }
 
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {

@@ -411,3 +411,106 @@ fn one_process_at_a_time_per_run_directory() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// `evolve --resume DIR --generations N [--backend B]` on `dir`.
+fn extend(dir: &Path, generations: &str, backend: &str) -> Output {
+    succeeds(&[
+        "evolve",
+        "--resume",
+        dir.to_str().unwrap(),
+        "--generations",
+        generations,
+        "--backend",
+        backend,
+        "--quiet",
+    ])
+}
+
+/// The files of a run, but command.txt, as `files` gives them, with
+/// config.toml as it is (it names the generations).
+fn same_files(a: &Path, b: &Path) {
+    let (a, b) = (files(a), files(b));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, bytes) in &a {
+        assert!(&b[name] == bytes, "{name} differs");
+    }
+}
+
+#[test]
+fn a_finished_run_extends_to_the_run_of_more_generations() {
+    for runs in ["1", "2"] {
+        let whole = fresh(&format!("whole-{runs}"));
+        evolve(
+            &whole,
+            &["--generations", "7", "--seed", "8", "--runs", runs],
+        );
+        let extended = fresh(&format!("extended-{runs}"));
+        evolve(
+            &extended,
+            &["--generations", "3", "--seed", "8", "--runs", runs],
+        );
+        extend(&extended, "5", "cpu");
+        extend(&extended, "7", "cpu");
+        same_files(&whole, &extended);
+        let command = std::fs::read_to_string(extended.join("command.txt")).unwrap();
+        assert_eq!(command.lines().count(), 3, "{command}");
+        assert!(
+            command.lines().last().unwrap().contains("--generations 7"),
+            "{command}"
+        );
+    }
+    // A crash after the extension's checkpoint and before its config.toml:
+    // the resume finishes the extension.
+    let dir = fresh("extended-crash");
+    evolve(&dir, &["--generations", "3", "--seed", "8"]);
+    let before = std::fs::read(dir.join("config.toml")).unwrap();
+    extend(&dir, "5", "cpu");
+    std::fs::write(dir.join("config.toml"), &before).unwrap();
+    extend(&dir, "7", "cpu");
+    same_files(&fresh_whole(), &dir);
+    // Fewer generations than are done: refused, nothing changed.
+    let files_before = files(&dir);
+    let out = gpu_align(&[
+        "evolve",
+        "--resume",
+        dir.to_str().unwrap(),
+        "--generations",
+        "4",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("has 7 generations done"), "{stderr}");
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(files(&dir) == files_before);
+}
+
+/// A 7-generation run of seed 8, alone.
+fn fresh_whole() -> PathBuf {
+    let dir = fresh("whole-alone");
+    evolve(&dir, &["--generations", "7", "--seed", "8"]);
+    dir
+}
+
+#[test]
+fn a_run_moves_between_backends_exactly() {
+    // On the exact shaders (Vulkan: lavapipe here) the GPU path is the
+    // CPU path bit for bit, so a run resumed on the other backend writes
+    // the files of a run that never moved.
+    let ctx = super::gpu::context();
+    assert!(
+        ctx.exact,
+        "{}: this test needs the exact shaders (Vulkan)",
+        ctx.describe()
+    );
+    drop(ctx);
+    let cpu = fresh("moves-cpu");
+    evolve(&cpu, &["--generations", "6", "--seed", "12"]);
+    let gpu = fresh("moves-gpu");
+    evolve_on("gpu", &gpu, &["--generations", "6", "--seed", "12"]);
+    same_files(&cpu, &gpu);
+    let moved = fresh("moves-both");
+    evolve(&moved, &["--generations", "2", "--seed", "12"]);
+    extend(&moved, "4", "gpu");
+    extend(&moved, "6", "cpu");
+    same_files(&cpu, &moved);
+}
