@@ -299,7 +299,10 @@ mod tick_tests {
         for tick in ["0", "100", "300", "0.5", "1.0"] {
             assert!(labels.iter().any(|(_, t)| t == tick), "{tick}: {labels:?}");
         }
-        assert!(!labels.iter().any(|(_, t)| t.ends_with(".0") && t.len() > 3), "{labels:?}");
+        assert!(
+            !labels.iter().any(|(_, t)| t.ends_with(".0") && t.len() > 3),
+            "{labels:?}"
+        );
         // A centred label of 9.7 px digits ends within the 800 px.
         for (x, text) in &labels {
             assert!(x + 3.0 * text.len() as f64 <= 800.0, "{text} at {x}");

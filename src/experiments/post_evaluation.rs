@@ -30,6 +30,10 @@ const CSV_HEADER: &str = "generation,mean,sem,trials\n";
 struct Progress {
     trials: u32,
     every: u32,
+    /// The run's generations when it started (absent in files of older
+    /// versions): a run extended since must be post-evaluated again.
+    #[serde(default)]
+    generations: Option<u32>,
     /// Genotypes done, in the order of `PostEvaluation::items`.
     done: usize,
     /// Bytes of each run's post.csv that count.
@@ -64,6 +68,13 @@ pub struct PostEvaluation {
     csv: Vec<AppendFile>,
     done: usize,
     _lock: DirLock,
+}
+
+/// The generations the run in `dir` had when its post-evaluation started,
+/// if one did (and recorded it).
+pub fn post_evaluated_generations(dir: &Path) -> Option<u32> {
+    let bytes = std::fs::read(dir.join(PROGRESS)).ok()?;
+    serde_json::from_slice::<Progress>(&bytes).ok()?.generations
 }
 
 fn write_progress(dir: &Path, progress: &Progress) -> Result<()> {
@@ -124,6 +135,15 @@ impl PostEvaluation {
                         "is corrupt ({e}); pass --force to start the post-evaluation over"
                     ),
                 })?;
+                if p.generations.is_some_and(|g| g != generations) {
+                    return Err(Error::RunDir {
+                        path: dir.to_owned(),
+                        message: format!(
+                            "was post-evaluated with {} generations and now has {generations}; pass --force to post-evaluate it again",
+                            p.generations.unwrap_or_default()
+                        ),
+                    });
+                }
                 if (p.trials, p.every) != (trials, every) {
                     return Err(Error::RunDir {
                         path: dir.to_owned(),
@@ -193,6 +213,7 @@ impl PostEvaluation {
                     &Progress {
                         trials,
                         every,
+                        generations: Some(generations),
                         done: 0,
                         csv_bytes: vec![CSV_HEADER.len() as u64; run_dirs.len()],
                     },
@@ -279,6 +300,7 @@ impl PostEvaluation {
         let progress = Progress {
             trials: self.trials,
             every: self.every,
+            generations: Some(self.config.ga.generations),
             done: self.done,
             csv_bytes: self.csv.iter().map(|c| c.bytes()).collect(),
         };

@@ -265,6 +265,33 @@ impl Study {
         dir.join(&self.conditions[task.condition].label).join(name)
     }
 
+    /// This study is `old` with more generations (or as many) and nothing
+    /// else changed.
+    fn raises(&self, old: &Study) -> bool {
+        let same_conditions = self.conditions.len() == old.conditions.len()
+            && self.conditions.iter().zip(&old.conditions).all(|(c, o)| {
+                let mut config = c.config.clone();
+                config.ga.generations = o.config.ga.generations;
+                c.label == o.label
+                    && config == o.config
+                    && c.config.ga.generations >= o.config.ga.generations
+            });
+        same_conditions
+            && (
+                self.name.as_str(),
+                &self.seeds,
+                self.post_trials,
+                self.post_every,
+                &self.analyses,
+            ) == (
+                old.name.as_str(),
+                &old.seeds,
+                old.post_trials,
+                old.post_every,
+                &old.analyses,
+            )
+    }
+
     /// Makes `dir` this study's directory, or checks that it already is,
     /// with the same split of seeds into tasks.
     pub fn open_dir(&self, dir: &Path, seeds_per_task: Option<usize>) -> Result<()> {
@@ -274,6 +301,10 @@ impl Study {
         let study_path = dir.join(STUDY_FILE);
         match std::fs::read_to_string(&study_path) {
             Ok(text) if text == self.text => {}
+            // The same study with more generations: its runs go on.
+            Ok(text) if Study::parse(&text).is_ok_and(|old| self.raises(&old)) => {
+                write_atomic(&study_path, self.text.as_bytes())?;
+            }
             Ok(_) => {
                 return Err(Error::RunDir {
                     path: dir.to_owned(),

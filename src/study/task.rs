@@ -13,7 +13,9 @@ use crate::evolution::run::{run_dir, CHECKPOINT};
 use crate::evolution::Evolution;
 use crate::experiments::compare::BestEvolved;
 use crate::experiments::polarisation::{polarisation_of, write_results};
-use crate::experiments::post_evaluation::{PostEvaluation, BEST_EVOLVED};
+use crate::experiments::post_evaluation::{
+    post_evaluated_generations, PostEvaluation, BEST_EVOLVED,
+};
 use crate::experiments::trace::{trace, MessageSummary};
 use crate::files::write_atomic;
 use crate::model::{Model, TrialKey};
@@ -47,17 +49,15 @@ pub enum Stage {
 
 pub fn stage(study: &Study, dir: &Path, task: &Task) -> Stage {
     let run = study.task_dir(dir, task);
-    if run.join(DONE).exists() {
-        return Stage::Done;
-    }
+    // The study's generations may have been raised since the task ran.
+    let generations = study.conditions[task.condition].config.ga.generations;
     match crate::evolution::run::Saved::read(&run) {
         Err(_) => Stage::NotStarted,
-        Ok(saved) if saved.header.next_generation < saved.config.ga.generations => {
-            Stage::Evolving {
-                done: saved.header.next_generation,
-                of: saved.config.ga.generations,
-            }
-        }
+        Ok(saved) if saved.header.next_generation < generations => Stage::Evolving {
+            done: saved.header.next_generation,
+            of: generations,
+        },
+        Ok(_) if run.join(DONE).exists() => Stage::Done,
         Ok(_)
             if run_dirs(&run, task)
                 .iter()
@@ -87,10 +87,11 @@ pub fn run_task(
     log: &dyn Fn(&str),
 ) -> Result<()> {
     let run = study.task_dir(dir, task);
-    if run.join(DONE).exists() {
+    let condition = &study.conditions[task.condition];
+    let generations = condition.config.ga.generations;
+    if matches!(stage(study, dir, task), Stage::Done) {
         return Ok(());
     }
-    let condition = &study.conditions[task.condition];
     let stop = || -> Result<()> {
         if interrupted.load(Ordering::SeqCst) {
             Err(Error::Interrupted(format!(
@@ -109,7 +110,22 @@ pub fn run_task(
     }
     let mut evaluator = None;
     let mut evolution = if run.join(CHECKPOINT).exists() {
-        Evolution::resume(&run)?
+        let mut evolution = Evolution::resume(&run)?;
+        // A study whose generations were raised: the run goes on.
+        if evolution.config().ga.generations < generations {
+            std::fs::remove_file(run.join(DONE)).or_else(|e| match e.kind() {
+                std::io::ErrorKind::NotFound => Ok(()),
+                _ => Err(Error::io(&run.join(DONE))(e)),
+            })?;
+            evolution.extend(
+                generations,
+                &format!(
+                    "gpu-align study task ({}, seeds {:?}), extended",
+                    condition.label, task.seeds
+                ),
+            )?;
+        }
+        evolution
     } else {
         let command = format!(
             "gpu-align study task ({}, seeds {:?})",
@@ -146,8 +162,9 @@ pub fn run_task(
     evolution.plot()?;
     drop(evolution);
 
-    // 2. Post-evaluation.
-    let mut post = PostEvaluation::open(&run, study.post_trials, study.post_every, false)?;
+    // 2. Post-evaluation, again from the start for a run extended since.
+    let stale = post_evaluated_generations(&run).is_some_and(|g| g != generations);
+    let mut post = PostEvaluation::open(&run, study.post_trials, study.post_every, stale)?;
     if !post.is_finished() {
         log(&format!(
             "{}: post-evaluating seeds {:?}",

@@ -422,3 +422,36 @@ fn hostile_values_never_reach_a_slurm_script_unquoted() {
         assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
     }
 }
+
+#[test]
+fn a_study_whose_generations_were_raised_goes_on() {
+    // Run with fewer generations, raise them in the study file, run again:
+    // every file as in a study run with the higher number from the start.
+    let file = study_file(
+        "raised",
+        &STUDY.replace("generations = 12", "generations = 7"),
+    );
+    let raised = fresh("raised-out");
+    run(&file, &raised, &[]);
+    std::fs::write(&file, STUDY).unwrap();
+    let out = run(&file, &raised, &[]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("| ideal | 2 |"));
+    let whole = fresh("raised-whole");
+    run(&study_file("raised-whole", STUDY), &whole, &[]);
+    let (a, b) = (super::util::files(&raised), super::util::files(&whole));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, bytes) in &a {
+        assert!(&b[name] == bytes, "{name} differs");
+    }
+    // Anything else changed is another study.
+    std::fs::write(&file, STUDY.replace("post_trials = 20", "post_trials = 21")).unwrap();
+    let out = gpu_align(&[
+        "study",
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        raised.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("holds another study"));
+}
