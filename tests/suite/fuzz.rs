@@ -166,7 +166,8 @@ proptest! {
         if at % 3 == 0 {
             body.truncate(at % (body.len() + 1));
         }
-        if at % 5 == 0 {
+        // (A body cut shorter than its length field has no field to change.)
+        if at % 5 == 0 && body.len() >= 8 {
             body[..8].copy_from_slice(&(at as u64).to_le_bytes());
         }
         let mut bytes = valid[..12].to_vec();
