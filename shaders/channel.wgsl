@@ -6,8 +6,12 @@ struct Pair {
     distance_m: f32,
     bearing_rad: f32,
     loss_probability: f32,
-    occluded: u32,
+    // OCCLUDED and EARSHOT bits (src/model/geometry.rs).
+    flags: u32,
 }
+
+const OCCLUDED: u32 = 1u;
+const EARSHOT: u32 = 2u;
 
 // What a robot sends at this step, seen by the others of its group.
 struct Signal {
@@ -48,7 +52,7 @@ fn nearest_sensor(phi: f32) -> u32 {
 // distance noise and in sight. `draw` is pair_draw(key, t, r, s).
 fn in_reach(pair: Pair, draw: vec4<u32>) -> bool {
     let noise = (2.0 * unit(draw.y) - 1.0) * PARAMS.distance_noise_m;
-    return pair.distance_m + noise < PARAMS.range_m && pair.occluded == 0u;
+    return pair.distance_m + noise < PARAMS.range_m && (pair.flags & OCCLUDED) == 0u;
 }
 
 // The medium drops a candidate: the receiver emits in its slot

@@ -14,6 +14,11 @@
 var<private> pairs: array<Pair, ROBOTS * ROBOTS> = PAIRS;
 var<private> rank_of: array<u32, ROBOTS * ROBOTS> = RANK_OF;
 
+// SPEC §3: r and c can ever hear each other (for `fitness.pairs = earshot`).
+fn in_earshot(r: u32, c: u32) -> bool {
+    return (pairs[r * ROBOTS + c].flags & EARSHOT) != 0u;
+}
+
 // SPEC §3 for receiver r of a group whose robots send `signals`: returns
 // (sensor bits, latched message, senders received from). Both passes run
 // over senders in index order, with constant bounds, so that they unroll
@@ -89,7 +94,7 @@ fn run_robots(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
     var robot = robot_at_dispatch(spec.key, g, r);
     var fitness_sum = fitness_at_dispatch(g);
 
-    let half = PARAMS.steps / 2u;
+    let half = chunk.steps / 2u;
     var t = chunk.first_step;
     for (; t < chunk.first_step + chunk.step_count; t++) {
         let draw = robot_draw(spec.key, t, r);
@@ -140,7 +145,7 @@ fn run_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
     }
     var fitness_sum = fitness_at_dispatch(g);
 
-    let half = PARAMS.steps / 2u;
+    let half = chunk.steps / 2u;
     var t = chunk.first_step;
     for (; t < chunk.first_step + chunk.step_count; t++) {
         var signals: array<Signal, ROBOTS>;

@@ -3,9 +3,9 @@
 // by src/gpu/shaders.rs from the model.
 struct Params {
     robots: u32,
-    steps: u32,
     medium: u32,
     fitness_pairs: u32,
+    fitness_measure: u32,
     range_m: f32,
     distance_noise_m: f32,
     bearing_noise_rad: f32,
@@ -22,6 +22,9 @@ const MEDIUM_IDEAL: u32 = 0u;
 const MEDIUM_HALF_DUPLEX: u32 = 1u;
 const MEDIUM_SLOTTED: u32 = 2u;
 const PAIRS_MAX: u32 = 0u;
+const PAIRS_MEAN: u32 = 1u;
+const PAIRS_EARSHOT: u32 = 2u;
+const MEASURE_ORDER: u32 = 1u;
 const AS_SENT: u32 = 0xFFFFFFFFu;
 
 const PI: f32 = 3.14159265358979323846;

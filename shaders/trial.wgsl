@@ -28,6 +28,8 @@ struct Chunk {
     // 1: write a StepRecord of every robot and step (for traces).
     record: u32,
     canary: u32,
+    // The trial length T (not a module constant, so one kernel serves every T).
+    steps: u32,
 }
 
 // Mirrors `gpu_align::evaluator::StepRecord`.

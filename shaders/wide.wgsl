@@ -62,6 +62,11 @@ fn receive(r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3
     return vec3<u32>(sensors, message, senders);
 }
 
+// SPEC §3: r and c can ever hear each other (for `fitness.pairs = earshot`).
+fn in_earshot(r: u32, c: u32) -> bool {
+    return (pairs_by_sender[c * ROBOTS + r].flags & EARSHOT) != 0u;
+}
+
 @compute @workgroup_size(ROBOTS)
 fn run_workgroup(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id) wg: vec3<u32>) {
     let group = group_index(wg, 0u);
@@ -73,7 +78,7 @@ fn run_workgroup(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id)
     var robot = robot_at_dispatch(spec.key, g, r);
     var fitness_sum = fitness_at_dispatch(g);
 
-    let half = PARAMS.steps / 2u;
+    let half = chunk.steps / 2u;
     var t = chunk.first_step;
     for (; t < chunk.first_step + chunk.step_count; t++) {
         let draw = robot_draw(spec.key, t, r);
@@ -88,12 +93,24 @@ fn run_workgroup(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id)
         workgroupBarrier();
         // SPEC §5 step 5: fitness on θ(t + 1), second half only. Each robot
         // folds its row of the spread, robot 0 the rows in order: the sums
-        // of alignment_term, in its order.
-        if (t >= half) {
+        // of alignment_term, in its order. Under MEASURE_ORDER robot 0 sums
+        // cos and sin over the group in index order.
+        if (t >= half && PARAMS.fitness_measure == MEASURE_ORDER) {
+            if (r == 0u) {
+                var sum = vec2<f32>(0.0, 0.0);
+                for (var k = 0u; k < ROBOTS; k++) {
+                    let sc = sin_cos_twin(group_headings[k]);
+                    sum = vec2<f32>(sum.x + sc.y, sum.y + sc.x);
+                }
+                fitness_sum += order_of(sum.x, sum.y);
+            }
+        } else if (t >= half) {
             let mine = group_headings[r];
             var row = 0.0;
             for (var c = r + 1u; c < ROBOTS; c++) {
-                row = fold_spread(row, angular_distance(mine, group_headings[c]));
+                if (counts(r, c)) {
+                    row = fold_spread(row, angular_distance(mine, group_headings[c]));
+                }
             }
             group_rows[r] = row;
             workgroupBarrier();

@@ -40,6 +40,8 @@ pub struct Arena {
     pub dt_s: f64,
     /// Trial length T in control steps (even).
     pub steps: u32,
+    /// The seed of the `disc` layout's placement (SPEC §1); unused by the others.
+    pub layout_seed: u32,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -48,6 +50,9 @@ pub enum Layout {
     Ring,
     Grid,
     Line,
+    /// A swarm spread over a disc of radius s·√N, placed at random from
+    /// `arena.layout_seed` (SPEC §1).
+    Disc,
 }
 
 /// SPEC §2–3: sensors and the infrared channel.
@@ -110,6 +115,8 @@ pub struct Controller {
 pub struct Fitness {
     /// How H_t combines the angular distances of the pairs.
     pub pairs: FitnessPairs,
+    /// What a step scores: 1 − H_t/π (`spread`) or the order parameter R (`order`).
+    pub measure: FitnessMeasure,
     /// Trials per genotype E.
     pub trials: u32,
 }
@@ -121,6 +128,18 @@ pub enum FitnessPairs {
     Max,
     /// H_t is the mean over pairs.
     Mean,
+    /// H_t is the largest angular distance of a pair in each other's
+    /// earshot (SPEC §3): neighbours must align.
+    Earshot,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum FitnessMeasure {
+    /// 1 − H_t/π, H_t as `pairs` says.
+    Spread,
+    /// R = |(1/N) Σ (cos θ_i, sin θ_i)|, comparable across N (`pairs` unused).
+    Order,
 }
 
 /// SPEC §8: the generational genetic algorithm on the host.
@@ -164,6 +183,7 @@ impl Default for Arena {
             max_wheel_speed_m_s: 0.128,
             dt_s: 0.2,
             steps: 1500,
+            layout_seed: 1,
         }
     }
 }
@@ -202,6 +222,7 @@ impl Default for Fitness {
     fn default() -> Self {
         Fitness {
             pairs: FitnessPairs::Max,
+            measure: FitnessMeasure::Spread,
             trials: 8,
         }
     }

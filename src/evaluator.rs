@@ -64,7 +64,7 @@ pub fn check_batch(groups: u64) -> Result<()> {
 
 /// The same for the step records of one trial of `model` (`record`).
 pub fn check_records(model: &crate::model::Model) -> Result<()> {
-    let (steps, robots) = (model.params.steps as u64, model.params.robots as u64);
+    let (steps, robots) = (model.steps() as u64, model.params.robots as u64);
     crate::memory::check(
         steps * robots * size_of::<StepRecord>() as u64,
         &format!("a trace of {steps} steps × {robots} robots"),

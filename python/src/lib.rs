@@ -289,7 +289,7 @@ impl Model {
 
     #[getter]
     fn steps(&self) -> u32 {
-        self.model.params.steps
+        self.model.steps()
     }
 
     /// What `backend` runs on: "cpu, 2 threads, avx2", or the GPU adapter.

@@ -62,7 +62,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     eprintln!(
         "wrote {} ({} frames, F_e = {:.4}); open it in a browser",
         args.output.display(),
-        model.params.steps / args.every + 1,
+        model.steps() / args.every + 1,
         trace.fitness
     );
     Ok(())

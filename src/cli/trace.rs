@@ -43,7 +43,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     eprintln!(
         "F_e = {:.6} over {} steps, {} robots ({})",
         trace.fitness,
-        model.params.steps,
+        model.steps(),
         model.params.robots,
         evaluator.describe()
     );

@@ -86,7 +86,7 @@ pub fn receive(
             let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
             let mask = robots[s].emitting
                 & (F32s::splat(pair.distance_m) + noise).lt(range)
-                & Mask::splat(pair.occluded == 0);
+                & Mask::splat(!pair.occluded());
             let bit = slots[s].map(|k| 1 << k);
             collided = collided | mask.select_u32(seen & bit, U32s::splat(0));
             seen = seen | mask.select_u32(bit, U32s::splat(0));

@@ -79,15 +79,10 @@ impl Evaluator for CpuEvaluator {
     fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>> {
         check_records(&self.model)?;
         let network = self.model.decode(genotype);
-        let mut trial = TrialLanes::new(
-            &self.model.params,
-            &self.model.geometry,
-            &[&network; LANES],
-            &[key; LANES],
-        );
+        let mut trial = TrialLanes::new(&self.model, &[&network; LANES], &[key; LANES]);
         let mut records =
-            Vec::with_capacity((self.model.params.steps * self.model.params.robots) as usize);
-        for t in 0..self.model.params.steps {
+            Vec::with_capacity((self.model.steps() * self.model.params.robots) as usize);
+        for t in 0..self.model.steps() {
             let sent: Vec<u32> = trial
                 .robots()
                 .iter()
@@ -146,8 +141,8 @@ pub fn run_trial_portable(
 
 #[inline(always)]
 fn run_trial_inline(model: &Model, nets: &[&Network; LANES], keys: &[TrialKey; LANES]) -> F32s {
-    let mut trial = TrialLanes::new(&model.params, &model.geometry, nets, keys);
-    for t in 0..model.params.steps {
+    let mut trial = TrialLanes::new(model, nets, keys);
+    for t in 0..model.steps() {
         trial.step(t);
     }
     trial.fitness()

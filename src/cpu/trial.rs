@@ -9,7 +9,7 @@ use super::lanes::{F32s, Mask, U32s, LANES};
 use super::random::{robot_draw, KeyLanes};
 use crate::model::genotype::{INTER_NEURONS, OUTPUT_NEURONS};
 use crate::model::random::{initial_heading, slot};
-use crate::model::{Geometry, Network, Params, TrialKey};
+use crate::model::{Geometry, Model, Network, Params, TrialKey};
 
 /// One robot in each of the LANES groups. Mirrors `RobotState` in
 /// shaders/trial.wgsl, plus what a trace reads of the last step.
@@ -34,6 +34,7 @@ pub struct RobotLanes {
 
 pub struct TrialLanes<'m> {
     params: &'m Params,
+    steps: u32,
     geometry: &'m Geometry,
     network: NetworkLanes,
     keys: KeyLanes,
@@ -45,12 +46,8 @@ pub struct TrialLanes<'m> {
 }
 
 impl<'m> TrialLanes<'m> {
-    pub fn new(
-        params: &'m Params,
-        geometry: &'m Geometry,
-        networks: &[&Network; LANES],
-        keys: &[TrialKey; LANES],
-    ) -> Self {
+    pub fn new(model: &'m Model, networks: &[&Network; LANES], keys: &[TrialKey; LANES]) -> Self {
+        let (params, geometry) = (&model.params, &model.geometry);
         let n = params.robots as usize;
         let robots = (0..n)
             .map(|i| RobotLanes {
@@ -67,6 +64,7 @@ impl<'m> TrialLanes<'m> {
             .collect();
         TrialLanes {
             params,
+            steps: model.steps(),
             geometry,
             network: NetworkLanes::new(networks),
             keys: KeyLanes {
@@ -114,13 +112,14 @@ impl<'m> TrialLanes<'m> {
             }
         }
         // 5. The fitness reads the second half of the trial.
-        if t >= self.params.steps / 2 {
-            self.fitness_sum = self.fitness_sum + alignment_term(self.params, &self.robots);
+        if t >= self.steps / 2 {
+            self.fitness_sum =
+                self.fitness_sum + alignment_term(self.params, self.geometry, &self.robots);
         }
     }
 
     /// F_e of each lane: the mean of 1 − H_t/π over the second half.
     pub fn fitness(&self) -> F32s {
-        self.fitness_sum / (self.params.steps / 2) as f32
+        self.fitness_sum / (self.steps / 2) as f32
     }
 }

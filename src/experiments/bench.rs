@@ -82,7 +82,7 @@ pub fn measure(
     let mut sorted = seconds.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2];
-    let (robots, steps) = (model.params.robots, model.params.steps);
+    let (robots, steps) = (model.params.robots, model.steps());
     Ok(Measurement {
         backend: evaluator.backend(),
         adapter: evaluator.describe(),

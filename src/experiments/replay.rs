@@ -42,7 +42,7 @@ pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) 
             40.0 + (max_y - y + MARGIN_M) * PIXELS_PER_M,
         )
     };
-    let steps = model.params.steps as usize;
+    let steps = model.steps() as usize;
     let every = replay.every.max(1) as usize;
     let frame_s = every as f64 * model.config.arena.dt_s / replay.speed;
     let frames = steps / every + 1;

@@ -46,7 +46,7 @@ impl ScalingRow {
             .flat_map(|r| (0..n).filter(move |&s| s != r).map(move |s| (r, s)))
             .filter(|&(r, s)| {
                 let p = g.pair(r, s);
-                p.distance_m < range && p.occluded == 0
+                p.distance_m < range && !p.occluded()
             })
             .count();
         let diameter = g

@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::evaluator::{Evaluator, StepRecord};
-use crate::model::metrics::{alignment, heading_spread, polarisation};
+use crate::model::metrics::polarisation;
 use crate::model::random::initial_heading;
 use crate::model::{Genotype, Model, TrialKey};
 
@@ -59,17 +59,17 @@ pub fn trace(
 ) -> Result<Trace> {
     let records = evaluator.record(genotype, key)?;
     let n = model.params.robots as usize;
-    let steps = model.params.steps;
+    let steps = model.steps();
     let bit = |x: u32, i: u32| ((x >> i) & 1) as u8;
     let mut rows = Vec::with_capacity(records.len());
     let mut fitness_sum = 0.0f32;
     for (t, step) in records.chunks(n).enumerate() {
         let t = t as u32;
         let headings: Vec<f32> = step.iter().map(|r| r.heading).collect();
-        let spread = heading_spread(&headings, model.config.fitness.pairs);
+        let spread = model.spread(&headings);
         let p = polarisation(&headings);
         if t >= steps / 2 {
-            fitness_sum += alignment(spread);
+            fitness_sum += model.fitness_term(&headings);
         }
         for (i, r) in step.iter().enumerate() {
             let emitted = r.flags & 1;
@@ -233,7 +233,7 @@ pub fn trace_chart(model: &Model, trace: &Trace, path: &std::path::Path) -> Resu
         panels,
         line: ("H_t / π", spread),
         x_label: "time (s)",
-        x_range: (0.0, model.params.steps as f64 * dt),
+        x_range: (0.0, model.steps() as f64 * dt),
     }
     .write_svg(path)
 }

@@ -36,6 +36,8 @@ pub struct Chunk {
     /// The iterations of the loop that checks no loop was cut short
     /// (`report_steps` in shaders/trial.wgsl): `CANARY_LOOPS`.
     pub canary: u32,
+    /// The trial length T (not a module constant, so one kernel serves every T).
+    pub steps: u32,
 }
 
 /// See `Chunk::canary`.

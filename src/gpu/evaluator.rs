@@ -252,7 +252,7 @@ impl GpuEvaluator {
         let workgroups = groups.div_ceil(per_workgroup as u64);
         let dim = self.ctx.limits().max_compute_workgroups_per_dimension as u64;
         let x = workgroups.min(dim);
-        let steps = self.model.params.steps;
+        let steps = self.model.steps();
         let budget = (ROBOT_STEPS_PER_DISPATCH / (groups * n as u64))
             .min(LOOPS_PER_DISPATCH / self.layout.loops_per_step(n, self.kernel.checked));
         let per_chunk = self
@@ -368,7 +368,7 @@ impl GpuEvaluator {
     ) -> Result<(Vec<f32>, Vec<StepRecord>)> {
         let groups = part.len() as u64;
         let layout = self.layout(groups);
-        let steps = self.model.params.steps;
+        let steps = self.model.steps();
         let records = if record {
             groups * (steps * self.model.params.robots) as u64
         } else {
@@ -402,6 +402,7 @@ impl GpuEvaluator {
                 workgroups_x: layout.workgroups_x,
                 record: record as u32,
                 canary: CANARY_LOOPS,
+                steps,
             };
             let at = (c as u64 * stride) as usize;
             chunk_bytes[at..at + size_of::<Chunk>()].copy_from_slice(bytemuck::bytes_of(&chunk));

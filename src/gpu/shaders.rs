@@ -53,9 +53,9 @@ pub fn model_constants(model: &Model, with_geometry: bool) -> String {
     s += &format!(
         "const PARAMS = Params({}u, {}u, {}u, {}u, {}, {}, {}, {}, {}, {}, {}, {}u, array<f32, 8>({}));\n",
         p.robots,
-        p.steps,
         p.medium,
         p.fitness_pairs,
+        p.fitness_measure,
         f32_literal(p.range_m),
         f32_literal(p.distance_noise_m),
         f32_literal(p.bearing_noise_rad),
@@ -79,7 +79,7 @@ pub fn model_constants(model: &Model, with_geometry: bool) -> String {
                 f32_literal(q.distance_m),
                 f32_literal(q.bearing_rad),
                 f32_literal(q.loss_probability),
-                q.occluded
+                q.flags
             )
         })
         .collect();

@@ -6,12 +6,14 @@ use std::f64::consts::{PI, TAU};
 use glam::DVec2;
 use rayon::prelude::*;
 
-use crate::config::{Config, Layout};
+use crate::config::{Arena, Config, Layout};
+use crate::error::{Error, Result};
 
 /// Robot centres in metres.
-pub fn positions(layout: Layout, robots: u32, spacing_m: f64) -> Vec<DVec2> {
-    let n = robots as usize;
-    match layout {
+pub fn positions(arena: &Arena) -> Result<Vec<DVec2>> {
+    let (layout, spacing_m) = (arena.layout, arena.spacing_m);
+    let n = arena.robots as usize;
+    Ok(match layout {
         Layout::Ring => {
             let rho = spacing_m / (2.0 * (PI / n as f64).sin());
             (0..n)
@@ -35,7 +37,57 @@ pub fn positions(layout: Layout, robots: u32, spacing_m: f64) -> Vec<DVec2> {
         Layout::Line => (0..n)
             .map(|i| DVec2::new(spacing_m * i as f64, 0.0))
             .collect(),
+        Layout::Disc => return disc(arena),
+    })
+}
+
+/// Attempts at placing one robot of the `disc` layout before giving up.
+const DISC_ATTEMPTS: u32 = 10_000;
+
+/// SPEC §1 `disc`: robot i at the first proposal of pcg4d([layout_seed,
+/// 0xFFFFFFFE, i, a]), a = 0, 1, …, in the disc of radius s·√N, that keeps
+/// 2R + 1 cm from every robot placed before it. The robots placed so far
+/// are kept in square cells of that size, so a proposal is checked against
+/// its own and the 8 neighbouring cells only: the same answer as checking
+/// every robot, in O(N).
+fn disc(arena: &Arena) -> Result<Vec<DVec2>> {
+    let n = arena.robots as usize;
+    let rho = arena.spacing_m * (n as f64).sqrt();
+    let gap = 2.0 * arena.body_radius_m + 0.01;
+    let unit = |x: u32| (x >> 8) as f64 * (-24f64).exp2();
+    let cell = |p: DVec2| ((p.x / gap).floor() as i64, (p.y / gap).floor() as i64);
+    let mut cells: std::collections::HashMap<(i64, i64), Vec<u32>> = Default::default();
+    let mut placed: Vec<DVec2> = Vec::with_capacity(n);
+    for i in 0..n as u32 {
+        let found = (0..DISC_ATTEMPTS).find_map(|a| {
+            let [x, y, _, _] = crate::model::random::pcg4d([arena.layout_seed, 0xFFFF_FFFE, i, a]);
+            let (u, v) = (unit(x), unit(y));
+            let p = DVec2::new(
+                rho * u.sqrt() * (TAU * v).cos(),
+                rho * u.sqrt() * (TAU * v).sin(),
+            );
+            let (cx, cy) = cell(p);
+            let clear = (cx - 1..=cx + 1)
+                .flat_map(|x| (cy - 1..=cy + 1).map(move |y| (x, y)))
+                .filter_map(|c| cells.get(&c))
+                .flatten()
+                .all(|&k| placed[k as usize].distance(p) >= gap);
+            clear.then_some(p)
+        });
+        let Some(p) = found else {
+            return Err(Error::config(
+                "arena.layout",
+                format!(
+                    "disc: robot {i} of {n} found no place {gap} m from the others in {DISC_ATTEMPTS} attempts \
+                     (arena.spacing_m {} is too small for arena.body_radius_m {})",
+                    arena.spacing_m, arena.body_radius_m
+                ),
+            ));
+        };
+        cells.entry(cell(p)).or_default().push(i);
+        placed.push(p);
     }
+    Ok(placed)
 }
 
 /// ⌈√n⌉ in integer arithmetic.
@@ -56,8 +108,28 @@ pub struct Pair {
     /// World bearing of the sender seen from the receiver, in (−π, π].
     pub bearing_rad: f32,
     pub loss_probability: f32,
-    /// 1 if a third robot blocks the line of sight, else 0.
-    pub occluded: u32,
+    /// `OCCLUDED` and `EARSHOT` bits.
+    pub flags: u32,
+}
+
+/// A third robot blocks the line of sight.
+pub const OCCLUDED: u32 = 1;
+/// SPEC §3: the sender can ever be a candidate (in sight, and closer than
+/// the range plus the largest distance noise, and 1 µm).
+pub const EARSHOT: u32 = 2;
+
+/// Margin on the earshot distance, so that f32 rounding in the per-step
+/// range test can never reach a pair left out (SPEC §3).
+const EARSHOT_MARGIN_M: f64 = 1e-6;
+
+impl Pair {
+    pub fn occluded(&self) -> bool {
+        self.flags & OCCLUDED != 0
+    }
+
+    pub fn in_earshot(&self) -> bool {
+        self.flags & EARSHOT != 0
+    }
 }
 
 /// The static tables of one layout: `pairs[r * N + s]` (the diagonal is
@@ -71,11 +143,12 @@ pub struct Geometry {
 }
 
 impl Geometry {
-    pub fn new(config: &Config) -> Geometry {
+    pub fn new(config: &Config) -> Result<Geometry> {
         let a = &config.arena;
         let c = &config.channel;
         let n = a.robots as usize;
-        let p = positions(a.layout, a.robots, a.spacing_m);
+        let p = positions(a)?;
+        let earshot_m = c.range_m + c.distance_noise_m + EARSHOT_MARGIN_M;
         let distance = |r: usize, s: usize| p[r].distance(p[s]);
         let loss = |d: f64| {
             let x = ((d - c.loss_near_m) / (c.loss_far_m - c.loss_near_m)).clamp(0.0, 1.0);
@@ -114,21 +187,33 @@ impl Geometry {
             for s in (0..n).filter(|&s| s != r) {
                 let d = distance(r, s);
                 let v = p[s] - p[r];
+                let occluded = shadows.occluded(&p, s);
                 row[s] = Pair {
                     distance_m: d as f32,
                     bearing_rad: v.y.atan2(v.x) as f32,
                     loss_probability: loss(d) as f32,
-                    occluded: shadows.occluded(&p, s) as u32,
+                    flags: if occluded {
+                        OCCLUDED
+                    } else if d < earshot_m {
+                        EARSHOT
+                    } else {
+                        0
+                    },
                 };
             }
         });
 
-        Geometry {
+        Ok(Geometry {
             robots: a.robots,
             positions: p,
             pairs,
             ranking,
-        }
+        })
+    }
+
+    /// Whether any two robots are in each other's earshot.
+    pub fn has_earshot(&self) -> bool {
+        self.pairs.iter().any(Pair::in_earshot)
     }
 
     /// The bytes of the tables `new` builds for N robots: the pairs, the
@@ -259,7 +344,7 @@ mod tests {
         let mut config = Config::default();
         config.arena.layout = layout;
         config.arena.robots = robots;
-        Geometry::new(&config)
+        Geometry::new(&config).unwrap()
     }
 
     #[test]
@@ -276,11 +361,11 @@ mod tests {
     #[test]
     fn a_line_of_three_occludes_its_ends() {
         let g = geometry(Layout::Line, 3);
-        assert_eq!(g.pair(0, 2).occluded, 1);
-        assert_eq!(g.pair(2, 0).occluded, 1);
-        assert_eq!(g.pair(0, 1).occluded, 0);
-        assert_eq!(g.pair(1, 2).occluded, 0);
-        assert_eq!(g.pair(1, 0).occluded, 0);
+        assert_eq!(g.pair(0, 2).occluded(), true);
+        assert_eq!(g.pair(2, 0).occluded(), true);
+        assert_eq!(g.pair(0, 1).occluded(), false);
+        assert_eq!(g.pair(1, 2).occluded(), false);
+        assert_eq!(g.pair(1, 0).occluded(), false);
         // Bearings: east and west.
         assert_eq!(g.pair(0, 1).bearing_rad, 0.0);
         assert_eq!(g.pair(1, 0).bearing_rad, std::f32::consts::PI);
@@ -291,10 +376,10 @@ mod tests {
         assert!(geometry(Layout::Ring, 8)
             .pairs
             .iter()
-            .all(|p| p.occluded == 0));
+            .all(|p| !p.occluded()));
         let g = geometry(Layout::Ring, 9);
-        assert_eq!(g.pair(0, 2).occluded, 1);
-        assert_eq!(g.pair(0, 1).occluded, 0);
+        assert_eq!(g.pair(0, 2).occluded(), true);
+        assert_eq!(g.pair(0, 1).occluded(), false);
     }
 
     #[test]
@@ -310,7 +395,7 @@ mod tests {
             (0.13, 0.255),
         ] {
             config.arena.spacing_m = spacing;
-            let g = Geometry::new(&config);
+            let g = Geometry::new(&config).unwrap();
             assert!(
                 (g.pair(0, 1).loss_probability - p).abs() < 1e-7,
                 "{spacing} m"
@@ -337,12 +422,12 @@ mod tests {
                     config.arena.robots = robots;
                     config.arena.spacing_m = spacing;
                     config.arena.body_radius_m = radius;
-                    let g = Geometry::new(&config);
+                    let g = Geometry::new(&config).unwrap();
                     let n = robots as usize;
                     for r in 0..n {
                         for s in (0..n).filter(|&s| s != r) {
                             assert_eq!(
-                                g.pair(r, s).occluded == 1,
+                                g.pair(r, s).occluded(),
                                 occluded_by_any(&g.positions, r, s, radius),
                                 "{layout:?} N = {robots}, spacing {spacing}, radius {radius}: {r} → {s}"
                             );

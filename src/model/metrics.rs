@@ -16,21 +16,68 @@ pub fn angular_distance(a: f32, b: f32) -> f32 {
     }
 }
 
-/// H_t over the pairs r < c. `mean` sums each r's row in ascending c, then
-/// the rows in ascending r (the order the shader reduces in), then divides.
-pub fn heading_spread(headings: &[f32], pairs: FitnessPairs) -> f32 {
+/// H_t over the pairs r < c (under `earshot`, those with `in_earshot(r,
+/// c)`). `mean` sums each r's row in ascending c, then the rows in
+/// ascending r (the order the shader reduces in), then divides.
+pub fn heading_spread(
+    headings: &[f32],
+    pairs: FitnessPairs,
+    in_earshot: impl Fn(usize, usize) -> bool,
+) -> f32 {
     let n = headings.len();
     let rows = (0..n).map(|r| {
-        let row = (r + 1..n).map(|c| angular_distance(headings[r], headings[c]));
+        let row = (r + 1..n)
+            .filter(|&c| pairs != FitnessPairs::Earshot || in_earshot(r, c))
+            .map(|c| angular_distance(headings[r], headings[c]));
         match pairs {
-            FitnessPairs::Max => row.fold(0.0, f32::max),
+            FitnessPairs::Max | FitnessPairs::Earshot => row.fold(0.0, f32::max),
             FitnessPairs::Mean => row.fold(0.0, |acc, d| acc + d),
         }
     });
     match pairs {
-        FitnessPairs::Max => rows.fold(0.0, f32::max),
+        FitnessPairs::Max | FitnessPairs::Earshot => rows.fold(0.0, f32::max),
         FitnessPairs::Mean => rows.fold(0.0, |acc, d| acc + d) / (n * (n - 1) / 2) as f32,
     }
+}
+
+/// (sin x, cos x) for x in [0, 2π) in f32 (Cephes' sinf and cosf: the
+/// octant from x·4/π, Cody–Waite reduction, their polynomials), straight
+/// arithmetic with no library call, so that the shader's twin
+/// (`sin_cos_twin` in shaders/fitness.wgsl) computes the same bits.
+#[inline(always)]
+pub fn sin_cos(x: f32) -> (f32, f32) {
+    let mut j = (x * 1.273_239_5) as u32;
+    j += j & 1;
+    let y = j as f32;
+    let z = ((x - y * 0.785_156_25) - y * 2.418_756_5e-4) - y * 3.774_895e-8;
+    let zz = z * z;
+    let s = ((-1.951_529_6e-4 * zz + 8.332_161e-3) * zz - 1.666_665_5e-1) * zz * z + z;
+    let c = ((2.443_315_7e-5 * zz - 1.388_731_6e-3) * zz + 4.166_664_6e-2) * zz * zz - 0.5 * zz + 1.0;
+    match (j & 7) / 2 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+/// SPEC §7's order parameter R in f32, as the fitness measures it: the
+/// sums of cos and sin in index order, then their length over N. Twin:
+/// `order_term` in shaders/fitness.wgsl.
+pub fn order(headings: &[f32]) -> f32 {
+    let (mut x, mut y) = (0.0f32, 0.0f32);
+    for &h in headings {
+        let (s, c) = sin_cos(h);
+        x += c;
+        y += s;
+    }
+    order_of(x, y, headings.len())
+}
+
+/// R from the sums of cos θ and sin θ of N headings.
+#[inline(always)]
+pub fn order_of(sum_cos: f32, sum_sin: f32, n: usize) -> f32 {
+    (sum_cos * sum_cos + sum_sin * sum_sin).sqrt() / n as f32
 }
 
 /// One term of the fitness sum: 1 − H_t/π, 1 when aligned.

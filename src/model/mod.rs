@@ -27,6 +27,12 @@ pub struct Model {
 }
 
 impl Model {
+    /// Trial length T in steps. Not a shader constant (it is each
+    /// dispatch's `Chunk::steps`), so kernels of every T are one.
+    pub fn steps(&self) -> u32 {
+        self.config.arena.steps
+    }
+
     pub fn new(config: Config) -> Result<Model> {
         config.validate()?;
         let n = config.arena.robots;
@@ -41,11 +47,38 @@ impl Model {
                 format!("the largest N that fits is {fits}")
             },
         )?;
+        let geometry = Geometry::new(&config)?;
+        if config.fitness.pairs == crate::config::FitnessPairs::Earshot
+            && config.fitness.measure == crate::config::FitnessMeasure::Spread
+            && !geometry.has_earshot()
+        {
+            return Err(Error::config(
+                "fitness.pairs",
+                "earshot: no two robots of this layout are in each other's earshot",
+            ));
+        }
         Ok(Model {
             params: Params::new(&config),
-            geometry: Geometry::new(&config),
+            geometry,
             config,
         })
+    }
+
+    /// H_t of one group's headings, under `fitness.pairs` (SPEC §7).
+    pub fn spread(&self, headings: &[f32]) -> f32 {
+        metrics::heading_spread(headings, self.config.fitness.pairs, |r, c| {
+            self.geometry.pair(r, c).in_earshot()
+        })
+    }
+
+    /// One step's term of F_e for one group: 1 − H_t/π, or R under
+    /// `fitness.measure = order`. The CPU path computes the same for
+    /// LANES groups at once (src/cpu/fitness.rs).
+    pub fn fitness_term(&self, headings: &[f32]) -> f32 {
+        match self.config.fitness.measure {
+            crate::config::FitnessMeasure::Spread => metrics::alignment(self.spread(headings)),
+            crate::config::FitnessMeasure::Order => metrics::order(headings),
+        }
     }
 
     pub fn decode(&self, genotype: &Genotype) -> Network {

@@ -1,17 +1,18 @@
 //! The per-step constants of SPEC §2–5, rounded once to f32 for both backends.
 
-use crate::config::{Config, FitnessPairs, Medium};
+use crate::config::{Config, FitnessMeasure, FitnessPairs, Medium};
 
 /// Mirrors `Params` in shaders/params.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Params {
     pub robots: u32,
-    pub steps: u32,
     /// 0 ideal, 1 half-duplex, 2 slotted.
     pub medium: u32,
-    /// 0 max, 1 mean.
+    /// 0 max, 1 mean, 2 earshot.
     pub fitness_pairs: u32,
+    /// 0 spread (1 − H_t/π), 1 order (R).
+    pub fitness_measure: u32,
     pub range_m: f32,
     pub distance_noise_m: f32,
     pub bearing_noise_rad: f32,
@@ -33,6 +34,9 @@ pub const PAIRS_MAX: u32 = 0;
 /// `received_message` when messages arrive as they were sent.
 pub const AS_SENT: u32 = 0xFFFF_FFFF;
 pub const PAIRS_MEAN: u32 = 1;
+pub const PAIRS_EARSHOT: u32 = 2;
+pub const MEASURE_SPREAD: u32 = 0;
+pub const MEASURE_ORDER: u32 = 1;
 
 impl Params {
     pub fn new(config: &Config) -> Params {
@@ -41,7 +45,6 @@ impl Params {
         let radians = |deg: f64| (deg * std::f64::consts::PI / 180.0) as f32;
         Params {
             robots: a.robots,
-            steps: a.steps,
             medium: match c.medium {
                 Medium::Ideal => MEDIUM_IDEAL,
                 Medium::HalfDuplex => MEDIUM_HALF_DUPLEX,
@@ -50,6 +53,11 @@ impl Params {
             fitness_pairs: match config.fitness.pairs {
                 FitnessPairs::Max => PAIRS_MAX,
                 FitnessPairs::Mean => PAIRS_MEAN,
+                FitnessPairs::Earshot => PAIRS_EARSHOT,
+            },
+            fitness_measure: match config.fitness.measure {
+                FitnessMeasure::Spread => MEASURE_SPREAD,
+                FitnessMeasure::Order => MEASURE_ORDER,
             },
             range_m: c.range_m as f32,
             distance_noise_m: c.distance_noise_m as f32,

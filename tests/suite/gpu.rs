@@ -521,14 +521,21 @@ fn whole_trials_agree_with_the_cpu() {
 #[test]
 fn any_batch_size_and_group_size() {
     // One group, and N up to the GPU's 32 robots, a group count that leaves
-    // workgroups part-empty.
+    // workgroups part-empty. (The ring and the default medium, as the other
+    // tests at these N: the kernels compiled for them serve here too.) At
+    // N = 32 the `robots` layout alone: both layouts step a robot with the
+    // same functions (shaders/narrow.wgsl), and the `groups` kernel, whose
+    // loops over 32 robots unroll into one invocation, takes lavapipe about
+    // 4 minutes to compile (the `robots` one 1, the `groups` one at N = 16
+    // 25 s).
     for (n, groups) in [(2, 1), (3, 5), (16, 37), (32, 9)] {
-        let mut config = model(Layout::Grid, n, Medium::Slotted).config;
+        let mut config = model(Layout::Ring, n, Medium::Slotted).config;
         config.arena.steps = 60;
         let m = Model::new(config).unwrap();
         let genotypes: Vec<Genotype> = (0..groups).map(|i| talkative(300 + i)).collect();
         let keys = [TrialKey { seed: 5, trial: 1 }];
-        for a in compare(&m, &genotypes, &keys) {
+        let layouts: &[ThreadLayout] = if n == 32 { &LAYOUTS[..1] } else { &LAYOUTS };
+        for a in compare_layouts(&m, layouts, &[&genotypes], &keys).remove(0) {
             assert!(a.holds(0.8), "N = {n}, {groups} groups: {a:?}");
         }
     }
@@ -614,7 +621,7 @@ fn large_groups_agree_with_the_cpu() {
         );
     }
     // Step by step at N = 64: who hears what, and the messages latched.
-    let mut config = model(Layout::Grid, 64, Medium::Slotted).config;
+    let mut config = model(Layout::Ring, 64, Medium::Slotted).config;
     config.arena.steps = 100;
     let m = Model::new(config).unwrap();
     let mut cpu = CpuEvaluator::new(m.clone(), Some(1)).unwrap();
