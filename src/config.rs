@@ -396,8 +396,15 @@ pub(crate) fn one_line(text: &str, e: &toml::de::Error) -> String {
         Some(span) => {
             let before = &text[..span.start.min(text.len())];
             let line = before.matches('\n').count() + 1;
-            let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-            format!("line {line}, column {column}: {message}")
+            let start = before.rfind('\n').map_or(0, |i| i + 1);
+            let column = before.len() - start + 1;
+            // The line itself names the key when the value is the fault.
+            let source = text[start..].lines().next().unwrap_or_default().trim();
+            if source.is_empty() || source.len() > 80 {
+                format!("line {line}, column {column}: {message}")
+            } else {
+                format!("line {line}, column {column} (`{source}`): {message}")
+            }
         }
         None => message,
     }

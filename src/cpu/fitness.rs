@@ -15,7 +15,10 @@ pub fn alignment_term(params: &Params, geometry: &Geometry, robots: &[RobotLanes
     if params.fitness_measure == MEASURE_ORDER {
         let (mut x, mut y) = (F32s::splat(0.0), F32s::splat(0.0));
         for robot in robots {
-            let (s, c) = (robot.heading.map(|h| sin_cos(h).0), robot.heading.map(|h| sin_cos(h).1));
+            let (s, c) = (
+                robot.heading.map(|h| sin_cos(h).0),
+                robot.heading.map(|h| sin_cos(h).1),
+            );
             x = x + c;
             y = y + s;
         }
@@ -32,7 +35,11 @@ pub fn alignment_term(params: &Params, geometry: &Geometry, robots: &[RobotLanes
             let d = robots[r].heading.zip(robots[c].heading, angular_distance);
             row = if max { row.zip(d, f32::max) } else { row + d };
         }
-        spread = if max { spread.zip(row, f32::max) } else { spread + row };
+        spread = if max {
+            spread.zip(row, f32::max)
+        } else {
+            spread + row
+        };
     }
     if !max {
         spread = spread / (n * (n - 1) / 2) as f32;

@@ -347,6 +347,78 @@ mod tests {
         Geometry::new(&config).unwrap()
     }
 
+    fn disc(robots: u32, seed: u32) -> Config {
+        let mut config = Config::default();
+        config.arena.layout = Layout::Disc;
+        config.arena.robots = robots;
+        config.arena.layout_seed = seed;
+        config
+    }
+
+    #[test]
+    fn the_disc_keeps_its_robots_apart_inside_its_radius() {
+        for (n, seed) in [(2, 1), (50, 1), (1000, 7)] {
+            let a = disc(n, seed).arena;
+            let p = positions(&a).unwrap();
+            let rho = a.spacing_m * (n as f64).sqrt();
+            let gap = 2.0 * a.body_radius_m + 0.01;
+            assert!(p.iter().all(|q| q.length() <= rho));
+            for i in 0..p.len() {
+                for k in 0..i {
+                    assert!(p[i].distance(p[k]) >= gap, "N = {n}: {k} and {i}");
+                }
+            }
+            // A pure function of the config.
+            assert_eq!(p, positions(&a).unwrap());
+        }
+        let other = positions(&disc(50, 2).arena).unwrap();
+        assert_ne!(positions(&disc(50, 1).arena).unwrap(), other);
+        // Robot 0 takes the first proposal of its draw (SPEC §1).
+        let [x, y, _, _] = crate::model::random::pcg4d([1, 0xFFFF_FFFE, 0, 0]);
+        let (u, v) = ((x >> 8) as f64 / 16777216.0, (y >> 8) as f64 / 16777216.0);
+        let rho = 0.1 * 50f64.sqrt();
+        let first = DVec2::new(
+            rho * u.sqrt() * (TAU * v).cos(),
+            rho * u.sqrt() * (TAU * v).sin(),
+        );
+        assert_eq!(positions(&disc(50, 1).arena).unwrap()[0], first);
+    }
+
+    #[test]
+    fn a_disc_too_dense_to_place_is_an_error() {
+        let mut config = disc(100, 1);
+        config.arena.spacing_m = 0.01;
+        let e = Geometry::new(&config).unwrap_err().to_string();
+        assert!(
+            e.contains("arena.layout") && e.contains("10000 attempts"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn earshot_is_in_sight_and_within_range_plus_noise() {
+        for (layout, n) in [(Layout::Ring, 12), (Layout::Grid, 16), (Layout::Disc, 60)] {
+            let mut config = Config::default();
+            config.arena.layout = layout;
+            config.arena.robots = n;
+            let g = Geometry::new(&config).unwrap();
+            let reach = config.channel.range_m + config.channel.distance_noise_m + 1e-6;
+            for r in 0..n as usize {
+                for s in (0..n as usize).filter(|&s| s != r) {
+                    let d = g.positions[r].distance(g.positions[s]);
+                    let pair = g.pair(r, s);
+                    assert_eq!(
+                        pair.in_earshot(),
+                        d < reach && !pair.occluded(),
+                        "{layout:?} {r} {s}"
+                    );
+                    assert_eq!(pair.in_earshot(), g.pair(s, r).in_earshot(), "symmetric");
+                }
+            }
+            assert!(g.has_earshot());
+        }
+    }
+
     #[test]
     fn ring_neighbours_are_one_spacing_apart() {
         for n in 2..=12 {

@@ -52,7 +52,8 @@ pub fn sin_cos(x: f32) -> (f32, f32) {
     let z = ((x - y * 0.785_156_25) - y * 2.418_756_5e-4) - y * 3.774_895e-8;
     let zz = z * z;
     let s = ((-1.951_529_6e-4 * zz + 8.332_161e-3) * zz - 1.666_665_5e-1) * zz * z + z;
-    let c = ((2.443_315_7e-5 * zz - 1.388_731_6e-3) * zz + 4.166_664_6e-2) * zz * zz - 0.5 * zz + 1.0;
+    let c =
+        ((2.443_315_7e-5 * zz - 1.388_731_6e-3) * zz + 4.166_664_6e-2) * zz * zz - 0.5 * zz + 1.0;
     match (j & 7) / 2 {
         0 => (s, c),
         1 => (c, -s),
@@ -118,11 +119,33 @@ mod tests {
     }
 
     #[test]
+    fn sin_cos_is_within_two_ulp_of_a_tenth_of_a_micro() {
+        let n = 1_000_000;
+        for i in 0..n {
+            let x = std::f32::consts::TAU * i as f32 / n as f32;
+            let (s, c) = sin_cos(x);
+            let (es, ec) = (x as f64).sin_cos();
+            assert!(
+                (s as f64 - es).abs() < 2e-7 && (c as f64 - ec).abs() < 2e-7,
+                "x = {x}: {s} {c}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_order_is_one_aligned_and_zero_evenly_spread() {
+        assert!((order(&[1.25f32; 7]) - 1.0).abs() < 1e-6);
+        assert!(order(&spread_evenly(8)) < 1e-6);
+        let h = [0.3f32, 2.0, 4.5, 5.9];
+        assert!((order(&h) as f64 - order_parameter(&h)).abs() < 1e-6);
+    }
+
+    #[test]
     fn aligned_headings() {
         let h = vec![1.25f32; 5];
         assert_eq!(polarisation(&h), 0.0);
         for pairs in [FitnessPairs::Max, FitnessPairs::Mean] {
-            assert_eq!(alignment(heading_spread(&h, pairs)), 1.0);
+            assert_eq!(alignment(heading_spread(&h, pairs, |_, _| true)), 1.0);
         }
     }
 
@@ -133,7 +156,7 @@ mod tests {
             assert!((polarisation(&h) - TAU).abs() < 1e-5, "N = {n}");
         }
         // Two opposite robots: the worst pair, fitness 0.
-        assert!(alignment(heading_spread(&[0.0, PI], FitnessPairs::Max)).abs() < 1e-7);
+        assert!(alignment(heading_spread(&[0.0, PI], FitnessPairs::Max, |_, _| true)).abs() < 1e-7);
     }
 
     #[test]
@@ -175,7 +198,7 @@ mod tests {
             let mean = (0..trials)
                 .map(|k| {
                     let h: Vec<f32> = (0..n).map(|i| TAU * unit(pcg4d([9, k, i, 1])[1])).collect();
-                    alignment(heading_spread(&h, pairs)) as f64
+                    alignment(heading_spread(&h, pairs, |_, _| true)) as f64
                 })
                 .sum::<f64>()
                 / trials as f64;

@@ -288,3 +288,37 @@ fn gpu_trace_writes_the_same_columns() {
     assert_eq!(cpu.lines().next(), gpu.lines().next());
     assert_eq!(cpu.lines().count(), gpu.lines().count());
 }
+
+#[test]
+fn bad_swarm_configs_are_refused_before_anything_is_written() {
+    let bad = temp("swarm.toml");
+    for (text, says) in [
+        // Too dense to place: 100 robots in a disc of radius 10 cm.
+        ("[arena]\nlayout = \"disc\"\nrobots = 100\nspacing_m = 0.01\n", "disc: robot"),
+        ("[arena]\nlayout = \"disc\"\nlayout_seed = -1\n", "layout_seed"),
+        ("[arena]\nlayout = \"disc\"\nlayout_seed = 4294967296\n", "layout_seed"),
+        // Two robots a metre apart: no pair in earshot.
+        (
+            "[arena]\nlayout = \"line\"\nrobots = 2\nspacing_m = 1.0\n[fitness]\npairs = \"earshot\"\n",
+            "earshot",
+        ),
+    ] {
+        std::fs::write(&bad, text).unwrap();
+        let out_dir = temp("swarm-run");
+        let _ = std::fs::remove_dir_all(&out_dir);
+        let out = gpu_align(&[
+            "evolve",
+            "--config",
+            bad.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{text}: {stderr}");
+        assert!(stderr.contains(says), "{text}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+        assert!(!out_dir.exists(), "{text}: nothing is written");
+    }
+}

@@ -308,20 +308,32 @@ fn channel_stage_matches() {
 
 #[test]
 fn fitness_stage_matches() {
-    for (n, pairs) in [(2, "max"), (4, "max"), (6, "mean"), (16, "max")] {
-        let mut config = model(Layout::Ring, n, Medium::Slotted).config;
-        config.fitness.pairs = if pairs == "max" {
-            gpu_align::config::FitnessPairs::Max
-        } else {
-            gpu_align::config::FitnessPairs::Mean
-        };
+    use gpu_align::config::FitnessMeasure::{Order, Spread};
+    use gpu_align::config::FitnessPairs::{Earshot, Max, Mean};
+    // The ring of 16 has pairs out of earshot (beyond 27.5 cm, or behind a
+    // neighbour); the disc of 16 is SPEC §1's swarm.
+    for (layout, n, pairs, measure) in [
+        (Layout::Ring, 2, Max, Spread),
+        (Layout::Ring, 4, Max, Spread),
+        (Layout::Ring, 6, Mean, Spread),
+        (Layout::Ring, 16, Max, Spread),
+        (Layout::Ring, 16, Earshot, Spread),
+        (Layout::Disc, 16, Earshot, Spread),
+        (Layout::Ring, 6, Max, Order),
+        (Layout::Disc, 16, Max, Order),
+    ] {
+        let mut config = model(layout, n, Medium::Slotted).config;
+        config.fitness.pairs = pairs;
+        config.fitness.measure = measure;
         let m = Model::new(config).unwrap();
         let groups = 300u32;
         let headings: Vec<f32> = (0..groups * n)
             .map(|i| std::f32::consts::TAU * unit(word(i, 50 + n)))
             .collect();
         let input: Vec<u32> = headings.iter().map(|h| h.to_bits()).collect();
-        let out = harness(&m)
+        let mut harness = harness(&m);
+        let exact = harness.exact();
+        let out = harness
             .run("test_fitness", &[], &input, groups as usize, groups)
             .unwrap();
         for g in 0..groups as usize {
@@ -329,12 +341,19 @@ fn fitness_stage_matches() {
                 .iter()
                 .map(|&h| robot(h))
                 .collect();
-            let cpu = alignment_term(&m.params, &robots).0[0];
+            let cpu = alignment_term(&m.params, &m.geometry, &robots).0[0];
             let gpu = f32::from_bits(out[g]);
-            // Same operations in the same order; only the division may round differently.
+            // Same operations in the same order; off the exact path the
+            // division (and the order's sqrt) may round differently.
             assert!(
-                (cpu - gpu).abs() <= 1e-6,
-                "N = {n} {pairs} group {g}: gpu {gpu} cpu {cpu}"
+                agrees(exact, gpu, cpu, 1e-6),
+                "{layout:?} N = {n} {pairs:?} {measure:?} group {g}: gpu {gpu} cpu {cpu}"
+            );
+            let headings = &headings[g * n as usize..(g + 1) * n as usize];
+            assert_eq!(
+                cpu.to_bits(),
+                m.fitness_term(headings).to_bits(),
+                "one group's twin"
             );
         }
     }
@@ -841,4 +860,38 @@ fn a_lost_device_is_an_error_not_a_hang_or_a_panic() {
     let err = gpu.evaluate(&genotypes, &groups).unwrap_err();
     eprintln!("after destroy(): {err}");
     assert!(err.to_string().starts_with("GPU: "), "{err}");
+}
+
+#[test]
+fn the_swarm_layout_and_its_fitness_options_agree_with_the_cpu() {
+    // SPEC v4: the `disc` layout, H_t over the pairs in earshot, and the
+    // order parameter, in every layout that takes the N. Bit for bit on the
+    // exact path, like every whole-trial test.
+    use gpu_align::config::FitnessMeasure::{Order, Spread};
+    use gpu_align::config::FitnessPairs::{Earshot, Max};
+    let every = [LAYOUTS[0], LAYOUTS[1], ThreadLayout::Workgroup];
+    let cases: [(u32, _, _, &[ThreadLayout]); 4] = [
+        (6, Earshot, Spread, &every),
+        (6, Max, Order, &LAYOUTS[1..]),
+        (64, Earshot, Spread, &every[2..]),
+        (64, Max, Order, &every[2..]),
+    ];
+    for (n, pairs, measure, layouts) in cases {
+        let mut config = model(Layout::Disc, n, Medium::Slotted).config;
+        config.arena.steps = 200;
+        config.fitness.pairs = pairs;
+        config.fitness.measure = measure;
+        let m = Model::new(config).unwrap();
+        let genotypes: Vec<Genotype> = (0..12).map(|i| talkative(1200 + i)).collect();
+        let keys: Vec<TrialKey> = (0..3).map(|e| TrialKey { seed: 13, trial: e }).collect();
+        let rate = reception_rate(&m, &genotypes, &keys);
+        assert!(
+            rate > 0.2,
+            "disc N = {n}: robots hear on only {rate:.3} of robot-steps"
+        );
+        for a in compare_layouts(&m, layouts, &[&genotypes], &keys).remove(0) {
+            eprintln!("disc N = {n} {pairs:?} {measure:?}: {a:?}");
+            assert!(a.holds(0.8), "disc N = {n} {pairs:?} {measure:?}: {a:?}");
+        }
+    }
 }
