@@ -216,15 +216,18 @@ fn kinematics_stage_matches() {
 
 #[test]
 fn channel_stage_matches() {
-    // The three media, and the slotted one with message content ablated.
-    for (medium, received) in [
-        (Medium::Ideal, None),
-        (Medium::HalfDuplex, None),
-        (Medium::Slotted, None),
-        (Medium::Slotted, Some(0b011)),
+    // The three media, and the slotted one with message content ablated;
+    // and the narrow layouts' widest group, 32 robots on a grid, whose
+    // senders fill every bit of the masks.
+    for (layout, n, medium, received) in [
+        (Layout::Ring, 6, Medium::Ideal, None),
+        (Layout::Ring, 6, Medium::HalfDuplex, None),
+        (Layout::Ring, 6, Medium::Slotted, None),
+        (Layout::Ring, 6, Medium::Slotted, Some(0b011)),
+        (Layout::Grid, 32, Medium::Ideal, None),
     ] {
-        let n = 6u32;
-        let mut config = model(Layout::Ring, n, medium).config;
+        let n: u32 = n;
+        let mut config = model(layout, n, medium).config;
         config.channel.received_message = received;
         let m = Model::new(config).unwrap();
         let groups = 400u32;
@@ -274,7 +277,9 @@ fn channel_stage_matches() {
                     .map(|r| (r.sensors.0[0], r.message_in.0[0], r.senders.0[0])),
             );
         }
-        let out = harness(&m)
+        let mut harness = harness(&m);
+        let exact = harness.exact();
+        let out = harness
             .run(
                 "test_channel",
                 &[],
@@ -296,13 +301,17 @@ fn channel_stage_matches() {
         let heard = cpu.iter().filter(|(s, _, _)| *s != 0).count();
         assert!(
             heard > cpu.len() / 3,
-            "{medium:?}: too few receptions ({heard}) to exercise the channel"
+            "{layout:?} N = {n} {medium:?}: too few receptions ({heard}) to exercise the channel"
         );
         assert!(
-            differ <= 1,
-            "{medium:?}: {differ} of {} receivers differ",
+            differ <= (!exact) as usize,
+            "{layout:?} N = {n} {medium:?}: {differ} of {} receivers differ",
             cpu.len()
         );
+        if n == 32 {
+            let from_31 = cpu.iter().filter(|(_, _, from)| from >> 31 != 0).count();
+            assert!(from_31 > 0, "no receiver heard robot 31");
+        }
     }
 }
 
@@ -539,22 +548,19 @@ fn whole_trials_agree_with_the_cpu() {
 
 #[test]
 fn any_batch_size_and_group_size() {
-    // One group, and N up to the GPU's 32 robots, a group count that leaves
-    // workgroups part-empty. (The ring and the default medium, as the other
-    // tests at these N: the kernels compiled for them serve here too.) At
-    // N = 32 the `robots` layout alone: both layouts step a robot with the
-    // same functions (shaders/narrow.wgsl), and the `groups` kernel, whose
-    // loops over 32 robots unroll into one invocation, takes lavapipe about
-    // 4 minutes to compile (the `robots` one 1, the `groups` one at N = 16
-    // 25 s).
-    for (n, groups) in [(2, 1), (3, 5), (16, 37), (32, 9)] {
+    // One group, and group counts that leave workgroups part-empty. (The
+    // ring and the default medium, as the other tests at these N: the
+    // kernels compiled for them serve here too.) Not N = 32: its kernels
+    // take lavapipe 1 minute (`robots`) and 4 (`groups`) to compile cold,
+    // their loops over 32 robots unrolled, and all that differs at 32 is
+    // the width of the sender masks, which `channel_stage_matches` fills.
+    for (n, groups) in [(2, 1), (3, 5), (16, 37)] {
         let mut config = model(Layout::Ring, n, Medium::Slotted).config;
         config.arena.steps = 60;
         let m = Model::new(config).unwrap();
         let genotypes: Vec<Genotype> = (0..groups).map(|i| talkative(300 + i)).collect();
         let keys = [TrialKey { seed: 5, trial: 1 }];
-        let layouts: &[ThreadLayout] = if n == 32 { &LAYOUTS[..1] } else { &LAYOUTS };
-        for a in compare_layouts(&m, layouts, &[&genotypes], &keys).remove(0) {
+        for a in compare(&m, &genotypes, &keys) {
             assert!(a.holds(0.8), "N = {n}, {groups} groups: {a:?}");
         }
     }
@@ -725,12 +731,16 @@ fn checked_and_unchecked_kernels_agree_bit_for_bit() {
     // wgpu's runtime checks change no arithmetic: with every index in range
     // both builds give the same bits. Whole default-length trials, so a
     // dispatch that ran past llvmpipe's loop limit would show here too.
-    let narrow = LAYOUTS.iter().copied().chain([ThreadLayout::Workgroup]);
-    let cases: Vec<(u32, Vec<ThreadLayout>)> = [3, 6, 16]
-        .into_iter()
-        .map(|n| (n, narrow.clone().collect()))
-        .chain([(64, vec![ThreadLayout::Workgroup])])
-        .collect();
+    // At N = 16 the `robots` layout alone: the checked `groups` kernel
+    // there, its loops bounded and not unrolled, takes lavapipe half a
+    // minute to compile cold, for the same comparison as at N = 3 and 6.
+    let every = vec![LAYOUTS[0], LAYOUTS[1], ThreadLayout::Workgroup];
+    let cases: Vec<(u32, Vec<ThreadLayout>)> = vec![
+        (3, every.clone()),
+        (6, every),
+        (16, vec![ThreadLayout::Robots]),
+        (64, vec![ThreadLayout::Workgroup]),
+    ];
     for (n, layouts) in cases {
         let m = model(Layout::Ring, n, Medium::Slotted);
         let genotypes: Vec<Genotype> = (0..5).map(|i| talkative(800 + i)).collect();
