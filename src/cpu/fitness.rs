@@ -2,7 +2,7 @@
 //! Twin: shaders/fitness.wgsl; `model::metrics::heading_spread` and
 //! `model::metrics::order` are the same reductions for one group.
 
-use super::lanes::F32s;
+use super::lanes::{F32s, LANES};
 use super::trial::RobotLanes;
 use crate::model::metrics::{alignment, angular_distance, order_of, sin_cos};
 use crate::model::params::{MEASURE_ORDER, PAIRS_EARSHOT, PAIRS_MEAN};
@@ -15,12 +15,11 @@ pub fn alignment_term(params: &Params, geometry: &Geometry, robots: &[RobotLanes
     if params.fitness_measure == MEASURE_ORDER {
         let (mut x, mut y) = (F32s::splat(0.0), F32s::splat(0.0));
         for robot in robots {
-            let (s, c) = (
-                robot.heading.map(|h| sin_cos(h).0),
-                robot.heading.map(|h| sin_cos(h).1),
-            );
-            x = x + c;
-            y = y + s;
+            for l in 0..LANES {
+                let (s, c) = sin_cos(robot.heading.0[l]);
+                x.0[l] += c;
+                y.0[l] += s;
+            }
         }
         return x.zip(y, |x, y| order_of(x, y, n));
     }

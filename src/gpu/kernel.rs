@@ -125,9 +125,10 @@ impl Kernel {
         extra: &[&wgpu::BindGroupLayout],
     ) -> Result<wgpu::ComputePipeline> {
         let device = &ctx.device;
-        let exact = match ctx.exact {
-            true => Some(super::spirv::compile(source, entry, self.checked)?),
-            false => None,
+        let exact = if ctx.exact {
+            Some(super::spirv::compile(source, entry, self.checked)?)
+        } else {
+            None
         };
         ctx.checked(&format!("compiling {entry}"), || {
             let module = if let Some((words, [x, y, z])) = exact {
