@@ -25,6 +25,9 @@ pub fn heading_spread(
     in_earshot: impl Fn(usize, usize) -> bool,
 ) -> f32 {
     let n = headings.len();
+    if pairs == FitnessPairs::Max && n > SORTED_FROM {
+        return widest_pair(headings);
+    }
     let rows = (0..n).map(|r| {
         let row = (r + 1..n)
             .filter(|&c| pairs != FitnessPairs::Earshot || in_earshot(r, c))
@@ -87,11 +90,61 @@ pub fn alignment(spread: f32) -> f32 {
     1.0 - spread / PI
 }
 
+/// From this many headings on, the metrics search the sorted headings
+/// (O(N log N)) instead of every pair (O(N²)); the results are the same
+/// bits (`tests::sorted_metrics_equal_every_pair`).
+const SORTED_FROM: usize = 32;
+
+/// The order of `headings` ascending, ties by index, and each heading's
+/// place in it.
+fn sorted(headings: &[f32]) -> (Vec<usize>, Vec<usize>) {
+    let mut order: Vec<usize> = (0..headings.len()).collect();
+    order.sort_by(|&a, &b| headings[a].total_cmp(&headings[b]).then(a.cmp(&b)));
+    let mut place = vec![0; headings.len()];
+    for (k, &i) in order.iter().enumerate() {
+        place[i] = k;
+    }
+    (order, place)
+}
+
+/// H_t under `max` from the sorted headings. Going round the circle from
+/// θ_i, d(θ_i, ·) rises to the antipode θ_i + π and falls after it (the f32
+/// rounding of each step is monotone too), so the farthest heading from
+/// θ_i is one of those beside the antipode's place: four are tried.
+fn widest_pair(headings: &[f32]) -> f32 {
+    let n = headings.len();
+    let (order, _) = sorted(headings);
+    let value = |k: usize| headings[order[k % n]];
+    let mut widest = 0.0f32;
+    for &h in headings {
+        let antipode = if h < PI { h + PI } else { h - PI };
+        let at = order.partition_point(|&i| headings[i] < antipode);
+        for k in at + n - 2..=at + n + 1 {
+            widest = widest.max(angular_distance(h, value(k)));
+        }
+    }
+    widest
+}
+
 /// P = Σ_i min_{c≠i} d(θ_i, θ_c): 0 aligned, 2π evenly spread, π on average at random.
+/// The nearest heading to θ_i is one of its two neighbours in the sorted
+/// headings, so large groups look only there; the sum runs over i in
+/// index order either way.
 pub fn polarisation(headings: &[f32]) -> f32 {
-    (0..headings.len())
+    let n = headings.len();
+    if n > SORTED_FROM {
+        let (order, place) = sorted(headings);
+        return (0..n)
+            .map(|i| {
+                let (before, after) = (order[(place[i] + n - 1) % n], order[(place[i] + 1) % n]);
+                angular_distance(headings[i], headings[before])
+                    .min(angular_distance(headings[i], headings[after]))
+            })
+            .sum();
+    }
+    (0..n)
         .map(|i| {
-            (0..headings.len())
+            (0..n)
                 .filter(|&c| c != i)
                 .map(|c| angular_distance(headings[i], headings[c]))
                 .fold(f32::INFINITY, f32::min)
@@ -138,6 +191,60 @@ mod tests {
         assert!(order(&spread_evenly(8)) < 1e-6);
         let h = [0.3f32, 2.0, 4.5, 5.9];
         assert!((order(&h) as f64 - order_parameter(&h)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn sorted_metrics_equal_every_pair() {
+        let every_pair_spread = |h: &[f32]| {
+            let mut w = 0.0f32;
+            for r in 0..h.len() {
+                for c in r + 1..h.len() {
+                    w = w.max(angular_distance(h[r], h[c]));
+                }
+            }
+            w
+        };
+        let every_pair_p = |h: &[f32]| -> f32 {
+            (0..h.len())
+                .map(|i| {
+                    (0..h.len())
+                        .filter(|&c| c != i)
+                        .map(|c| angular_distance(h[i], h[c]))
+                        .fold(f32::INFINITY, f32::min)
+                })
+                .sum()
+        };
+        for case in 0..400u32 {
+            let n = 33 + (case % 7) as usize * 61;
+            let h: Vec<f32> = (0..n as u32)
+                .map(|i| {
+                    let u = unit(pcg4d([case, i, 77, 1])[0]);
+                    match case % 4 {
+                        // Uniform, clustered near the wrap, with repeats, and near-antipodes.
+                        0 => TAU * u,
+                        1 => (TAU - 1e-3 + 2e-3 * u).rem_euclid(TAU).min(TAU - 1e-7),
+                        2 => TAU * (u * 8.0).floor() / 8.0,
+                        _ => {
+                            if i % 2 == 0 {
+                                PI * u * 1e-3
+                            } else {
+                                PI + PI * u * 1e-3
+                            }
+                        }
+                    }
+                })
+                .collect();
+            assert_eq!(
+                heading_spread(&h, FitnessPairs::Max, |_, _| true).to_bits(),
+                every_pair_spread(&h).to_bits(),
+                "case {case}, N = {n}"
+            );
+            assert_eq!(
+                polarisation(&h).to_bits(),
+                every_pair_p(&h).to_bits(),
+                "case {case}"
+            );
+        }
     }
 
     #[test]
