@@ -45,8 +45,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let (done, total) = post.size();
         let bar = (!args.quiet).then(|| {
             eprintln!(
-                "post-evaluating {} genotypes ({done} done) × {} trials on {}",
+                "post-evaluating {} genotypes ({} distinct within their run, each simulated once; {done} done) × {} trials on {}",
                 total,
+                post.distinct(),
                 args.trials,
                 evaluator.describe()
             );

@@ -55,6 +55,10 @@ struct Item {
     run: usize,
     generation: u32,
     genotype: Genotype,
+    /// The first item of the same run with the same genes (itself if none
+    /// came before): results depend only on the genes and the run's keys,
+    /// so each distinct genotype of a run is simulated once.
+    source: usize,
 }
 
 pub struct PostEvaluation {
@@ -65,6 +69,8 @@ pub struct PostEvaluation {
     seeds: Vec<u32>,
     run_dirs: Vec<PathBuf>,
     items: Vec<Item>,
+    /// (mean, sem) of every item done, by item.
+    results: Vec<Option<(f64, f64)>>,
     csv: Vec<AppendFile>,
     done: usize,
     _lock: DirLock,
@@ -122,8 +128,14 @@ impl PostEvaluation {
                     run,
                     generation: g,
                     genotype: Genotype::new(best.genes.clone())?,
+                    source: items.len(),
                 });
             }
+        }
+        let mut first = std::collections::HashMap::new();
+        for (i, item) in items.iter_mut().enumerate() {
+            let bits: Vec<u32> = item.genotype.genes().iter().map(|g| g.to_bits()).collect();
+            item.source = *first.entry((item.run, bits)).or_insert(i);
         }
 
         let progress_path = dir.join(PROGRESS);
@@ -221,6 +233,28 @@ impl PostEvaluation {
                 start(&run_dirs)?
             }
         };
+        // The results done so far, from the rows of post.csv that count.
+        let done = progress.map_or(0, |p| p.done);
+        let mut results = vec![None; items.len()];
+        if done > 0 {
+            let mut rows = std::collections::HashMap::new();
+            for (run, dir) in run_dirs.iter().enumerate() {
+                for row in read_post_csv(&dir.join(POST_CSV))? {
+                    rows.insert((run, row.generation), (row.mean, row.sem));
+                }
+            }
+            for (item, result) in items[..done].iter().zip(&mut results) {
+                *result = Some(rows.get(&(item.run, item.generation)).copied().ok_or_else(
+                    || Error::RunDir {
+                        path: run_dirs[item.run].join(POST_CSV),
+                        message: format!(
+                            "has no row of generation {}; pass --force to start over",
+                            item.generation
+                        ),
+                    },
+                )?);
+            }
+        }
         let post = PostEvaluation {
             dir: dir.to_owned(),
             config: saved.config,
@@ -229,8 +263,9 @@ impl PostEvaluation {
             seeds,
             run_dirs,
             items,
+            results,
             csv,
-            done: progress.map_or(0, |p| p.done),
+            done,
             _lock: lock,
         };
         post.save_progress()?;
@@ -240,6 +275,16 @@ impl PostEvaluation {
     /// Genotypes to post-evaluate, and how many are done.
     pub fn size(&self) -> (usize, usize) {
         (self.done, self.items.len())
+    }
+
+    /// Of the genotypes to post-evaluate, how many are distinct within
+    /// their run: those simulated.
+    pub fn distinct(&self) -> usize {
+        self.items
+            .iter()
+            .enumerate()
+            .filter(|(i, item)| item.source == *i)
+            .count()
     }
 
     pub fn is_finished(&self) -> bool {
@@ -256,15 +301,25 @@ impl PostEvaluation {
     }
 
     /// Post-evaluates the next `genotypes` genotypes in one batch and records them.
+    /// `genotypes` counts every item, the repeats of a genotype included
+    /// (they are copied, not simulated).
     pub fn step(&mut self, evaluator: &mut dyn Evaluator, genotypes: usize) -> Result<()> {
         let end = (self.done + genotypes.max(1)).min(self.items.len());
-        let batch = &self.items[self.done..end];
-        let list: Vec<Genotype> = batch.iter().map(|i| i.genotype.clone()).collect();
-        let groups: Vec<Group> = batch
+        let range = self.done..end;
+        // Only the first of each genotype in a run is simulated.
+        let new: Vec<usize> = range
+            .clone()
+            .filter(|&i| self.items[i].source == i)
+            .collect();
+        let list: Vec<Genotype> = new
+            .iter()
+            .map(|&i| self.items[i].genotype.clone())
+            .collect();
+        let groups: Vec<Group> = new
             .iter()
             .enumerate()
-            .flat_map(|(g, item)| {
-                let seed = self.seeds[item.run];
+            .flat_map(|(g, &i)| {
+                let seed = self.seeds[self.items[i].run];
                 (0..self.trials).map(move |k| Group {
                     genotype: g as u32,
                     key: TrialKey::post_evaluation(seed, k),
@@ -272,9 +327,14 @@ impl PostEvaluation {
             })
             .collect();
         let fitness = evaluator.evaluate(&list, &groups)?;
+        for (&i, f) in new.iter().zip(fitness.chunks(self.trials as usize)) {
+            self.results[i] = Some(mean_and_sem(f));
+        }
         let mut lines: Vec<Vec<u8>> = vec![vec![]; self.run_dirs.len()];
-        for (item, f) in batch.iter().zip(fitness.chunks(self.trials as usize)) {
-            let (mean, sem) = mean_and_sem(f);
+        for i in range {
+            let item = &self.items[i];
+            let (mean, sem) = self.results[item.source].expect("a source comes first");
+            self.results[i] = Some((mean, sem));
             let row = PostRow {
                 generation: item.generation,
                 mean,
@@ -285,7 +345,8 @@ impl PostEvaluation {
                 .has_headers(false)
                 .from_writer(vec![]);
             csv.serialize(row).expect("a row always serialises");
-            lines[item.run].extend(csv.into_inner().expect("writing to a Vec"));
+            let run = item.run;
+            lines[run].extend(csv.into_inner().expect("writing to a Vec"));
         }
         for (file, bytes) in self.csv.iter_mut().zip(&lines) {
             if !bytes.is_empty() {

@@ -625,3 +625,66 @@ fn compare_tests_conditions_against_the_base() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("post-evaluate"));
 }
+
+#[test]
+fn post_evaluation_simulates_each_distinct_genotype_once_with_the_same_rows() {
+    use gpu_align::experiments::post_evaluation::{mean_and_sem, read_post_csv, PostEvaluation};
+    use gpu_align::{cpu::CpuEvaluator, evaluator::Group, Evaluator, Genotype, Model, TrialKey};
+    // Elitism makes a run's best the same genotype for generations on end.
+    let dir = fresh("post-distinct");
+    succeeds(&[
+        "evolve",
+        "--population",
+        "8",
+        "--trials",
+        "2",
+        "--steps",
+        "60",
+        "--generations",
+        "30",
+        "--seed",
+        "5",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let mut post = PostEvaluation::open(&dir, 12, 1, false).unwrap();
+    let (_, total) = post.size();
+    assert!(
+        post.distinct() < total,
+        "{} distinct of {total}: no repeat to save",
+        post.distinct()
+    );
+    let model = Model::new(post.config().clone()).unwrap();
+    let mut cpu = CpuEvaluator::new(model, None).unwrap();
+    while !post.is_finished() {
+        post.step(&mut cpu, 7).unwrap();
+    }
+    drop(post);
+    // Every row is its generation's best simulated on its own.
+    let bests = std::fs::read_to_string(dir.join("best-per-generation.jsonl")).unwrap();
+    let rows = read_post_csv(&dir.join("post.csv")).unwrap();
+    assert_eq!(rows.len(), 30);
+    for (row, line) in rows.iter().zip(bests.lines()) {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        let genes: Vec<f32> = serde_json::from_value(v["genes"].clone()).unwrap();
+        let groups: Vec<Group> = (0..12)
+            .map(|k| Group {
+                genotype: 0,
+                key: TrialKey::post_evaluation(5, k),
+            })
+            .collect();
+        let f = cpu
+            .evaluate(&[Genotype::new(genes).unwrap()], &groups)
+            .unwrap();
+        let (mean, sem) = mean_and_sem(&f);
+        assert_eq!(
+            (row.mean.to_bits(), row.sem.to_bits()),
+            (mean.to_bits(), sem.to_bits()),
+            "generation {}",
+            row.generation
+        );
+    }
+}
