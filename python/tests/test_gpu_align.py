@@ -70,6 +70,18 @@ def test_overrides_reach_the_model(tmp_path):
         np.testing.assert_array_equal(other.evaluate(g, trials=2, backend="cpu"), theirs)
 
 
+def test_the_swarm_options_reach_both_backends():
+    # SPEC v4: the disc layout and the two fitness options, bit for bit on both backends.
+    g = genes(4).astype(np.float32)
+    for options in ({"fitness_pairs": "earshot"}, {"fitness_measure": "order"}):
+        model = gpu_align.Model(layout="disc", robots=12, arena_layout_seed=3, arena_steps=200, **options)
+        cpu = model.evaluate(g, trials=3, backend="cpu")
+        np.testing.assert_array_equal(model.evaluate(g, trials=3, backend="gpu"), cpu)
+        assert np.all((cpu >= 0) & (cpu <= 1))
+    with pytest.raises(ValueError, match="earshot"):
+        gpu_align.Model(layout="line", robots=2, arena_spacing_m=1.0, fitness_pairs="earshot")
+
+
 def test_shapes_and_dtypes(model):
     g = genes(4)
     assert model.evaluate(g, trials=3, backend="cpu").shape == (4, 3)
