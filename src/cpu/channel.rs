@@ -74,11 +74,15 @@ pub fn receive(
     for r in 0..n {
         // Pass 1: candidates (emitting, in range with distance noise, in sight),
         // and per lane which slots hold one candidate or more than one.
+        // Only r's earshot can hold a candidate (SPEC §3), so only it is
+        // visited: scratch[k] is the k-th sender of r's earshot.
+        let earshot = geometry.earshot(r);
         let mut seen = U32s::splat(0);
         let mut collided = U32s::splat(0);
-        for s in 0..n {
-            scratch[s].mask = Mask::splat(false);
-            if s == r || !robots[s].emitting.any() {
+        for (k, &s) in earshot.iter().enumerate() {
+            let s = s as usize;
+            scratch[k].mask = Mask::splat(false);
+            if !robots[s].emitting.any() {
                 continue;
             }
             let pair = geometry.pair(r, s);
@@ -90,7 +94,7 @@ pub fn receive(
             let bit = slots[s].map(|k| 1 << k);
             collided = collided | mask.select_u32(seen & bit, U32s::splat(0));
             seen = seen | mask.select_u32(bit, U32s::splat(0));
-            scratch[s] = Candidate {
+            scratch[k] = Candidate {
                 mask,
                 bearing_draw: x,
                 loss_draw: z,
@@ -103,9 +107,9 @@ pub fn receive(
         let mut senders = U32s::splat(0);
         let mut message = me.message_in;
         let mut got = Mask::splat(false);
-        for &s in geometry.ranking(r) {
+        for (k, &s) in earshot.iter().enumerate() {
             let s = s as usize;
-            let c = scratch[s];
+            let c = scratch[k];
             if !c.mask.any() {
                 continue;
             }

@@ -4,7 +4,10 @@
 
 use super::lanes::{F32s, LANES};
 use super::trial::RobotLanes;
-use crate::model::metrics::{alignment, angular_distance, order_of, sin_cos};
+use crate::config::FitnessPairs;
+use crate::model::metrics::{
+    alignment, angular_distance, heading_spread, order_of, sin_cos, SORTED_FROM,
+};
 use crate::model::params::{MEASURE_ORDER, PAIRS_EARSHOT, PAIRS_MEAN};
 use crate::model::{Geometry, Params};
 
@@ -23,14 +26,33 @@ pub fn alignment_term(params: &Params, geometry: &Geometry, robots: &[RobotLanes
         }
         return x.zip(y, |x, y| order_of(x, y, n));
     }
+    if params.fitness_pairs == PAIRS_EARSHOT {
+        // The largest over each robot's earshot: O(N·k), and a maximum
+        // does not depend on the order it is taken in.
+        let mut spread = F32s::splat(0.0);
+        for r in 0..n {
+            for &c in geometry.earshot(r).iter().filter(|&&c| c as usize > r) {
+                let d = robots[r]
+                    .heading
+                    .zip(robots[c as usize].heading, angular_distance);
+                spread = spread.zip(d, f32::max);
+            }
+        }
+        return spread.map(alignment);
+    }
     let max = params.fitness_pairs != PAIRS_MEAN;
+    if max && n > SORTED_FROM {
+        // From the sorted headings of each lane (`metrics::heading_spread`).
+        let lane = |l: usize| {
+            let headings: Vec<f32> = robots.iter().map(|r| r.heading.0[l]).collect();
+            heading_spread(&headings, FitnessPairs::Max, |_, _| true)
+        };
+        return F32s(std::array::from_fn(lane)).map(alignment);
+    }
     let mut spread = F32s::splat(0.0);
     for r in 0..n {
         let mut row = F32s::splat(0.0);
         for c in r + 1..n {
-            if params.fitness_pairs == PAIRS_EARSHOT && !geometry.pair(r, c).in_earshot() {
-                continue;
-            }
             let d = robots[r].heading.zip(robots[c].heading, angular_distance);
             row = if max { row.zip(d, f32::max) } else { row + d };
         }

@@ -140,6 +140,11 @@ pub struct Geometry {
     pub positions: Vec<DVec2>,
     pub pairs: Vec<Pair>,
     pub ranking: Vec<u32>,
+    /// Per receiver, its earshot (SPEC §3) nearest first: receiver r's at
+    /// `earshot[earshot_starts[r]..earshot_starts[r + 1]]`. No other sender
+    /// can ever be a candidate, so the CPU path's channel visits only these.
+    pub earshot: Vec<u32>,
+    pub earshot_starts: Vec<u32>,
 }
 
 impl Geometry {
@@ -203,17 +208,35 @@ impl Geometry {
             }
         });
 
+        let mut earshot = vec![];
+        let mut earshot_starts = vec![0u32];
+        for r in 0..n {
+            let row = &ranking[r * (n - 1)..(r + 1) * (n - 1)];
+            earshot.extend(
+                row.iter()
+                    .filter(|&&s| pairs[r * n + s as usize].in_earshot()),
+            );
+            earshot_starts.push(earshot.len() as u32);
+        }
         Ok(Geometry {
             robots: a.robots,
             positions: p,
             pairs,
             ranking,
+            earshot,
+            earshot_starts,
         })
+    }
+
+    /// Receiver r's earshot, nearest first (its ranking, the senders out of
+    /// earshot left out).
+    pub fn earshot(&self, r: usize) -> &[u32] {
+        &self.earshot[self.earshot_starts[r] as usize..self.earshot_starts[r + 1] as usize]
     }
 
     /// Whether any two robots are in each other's earshot.
     pub fn has_earshot(&self) -> bool {
-        self.pairs.iter().any(Pair::in_earshot)
+        !self.earshot.is_empty()
     }
 
     /// The bytes of the tables `new` builds for N robots: the pairs, the

@@ -93,7 +93,7 @@ pub fn alignment(spread: f32) -> f32 {
 /// From this many headings on, the metrics search the sorted headings
 /// (O(N log N)) instead of every pair (O(N²)); the results are the same
 /// bits (`tests::sorted_metrics_equal_every_pair`).
-const SORTED_FROM: usize = 32;
+pub const SORTED_FROM: usize = 32;
 
 /// The order of `headings` ascending, ties by index, and each heading's
 /// place in it.
