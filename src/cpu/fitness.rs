@@ -4,9 +4,8 @@
 
 use super::lanes::{F32s, LANES};
 use super::trial::RobotLanes;
-use crate::config::FitnessPairs;
 use crate::model::metrics::{
-    alignment, angular_distance, heading_spread, order_of, sin_cos, SORTED_FROM,
+    alignment, angular_distance, order_of, sin_cos, widest_pair, SORTED_FROM,
 };
 use crate::model::params::{MEASURE_ORDER, PAIRS_EARSHOT, PAIRS_MEAN};
 use crate::model::{Geometry, Params};
@@ -42,10 +41,10 @@ pub fn alignment_term(params: &Params, geometry: &Geometry, robots: &[RobotLanes
     }
     let max = params.fitness_pairs != PAIRS_MEAN;
     if max && n > SORTED_FROM {
-        // From the sorted headings of each lane (`metrics::heading_spread`).
+        // From the sorted headings of each lane, O(N log N).
         let lane = |l: usize| {
             let headings: Vec<f32> = robots.iter().map(|r| r.heading.0[l]).collect();
-            heading_spread(&headings, FitnessPairs::Max, |_, _| true)
+            widest_pair(&headings)
         };
         return F32s(std::array::from_fn(lane)).map(alignment);
     }

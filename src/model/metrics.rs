@@ -95,32 +95,21 @@ pub fn alignment(spread: f32) -> f32 {
 /// bits (`tests::sorted_metrics_equal_every_pair`).
 pub const SORTED_FROM: usize = 32;
 
-/// The order of `headings` ascending, ties by index, and each heading's
-/// place in it.
-fn sorted(headings: &[f32]) -> (Vec<usize>, Vec<usize>) {
-    let mut order: Vec<usize> = (0..headings.len()).collect();
-    order.sort_by(|&a, &b| headings[a].total_cmp(&headings[b]).then(a.cmp(&b)));
-    let mut place = vec![0; headings.len()];
-    for (k, &i) in order.iter().enumerate() {
-        place[i] = k;
-    }
-    (order, place)
-}
-
 /// H_t under `max` from the sorted headings. Going round the circle from
 /// θ_i, d(θ_i, ·) rises to the antipode θ_i + π and falls after it (the f32
 /// rounding of each step is monotone too), so the farthest heading from
 /// θ_i is one of those beside the antipode's place: four are tried.
-fn widest_pair(headings: &[f32]) -> f32 {
+/// The maximum of the same distances as over every pair, so the same bits.
+pub fn widest_pair(headings: &[f32]) -> f32 {
     let n = headings.len();
-    let (order, _) = sorted(headings);
-    let value = |k: usize| headings[order[k % n]];
+    let mut sorted = headings.to_vec();
+    sorted.sort_by(f32::total_cmp);
     let mut widest = 0.0f32;
     for &h in headings {
         let antipode = if h < PI { h + PI } else { h - PI };
-        let at = order.partition_point(|&i| headings[i] < antipode);
+        let at = sorted.partition_point(|&x| x < antipode);
         for k in at + n - 2..=at + n + 1 {
-            widest = widest.max(angular_distance(h, value(k)));
+            widest = widest.max(angular_distance(h, sorted[k % n]));
         }
     }
     widest
@@ -133,7 +122,13 @@ fn widest_pair(headings: &[f32]) -> f32 {
 pub fn polarisation(headings: &[f32]) -> f32 {
     let n = headings.len();
     if n > SORTED_FROM {
-        let (order, place) = sorted(headings);
+        // The headings by value (ties by index), and each one's place there.
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| headings[a].total_cmp(&headings[b]).then(a.cmp(&b)));
+        let mut place = vec![0; n];
+        for (k, &i) in order.iter().enumerate() {
+            place[i] = k;
+        }
         return (0..n)
             .map(|i| {
                 let (before, after) = (order[(place[i] + n - 1) % n], order[(place[i] + 1) % n]);
