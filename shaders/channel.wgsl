@@ -6,12 +6,11 @@ struct Pair {
     distance_m: f32,
     bearing_rad: f32,
     loss_probability: f32,
-    // OCCLUDED and EARSHOT bits (src/model/geometry.rs).
+    // EARSHOT, or 0 for a pair outside earshot (all of it zero).
     flags: u32,
 }
 
-const OCCLUDED: u32 = 1u;
-const EARSHOT: u32 = 2u;
+const EARSHOT: u32 = 1u;
 
 // What a robot sends at this step, seen by the others of its group.
 struct Signal {
@@ -49,10 +48,11 @@ fn nearest_sensor(phi: f32) -> u32 {
 }
 
 // Pass 1's test: sender s is a candidate of receiver r, in range after the
-// distance noise and in sight. `draw` is pair_draw(key, t, r, s).
+// distance noise and in sight (only a pair in earshot can be, SPEC §3).
+// `draw` is pair_draw(key, t, r, s).
 fn in_reach(pair: Pair, draw: vec4<u32>) -> bool {
     let noise = (2.0 * unit(draw.y) - 1.0) * PARAMS.distance_noise_m;
-    return pair.distance_m + noise < PARAMS.range_m && (pair.flags & OCCLUDED) == 0u;
+    return pair.distance_m + noise < PARAMS.range_m && (pair.flags & EARSHOT) != 0u;
 }
 
 // The medium drops a candidate: the receiver emits in its slot

@@ -26,6 +26,14 @@ pub fn limit() -> Option<(u64, &'static str)> {
     Some((kib * 1024, "available"))
 }
 
+/// The process's peak resident memory so far (Linux: VmHWM), else None.
+pub fn peak() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
 /// `bytes` as "86.0 GB".
 pub fn show(bytes: u64) -> String {
     match bytes {

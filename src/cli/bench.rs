@@ -13,6 +13,11 @@ pub struct Args {
     #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = [640, 8192],
           value_parser = clap::value_parser!(u64).range(1..))]
     groups: Vec<u64>,
+    /// Instead of --groups: at each N, one batch of ⌈M / N⌉ groups (M robots
+    /// in all), so that small groups fill the lanes and a large one runs alone.
+    #[arg(long, value_name = "M", conflicts_with = "groups",
+          value_parser = clap::value_parser!(u64).range(1..))]
+    robots_per_batch: Option<u64>,
     /// Robots per group N to measure, in turn [default: the config's].
     #[arg(long, value_delimiter = ',', num_args = 1..)]
     robots: Vec<u32>,
@@ -97,7 +102,7 @@ fn row(m: &Measurement) -> String {
         .gpu_over_cpu
         .map_or(String::new(), |r| format!("  {r:>6.2}× cpu"));
     format!(
-        "{:<4} {:<64} {:>6} groups  N = {:<4}  T = {}  {:>8.3} s [{:.3}, {:.3}]  {:>8.2} M robot-steps/s{ratio}",
+        "{:<4} {:<64} {:>6} groups  N = {:<4}  T = {}  {:>8.3} s [{:.3}, {:.3}]  {:>8.2} M robot-steps/s  tables {:.2} s  peak {}{ratio}",
         m.backend,
         m.adapter,
         m.groups,
@@ -106,14 +111,22 @@ fn row(m: &Measurement) -> String {
         m.median_seconds,
         m.min_seconds,
         m.max_seconds,
-        m.robot_steps_per_second / 1e6
+        m.robot_steps_per_second / 1e6,
+        m.tables_seconds,
+        m.peak_memory_bytes
+            .map_or("?".to_owned(), gpu_align::memory::show)
     )
 }
 
 /// Robot-steps/s against the group count, one line per adapter and N; or
 /// against N, one line per adapter, when the rows have one group count.
 fn plot(rows: &[Measurement], path: &std::path::Path) -> gpu_align::Result<()> {
-    let one_size = rows.iter().all(|m| m.groups == rows[0].groups);
+    // Against N where each N ran one group count.
+    let one_size = rows.iter().all(|m| {
+        rows.iter()
+            .filter(|o| o.robots == m.robots)
+            .all(|o| o.groups == m.groups)
+    });
     let mut series: Vec<Series> = vec![];
     for m in rows {
         let (label, x) = if one_size {
@@ -130,8 +143,10 @@ fn plot(rows: &[Measurement], path: &std::path::Path) -> gpu_align::Result<()> {
             None => series.push(Series::line(label, vec![point])),
         }
     }
-    let title = if one_size {
+    let title = if rows.iter().all(|m| m.groups == rows[0].groups) {
         format!("Throughput at {} groups", rows[0].groups)
+    } else if one_size {
+        "Throughput, one batch per N".to_owned()
     } else {
         "Throughput".to_owned()
     };
@@ -163,12 +178,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut out = args.output.open()?;
     let mut rows = vec![];
     for &robots in &sizes {
+        let start = std::time::Instant::now();
         let model = Model::new(args.arena.config_with(Some(robots))?)?;
+        let tables_seconds = start.elapsed().as_secs_f64();
+        let groups = match args.robots_per_batch {
+            Some(m) => vec![m.div_ceil(robots as u64)],
+            None => args.groups.clone(),
+        };
         for backend in evaluators(&args, robots) {
             let mut evaluator = backend.evaluator(model.clone())?;
-            for &groups in &args.groups {
+            for &groups in &groups {
                 let mut m = measure(&model, evaluator.as_mut(), groups as usize, args.repeats)?;
                 m.gpu_over_cpu = gpu_over_cpu(&rows, &m);
+                m.tables_seconds = tables_seconds;
                 if !args.json {
                     writeln!(out, "{}", row(&m))?;
                     out.flush()?;

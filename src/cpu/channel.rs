@@ -3,12 +3,13 @@
 
 use std::f32::consts::{PI, TAU};
 
-use super::lanes::{each, F32s, Mask, U32s};
-use super::random::{pair_draw, KeyLanes};
+use super::lanes::{each, F32s, Mask, U32s, LANES};
+use super::random::{pair_draw, pair_draws, KeyLanes};
 use super::trial::RobotLanes;
+use crate::model::geometry::Pair;
 use crate::model::params::{AS_SENT, MEDIUM_IDEAL, MEDIUM_SLOTTED};
 use crate::model::random::unit;
-use crate::model::{Geometry, Params};
+use crate::model::{Geometry, Model, Params};
 
 /// Reduces an angle in (−3π, 3π) into (−π, π].
 #[inline(always)]
@@ -76,7 +77,7 @@ pub fn receive(
         // and per lane which slots hold one candidate or more than one.
         // Only r's earshot can hold a candidate (SPEC §3), so only it is
         // visited: scratch[k] is the k-th sender of r's earshot.
-        let earshot = geometry.earshot(r);
+        let (earshot, pairs) = (geometry.earshot(r), geometry.earshot_pairs(r));
         let mut seen = U32s::splat(0);
         let mut collided = U32s::splat(0);
         for (k, &s) in earshot.iter().enumerate() {
@@ -85,12 +86,10 @@ pub fn receive(
             if !robots[s].emitting.any() {
                 continue;
             }
-            let pair = geometry.pair(r, s);
+            let pair = pairs[k];
             let [x, y, z, _] = pair_draw(keys, t, r as u32, s as u32);
             let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
-            let mask = robots[s].emitting
-                & (F32s::splat(pair.distance_m) + noise).lt(range)
-                & Mask::splat(!pair.occluded());
+            let mask = robots[s].emitting & (F32s::splat(pair.distance_m) + noise).lt(range);
             let bit = slots[s].map(|k| 1 << k);
             collided = collided | mask.select_u32(seen & bit, U32s::splat(0));
             seen = seen | mask.select_u32(bit, U32s::splat(0));
@@ -113,7 +112,7 @@ pub fn receive(
             if !c.mask.any() {
                 continue;
             }
-            let pair = geometry.pair(r, s);
+            let pair = pairs[k];
             let mut blocked = Mask::splat(false);
             if params.medium != MEDIUM_IDEAL {
                 blocked = me.emitting & slots[s].eq(slots[r]);
@@ -152,4 +151,120 @@ pub fn receive(
         robots[r].senders = senders;
         robots[r].message_in = message;
     }
+}
+
+/// What a robot sends at this step, published for the swarm mapping's
+/// receivers (src/cpu/swarm.rs).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Signal {
+    pub emitting: bool,
+    pub message: u32,
+    pub slot: u32,
+}
+
+/// `receive` for the swarm mapping: lane l is receiver `first + l` of one
+/// group (lanes at N or past it have no earshot), its senders' signals in
+/// `signals`. The lanes walk their own earshots side by side, the k-th
+/// sender of each at once; per lane the arithmetic and its order are
+/// `receive`'s, so the same bits.
+#[inline(always)]
+pub fn receive_block(
+    model: &Model,
+    keys: &KeyLanes,
+    t: u32,
+    first: usize,
+    signals: &[Signal],
+    me: &mut RobotLanes,
+    scratch: &mut [Candidate],
+) {
+    let (params, geometry) = (&model.params, &model.geometry);
+    let n = signals.len();
+    let range = F32s::splat(params.range_m);
+    let earshot: [&[u32]; LANES] = each(|l| match first + l {
+        r if r < n => geometry.earshot(r),
+        _ => &[],
+    });
+    let pairs: [&[Pair]; LANES] = each(|l| match first + l {
+        r if r < n => geometry.earshot_pairs(r),
+        _ => &[],
+    });
+    let longest = earshot.iter().map(|e| e.len()).max().unwrap_or(0);
+    let receivers = U32s(each(|l| (first + l) as u32));
+    let sender = |k: usize| U32s(each(|l| earshot[l].get(k).copied().unwrap_or(0)));
+    let pair = |k: usize, f: fn(&Pair) -> f32| F32s(each(|l| pairs[l].get(k).map_or(0.0, f)));
+    let signal = |s: U32s, f: fn(&Signal) -> u32| U32s(each(|l| f(&signals[s.0[l] as usize])));
+    let my_slot = U32s(each(|l| signals.get(first + l).map_or(0, |s| s.slot)));
+
+    // Pass 1: candidates, and per lane which slots hold one or more than one.
+    let mut seen = U32s::splat(0);
+    let mut collided = U32s::splat(0);
+    for (k, candidate) in scratch.iter_mut().enumerate().take(longest) {
+        let s = sender(k);
+        let emitting = Mask(each(|l| {
+            k < earshot[l].len() && signals[s.0[l] as usize].emitting
+        }));
+        candidate.mask = Mask::splat(false);
+        if !emitting.any() {
+            continue;
+        }
+        let [x, y, z, _] = pair_draws(keys, t, receivers, s);
+        let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
+        let mask = emitting & (pair(k, |p| p.distance_m) + noise).lt(range);
+        let bit = signal(s, |s| s.slot).map(|k| 1 << k);
+        collided = collided | mask.select_u32(seen & bit, U32s::splat(0));
+        seen = seen | mask.select_u32(bit, U32s::splat(0));
+        *candidate = Candidate {
+            mask,
+            bearing_draw: x,
+            loss_draw: z,
+        };
+    }
+
+    // Pass 2: in each receiver's ranking, so the first received sets the message.
+    let mut sensors = U32s::splat(0);
+    let mut senders = U32s::splat(0);
+    let mut message = me.message_in;
+    let mut got = Mask::splat(false);
+    for (k, c) in scratch.iter().enumerate().take(longest) {
+        if !c.mask.any() {
+            continue;
+        }
+        let s = sender(k);
+        let slot = signal(s, |s| s.slot);
+        let mut blocked = Mask::splat(false);
+        if params.medium != MEDIUM_IDEAL {
+            blocked = me.emitting & slot.eq(my_slot);
+        }
+        if params.medium == MEDIUM_SLOTTED {
+            blocked = blocked | U32s(each(|l| collided.0[l] >> slot.0[l])).bit(0);
+        }
+        let kept = c
+            .loss_draw
+            .map_f32(unit)
+            .ge(pair(k, |p| p.loss_probability));
+        let received = c.mask & !blocked & kept;
+        if !received.any() {
+            continue;
+        }
+        let noise = c
+            .bearing_draw
+            .map_f32(|x| (2.0 * unit(x) - 1.0) * params.bearing_noise_rad);
+        let phi = ((pair(k, |p| p.bearing_rad) - me.heading) + noise).map(wrap_pi);
+        let sensor = U32s(each(|l| {
+            nearest_sensor(phi.0[l], &params.sensor_bearing_rad)
+        }));
+        sensors = sensors | received.select_u32(sensor.map(|k| 1 << k), U32s::splat(0));
+        let low = s.map(|s| if s < 32 { 1 << s } else { 0 });
+        senders = senders | received.select_u32(low, U32s::splat(0));
+        let sent = if params.received_message == AS_SENT {
+            signal(s, |s| s.message)
+        } else {
+            U32s::splat(params.received_message)
+        };
+        message = (received & !got).select_u32(sent, message);
+        got = got | received;
+    }
+    me.sensors = sensors;
+    me.senders = senders;
+    me.message_in = message;
 }

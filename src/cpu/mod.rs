@@ -7,6 +7,7 @@ pub mod fitness;
 pub mod kinematics;
 pub mod lanes;
 pub mod random;
+pub mod swarm;
 pub mod trial;
 
 use rayon::prelude::*;
@@ -20,7 +21,22 @@ use trial::TrialLanes;
 pub struct CpuEvaluator {
     model: Model,
     pool: rayon::ThreadPool,
+    mapping: Option<Mapping>,
 }
+
+/// How groups are spread over the lanes and threads. Both give the same bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mapping {
+    /// Lane l of a batch is group l; threads take batches (src/cpu/trial.rs).
+    Groups,
+    /// One group at a time, its robots over the lanes and threads
+    /// (src/cpu/swarm.rs).
+    Robots,
+}
+
+/// From this many robots on, a batch too small to fill every lane of every
+/// thread runs group by group, lanes over robots (docs/PERFORMANCE.md).
+pub const SWARM_FROM: u32 = 256;
 
 impl CpuEvaluator {
     /// `threads = None` uses every core.
@@ -32,7 +48,32 @@ impl CpuEvaluator {
                 key: "threads".into(),
                 message: e.to_string(),
             })?;
-        Ok(CpuEvaluator { model, pool })
+        Ok(CpuEvaluator {
+            model,
+            pool,
+            mapping: None,
+        })
+    }
+
+    /// Fixes the mapping instead of choosing it per batch.
+    pub fn with_mapping(mut self, mapping: Mapping) -> Self {
+        self.mapping = Some(mapping);
+        self
+    }
+
+    /// The mapping of a batch of `groups`: lanes over robots when the
+    /// groups cannot fill every lane of every thread and the groups are
+    /// large enough to share out.
+    pub fn mapping(&self, groups: usize) -> Mapping {
+        self.mapping.unwrap_or(
+            if self.model.params.robots >= SWARM_FROM
+                && groups < LANES * self.pool.current_num_threads()
+            {
+                Mapping::Robots
+            } else {
+                Mapping::Groups
+            },
+        )
     }
 
     pub fn model(&self) -> &Model {
@@ -60,6 +101,15 @@ impl Evaluator for CpuEvaluator {
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {
         let networks = self.model.decode_all(genotypes, groups)?;
         let model = &self.model;
+        if self.mapping(groups.len()) == Mapping::Robots {
+            let fitness = self.pool.install(|| {
+                groups
+                    .iter()
+                    .map(|g| swarm::run_swarm(model, &networks[g.genotype as usize], g.key))
+                    .collect()
+            });
+            return check_fitness(fitness, &self.describe());
+        }
         let fitness: Vec<[f32; LANES]> = self.pool.install(|| {
             groups
                 .par_chunks(LANES)

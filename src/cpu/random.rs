@@ -12,10 +12,10 @@ pub struct KeyLanes {
 }
 
 #[inline(always)]
-fn draw(keys: &KeyLanes, t: u32, counter: u32) -> [U32s; 4] {
+fn draw(keys: &KeyLanes, t: u32, counter: U32s) -> [U32s; 4] {
     let mut out = [U32s::splat(0); 4];
     for l in 0..super::lanes::LANES {
-        let v = pcg4d([keys.seed.0[l], keys.trial.0[l], t, counter]);
+        let v = pcg4d([keys.seed.0[l], keys.trial.0[l], t, counter.0[l]]);
         for (o, x) in out.iter_mut().zip(v) {
             o.0[l] = x;
         }
@@ -26,11 +26,27 @@ fn draw(keys: &KeyLanes, t: u32, counter: u32) -> [U32s; 4] {
 /// `.x` motor noise, `.y` emission slot.
 #[inline(always)]
 pub fn robot_draw(keys: &KeyLanes, t: u32, i: u32) -> [U32s; 4] {
-    draw(keys, t, robot_counter(i))
+    draw(keys, t, U32s::splat(robot_counter(i)))
 }
 
 /// `.x` bearing noise, `.y` distance noise, `.z` loss.
 #[inline(always)]
 pub fn pair_draw(keys: &KeyLanes, t: u32, r: u32, s: u32) -> [U32s; 4] {
-    draw(keys, t, pair_counter(r, s))
+    draw(keys, t, U32s::splat(pair_counter(r, s)))
+}
+
+/// The same draws with a robot per lane (src/cpu/swarm.rs).
+#[inline(always)]
+pub fn robot_draws(keys: &KeyLanes, t: u32, i: U32s) -> [U32s; 4] {
+    draw(keys, t, i.map(robot_counter))
+}
+
+/// The same draws with a receiver and a sender per lane (src/cpu/swarm.rs).
+#[inline(always)]
+pub fn pair_draws(keys: &KeyLanes, t: u32, r: U32s, s: U32s) -> [U32s; 4] {
+    draw(
+        keys,
+        t,
+        U32s(super::lanes::each(|l| pair_counter(r.0[l], s.0[l]))),
+    )
 }

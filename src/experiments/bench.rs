@@ -44,6 +44,10 @@ pub struct Measurement {
     /// This row's robot-steps/s over the CPU row of the same groups and N
     /// in the same run (GPU rows, where the run measured the CPU).
     pub gpu_over_cpu: Option<f64>,
+    /// Seconds to build the model (its static tables), set by the caller.
+    pub tables_seconds: f64,
+    /// The process's peak resident memory after the row (Linux: VmHWM).
+    pub peak_memory_bytes: Option<u64>,
 }
 
 /// A GPU row's robot-steps/s over that of the CPU row of the same groups
@@ -95,5 +99,7 @@ pub fn measure(
         seconds,
         robot_steps_per_second: groups as f64 * robots as f64 * steps as f64 / median,
         gpu_over_cpu: None,
+        tables_seconds: 0.0,
+        peak_memory_bytes: crate::memory::peak(),
     })
 }

@@ -42,18 +42,9 @@ impl ScalingRow {
         let g = &model.geometry;
         let n = g.robots as usize;
         let range = model.params.range_m;
-        let audible = (0..n)
-            .flat_map(|r| (0..n).filter(move |&s| s != r).map(move |s| (r, s)))
-            .filter(|&(r, s)| {
-                let p = g.pair(r, s);
-                p.distance_m < range && !p.occluded()
-            })
-            .count();
-        let diameter = g
-            .pairs
-            .iter()
-            .map(|p| p.distance_m as f64)
-            .fold(0.0, f64::max);
+        // In earshot and in range without noise.
+        let audible = g.pairs.iter().filter(|p| p.distance_m < range).count();
+        let diameter = g.diameter_m();
         ScalingRow {
             layout: format!("{layout:?}").to_lowercase(),
             robots: result.robots,

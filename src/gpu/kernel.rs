@@ -6,7 +6,6 @@
 use wgpu::util::DeviceExt;
 
 use super::buffers::Chunk;
-use super::shaders::rank_of;
 use super::{GpuContext, ThreadLayout, MAX_NARROW_ROBOTS};
 use crate::error::{Error, Result};
 use crate::model::Model;
@@ -98,8 +97,9 @@ impl Kernel {
                         usage: wgpu::BufferUsages::STORAGE,
                     })
                 };
-                let pairs = transpose(&model.geometry.pairs, n as usize);
-                let ranks = transpose(&rank_of(model), n as usize);
+                let (pairs, places) = model.geometry.dense();
+                let pairs = transpose(&pairs, n as usize);
+                let ranks = transpose(&places, n as usize);
                 (
                     init("pairs by sender", bytemuck::cast_slice(&pairs)),
                     init("rank by sender", bytemuck::cast_slice(&ranks)),

@@ -69,9 +69,8 @@ pub fn model_constants(model: &Model, with_geometry: bool) -> String {
     if !with_geometry {
         return s;
     }
-    let pairs: Vec<String> = model
-        .geometry
-        .pairs
+    let (pairs, places) = model.geometry.dense();
+    let pairs: Vec<String> = pairs
         .iter()
         .map(|q| {
             format!(
@@ -88,7 +87,7 @@ pub fn model_constants(model: &Model, with_geometry: bool) -> String {
         n * n,
         pairs.join(", ")
     );
-    let places: Vec<String> = rank_of(model).iter().map(|k| format!("{k}u")).collect();
+    let places: Vec<String> = places.iter().map(|k| format!("{k}u")).collect();
     s += &format!(
         "const RANK_OF = array<u32, {}>({});\n",
         n * n,
@@ -122,18 +121,4 @@ pub fn trial_source(model: &Model, layout: ThreadLayout) -> String {
 /// The narrow module plus the one-stage entry points of the cross-check tests.
 pub fn stage_test_source(model: &Model) -> String {
     join(model, true, STAGES.iter().chain([&NARROW, &STAGE_TESTS]))
-}
-
-/// Where each sender stands in each receiver's ranking (0 = nearest), at
-/// r·N + s; the receiver's own place is N. The channel shader walks senders
-/// in index order and keeps the message of the best-placed one.
-pub fn rank_of(model: &Model) -> Vec<u32> {
-    let n = model.params.robots as usize;
-    let mut places = vec![n as u32; n * n];
-    for r in 0..n {
-        for (k, &s) in model.geometry.ranking(r).iter().enumerate() {
-            places[r * n + s as usize] = k as u32;
-        }
-    }
-    places
 }

@@ -1,6 +1,9 @@
 //! SPEC §1 layouts and §3 "Static geometry": computed once per layout in
-//! f64, rounded once to f32, and shared by both backends.
+//! f64, rounded once to f32, and shared by both backends. Only the earshot
+//! pairs are built and kept (SPEC §3 "Earshot"), so the tables take O(N·k)
+//! memory and time for k robots in earshot, not O(N²).
 
+use std::collections::HashMap;
 use std::f64::consts::{PI, TAU};
 
 use glam::DVec2;
@@ -41,22 +44,59 @@ pub fn positions(arena: &Arena) -> Result<Vec<DVec2>> {
     })
 }
 
+/// Robots binned in square cells of one side, so that every robot within
+/// that side of a point lies in the point's own cell or one of its 8
+/// neighbours.
+struct Cells {
+    side: f64,
+    members: HashMap<(i64, i64), Vec<u32>>,
+}
+
+impl Cells {
+    fn new(side: f64) -> Cells {
+        Cells {
+            side,
+            members: HashMap::new(),
+        }
+    }
+
+    fn of(&self, p: DVec2) -> (i64, i64) {
+        (
+            (p.x / self.side).floor() as i64,
+            (p.y / self.side).floor() as i64,
+        )
+    }
+
+    fn insert(&mut self, i: u32, p: DVec2) {
+        self.members.entry(self.of(p)).or_default().push(i);
+    }
+
+    /// Every robot of the 3 × 3 cells around `p`: a superset of those
+    /// within `side` of it.
+    fn around(&self, p: DVec2) -> impl Iterator<Item = u32> + '_ {
+        let (cx, cy) = self.of(p);
+        (cx - 1..=cx + 1)
+            .flat_map(move |x| (cy - 1..=cy + 1).map(move |y| (x, y)))
+            .filter_map(|c| self.members.get(&c))
+            .flatten()
+            .copied()
+    }
+}
+
 /// Attempts at placing one robot of the `disc` layout before giving up.
 const DISC_ATTEMPTS: u32 = 10_000;
 
 /// SPEC §1 `disc`: robot i at the first proposal of pcg4d([layout_seed,
 /// 0xFFFFFFFE, i, a]), a = 0, 1, …, in the disc of radius s·√N, that keeps
-/// 2R + 1 cm from every robot placed before it. The robots placed so far
-/// are kept in square cells of that size, so a proposal is checked against
-/// its own and the 8 neighbouring cells only: the same answer as checking
-/// every robot, in O(N).
+/// 2R + 1 cm from every robot placed before it. A proposal is checked
+/// against the robots of its own and the 8 neighbouring cells only: the
+/// same answer as checking every robot, in O(N).
 fn disc(arena: &Arena) -> Result<Vec<DVec2>> {
     let n = arena.robots as usize;
     let rho = arena.spacing_m * (n as f64).sqrt();
     let gap = 2.0 * arena.body_radius_m + 0.01;
     let unit = |x: u32| (x >> 8) as f64 * (-24f64).exp2();
-    let cell = |p: DVec2| ((p.x / gap).floor() as i64, (p.y / gap).floor() as i64);
-    let mut cells: std::collections::HashMap<(i64, i64), Vec<u32>> = Default::default();
+    let mut cells = Cells::new(gap);
     let mut placed: Vec<DVec2> = Vec::with_capacity(n);
     for i in 0..n as u32 {
         let found = (0..DISC_ATTEMPTS).find_map(|a| {
@@ -66,12 +106,9 @@ fn disc(arena: &Arena) -> Result<Vec<DVec2>> {
                 rho * u.sqrt() * (TAU * v).cos(),
                 rho * u.sqrt() * (TAU * v).sin(),
             );
-            let (cx, cy) = cell(p);
-            let clear = (cx - 1..=cx + 1)
-                .flat_map(|x| (cy - 1..=cy + 1).map(move |y| (x, y)))
-                .filter_map(|c| cells.get(&c))
-                .flatten()
-                .all(|&k| placed[k as usize].distance(p) >= gap);
+            let clear = cells
+                .around(p)
+                .all(|k| placed[k as usize].distance(p) >= gap);
             clear.then_some(p)
         });
         let Some(p) = found else {
@@ -84,7 +121,7 @@ fn disc(arena: &Arena) -> Result<Vec<DVec2>> {
                 ),
             ));
         };
-        cells.entry(cell(p)).or_default().push(i);
+        cells.insert(i, p);
         placed.push(p);
     }
     Ok(placed)
@@ -99,7 +136,7 @@ fn ceil_sqrt(n: usize) -> usize {
     c
 }
 
-/// What a receiver knows of one sender, fixed for the trial.
+/// What a receiver knows of one sender of its earshot, fixed for the trial.
 /// Mirrors `Pair` in shaders/channel.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -108,255 +145,234 @@ pub struct Pair {
     /// World bearing of the sender seen from the receiver, in (−π, π].
     pub bearing_rad: f32,
     pub loss_probability: f32,
-    /// `OCCLUDED` and `EARSHOT` bits.
+    /// `EARSHOT` in the GPU kernels' N × N tables (`Geometry::dense`),
+    /// where every pair outside earshot is all zero.
     pub flags: u32,
 }
 
-/// A third robot blocks the line of sight.
-pub const OCCLUDED: u32 = 1;
-/// SPEC §3: the sender can ever be a candidate (in sight, and closer than
-/// the range plus the largest distance noise, and 1 µm).
-pub const EARSHOT: u32 = 2;
+/// The pair is in earshot: the sender can ever be a candidate.
+pub const EARSHOT: u32 = 1;
 
 /// Margin on the earshot distance, so that f32 rounding in the per-step
 /// range test can never reach a pair left out (SPEC §3).
 const EARSHOT_MARGIN_M: f64 = 1e-6;
 
-impl Pair {
-    pub fn occluded(&self) -> bool {
-        self.flags & OCCLUDED != 0
-    }
+/// Margin on the distance within which a third robot may block an earshot
+/// pair, far above f64 rounding.
+const BLOCKER_MARGIN_M: f64 = 1e-6;
 
-    pub fn in_earshot(&self) -> bool {
-        self.flags & EARSHOT != 0
-    }
-}
-
-/// The static tables of one layout: `pairs[r * N + s]` (the diagonal is
-/// unused), and per receiver its senders nearest first, `ranking[r * (N-1) + k]`.
+/// The static tables of one layout: per receiver its earshot (SPEC §3),
+/// the senders that can ever be candidates, nearest first (ties within
+/// 1e-9 m to the lower index, as SPEC §3 ranks all senders). Receiver r's
+/// senders are `senders[starts[r]..starts[r + 1]]` and what it knows of
+/// each is at the same places of `pairs`. No other sender contributes to
+/// any step, so both backends visit only these.
 #[derive(Clone, Debug)]
 pub struct Geometry {
     pub robots: u32,
     pub positions: Vec<DVec2>,
+    pub senders: Vec<u32>,
     pub pairs: Vec<Pair>,
-    pub ranking: Vec<u32>,
-    /// Per receiver, its earshot (SPEC §3) nearest first: receiver r's at
-    /// `earshot[earshot_starts[r]..earshot_starts[r + 1]]`. No other sender
-    /// can ever be a candidate, so the CPU path's channel visits only these.
-    pub earshot: Vec<u32>,
-    pub earshot_starts: Vec<u32>,
+    pub starts: Vec<u32>,
 }
 
 impl Geometry {
+    /// Builds the earshot of every robot from the robots of its 3 × 3
+    /// cells: O(N·k). A robot that blocks the line of sight of a pair d
+    /// apart lies within √(d² + R²) < d + R of the receiver, so testing
+    /// the robots within earshot + R gives the same occlusions as testing
+    /// all N − 2.
     pub fn new(config: &Config) -> Result<Geometry> {
         let a = &config.arena;
         let c = &config.channel;
         let n = a.robots as usize;
         let p = positions(a)?;
         let earshot_m = c.range_m + c.distance_noise_m + EARSHOT_MARGIN_M;
-        let distance = |r: usize, s: usize| p[r].distance(p[s]);
+        let reach_m = earshot_m + a.body_radius_m + BLOCKER_MARGIN_M;
+        let mut cells = Cells::new(reach_m);
+        for (i, &q) in p.iter().enumerate() {
+            cells.insert(i as u32, q);
+        }
+        let neighbourhoods: u64 = (0..n)
+            .into_par_iter()
+            .map(|r| cells.around(p[r]).count() as u64)
+            .sum();
+        let bytes = Self::table_bytes(n as u64, neighbourhoods);
+        crate::memory::check(bytes, &format!("N = {n} (its earshot tables)"), |limit| {
+            format!(
+                "the largest N that fits at this density is about {}",
+                limit * n as u64 / bytes
+            )
+        })?;
+
         let loss = |d: f64| {
             let x = ((d - c.loss_near_m) / (c.loss_far_m - c.loss_near_m)).clamp(0.0, 1.0);
             c.loss_near + (c.loss_far - c.loss_near) * x
         };
-
-        // Rows are independent: one receiver per task.
-        let mut ranking = vec![0u32; n * (n - 1)];
-        ranking
-            .par_chunks_mut(n - 1)
-            .enumerate()
-            .for_each(|(r, row)| {
-                let mut senders: Vec<usize> = (0..n).filter(|&s| s != r).collect();
-                // Stable insertion by distance; within 1e-9 m the lower index stays first.
-                senders.sort_by(|&a, &b| {
-                    let (da, db) = (distance(r, a), distance(r, b));
+        let rows: Vec<Vec<(u32, Pair)>> = (0..n)
+            .into_par_iter()
+            .map(|r| {
+                let mut near: Vec<u32> = cells
+                    .around(p[r])
+                    .filter(|&k| k as usize != r && p[k as usize].distance(p[r]) < reach_m)
+                    .collect();
+                near.sort_unstable();
+                let mut row: Vec<(u32, f64)> = near
+                    .iter()
+                    .map(|&s| (s, p[r].distance(p[s as usize])))
+                    .filter(|&(s, d)| {
+                        d < earshot_m
+                            && !near.iter().any(|&k| {
+                                k != s && blocks(&p, r, s as usize, k as usize, a.body_radius_m)
+                            })
+                    })
+                    .collect();
+                // Stable, from index order; within 1e-9 m the lower index stays first.
+                row.sort_by(|&(a, da), &(b, db)| {
                     if (da - db).abs() < 1e-9 {
                         a.cmp(&b)
                     } else {
                         da.total_cmp(&db)
                     }
                 });
-                for (place, s) in row.iter_mut().zip(senders) {
-                    *place = s as u32;
-                }
-            });
+                row.into_iter()
+                    .map(|(s, d)| {
+                        let v = p[s as usize] - p[r];
+                        let pair = Pair {
+                            distance_m: d as f32,
+                            bearing_rad: v.y.atan2(v.x) as f32,
+                            loss_probability: loss(d) as f32,
+                            flags: EARSHOT,
+                        };
+                        (s, pair)
+                    })
+                    .collect()
+            })
+            .collect();
 
-        let mut pairs = vec![Pair::default(); n * n];
-        pairs.par_chunks_mut(n).enumerate().for_each(|(r, row)| {
-            let shadows = Shadows::new(
-                &p,
-                r,
-                &ranking[r * (n - 1)..(r + 1) * (n - 1)],
-                a.body_radius_m,
-            );
-            for s in (0..n).filter(|&s| s != r) {
-                let d = distance(r, s);
-                let v = p[s] - p[r];
-                let occluded = shadows.occluded(&p, s);
-                row[s] = Pair {
-                    distance_m: d as f32,
-                    bearing_rad: v.y.atan2(v.x) as f32,
-                    loss_probability: loss(d) as f32,
-                    flags: if occluded {
-                        OCCLUDED
-                    } else if d < earshot_m {
-                        EARSHOT
-                    } else {
-                        0
-                    },
-                };
-            }
-        });
-
-        let mut earshot = vec![];
-        let mut earshot_starts = vec![0u32];
-        for r in 0..n {
-            let row = &ranking[r * (n - 1)..(r + 1) * (n - 1)];
-            earshot.extend(
-                row.iter()
-                    .filter(|&&s| pairs[r * n + s as usize].in_earshot()),
-            );
-            earshot_starts.push(earshot.len() as u32);
-        }
-        Ok(Geometry {
+        let mut geometry = Geometry {
             robots: a.robots,
             positions: p,
-            pairs,
-            ranking,
-            earshot,
-            earshot_starts,
-        })
+            senders: Vec::with_capacity(rows.iter().map(Vec::len).sum()),
+            pairs: Vec::with_capacity(rows.iter().map(Vec::len).sum()),
+            starts: vec![0],
+        };
+        for row in rows {
+            for (s, pair) in row {
+                geometry.senders.push(s);
+                geometry.pairs.push(pair);
+            }
+            geometry.starts.push(geometry.senders.len() as u32);
+        }
+        Ok(geometry)
     }
 
-    /// Receiver r's earshot, nearest first (its ranking, the senders out of
-    /// earshot left out).
+    /// Bytes of the tables of N robots with `entries` earshot pairs, or
+    /// an upper bound on them: positions, starts, senders and pairs.
+    pub fn table_bytes(robots: u64, entries: u64) -> u64 {
+        robots * (16 + 4) + entries * (4 + size_of::<Pair>() as u64)
+    }
+
+    /// Receiver r's earshot, nearest first.
     pub fn earshot(&self, r: usize) -> &[u32] {
-        &self.earshot[self.earshot_starts[r] as usize..self.earshot_starts[r + 1] as usize]
+        &self.senders[self.starts[r] as usize..self.starts[r + 1] as usize]
+    }
+
+    /// What receiver r knows of each sender of `earshot(r)`, in its order.
+    pub fn earshot_pairs(&self, r: usize) -> &[Pair] {
+        &self.pairs[self.starts[r] as usize..self.starts[r + 1] as usize]
     }
 
     /// Whether any two robots are in each other's earshot.
     pub fn has_earshot(&self) -> bool {
-        !self.earshot.is_empty()
+        !self.senders.is_empty()
     }
 
-    /// The bytes of the tables `new` builds for N robots: the pairs, the
-    /// rankings and the positions.
-    pub fn table_bytes(robots: u32) -> u64 {
-        let n = robots as u64;
-        n * n * size_of::<Pair>() as u64 + n * n.saturating_sub(1) * 4 + n * 16
+    /// The N × N tables of the GPU kernels that read senders in index
+    /// order (narrow.wgsl, wide.wgsl), receiver r and sender s at r·N + s:
+    /// the pair (all zero outside earshot), and where s stands in r's
+    /// earshot (0 = nearest; N outside it).
+    pub fn dense(&self) -> (Vec<Pair>, Vec<u32>) {
+        let n = self.robots as usize;
+        let mut pairs = vec![Pair::default(); n * n];
+        let mut places = vec![n as u32; n * n];
+        for r in 0..n {
+            for (k, (&s, &pair)) in self
+                .earshot(r)
+                .iter()
+                .zip(self.earshot_pairs(r))
+                .enumerate()
+            {
+                pairs[r * n + s as usize] = pair;
+                places[r * n + s as usize] = k as u32;
+            }
+        }
+        (pairs, places)
     }
 
-    pub fn pair(&self, r: usize, s: usize) -> &Pair {
-        &self.pairs[r * self.robots as usize + s]
+    /// The largest distance between two robots, in metres: the widest pair
+    /// of the convex hull's vertices (rotating calipers), O(N log N).
+    pub fn diameter_m(&self) -> f64 {
+        let hull = convex_hull(&self.positions);
+        let m = hull.len();
+        if m < 3 {
+            return hull
+                .first()
+                .zip(hull.last())
+                .map_or(0.0, |(a, b)| a.distance(*b));
+        }
+        let mut best = 0f64;
+        let mut j = 1;
+        for i in 0..m {
+            let next = (i + 1) % m;
+            let edge = hull[next] - hull[i];
+            while edge.perp_dot(hull[(j + 1) % m] - hull[j]) > 0.0 {
+                j = (j + 1) % m;
+            }
+            best = best
+                .max(hull[i].distance(hull[j]))
+                .max(hull[next].distance(hull[j]));
+        }
+        best
     }
+}
 
-    /// Receiver r's senders, nearest first.
-    pub fn ranking(&self, r: usize) -> &[u32] {
-        let k = self.robots as usize - 1;
-        &self.ranking[r * k..(r + 1) * k]
+/// The convex hull's vertices counter-clockwise, collinear points left out
+/// (Andrew's monotone chain).
+fn convex_hull(points: &[DVec2]) -> Vec<DVec2> {
+    let mut sorted = points.to_vec();
+    sorted.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    sorted.dedup();
+    if sorted.len() < 3 {
+        return sorted;
     }
+    let turn = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    let mut hull: Vec<DVec2> = Vec::with_capacity(2 * sorted.len());
+    for pass in [
+        &sorted[..],
+        &sorted.iter().rev().copied().collect::<Vec<_>>()[..],
+    ] {
+        let floor = hull.len();
+        for &q in pass {
+            while hull.len() >= floor + 2
+                && turn(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    hull
 }
 
 /// Robot k blocks the line of sight r–s: its centre lies within `radius`
 /// of the segment, its projection strictly inside it.
-fn blocks(p: &[DVec2], r: usize, s: usize, k: usize, radius: f64) -> bool {
+pub fn blocks(p: &[DVec2], r: usize, s: usize, k: usize, radius: f64) -> bool {
     let seg = p[s] - p[r];
     let along = (p[k] - p[r]).dot(seg) / seg.length_squared();
     let foot = p[r] + seg * along;
     along > 0.0 && along < 1.0 && p[k].distance(foot) < radius
-}
-
-/// Which robots may block receiver r's view in each direction: an angular
-/// sweep instead of testing every third robot against every sender.
-///
-/// Robot k at distance d_k can block a sender only within asin(radius/d_k)
-/// of k's bearing, and only if d_k² < d_s² + radius². The directions are cut
-/// into N bins; each bin lists, nearest first, the robots whose shadow
-/// (widened by a margin far above f64 rounding) reaches it. `occluded` then
-/// applies the exact test `blocks` to the listed robots only, so the answer
-/// is the same as testing all N − 2 of them.
-struct Shadows {
-    r: usize,
-    radius: f64,
-    /// Each robot's distance from r (0 for r itself).
-    distance: Vec<f64>,
-    bins: usize,
-    /// Bin b's robots are `members[starts[b]..starts[b + 1]]`.
-    starts: Vec<usize>,
-    members: Vec<u32>,
-}
-
-/// Angular margin on every shadow, in radians.
-const SHADOW_MARGIN_RAD: f64 = 1e-7;
-
-impl Shadows {
-    /// `nearest_first`: the other robots by distance from r.
-    fn new(p: &[DVec2], r: usize, nearest_first: &[u32], radius: f64) -> Shadows {
-        let bins = p.len();
-        let bin_of = |angle: f64| ((angle + PI) / TAU * bins as f64).floor() as i64;
-        let distance: Vec<f64> = p.iter().map(|q| q.distance(p[r])).collect();
-        // Each robot's bins, as a range that may wrap; all bins when its shadow is that wide.
-        let spans: Vec<(i64, i64)> = nearest_first
-            .iter()
-            .map(|&k| {
-                let v = p[k as usize] - p[r];
-                let theta = v.y.atan2(v.x);
-                let ratio = radius / distance[k as usize];
-                if ratio > 0.999 {
-                    return (0, bins as i64 - 1);
-                }
-                let half = ratio.asin() + SHADOW_MARGIN_RAD;
-                let (lo, hi) = (bin_of(theta - half), bin_of(theta + half));
-                if hi - lo + 1 >= bins as i64 {
-                    (0, bins as i64 - 1)
-                } else {
-                    (lo, hi)
-                }
-            })
-            .collect();
-        let mut starts = vec![0usize; bins + 1];
-        for &(lo, hi) in &spans {
-            for b in lo..=hi {
-                starts[b.rem_euclid(bins as i64) as usize + 1] += 1;
-            }
-        }
-        for b in 0..bins {
-            starts[b + 1] += starts[b];
-        }
-        let mut fill = starts.clone();
-        let mut members = vec![0u32; starts[bins]];
-        for (&k, &(lo, hi)) in nearest_first.iter().zip(&spans) {
-            for b in lo..=hi {
-                let b = b.rem_euclid(bins as i64) as usize;
-                members[fill[b]] = k;
-                fill[b] += 1;
-            }
-        }
-        Shadows {
-            r,
-            radius,
-            distance,
-            bins,
-            starts,
-            members,
-        }
-    }
-
-    /// Some third robot blocks the line of sight from r to s.
-    fn occluded(&self, p: &[DVec2], s: usize) -> bool {
-        let v = p[s] - p[self.r];
-        let theta = v.y.atan2(v.x);
-        let b = (((theta + PI) / TAU * self.bins as f64).floor() as i64)
-            .rem_euclid(self.bins as i64) as usize;
-        // Past the ranking's 1e-9 m tie window, so that stopping at the first
-        // robot beyond reach cannot skip a nearer one listed after it.
-        let reach = (v.length_squared() + self.radius * self.radius).sqrt() * (1.0 + 1e-9) + 1e-8;
-        self.members[self.starts[b]..self.starts[b + 1]]
-            .iter()
-            .map(|&k| k as usize)
-            .take_while(|&k| self.distance[k] < reach)
-            .any(|k| k != s && blocks(p, self.r, s, k, self.radius))
-    }
 }
 
 #[cfg(test)]
@@ -419,23 +435,15 @@ mod tests {
     }
 
     #[test]
-    fn earshot_is_in_sight_and_within_range_plus_noise() {
+    fn earshot_is_symmetric() {
         for (layout, n) in [(Layout::Ring, 12), (Layout::Grid, 16), (Layout::Disc, 60)] {
-            let mut config = Config::default();
-            config.arena.layout = layout;
-            config.arena.robots = n;
-            let g = Geometry::new(&config).unwrap();
-            let reach = config.channel.range_m + config.channel.distance_noise_m + 1e-6;
+            let g = geometry(layout, n);
             for r in 0..n as usize {
-                for s in (0..n as usize).filter(|&s| s != r) {
-                    let d = g.positions[r].distance(g.positions[s]);
-                    let pair = g.pair(r, s);
-                    assert_eq!(
-                        pair.in_earshot(),
-                        d < reach && !pair.occluded(),
+                for &s in g.earshot(r) {
+                    assert!(
+                        g.earshot(s as usize).contains(&(r as u32)),
                         "{layout:?} {r} {s}"
                     );
-                    assert_eq!(pair.in_earshot(), g.pair(s, r).in_earshot(), "symmetric");
                 }
             }
             assert!(g.has_earshot());
@@ -456,25 +464,20 @@ mod tests {
     #[test]
     fn a_line_of_three_occludes_its_ends() {
         let g = geometry(Layout::Line, 3);
-        assert_eq!(g.pair(0, 2).occluded(), true);
-        assert_eq!(g.pair(2, 0).occluded(), true);
-        assert_eq!(g.pair(0, 1).occluded(), false);
-        assert_eq!(g.pair(1, 2).occluded(), false);
-        assert_eq!(g.pair(1, 0).occluded(), false);
+        assert_eq!(g.earshot(0), &[1]);
+        assert_eq!(g.earshot(1), &[0, 2]);
+        assert_eq!(g.earshot(2), &[1]);
         // Bearings: east and west.
-        assert_eq!(g.pair(0, 1).bearing_rad, 0.0);
-        assert_eq!(g.pair(1, 0).bearing_rad, std::f32::consts::PI);
+        assert_eq!(g.earshot_pairs(0)[0].bearing_rad, 0.0);
+        assert_eq!(g.earshot_pairs(1)[0].bearing_rad, std::f32::consts::PI);
     }
 
     #[test]
     fn ring_occludes_from_nine() {
-        assert!(geometry(Layout::Ring, 8)
-            .pairs
-            .iter()
-            .all(|p| !p.occluded()));
+        assert_eq!(geometry(Layout::Ring, 8).earshot(0).len(), 7);
         let g = geometry(Layout::Ring, 9);
-        assert_eq!(g.pair(0, 2).occluded(), true);
-        assert_eq!(g.pair(0, 1).occluded(), false);
+        assert!(!g.earshot(0).contains(&2));
+        assert!(g.earshot(0).contains(&1));
     }
 
     #[test]
@@ -482,51 +485,44 @@ mod tests {
         let mut config = Config::default();
         config.arena.layout = Layout::Line;
         config.arena.robots = 2;
-        for (spacing, p) in [
-            (0.01, 0.01),
-            (0.25, 0.5),
-            (0.005, 0.01),
-            (0.30, 0.5),
-            (0.13, 0.255),
-        ] {
+        for (spacing, p) in [(0.01, 0.01), (0.25, 0.5), (0.005, 0.01), (0.13, 0.255)] {
             config.arena.spacing_m = spacing;
             let g = Geometry::new(&config).unwrap();
             assert!(
-                (g.pair(0, 1).loss_probability - p).abs() < 1e-7,
+                (g.earshot_pairs(0)[0].loss_probability - p).abs() < 1e-7,
                 "{spacing} m"
             );
         }
-    }
-
-    /// The definition: every third robot tested against every pair.
-    fn occluded_by_any(p: &[DVec2], r: usize, s: usize, radius: f64) -> bool {
-        (0..p.len())
-            .filter(|&k| k != r && k != s)
-            .any(|k| blocks(p, r, s, k, radius))
+        // Past range and noise, never heard.
+        config.arena.spacing_m = 0.30;
+        assert!(!Geometry::new(&config).unwrap().has_earshot());
     }
 
     #[test]
-    fn the_sweep_finds_the_occlusions_of_testing_every_third_robot() {
-        for layout in [Layout::Ring, Layout::Grid, Layout::Line] {
-            for robots in [2, 3, 5, 9, 16, 33, 64, 100, 150] {
-                for (spacing, radius) in
-                    [(0.10, 0.035), (0.07, 0.035), (0.03, 0.035), (0.10, 0.0501)]
-                {
-                    let mut config = Config::default();
-                    config.arena.layout = layout;
-                    config.arena.robots = robots;
-                    config.arena.spacing_m = spacing;
-                    config.arena.body_radius_m = radius;
-                    let g = Geometry::new(&config).unwrap();
-                    let n = robots as usize;
-                    for r in 0..n {
-                        for s in (0..n).filter(|&s| s != r) {
-                            assert_eq!(
-                                g.pair(r, s).occluded(),
-                                occluded_by_any(&g.positions, r, s, radius),
-                                "{layout:?} N = {robots}, spacing {spacing}, radius {radius}: {r} → {s}"
-                            );
-                        }
+    fn earshot_is_nearest_first_ties_to_lower_index() {
+        let g = geometry(Layout::Ring, 4);
+        // Robot 0's neighbours 1 and 3 are equally near, 2 is across.
+        assert_eq!(g.earshot(0), &[1, 3, 2]);
+        assert_eq!(g.earshot(2), &[1, 3, 0]);
+        let g = geometry(Layout::Grid, 5);
+        // 3 columns: robot 4 sits at (1, 1); 1 and 3 are one spacing away.
+        assert_eq!(g.earshot(4), &[1, 3, 0, 2]);
+    }
+
+    #[test]
+    fn the_dense_tables_hold_the_earshot_and_zero_elsewhere() {
+        let g = geometry(Layout::Grid, 16);
+        let (pairs, places) = g.dense();
+        for r in 0..16 {
+            for s in 0..16 {
+                match g.earshot(r).iter().position(|&x| x as usize == s) {
+                    Some(k) => {
+                        assert_eq!(pairs[r * 16 + s], g.earshot_pairs(r)[k]);
+                        assert_eq!(places[r * 16 + s], k as u32);
+                    }
+                    None => {
+                        assert_eq!(pairs[r * 16 + s], Pair::default());
+                        assert_eq!(places[r * 16 + s], 16);
                     }
                 }
             }
@@ -534,48 +530,20 @@ mod tests {
     }
 
     #[test]
-    fn the_sweep_is_exact_on_clustered_random_robots() {
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        for trial in 0..40 {
-            let n = rng.random_range(3..120);
-            let scale = [0.05, 0.3, 2.0][trial % 3];
-            let p: Vec<DVec2> = (0..n)
-                .map(|_| {
-                    DVec2::new(
-                        rng.random_range(-scale..scale),
-                        rng.random_range(-scale..scale),
-                    )
-                })
-                .collect();
-            let radius = 0.035;
-            for r in 0..n {
-                let mut nearest: Vec<u32> = (0..n as u32).filter(|&s| s as usize != r).collect();
-                nearest.sort_by(|&a, &b| {
-                    p[a as usize]
-                        .distance(p[r])
-                        .total_cmp(&p[b as usize].distance(p[r]))
-                });
-                let shadows = Shadows::new(&p, r, &nearest, radius);
-                for s in (0..n).filter(|&s| s != r) {
-                    assert_eq!(
-                        shadows.occluded(&p, s),
-                        occluded_by_any(&p, r, s, radius),
-                        "trial {trial}, N = {n}: {r} → {s}"
-                    );
-                }
-            }
+    fn the_diameter_is_the_widest_pair() {
+        for (layout, n) in [
+            (Layout::Ring, 2),
+            (Layout::Ring, 7),
+            (Layout::Grid, 10),
+            (Layout::Line, 5),
+            (Layout::Disc, 300),
+        ] {
+            let g = geometry(layout, n);
+            let p = &g.positions;
+            let widest = (0..p.len())
+                .flat_map(|i| (0..i).map(move |k| p[i].distance(p[k])))
+                .fold(0.0, f64::max);
+            assert_eq!(g.diameter_m(), widest, "{layout:?} N = {n}");
         }
-    }
-
-    #[test]
-    fn ranking_is_nearest_first_ties_to_lower_index() {
-        let g = geometry(Layout::Ring, 4);
-        // Robot 0's neighbours 1 and 3 are equally near, 2 is across.
-        assert_eq!(g.ranking(0), &[1, 3, 2]);
-        assert_eq!(g.ranking(2), &[1, 3, 0]);
-        let g = geometry(Layout::Grid, 5);
-        // 3 columns: robot 4 sits at (1, 1); 1 and 3 are one spacing away.
-        assert_eq!(g.ranking(4), &[1, 3, 0, 2]);
     }
 }

@@ -3,6 +3,8 @@
 
 use std::f32::consts::{PI, TAU};
 
+use rayon::prelude::*;
+
 use crate::config::FitnessPairs;
 
 /// d(a, b) ∈ [0, π] for headings in [0, 2π): the shorter arc.
@@ -16,30 +18,44 @@ pub fn angular_distance(a: f32, b: f32) -> f32 {
     }
 }
 
-/// H_t over the pairs r < c (under `earshot`, those with `in_earshot(r,
-/// c)`). `mean` sums each r's row in ascending c, then the rows in
-/// ascending r (the order the shader reduces in), then divides.
-pub fn heading_spread(
+/// H_t over the pairs r < c, or under `earshot` over those in each
+/// other's earshot (`earshot(r)`: receiver r's). `mean` sums each r's row
+/// in ascending c, then the rows in ascending r (the order the shader
+/// reduces in), then divides; the largest does not depend on the order it
+/// is taken in, so `earshot` walks the lists, O(N·k).
+pub fn heading_spread<'a>(
     headings: &[f32],
     pairs: FitnessPairs,
-    in_earshot: impl Fn(usize, usize) -> bool,
+    earshot: impl Fn(usize) -> &'a [u32] + Sync,
 ) -> f32 {
     let n = headings.len();
-    if pairs == FitnessPairs::Max && n > SORTED_FROM {
-        return widest_pair(headings);
-    }
-    let rows = (0..n).map(|r| {
-        let row = (r + 1..n)
-            .filter(|&c| pairs != FitnessPairs::Earshot || in_earshot(r, c))
-            .map(|c| angular_distance(headings[r], headings[c]));
-        match pairs {
-            FitnessPairs::Max | FitnessPairs::Earshot => row.fold(0.0, f32::max),
-            FitnessPairs::Mean => row.fold(0.0, |acc, d| acc + d),
-        }
-    });
+    let distance = |r: usize, c: usize| angular_distance(headings[r], headings[c]);
     match pairs {
-        FitnessPairs::Max | FitnessPairs::Earshot => rows.fold(0.0, f32::max),
-        FitnessPairs::Mean => rows.fold(0.0, |acc, d| acc + d) / (n * (n - 1) / 2) as f32,
+        FitnessPairs::Earshot => (0..n)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|r| {
+                earshot(r)
+                    .iter()
+                    .filter(|&&c| c as usize > r)
+                    .map(|&c| distance(r, c as usize))
+                    .fold(0.0, f32::max)
+            })
+            .reduce(|| 0.0, f32::max),
+        FitnessPairs::Max if n > SORTED_FROM => widest_pair(headings),
+        FitnessPairs::Max => (0..n)
+            .map(|r| (r + 1..n).map(|c| distance(r, c)).fold(0.0, f32::max))
+            .fold(0.0, f32::max),
+        FitnessPairs::Mean => {
+            (0..n)
+                .map(|r| {
+                    (r + 1..n)
+                        .map(|c| distance(r, c))
+                        .fold(0.0, |acc, d| acc + d)
+                })
+                .fold(0.0, |acc, d| acc + d)
+                / (n * (n - 1) / 2) as f32
+        }
     }
 }
 
@@ -98,16 +114,27 @@ pub const SORTED_FROM: usize = 32;
 /// H_t under `max` from the sorted headings. Going round the circle from
 /// θ_i, d(θ_i, ·) rises to the antipode θ_i + π and falls after it (the f32
 /// rounding of each step is monotone too), so the farthest heading from
-/// θ_i is one of those beside the antipode's place: four are tried.
-/// The maximum of the same distances as over every pair, so the same bits.
+/// θ_i is one of those beside the antipode's place: four are tried. The
+/// headings are taken in sorted order, where the antipode's place only
+/// rises within each half circle: one sweep per half, O(N) after an O(N)
+/// radix sort. The maximum of the same distances as over every pair, so
+/// the same bits.
 pub fn widest_pair(headings: &[f32]) -> f32 {
     let n = headings.len();
     let mut sorted = headings.to_vec();
-    sorted.sort_by(f32::total_cmp);
+    radsort::sort(&mut sorted);
     let mut widest = 0.0f32;
-    for &h in headings {
-        let antipode = if h < PI { h + PI } else { h - PI };
-        let at = sorted.partition_point(|&x| x < antipode);
+    let mut at = 0;
+    let mut upper_half = false;
+    for &h in &sorted {
+        if h >= PI && !upper_half {
+            upper_half = true;
+            at = 0;
+        }
+        let antipode = if upper_half { h - PI } else { h + PI };
+        while at < n && sorted[at] < antipode {
+            at += 1;
+        }
         for k in at + n - 2..=at + n + 1 {
             widest = widest.max(angular_distance(h, sorted[k % n]));
         }
@@ -230,7 +257,7 @@ mod tests {
                 })
                 .collect();
             assert_eq!(
-                heading_spread(&h, FitnessPairs::Max, |_, _| true).to_bits(),
+                heading_spread(&h, FitnessPairs::Max, |_| &[]).to_bits(),
                 every_pair_spread(&h).to_bits(),
                 "case {case}, N = {n}"
             );
@@ -247,7 +274,7 @@ mod tests {
         let h = vec![1.25f32; 5];
         assert_eq!(polarisation(&h), 0.0);
         for pairs in [FitnessPairs::Max, FitnessPairs::Mean] {
-            assert_eq!(alignment(heading_spread(&h, pairs, |_, _| true)), 1.0);
+            assert_eq!(alignment(heading_spread(&h, pairs, |_| &[])), 1.0);
         }
     }
 
@@ -258,7 +285,7 @@ mod tests {
             assert!((polarisation(&h) - TAU).abs() < 1e-5, "N = {n}");
         }
         // Two opposite robots: the worst pair, fitness 0.
-        assert!(alignment(heading_spread(&[0.0, PI], FitnessPairs::Max, |_, _| true)).abs() < 1e-7);
+        assert!(alignment(heading_spread(&[0.0, PI], FitnessPairs::Max, |_| &[])).abs() < 1e-7);
     }
 
     #[test]
@@ -300,7 +327,7 @@ mod tests {
             let mean = (0..trials)
                 .map(|k| {
                     let h: Vec<f32> = (0..n).map(|i| TAU * unit(pcg4d([9, k, i, 1])[1])).collect();
-                    alignment(heading_spread(&h, pairs, |_, _| true)) as f64
+                    alignment(heading_spread(&h, pairs, |_| &[])) as f64
                 })
                 .sum::<f64>()
                 / trials as f64;

@@ -35,18 +35,6 @@ impl Model {
 
     pub fn new(config: Config) -> Result<Model> {
         config.validate()?;
-        let n = config.arena.robots;
-        crate::memory::check(
-            Geometry::table_bytes(n),
-            &format!("N = {n} (its N² pair table)"),
-            |limit| {
-                let fits = (1..=n)
-                    .rev()
-                    .find(|&m| Geometry::table_bytes(m) <= limit)
-                    .unwrap_or(0);
-                format!("the largest N that fits is {fits}")
-            },
-        )?;
         let geometry = Geometry::new(&config)?;
         if config.fitness.pairs == crate::config::FitnessPairs::Earshot
             && config.fitness.measure == crate::config::FitnessMeasure::Spread
@@ -66,8 +54,8 @@ impl Model {
 
     /// H_t of one group's headings, under `fitness.pairs` (SPEC §7).
     pub fn spread(&self, headings: &[f32]) -> f32 {
-        metrics::heading_spread(headings, self.config.fitness.pairs, |r, c| {
-            self.geometry.pair(r, c).in_earshot()
+        metrics::heading_spread(headings, self.config.fitness.pairs, |r| {
+            self.geometry.earshot(r)
         })
     }
 

@@ -79,15 +79,32 @@ fn sizes_that_cannot_fit_are_refused_before_allocating() {
         gpu_align(
             &[
                 &args[..],
-                &["--backend", "cpu", "--robots", robots, "--max-memory", cap],
+                &[
+                    "--backend",
+                    "cpu",
+                    "--layout",
+                    "grid",
+                    "--robots",
+                    robots,
+                    "--max-memory",
+                    cap,
+                ],
             ]
             .concat(),
         )
     };
-    // N = 65534, the largest accepted, needs 80 GB of pair table.
+    // N = 65534, the largest accepted, needs 108 MB of earshot tables on a grid.
     for (robots, cap, says) in [
-        ("65534", "16G", "the largest N that fits is 29308"),
-        ("1000", "1M", "the largest N that fits is 228"),
+        (
+            "65534",
+            "64M",
+            "the largest N that fits at this density is about 38762",
+        ),
+        (
+            "1000",
+            "1M",
+            "the largest N that fits at this density is about 694",
+        ),
     ] {
         let out = run(robots, cap);
         let stderr = String::from_utf8_lossy(&out.stderr);
@@ -97,7 +114,8 @@ fn sizes_that_cannot_fit_are_refused_before_allocating() {
             "N = {robots}: {stderr}"
         );
     }
-    assert!(run("228", "1M").status.success());
+    assert!(run("694", "1M").status.success());
+    assert!(run("65534", "1G").status.success());
     let out = run("100", "lots");
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("512M"));

@@ -1,0 +1,88 @@
+//! The CPU path's two mappings (src/cpu/mod.rs `Mapping`): lanes over
+//! groups and lanes over the robots of one group, threads over blocks of
+//! robots. They must give the same bits for every size, layout, medium and
+//! fitness option, on any number of threads.
+
+use gpu_align::config::{FitnessMeasure, FitnessPairs, Layout, Medium};
+use gpu_align::cpu::{CpuEvaluator, Mapping};
+use gpu_align::evaluator::{groups_on_trials, Evaluator};
+use gpu_align::model::TrialKey;
+use gpu_align::{Config, Model};
+
+use crate::util::random_genotypes;
+
+fn fitness(model: &Model, mapping: Mapping, threads: usize) -> Vec<u32> {
+    let genotypes = random_genotypes(2, 31);
+    let keys: Vec<TrialKey> = (0..3).map(|trial| TrialKey { seed: 9, trial }).collect();
+    CpuEvaluator::new(model.clone(), Some(threads))
+        .unwrap()
+        .with_mapping(mapping)
+        .evaluate(&genotypes, &groups_on_trials(genotypes.len(), &keys))
+        .unwrap()
+        .iter()
+        .map(|f| f.to_bits())
+        .collect()
+}
+
+#[test]
+fn lanes_over_robots_give_the_bits_of_lanes_over_groups() {
+    let options = [
+        (FitnessPairs::Max, FitnessMeasure::Spread),
+        (FitnessPairs::Earshot, FitnessMeasure::Spread),
+        (FitnessPairs::Max, FitnessMeasure::Order),
+    ];
+    // Past one task of robots (128) and not a multiple of the lanes.
+    for (layout, robots) in [
+        (Layout::Grid, 64),
+        (Layout::Disc, 301),
+        (Layout::Line, 9),
+        (Layout::Ring, 40),
+        (Layout::Grid, 1027),
+    ] {
+        for medium in [Medium::Ideal, Medium::HalfDuplex, Medium::Slotted] {
+            for (pairs, measure) in options {
+                let mut config = Config::default();
+                config.arena.layout = layout;
+                config.arena.robots = robots;
+                config.arena.steps = 60;
+                config.channel.medium = medium;
+                config.fitness.pairs = pairs;
+                config.fitness.measure = measure;
+                let model = Model::new(config).unwrap();
+                let by_groups = fitness(&model, Mapping::Groups, 2);
+                assert!(by_groups.iter().any(|&f| f32::from_bits(f) > 0.0));
+                for threads in [1, 2] {
+                    assert_eq!(
+                        fitness(&model, Mapping::Robots, threads),
+                        by_groups,
+                        "{layout:?} N = {robots}, {medium:?}, {pairs:?} {measure:?}, {threads} threads"
+                    );
+                }
+            }
+        }
+    }
+    // `mean` is O(N²) per step: a small group.
+    let mut config = Config::default();
+    config.arena.robots = 50;
+    config.arena.layout = Layout::Disc;
+    config.fitness.pairs = FitnessPairs::Mean;
+    config.arena.steps = 60;
+    let model = Model::new(config).unwrap();
+    assert_eq!(
+        fitness(&model, Mapping::Robots, 2),
+        fitness(&model, Mapping::Groups, 1)
+    );
+}
+
+#[test]
+fn small_batches_of_large_groups_run_lanes_over_robots() {
+    let mut config = Config::default();
+    config.arena.robots = 256;
+    let evaluator = CpuEvaluator::new(Model::new(config.clone()).unwrap(), Some(2)).unwrap();
+    assert_eq!(evaluator.mapping(1), Mapping::Robots);
+    assert_eq!(evaluator.mapping(15), Mapping::Robots);
+    assert_eq!(evaluator.mapping(16), Mapping::Groups);
+    config.arena.robots = 255;
+    let evaluator = CpuEvaluator::new(Model::new(config).unwrap(), Some(2)).unwrap();
+    assert_eq!(evaluator.mapping(1), Mapping::Groups);
+}
