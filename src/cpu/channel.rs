@@ -9,7 +9,7 @@ use super::trial::RobotLanes;
 use crate::model::geometry::Pair;
 use crate::model::params::{AS_SENT, MEDIUM_IDEAL, MEDIUM_SLOTTED};
 use crate::model::random::unit;
-use crate::model::{Geometry, Model, Params};
+use crate::model::{Geometry, Params};
 
 /// Reduces an angle in (−3π, 3π) into (−π, π].
 #[inline(always)]
@@ -153,64 +153,101 @@ pub fn receive(
     }
 }
 
-/// What a robot sends at this step, published for the swarm mapping's
-/// receivers (src/cpu/swarm.rs).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Signal {
-    pub emitting: bool,
-    pub message: u32,
-    pub slot: u32,
+/// The earshots of each block of LANES receivers side by side, for the
+/// swarm mapping (src/cpu/swarm.rs): entry k of block b holds the k-th
+/// sender of each lane's receiver, nearest first, and what the receiver
+/// knows of it. Past a receiver's own earshot (and for lanes past the last
+/// robot) the sender is robot N, which never emits.
+pub struct BlockEarshot {
+    /// Block b's entries are `starts[b]..starts[b + 1]`.
+    starts: Vec<usize>,
+    senders: Vec<U32s>,
+    distance: Vec<F32s>,
+    bearing: Vec<F32s>,
+    loss: Vec<F32s>,
+    /// The most entries of any block: the scratch `receive_block` needs.
+    pub longest: usize,
+}
+
+impl BlockEarshot {
+    pub fn new(geometry: &Geometry) -> BlockEarshot {
+        let n = geometry.robots as usize;
+        let mut table = BlockEarshot {
+            starts: vec![0],
+            senders: vec![],
+            distance: vec![],
+            bearing: vec![],
+            loss: vec![],
+            longest: 0,
+        };
+        for first in (0..n).step_by(LANES) {
+            let lanes: [(&[u32], &[Pair]); LANES] = each(|l| match first + l {
+                r if r < n => (geometry.earshot(r), geometry.earshot_pairs(r)),
+                _ => (&[][..], &[][..]),
+            });
+            let longest = lanes.iter().map(|(e, _)| e.len()).max().unwrap_or(0);
+            for k in 0..longest {
+                let pair = |l: usize| lanes[l].1.get(k).copied().unwrap_or_default();
+                table.senders.push(U32s(each(|l| {
+                    lanes[l].0.get(k).copied().unwrap_or(n as u32)
+                })));
+                table.distance.push(F32s(each(|l| pair(l).distance_m)));
+                table.bearing.push(F32s(each(|l| pair(l).bearing_rad)));
+                table.loss.push(F32s(each(|l| pair(l).loss_probability)));
+            }
+            table.starts.push(table.senders.len());
+            table.longest = table.longest.max(longest);
+        }
+        table
+    }
+}
+
+/// What a robot sends at this step, packed for the swarm mapping:
+/// bit 0 emits, bits 1–3 the message, bits 4–6 the slot.
+pub fn signal(emitting: bool, message: u32, slot: u32) -> u32 {
+    u32::from(emitting) | message << 1 | slot << 4
 }
 
 /// `receive` for the swarm mapping: lane l is receiver `first + l` of one
-/// group (lanes at N or past it have no earshot), its senders' signals in
-/// `signals`. The lanes walk their own earshots side by side, the k-th
-/// sender of each at once; per lane the arithmetic and its order are
-/// `receive`'s, so the same bits.
+/// group, block `block` of `earshot`, its senders' packed `signal`s in
+/// `signals` (robot N's last, silent). The lanes walk their own earshots
+/// side by side, the k-th sender of each at once; per lane the arithmetic
+/// and its order are `receive`'s, so the same bits.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn receive_block(
-    model: &Model,
+    params: &Params,
+    earshot: &BlockEarshot,
     keys: &KeyLanes,
     t: u32,
-    first: usize,
-    signals: &[Signal],
+    block: usize,
+    signals: &[u32],
     me: &mut RobotLanes,
     scratch: &mut [Candidate],
 ) {
-    let (params, geometry) = (&model.params, &model.geometry);
-    let n = signals.len();
     let range = F32s::splat(params.range_m);
-    let earshot: [&[u32]; LANES] = each(|l| match first + l {
-        r if r < n => geometry.earshot(r),
-        _ => &[],
-    });
-    let pairs: [&[Pair]; LANES] = each(|l| match first + l {
-        r if r < n => geometry.earshot_pairs(r),
-        _ => &[],
-    });
-    let longest = earshot.iter().map(|e| e.len()).max().unwrap_or(0);
+    let entries = earshot.starts[block]..earshot.starts[block + 1];
+    let first = block * LANES;
     let receivers = U32s(each(|l| (first + l) as u32));
-    let sender = |k: usize| U32s(each(|l| earshot[l].get(k).copied().unwrap_or(0)));
-    let pair = |k: usize, f: fn(&Pair) -> f32| F32s(each(|l| pairs[l].get(k).map_or(0.0, f)));
-    let signal = |s: U32s, f: fn(&Signal) -> u32| U32s(each(|l| f(&signals[s.0[l] as usize])));
-    let my_slot = U32s(each(|l| signals.get(first + l).map_or(0, |s| s.slot)));
+    let mine = U32s(each(|l| signals.get(first + l).copied().unwrap_or(0)));
+    let my_slot = mine.map(|x| x >> 4);
+    let sent = |s: U32s| U32s(each(|l| signals[s.0[l] as usize]));
 
     // Pass 1: candidates, and per lane which slots hold one or more than one.
     let mut seen = U32s::splat(0);
     let mut collided = U32s::splat(0);
-    for (k, candidate) in scratch.iter_mut().enumerate().take(longest) {
-        let s = sender(k);
-        let emitting = Mask(each(|l| {
-            k < earshot[l].len() && signals[s.0[l] as usize].emitting
-        }));
+    for (e, candidate) in entries.clone().zip(scratch.iter_mut()) {
+        let s = earshot.senders[e];
+        let signal = sent(s);
+        let emitting = signal.bit(0);
         candidate.mask = Mask::splat(false);
         if !emitting.any() {
             continue;
         }
         let [x, y, z, _] = pair_draws(keys, t, receivers, s);
         let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
-        let mask = emitting & (pair(k, |p| p.distance_m) + noise).lt(range);
-        let bit = signal(s, |s| s.slot).map(|k| 1 << k);
+        let mask = emitting & (earshot.distance[e] + noise).lt(range);
+        let bit = signal.map(|x| 1 << (x >> 4));
         collided = collided | mask.select_u32(seen & bit, U32s::splat(0));
         seen = seen | mask.select_u32(bit, U32s::splat(0));
         *candidate = Candidate {
@@ -225,12 +262,13 @@ pub fn receive_block(
     let mut senders = U32s::splat(0);
     let mut message = me.message_in;
     let mut got = Mask::splat(false);
-    for (k, c) in scratch.iter().enumerate().take(longest) {
+    for (e, c) in entries.zip(scratch.iter()) {
         if !c.mask.any() {
             continue;
         }
-        let s = sender(k);
-        let slot = signal(s, |s| s.slot);
+        let s = earshot.senders[e];
+        let signal = sent(s);
+        let slot = signal.map(|x| x >> 4);
         let mut blocked = Mask::splat(false);
         if params.medium != MEDIUM_IDEAL {
             blocked = me.emitting & slot.eq(my_slot);
@@ -238,10 +276,7 @@ pub fn receive_block(
         if params.medium == MEDIUM_SLOTTED {
             blocked = blocked | U32s(each(|l| collided.0[l] >> slot.0[l])).bit(0);
         }
-        let kept = c
-            .loss_draw
-            .map_f32(unit)
-            .ge(pair(k, |p| p.loss_probability));
+        let kept = c.loss_draw.map_f32(unit).ge(earshot.loss[e]);
         let received = c.mask & !blocked & kept;
         if !received.any() {
             continue;
@@ -249,19 +284,19 @@ pub fn receive_block(
         let noise = c
             .bearing_draw
             .map_f32(|x| (2.0 * unit(x) - 1.0) * params.bearing_noise_rad);
-        let phi = ((pair(k, |p| p.bearing_rad) - me.heading) + noise).map(wrap_pi);
+        let phi = ((earshot.bearing[e] - me.heading) + noise).map(wrap_pi);
         let sensor = U32s(each(|l| {
             nearest_sensor(phi.0[l], &params.sensor_bearing_rad)
         }));
         sensors = sensors | received.select_u32(sensor.map(|k| 1 << k), U32s::splat(0));
         let low = s.map(|s| if s < 32 { 1 << s } else { 0 });
         senders = senders | received.select_u32(low, U32s::splat(0));
-        let sent = if params.received_message == AS_SENT {
-            signal(s, |s| s.message)
+        let message_sent = if params.received_message == AS_SENT {
+            signal.map(|x| (x >> 1) & 7)
         } else {
             U32s::splat(params.received_message)
         };
-        message = (received & !got).select_u32(sent, message);
+        message = (received & !got).select_u32(message_sent, message);
         got = got | received;
     }
     me.sensors = sensors;

@@ -9,7 +9,7 @@
 
 use rayon::prelude::*;
 
-use super::channel::{receive_block, Candidate, Signal};
+use super::channel::{receive_block, signal, BlockEarshot, Candidate};
 use super::ctrnn::{self, NetworkLanes};
 use super::kinematics::turn;
 use super::lanes::{each, F32s, Mask, U32s, LANES};
@@ -23,17 +23,27 @@ use crate::model::{Model, Network, TrialKey};
 /// task's cost at every N the mapping is used for.
 const TASK_BLOCKS: usize = 16;
 
+/// What phase B of a step reads.
+struct Shared<'a> {
+    model: &'a Model,
+    earshot: &'a BlockEarshot,
+    network: &'a NetworkLanes,
+    keys: &'a KeyLanes,
+    t: u32,
+    /// Each robot's packed `signal` at this step, then robot N's (silent).
+    signals: &'a [u32],
+    motor_draws: &'a [u32],
+}
+
 pub struct SwarmTrial<'m> {
     model: &'m Model,
+    earshot: BlockEarshot,
     network: NetworkLanes,
     keys: KeyLanes,
     blocks: Vec<RobotLanes>,
-    /// Phase A's output: what each robot sends at this step, and its motor draw.
-    signals: Vec<Signal>,
+    signals: Vec<u32>,
     motor_draws: Vec<u32>,
     headings: Vec<f32>,
-    /// The most senders any robot's earshot holds: pass 1's scratch.
-    longest_earshot: usize,
     fitness_sum: f32,
 }
 
@@ -55,86 +65,52 @@ impl<'m> SwarmTrial<'m> {
             .collect();
         SwarmTrial {
             model,
+            earshot: BlockEarshot::new(&model.geometry),
             network: NetworkLanes::new(&[network; LANES]),
             keys: KeyLanes {
                 seed: U32s::splat(key.seed),
                 trial: U32s::splat(key.trial),
             },
             blocks,
-            signals: vec![Signal::default(); n],
+            signals: vec![0; n + 1],
             motor_draws: vec![0; n],
             headings: vec![0.0; n],
-            longest_earshot: (0..n)
-                .map(|r| model.geometry.earshot(r).len())
-                .max()
-                .unwrap_or(0),
             fitness_sum: 0.0,
         }
     }
 
     /// Step `t` of SPEC §5; the headings afterwards are θ(t + 1).
     pub fn step(&mut self, t: u32) {
-        let model = self.model;
-        let keys = &self.keys;
+        let n = self.headings.len();
         let task = TASK_BLOCKS * LANES;
         // A. Who emits was set by the last step's outputs; each robot draws its slot.
-        self.signals
+        let keys = &self.keys;
+        self.signals[..n]
             .par_chunks_mut(task)
             .zip(self.motor_draws.par_chunks_mut(task))
             .zip(self.blocks.par_chunks(TASK_BLOCKS))
             .enumerate()
             .for_each(|(k, ((signals, motor_draws), blocks))| {
-                fast(|| {
-                    for (b, block) in blocks.iter().enumerate() {
-                        let first = (k * TASK_BLOCKS + b) * LANES;
-                        let i = U32s(each(|l| (first + l) as u32));
-                        let [x, y, _, _] = robot_draws(keys, t, i);
-                        for l in 0..LANES {
-                            let Some(signal) = signals.get_mut(b * LANES + l) else {
-                                break;
-                            };
-                            *signal = Signal {
-                                emitting: block.emitting.0[l],
-                                message: block.message_out.0[l],
-                                slot: slot(y.0[l]),
-                            };
-                            motor_draws[b * LANES + l] = x.0[l];
-                        }
-                    }
-                })
+                emit(keys, t, k * TASK_BLOCKS, blocks, signals, motor_draws)
             });
         // B. Each robot hears the published signals, then the network, then the wheels.
-        let (signals, motor_draws, network) = (&self.signals, &self.motor_draws, &self.network);
-        let longest_earshot = self.longest_earshot;
+        let shared = Shared {
+            model: self.model,
+            earshot: &self.earshot,
+            network: &self.network,
+            keys,
+            t,
+            signals: &self.signals,
+            motor_draws: &self.motor_draws,
+        };
         self.blocks
             .par_chunks_mut(TASK_BLOCKS)
             .zip(self.headings.par_chunks_mut(task))
             .enumerate()
-            .for_each(|(k, (blocks, headings))| {
-                fast(|| {
-                    let mut scratch = vec![Candidate::default(); longest_earshot];
-                    for (b, block) in blocks.iter_mut().enumerate() {
-                        let first = (k * TASK_BLOCKS + b) * LANES;
-                        receive_block(model, keys, t, first, signals, block, &mut scratch);
-                        ctrnn::update(network, block);
-                        for l in 0..LANES {
-                            let Some(heading) = headings.get_mut(b * LANES + l) else {
-                                break;
-                            };
-                            block.heading.0[l] = turn(
-                                &model.params,
-                                block.heading.0[l],
-                                block.command.0[l],
-                                motor_draws[first + l],
-                            );
-                            *heading = block.heading.0[l];
-                        }
-                    }
-                })
-            });
+            .for_each(|(k, (blocks, headings))| act(&shared, k * TASK_BLOCKS, blocks, headings));
         // The fitness reads the second half of the trial.
-        if t >= model.steps() / 2 {
-            self.fitness_sum += model.fitness_term(&self.headings);
+        if t >= self.model.steps() / 2 {
+            self.fitness_sum += self.model.fitness_term(&self.headings);
         }
     }
 
@@ -144,6 +120,96 @@ impl<'m> SwarmTrial<'m> {
     }
 }
 
+/// Phase A for the blocks from `first_block` on: each robot's packed
+/// signal and motor draw (`signals` and `motor_draws` start at the block's
+/// first robot and end at the last robot).
+#[inline(always)]
+fn emit_inline(
+    keys: &KeyLanes,
+    t: u32,
+    first_block: usize,
+    blocks: &[RobotLanes],
+    signals: &mut [u32],
+    motor_draws: &mut [u32],
+) {
+    for (b, block) in blocks.iter().enumerate() {
+        let first = (first_block + b) * LANES;
+        let [x, y, _, _] = robot_draws(keys, t, U32s(each(|l| (first + l) as u32)));
+        for l in 0..LANES.min(signals.len() - b * LANES) {
+            signals[b * LANES + l] =
+                signal(block.emitting.0[l], block.message_out.0[l], slot(y.0[l]));
+            motor_draws[b * LANES + l] = x.0[l];
+        }
+    }
+}
+
+/// Phase B for the blocks from `first_block` on; `headings` starts at the
+/// blocks' first robot and ends at the last robot.
+#[inline(always)]
+fn act_inline(
+    shared: &Shared,
+    first_block: usize,
+    blocks: &mut [RobotLanes],
+    headings: &mut [f32],
+) {
+    let params = &shared.model.params;
+    let mut scratch = vec![Candidate::default(); shared.earshot.longest];
+    for (b, block) in blocks.iter_mut().enumerate() {
+        let first = (first_block + b) * LANES;
+        receive_block(
+            params,
+            shared.earshot,
+            shared.keys,
+            shared.t,
+            first_block + b,
+            shared.signals,
+            block,
+            &mut scratch,
+        );
+        ctrnn::update(shared.network, block);
+        for l in 0..LANES.min(headings.len() - b * LANES) {
+            let x = shared.motor_draws[first + l];
+            block.heading.0[l] = turn(params, block.heading.0[l], block.command.0[l], x);
+            headings[b * LANES + l] = block.heading.0[l];
+        }
+    }
+}
+
+/// Defines `$name`, which runs `$inline` compiled for AVX2 where the CPU
+/// has it, as `run_trial` does: no FMA is enabled, so the results are the
+/// portable build's bit for bit.
+macro_rules! with_avx2 {
+    ($name:ident = $inline:ident($($arg:ident: $ty:ty),*)) => {
+        fn $name($($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") {
+                #[target_feature(enable = "avx2")]
+                unsafe fn avx2($($arg: $ty),*) {
+                    $inline($($arg),*)
+                }
+                // SAFETY: the CPU has AVX2, checked just above.
+                return unsafe { avx2($($arg),*) };
+            }
+            $inline($($arg),*)
+        }
+    };
+}
+
+with_avx2!(emit = emit_inline(
+    keys: &KeyLanes,
+    t: u32,
+    first_block: usize,
+    blocks: &[RobotLanes],
+    signals: &mut [u32],
+    motor_draws: &mut [u32]
+));
+with_avx2!(act = act_inline(
+    shared: &Shared,
+    first_block: usize,
+    blocks: &mut [RobotLanes],
+    headings: &mut [f32]
+));
+
 /// A whole trial of one group on the current thread pool; its F_e.
 pub fn run_swarm(model: &Model, network: &Network, key: TrialKey) -> f32 {
     let mut trial = SwarmTrial::new(model, network, key);
@@ -151,20 +217,4 @@ pub fn run_swarm(model: &Model, network: &Network, key: TrialKey) -> f32 {
         trial.step(t);
     }
     trial.fitness()
-}
-
-/// Runs `f` compiled for AVX2 where the CPU has it, as `run_trial` does:
-/// no FMA is enabled, so the results are the portable build's bit for bit.
-#[inline(always)]
-fn fast<R>(f: impl FnOnce() -> R) -> R {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        #[target_feature(enable = "avx2")]
-        unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
-            f()
-        }
-        // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { avx2(f) };
-    }
-    f()
 }

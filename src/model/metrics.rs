@@ -117,30 +117,41 @@ pub const SORTED_FROM: usize = 32;
 /// θ_i is one of those beside the antipode's place: four are tried. The
 /// headings are taken in sorted order, where the antipode's place only
 /// rises within each half circle: one sweep per half, O(N) after an O(N)
-/// radix sort. The maximum of the same distances as over every pair, so
+/// radix sort, in parallel runs. The maximum of the same distances as over every pair, so
 /// the same bits.
 pub fn widest_pair(headings: &[f32]) -> f32 {
     let n = headings.len();
     let mut sorted = headings.to_vec();
     radsort::sort(&mut sorted);
-    let mut widest = 0.0f32;
-    let mut at = 0;
-    let mut upper_half = false;
-    for &h in &sorted {
-        if h >= PI && !upper_half {
-            upper_half = true;
-            at = 0;
+    let antipode = |h: f32| if h < PI { h + PI } else { h - PI };
+    // A run of the sorted headings, from the antipode place of its first.
+    let sweep = |run: &[f32]| {
+        let mut widest = 0.0f32;
+        let mut upper_half = run[0] >= PI;
+        let mut at = sorted.partition_point(|&x| x < antipode(run[0]));
+        for &h in run {
+            if h >= PI && !upper_half {
+                upper_half = true;
+                at = 0;
+            }
+            let a = antipode(h);
+            while at < n && sorted[at] < a {
+                at += 1;
+            }
+            for k in at + n - 2..=at + n + 1 {
+                widest = widest.max(angular_distance(h, sorted[k % n]));
+            }
         }
-        let antipode = if upper_half { h - PI } else { h + PI };
-        while at < n && sorted[at] < antipode {
-            at += 1;
-        }
-        for k in at + n - 2..=at + n + 1 {
-            widest = widest.max(angular_distance(h, sorted[k % n]));
-        }
-    }
-    widest
+        widest
+    };
+    sorted
+        .par_chunks(SWEEP_RUN)
+        .map(sweep)
+        .reduce(|| 0.0, f32::max)
 }
+
+/// Sorted headings per parallel task of `widest_pair`.
+const SWEEP_RUN: usize = 8192;
 
 /// P = Σ_i min_{c≠i} d(θ_i, θ_c): 0 aligned, 2π evenly spread, π on average at random.
 /// The nearest heading to θ_i is one of its two neighbours in the sorted
@@ -236,8 +247,13 @@ mod tests {
                 })
                 .sum()
         };
-        for case in 0..400u32 {
-            let n = 33 + (case % 7) as usize * 61;
+        // The last cases span several parallel runs of the sweep.
+        for case in 0..408u32 {
+            let n = if case < 400 {
+                33 + (case % 7) as usize * 61
+            } else {
+                SWEEP_RUN + SWEEP_RUN / 2 + 3
+            };
             let h: Vec<f32> = (0..n as u32)
                 .map(|i| {
                     let u = unit(pcg4d([case, i, 77, 1])[0]);
