@@ -46,6 +46,59 @@ pub trait Evaluator {
 
     /// One trial step by step: `steps × N` records, step-major.
     fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>>;
+
+    /// One trial sampled for the polarisation experiments (`Samples`); by
+    /// default read from `record`.
+    fn sample(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Samples> {
+        let robots = self.model().params.robots;
+        Ok(Samples::from_records(
+            robots,
+            key,
+            &self.record(genotype, key)?,
+        ))
+    }
+
+    /// The model it runs.
+    fn model(&self) -> &crate::model::Model;
+}
+
+/// Steps between two samples of a trial's headings.
+pub const SAMPLE_STEPS: u32 = 5;
+
+/// What the polarisation experiments read of one trial, without keeping
+/// every step of every robot: the headings θ(0), θ(5), θ(10), … (5k ≤ T)
+/// and θ(T), and the robot-steps that heard a signal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Samples {
+    pub headings: Vec<Vec<f32>>,
+    pub last: Vec<f32>,
+    pub receptions: u64,
+    pub robot_steps: u64,
+}
+
+impl Samples {
+    /// From a trial's records (`record`) of N = `robots`.
+    pub fn from_records(robots: u32, key: TrialKey, records: &[StepRecord]) -> Samples {
+        let n = robots as usize;
+        let start = (0..robots)
+            .map(|i| crate::model::random::initial_heading(key, i))
+            .collect();
+        let headings = |step: &[StepRecord]| step.iter().map(|r| r.heading).collect();
+        Samples {
+            headings: std::iter::once(start)
+                .chain(
+                    records
+                        .chunks(n)
+                        .skip(SAMPLE_STEPS as usize - 1)
+                        .step_by(SAMPLE_STEPS as usize)
+                        .map(headings),
+                )
+                .collect(),
+            last: records.chunks(n).last().map_or(vec![], headings),
+            receptions: records.iter().filter(|r| r.sensors != 0).count() as u64,
+            robot_steps: records.len() as u64,
+        }
+    }
 }
 
 /// Bytes a command holds per group of a batch: its spec, its F_e and its

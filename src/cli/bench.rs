@@ -26,8 +26,8 @@ pub struct Args {
     #[arg(long = "backends", value_enum, value_delimiter = ',', num_args = 1.., default_values_t = [Backend::Cpu, Backend::Gpu])]
     backends: Vec<Backend>,
     /// The GPU kernel's thread layouts to measure [default: robots and
-    /// groups up to N = 32, workgroup above]; a layout is skipped at the N
-    /// it does not take.
+    /// groups up to N = 32, workgroup and swarm above]; a layout is skipped
+    /// at the N it does not take.
     #[arg(long, value_enum, value_delimiter = ',', num_args = 1..)]
     gpu_layouts: Vec<ThreadLayout>,
     /// Build the GPU kernel with wgpu's runtime checks.
@@ -56,11 +56,11 @@ pub struct Args {
 /// is compared with.
 fn evaluators(args: &Args, robots: u32) -> Vec<BackendArgs> {
     let gpu_layouts: Vec<ThreadLayout> = if args.gpu_layouts.is_empty() {
-        // The workgroup layout only where the others cannot go.
+        // The layouts for large groups only where the others cannot go.
         if ThreadLayout::Robots.takes(robots) {
             vec![ThreadLayout::Robots, ThreadLayout::Groups]
         } else {
-            vec![ThreadLayout::Workgroup]
+            vec![ThreadLayout::Workgroup, ThreadLayout::Swarm]
         }
     } else {
         let (taken, skipped): (Vec<ThreadLayout>, Vec<ThreadLayout>) = args
@@ -186,7 +186,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             None => args.groups.clone(),
         };
         for backend in evaluators(&args, robots) {
-            let mut evaluator = backend.evaluator(model.clone())?;
+            let mut evaluator = match backend.evaluator(model.clone()) {
+                // Past the adapter's workgroup, the workgroup layout cannot go.
+                Err(e @ gpu_align::Error::DoesNotFit(_)) if backend.backend != Backend::Cpu => {
+                    eprintln!("gpu-align: note: {e}; skipped");
+                    continue;
+                }
+                evaluator => evaluator?,
+            };
             for &groups in &groups {
                 let mut m = measure(&model, evaluator.as_mut(), groups as usize, args.repeats)?;
                 m.gpu_over_cpu = gpu_over_cpu(&rows, &m);

@@ -13,7 +13,9 @@ pub mod trial;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::evaluator::{check_fitness, check_records, Evaluator, Group, StepRecord};
+use crate::evaluator::{
+    check_fitness, check_records, Evaluator, Group, Samples, StepRecord, SAMPLE_STEPS,
+};
 use crate::model::{Genotype, Model, Network, TrialKey};
 use lanes::{F32s, LANES};
 use trial::TrialLanes;
@@ -75,10 +77,6 @@ impl CpuEvaluator {
             },
         )
     }
-
-    pub fn model(&self) -> &Model {
-        &self.model
-    }
 }
 
 impl Evaluator for CpuEvaluator {
@@ -96,6 +94,43 @@ impl Evaluator for CpuEvaluator {
 
     fn exact(&self) -> bool {
         true
+    }
+
+    fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Large groups run lanes over robots on every thread, sampling as
+    /// they go instead of recording every step.
+    fn sample(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Samples> {
+        let model = &self.model;
+        if model.params.robots < SWARM_FROM {
+            return Ok(Samples::from_records(
+                model.params.robots,
+                key,
+                &self.record(genotype, key)?,
+            ));
+        }
+        let network = model.decode(genotype);
+        Ok(self.pool.install(|| {
+            let mut trial = swarm::SwarmTrial::new(model, &network, key);
+            let mut samples = Samples {
+                headings: vec![trial.headings().to_vec()],
+                last: vec![],
+                receptions: 0,
+                robot_steps: 0,
+            };
+            for t in 0..model.steps() {
+                trial.step(t);
+                samples.receptions += trial.receptions();
+                samples.robot_steps += model.params.robots as u64;
+                if (t + 1) % SAMPLE_STEPS == 0 {
+                    samples.headings.push(trial.headings().to_vec());
+                }
+            }
+            samples.last = trial.headings().to_vec();
+            samples
+        }))
     }
 
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {

@@ -74,7 +74,7 @@ impl<'m> SwarmTrial<'m> {
             blocks,
             signals: vec![0; n + 1],
             motor_draws: vec![0; n],
-            headings: vec![0.0; n],
+            headings: (0..n as u32).map(|i| initial_heading(key, i)).collect(),
             fitness_sum: 0.0,
         }
     }
@@ -112,6 +112,22 @@ impl<'m> SwarmTrial<'m> {
         if t >= self.model.steps() / 2 {
             self.fitness_sum += self.model.fitness_term(&self.headings);
         }
+    }
+
+    /// θ(t) before step t, θ(T) at the end.
+    pub fn headings(&self) -> &[f32] {
+        &self.headings
+    }
+
+    /// The robots that heard a signal at the last step.
+    pub fn receptions(&self) -> u64 {
+        let n = self.headings.len();
+        let heard = |(b, block): (usize, &RobotLanes)| {
+            (0..LANES)
+                .filter(|&l| b * LANES + l < n && block.sensors.0[l] != 0)
+                .count() as u64
+        };
+        self.blocks.iter().enumerate().map(heard).sum()
     }
 
     /// F_e: the mean of the step terms over the second half.

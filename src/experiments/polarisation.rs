@@ -9,9 +9,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, Group};
 use crate::experiments::post_evaluation::mean_and_sem;
-use crate::experiments::trace::polarisation_series;
 use crate::files::write_atomic;
-use crate::model::metrics::order_parameter;
+use crate::model::metrics::{order_parameter, polarisation};
 use crate::model::{Genotype, Model, TrialKey};
 use crate::plots::{Chart, Series};
 
@@ -80,17 +79,12 @@ pub fn polarisation_of(
         .collect();
     let mut series: Vec<Vec<f32>> = vec![];
     let (mut heard, mut robot_steps, mut order) = (0u64, 0u64, 0.0);
-    let n = model.params.robots as usize;
     for &key in &keys {
-        let records = evaluator.record(genotype, key)?;
-        heard += records.iter().filter(|r| r.sensors != 0).count() as u64;
-        robot_steps += records.len() as u64;
-        let last: Vec<f32> = records[records.len() - n..]
-            .iter()
-            .map(|r| r.heading)
-            .collect();
-        order += order_parameter(&last) / trials as f64;
-        series.push(polarisation_series(model, key, &records));
+        let samples = evaluator.sample(genotype, key)?;
+        heard += samples.receptions;
+        robot_steps += samples.robot_steps;
+        order += order_parameter(&samples.last) / trials as f64;
+        series.push(samples.headings.iter().map(|h| polarisation(h)).collect());
     }
     let groups: Vec<Group> = keys.iter().map(|&key| Group { genotype: 0, key }).collect();
     let fitness = evaluator.evaluate(std::slice::from_ref(genotype), &groups)?;

@@ -5,9 +5,8 @@
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::evaluator::{Evaluator, StepRecord};
+use crate::evaluator::{Evaluator, Samples, StepRecord};
 use crate::model::metrics::polarisation;
-use crate::model::random::initial_heading;
 use crate::model::{Genotype, Model, TrialKey};
 
 /// One robot at one step; the CSV row of `gpu-align trace`.
@@ -110,16 +109,10 @@ pub fn trace(
 /// SPEC §7: P(θ(0)), then P after every 5 steps, θ(5k) for 5k ≤ T, from a
 /// trial's records.
 pub fn polarisation_series(model: &Model, key: TrialKey, records: &[StepRecord]) -> Vec<f32> {
-    let n = model.params.robots;
-    let start: Vec<f32> = (0..n).map(|i| initial_heading(key, i)).collect();
-    std::iter::once(polarisation(&start))
-        .chain(
-            records
-                .chunks(n as usize)
-                .skip(4)
-                .step_by(5)
-                .map(|step| polarisation(&step.iter().map(|r| r.heading).collect::<Vec<_>>())),
-        )
+    Samples::from_records(model.params.robots, key, records)
+        .headings
+        .iter()
+        .map(|h| polarisation(h))
         .collect()
 }
 

@@ -37,15 +37,25 @@ pub enum ThreadLayout {
     /// One workgroup per group, an invocation per robot, the geometry in
     /// device memory: for groups of more than 32 robots.
     Workgroup,
+    /// An invocation per robot over as many workgroups as a group needs, a
+    /// dispatch per phase of each step, the earshot lists in device memory:
+    /// for groups larger than a workgroup.
+    Swarm,
 }
 
 impl ThreadLayout {
-    /// The workgroup layout past 32 robots; below, per group on a CPU
+    /// The swarm layout past the adapter's workgroup, and past 32 robots on
+    /// a CPU adapter such as lavapipe (3 to 25 times the workgroup layout's
+    /// robot-steps/s there at N = 64 to 1024, docs/PERFORMANCE.md); the
+    /// workgroup layout past 32 robots elsewhere; below, per group on a CPU
     /// adapter and per robot anywhere else.
-    pub fn for_adapter(info: &wgpu::AdapterInfo, robots: u32) -> ThreadLayout {
-        if robots > MAX_NARROW_ROBOTS {
+    pub fn for_adapter(ctx: &GpuContext, robots: u32) -> ThreadLayout {
+        let cpu_like = ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        if robots > ctx.max_robots() || (cpu_like && robots > MAX_NARROW_ROBOTS) {
+            ThreadLayout::Swarm
+        } else if robots > MAX_NARROW_ROBOTS {
             ThreadLayout::Workgroup
-        } else if info.device_type == wgpu::DeviceType::Cpu {
+        } else if cpu_like {
             ThreadLayout::Groups
         } else {
             ThreadLayout::Robots
@@ -55,7 +65,7 @@ impl ThreadLayout {
     /// Whether the layout takes groups of `robots` (the workgroup layout
     /// up to the adapter's `GpuContext::max_robots`).
     pub fn takes(self, robots: u32) -> bool {
-        self == ThreadLayout::Workgroup || robots <= MAX_NARROW_ROBOTS
+        matches!(self, ThreadLayout::Workgroup | ThreadLayout::Swarm) || robots <= MAX_NARROW_ROBOTS
     }
 
     /// As `--gpu-layout` spells it.
@@ -64,14 +74,18 @@ impl ThreadLayout {
             ThreadLayout::Robots => "robots",
             ThreadLayout::Groups => "groups",
             ThreadLayout::Workgroup => "workgroup",
+            ThreadLayout::Swarm => "swarm",
         }
     }
 
-    fn entry(self) -> &'static str {
+    /// The entry points, dispatched in this order (the swarm layout's
+    /// phases of a step: shaders/swarm.wgsl).
+    fn entries(self) -> &'static [&'static str] {
         match self {
-            ThreadLayout::Robots => "run_robots",
-            ThreadLayout::Groups => "run_groups",
-            ThreadLayout::Workgroup => "run_workgroup",
+            ThreadLayout::Robots => &["run_robots"],
+            ThreadLayout::Groups => &["run_groups"],
+            ThreadLayout::Workgroup => &["run_workgroup"],
+            ThreadLayout::Swarm => &["emit", "act_swarm", "spread_rows", "add_term"],
         }
     }
 
@@ -85,10 +99,13 @@ impl ThreadLayout {
     /// failed, and still hundreds of steps long at N = 4. The workgroup
     /// layout's loops have N iterations and do not unroll: two channel
     /// passes, the fitness row and robot 0's sum of rows, a sensor search
-    /// of 7 per sender received, the CTRNN's ~200.
+    /// of 7 per sender received, the CTRNN's ~200. The swarm layout's
+    /// dispatches are one step each; its longest loop folds N shares
+    /// (`add_term` under `mean` and `order`, checked in `with_options`).
     fn loops_per_step(self, robots: u32, checked: bool) -> u64 {
         let n = robots as u64;
         match (self, checked) {
+            (ThreadLayout::Swarm, _) => n,
             (ThreadLayout::Workgroup, _) => 200 + 11 * n,
             (ThreadLayout::Robots, true) => 200 + 10 * n + n * n / 2,
             (ThreadLayout::Groups, true) => n * (200 + 10 * n + n * n / 2),
@@ -102,7 +119,7 @@ impl ThreadLayout {
         match self {
             ThreadLayout::Robots => WORKGROUP / robots,
             ThreadLayout::Groups => WORKGROUP,
-            ThreadLayout::Workgroup => 1,
+            ThreadLayout::Workgroup | ThreadLayout::Swarm => 1,
         }
     }
 }
@@ -126,7 +143,8 @@ pub struct GpuEvaluator {
     model: Model,
     kernel: Kernel,
     layout: ThreadLayout,
-    pipeline: wgpu::ComputePipeline,
+    /// One per entry point of the layout, in dispatch order.
+    pipelines: Vec<wgpu::ComputePipeline>,
     batch: Option<BatchBuffers>,
     pass_limit: Option<u64>,
     steps_per_dispatch: Option<u32>,
@@ -170,6 +188,8 @@ struct BatchBuffers {
     chunks: wgpu::Buffer,
     records: wgpu::Buffer,
     records_readback: wgpu::Buffer,
+    /// The swarm layout's signals, rows and spreads (shaders/swarm.wgsl).
+    swarm: Option<[wgpu::Buffer; 3]>,
     bind_group: wgpu::BindGroup,
 }
 
@@ -193,18 +213,36 @@ impl GpuEvaluator {
         model: Model,
         options: GpuOptions,
     ) -> Result<GpuEvaluator> {
-        let layout = options.layout.unwrap_or_else(|| {
-            ThreadLayout::for_adapter(&ctx.adapter.get_info(), model.params.robots)
-        });
+        let layout = options
+            .layout
+            .unwrap_or_else(|| ThreadLayout::for_adapter(&ctx, model.params.robots));
+        let folds = model.config.fitness.pairs == crate::config::FitnessPairs::Mean
+            || model.config.fitness.measure == crate::config::FitnessMeasure::Order;
+        if layout == ThreadLayout::Swarm
+            && folds
+            && ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu
+            && model.params.robots as u64 > LOOPS_PER_DISPATCH
+        {
+            return Err(Error::DoesNotFit(format!(
+                "the swarm layout folds the {} robots' shares of the fitness term in one invocation, \
+                 past the {LOOPS_PER_DISPATCH} loop turns this CPU adapter runs (use fitness.pairs max or \
+                 earshot, or --backend cpu)",
+                model.params.robots
+            )));
+        }
         let kernel = Kernel::new(&ctx, &model, layout, options.checked)?;
         let source = trial_source(&model, layout);
-        let pipeline = kernel.pipeline(&ctx, &source, layout.entry(), &[])?;
+        let pipelines = layout
+            .entries()
+            .iter()
+            .map(|entry| kernel.pipeline(&ctx, &source, entry, &[]))
+            .collect::<Result<Vec<_>>>()?;
         Ok(GpuEvaluator {
             ctx,
             model,
             kernel,
             layout,
-            pipeline,
+            pipelines,
             batch: None,
             pass_limit: None,
             steps_per_dispatch: options.steps_per_dispatch,
@@ -234,10 +272,16 @@ impl GpuEvaluator {
         let n = self.model.params.robots as u64;
         let per_workgroup = self.layout.groups_per_workgroup(self.model.params.robots) as u64;
         let dim = limits.max_compute_workgroups_per_dimension as u64;
+        // The swarm layout's groups run along y, its rows are 8 bytes a robot.
+        let (grid, row_bytes) = match self.layout {
+            ThreadLayout::Swarm => (dim, 8),
+            _ => (per_workgroup * dim * dim, 0),
+        };
         [
             binding / (n * size_of::<RobotState>() as u64),
             binding / size_of::<GroupSpec>() as u64,
-            per_workgroup * dim * dim,
+            binding / (n * row_bytes).max(1),
+            grid,
             self.pass_limit.unwrap_or(u64::MAX),
         ]
         .into_iter()
@@ -248,11 +292,21 @@ impl GpuEvaluator {
     /// The dispatch grid and step chunks for `groups` groups.
     pub fn layout(&self, groups: u64) -> Layout {
         let n = self.model.params.robots;
+        let steps = self.model.steps();
+        if self.layout == ThreadLayout::Swarm {
+            // Robots along x, groups along y, a chunk per step.
+            return Layout {
+                groups_per_workgroup: 1,
+                workgroups_x: n.div_ceil(WORKGROUP),
+                workgroups_y: groups as u32,
+                steps_per_chunk: 1,
+                chunks: steps,
+            };
+        }
         let per_workgroup = self.layout.groups_per_workgroup(n);
         let workgroups = groups.div_ceil(per_workgroup as u64);
         let dim = self.ctx.limits().max_compute_workgroups_per_dimension as u64;
         let x = workgroups.min(dim);
-        let steps = self.model.steps();
         let budget = (ROBOT_STEPS_PER_DISPATCH / (groups * n as u64))
             .min(LOOPS_PER_DISPATCH / self.layout.loops_per_step(n, self.kernel.checked));
         let per_chunk = self
@@ -313,8 +367,15 @@ impl GpuEvaluator {
             let fitness_sums = buffer(
                 "fitness sums",
                 capacity.groups * 4,
-                U::STORAGE | U::COPY_SRC,
+                U::STORAGE | U::COPY_SRC | U::COPY_DST,
             );
+            let swarm = (self.layout == ThreadLayout::Swarm).then(|| {
+                [
+                    buffer("signals", capacity.groups * n * 4, U::STORAGE),
+                    buffer("rows", capacity.groups * n * 8, U::STORAGE),
+                    buffer("spreads", capacity.groups * 4, U::STORAGE | U::COPY_DST),
+                ]
+            });
             let steps_done = buffer(
                 "steps done",
                 capacity.groups * 4,
@@ -332,6 +393,7 @@ impl GpuEvaluator {
                     steps_done: &steps_done,
                     chunks: &chunks,
                     records: &records,
+                    swarm: swarm.as_ref().map(|[a, b, c]| [a, b, c]),
                 },
             );
             BatchBuffers {
@@ -352,6 +414,7 @@ impl GpuEvaluator {
                     U::MAP_READ | U::COPY_DST,
                 ),
                 records,
+                swarm,
                 bind_group,
             }
         })?;
@@ -414,12 +477,20 @@ impl GpuEvaluator {
             queue.write_buffer(&batch.chunks, 0, &chunk_bytes);
             let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
             encoder.clear_buffer(&batch.steps_done, 0, Some(groups * 4));
+            if let Some([_, _, spreads]) = &batch.swarm {
+                encoder.clear_buffer(&batch.fitness_sums, 0, Some(groups * 4));
+                encoder.clear_buffer(spreads, 0, Some(groups * 4));
+            }
             {
                 let mut pass = encoder.begin_compute_pass(&Default::default());
-                pass.set_pipeline(&self.pipeline);
                 for c in 0..layout.chunks {
                     pass.set_bind_group(0, &batch.bind_group, &[(c as u64 * stride) as u32]);
-                    pass.dispatch_workgroups(layout.workgroups_x, layout.workgroups_y, 1);
+                    if self.layout == ThreadLayout::Swarm {
+                        self.dispatch_step(&mut pass, &layout, c);
+                    } else {
+                        pass.set_pipeline(&self.pipelines[0]);
+                        pass.dispatch_workgroups(layout.workgroups_x, layout.workgroups_y, 1);
+                    }
                 }
             }
             encoder.copy_buffer_to_buffer(
@@ -477,12 +548,47 @@ impl GpuEvaluator {
     }
 }
 
+impl GpuEvaluator {
+    /// The swarm layout's step `t`: emit and act, then in the second half
+    /// each robot's share of the term (under `max` over blocks of 4096
+    /// columns) and each group's fold (shaders/swarm.wgsl).
+    fn dispatch_step(&self, pass: &mut wgpu::ComputePass, layout: &Layout, t: u32) {
+        let (x, y) = (layout.workgroups_x, layout.workgroups_y);
+        let [emit, act, rows, fold] = &self.pipelines[..] else {
+            unreachable!("the swarm layout has four entry points");
+        };
+        for pipeline in [emit, act] {
+            pass.set_pipeline(pipeline);
+            pass.dispatch_workgroups(x, y, 1);
+        }
+        if t >= self.model.steps() / 2 {
+            let config = &self.model.config.fitness;
+            let blocks = if config.pairs == crate::config::FitnessPairs::Max
+                && config.measure == crate::config::FitnessMeasure::Spread
+            {
+                self.model.params.robots.div_ceil(SWARM_COLUMNS)
+            } else {
+                1
+            };
+            pass.set_pipeline(rows);
+            pass.dispatch_workgroups(x, y, blocks);
+            pass.set_pipeline(fold);
+            pass.dispatch_workgroups(y.div_ceil(WORKGROUP), 1, 1);
+        }
+    }
+}
+
+/// Columns of one `spread_rows` invocation under `max`; shaders/swarm.wgsl
+/// says the same.
+const SWARM_COLUMNS: u32 = 4096;
+
 impl Evaluator for GpuEvaluator {
     fn describe(&self) -> String {
         let layout = match self.layout {
             ThreadLayout::Robots => "a thread per robot",
             ThreadLayout::Groups => "a thread per group",
             ThreadLayout::Workgroup => "a workgroup per group",
+            ThreadLayout::Swarm => "a thread per robot, a dispatch per phase",
         };
         let checks = if self.kernel.checked { ", checked" } else { "" };
         let exact = if self.ctx.exact {
@@ -499,6 +605,10 @@ impl Evaluator for GpuEvaluator {
 
     fn exact(&self) -> bool {
         self.ctx.exact
+    }
+
+    fn model(&self) -> &Model {
+        &self.model
     }
 
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {

@@ -1,7 +1,8 @@
 //! What every pipeline shares: the bind group layout of shaders/*.wgsl
 //! (group 0) and how the modules are built. What never changes for a model
-//! is part of the module (src/gpu/shaders.rs), except the N² geometry of
-//! the workgroup layout, uploaded once here.
+//! is part of the module (src/gpu/shaders.rs), except the geometry of the
+//! workgroup layout (N²) and of the swarm layout (the earshot lists),
+//! uploaded once here.
 
 use wgpu::util::DeviceExt;
 
@@ -14,7 +15,8 @@ pub struct Kernel {
     pub layout: wgpu::BindGroupLayout,
     /// Built with wgpu's runtime checks (see `new`).
     pub checked: bool,
-    /// shaders/wide.wgsl's `pairs_by_sender` and `rank_by_sender` (bindings 7 and 8).
+    /// Bindings 7 and 8: shaders/wide.wgsl's `pairs_by_sender` and
+    /// `rank_by_sender`, or shaders/swarm.wgsl's `earshot` and `earshot_pairs`.
     geometry: Option<(wgpu::Buffer, wgpu::Buffer)>,
 }
 
@@ -27,6 +29,8 @@ pub struct BatchBindings<'a> {
     pub chunks: &'a wgpu::Buffer,
     pub records: &'a wgpu::Buffer,
     pub steps_done: &'a wgpu::Buffer,
+    /// The swarm layout's signals, rows and spreads (bindings 9–11).
+    pub swarm: Option<[&'a wgpu::Buffer; 3]>,
 }
 
 pub(crate) fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -58,9 +62,10 @@ impl Kernel {
         checked: bool,
     ) -> Result<Kernel> {
         let n = model.params.robots;
-        if n > ctx.max_robots() {
+        if thread_layout != ThreadLayout::Swarm && n > ctx.max_robots() {
             return Err(Error::DoesNotFit(format!(
-                "{n} robots per group; the GPU path takes at most {} on this adapter (use --backend cpu)",
+                "{n} robots per group; the {} layout takes at most {} on this adapter (use --gpu-layout swarm)",
+                thread_layout.name(),
                 ctx.max_robots()
             )));
         }
@@ -71,7 +76,7 @@ impl Kernel {
             )));
         }
         let device = &ctx.device;
-        let wide = thread_layout == ThreadLayout::Workgroup;
+        let swarm = thread_layout == ThreadLayout::Swarm;
         // The bindings run 0, 1, 2, … in order: wgpu's Vulkan backend
         // numbers a set's bindings so, and the exact path's SPIR-V
         // (src/gpu/spirv.rs) keeps the numbers of the WGSL.
@@ -88,23 +93,42 @@ impl Kernel {
                 count: None,
             });
             entries.extend([storage(5, false), storage(6, false)]);
-            let geometry = wide.then(|| {
+            let init = |label, contents: &[u8]| {
+                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents,
+                    usage: wgpu::BufferUsages::STORAGE,
+                })
+            };
+            let geometry = match thread_layout {
+                ThreadLayout::Workgroup => {
+                    let (pairs, places) = model.geometry.dense();
+                    let pairs = transpose(&pairs, n as usize);
+                    let ranks = transpose(&places, n as usize);
+                    Some((
+                        init("pairs by sender", bytemuck::cast_slice(&pairs)),
+                        init("rank by sender", bytemuck::cast_slice(&ranks)),
+                    ))
+                }
+                ThreadLayout::Swarm => {
+                    let g = &model.geometry;
+                    let lists: Vec<u32> = g.starts.iter().chain(&g.senders).copied().collect();
+                    // A binding holds at least one element.
+                    let mut pairs = g.pairs.clone();
+                    pairs.resize(pairs.len().max(1), Default::default());
+                    Some((
+                        init("earshot", bytemuck::cast_slice(&lists)),
+                        init("earshot pairs", bytemuck::cast_slice(&pairs)),
+                    ))
+                }
+                _ => None,
+            };
+            if geometry.is_some() {
                 entries.extend([storage(7, true), storage(8, true)]);
-                let init = |label, contents: &[u8]| {
-                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some(label),
-                        contents,
-                        usage: wgpu::BufferUsages::STORAGE,
-                    })
-                };
-                let (pairs, places) = model.geometry.dense();
-                let pairs = transpose(&pairs, n as usize);
-                let ranks = transpose(&places, n as usize);
-                (
-                    init("pairs by sender", bytemuck::cast_slice(&pairs)),
-                    init("rank by sender", bytemuck::cast_slice(&ranks)),
-                )
-            });
+            }
+            if swarm {
+                entries.extend([storage(9, false), storage(10, false), storage(11, false)]);
+            }
             Kernel {
                 layout: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                     label: Some("trial"),
@@ -205,8 +229,11 @@ impl Kernel {
             whole(5, batch.records),
             whole(6, batch.steps_done),
         ];
-        if let Some((pairs, rank_of)) = &self.geometry {
-            entries.extend([whole(7, pairs), whole(8, rank_of)]);
+        if let Some((a, b)) = &self.geometry {
+            entries.extend([whole(7, a), whole(8, b)]);
+        }
+        if let Some([signals, rows, spreads]) = batch.swarm {
+            entries.extend([whole(9, signals), whole(10, rows), whole(11, spreads)]);
         }
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trial"),

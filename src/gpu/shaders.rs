@@ -20,9 +20,10 @@ const STAGES: [(&str, &str); 7] = [
 ];
 
 /// The entry points of the layouts for N ≤ 32 (`run_robots`, `run_groups`),
-/// and of the workgroup layout (`run_workgroup`).
+/// of the workgroup layout (`run_workgroup`), and the swarm layout's phases.
 const NARROW: (&str, &str) = ("narrow.wgsl", include_str!("../../shaders/narrow.wgsl"));
 const WIDE: (&str, &str) = ("wide.wgsl", include_str!("../../shaders/wide.wgsl"));
+const SWARM: (&str, &str) = ("swarm.wgsl", include_str!("../../shaders/swarm.wgsl"));
 
 const STAGE_TESTS: (&str, &str) = (
     "stage_tests.wgsl",
@@ -115,6 +116,7 @@ pub fn trial_source(model: &Model, layout: ThreadLayout) -> String {
             join(model, true, STAGES.iter().chain([&NARROW]))
         }
         ThreadLayout::Workgroup => join(model, false, STAGES.iter().chain([&WIDE])),
+        ThreadLayout::Swarm => join(model, false, STAGES.iter().chain([&SWARM])),
     }
 }
 

@@ -109,6 +109,7 @@ impl StageHarness {
                 chunks: &chunks,
                 records: &records,
                 steps_done: &steps_done,
+                swarm: None,
             },
         );
         let io_group = device.create_bind_group(&wgpu::BindGroupDescriptor {

@@ -256,16 +256,27 @@ fn gpu_backend_errors_are_exit_2_and_auto_falls_back() {
         "{stderr}"
     );
     assert!(String::from_utf8_lossy(&auto.stdout).contains("cpu,"));
-    // 2000 robots: more than any adapter runs in one workgroup (1024 at most).
-    let too_many = |backend: &str| run_with(backend, "llvmpipe", &["--robots", "2000"]);
-    let gpu = too_many("gpu");
+    // 2000 robots: more than any adapter runs in one workgroup (1024 at
+    // most). The workgroup layout refuses them; the swarm layout, chosen
+    // past the workgroup, takes them.
+    let too_many = |backend: &str, layout: &[&str]| {
+        run_with(
+            backend,
+            "llvmpipe",
+            &[&["--robots", "2000"], layout].concat(),
+        )
+    };
+    let workgroup = ["--gpu-layout", "workgroup"];
+    let gpu = too_many("gpu", &workgroup);
     assert_eq!(gpu.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&gpu.stderr);
     assert!(
-        stderr.contains("2000 robots per group") && stderr.contains("at most"),
+        stderr.contains("2000 robots per group")
+            && stderr.contains("at most")
+            && stderr.contains("--gpu-layout swarm"),
         "{stderr}"
     );
-    let auto = too_many("auto");
+    let auto = too_many("auto", &workgroup);
     assert!(auto.status.success());
     let stderr = String::from_utf8_lossy(&auto.stderr);
     assert_eq!(
@@ -274,6 +285,9 @@ fn gpu_backend_errors_are_exit_2_and_auto_falls_back() {
         "{stderr}"
     );
     assert!(String::from_utf8_lossy(&auto.stdout).contains("cpu,"));
+    let swarm = too_many("gpu", &[]);
+    assert!(swarm.status.success());
+    assert!(String::from_utf8_lossy(&swarm.stdout).contains("a dispatch per phase"));
 }
 
 #[test]

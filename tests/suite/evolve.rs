@@ -321,10 +321,12 @@ fn bad_input_is_refused_and_changes_nothing() {
             "2000",
             "--backend",
             "gpu",
+            "--gpu-layout",
+            "workgroup",
             "--out",
             fresh_out.to_str().unwrap(),
         ],
-        "robots per group; the GPU path takes at most",
+        "robots per group; the workgroup layout takes at most",
     );
     assert!(
         !fresh_out.exists(),

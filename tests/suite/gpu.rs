@@ -25,7 +25,7 @@ use gpu_align::model::metrics::angular_distance;
 use gpu_align::model::random::{pcg4d, unit};
 use gpu_align::{Evaluator, Genotype, Model, Network, TrialKey};
 
-use crate::util::{model, random_genotype, random_genotypes, robot};
+use crate::util::{model, random_genotype, random_genotypes, robot, talkative};
 
 pub fn context() -> GpuContext {
     GpuContext::new().unwrap_or_else(|e| {
@@ -384,15 +384,6 @@ fn a_batch_split_into_passes_gives_the_same_fitness() {
 
 /// A random genotype whose output 20 is driven hard, so its robots emit
 /// often and what they hear changes what they do.
-fn talkative(seed: u32) -> Genotype {
-    let mut genes = random_genotype(seed).genes().to_vec();
-    for j in 0..7 {
-        genes[126 + j * 5 + 1] = 1.0; // w(inter → output 20) = +6
-    }
-    genes[180] = 1.0; // β_o = −2
-    Genotype::new(genes).unwrap()
-}
-
 /// The thread layouts of the GPU kernel for N ≤ 32: every whole-trial test
 /// runs each. The workgroup layout, made for larger groups, runs in
 /// `whole_trials_agree_with_the_cpu` and `large_groups_agree_with_the_cpu`
@@ -594,12 +585,18 @@ fn any_batch_size_and_group_size() {
         most >= 256,
         "the adapter takes only {most} robots per group"
     );
-    let err = GpuEvaluator::new(ctx, model(Layout::Ring, most + 1, Medium::Slotted))
+    let options = GpuOptions {
+        layout: Some(ThreadLayout::Workgroup),
+        ..Default::default()
+    };
+    let past = model(Layout::Ring, most + 1, Medium::Slotted);
+    let err = GpuEvaluator::with_options(ctx, past, options)
         .err()
-        .expect("past the adapter's workgroup must not fit");
+        .expect("past the adapter's workgroup must not fit the workgroup layout");
     assert!(
-        err.to_string()
-            .contains(&format!("at most {most} on this adapter")),
+        err.to_string().contains(&format!(
+            "at most {most} on this adapter (use --gpu-layout swarm)"
+        )),
         "{err}"
     );
 }
@@ -873,16 +870,21 @@ fn a_lost_device_is_an_error_not_a_hang_or_a_panic() {
 }
 
 #[test]
-fn the_swarm_layout_and_its_fitness_options_agree_with_the_cpu() {
+fn the_disc_layout_and_its_fitness_options_agree_with_the_cpu() {
     // SPEC v4: the `disc` layout, H_t over the pairs in earshot, and the
     // order parameter, in every layout that takes the N. Bit for bit on the
     // exact path, like every whole-trial test.
     use gpu_align::config::FitnessMeasure::{Order, Spread};
     use gpu_align::config::FitnessPairs::{Earshot, Max};
-    let every = [LAYOUTS[0], LAYOUTS[1], ThreadLayout::Workgroup];
+    let every = [
+        LAYOUTS[0],
+        LAYOUTS[1],
+        ThreadLayout::Workgroup,
+        ThreadLayout::Swarm,
+    ];
     let cases: [(u32, _, _, &[ThreadLayout]); 4] = [
         (6, Earshot, Spread, &every),
-        (6, Max, Order, &LAYOUTS[1..]),
+        (6, Max, Order, &every[1..]),
         (64, Earshot, Spread, &every[2..]),
         (64, Max, Order, &every[2..]),
     ];
@@ -903,5 +905,65 @@ fn the_swarm_layout_and_its_fitness_options_agree_with_the_cpu() {
             eprintln!("disc N = {n} {pairs:?} {measure:?}: {a:?}");
             assert!(a.holds(0.8), "disc N = {n} {pairs:?} {measure:?}: {a:?}");
         }
+    }
+}
+
+#[test]
+fn the_swarm_layout_agrees_with_the_cpu_past_a_workgroup() {
+    // One invocation per robot over many workgroups, a dispatch per phase:
+    // chosen past the adapter's workgroup, and any N when named. R follows
+    // every heading of a large group (H_t under max is ~π whatever they do).
+    use gpu_align::config::FitnessMeasure::Order;
+    let ctx = context();
+    let cpu_like = ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+    let at_64 = if cpu_like {
+        ThreadLayout::Swarm
+    } else {
+        ThreadLayout::Workgroup
+    };
+    assert_eq!(ThreadLayout::for_adapter(&ctx, 64), at_64);
+    let past = ctx.max_robots() + 1;
+    assert_eq!(ThreadLayout::for_adapter(&ctx, past), ThreadLayout::Swarm);
+    for (layout, n) in [
+        (Layout::Grid, 64),
+        (Layout::Disc, 64),
+        (Layout::Grid, 1024),
+        (Layout::Disc, 1024),
+        (Layout::Grid, 4096),
+        (Layout::Disc, 4096),
+    ] {
+        let mut config = model(layout, n, Medium::Slotted).config;
+        config.arena.steps = 60;
+        config.fitness.measure = Order;
+        let m = Model::new(config).unwrap();
+        let genotypes: Vec<Genotype> = (0..3).map(|i| talkative(1300 + i)).collect();
+        let keys: Vec<TrialKey> = (0..2).map(|e| TrialKey { seed: 17, trial: e }).collect();
+        let a = compare_layouts(&m, &[ThreadLayout::Swarm], &[&genotypes], &keys).remove(0);
+        eprintln!("{layout:?} N = {n}: {:?}", a[0]);
+        assert!(a[0].holds(0.8), "{layout:?} N = {n}: {:?}", a[0]);
+    }
+    // Step by step at N = 100: who hears what, and the messages latched.
+    let m = model(Layout::Disc, 100, Medium::Slotted);
+    let mut config = m.config.clone();
+    config.arena.steps = 80;
+    let m = Model::new(config).unwrap();
+    let (g, key) = (talkative(1400), TrialKey { seed: 2, trial: 5 });
+    let mut swarm = gpu(&m, ThreadLayout::Swarm);
+    let d = swarm.record(&g, key).unwrap();
+    let c = CpuEvaluator::new(m, Some(1))
+        .unwrap()
+        .record(&g, key)
+        .unwrap();
+    assert!(c.iter().filter(|r| r.sensors != 0).count() > 100);
+    if swarm.exact() {
+        assert!(bits(&c) == bits(&d), "the swarm layout's records differ");
+    } else {
+        let same = c
+            .iter()
+            .zip(&d)
+            .take(20 * 100)
+            .filter(|(a, b)| a.sensors == b.sensors)
+            .count();
+        assert!(same > 1900, "{same} of the first 2000 records hear alike");
     }
 }

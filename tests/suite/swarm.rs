@@ -5,14 +5,14 @@
 
 use gpu_align::config::{FitnessMeasure, FitnessPairs, Layout, Medium};
 use gpu_align::cpu::{CpuEvaluator, Mapping};
-use gpu_align::evaluator::{groups_on_trials, Evaluator};
+use gpu_align::evaluator::{groups_on_trials, Evaluator, Samples};
 use gpu_align::model::TrialKey;
 use gpu_align::{Config, Model};
 
-use crate::util::random_genotypes;
+use crate::util::{random_genotypes, talkative};
 
 fn fitness(model: &Model, mapping: Mapping, threads: usize) -> Vec<u32> {
-    let genotypes = random_genotypes(2, 31);
+    let genotypes = vec![talkative(31), random_genotypes(1, 31).remove(0)];
     let keys: Vec<TrialKey> = (0..3).map(|trial| TrialKey { seed: 9, trial }).collect();
     CpuEvaluator::new(model.clone(), Some(threads))
         .unwrap()
@@ -85,4 +85,23 @@ fn small_batches_of_large_groups_run_lanes_over_robots() {
     config.arena.robots = 255;
     let evaluator = CpuEvaluator::new(Model::new(config).unwrap(), Some(2)).unwrap();
     assert_eq!(evaluator.mapping(1), Mapping::Groups);
+}
+
+#[test]
+fn large_groups_are_sampled_as_their_records_say() {
+    // `sample` runs lanes over robots from N = 256 on, without records.
+    let mut config = Config::default();
+    config.arena.layout = Layout::Disc;
+    config.arena.robots = 300;
+    config.arena.steps = 52;
+    let model = Model::new(config).unwrap();
+    let genotype = talkative(77);
+    let key = TrialKey { seed: 4, trial: 9 };
+    let mut cpu = CpuEvaluator::new(model, Some(2)).unwrap();
+    let records = cpu.record(&genotype, key).unwrap();
+    let sampled = cpu.sample(&genotype, key).unwrap();
+    assert_eq!(sampled, Samples::from_records(300, key, &records));
+    // θ(0), θ(5), …, θ(50).
+    assert_eq!(sampled.headings.len(), 11);
+    assert!(sampled.receptions > 0);
 }

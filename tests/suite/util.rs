@@ -38,6 +38,17 @@ pub fn random_genotype(seed: u32) -> Genotype {
     .unwrap()
 }
 
+/// A random genotype whose robots emit most steps: every inter neuron
+/// drives the emission output hard.
+pub fn talkative(seed: u32) -> Genotype {
+    let mut genes = random_genotype(seed).genes().to_vec();
+    for j in 0..7 {
+        genes[126 + j * 5 + 1] = 1.0; // w(inter → output 20) = +6
+    }
+    genes[180] = 1.0; // β_o = −2
+    Genotype::new(genes).unwrap()
+}
+
 pub fn random_genotypes(count: u32, seed: u32) -> Vec<Genotype> {
     (0..count)
         .map(|g| random_genotype(seed.wrapping_mul(7919).wrapping_add(g)))
