@@ -62,6 +62,19 @@ run)
     "$G" bench --groups 640,8192,65536 --steps 300 --repeats 5 --json -o "$out/bench.json" --force
     "$G" bench --groups 8192 --robots 2,4,8,16 --steps 300 --repeats 3 --json -o "$out/bench-robots.json" --force
     "$G" bench --groups 1024 --robots 32,64,128,256,512,1024 --steps 100 --repeats 3 --json -o "$out/bench-large.json" --force
+    # Large groups: the workgroup and swarm layouts, one batch of ~1M robots per N, on disc
+    # (H_t over the earshot: max and mean are O(N²) per step), and one group of 65534 alone.
+    printf '[fitness]\npairs = "earshot"\n' > "$out/earshot.toml"
+    "$G" bench --config "$out/earshot.toml" --layout disc --robots-per-batch 1048576 \
+        --robots 64,1024,4096,16384,65534 --steps 100 --repeats 3 --json -o "$out/bench-swarm.json" --force
+    "$G" bench --config "$out/earshot.toml" --layout disc --groups 1 --robots 65534 \
+        --gpu-layouts swarm --steps 300 --repeats 3 --json -o "$out/bench-swarm-one.json" --force
+    # The swarm layout against the CPU path, trial by trial, past a workgroup.
+    e=(evaluate --genotype examples/evolved.json --robots 4096 --layout disc --trials 16 --seed 13 --json)
+    "$G" "${e[@]}" --backend cpu > "$out/cpu-swarm.json"
+    "$G" "${e[@]}" --backend gpu > "$out/gpu-swarm.json"
+    python3 scripts/agreement.py "$out/cpu-swarm.json" "$out/gpu-swarm.json" "swarm, N = 4096 disc" \
+        | tee -a "$out/agreement.txt"
 
     # The paper's protocol: 10 runs of 80 genotypes × 8 trials, all in one batch per generation.
     gens=${GPU_ALIGN_PROTOCOL_GENERATIONS:-1000}

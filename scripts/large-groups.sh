@@ -9,7 +9,9 @@
 #                                     H_t over the earshot (`mean` and `max`
 #                                     are O(N²) per step there)
 #   disc-65534.txt                    16 trials of 1500 steps at N = 65534 on
-#                                     disc: wall time and peak memory
+#                                     disc, random genotypes (bench) and the
+#                                     reproduction's evolved controller
+#                                     (evaluate): wall time, peak memory
 # With GPU_ALIGN_BASELINE=path/to/an/older/gpu-align, also the N = 4 rows of
 # that binary and this one back to back, three rounds (n4-rounds.txt).
 set -euo pipefail
@@ -33,9 +35,13 @@ WGPU_ADAPTER_NAME=${WGPU_ADAPTER_NAME:-llvmpipe} "$G" bench --backends gpu --con
     --repeats 1 --force --json -o "$out/large-gpu-disc.json" --plot "$out/large-gpu-disc.svg"
 rm -f "$earshot"
 
-/usr/bin/time -f "%e s wall, %M kB peak resident" "$G" evaluate --backend cpu \
-    --genotype docs/reproduction/best-evolved.json --robots 65534 --layout disc \
-    --trials 16 --steps 1500 > "$out/disc-65534.txt" 2>&1
+{
+    "$G" bench --backends cpu --layout disc --medium slotted --groups 16 --robots 65534 \
+        --steps 1500 --repeats 1
+    /usr/bin/time -f "evolved controller: %e s wall, %M kB peak resident" "$G" evaluate \
+        --backend cpu --genotype docs/reproduction/best-evolved.json --robots 65534 \
+        --layout disc --trials 16 --steps 1500 | tail -1
+} > "$out/disc-65534.txt" 2>&1
 
 if [ -n "${GPU_ALIGN_BASELINE:-}" ]; then
     : > "$out/n4-rounds.txt"

@@ -127,10 +127,16 @@ fn plot(rows: &[Measurement], path: &std::path::Path) -> gpu_align::Result<()> {
             .filter(|o| o.robots == m.robots)
             .all(|o| o.groups == m.groups)
     });
+    // log2 N when the sizes span more than a few doublings.
+    let (smallest, largest) = rows.iter().fold((u32::MAX, 0), |(lo, hi), m| {
+        (lo.min(m.robots), hi.max(m.robots))
+    });
+    let log_n = largest > 64 * smallest;
     let mut series: Vec<Series> = vec![];
     for m in rows {
         let (label, x) = if one_size {
-            (m.adapter.clone(), m.robots as f64)
+            let n = m.robots as f64;
+            (m.adapter.clone(), if log_n { n.log2() } else { n })
         } else {
             (
                 format!("{}, N = {}", m.adapter, m.robots),
@@ -152,13 +158,21 @@ fn plot(rows: &[Measurement], path: &std::path::Path) -> gpu_align::Result<()> {
     };
     Chart {
         title: &title,
-        x_label: if one_size {
+        x_label: if one_size && log_n {
+            "log2 robots per group N"
+        } else if one_size {
             "robots per group N"
         } else {
             "log2 groups"
         },
         y_label: "M robot-steps/s",
-        y_range: None,
+        y_range: Some((
+            0.0,
+            1.1 * rows
+                .iter()
+                .map(|m| m.robot_steps_per_second / 1e6)
+                .fold(0.0, f64::max),
+        )),
         legend_top: true,
         series,
     }

@@ -116,13 +116,17 @@ pub const SORTED_FROM: usize = 32;
 /// rounding of each step is monotone too), so the farthest heading from
 /// θ_i is one of those beside the antipode's place: four are tried. The
 /// headings are taken in sorted order, where the antipode's place only
-/// rises within each half circle: one sweep per half, O(N) after an O(N)
-/// radix sort, in parallel runs. The maximum of the same distances as over every pair, so
+/// rises within each half circle: one sweep per half, O(N) after the sort
+/// (by radix for large N), in parallel runs. The maximum of the same distances as over every pair, so
 /// the same bits.
 pub fn widest_pair(headings: &[f32]) -> f32 {
     let n = headings.len();
     let mut sorted = headings.to_vec();
-    radsort::sort(&mut sorted);
+    if n < SWEEP_RUN {
+        sorted.sort_unstable_by(f32::total_cmp);
+    } else {
+        radsort::sort(&mut sorted);
+    }
     let antipode = |h: f32| if h < PI { h + PI } else { h - PI };
     // A run of the sorted headings, from the antipode place of its first.
     let sweep = |run: &[f32]| {
