@@ -102,10 +102,7 @@ pub fn receive(
 
         // Pass 2: in r's distance ranking, so the first received sets the message.
         let me = robots[r];
-        let mut sensors = U32s::splat(0);
-        let mut senders = U32s::splat(0);
-        let mut message = me.message_in;
-        let mut got = Mask::splat(false);
+        let mut heard = Heard::new(me.message_in);
         for (k, &s) in earshot.iter().enumerate() {
             let s = s as usize;
             let c = scratch[k];
@@ -113,13 +110,7 @@ pub fn receive(
                 continue;
             }
             let pair = pairs[k];
-            let mut blocked = Mask::splat(false);
-            if params.medium != MEDIUM_IDEAL {
-                blocked = me.emitting & slots[s].eq(slots[r]);
-            }
-            if params.medium == MEDIUM_SLOTTED {
-                blocked = blocked | U32s(each(|l| collided.0[l] >> slots[s].0[l])).bit(0);
-            }
+            let blocked = drowned(params, me.emitting, slots[s], slots[r], collided);
             let kept = c
                 .loss_draw
                 .map_f32(unit)
@@ -128,29 +119,82 @@ pub fn receive(
             if !received.any() {
                 continue;
             }
-            let noise = c
-                .bearing_draw
-                .map_f32(|x| (2.0 * unit(x) - 1.0) * params.bearing_noise_rad);
-            let phi = ((F32s::splat(pair.bearing_rad) - me.heading) + noise).map(wrap_pi);
-            let sensor = U32s(each(|l| {
-                nearest_sensor(phi.0[l], &params.sensor_bearing_rad)
-            }));
-            sensors = sensors | received.select_u32(sensor.map(|k| 1 << k), U32s::splat(0));
-            if s < 32 {
-                senders = senders | received.select_u32(U32s::splat(1 << s), U32s::splat(0));
-            }
-            let sent = if params.received_message == AS_SENT {
-                robots[s].message_out
-            } else {
-                U32s::splat(params.received_message)
-            };
-            message = (received & !got).select_u32(sent, message);
-            got = got | received;
+            let phi = relative_bearing(params, &c, F32s::splat(pair.bearing_rad), me.heading);
+            let sender_bit = U32s::splat(if s < 32 { 1 << s } else { 0 });
+            heard.add(params, received, phi, sender_bit, robots[s].message_out);
         }
-        robots[r].sensors = sensors;
-        robots[r].senders = senders;
-        robots[r].message_in = message;
+        heard.write(&mut robots[r]);
     }
+}
+
+/// Pass 2's running result for one receiver in each lane.
+struct Heard {
+    sensors: U32s,
+    senders: U32s,
+    message: U32s,
+    got: Mask,
+}
+
+impl Heard {
+    #[inline(always)]
+    fn new(message_in: U32s) -> Heard {
+        Heard {
+            sensors: U32s::splat(0),
+            senders: U32s::splat(0),
+            message: message_in,
+            got: Mask::splat(false),
+        }
+    }
+
+    /// A candidate `received` in some lanes, at relative bearing `phi`: its
+    /// sensor bit, its sender bit, and its message `sent` (or the ablation's
+    /// fixed one) where none was received before in this pass.
+    #[inline(always)]
+    fn add(&mut self, params: &Params, received: Mask, phi: F32s, sender_bit: U32s, sent: U32s) {
+        let sensor = U32s(each(|l| {
+            nearest_sensor(phi.0[l], &params.sensor_bearing_rad)
+        }));
+        let none = U32s::splat(0);
+        self.sensors = self.sensors | received.select_u32(sensor.map(|k| 1 << k), none);
+        self.senders = self.senders | received.select_u32(sender_bit, none);
+        let sent = if params.received_message == AS_SENT {
+            sent
+        } else {
+            U32s::splat(params.received_message)
+        };
+        self.message = (received & !self.got).select_u32(sent, self.message);
+        self.got = self.got | received;
+    }
+
+    #[inline(always)]
+    fn write(self, me: &mut RobotLanes) {
+        me.sensors = self.sensors;
+        me.senders = self.senders;
+        me.message_in = self.message;
+    }
+}
+
+/// The medium drops a candidate sent in `slot`: the receiver emits in its
+/// own slot (half-duplex), or another candidate shares it (slotted).
+#[inline(always)]
+fn drowned(params: &Params, emitting: Mask, slot: U32s, my_slot: U32s, collided: U32s) -> Mask {
+    let mut blocked = Mask::splat(false);
+    if params.medium != MEDIUM_IDEAL {
+        blocked = emitting & slot.eq(my_slot);
+    }
+    if params.medium == MEDIUM_SLOTTED {
+        blocked = blocked | U32s(each(|l| collided.0[l] >> slot.0[l])).bit(0);
+    }
+    blocked
+}
+
+/// The noisy bearing of a candidate relative to the receiver's heading.
+#[inline(always)]
+fn relative_bearing(params: &Params, c: &Candidate, bearing: F32s, heading: F32s) -> F32s {
+    let noise = c
+        .bearing_draw
+        .map_f32(|x| (2.0 * unit(x) - 1.0) * params.bearing_noise_rad);
+    ((bearing - heading) + noise).map(wrap_pi)
 }
 
 /// The earshots of each block of LANES receivers side by side, for the
@@ -258,48 +302,34 @@ pub fn receive_block(
     }
 
     // Pass 2: in each receiver's ranking, so the first received sets the message.
-    let mut sensors = U32s::splat(0);
-    let mut senders = U32s::splat(0);
-    let mut message = me.message_in;
-    let mut got = Mask::splat(false);
+    let mut heard = Heard::new(me.message_in);
     for (e, c) in entries.zip(scratch.iter()) {
         if !c.mask.any() {
             continue;
         }
         let s = earshot.senders[e];
         let signal = sent(s);
-        let slot = signal.map(|x| x >> 4);
-        let mut blocked = Mask::splat(false);
-        if params.medium != MEDIUM_IDEAL {
-            blocked = me.emitting & slot.eq(my_slot);
-        }
-        if params.medium == MEDIUM_SLOTTED {
-            blocked = blocked | U32s(each(|l| collided.0[l] >> slot.0[l])).bit(0);
-        }
+        let blocked = drowned(
+            params,
+            me.emitting,
+            signal.map(|x| x >> 4),
+            my_slot,
+            collided,
+        );
         let kept = c.loss_draw.map_f32(unit).ge(earshot.loss[e]);
         let received = c.mask & !blocked & kept;
         if !received.any() {
             continue;
         }
-        let noise = c
-            .bearing_draw
-            .map_f32(|x| (2.0 * unit(x) - 1.0) * params.bearing_noise_rad);
-        let phi = ((earshot.bearing[e] - me.heading) + noise).map(wrap_pi);
-        let sensor = U32s(each(|l| {
-            nearest_sensor(phi.0[l], &params.sensor_bearing_rad)
-        }));
-        sensors = sensors | received.select_u32(sensor.map(|k| 1 << k), U32s::splat(0));
-        let low = s.map(|s| if s < 32 { 1 << s } else { 0 });
-        senders = senders | received.select_u32(low, U32s::splat(0));
-        let message_sent = if params.received_message == AS_SENT {
-            signal.map(|x| (x >> 1) & 7)
-        } else {
-            U32s::splat(params.received_message)
-        };
-        message = (received & !got).select_u32(message_sent, message);
-        got = got | received;
+        let phi = relative_bearing(params, c, earshot.bearing[e], me.heading);
+        let sender_bit = s.map(|s| if s < 32 { 1 << s } else { 0 });
+        heard.add(
+            params,
+            received,
+            phi,
+            sender_bit,
+            signal.map(|x| (x >> 1) & 7),
+        );
     }
-    me.sensors = sensors;
-    me.senders = senders;
-    me.message_in = message;
+    heard.write(me);
 }

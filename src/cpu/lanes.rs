@@ -6,6 +6,28 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 
 pub const LANES: usize = 8;
 
+/// Defines `$name`, which runs `$inline` (an `#[inline(always)]` function
+/// of the same arguments) compiled for AVX2 where the CPU has it, else as
+/// built. No FMA is enabled, so both give the same bits.
+macro_rules! with_avx2 {
+    ($(#[$doc:meta])* $vis:vis fn $name:ident = $inline:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)?) => {
+        $(#[$doc])*
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") {
+                #[target_feature(enable = "avx2")]
+                unsafe fn avx2($($arg: $ty),*) $(-> $ret)? {
+                    $inline($($arg),*)
+                }
+                // SAFETY: the CPU has AVX2, checked just above.
+                return unsafe { avx2($($arg),*) };
+            }
+            $inline($($arg),*)
+        }
+    };
+}
+pub(crate) use with_avx2;
+
 /// `std::array::from_fn` in a form that is always inlined. The standard one
 /// may be left out of line, and an out-of-line copy is compiled without the
 /// caller's AVX2: a third of the time went there before.

@@ -17,7 +17,7 @@ use crate::evaluator::{
     check_fitness, check_records, Evaluator, Group, Samples, StepRecord, SAMPLE_STEPS,
 };
 use crate::model::{Genotype, Model, Network, TrialKey};
-use lanes::{F32s, LANES};
+use lanes::{with_avx2, F32s, LANES};
 use trial::TrialLanes;
 
 pub struct CpuEvaluator {
@@ -186,15 +186,14 @@ impl Evaluator for CpuEvaluator {
     }
 }
 
-/// A whole trial of LANES groups; F_e per lane.
-pub fn run_trial(model: &Model, nets: &[&Network; LANES], keys: &[TrialKey; LANES]) -> F32s {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { run_trial_avx2(model, nets, keys) };
-    }
-    run_trial_portable(model, nets, keys)
-}
+with_avx2!(
+    /// A whole trial of LANES groups; F_e per lane.
+    pub fn run_trial = run_trial_inline(
+        model: &Model,
+        nets: &[&Network; LANES],
+        keys: &[TrialKey; LANES]
+    ) -> F32s
+);
 
 fn simd_name() -> &'static str {
     #[cfg(target_arch = "x86_64")]
@@ -204,18 +203,7 @@ fn simd_name() -> &'static str {
     "portable"
 }
 
-/// The same code compiled for AVX2: no FMA is enabled, so the results are
-/// the portable build's bit for bit.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn run_trial_avx2(
-    model: &Model,
-    nets: &[&Network; LANES],
-    keys: &[TrialKey; LANES],
-) -> F32s {
-    run_trial_inline(model, nets, keys)
-}
-
+/// `run_trial` without AVX2, for the test that both builds agree.
 pub fn run_trial_portable(
     model: &Model,
     nets: &[&Network; LANES],

@@ -12,10 +12,9 @@ use rayon::prelude::*;
 use super::channel::{receive_block, signal, BlockEarshot, Candidate};
 use super::ctrnn::{self, NetworkLanes};
 use super::kinematics::turn;
-use super::lanes::{each, F32s, Mask, U32s, LANES};
+use super::lanes::{each, with_avx2, F32s, U32s, LANES};
 use super::random::{robot_draws, KeyLanes};
 use super::trial::RobotLanes;
-use crate::model::genotype::{INTER_NEURONS, OUTPUT_NEURONS};
 use crate::model::random::{initial_heading, slot};
 use crate::model::{Model, Network, TrialKey};
 
@@ -51,16 +50,8 @@ impl<'m> SwarmTrial<'m> {
     pub fn new(model: &'m Model, network: &Network, key: TrialKey) -> Self {
         let n = model.params.robots as usize;
         let blocks = (0..n.div_ceil(LANES))
-            .map(|b| RobotLanes {
-                heading: F32s(each(|l| initial_heading(key, (b * LANES + l) as u32))),
-                inter: [F32s::splat(0.0); INTER_NEURONS],
-                output: [F32s::splat(0.0); OUTPUT_NEURONS],
-                emitting: Mask::splat(false),
-                message_out: U32s::splat(0),
-                message_in: U32s::splat(0),
-                sensors: U32s::splat(0),
-                senders: U32s::splat(0),
-                command: F32s::splat(0.0),
+            .map(|b| {
+                RobotLanes::at_start(F32s(each(|l| initial_heading(key, (b * LANES + l) as u32))))
             })
             .collect();
         SwarmTrial {
@@ -191,27 +182,7 @@ fn act_inline(
     }
 }
 
-/// Defines `$name`, which runs `$inline` compiled for AVX2 where the CPU
-/// has it, as `run_trial` does: no FMA is enabled, so the results are the
-/// portable build's bit for bit.
-macro_rules! with_avx2 {
-    ($name:ident = $inline:ident($($arg:ident: $ty:ty),*)) => {
-        fn $name($($arg: $ty),*) {
-            #[cfg(target_arch = "x86_64")]
-            if std::is_x86_feature_detected!("avx2") {
-                #[target_feature(enable = "avx2")]
-                unsafe fn avx2($($arg: $ty),*) {
-                    $inline($($arg),*)
-                }
-                // SAFETY: the CPU has AVX2, checked just above.
-                return unsafe { avx2($($arg),*) };
-            }
-            $inline($($arg),*)
-        }
-    };
-}
-
-with_avx2!(emit = emit_inline(
+with_avx2!(fn emit = emit_inline(
     keys: &KeyLanes,
     t: u32,
     first_block: usize,
@@ -219,7 +190,7 @@ with_avx2!(emit = emit_inline(
     signals: &mut [u32],
     motor_draws: &mut [u32]
 ));
-with_avx2!(act = act_inline(
+with_avx2!(fn act = act_inline(
     shared: &Shared,
     first_block: usize,
     blocks: &mut [RobotLanes],

@@ -32,6 +32,23 @@ pub struct RobotLanes {
     pub command: F32s,
 }
 
+impl RobotLanes {
+    /// SPEC §5 step 1: at `heading`, every potential 0, silent.
+    pub fn at_start(heading: F32s) -> RobotLanes {
+        RobotLanes {
+            heading,
+            inter: [F32s::splat(0.0); INTER_NEURONS],
+            output: [F32s::splat(0.0); OUTPUT_NEURONS],
+            emitting: Mask::splat(false),
+            message_out: U32s::splat(0),
+            message_in: U32s::splat(0),
+            sensors: U32s::splat(0),
+            senders: U32s::splat(0),
+            command: F32s::splat(0.0),
+        }
+    }
+}
+
 pub struct TrialLanes<'m> {
     params: &'m Params,
     steps: u32,
@@ -50,17 +67,7 @@ impl<'m> TrialLanes<'m> {
         let (params, geometry) = (&model.params, &model.geometry);
         let n = params.robots as usize;
         let robots = (0..n)
-            .map(|i| RobotLanes {
-                heading: F32s(keys.map(|k| initial_heading(k, i as u32))),
-                inter: [F32s::splat(0.0); INTER_NEURONS],
-                output: [F32s::splat(0.0); OUTPUT_NEURONS],
-                emitting: Mask::splat(false),
-                message_out: U32s::splat(0),
-                message_in: U32s::splat(0),
-                sensors: U32s::splat(0),
-                senders: U32s::splat(0),
-                command: F32s::splat(0.0),
-            })
+            .map(|i| RobotLanes::at_start(F32s(keys.map(|k| initial_heading(k, i as u32)))))
             .collect();
         TrialLanes {
             params,

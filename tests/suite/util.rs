@@ -57,17 +57,7 @@ pub fn random_genotypes(count: u32, seed: u32) -> Vec<Genotype> {
 
 /// A robot with the given heading in every lane, silent, all else 0.
 pub fn robot(heading: f32) -> RobotLanes {
-    RobotLanes {
-        heading: F32s::splat(heading),
-        inter: [F32s::splat(0.0); 7],
-        output: [F32s::splat(0.0); 5],
-        emitting: Mask::splat(false),
-        message_out: U32s::splat(0),
-        message_in: U32s::splat(0),
-        sensors: U32s::splat(0),
-        senders: U32s::splat(0),
-        command: F32s::splat(0.0),
-    }
+    RobotLanes::at_start(F32s::splat(heading))
 }
 
 pub fn emitting(heading: f32, message: u32) -> RobotLanes {
