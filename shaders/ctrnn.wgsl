@@ -47,13 +47,22 @@ fn sigmoid(x: f32) -> f32 {
 }
 
 fn ctrnn_update(net: ptr<function, Network>, robot: ptr<function, Robot>, sensors: u32, message_in: u32) -> Decision {
-    // Input neurons follow their input within the step: σ(g·1) or σ(0).
     var input_rate: array<f32, 11>;
-    for (var j = 0u; j < 8u; j++) {
-        input_rate[j] = select(0.5, (*net).input_on, ((sensors >> j) & 1u) != 0u);
-    }
-    for (var j = 0u; j < 3u; j++) {
-        input_rate[8u + j] = select(0.5, (*net).input_on, ((message_in >> j) & 1u) != 0u);
+    // The 11 input bits: S1..S8, then M1..M3.
+    let inputs = sensors | (message_in << 8u);
+    if (PARAMS.input_rate == 0.0) {
+        // Input neurons follow their input within the step: σ(g·1) or σ(0).
+        for (var j = 0u; j < 11u; j++) {
+            input_rate[j] = select(0.5, (*net).input_on, ((inputs >> j) & 1u) != 0u);
+        }
+    } else {
+        // Config `controller.input_tau_s`: y_j ← y_j + k·(g·input_j − y_j), rate σ(y_j).
+        for (var j = 0u; j < 11u; j++) {
+            let y = (*robot).input[j];
+            let drive = select(0.0, (*net).gain, ((inputs >> j) & 1u) != 0u);
+            (*robot).input[j] = y + PARAMS.input_rate * (drive - y);
+            input_rate[j] = sigmoid((*robot).input[j]);
+        }
     }
     // Synchronous: every right-hand side sees the inter potentials from before the update.
     var inter_rate: array<f32, 7>;
@@ -85,7 +94,12 @@ fn ctrnn_update(net: ptr<function, Network>, robot: ptr<function, Robot>, sensor
     }
     var d: Decision;
     d.command = o[0] * 2.0 - 1.0;
-    d.emitting = u32(o[1] > 0.5);
-    d.message = u32(o[2] > 0.5) | (u32(o[3] > 0.5) << 1u) | (u32(o[4] > 0.5) << 2u);
+    // Emission and message bits: o_i > 0.5, or y_i > 0.5 (config `controller.emission`).
+    var emit = o;
+    if (PARAMS.emission == EMIT_ON_POTENTIAL) {
+        emit = (*robot).output;
+    }
+    d.emitting = u32(emit[1] > 0.5);
+    d.message = u32(emit[2] > 0.5) | (u32(emit[3] > 0.5) << 1u) | (u32(emit[4] > 0.5) << 2u);
     return d;
 }

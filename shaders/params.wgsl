@@ -10,6 +10,10 @@ struct Params {
     distance_noise_m: f32,
     bearing_noise_rad: f32,
     motor_noise: f32,
+    motor_noise_kind: u32,
+    emission: u32,
+    // k = dt/τ of the input neurons, or 0 where they follow their input within the step.
+    input_rate: f32,
     max_wheel_speed_m_s: f32,
     axle_m: f32,
     dt_s: f32,
@@ -25,6 +29,8 @@ const PAIRS_MAX: u32 = 0u;
 const PAIRS_MEAN: u32 = 1u;
 const PAIRS_EARSHOT: u32 = 2u;
 const MEASURE_ORDER: u32 = 1u;
+const NOISE_MULTIPLICATIVE: u32 = 1u;
+const EMIT_ON_POTENTIAL: u32 = 1u;
 const AS_SENT: u32 = 0xFFFFFFFFu;
 
 const PI: f32 = 3.14159265358979323846;

@@ -5,6 +5,8 @@
 
 // Mirrors `gpu_align::gpu::buffers::RobotState`.
 struct Robot {
+    // y_1..y_11, where the input neurons have a time constant (unused otherwise).
+    input: array<f32, 11>,
     inter: array<f32, 7>,
     output: array<f32, 5>,
     heading: f32,

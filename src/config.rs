@@ -105,8 +105,34 @@ pub struct Controller {
     /// The one bias shared by the output neurons.
     pub output_bias_range: [f64; 2],
     pub gain_range: [f64; 2],
-    /// Additive uniform noise on the wheel command, ±this (SPEC §9.8).
+    /// Uniform noise on the wheel command, ±this (SPEC §9.8) ...
     pub motor_noise: f64,
+    /// ... added to the command (`additive`) or scaling it (`multiplicative`:
+    /// c·(1 ± noise), so a robot commanded to stand still stands still).
+    pub motor_noise_kind: MotorNoise,
+    /// What the emission and message thresholds (> 0.5) read: the output
+    /// firing rate o_i (`rate`, SPEC §9.2) or the cell potential y_i
+    /// (`potential`, as the paper prints them).
+    pub emission: Emission,
+    /// SPEC §9.5: absent, the input neurons follow their input within the
+    /// step; a time constant τ ≥ dt integrates them like the other neurons
+    /// (y ← y + (dt/τ)·(g·input − y), firing rate σ(y)).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub input_tau_s: Option<f64>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum MotorNoise {
+    Additive,
+    Multiplicative,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Emission {
+    Rate,
+    Potential,
 }
 
 /// SPEC §7: fitness.
@@ -214,6 +240,9 @@ impl Default for Controller {
             output_bias_range: [-4.0, -2.0],
             gain_range: [1.0, 10.0],
             motor_noise: 0.1,
+            motor_noise_kind: MotorNoise::Additive,
+            emission: Emission::Rate,
+            input_tau_s: None,
         }
     }
 }
@@ -362,6 +391,15 @@ impl Config {
         range("controller.output_bias_range", k.output_bias_range)?;
         range("controller.gain_range", k.gain_range)?;
         within("controller.motor_noise", k.motor_noise, 0.0, 2.0)?;
+        if let Some(tau) = k.input_tau_s {
+            finite("controller.input_tau_s", tau)?;
+            if tau < a.dt_s {
+                return Err(Error::config(
+                    "controller.input_tau_s",
+                    format!("must be at least arena.dt_s ({}), got {tau}", a.dt_s),
+                ));
+            }
+        }
 
         if self.fitness.trials == 0 {
             return Err(Error::config("fitness.trials", "must be at least 1, got 0"));

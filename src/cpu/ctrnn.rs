@@ -10,8 +10,9 @@ use super::trial::RobotLanes;
 use crate::model::genotype::{
     INPUT_NEURONS, INTER_NEURONS, MESSAGE_NEURONS, OUTPUT_NEURONS, SENSOR_NEURONS,
 };
+use crate::model::params::EMIT_ON_POTENTIAL;
 use crate::model::sigmoid::sigmoid;
-use crate::model::Network;
+use crate::model::{Network, Params};
 
 /// A `Network` per lane, field by field.
 pub struct NetworkLanes {
@@ -22,6 +23,7 @@ pub struct NetworkLanes {
     pub output_rate: [F32s; OUTPUT_NEURONS],
     pub inter_bias: [F32s; INTER_NEURONS],
     pub output_bias: F32s,
+    pub gain: F32s,
     pub input_on: F32s,
 }
 
@@ -36,6 +38,7 @@ impl NetworkLanes {
             output_rate: std::array::from_fn(|i| lanes(&|n| n.output_rate[i])),
             inter_bias: std::array::from_fn(|i| lanes(&|n| n.inter_bias[i])),
             output_bias: lanes(&|n| n.output_bias),
+            gain: lanes(&|n| n.gain),
             input_on: lanes(&|n| n.input_on),
         }
     }
@@ -49,17 +52,34 @@ fn sigmoids(x: F32s) -> F32s {
 /// Reads the robot's sensor and message inputs of this step, updates its
 /// potentials, and sets its wheel command and what it emits next step.
 #[inline(always)]
-pub fn update(net: &NetworkLanes, robot: &mut RobotLanes) {
-    // Input neurons follow their input within the step: σ(g·1) or σ(0).
+pub fn update(params: &Params, net: &NetworkLanes, robot: &mut RobotLanes) {
     // (Loops rather than closures: a closure may be compiled out of line,
     // without the caller's AVX2.)
     let half = F32s::splat(0.5);
     let mut input_rate = [half; INPUT_NEURONS];
-    for j in 0..SENSOR_NEURONS {
-        input_rate[j] = robot.sensors.bit(j as u32).select(net.input_on, half);
-    }
-    for j in 0..MESSAGE_NEURONS {
-        input_rate[SENSOR_NEURONS + j] = robot.message_in.bit(j as u32).select(net.input_on, half);
+    if params.input_rate == 0.0 {
+        // Input neurons follow their input within the step: σ(g·1) or σ(0).
+        for j in 0..SENSOR_NEURONS {
+            input_rate[j] = robot.sensors.bit(j as u32).select(net.input_on, half);
+        }
+        for j in 0..MESSAGE_NEURONS {
+            input_rate[SENSOR_NEURONS + j] =
+                robot.message_in.bit(j as u32).select(net.input_on, half);
+        }
+    } else {
+        // Config `controller.input_tau_s`: y_j ← y_j + k·(g·input_j − y_j), rate σ(y_j).
+        let k = F32s::splat(params.input_rate);
+        let zero = F32s::splat(0.0);
+        for j in 0..INPUT_NEURONS {
+            let on = if j < SENSOR_NEURONS {
+                robot.sensors.bit(j as u32)
+            } else {
+                robot.message_in.bit((j - SENSOR_NEURONS) as u32)
+            };
+            let y = robot.input[j];
+            robot.input[j] = y + k * (on.select(net.gain, zero) - y);
+            input_rate[j] = sigmoids(robot.input[j]);
+        }
     }
     // Synchronous: every right-hand side sees the inter potentials from before the update.
     let mut inter_rate = [half; INTER_NEURONS];
@@ -92,8 +112,14 @@ pub fn update(net: &NetworkLanes, robot: &mut RobotLanes) {
         o[i] = sigmoids(robot.output[i] + net.output_bias);
     }
     robot.command = o[0] * 2.0 - 1.0;
-    robot.emitting = o[1].gt(half);
-    robot.message_out = o[2].gt(half).to_u32()
-        | (o[3].gt(half).to_u32().map(|b| b << 1))
-        | (o[4].gt(half).to_u32().map(|b| b << 2));
+    // Emission and message bits: o_i > 0.5, or y_i > 0.5 (config `controller.emission`).
+    let emit = if params.emission == EMIT_ON_POTENTIAL {
+        robot.output
+    } else {
+        o
+    };
+    robot.emitting = emit[1].gt(half);
+    robot.message_out = emit[2].gt(half).to_u32()
+        | (emit[3].gt(half).to_u32().map(|b| b << 1))
+        | (emit[4].gt(half).to_u32().map(|b| b << 2));
 }

@@ -3,13 +3,21 @@
 use std::f32::consts::TAU;
 
 use crate::model::random::unit;
+use crate::model::params::NOISE_MULTIPLICATIVE;
 use crate::model::Params;
 
 /// The heading after one step of wheel command `command` ∈ [−1, 1] (right
-/// wheel; the left is its opposite), with motor noise from draw `x`.
+/// wheel; the left is its opposite), with motor noise from draw `x`:
+/// added to the command, or scaling it (SPEC §9.8).
 #[inline(always)]
 pub fn turn(params: &Params, heading: f32, command: f32, x: u32) -> f32 {
-    let c = (command + params.motor_noise * (2.0 * unit(x) - 1.0)).clamp(-1.0, 1.0);
+    let noise = params.motor_noise * (2.0 * unit(x) - 1.0);
+    let c = if params.motor_noise_kind == NOISE_MULTIPLICATIVE {
+        command * (1.0 + noise)
+    } else {
+        command + noise
+    }
+    .clamp(-1.0, 1.0);
     let omega = ((2.0 * c) * params.max_wheel_speed_m_s) / params.axle_m;
     let mut theta = heading + omega * params.dt_s;
     if theta < 0.0 {
@@ -50,5 +58,16 @@ mod tests {
         let still = turn(&p, 1.0, 0.0, 0);
         assert!((still - (1.0 - 0.2 * 0.128 / 0.053 * 0.2)).abs() < 1e-6);
         assert_eq!(turn(&p, 1.0, 1.0, u32::MAX), theta);
+    }
+
+    #[test]
+    fn multiplicative_noise_leaves_a_still_robot_still() {
+        let mut config = Config::default();
+        config.controller.motor_noise_kind = crate::config::MotorNoise::Multiplicative;
+        let p = Params::new(&config);
+        assert_eq!(turn(&p, 1.0, 0.0, 0), 1.0);
+        // At half speed the noise is ±10 % of the command: 0.5 · 0.9 at u = 0.
+        let slow = turn(&p, 1.0, 0.5, 0);
+        assert!((slow - (1.0 + 2.0 * 0.45 * 0.128 / 0.053 * 0.2)).abs() < 1e-6);
     }
 }

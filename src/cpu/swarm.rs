@@ -173,7 +173,7 @@ fn act_inline(
             block,
             &mut scratch,
         );
-        ctrnn::update(shared.network, block);
+        ctrnn::update(params, shared.network, block);
         for l in 0..LANES.min(headings.len() - b * LANES) {
             let x = shared.motor_draws[first + l];
             block.heading.0[l] = turn(params, block.heading.0[l], block.command.0[l], x);

@@ -7,7 +7,7 @@ use super::fitness::alignment_term;
 use super::kinematics::turn;
 use super::lanes::{F32s, Mask, U32s, LANES};
 use super::random::{robot_draw, KeyLanes};
-use crate::model::genotype::{INTER_NEURONS, OUTPUT_NEURONS};
+use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS};
 use crate::model::random::{initial_heading, slot};
 use crate::model::{Geometry, Model, Network, Params, TrialKey};
 
@@ -16,6 +16,9 @@ use crate::model::{Geometry, Model, Network, Params, TrialKey};
 #[derive(Clone, Copy, Debug)]
 pub struct RobotLanes {
     pub heading: F32s,
+    /// Potentials y_1..y_11 where the input neurons have a time constant
+    /// (config `controller.input_tau_s`; unused otherwise).
+    pub input: [F32s; INPUT_NEURONS],
     /// Potentials y_12..y_18 and y_19..y_23; all 0 at the start.
     pub inter: [F32s; INTER_NEURONS],
     pub output: [F32s; OUTPUT_NEURONS],
@@ -37,6 +40,7 @@ impl RobotLanes {
     pub fn at_start(heading: F32s) -> RobotLanes {
         RobotLanes {
             heading,
+            input: [F32s::splat(0.0); INPUT_NEURONS],
             inter: [F32s::splat(0.0); INTER_NEURONS],
             output: [F32s::splat(0.0); OUTPUT_NEURONS],
             emitting: Mask::splat(false),
@@ -112,7 +116,7 @@ impl<'m> TrialLanes<'m> {
         );
         // 3–4. The network, then the wheels.
         for (robot, x) in self.robots.iter_mut().zip(&self.motor_draws) {
-            ctrnn::update(&self.network, robot);
+            ctrnn::update(self.params, &self.network, robot);
             for l in 0..LANES {
                 robot.heading.0[l] =
                     turn(self.params, robot.heading.0[l], robot.command.0[l], x.0[l]);

@@ -7,6 +7,8 @@ use crate::model::TrialKey;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct RobotState {
+    /// y_1..y_11, where the input neurons have a time constant (unused otherwise).
+    pub input: [f32; 11],
     pub inter: [f32; 7],
     pub output: [f32; 5],
     pub heading: f32,

@@ -52,7 +52,7 @@ pub fn model_constants(model: &Model, with_geometry: bool) -> String {
     let mut s =
         format!("// The model, written by src/gpu/shaders.rs.\nconst ROBOTS: u32 = {n}u;\n");
     s += &format!(
-        "const PARAMS = Params({}u, {}u, {}u, {}u, {}, {}, {}, {}, {}, {}, {}, {}u, array<f32, 8>({}));\n",
+        "const PARAMS = Params({}u, {}u, {}u, {}u, {}, {}, {}, {}, {}u, {}u, {}, {}, {}, {}, {}u, array<f32, 8>({}));\n",
         p.robots,
         p.medium,
         p.fitness_pairs,
@@ -61,6 +61,9 @@ pub fn model_constants(model: &Model, with_geometry: bool) -> String {
         f32_literal(p.distance_noise_m),
         f32_literal(p.bearing_noise_rad),
         f32_literal(p.motor_noise),
+        p.motor_noise_kind,
+        p.emission,
+        f32_literal(p.input_rate),
         f32_literal(p.max_wheel_speed_m_s),
         f32_literal(p.axle_m),
         f32_literal(p.dt_s),

@@ -1,6 +1,6 @@
 //! The per-step constants of SPEC §2–5, rounded once to f32 for both backends.
 
-use crate::config::{Config, FitnessMeasure, FitnessPairs, Medium};
+use crate::config::{Config, Emission, FitnessMeasure, FitnessPairs, Medium, MotorNoise};
 
 /// Mirrors `Params` in shaders/params.wgsl.
 #[repr(C)]
@@ -17,6 +17,13 @@ pub struct Params {
     pub distance_noise_m: f32,
     pub bearing_noise_rad: f32,
     pub motor_noise: f32,
+    /// 0 additive, 1 multiplicative.
+    pub motor_noise_kind: u32,
+    /// 0: emission and message bits from the firing rates o_i; 1: from the potentials y_i.
+    pub emission: u32,
+    /// k = dt/τ of the input neurons, or 0 where they follow their input
+    /// within the step (SPEC §4; config `controller.input_tau_s`).
+    pub input_rate: f32,
     pub max_wheel_speed_m_s: f32,
     pub axle_m: f32,
     pub dt_s: f32,
@@ -37,6 +44,10 @@ pub const PAIRS_MEAN: u32 = 1;
 pub const PAIRS_EARSHOT: u32 = 2;
 pub const MEASURE_SPREAD: u32 = 0;
 pub const MEASURE_ORDER: u32 = 1;
+pub const NOISE_ADDITIVE: u32 = 0;
+pub const NOISE_MULTIPLICATIVE: u32 = 1;
+pub const EMIT_ON_RATE: u32 = 0;
+pub const EMIT_ON_POTENTIAL: u32 = 1;
 
 impl Params {
     pub fn new(config: &Config) -> Params {
@@ -63,6 +74,18 @@ impl Params {
             distance_noise_m: c.distance_noise_m as f32,
             bearing_noise_rad: radians(c.bearing_noise_deg),
             motor_noise: config.controller.motor_noise as f32,
+            motor_noise_kind: match config.controller.motor_noise_kind {
+                MotorNoise::Additive => NOISE_ADDITIVE,
+                MotorNoise::Multiplicative => NOISE_MULTIPLICATIVE,
+            },
+            emission: match config.controller.emission {
+                Emission::Rate => EMIT_ON_RATE,
+                Emission::Potential => EMIT_ON_POTENTIAL,
+            },
+            input_rate: config
+                .controller
+                .input_tau_s
+                .map_or(0.0, |tau| (a.dt_s / tau) as f32),
             max_wheel_speed_m_s: a.max_wheel_speed_m_s as f32,
             axle_m: a.axle_m as f32,
             dt_s: a.dt_s as f32,

@@ -7,33 +7,50 @@
 use gpu_align::cpu::ctrnn::{update, NetworkLanes};
 use gpu_align::cpu::lanes::U32s;
 use gpu_align::model::sigmoid::sigmoid;
-use gpu_align::model::Network;
+use gpu_align::model::params::EMIT_ON_POTENTIAL;
+use gpu_align::model::{Network, Params};
 
 use crate::util::{model, random_genotype, robot};
 
 struct Neurons {
-    y: [f32; 24], // y[12..=23] used, 1-based as in the spec
+    y: [f32; 24], // 1-based as in the spec: y[1..=11] inputs (with a time constant), y[12..=23]
 }
 
-/// τ_i ẏ_i = −y_i + Σ_j w_ji σ(·), forward Euler, synchronous.
+/// τ_i ẏ_i = −y_i + Σ_j w_ji σ(·), forward Euler, synchronous. The inputs
+/// follow their bits within the step, or with `params.input_rate` k:
+/// y_j ← y_j + k·(g·bit − y_j); emission reads o_i or, by
+/// `params.emission`, the potentials y_i.
 fn reference_step(
+    params: &Params,
     net: &Network,
     n: &mut Neurons,
     sensors: u32,
     message: u32,
 ) -> ([f32; 5], bool, u32) {
-    let input = |j: usize| -> f32 {
-        let bit = if j <= 8 {
+    let bit = |j: usize| {
+        if j <= 8 {
             (sensors >> (j - 1)) & 1
         } else {
             (message >> (j - 9)) & 1
-        };
-        if bit == 1 {
+        }
+    };
+    let k = params.input_rate;
+    for j in 1..=11 {
+        let drive = if bit(j) == 1 { net.gain } else { 0.0 };
+        n.y[j] = n.y[j] + k * (drive - n.y[j]);
+    }
+    let rates: [f32; 12] = std::array::from_fn(|j| {
+        if j == 0 {
+            0.0
+        } else if k != 0.0 {
+            sigmoid(n.y[j])
+        } else if bit(j) == 1 {
             net.input_on
         } else {
             0.5
         }
-    };
+    });
+    let input = |j: usize| rates[j];
     let inter = |y: &[f32; 24], j: usize| sigmoid(y[j] + net.inter_bias[j - 12]);
     let old = n.y;
     for i in 12..=18 {
@@ -54,17 +71,35 @@ fn reference_step(
         n.y[i] = old[i] + net.output_rate[i - 19] * (rhs - old[i]);
     }
     let o: [f32; 5] = std::array::from_fn(|k| sigmoid(n.y[19 + k] + net.output_bias));
-    let message_out = (o[2] > 0.5) as u32 | ((o[3] > 0.5) as u32) << 1 | ((o[4] > 0.5) as u32) << 2;
-    (o, o[1] > 0.5, message_out)
+    let potential: [f32; 5] = std::array::from_fn(|k| n.y[19 + k]);
+    let e = if params.emission == EMIT_ON_POTENTIAL {
+        potential
+    } else {
+        o
+    };
+    let message_out = (e[2] > 0.5) as u32 | ((e[3] > 0.5) as u32) << 1 | ((e[4] > 0.5) as u32) << 2;
+    (o, e[1] > 0.5, message_out)
 }
 
 #[test]
 fn lanes_match_the_equations_bit_for_bit() {
-    let m = model(
+    // The spec's network, then its two config variants (SPEC §9.2, §9.5).
+    let spec = model(
         gpu_align::config::Layout::Ring,
         4,
         gpu_align::config::Medium::Slotted,
     );
+    let mut slow_inputs = spec.config.clone();
+    slow_inputs.controller.input_tau_s = Some(0.7);
+    let mut on_potential = spec.config.clone();
+    on_potential.controller.emission = gpu_align::config::Emission::Potential;
+    for config in [spec.config.clone(), slow_inputs, on_potential] {
+        let m = gpu_align::model::Model::new(config).unwrap();
+        lanes_match_the_equations(&m);
+    }
+}
+
+fn lanes_match_the_equations(m: &gpu_align::model::Model) {
     let nets: Vec<Network> = (0..8)
         .map(|l| m.decode(&random_genotype(100 + l)))
         .collect();
@@ -79,10 +114,15 @@ fn lanes_match_the_equations_bit_for_bit() {
         let message = U32s(std::array::from_fn(|l| (step / 3 + l as u32) % 8));
         state.sensors = sensors;
         state.message_in = message;
-        update(&lanes, &mut state);
+        update(&m.params, &lanes, &mut state);
         for l in 0..8 {
-            let (o, emits, bits) =
-                reference_step(&nets[l], &mut reference[l], sensors.0[l], message.0[l]);
+            let (o, emits, bits) = reference_step(
+                &m.params,
+                &nets[l],
+                &mut reference[l],
+                sensors.0[l],
+                message.0[l],
+            );
             for k in 0..7 {
                 assert_eq!(
                     state.inter[k].0[l],
@@ -137,7 +177,7 @@ fn a_sensor_input_reaches_emission_two_steps_later() {
     let mut emits = vec![];
     for step in 0..4 {
         state.sensors = U32s::splat(if step == 1 { 1 } else { 0 });
-        update(&lanes, &mut state);
+        update(&m.params, &lanes, &mut state);
         emits.push(state.emitting.0[0]);
     }
     // Step 1: the inter rises; step 2: the output follows, so the robot emits at step 3.

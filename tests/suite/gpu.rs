@@ -146,7 +146,7 @@ fn ctrnn_stage_matches() {
     for i in 0..items as usize {
         let net = NetworkLanes::new(&[&nets[i]; LANES]);
         let mut cpu = states[i];
-        update(&net, &mut cpu);
+        update(&m.params, &net, &mut cpu);
         let o = &out[15 * i..15 * (i + 1)];
         for (k, &bits) in o[..7].iter().enumerate() {
             let (g, c) = (f32::from_bits(bits), cpu.inter[k].0[0]);
@@ -905,6 +905,30 @@ fn the_disc_layout_and_its_fitness_options_agree_with_the_cpu() {
             eprintln!("disc N = {n} {pairs:?} {measure:?}: {a:?}");
             assert!(a.holds(0.8), "disc N = {n} {pairs:?} {measure:?}: {a:?}");
         }
+    }
+}
+
+#[test]
+fn the_reproduction_options_agree_with_the_cpu() {
+    // The paper's unknowns that are config values (SPEC §9.2, 9.5, 9.8):
+    // emission read from the potentials, input neurons with a time
+    // constant, multiplicative motor noise; all three in one kernel (each
+    // changes the trial's bits), on the narrow and the swarm layouts.
+    use gpu_align::config::{Emission, MotorNoise};
+    let mut config = model(Layout::Ring, 6, Medium::Slotted).config;
+    config.arena.steps = 200;
+    config.controller.emission = Emission::Potential;
+    config.controller.input_tau_s = Some(1.0);
+    config.controller.motor_noise_kind = MotorNoise::Multiplicative;
+    let m = Model::new(config).unwrap();
+    let genotypes: Vec<Genotype> = (0..12).map(|i| talkative(1300 + i)).collect();
+    let keys: Vec<TrialKey> = (0..3).map(|e| TrialKey { seed: 17, trial: e }).collect();
+    let rate = reception_rate(&m, &genotypes, &keys);
+    assert!(rate > 0.2, "robots hear on only {rate:.3} of robot-steps");
+    let layouts = [ThreadLayout::Robots, ThreadLayout::Swarm];
+    for a in compare_layouts(&m, &layouts, &[&genotypes], &keys).remove(0) {
+        eprintln!("reproduction options: {a:?}");
+        assert!(a.holds(0.8), "reproduction options: {a:?}");
     }
 }
 
