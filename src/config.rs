@@ -294,6 +294,13 @@ impl Config {
             let mut at = &mut table;
             loop {
                 let part = parts.next().expect("split yields at least one part");
+                if parts.peek().is_none() && !at.contains_key(part) {
+                    // A value left out of the config (an absent option such
+                    // as `controller.input_tau_s`); if it is no key at all,
+                    // deserialising says so.
+                    at.insert(part.to_owned(), value.clone());
+                    break;
+                }
                 let Some(slot) = at.get_mut(part) else {
                     return Err(format!("override `{key}` names no config key"));
                 };
@@ -325,6 +332,9 @@ impl Config {
                     })
                 };
                 return Err(match key {
+                    Some(key) if e.message().contains("unknown field") => {
+                        format!("override `{key}` names no config key")
+                    }
                     Some(key) => format!("override `{key}`: {}", e.message().trim()),
                     None => format!("overrides: {}", e.message().trim()),
                 });
@@ -496,5 +506,23 @@ fn range(key: &str, [lo, hi]: [f64; 2]) -> Result<()> {
             key,
             format!("must be [low, high] with low ≤ high, got [{lo}, {hi}]"),
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_override_may_set_an_absent_option_but_no_unknown_key() {
+        let set = |text: &str| Config::default().with_overrides(&text.parse().unwrap());
+        let config = set("\"controller.input_tau_s\" = 1.0").unwrap();
+        assert_eq!(config.controller.input_tau_s, Some(1.0));
+        assert!(set("\"controller.input_tau_s\" = 0.1")
+            .unwrap_err()
+            .contains("controller.input_tau_s"));
+        assert!(set("\"controller.input_tau\" = 1.0")
+            .unwrap_err()
+            .contains("`controller.input_tau` names no config key"));
     }
 }
