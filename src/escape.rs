@@ -45,6 +45,14 @@ pub fn markdown_cell(s: &str) -> String {
     out
 }
 
+/// Text as HTML character data or an attribute value.
+pub fn html(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -16,6 +16,7 @@ pub mod gpu;
 pub mod memory;
 pub mod model;
 pub mod plots;
+pub mod report;
 pub mod stats;
 pub mod study;
 

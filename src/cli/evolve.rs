@@ -63,6 +63,10 @@ pub struct Args {
     /// [default: 1 up to 100 generations, else generations / 100].
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(1..))]
     log_every: Option<u32>,
+    /// Rewrite DIR/report.html (`gpu-align report DIR`) every K generations
+    /// and at the end, atomically: keep it open and reload it.
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(1..))]
+    report: Option<u32>,
     #[command(flatten)]
     backend: BackendArgs,
     #[command(flatten)]
@@ -193,8 +197,16 @@ fn evolve(
         eval_seconds += report.eval_seconds;
         host_seconds += report.host_seconds;
         progress.update(&report);
+        if let Some(every) = args.report {
+            if evolution.generations_done().is_multiple_of(every) && !evolution.is_finished() {
+                super::report::write_for_run(evolution.dir(), evaluator.as_mut())?;
+            }
+        }
     }
     evolution.plot()?;
+    if args.report.is_some() {
+        super::report::write_for_run(evolution.dir(), evaluator.as_mut())?;
+    }
     progress.finish();
     if !args.quiet {
         let best = evolution

@@ -10,6 +10,7 @@ mod evolve;
 mod polarisation;
 mod post_evaluate;
 mod replay;
+mod report;
 mod scaling;
 mod signals;
 mod study;
@@ -45,6 +46,8 @@ enum Command {
     Scaling(scaling::Args),
     /// Write one trial as an animated SVG that a browser plays.
     Replay(replay::Args),
+    /// Write one self-contained HTML page for a run, a study or a scaling sweep, with a trial player.
+    Report(report::Args),
     /// Compare post-evaluated run directories across seeds (Mann–Whitney U, bootstrap CI).
     Compare(compare::Args),
     /// Studies: conditions × seeds from a study file, locally or as a Slurm job array.
@@ -70,6 +73,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Polarisation(args) => polarisation::run(args),
         Command::Scaling(args) => scaling::run(args),
         Command::Replay(args) => replay::run(args),
+        Command::Report(args) => report::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Study(args) => study::run(args),
         Command::Config(args) => config::run(args),

@@ -1,4 +1,5 @@
-//! `gpu-align replay`: one trial of a genotype as an animated SVG.
+//! `gpu-align replay`: one trial of a genotype as an animated SVG, or as
+//! the report's trial player (an `.html` output).
 
 use std::path::PathBuf;
 
@@ -6,6 +7,7 @@ use super::args::{BackendArgs, GenotypeArgs, ModelArgs};
 use gpu_align::experiments::replay::{replay_svg, Replay};
 use gpu_align::experiments::trace::trace;
 use gpu_align::files::write_atomic;
+use gpu_align::report::{self, player::player};
 use gpu_align::{Error, TrialKey};
 
 #[derive(clap::Args)]
@@ -20,8 +22,9 @@ pub struct Args {
     /// Simulated seconds per second of playback.
     #[arg(long, default_value_t = 10.0)]
     speed: f64,
-    /// The SVG file to write.
-    #[arg(long, short, value_name = "FILE.svg")]
+    /// The file to write: an animated SVG, or with `.html` the trial player
+    /// of `gpu-align report` (play, pause, scrub, pick a robot).
+    #[arg(long, short, value_name = "FILE.svg|FILE.html")]
     output: PathBuf,
     /// Replace the file if it exists.
     #[arg(long)]
@@ -48,6 +51,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         trial: args.trial,
     };
     let mut evaluator = args.backend.evaluator(model.clone())?;
+    if args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("html"))
+    {
+        let title = args.genotypes.genotype.display().to_string();
+        let page = report::Report {
+            title: format!("{title}, trial {}", args.trial),
+            kind: "trial".into(),
+            sections: vec![report::Section::Player(Box::new(player(
+                &title,
+                &model,
+                evaluator.as_mut(),
+                &genotype,
+                key,
+            )?))],
+        };
+        let bytes = report::write(&page, &args.output, true)?;
+        eprintln!(
+            "wrote {} ({:.1} MB); open it in a browser",
+            args.output.display(),
+            bytes as f64 / 1e6
+        );
+        return Ok(());
+    }
     let trace = trace(&model, evaluator.as_mut(), &genotype, key)?;
     let svg = replay_svg(
         &model,

@@ -2,8 +2,8 @@
 
 use std::f32::consts::TAU;
 
-use crate::model::random::unit;
 use crate::model::params::NOISE_MULTIPLICATIVE;
+use crate::model::random::unit;
 use crate::model::Params;
 
 /// The heading after one step of wheel command `command` ∈ [−1, 1] (right

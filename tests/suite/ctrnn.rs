@@ -6,8 +6,8 @@
 
 use gpu_align::cpu::ctrnn::{update, NetworkLanes};
 use gpu_align::cpu::lanes::U32s;
-use gpu_align::model::sigmoid::sigmoid;
 use gpu_align::model::params::EMIT_ON_POTENTIAL;
+use gpu_align::model::sigmoid::sigmoid;
 use gpu_align::model::{Network, Params};
 
 use crate::util::{model, random_genotype, robot};

@@ -11,6 +11,7 @@ mod fitness;
 mod fuzz;
 mod geometry;
 mod gpu;
+mod report;
 mod shaders;
 mod study;
 mod swarm;

@@ -1,0 +1,346 @@
+//! The trial player's data: one trial of one genotype, frame by frame
+//! (headings, who emitted, who heard whom) and, for some robots, step by
+//! step (sensors, messages, wheel command and the 23 firing rates).
+//!
+//! Frame k is the group after step k·stride (frame 0: θ(0), before any
+//! step). The bulky arrays travel as base64 of little-endian typed arrays,
+//! which the page reads as `Uint16Array` and the like. A group too large
+//! for every step within `FRAME_BYTES` is sampled every `stride` steps,
+//! and the page says so.
+
+use base64::engine::general_purpose::STANDARD;
+use base64::Engine;
+use serde::Serialize;
+
+use crate::cpu::ctrnn::{update, NetworkLanes};
+use crate::cpu::lanes::{F32s, U32s, LANES};
+use crate::cpu::trial::RobotLanes;
+use crate::error::Result;
+use crate::evaluator::{Evaluator, StepRecord, SAMPLE_STEPS};
+use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS};
+use crate::model::metrics::{order, polarisation};
+use crate::model::random::initial_heading;
+use crate::model::sigmoid::sigmoid;
+use crate::model::{Genotype, Model, TrialKey};
+
+/// About the most bytes of frames (3 per robot and frame) a page carries.
+pub const FRAME_BYTES: usize = 2 << 20;
+/// Groups up to this size keep every robot's every step for the page
+/// (30 bytes a step) ...
+pub const DETAIL_ALL: usize = 32;
+/// ... larger ones this many robots' spread over the indices.
+pub const DETAIL_SPREAD: usize = 16;
+/// Past this many bytes of step records (20 per robot-step) the trial is
+/// sampled every 5 steps instead, headings only.
+const RECORD_BYTES: usize = 512 << 20;
+/// The most earshot entries sent for drawing signals past 32 robots.
+const EARSHOT_ENTRIES: usize = 1 << 20;
+const NEURONS: usize = INPUT_NEURONS + INTER_NEURONS + OUTPUT_NEURONS;
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Player {
+    pub title: String,
+    pub robots: u32,
+    pub layout: String,
+    pub seed: u32,
+    pub trial: u32,
+    pub steps: u32,
+    pub dt_s: f64,
+    pub body_radius_m: f64,
+    /// Steps between frames.
+    pub stride: u32,
+    pub frames: u32,
+    /// F_e of the trial under the run's fitness.
+    pub fitness: f32,
+    /// x, y of each robot in metres: f32 pairs.
+    pub positions: String,
+    /// θ of each robot at each frame, frame-major: u16, θ·65536/2π.
+    pub heading: String,
+    /// Per robot and frame, u8: bit 0 emitted at the frame's step, bit 1
+    /// sensed a signal, bits 2–4 the message it sent. Absent when sampled
+    /// without records.
+    pub flags: Option<String>,
+    /// Per robot and frame, u32: bit s for each sender s it received from
+    /// (N ≤ 32, as the records keep them).
+    pub senders: Option<String>,
+    /// Past 32 robots: each receiver's senders in earshot (u32 offsets,
+    /// N + 1 of them, into u32 sender indices), to draw a sensed signal
+    /// from the emitters that may have sent it.
+    pub earshot: Option<Earshot>,
+    /// H_t, P and R at each frame.
+    pub spread: Vec<f32>,
+    pub polarisation: Vec<f32>,
+    pub order: Vec<f32>,
+    pub detail: Vec<RobotDetail>,
+    /// What the page must say about what it does not show.
+    pub notes: Vec<String>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Earshot {
+    pub starts: String,
+    pub senders: String,
+}
+
+/// One robot at every step t of the trial.
+#[derive(Clone, Debug, Serialize)]
+pub struct RobotDetail {
+    pub robot: u32,
+    /// u8: sensor bits S1..S8 of step t.
+    pub sensors: String,
+    /// u8: the latched message input M1..M3 after step t.
+    pub message_in: String,
+    /// u8: bit 0 emitted at step t, bits 1–3 the message it would send.
+    pub sent: String,
+    /// f32: the wheel command c of step t, before motor noise.
+    pub command: String,
+    /// u8, 23 per step: the firing rates of neurons 1..=23 after step t,
+    /// ·255 (inputs σ(y_j), inters σ(y + β), outputs σ(y + β_o)).
+    pub rates: String,
+}
+
+fn b64<T: bytemuck::NoUninit>(values: &[T]) -> String {
+    STANDARD.encode(bytemuck::cast_slice(values))
+}
+
+fn quantised_heading(theta: f32) -> u16 {
+    ((theta as f64 / std::f64::consts::TAU * 65536.0).round() as u32 % 65536) as u16
+}
+
+/// Records trial `key` of `genotype` and makes the player's data.
+pub fn player(
+    title: &str,
+    model: &Model,
+    evaluator: &mut dyn Evaluator,
+    genotype: &Genotype,
+    key: TrialKey,
+) -> Result<Player> {
+    let n = model.params.robots as usize;
+    let steps = model.steps() as usize;
+    let mut notes = vec![];
+    let recorded = n * steps * std::mem::size_of::<StepRecord>() <= RECORD_BYTES;
+    let mut stride = (1..=steps)
+        .find(|s| (steps / s + 1) * n * 3 <= FRAME_BYTES)
+        .unwrap_or(steps);
+    // Frame headings θ(k·stride): from the records, or from the 5-step samples.
+    let (records, frames_heading) = if recorded {
+        let records = evaluator.record(genotype, key)?;
+        let mut frames = vec![(0..n as u32).map(|i| initial_heading(key, i)).collect()];
+        for k in 1..=steps / stride {
+            let step = &records[(k * stride - 1) * n..k * stride * n];
+            frames.push(step.iter().map(|r| r.heading).collect::<Vec<f32>>());
+        }
+        (Some(records), frames)
+    } else {
+        stride = stride.div_ceil(SAMPLE_STEPS as usize) * SAMPLE_STEPS as usize;
+        let samples = evaluator.sample(genotype, key)?;
+        let every = stride / SAMPLE_STEPS as usize;
+        notes.push(format!(
+            "{n} robots × {steps} steps is too large to record every step: the player shows headings only, every {stride} steps (no emitters or signals)"
+        ));
+        let frames: Vec<Vec<f32>> = samples.headings.into_iter().step_by(every).collect();
+        (None, frames)
+    };
+    if stride > 1 {
+        notes.push(format!(
+            "{n} robots: the player shows one frame every {stride} steps ({} frames) to stay near {} MB",
+            frames_heading.len(),
+            FRAME_BYTES >> 20
+        ));
+    }
+    let frames = frames_heading.len();
+    let heading: Vec<u16> = frames_heading
+        .iter()
+        .flatten()
+        .map(|&t| quantised_heading(t))
+        .collect();
+    let spread = frames_heading.iter().map(|h| model.spread(h)).collect();
+    let polarisation_series = frames_heading.iter().map(|h| polarisation(h)).collect();
+    let order_series = frames_heading.iter().map(|h| order(h)).collect();
+
+    let (mut flags, mut senders, mut earshot, mut detail) = (None, None, None, vec![]);
+    let mut fitness = f32::NAN;
+    if let Some(records) = &records {
+        // Frame 0 is before any step: nobody has emitted or heard.
+        let at = |k: usize, i: usize| (k > 0).then(|| &records[(k * stride - 1) * n + i]);
+        let mut f = vec![0u8; frames * n];
+        for k in 0..frames {
+            for i in 0..n {
+                if let Some(r) = at(k, i) {
+                    let emitted = r.flags & 1;
+                    let message = if emitted == 1 { (r.flags >> 1) & 7 } else { 0 };
+                    f[k * n + i] = (emitted | u32::from(r.sensors != 0) << 1 | message << 2) as u8;
+                }
+            }
+        }
+        flags = Some(b64(&f));
+        if n <= 32 {
+            let s: Vec<u32> = (0..frames * n)
+                .map(|j| at(j / n, j % n).map_or(0, |r| r.senders))
+                .collect();
+            senders = Some(b64(&s));
+        } else {
+            let g = &model.geometry;
+            let entries = g.starts[n] as usize;
+            if entries <= EARSHOT_ENTRIES {
+                earshot = Some(Earshot {
+                    starts: b64(&g.starts),
+                    senders: b64(&g.senders),
+                });
+                notes.push(format!(
+                    "{n} robots: a robot that sensed a signal is joined to the emitters in its earshot (the records name the senders only below 33 robots)"
+                ));
+            } else {
+                notes.push(format!(
+                    "{n} robots: signals are not drawn ({entries} earshot pairs)"
+                ));
+            }
+        }
+        detail = robot_details(model, genotype, records);
+        if n > DETAIL_ALL {
+            notes.push(format!(
+                "step-by-step detail is kept for {DETAIL_SPREAD} robots spread over the indices (outlined by a dashed ring)"
+            ));
+        }
+        fitness = trial_fitness(model, records);
+    }
+    let positions: Vec<f32> = model
+        .geometry
+        .positions
+        .iter()
+        .flat_map(|p| [p.x as f32, p.y as f32])
+        .collect();
+    Ok(Player {
+        title: title.to_owned(),
+        robots: n as u32,
+        layout: format!("{:?}", model.config.arena.layout).to_lowercase(),
+        seed: key.seed,
+        trial: key.trial,
+        steps: steps as u32,
+        dt_s: model.config.arena.dt_s,
+        body_radius_m: model.config.arena.body_radius_m,
+        stride: stride as u32,
+        frames: frames as u32,
+        fitness,
+        positions: b64(&positions),
+        heading: b64(&heading),
+        flags,
+        senders,
+        earshot,
+        spread,
+        polarisation: polarisation_series,
+        order: order_series,
+        detail,
+        notes,
+    })
+}
+
+/// F_e from the records, as the evaluator scores it (SPEC §7).
+fn trial_fitness(model: &Model, records: &[StepRecord]) -> f32 {
+    let n = model.params.robots as usize;
+    let steps = model.steps() as usize;
+    let sum: f32 = records
+        .chunks(n)
+        .skip(steps / 2)
+        .map(|step| {
+            let headings: Vec<f32> = step.iter().map(|r| r.heading).collect();
+            model.fitness_term(&headings)
+        })
+        .sum();
+    sum / (steps / 2) as f32
+}
+
+/// The detail robots: all up to `DETAIL_ALL`, else `DETAIL_SPREAD` spread
+/// over the indices.
+pub fn detail_robots(n: usize) -> Vec<usize> {
+    if n <= DETAIL_ALL {
+        (0..n).collect()
+    } else {
+        (0..DETAIL_SPREAD).map(|k| k * n / DETAIL_SPREAD).collect()
+    }
+}
+
+/// Each detail robot's network run again on its recorded inputs (SPEC §4:
+/// a robot's network sees only its sensor bits and latched message), LANES
+/// robots at a time; its wheel command is the one recorded.
+fn robot_details(model: &Model, genotype: &Genotype, records: &[StepRecord]) -> Vec<RobotDetail> {
+    let n = model.params.robots as usize;
+    let steps = model.steps() as usize;
+    let net = model.decode(genotype);
+    let lanes = NetworkLanes::new(&[&net; LANES]);
+    let robots = detail_robots(n);
+    let mut details = vec![];
+    for chunk in robots.chunks(LANES) {
+        let mut state = RobotLanes::at_start(F32s::splat(0.0));
+        let mut rates = vec![vec![0u8; steps * NEURONS]; chunk.len()];
+        let mut commands = vec![vec![0f32; steps]; chunk.len()];
+        for t in 0..steps {
+            let rec = |l: usize| &records[t * n + chunk[l.min(chunk.len() - 1)]];
+            state.sensors = U32s(std::array::from_fn(|l| rec(l).sensors));
+            state.message_in = U32s(std::array::from_fn(|l| (rec(l).flags >> 4) & 7));
+            update(&model.params, &lanes, &mut state);
+            for (l, out) in rates.iter_mut().enumerate() {
+                let row = &mut out[t * NEURONS..(t + 1) * NEURONS];
+                let sensed = rec(l).sensors | ((rec(l).flags >> 4) & 7) << 8;
+                for (j, r) in row.iter_mut().take(INPUT_NEURONS).enumerate() {
+                    *r = quantised_rate(if model.params.input_rate == 0.0 {
+                        if (sensed >> j) & 1 == 1 {
+                            net.input_on
+                        } else {
+                            0.5
+                        }
+                    } else {
+                        sigmoid(state.input[j].0[l])
+                    });
+                }
+                for i in 0..INTER_NEURONS {
+                    row[INPUT_NEURONS + i] =
+                        quantised_rate(sigmoid(state.inter[i].0[l] + net.inter_bias[i]));
+                }
+                for i in 0..OUTPUT_NEURONS {
+                    row[INPUT_NEURONS + INTER_NEURONS + i] =
+                        quantised_rate(sigmoid(state.output[i].0[l] + net.output_bias));
+                }
+                commands[l][t] = state.command.0[l];
+            }
+        }
+        for (l, &robot) in chunk.iter().enumerate() {
+            let column = |f: &dyn Fn(&StepRecord) -> u8| -> Vec<u8> {
+                (0..steps).map(|t| f(&records[t * n + robot])).collect()
+            };
+            details.push(RobotDetail {
+                robot: robot as u32,
+                sensors: b64(&column(&|r| r.sensors as u8)),
+                message_in: b64(&column(&|r| ((r.flags >> 4) & 7) as u8)),
+                sent: b64(&column(&|r| (r.flags & 0xF) as u8)),
+                command: b64(&commands[l]),
+                rates: b64(&rates[l]),
+            });
+        }
+    }
+    details
+}
+
+fn quantised_rate(rate: f32) -> u8 {
+    (rate * 255.0).round().clamp(0.0, 255.0) as u8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn headings_quantise_within_zero_two_pi() {
+        assert_eq!(quantised_heading(0.0), 0);
+        assert_eq!(quantised_heading(std::f32::consts::PI), 32768);
+        assert_eq!(quantised_heading(std::f32::consts::TAU - 1e-7), 0);
+    }
+
+    #[test]
+    fn detail_robots_spread_over_a_large_group() {
+        assert_eq!(detail_robots(4), vec![0, 1, 2, 3]);
+        let many = detail_robots(1024);
+        assert_eq!(many.len(), DETAIL_SPREAD);
+        assert_eq!((many[0], many[1], many[15]), (0, 64, 960));
+    }
+}

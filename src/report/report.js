@@ -1,0 +1,516 @@
+// The page of `gpu-align report` (src/report): draws the sections the
+// Rust side wrote as JSON into #report-data. Charts are uPlot (vendored);
+// the trial player draws on a canvas. What the page did is kept in
+// window.gpuAlignReport and in data- attributes, for the browser test
+// (tests/report-browser.sh) and anyone curious.
+"use strict";
+(function () {
+  const state = { errors: [], charts: [], player: null };
+  window.gpuAlignReport = state;
+  const body = document.body;
+  function recordError(message) {
+    state.errors.push(String(message));
+    body.dataset.errors = String(state.errors.length);
+    let box = document.getElementById("page-errors");
+    if (!box) {
+      box = document.createElement("pre");
+      box.id = "page-errors";
+      box.className = "errors";
+      document.getElementById("report").prepend(box);
+    }
+    box.textContent = "This page hit an error: " + state.errors.join("\n");
+  }
+  window.addEventListener("error", (e) => recordError(e.message));
+  body.dataset.errors = "0";
+
+  // Categorical colours that stay apart for the colour-blind too (Okabe–Ito,
+  // then Tableau's), cycled.
+  const PALETTE = ["#0072b2", "#e69f00", "#009e73", "#d55e00", "#cc79a7", "#56b4e9",
+    "#b8860b", "#000000", "#8c564b", "#7f7f7f", "#17becf", "#9467bd", "#2ca02c", "#bcbd22"];
+
+  function el(tag, attrs, ...children) {
+    const e = document.createElement(tag);
+    for (const [k, v] of Object.entries(attrs || {})) {
+      if (k === "class") e.className = v;
+      else if (k === "text") e.textContent = v;
+      else e.setAttribute(k, v);
+    }
+    for (const c of children) e.append(c);
+    return e;
+  }
+
+  function bytes(b64) {
+    const s = atob(b64);
+    const out = new Uint8Array(s.length);
+    for (let i = 0; i < s.length; i++) out[i] = s.charCodeAt(i);
+    return out;
+  }
+  const u16 = (b64) => new Uint16Array(bytes(b64).buffer);
+  const u32 = (b64) => new Uint32Array(bytes(b64).buffer);
+  const f32 = (b64) => new Float32Array(bytes(b64).buffer);
+
+  function formatCell(text) {
+    if (text === "" || !/^-?[0-9.]+(e-?[0-9]+)?$/i.test(text)) return text;
+    const x = Number(text);
+    if (Number.isInteger(x)) return text;
+    return Math.abs(x) >= 1000 ? x.toFixed(1) : x.toPrecision(4);
+  }
+
+  // ---- charts ---------------------------------------------------------
+  const INTEGER_STEPS = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000, 20000, 50000];
+
+  function chartWidth(div) {
+    return Math.max(320, Math.min(1100, div.parentElement.clientWidth - 8));
+  }
+
+  function addChart(parent, spec, extra) {
+    const div = el("div", { class: "chart", "data-chart": spec.title, "data-series": String(spec.series.length) });
+    parent.append(div);
+    const xAxis = { label: spec.x_label, stroke: "#333", grid: { stroke: "#eee" } };
+    if (spec.x_integer) {
+      xAxis.incrs = INTEGER_STEPS;
+      xAxis.values = (u, splits) => splits.map((v) => (Number.isInteger(v) ? String(v) : ""));
+    }
+    const opts = {
+      title: spec.title,
+      width: chartWidth(div),
+      height: (extra && extra.height) || 300,
+      scales: { x: spec.x_log2 ? { time: false, distr: 3, log: 2 } : { time: false } },
+      axes: [xAxis, { label: spec.y_label, stroke: "#333", grid: { stroke: "#eee" }, size: 60 }],
+      series: [{ label: spec.x_label }].concat(spec.series.map((s, i) => ({
+        label: s.label,
+        stroke: PALETTE[Math.floor(seriesColour(spec, i)) % PALETTE.length],
+        width: 1.5,
+        dash: s.dashed ? [6, 4] : undefined,
+        spanGaps: true,
+        points: { show: spec.x.length <= 40 },
+      }))),
+      cursor: { drag: { x: true, y: false } },
+      legend: { live: true },
+      hooks: {
+        draw: [(u) => {
+          // A series counts as drawn when it is shown and has a value in view.
+          let drawn = 0;
+          for (let i = 1; i < u.series.length; i++) {
+            if (u.series[i].show && u.data[i].some((v) => v !== null && v !== undefined)) drawn++;
+          }
+          div.dataset.drawnSeries = String(drawn);
+        }],
+      },
+    };
+    if (extra && extra.hooks) {
+      for (const [name, fns] of Object.entries(extra.hooks)) opts.hooks[name] = (opts.hooks[name] || []).concat(fns);
+    }
+    if (extra && extra.scales) Object.assign(opts.scales, extra.scales);
+    if (extra && extra.axes) opts.axes = opts.axes.concat(extra.axes);
+    if (extra && extra.seriesOptions) {
+      extra.seriesOptions.forEach((o, i) => Object.assign(opts.series[i + 1], o));
+    }
+    const data = [spec.x].concat(spec.series.map((s) => s.values));
+    const plot = new uPlot(opts, data, div);
+    state.charts.push({ title: spec.title, series: spec.series.length, plot: plot, div: div });
+    if (spec.series.length > 8) {
+      div.append(el("p", { class: "hint", text: "Click a legend entry to hide or show its series; drag across the plot to zoom, double-click to zoom out." }));
+    }
+    return plot;
+  }
+
+  // A run's best and mean share a colour: series i of "seed S best/mean" pairs.
+  function seriesColour(spec, i) {
+    const paired = spec.series.length % 2 === 0 && spec.series.every((s, j) => s.dashed === (j % 2 === 1));
+    return paired ? i / 2 : i;
+  }
+
+  window.addEventListener("resize", () => {
+    for (const c of state.charts) c.plot.setSize({ width: chartWidth(c.div), height: c.plot.height });
+  });
+
+  function addTable(parent, spec) {
+    const table = el("table", { class: "data" });
+    table.append(el("caption", { text: spec.title }));
+    const head = el("tr");
+    for (const c of spec.columns) head.append(el("th", { text: c }));
+    table.append(el("thead", {}, head));
+    const tbody = el("tbody");
+    for (const row of spec.rows) {
+      const tr = el("tr");
+      for (const cell of row) tr.append(el("td", { text: formatCell(cell), title: cell }));
+      tbody.append(tr);
+    }
+    table.append(tbody);
+    parent.append(el("div", { class: "table-wrap" }, table));
+  }
+
+  function addMeta(parent, spec) {
+    const dl = el("dl", { class: "meta" });
+    for (const [k, v] of spec.items) dl.append(el("dt", { text: k }), el("dd", { text: v }));
+    parent.append(dl);
+    if (spec.config) {
+      parent.append(el("details", {}, el("summary", { text: "Config" }), el("pre", { text: spec.config })));
+    }
+  }
+
+  // ---- the trial player ------------------------------------------------
+  function addPlayer(parent, p) {
+    const heading = u16(p.heading);
+    const flags = p.flags ? bytes(p.flags) : null;
+    const senders = p.senders ? u32(p.senders) : null;
+    const earshot = p.earshot ? { starts: u32(p.earshot.starts), senders: u32(p.earshot.senders) } : null;
+    const pos = f32(p.positions);
+    const n = p.robots;
+    const details = new Map(p.detail.map((d) => [d.robot, d]));
+    const TAU = 2 * Math.PI;
+    const theta = (k, i) => (heading[k * n + i] / 65536) * TAU;
+    const frameTime = (k) => k * p.stride * p.dt_s;
+
+    const section = el("section", { class: "player", "data-frames": String(p.frames), "data-frame": "0" });
+    parent.append(section);
+    section.append(el("h2", { text: "Trial player" }));
+    section.append(el("p", { class: "sub", text: `${p.title}: N = ${n} on ${p.layout}, seed ${p.seed}, trial ${p.trial}, F_e = ${Number.isFinite(p.fitness) ? p.fitness.toFixed(4) : "not recorded"}` }));
+    for (const note of p.notes) section.append(el("p", { class: "note", text: note }));
+
+    const grid = el("div", { class: "player-grid" });
+    section.append(grid);
+    const stage = el("div", { class: "stage" });
+    const canvas = el("canvas", { class: "arena", width: "640", height: "560" });
+    stage.append(canvas);
+    const controls = el("div", { class: "controls" });
+    const button = (label, title) => el("button", { type: "button", title: title, text: label });
+    const first = button("|◀", "first frame");
+    const back = button("◀", "one frame back");
+    const play = button("▶", "play / pause (space)");
+    const fwd = button("▶|", "one frame on");
+    const scrub = el("input", { type: "range", min: "0", max: String(p.frames - 1), value: "0", step: "1", "aria-label": "frame" });
+    const speed = el("select", { "aria-label": "speed" });
+    for (const s of [1, 5, 10, 30, 100]) {
+      const o = el("option", { value: String(s), text: `${s}× (sim s per s)` });
+      if (s === 10) o.selected = true;
+      speed.append(o);
+    }
+    const clock = el("span", { class: "clock" });
+    controls.append(first, back, play, fwd, scrub, speed, clock);
+    stage.append(controls);
+    stage.append(el("p", { class: "legend", text: "Disc colour: heading (hue wheel, red = 0°); black mark: heading; orange ring: emitting at this step; blue line: a signal received, sender → receiver. Scroll to zoom, drag to pan, click a robot to pick it." }));
+    grid.append(stage);
+    const panel = el("div", { class: "robot-panel" });
+    grid.append(panel);
+
+    // World (metres, y up) to canvas pixels, with zoom and pan.
+    let minX = Infinity, maxX = -Infinity, minY = Infinity, maxY = -Infinity;
+    for (let i = 0; i < n; i++) {
+      minX = Math.min(minX, pos[2 * i]); maxX = Math.max(maxX, pos[2 * i]);
+      minY = Math.min(minY, pos[2 * i + 1]); maxY = Math.max(maxY, pos[2 * i + 1]);
+    }
+    const margin = 3 * p.body_radius_m;
+    const view = { zoom: 1, panX: 0, panY: 0 };
+    const ctx = canvas.getContext("2d");
+    function fit() {
+      const dpr = window.devicePixelRatio || 1;
+      const w = Math.max(320, Math.min(720, stage.clientWidth || 640));
+      const h = Math.round(w * 0.85);
+      canvas.style.width = w + "px";
+      canvas.style.height = h + "px";
+      canvas.width = Math.round(w * dpr);
+      canvas.height = Math.round(h * dpr);
+      ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+      view.w = w; view.h = h;
+    }
+    function scale() {
+      const base = Math.min(view.w / (maxX - minX + 2 * margin), view.h / (maxY - minY + 2 * margin));
+      return base * view.zoom;
+    }
+    function toScreen(x, y) {
+      const s = scale();
+      return [view.w / 2 + (x - (minX + maxX) / 2) * s + view.panX, view.h / 2 - (y - (minY + maxY) / 2) * s + view.panY];
+    }
+
+    let frame = 0, playing = false, picked = p.detail.length ? p.detail[0].robot : 0;
+    function drawArena() {
+      const k = frame;
+      ctx.fillStyle = "#fff";
+      ctx.fillRect(0, 0, view.w, view.h);
+      const s = scale();
+      const r = Math.max(p.body_radius_m * s, 0.75);
+      // Signals under the robots.
+      if (k > 0 && flags) {
+        ctx.strokeStyle = "rgba(0, 90, 200, 0.55)";
+        ctx.lineWidth = Math.max(1, Math.min(2.5, r / 8));
+        ctx.beginPath();
+        let lines = 0;
+        for (let i = 0; i < n && lines < 20000; i++) {
+          const [x1, y1] = toScreen(pos[2 * i], pos[2 * i + 1]);
+          if (senders) {
+            const bits = senders[k * n + i];
+            for (let j = 0; j < n; j++) {
+              if ((bits >>> j) & 1) {
+                const [x0, y0] = toScreen(pos[2 * j], pos[2 * j + 1]);
+                ctx.moveTo(x0, y0); ctx.lineTo(x1, y1); lines++;
+              }
+            }
+          } else if (earshot && (flags[k * n + i] & 2)) {
+            for (let e = earshot.starts[i]; e < earshot.starts[i + 1]; e++) {
+              const j = earshot.senders[e];
+              if (flags[k * n + j] & 1) {
+                const [x0, y0] = toScreen(pos[2 * j], pos[2 * j + 1]);
+                ctx.moveTo(x0, y0); ctx.lineTo(x1, y1); lines++;
+              }
+            }
+          }
+        }
+        ctx.stroke();
+      }
+      const small = r < 3;
+      for (let i = 0; i < n; i++) {
+        const [x, y] = toScreen(pos[2 * i], pos[2 * i + 1]);
+        if (x < -r || y < -r || x > view.w + r || y > view.h + r) continue;
+        const t = theta(k, i);
+        const emitting = flags && k > 0 && (flags[k * n + i] & 1);
+        ctx.fillStyle = `hsl(${(t * 180) / Math.PI}, 75%, 58%)`;
+        if (small) {
+          ctx.fillRect(x - r, y - r, 2 * r, 2 * r);
+          if (emitting) { ctx.fillStyle = "#ff7f0e"; ctx.fillRect(x - r / 2, y - r / 2, r, r); }
+          continue;
+        }
+        ctx.beginPath();
+        ctx.arc(x, y, r, 0, TAU);
+        ctx.fill();
+        ctx.lineWidth = emitting ? Math.min(5, Math.max(2, r / 6)) : 1;
+        ctx.strokeStyle = emitting ? "#ff7f0e" : "#555";
+        ctx.stroke();
+        ctx.beginPath();
+        ctx.moveTo(x, y);
+        ctx.lineTo(x + r * Math.cos(t), y - r * Math.sin(t));
+        ctx.lineWidth = Math.max(1.5, r / 8);
+        ctx.strokeStyle = "#111";
+        ctx.stroke();
+        if (n > 32 && details.has(i)) {
+          ctx.setLineDash([3, 3]); ctx.lineWidth = 1; ctx.strokeStyle = "#000";
+          ctx.beginPath(); ctx.arc(x, y, r + 2, 0, TAU); ctx.stroke(); ctx.setLineDash([]);
+        }
+      }
+      // The picked robot.
+      const [px, py] = toScreen(pos[2 * picked], pos[2 * picked + 1]);
+      ctx.lineWidth = 2.5;
+      ctx.strokeStyle = "#000";
+      ctx.beginPath();
+      ctx.arc(px, py, Math.max(r + 4, 6), 0, TAU);
+      ctx.stroke();
+    }
+
+    // Under the arena: H_t, P and R of the group, with the frame marked.
+    const times = Array.from({ length: p.frames }, (_, k) => frameTime(k));
+    const groupDiv = el("div", { class: "group-chart" });
+    section.append(groupDiv);
+    const marker = {
+      draw: [(u) => {
+        const x = u.valToPos(frameTime(frame), "x", true);
+        const c = u.ctx;
+        c.save(); c.strokeStyle = "#d00"; c.lineWidth = 1.5;
+        c.beginPath(); c.moveTo(x, u.bbox.top); c.lineTo(x, u.bbox.top + u.bbox.height); c.stroke(); c.restore();
+      }],
+    };
+    const groupPlot = addChart(groupDiv, {
+      title: "The group over the trial",
+      x_label: "second", y_label: "radians", x_integer: true, x_log2: false, x: times,
+      series: [
+        { label: "H_t (rad)", values: p.spread, dashed: false },
+        { label: "polarisation P (rad)", values: p.polarisation, dashed: false },
+        { label: "order parameter R", values: p.order, dashed: true },
+      ],
+    }, {
+      height: 240,
+      hooks: marker,
+      scales: { R: { range: [0, 1] } },
+      axes: [{ scale: "R", side: 1, label: "R", grid: { show: false }, size: 50 }],
+      seriesOptions: [{}, {}, { scale: "R" }],
+    });
+
+    // The picked robot, step by step.
+    const ROWS = ["S1", "S2", "S3", "S4", "S5", "S6", "S7", "S8", "M1", "M2", "M3",
+      "I12", "I13", "I14", "I15", "I16", "I17", "I18", "O19 motor", "O20 emit", "O21 m1", "O22 m2", "O23 m3"];
+    let robotPlot = null, heat = null;
+    function showRobot() {
+      panel.replaceChildren();
+      const d = details.get(picked);
+      panel.append(el("h3", { text: `Robot ${picked}` }));
+      const status = el("p", { class: "robot-status" });
+      panel.append(status);
+      const steps = p.steps;
+      const headingSeries = times.map((_, k) => (theta(k, picked) * 180) / Math.PI);
+      if (!d) {
+        panel.append(el("p", { class: "note", text: `No step-by-step record for robot ${picked}: the page keeps it for robots ${p.detail.map((x) => x.robot).join(", ") || "none"}.` }));
+        robotPlot = addChart(panel, { title: "Heading", x_label: "second", y_label: "degrees", x_integer: true, x_log2: false, x: times, series: [{ label: "heading (°)", values: headingSeries, dashed: false }] }, { height: 200, hooks: marker });
+        heat = null;
+        return;
+      }
+      const rates = bytes(d.rates), sensors = bytes(d.sensors), messageIn = bytes(d.message_in), sent = bytes(d.sent);
+      const command = f32(d.command);
+      heat = { rates, sensors, messageIn, sent, status, steps };
+      const stepTimes = Array.from({ length: steps }, (_, t) => (t + 1) * p.dt_s);
+      // Heading per frame, on the steps' axis.
+      const headingAtStep = new Array(steps).fill(null);
+      for (let k = 1; k < p.frames; k++) headingAtStep[k * p.stride - 1] = headingSeries[k];
+      robotPlot = addChart(panel, {
+        title: "Wheel command and heading", x_label: "second", y_label: "command c", x_integer: true, x_log2: false, x: stepTimes,
+        series: [{ label: "command c", values: Array.from(command), dashed: false }, { label: "heading (°)", values: headingAtStep, dashed: true }],
+      }, {
+        height: 200, hooks: marker,
+        scales: { deg: { range: [0, 360] } },
+        axes: [{ scale: "deg", side: 1, label: "degrees", grid: { show: false }, size: 50 }],
+        seriesOptions: [{}, { scale: "deg" }],
+      });
+      const hc = el("canvas", { class: "heat", width: "520", height: String(ROWS.length * 11 + 24) });
+      panel.append(el("p", { class: "hint", text: "Firing rates of the 23 neurons over the trial (white 0, dark 1): inputs S1–S8 and M1–M3, inter-neurons, outputs; red line: this frame." }));
+      panel.append(hc);
+      heat.canvas = hc;
+      drawHeat();
+    }
+    function drawHeat() {
+      if (!heat) return;
+      const c = heat.canvas.getContext("2d");
+      const left = 70, w = heat.canvas.width - left - 4, rowH = 11, steps = heat.steps;
+      c.fillStyle = "#fff"; c.fillRect(0, 0, heat.canvas.width, heat.canvas.height);
+      c.font = "10px sans-serif"; c.fillStyle = "#222"; c.textBaseline = "middle";
+      const per = Math.max(1, Math.ceil(steps / w));
+      const cols = Math.ceil(steps / per);
+      const cw = w / cols;
+      for (let row = 0; row < ROWS.length; row++) {
+        c.fillStyle = "#222";
+        c.fillText(ROWS[row], 2, row * rowH + rowH / 2);
+        for (let col = 0; col < cols; col++) {
+          let sum = 0, count = 0;
+          for (let t = col * per; t < Math.min(steps, (col + 1) * per); t++) { sum += heat.rates[t * 23 + row]; count++; }
+          const v = 255 - Math.round(sum / count);
+          c.fillStyle = `rgb(${v}, ${v}, ${v})`;
+          c.fillRect(left + col * cw, row * rowH, Math.ceil(cw), rowH - 1);
+        }
+      }
+      const step = Math.max(0, frame * p.stride - 1);
+      const x = left + (step / steps) * w;
+      c.strokeStyle = "#d00"; c.lineWidth = 1.5;
+      c.beginPath(); c.moveTo(x, 0); c.lineTo(x, ROWS.length * rowH); c.stroke();
+      c.fillStyle = "#222";
+      c.fillText("0 s", left, ROWS.length * rowH + 10);
+      const end = `${(steps * p.dt_s).toFixed(0)} s`;
+      c.fillText(end, left + w - c.measureText(end).width, ROWS.length * rowH + 10);
+      // What the robot does at this frame's step.
+      if (frame > 0) {
+        const t = frame * p.stride - 1;
+        const bits = (x, k) => Array.from({ length: k }, (_, j) => (x >> j) & 1).join("");
+        const s = heat.sent[t];
+        heat.status.textContent = `step ${t + 1}: heading ${((theta(frame, picked) * 180) / Math.PI).toFixed(1)}°, sensors S1–S8 ${bits(heat.sensors[t], 8)}, message in ${bits(heat.messageIn[t], 3)}, ` +
+          (s & 1 ? `emits ${bits(s >> 1, 3)}` : "silent");
+      } else {
+        heat.status.textContent = `start: heading ${((theta(0, picked) * 180) / Math.PI).toFixed(1)}°, every potential 0`;
+      }
+    }
+
+    function show(k) {
+      frame = Math.max(0, Math.min(p.frames - 1, k));
+      scrub.value = String(frame);
+      section.dataset.frame = String(frame);
+      clock.textContent = `t = ${frameTime(frame).toFixed(1)} s (step ${frame * p.stride} of ${p.steps})`;
+      drawArena();
+      groupPlot.redraw(false);
+      if (robotPlot) robotPlot.redraw(false);
+      drawHeat();
+    }
+    let last = null, owed = 0;
+    function tick(now) {
+      if (!playing) return;
+      if (last !== null) owed += ((now - last) / 1000) * Number(speed.value);
+      last = now;
+      const perFrame = p.stride * p.dt_s;
+      if (owed >= perFrame) {
+        const k = Math.floor(owed / perFrame);
+        owed -= k * perFrame;
+        if (frame + k >= p.frames - 1) { show(p.frames - 1); setPlaying(false); return; }
+        show(frame + k);
+      }
+      requestAnimationFrame(tick);
+    }
+    function setPlaying(on) {
+      playing = on;
+      play.textContent = on ? "❚❚" : "▶";
+      section.dataset.playing = on ? "1" : "0";
+      if (on) {
+        if (frame >= p.frames - 1) show(0);
+        last = null; owed = 0;
+        requestAnimationFrame(tick);
+      }
+    }
+    play.addEventListener("click", () => setPlaying(!playing));
+    first.addEventListener("click", () => { setPlaying(false); show(0); });
+    back.addEventListener("click", () => { setPlaying(false); show(frame - 1); });
+    fwd.addEventListener("click", () => { setPlaying(false); show(frame + 1); });
+    scrub.addEventListener("input", () => show(Number(scrub.value)));
+    section.tabIndex = 0;
+    section.addEventListener("keydown", (e) => {
+      if (e.key === " ") { e.preventDefault(); setPlaying(!playing); }
+      if (e.key === "ArrowRight") show(frame + 1);
+      if (e.key === "ArrowLeft") show(frame - 1);
+    });
+    // Zoom about the pointer, pan by dragging, pick by clicking.
+    canvas.addEventListener("wheel", (e) => {
+      e.preventDefault();
+      const f = e.deltaY < 0 ? 1.25 : 0.8;
+      const rect = canvas.getBoundingClientRect();
+      const mx = e.clientX - rect.left - view.w / 2, my = e.clientY - rect.top - view.h / 2;
+      view.panX = mx - (mx - view.panX) * f;
+      view.panY = my - (my - view.panY) * f;
+      view.zoom *= f;
+      drawArena();
+    }, { passive: false });
+    let drag = null;
+    canvas.addEventListener("mousedown", (e) => { drag = { x: e.clientX, y: e.clientY, moved: false }; });
+    window.addEventListener("mousemove", (e) => {
+      if (!drag) return;
+      const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
+      if (Math.abs(dx) + Math.abs(dy) > 3) drag.moved = true;
+      if (drag.moved) { view.panX += dx; view.panY += dy; drag.x = e.clientX; drag.y = e.clientY; drawArena(); }
+    });
+    window.addEventListener("mouseup", (e) => {
+      if (drag && !drag.moved) {
+        const rect = canvas.getBoundingClientRect();
+        const mx = e.clientX - rect.left, my = e.clientY - rect.top;
+        let best = -1, bestD = Infinity;
+        for (let i = 0; i < n; i++) {
+          const [x, y] = toScreen(pos[2 * i], pos[2 * i + 1]);
+          const d = (x - mx) ** 2 + (y - my) ** 2;
+          if (d < bestD) { bestD = d; best = i; }
+        }
+        const r = Math.max(p.body_radius_m * scale(), 6);
+        if (best >= 0 && bestD <= (2 * r) ** 2) { picked = best; showRobot(); show(frame); }
+      }
+      drag = null;
+    });
+    window.addEventListener("resize", () => { fit(); drawArena(); });
+
+    fit();
+    showRobot();
+    show(0);
+    state.player = { section: section, frames: p.frames, get frame() { return frame; }, setPlaying: setPlaying, pick: (i) => { picked = i; showRobot(); show(frame); } };
+    if (location.hash.includes("autoplay")) setPlaying(true);
+  }
+
+  // ---- the page -------------------------------------------------------
+  try {
+    const data = JSON.parse(document.getElementById("report-data").textContent);
+    const root = document.getElementById("report");
+    root.append(el("h1", { text: data.title }));
+    root.append(el("p", { class: "sub", text: `gpu-align report of a ${data.kind === "unknown" ? "directory" : data.kind}` }));
+    for (const s of data.sections) {
+      if (s.type === "heading") root.append(el("h2", { text: s.text }));
+      else if (s.type === "meta") addMeta(root, s);
+      else if (s.type === "note") root.append(el("p", { class: "note", text: s.text }));
+      else if (s.type === "chart") addChart(root, s);
+      else if (s.type === "table") addTable(root, s);
+      else if (s.type === "player") addPlayer(root, s);
+    }
+    body.dataset.charts = String(state.charts.length);
+    body.dataset.status = "ready";
+  } catch (e) {
+    recordError(e && e.stack ? e.stack : e);
+    body.dataset.status = "failed";
+  }
+})();

@@ -1,0 +1,260 @@
+//! `gpu-align report`: one self-contained page per directory, tolerant of
+//! runs still going, and a player whose step detail is the trial's own.
+//! (tests/report-browser.sh opens the pages in a real browser.)
+
+use base64::engine::general_purpose::STANDARD;
+use base64::Engine;
+use gpu_align::config::{Layout, Medium};
+use gpu_align::cpu::CpuEvaluator;
+use gpu_align::report::player::{player, DETAIL_ALL, DETAIL_SPREAD};
+use gpu_align::{Evaluator, TrialKey};
+use serde_json::Value;
+
+use crate::util::{fresh, gpu_align, model, succeeds, talkative};
+
+/// The JSON the page draws from.
+fn page_data(html: &str) -> Value {
+    let start = html
+        .find(r#"<script type="application/json" id="report-data">"#)
+        .expect("the page holds its data")
+        + r#"<script type="application/json" id="report-data">"#.len();
+    let end = start + html[start..].find("</script>").unwrap();
+    serde_json::from_str(&html[start..end]).unwrap()
+}
+
+fn sections<'a>(data: &'a Value, kind: &str) -> Vec<&'a Value> {
+    data["sections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["type"] == kind)
+        .collect()
+}
+
+fn small_run(dir: &std::path::Path, extra: &[&str]) {
+    let mut args = vec![
+        "evolve",
+        "--runs",
+        "2",
+        "--generations",
+        "4",
+        "--population",
+        "10",
+        "--trials",
+        "2",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--out",
+    ];
+    args.push(dir.to_str().unwrap());
+    args.extend_from_slice(extra);
+    succeeds(&args);
+}
+
+#[test]
+fn a_run_reports_as_one_self_contained_page_with_its_player() {
+    let dir = fresh("report", "run");
+    // evolve --report writes the page during the run and at its end.
+    small_run(&dir, &["--report", "2"]);
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(html.contains(r#"<meta name="generator" content="gpu-align report">"#));
+    for outside in [
+        "src=\"http",
+        "href=\"http",
+        "<link",
+        "@import",
+        "<script src",
+    ] {
+        assert!(
+            !html.contains(outside),
+            "the page reaches outside: {outside}"
+        );
+    }
+    let data = page_data(&html);
+    assert_eq!(data["kind"], "run");
+    let meta = &sections(&data, "meta")[0]["items"];
+    assert!(
+        meta.to_string()
+            .contains("[\"generations done\",\"4 of 4\"]"),
+        "{meta}"
+    );
+    let charts = sections(&data, "chart");
+    let training = charts[0];
+    assert_eq!(
+        training["series"].as_array().unwrap().len(),
+        4,
+        "2 runs × best, mean"
+    );
+    assert_eq!(training["x"].as_array().unwrap().len(), 4);
+    assert_eq!(training["x_integer"], true);
+    assert!(data.to_string().contains("not post-evaluated yet"));
+    let player = sections(&data, "player")[0];
+    assert_eq!(player["robots"], 4);
+    assert_eq!(player["frames"], 1501);
+    assert_eq!(player["detail"].as_array().unwrap().len(), 4);
+
+    // Post-evaluated: its curves, and the player takes the post-evaluated best.
+    succeeds(&[
+        "post-evaluate",
+        dir.to_str().unwrap(),
+        "--trials",
+        "10",
+        "--backend",
+        "cpu",
+    ]);
+    succeeds(&["report", dir.to_str().unwrap(), "--backend", "cpu"]);
+    let data = page_data(&std::fs::read_to_string(dir.join("report.html")).unwrap());
+    let post = sections(&data, "chart")[1];
+    assert!(post["title"]
+        .as_str()
+        .unwrap()
+        .starts_with("Post-evaluation"));
+    assert_eq!(post["series"].as_array().unwrap().len(), 2);
+    let title = sections(&data, "player")[0]["title"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    assert!(title.contains("best-evolved.json"), "{title}");
+}
+
+#[test]
+fn a_run_still_going_or_half_written_still_reports() {
+    let dir = fresh("report", "half");
+    small_run(&dir, &[]);
+    // As a reader may find it mid-write: a cut last row, no checkpoint yet.
+    let csv = dir.join("seed-1/fitness.csv");
+    let mut text = std::fs::read_to_string(&csv).unwrap();
+    text.push_str("4,0.31");
+    std::fs::write(&csv, text).unwrap();
+    std::fs::remove_file(dir.join("checkpoint.bin")).unwrap();
+    std::fs::remove_dir_all(dir.join("seed-2")).unwrap();
+    succeeds(&["report", dir.to_str().unwrap(), "--no-player"]);
+    let data = page_data(&std::fs::read_to_string(dir.join("report.html")).unwrap());
+    let training = sections(&data, "chart")[0];
+    assert_eq!(
+        training["x"].as_array().unwrap().len(),
+        4,
+        "the cut row is left out"
+    );
+    assert!(data.to_string().contains("no checkpoint read"));
+
+    // A folder of something else says what it holds; no folder is an error.
+    let other = fresh("report", "other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("notes.txt"), "x").unwrap();
+    succeeds(&["report", other.to_str().unwrap()]);
+    let data = page_data(&std::fs::read_to_string(other.join("report.html")).unwrap());
+    assert_eq!(data["kind"], "unknown");
+    assert!(data.to_string().contains("It holds: notes.txt"));
+    let missing = gpu_align(&["report", fresh("report", "none").to_str().unwrap()]);
+    assert_eq!(missing.status.code(), Some(2));
+}
+
+#[test]
+fn a_file_that_is_not_a_report_is_replaced_only_with_force() {
+    let dir = fresh("report", "force");
+    small_run(&dir, &[]);
+    let mine = dir.join("mine.html");
+    std::fs::write(&mine, "<html>mine</html>").unwrap();
+    let out = gpu_align(&[
+        "report",
+        dir.to_str().unwrap(),
+        "-o",
+        mine.to_str().unwrap(),
+        "--no-player",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--force"));
+    assert_eq!(std::fs::read_to_string(&mine).unwrap(), "<html>mine</html>");
+    succeeds(&[
+        "report",
+        dir.to_str().unwrap(),
+        "-o",
+        mine.to_str().unwrap(),
+        "--no-player",
+        "--force",
+    ]);
+    assert!(std::fs::read_to_string(&mine)
+        .unwrap()
+        .contains("gpu-align report"));
+}
+
+#[test]
+fn the_players_step_detail_is_the_recorded_trial() {
+    // Each detail robot's network, run again on its recorded inputs, must
+    // give the wheel command the trial recorded, bit for bit: then the
+    // firing rates the page shows are the trial's own.
+    for n in [4u32, 40] {
+        let m = model(Layout::Grid, n, Medium::Slotted);
+        let genotype = talkative(77);
+        let key = TrialKey { seed: 3, trial: 1 };
+        let mut cpu = CpuEvaluator::new(m.clone(), Some(1)).unwrap();
+        let records = cpu.record(&genotype, key).unwrap();
+        let p = player("t", &m, &mut cpu, &genotype, key).unwrap();
+        let robots: Vec<u32> = p.detail.iter().map(|d| d.robot).collect();
+        let kept = if n as usize <= DETAIL_ALL {
+            n as usize
+        } else {
+            DETAIL_SPREAD
+        };
+        assert_eq!(robots.len(), kept);
+        let fitness = cpu
+            .evaluate(
+                std::slice::from_ref(&genotype),
+                &[gpu_align::Group { genotype: 0, key }],
+            )
+            .unwrap()[0];
+        assert_eq!(
+            p.fitness, fitness,
+            "N = {n}: the player's F_e is the evaluator's"
+        );
+        let mut emitted = 0;
+        for d in &p.detail {
+            let bytes = STANDARD.decode(&d.command).unwrap();
+            let commands: Vec<f32> = bytemuck::pod_collect_to_vec(&bytes);
+            let rates = STANDARD.decode(&d.rates).unwrap();
+            for (t, c) in commands.iter().enumerate() {
+                let r = &records[t * n as usize + d.robot as usize];
+                assert_eq!(
+                    c.to_bits(),
+                    r.command.to_bits(),
+                    "N = {n} robot {} step {t}",
+                    d.robot
+                );
+                // Output 20's rate above one half at step t is emission at t + 1.
+                if let Some(next) = records.get((t + 1) * n as usize + d.robot as usize) {
+                    let o20 = rates[t * 23 + 19];
+                    if next.flags & 1 == 1 {
+                        assert!(
+                            o20 >= 128,
+                            "N = {n} robot {} step {t}: emits at o20 = {o20}/255",
+                            d.robot
+                        );
+                        emitted += 1;
+                    }
+                }
+            }
+        }
+        assert!(emitted > 0, "N = {n}: some detail robot must emit");
+    }
+}
+
+#[test]
+fn replay_writes_the_player_as_a_page() {
+    let out = fresh("report", "trial.html");
+    succeeds(&[
+        "replay",
+        "--genotype",
+        "examples/evolved.json",
+        "--robots",
+        "3",
+        "--backend",
+        "cpu",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let data = page_data(&std::fs::read_to_string(&out).unwrap());
+    assert_eq!(data["kind"], "trial");
+    assert_eq!(sections(&data, "player")[0]["robots"], 3);
+}
