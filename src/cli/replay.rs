@@ -67,6 +67,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 &genotype,
                 key,
             )?))],
+            player_at: 1,
         };
         let bytes = report::write(&page, &args.output, true)?;
         eprintln!(

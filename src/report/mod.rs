@@ -32,6 +32,10 @@ pub struct Report {
     /// "run", "study", "scaling" or "unknown".
     pub kind: String,
     pub sections: Vec<Section>,
+    /// Where the trial player goes among the sections (before a run's
+    /// per-seed polarisation, say).
+    #[serde(skip)]
+    pub player_at: usize,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -121,6 +125,7 @@ pub fn read(dir: &Path, choice: &PlayerChoice) -> Result<(Report, Option<Trial>)
         .unwrap_or_else(|| dir.display().to_string());
     let mut sections = vec![];
     let mut candidates = vec![];
+    let mut player_at = None;
     let kind = if dir.join(STUDY_FILE).is_file() {
         read_study(dir, &mut sections, &mut candidates);
         "study"
@@ -128,7 +133,7 @@ pub fn read(dir: &Path, choice: &PlayerChoice) -> Result<(Report, Option<Trial>)
         read_scaling(dir, &mut sections);
         "scaling"
     } else if !run_dirs(dir).is_empty() || dir.join("config.toml").is_file() {
-        read_run(dir, &mut sections, &mut candidates);
+        read_run(dir, &mut sections, &mut candidates, &mut player_at);
         "run"
     } else {
         let mut names: Vec<String> = std::fs::read_dir(dir)
@@ -145,16 +150,26 @@ pub fn read(dir: &Path, choice: &PlayerChoice) -> Result<(Report, Option<Trial>)
         });
         "unknown"
     };
+    let mut player_at = player_at.unwrap_or(sections.len());
     let trial = if choice.none {
         None
     } else {
-        choose_trial(choice, candidates, &mut sections)?
+        let before = sections.len();
+        let trial = choose_trial(choice, candidates, &mut sections)?;
+        // A note on why there is no player stands where the player would.
+        if sections.len() > before {
+            let note = sections.remove(before);
+            sections.insert(player_at, note);
+            player_at += 1;
+        }
+        trial
     };
     Ok((
         Report {
             title,
             kind: kind.into(),
             sections,
+            player_at,
         },
         trial,
     ))
@@ -344,7 +359,12 @@ fn read_text(path: &Path) -> Option<String> {
     std::fs::read_to_string(path).ok()
 }
 
-fn read_run(dir: &Path, sections: &mut Vec<Section>, candidates: &mut Vec<Candidate>) {
+fn read_run(
+    dir: &Path,
+    sections: &mut Vec<Section>,
+    candidates: &mut Vec<Candidate>,
+    player_at: &mut Option<usize>,
+) {
     let mut items = vec![];
     if let Some(command) = read_text(&dir.join("command.txt")) {
         items.push(("command".into(), command.trim().to_owned()));
@@ -456,6 +476,7 @@ fn read_run(dir: &Path, sections: &mut Vec<Section>, candidates: &mut Vec<Candid
             });
         }
     }
+    *player_at = Some(sections.len());
     for (seed, run) in std::iter::once(&(None, dir.to_owned())).chain(&runs) {
         let polarisation = run.join("polarisation");
         if polarisation.join("polarisation.csv").is_file() {
@@ -696,7 +717,8 @@ pub fn with_player(
     let model = crate::Model::new(trial.config.clone())?;
     let key = crate::TrialKey { seed, trial: index };
     let p = player::player(&trial.label, &model, evaluator, &trial.genotype, key)?;
-    report.sections.push(Section::Player(Box::new(p)));
+    let at = report.player_at.min(report.sections.len());
+    report.sections.insert(at, Section::Player(Box::new(p)));
     Ok(())
 }
 

@@ -53,6 +53,7 @@ mod tests {
             sections: vec![super::super::Section::Note {
                 text: "</script><script>alert(1)</script>".into(),
             }],
+            player_at: 0,
         };
         let html = render(&report);
         assert!(is_report(html.as_bytes()));
