@@ -151,9 +151,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     if evolution.is_finished() {
         evolution.plot()?;
+        if args.report.is_some() {
+            let mut evaluator = args
+                .backend
+                .evaluator(gpu_align::Model::new(evolution.config().clone())?)?;
+            super::report::write_for_run(evolution.dir(), evaluator.as_mut())?;
+        }
         if !args.quiet {
             eprintln!(
-                "{}: all {} generations are done; plots redrawn",
+                "{}: all {} generations are done; plots (and --report's page) redrawn",
                 evolution.dir().display(),
                 evolution.config().ga.generations
             );

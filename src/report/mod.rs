@@ -322,7 +322,10 @@ fn chart(title: &str, x_label: &str, y_label: &str, lines: Vec<Line>) -> Chart {
     let series = lines
         .into_iter()
         .map(|(label, points, dashed)| {
-            let at: BTreeMap<u64, f64> = points.iter().map(|&(x, y)| (x.to_bits(), y)).collect();
+            let at: BTreeMap<u64, f64> = points
+                .iter()
+                .map(|&(x, y)| (x.to_bits(), significant(y)))
+                .collect();
             Series {
                 label,
                 values: xs.iter().map(|x| at.get(&x.to_bits()).copied()).collect(),
@@ -339,6 +342,12 @@ fn chart(title: &str, x_label: &str, y_label: &str, lines: Vec<Line>) -> Chart {
         x: xs,
         series,
     }
+}
+
+/// `y` to 6 significant digits, which a chart cannot show finer and which
+/// writes in half the characters.
+fn significant(y: f64) -> f64 {
+    format!("{y:.5e}").parse().unwrap_or(y)
 }
 
 /// The chart, or a note saying it has nothing to draw.
