@@ -85,9 +85,11 @@ def mean_sd(xs):
     xs = [x for x in xs if x is not None]
     if not xs:
         return "–"
+    fmt = (lambda x: f"{x:.0f}") if max(abs(x) for x in xs) >= 10 else (lambda x: f"{x:.3f}")
+    missing = "" if len(xs) == 5 else f" ({len(xs)})"
     if len(xs) == 1:
-        return f"{xs[0]:.3g}"
-    return f"{statistics.mean(xs):.3g} ± {statistics.stdev(xs):.2g}"
+        return fmt(xs[0]) + missing
+    return f"{fmt(statistics.mean(xs))} ± {fmt(statistics.stdev(xs))}{missing}"
 
 
 def main(study, out):
@@ -151,7 +153,8 @@ def main(study, out):
                 ps.append("–" if p is None else f"U = {u:g}, p = {p:.3f}")
             tests.append(f"| {label} | " + " | ".join(ps) + " |")
     text = ["Mean ± sd across seeds (negotiation: the seed's best-evolved genotype, "
-            "30 trials; a seed whose mean polarisation never fell below π/4 counts as none).", ""]
+            "30 trials; a seed whose mean polarisation never stays below π/4 is left out, "
+            "and the seeds counted are then given in brackets).", ""]
     text += lines + ["", "Exact two-sided Mann–Whitney U against the `paper` condition (5 seeds each):", ""]
     text += tests
     if pending:

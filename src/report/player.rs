@@ -141,7 +141,7 @@ pub fn player(
         let frames: Vec<Vec<f32>> = samples.headings.into_iter().step_by(every).collect();
         (None, frames)
     };
-    if stride > 1 {
+    if stride > 1 && recorded {
         notes.push(format!(
             "{n} robots: the player shows one frame every {stride} steps ({} frames) to stay near {} MB",
             frames_heading.len(),

@@ -338,7 +338,8 @@
       const steps = p.steps;
       const headingSeries = times.map((_, k) => (theta(k, picked) * 180) / Math.PI);
       if (!d) {
-        panel.append(el("p", { class: "note", text: `No step-by-step record for robot ${picked}: the page keeps it for robots ${p.detail.map((x) => x.robot).join(", ") || "none"}.` }));
+        const kept = p.detail.map((x) => x.robot).join(", ");
+        panel.append(el("p", { class: "note", text: kept ? `No step-by-step record for robot ${picked}: the page keeps it for robots ${kept} (dashed rings).` : "The page keeps no step-by-step record at this group size: headings only." }));
         robotPlot = addChart(panel, { title: "Heading", x_label: "second", y_label: "degrees", x_integer: true, x_log2: false, x: times, series: [{ label: "heading (°)", values: headingSeries, dashed: false }] }, { height: 200, hooks: marker });
         heat = null;
         return;

@@ -870,29 +870,39 @@ fn a_lost_device_is_an_error_not_a_hang_or_a_panic() {
 }
 
 #[test]
-fn the_disc_layout_and_its_fitness_options_agree_with_the_cpu() {
+fn the_disc_layout_and_the_model_options_agree_with_the_cpu() {
     // SPEC v4: the `disc` layout, H_t over the pairs in earshot, and the
     // order parameter, in every layout that takes the N. Bit for bit on the
-    // exact path, like every whole-trial test.
+    // exact path, like every whole-trial test. The second case also turns
+    // on the paper's unknowns that are config values (SPEC §9.2, 9.5, 9.8:
+    // emission read from the potentials, input neurons with a time
+    // constant, multiplicative motor noise), each of which changes the
+    // trial's bits, in the same kernel (one compile fewer for a cold run).
     use gpu_align::config::FitnessMeasure::{Order, Spread};
     use gpu_align::config::FitnessPairs::{Earshot, Max};
+    use gpu_align::config::{Emission, MotorNoise};
     let every = [
         LAYOUTS[0],
         LAYOUTS[1],
         ThreadLayout::Workgroup,
         ThreadLayout::Swarm,
     ];
-    let cases: [(u32, _, _, &[ThreadLayout]); 4] = [
-        (6, Earshot, Spread, &every),
-        (6, Max, Order, &every[1..]),
-        (64, Earshot, Spread, &every[2..]),
-        (64, Max, Order, &every[2..]),
+    let cases: [(u32, _, _, bool, &[ThreadLayout]); 4] = [
+        (6, Earshot, Spread, false, &every),
+        (6, Max, Order, true, &every[1..]),
+        (64, Earshot, Spread, false, &every[2..]),
+        (64, Max, Order, false, &every[2..]),
     ];
-    for (n, pairs, measure, layouts) in cases {
+    for (n, pairs, measure, unknowns, layouts) in cases {
         let mut config = model(Layout::Disc, n, Medium::Slotted).config;
         config.arena.steps = 200;
         config.fitness.pairs = pairs;
         config.fitness.measure = measure;
+        if unknowns {
+            config.controller.emission = Emission::Potential;
+            config.controller.input_tau_s = Some(1.0);
+            config.controller.motor_noise_kind = MotorNoise::Multiplicative;
+        }
         let m = Model::new(config).unwrap();
         let genotypes: Vec<Genotype> = (0..12).map(|i| talkative(1200 + i)).collect();
         let keys: Vec<TrialKey> = (0..3).map(|e| TrialKey { seed: 13, trial: e }).collect();
@@ -905,30 +915,6 @@ fn the_disc_layout_and_its_fitness_options_agree_with_the_cpu() {
             eprintln!("disc N = {n} {pairs:?} {measure:?}: {a:?}");
             assert!(a.holds(0.8), "disc N = {n} {pairs:?} {measure:?}: {a:?}");
         }
-    }
-}
-
-#[test]
-fn the_reproduction_options_agree_with_the_cpu() {
-    // The paper's unknowns that are config values (SPEC §9.2, 9.5, 9.8):
-    // emission read from the potentials, input neurons with a time
-    // constant, multiplicative motor noise; all three in one kernel (each
-    // changes the trial's bits), on the narrow and the swarm layouts.
-    use gpu_align::config::{Emission, MotorNoise};
-    let mut config = model(Layout::Ring, 6, Medium::Slotted).config;
-    config.arena.steps = 200;
-    config.controller.emission = Emission::Potential;
-    config.controller.input_tau_s = Some(1.0);
-    config.controller.motor_noise_kind = MotorNoise::Multiplicative;
-    let m = Model::new(config).unwrap();
-    let genotypes: Vec<Genotype> = (0..12).map(|i| talkative(1300 + i)).collect();
-    let keys: Vec<TrialKey> = (0..3).map(|e| TrialKey { seed: 17, trial: e }).collect();
-    let rate = reception_rate(&m, &genotypes, &keys);
-    assert!(rate > 0.2, "robots hear on only {rate:.3} of robot-steps");
-    let layouts = [ThreadLayout::Robots, ThreadLayout::Swarm];
-    for a in compare_layouts(&m, &layouts, &[&genotypes], &keys).remove(0) {
-        eprintln!("reproduction options: {a:?}");
-        assert!(a.holds(0.8), "reproduction options: {a:?}");
     }
 }
 
