@@ -2,7 +2,11 @@
 """The paper's unknowns against its Fig. 4 and Fig. 7: the small result
 files of docs/reproduction/unknowns.toml's study, from its directory.
 
-Usage: scripts/unknowns.py STUDY_DIR OUT_DIR   (standard library only)
+Usage: scripts/unknowns.py STUDY_DIR [STUDY_DIR…] OUT_DIR   (standard library only)
+
+The first study holds the "paper" condition every other condition, of it
+or of the studies after it (docs/reproduction/unknowns-combined.toml), is
+tested against.
 
 Writes to OUT_DIR:
   unknowns-runs.csv  per condition and seed: the training best's plateau
@@ -49,7 +53,7 @@ def plateau_and_onset(gens, values):
 def mann_whitney(a, b):
     """U of a against b and the exact two-sided p (ties counted half)."""
     a, b = [x for x in a if x is not None], [x for x in b if x is not None]
-    if not a or not b:
+    if not a or not b or (set(a) | set(b)) == {float("inf")}:
         return None, None
 
     def u_of(xs, ys):
@@ -86,18 +90,20 @@ def mean_sd(xs):
     if not xs:
         return "–"
     fmt = (lambda x: f"{x:.0f}") if max(abs(x) for x in xs) >= 10 else (lambda x: f"{x:.3f}")
-    missing = "" if len(xs) == 5 else f" ({len(xs)})"
+    missing = "" if len(xs) == 5 else f" ({len(xs)} of 5)"
     if len(xs) == 1:
         return fmt(xs[0]) + missing
     return f"{fmt(statistics.mean(xs))} ± {fmt(statistics.stdev(xs))}{missing}"
 
 
-def main(study, out):
+def main(studies, out):
     out.mkdir(parents=True, exist_ok=True)
-    spec = tomllib.loads((study / "study.toml").read_text())
-    labels = [c["label"] for c in spec["conditions"]]
+    labels = []
+    for study in studies:
+        spec = tomllib.loads((study / "study.toml").read_text())
+        labels += [(study, c["label"]) for c in spec["conditions"]]
     rows, curves, pending = [], {}, []
-    for label in labels:
+    for study, label in labels:
         runs = runs_of(study, label)
         if not runs:
             pending.append(label)
@@ -112,11 +118,12 @@ def main(study, out):
             post = read_csv(run / "post.csv")
             p_plateau, p_onset = plateau_and_onset(
                 [int(r["generation"]) for r in post], [float(r["mean"]) for r in post])
-            negotiation = {}
+            negotiation, final = {}, {}
             summary = run / "polarisation" / "summary.csv"
             if summary.exists():
                 for r in read_csv(summary):
                     negotiation[int(r["robots"])] = float(r["negotiation_s"]) if r["negotiation_s"] else None
+                    final[int(r["robots"])] = float(r["final_polarisation"])
             evolved = json.loads((run / "best-evolved.json").read_text())
             rows.append({
                 "condition": label,
@@ -127,6 +134,7 @@ def main(study, out):
                 "post_onset": p_onset,
                 "best_evolved_mean": round(evolved["post_mean"], 6),
                 **{f"negotiation_s_n{n}": negotiation.get(n) for n in SIZES},
+                "final_polarisation_n4": final.get(4),
             })
     with open(out / "unknowns-runs.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -138,25 +146,46 @@ def main(study, out):
 
     keys = [("training_plateau", "training plateau"), ("training_onset", "training onset (gen)"),
             ("post_plateau", "post-evaluated plateau"), ("post_onset", "post onset (gen)")] + \
-           [(f"negotiation_s_n{n}", f"negotiation N = {n} (s)") for n in SIZES]
-    lines = ["| condition | runs | " + " | ".join(name for _, name in keys) + " |",
-             "|---" * (len(keys) + 2) + "|",
-             "| the paper | 10 | ≈ 0.7 | ≈ 700 | | | < 70 | < 70 | < 70 |"]
+           [(f"negotiation_s_n{n}", f"negotiation N = {n} (s)") for n in SIZES] + \
+           [("final_polarisation_n4", "final P, N = 4 (rad)")]
+    lines = ["| condition | runs | " + " | ".join(name for _, name in keys) + " | seeds < 70 s at N = 3, 4, 6 |",
+             "|---" * (len(keys) + 3) + "|",
+             "| the paper | 10 | ≈ 0.7 | ≈ 700 | | | < 70 | < 70 | < 70 | \"extreme\" | its one best genotype |"]
     tests = ["| condition | " + " | ".join(name for _, name in keys) + " |", "|---" * (len(keys) + 1) + "|"]
     for label in curves:
         cells = [mean_sd(column(label, k)) for k, _ in keys]
-        lines.append(f"| {label} | {len(column(label, 'seed'))} | " + " | ".join(cells) + " |")
+        fast = sum(all(r[f"negotiation_s_n{n}"] is not None and r[f"negotiation_s_n{n}"] < 70 for n in SIZES)
+                   for r in rows if r["condition"] == label)
+        lines.append(f"| {label} | {len(column(label, 'seed'))} | " + " | ".join(cells) + f" | {fast} |")
         if label != "paper" and "paper" in curves:
             ps = []
             for k, _ in keys:
-                u, p = mann_whitney(column(label, k), column("paper", k))
+                # A seed that never negotiates ranks above every time.
+                never = float("inf") if k.startswith("negotiation") else None
+                a = [never if x is None else x for x in column(label, k)]
+                b = [never if x is None else x for x in column("paper", k)]
+                u, p = mann_whitney(a, b)
                 ps.append("–" if p is None else f"U = {u:g}, p = {p:.3f}")
             tests.append(f"| {label} | " + " | ".join(ps) + " |")
+    # Fig. 4 plots "the average fitness of the best groups at each
+    # generation of the three best performing evolutionary runs": the mean
+    # curve of each condition's 3 runs of highest plateau.
+    fig4 = ["", "As the paper's Fig. 4 is drawn (the mean training best of each condition's "
+            "3 runs of highest plateau): its plateau and the generation it reaches 95% of it.", "",
+            "| condition | plateau | onset (gen) |", "|---|---|---|", "| the paper | ≈ 0.7 | ≈ 700 |"]
+    for label, runs in curves.items():
+        best3 = sorted(runs, key=lambda c: -sum(c[-len(c) // 10:]))[:3]
+        length = min(len(c) for c in best3)
+        mean = [sum(c[g] for c in best3) / len(best3) for g in range(length)]
+        plateau, onset = plateau_and_onset(list(range(length)), mean)
+        fig4.append(f"| {label} | {plateau:.3f} | {onset} |")
     text = ["Mean ± sd across seeds (negotiation: the seed's best-evolved genotype, "
-            "30 trials; a seed whose mean polarisation never stays below π/4 is left out, "
-            "and the seeds counted are then given in brackets).", ""]
+            "30 trials; the mean and sd are over the seeds whose mean polarisation comes to stay "
+            "below π/4, their count in brackets when not all 5; the test ranks a seed that never "
+            "does above every time).", ""]
     text += lines + ["", "Exact two-sided Mann–Whitney U against the `paper` condition (5 seeds each):", ""]
     text += tests
+    text += fig4
     if pending:
         text += ["", "Not done yet: " + ", ".join(pending) + "."]
     (out / "unknowns.md").write_text("\n".join(text) + "\n")
@@ -199,6 +228,6 @@ def figure(curves):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
+    if len(sys.argv) < 3:
         sys.exit(__doc__)
-    main(Path(sys.argv[1]), Path(sys.argv[2]))
+    main([Path(a) for a in sys.argv[1:-1]], Path(sys.argv[-1]))
