@@ -180,6 +180,19 @@ pub fn bootstrap_mean_difference(
     (quantile(&diffs, tail), quantile(&diffs, 1.0 - tail))
 }
 
+/// The mean of several curves of (x, y) at each index they all reach,
+/// with the first curve's x (seeds' curves of one condition; a run still
+/// going is shorter).
+pub fn mean_curve(curves: &[Vec<(f64, f64)>]) -> Vec<(f64, f64)> {
+    let shortest = curves.iter().map(Vec::len).min().unwrap_or(0);
+    (0..shortest)
+        .map(|i| {
+            let y = curves.iter().map(|c| c[i].1).sum::<f64>() / curves.len() as f64;
+            (curves[0][i].0, y)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -611,14 +611,14 @@ fn read_study(dir: &Path, sections: &mut Vec<Section>, candidates: &mut Vec<Cand
         let runs = best_curves.len();
         training.push((
             format!("{label} ({runs} runs)"),
-            mean_curve(&best_curves),
+            crate::stats::mean_curve(&best_curves),
             false,
         ));
         if !post_curves.is_empty() {
             let runs = post_curves.len();
             post.push((
                 format!("{label} ({runs} runs)"),
-                mean_curve(&post_curves),
+                crate::stats::mean_curve(&post_curves),
                 false,
             ));
         }
@@ -648,21 +648,6 @@ fn read_study(dir: &Path, sections: &mut Vec<Section>, candidates: &mut Vec<Cand
             text: format!("not started yet: {}", pending.join(", ")),
         });
     }
-}
-
-/// The mean of curves at each x all of them reach (runs still going are
-/// shorter).
-fn mean_curve(curves: &[Vec<(f64, f64)>]) -> Vec<(f64, f64)> {
-    let Some(shortest) = curves.iter().map(Vec::len).min() else {
-        return vec![];
-    };
-    (0..shortest)
-        .map(|i| {
-            let x = curves[0][i].0;
-            let y = curves.iter().map(|c| c[i].1).sum::<f64>() / curves.len() as f64;
-            (x, y)
-        })
-        .collect()
 }
 
 fn read_scaling(dir: &Path, sections: &mut Vec<Section>) {

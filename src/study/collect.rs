@@ -233,17 +233,7 @@ fn describe(stage: &Stage) -> String {
 
 /// The mean over seeds at each generation they all have.
 fn mean_curve(label: &str, curves: &[Vec<(f64, f64)>]) -> Option<Series> {
-    let len = curves.iter().map(Vec::len).min()?;
-    let points = (0..len)
-        .map(|i| {
-            let x = curves[0][i].0;
-            (
-                x,
-                curves.iter().map(|c| c[i].1).sum::<f64>() / curves.len() as f64,
-            )
-        })
-        .collect();
-    Some(Series::line(label, points))
+    (!curves.is_empty()).then(|| Series::line(label, crate::stats::mean_curve(curves)))
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
