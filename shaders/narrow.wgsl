@@ -1,18 +1,14 @@
 // SPEC §5 for groups of at most 32 robots: a group's candidates fit the
-// bits of one u32 and its geometry is part of the module. Two thread
-// layouts of the same steps: one invocation per robot (`run_robots`, the
-// group's robots exchange signals through workgroup memory) and one
-// invocation per group (`run_groups`, the whole group in one invocation's
-// registers, no barriers). Twin: src/cpu/trial.rs.
+// bits of one u32. Two thread layouts of the same steps: one invocation
+// per robot (`run_robots`, the group's robots exchange signals through
+// workgroup memory) and one invocation per group (`run_groups`, the whole
+// group in one invocation's registers, no barriers). Twin: src/cpu/trial.rs.
 
-// The geometry never changes within a model, so it is part of the module:
-// `const PAIRS`, receiver r and sender s at r·N + s, and `const RANK_OF`,
-// where s stands in r's distance ranking (0 = nearest), also at r·N + s.
-// The loops index them at run time, which a const array does not allow
-// cheaply (naga copies it to a local at every access), so they are read
-// from private copies.
-var<private> pairs: array<Pair, ROBOTS * ROBOTS> = PAIRS;
-var<private> rank_of: array<u32, ROBOTS * ROBOTS> = RANK_OF;
+// The geometry never changes within a model: `pairs`, receiver r and
+// sender s at r·N + s, and `rank_of`, where s stands in r's distance
+// ranking (0 = nearest), also at r·N + s. src/gpu/shaders.rs declares
+// them after this file: as private copies of constant tables for small
+// N (folded into the code), as device memory above.
 
 // SPEC §3: r and c can ever hear each other (for `fitness.pairs = earshot`).
 fn in_earshot(r: u32, c: u32) -> bool {

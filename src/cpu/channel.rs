@@ -11,16 +11,20 @@ use crate::model::params::{AS_SENT, MEDIUM_IDEAL, MEDIUM_SLOTTED};
 use crate::model::random::unit;
 use crate::model::{Geometry, Params};
 
-/// Reduces an angle in (−3π, 3π) into (−π, π].
+/// Reduces angles above −(2k + 1)π and at most 3π into (−π, π]: 2π is
+/// added while an angle is at most −π (k times at most), then subtracted
+/// once above π. Lane by lane, with selects.
 #[inline(always)]
-pub fn wrap_pi(mut phi: f32) -> f32 {
-    while phi <= -PI {
-        phi += TAU;
+pub fn wrap_pi(mut phi: F32s) -> F32s {
+    let (pi, minus_pi, tau) = (F32s::splat(PI), F32s::splat(-PI), F32s::splat(TAU));
+    loop {
+        let low = phi.le(minus_pi);
+        if !low.any() {
+            break;
+        }
+        phi = low.select(phi + tau, phi);
     }
-    if phi > PI {
-        phi -= TAU;
-    }
-    phi
+    phi.gt(pi).select(phi - tau, phi)
 }
 
 /// SPEC §2: the sensor with the smallest angular distance to relative
@@ -194,7 +198,7 @@ fn relative_bearing(params: &Params, c: &Candidate, bearing: F32s, heading: F32s
     let noise = c
         .bearing_draw
         .map_f32(|x| (2.0 * unit(x) - 1.0) * params.bearing_noise_rad);
-    ((bearing - heading) + noise).map(wrap_pi)
+    wrap_pi((bearing - heading) + noise)
 }
 
 /// The earshots of each block of LANES receivers side by side, for the
@@ -332,4 +336,43 @@ pub fn receive_block(
         );
     }
     heard.write(me);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_pi_is_the_loop_one_angle_at_a_time() {
+        // The scalar reduction of SPEC §3 (add 2π while at most −π, then
+        // subtract it once above π), against the lanes' selects: on angles
+        // around every multiple of π from −5π to 3π, the boundaries to the
+        // last ulp, and NaN.
+        fn one(mut phi: f32) -> f32 {
+            while phi <= -PI {
+                phi += TAU;
+            }
+            if phi > PI {
+                phi -= TAU;
+            }
+            phi
+        }
+        let mut angles = vec![f32::NAN, 0.0, -0.0];
+        for k in -5..=3 {
+            let at = k as f32 * PI;
+            if k != 0 {
+                let ulp = |d: i32| f32::from_bits(at.to_bits().wrapping_add_signed(d));
+                angles.extend([at, ulp(1), ulp(-1)]);
+            }
+            angles.extend((1..40).map(|i| at + 0.05 * i as f32 - 1.0));
+        }
+        angles.retain(|a| !(*a < -5.0 * PI || *a > 3.0 * PI));
+        for chunk in angles.chunks(LANES) {
+            let phi = F32s(each(|l| chunk.get(l).copied().unwrap_or(0.0)));
+            let wrapped = wrap_pi(phi);
+            for (l, &a) in chunk.iter().enumerate() {
+                assert_eq!(wrapped.0[l].to_bits(), one(a).to_bits(), "{a}");
+            }
+        }
+    }
 }

@@ -1,36 +1,116 @@
 //! Values of LANES groups side by side, so that the compiler turns each
-//! model operation into one vector instruction (8 f32 lanes fill AVX2).
-//! The CPU path runs LANES groups in lockstep; each lane is one group.
+//! model operation into vector instructions: 16 f32 lanes fill one AVX-512
+//! register, or two AVX2 ones. The CPU path runs LANES groups in lockstep;
+//! each lane is one group.
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 
-pub const LANES: usize = 8;
+use crate::error::{Error, Result};
 
-/// Defines `$name`, which runs `$inline` (an `#[inline(always)]` function
-/// of the same arguments) compiled for AVX2 where the CPU has it, else as
-/// built. No FMA is enabled, so both give the same bits.
-macro_rules! with_avx2 {
+/// 16, not 8, on AVX2 as well: with the whole step in the lanes, 16 lanes
+/// ran 15 % faster than 8 there (docs/PERFORMANCE.md, "The CPU path's
+/// lanes").
+pub const LANES: usize = 16;
+
+/// The vector instructions the CPU path runs on, the widest last. Every
+/// level gives the same bits: no FMA is enabled, and every lane operation
+/// is IEEE-rounded the same way at any width.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Simd {
+    Portable,
+    Avx2,
+    /// AVX-512 F, VL, BW and DQ (Skylake-SP and later).
+    Avx512,
+}
+
+impl Simd {
+    pub const ALL: [Simd; 3] = [Simd::Portable, Simd::Avx2, Simd::Avx512];
+
+    /// The widest this CPU has.
+    pub fn detected() -> Simd {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::is_x86_feature_detected as has;
+            if has!("avx2") && has!("avx512f") && has!("avx512vl") && has!("avx512bw") && has!("avx512dq") {
+                return Simd::Avx512;
+            }
+            if has!("avx2") {
+                return Simd::Avx2;
+            }
+        }
+        Simd::Portable
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Simd::Portable => "portable",
+            Simd::Avx2 => "avx2",
+            Simd::Avx512 => "avx512",
+        }
+    }
+
+    /// The level to run: the widest the CPU has, or a narrower one named
+    /// by `GPU_ALIGN_SIMD` (portable, avx2, avx512) to compare them. One
+    /// wider than the CPU has is an error.
+    pub fn from_env() -> Result<Simd> {
+        let detected = Simd::detected();
+        let Some(asked) = std::env::var_os("GPU_ALIGN_SIMD") else {
+            return Ok(detected);
+        };
+        let asked = asked.to_string_lossy();
+        let error = |message: String| Error::Config {
+            key: "GPU_ALIGN_SIMD".into(),
+            message,
+        };
+        let simd = Simd::ALL
+            .into_iter()
+            .find(|s| s.name() == asked)
+            .ok_or_else(|| error(format!("'{asked}' is none of portable, avx2, avx512")))?;
+        if simd > detected {
+            return Err(error(format!(
+                "this CPU has {} at most, not {}",
+                detected.name(),
+                simd.name()
+            )));
+        }
+        Ok(simd)
+    }
+}
+
+/// Defines `$name(simd, …)`, which runs `$inline` (an `#[inline(always)]`
+/// function of the other arguments) compiled for `simd`, or for the widest
+/// level this CPU has if `simd` is wider.
+macro_rules! with_simd {
     ($(#[$doc:meta])* $vis:vis fn $name:ident = $inline:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)?) => {
         $(#[$doc])*
-        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+        $vis fn $name(simd: $crate::cpu::lanes::Simd, $($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
-            if std::is_x86_feature_detected!("avx2") {
+            {
+                use $crate::cpu::lanes::Simd;
+                #[target_feature(enable = "avx2,avx512f,avx512vl,avx512bw,avx512dq")]
+                unsafe fn avx512($($arg: $ty),*) $(-> $ret)? {
+                    $inline($($arg),*)
+                }
                 #[target_feature(enable = "avx2")]
                 unsafe fn avx2($($arg: $ty),*) $(-> $ret)? {
                     $inline($($arg),*)
                 }
-                // SAFETY: the CPU has AVX2, checked just above.
-                return unsafe { avx2($($arg),*) };
+                match simd.min(Simd::detected()) {
+                    // SAFETY: the CPU has these features, checked just above.
+                    Simd::Avx512 => return unsafe { avx512($($arg),*) },
+                    Simd::Avx2 => return unsafe { avx2($($arg),*) },
+                    Simd::Portable => {}
+                }
             }
             $inline($($arg),*)
         }
     };
 }
-pub(crate) use with_avx2;
+pub(crate) use with_simd;
 
 /// `std::array::from_fn` in a form that is always inlined. The standard one
 /// may be left out of line, and an out-of-line copy is compiled without the
-/// caller's AVX2: a third of the time went there before.
+/// caller's vector features: a third of the time went there before.
 #[inline(always)]
 pub fn each<T: Copy + Default, const N: usize>(f: impl Fn(usize) -> T) -> [T; N] {
     let mut out = [T::default(); N];
@@ -69,6 +149,10 @@ impl F32s {
     #[inline(always)]
     pub fn lt(self, other: Self) -> Mask {
         self.test(other, |a, b| a < b)
+    }
+    #[inline(always)]
+    pub fn le(self, other: Self) -> Mask {
+        self.test(other, |a, b| a <= b)
     }
     #[inline(always)]
     pub fn ge(self, other: Self) -> Mask {

@@ -17,13 +17,14 @@ use crate::evaluator::{
     check_fitness, check_records, Evaluator, Group, Samples, StepRecord, SAMPLE_STEPS,
 };
 use crate::model::{Genotype, Model, Network, TrialKey};
-use lanes::{with_avx2, F32s, LANES};
+use lanes::{with_simd, F32s, Simd, LANES};
 use trial::TrialLanes;
 
 pub struct CpuEvaluator {
     model: Model,
     pool: rayon::ThreadPool,
     mapping: Option<Mapping>,
+    simd: Simd,
 }
 
 /// How groups are spread over the lanes and threads. Both give the same bits.
@@ -41,8 +42,10 @@ pub enum Mapping {
 pub const SWARM_FROM: u32 = 256;
 
 impl CpuEvaluator {
-    /// `threads = None` uses every core.
+    /// `threads = None` uses every core; the vector level is
+    /// `Simd::from_env`'s.
     pub fn new(model: Model, threads: Option<usize>) -> Result<Self> {
+        let simd = Simd::from_env()?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads.unwrap_or(0))
             .build()
@@ -54,6 +57,7 @@ impl CpuEvaluator {
             model,
             pool,
             mapping: None,
+            simd,
         })
     }
 
@@ -84,7 +88,7 @@ impl Evaluator for CpuEvaluator {
         format!(
             "cpu, {} threads, {}",
             self.pool.current_num_threads(),
-            simd_name()
+            self.simd.name()
         )
     }
 
@@ -113,7 +117,7 @@ impl Evaluator for CpuEvaluator {
         }
         let network = model.decode(genotype);
         Ok(self.pool.install(|| {
-            let mut trial = swarm::SwarmTrial::new(model, &network, key);
+            let mut trial = swarm::SwarmTrial::new(self.simd, model, &network, key);
             let mut samples = Samples {
                 headings: vec![trial.headings().to_vec()],
                 last: vec![],
@@ -135,12 +139,12 @@ impl Evaluator for CpuEvaluator {
 
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {
         let networks = self.model.decode_all(genotypes, groups)?;
-        let model = &self.model;
+        let (model, simd) = (&self.model, self.simd);
         if self.mapping(groups.len()) == Mapping::Robots {
             let fitness = self.pool.install(|| {
                 groups
                     .iter()
-                    .map(|g| swarm::run_swarm(model, &networks[g.genotype as usize], g.key))
+                    .map(|g| swarm::run_swarm(simd, model, &networks[g.genotype as usize], g.key))
                     .collect()
             });
             return check_fitness(fitness, &self.describe());
@@ -153,7 +157,7 @@ impl Evaluator for CpuEvaluator {
                     let pick = |l: usize| chunk[l.min(chunk.len() - 1)];
                     let nets = std::array::from_fn(|l| &networks[pick(l).genotype as usize]);
                     let keys = std::array::from_fn(|l| pick(l).key);
-                    run_trial(model, &nets, &keys).0
+                    run_trial(simd, model, &nets, &keys).0
                 })
                 .collect()
         });
@@ -186,7 +190,7 @@ impl Evaluator for CpuEvaluator {
     }
 }
 
-with_avx2!(
+with_simd!(
     /// A whole trial of LANES groups; F_e per lane.
     pub fn run_trial = run_trial_inline(
         model: &Model,
@@ -194,23 +198,6 @@ with_avx2!(
         keys: &[TrialKey; LANES]
     ) -> F32s
 );
-
-fn simd_name() -> &'static str {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        return "avx2";
-    }
-    "portable"
-}
-
-/// `run_trial` without AVX2, for the test that both builds agree.
-pub fn run_trial_portable(
-    model: &Model,
-    nets: &[&Network; LANES],
-    keys: &[TrialKey; LANES],
-) -> F32s {
-    run_trial_inline(model, nets, keys)
-}
 
 #[inline(always)]
 fn run_trial_inline(model: &Model, nets: &[&Network; LANES], keys: &[TrialKey; LANES]) -> F32s {

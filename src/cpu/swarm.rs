@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use super::channel::{receive_block, signal, BlockEarshot, Candidate};
 use super::ctrnn::{self, NetworkLanes};
 use super::kinematics::turn;
-use super::lanes::{each, with_avx2, F32s, U32s, LANES};
+use super::lanes::{each, with_simd, F32s, Simd, U32s, LANES};
 use super::random::{robot_draws, KeyLanes};
 use super::trial::RobotLanes;
 use crate::model::random::{initial_heading, slot};
@@ -35,6 +35,7 @@ struct Shared<'a> {
 }
 
 pub struct SwarmTrial<'m> {
+    simd: Simd,
     model: &'m Model,
     earshot: BlockEarshot,
     network: NetworkLanes,
@@ -47,7 +48,7 @@ pub struct SwarmTrial<'m> {
 }
 
 impl<'m> SwarmTrial<'m> {
-    pub fn new(model: &'m Model, network: &Network, key: TrialKey) -> Self {
+    pub fn new(simd: Simd, model: &'m Model, network: &Network, key: TrialKey) -> Self {
         let n = model.params.robots as usize;
         let blocks = (0..n.div_ceil(LANES))
             .map(|b| {
@@ -55,6 +56,7 @@ impl<'m> SwarmTrial<'m> {
             })
             .collect();
         SwarmTrial {
+            simd,
             model,
             earshot: BlockEarshot::new(&model.geometry),
             network: NetworkLanes::new(&[network; LANES]),
@@ -75,14 +77,14 @@ impl<'m> SwarmTrial<'m> {
         let n = self.headings.len();
         let task = TASK_BLOCKS * LANES;
         // A. Who emits was set by the last step's outputs; each robot draws its slot.
-        let keys = &self.keys;
+        let (simd, keys) = (self.simd, &self.keys);
         self.signals[..n]
             .par_chunks_mut(task)
             .zip(self.motor_draws.par_chunks_mut(task))
             .zip(self.blocks.par_chunks(TASK_BLOCKS))
             .enumerate()
             .for_each(|(k, ((signals, motor_draws), blocks))| {
-                emit(keys, t, k * TASK_BLOCKS, blocks, signals, motor_draws)
+                emit(simd, keys, t, k * TASK_BLOCKS, blocks, signals, motor_draws)
             });
         // B. Each robot hears the published signals, then the network, then the wheels.
         let shared = Shared {
@@ -98,7 +100,9 @@ impl<'m> SwarmTrial<'m> {
             .par_chunks_mut(TASK_BLOCKS)
             .zip(self.headings.par_chunks_mut(task))
             .enumerate()
-            .for_each(|(k, (blocks, headings))| act(&shared, k * TASK_BLOCKS, blocks, headings));
+            .for_each(|(k, (blocks, headings))| {
+                act(simd, &shared, k * TASK_BLOCKS, blocks, headings)
+            });
         // The fitness reads the second half of the trial.
         if t >= self.model.steps() / 2 {
             self.fitness_sum += self.model.fitness_term(&self.headings);
@@ -174,15 +178,18 @@ fn act_inline(
             &mut scratch,
         );
         ctrnn::update(params, shared.network, block);
-        for l in 0..LANES.min(headings.len() - b * LANES) {
-            let x = shared.motor_draws[first + l];
-            block.heading.0[l] = turn(params, block.heading.0[l], block.command.0[l], x);
-            headings[b * LANES + l] = block.heading.0[l];
+        // A last block short of LANES robots keeps its empty lanes as they were.
+        let robots = LANES.min(headings.len() - b * LANES);
+        let x = U32s(each(|l| shared.motor_draws.get(first + l).copied().unwrap_or(0)));
+        let turned = turn(params, block.heading, block.command, x);
+        for l in 0..robots {
+            block.heading.0[l] = turned.0[l];
+            headings[b * LANES + l] = turned.0[l];
         }
     }
 }
 
-with_avx2!(fn emit = emit_inline(
+with_simd!(fn emit = emit_inline(
     keys: &KeyLanes,
     t: u32,
     first_block: usize,
@@ -190,7 +197,7 @@ with_avx2!(fn emit = emit_inline(
     signals: &mut [u32],
     motor_draws: &mut [u32]
 ));
-with_avx2!(fn act = act_inline(
+with_simd!(fn act = act_inline(
     shared: &Shared,
     first_block: usize,
     blocks: &mut [RobotLanes],
@@ -198,8 +205,8 @@ with_avx2!(fn act = act_inline(
 ));
 
 /// A whole trial of one group on the current thread pool; its F_e.
-pub fn run_swarm(model: &Model, network: &Network, key: TrialKey) -> f32 {
-    let mut trial = SwarmTrial::new(model, network, key);
+pub fn run_swarm(simd: Simd, model: &Model, network: &Network, key: TrialKey) -> f32 {
+    let mut trial = SwarmTrial::new(simd, model, network, key);
     for t in 0..model.steps() {
         trial.step(t);
     }

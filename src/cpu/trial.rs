@@ -117,10 +117,7 @@ impl<'m> TrialLanes<'m> {
         // 3–4. The network, then the wheels.
         for (robot, x) in self.robots.iter_mut().zip(&self.motor_draws) {
             ctrnn::update(self.params, &self.network, robot);
-            for l in 0..LANES {
-                robot.heading.0[l] =
-                    turn(self.params, robot.heading.0[l], robot.command.0[l], x.0[l]);
-            }
+            robot.heading = turn(self.params, robot.heading, robot.command, *x);
         }
         // 5. The fitness reads the second half of the trial.
         if t >= self.steps / 2 {

@@ -1,8 +1,8 @@
 //! What every pipeline shares: the bind group layout of shaders/*.wgsl
 //! (group 0) and how the modules are built. What never changes for a model
-//! is part of the module (src/gpu/shaders.rs), except the geometry of the
-//! workgroup layout (N²) and of the swarm layout (the earshot lists),
-//! uploaded once here.
+//! is part of the module (src/gpu/shaders.rs), except its geometry: the N²
+//! pairs of the narrow and workgroup layouts and the earshot lists of the
+//! swarm layout, uploaded once here.
 
 use wgpu::util::DeviceExt;
 
@@ -15,9 +15,10 @@ pub struct Kernel {
     pub layout: wgpu::BindGroupLayout,
     /// Built with wgpu's runtime checks (see `new`).
     pub checked: bool,
-    /// Bindings 7 and 8: shaders/wide.wgsl's `pairs_by_sender` and
-    /// `rank_by_sender`, or shaders/swarm.wgsl's `earshot` and `earshot_pairs`.
-    geometry: Option<(wgpu::Buffer, wgpu::Buffer)>,
+    /// Bindings 7 and 8: shaders/narrow.wgsl's `pairs` and `rank_of`,
+    /// shaders/wide.wgsl's `pairs_by_sender` and `rank_by_sender`, or
+    /// shaders/swarm.wgsl's `earshot` and `earshot_pairs`.
+    geometry: (wgpu::Buffer, wgpu::Buffer),
 }
 
 /// The buffers of a batch.
@@ -100,32 +101,29 @@ impl Kernel {
                     usage: wgpu::BufferUsages::STORAGE,
                 })
             };
-            let geometry = match thread_layout {
-                ThreadLayout::Workgroup => {
-                    let (pairs, places) = model.geometry.dense();
-                    let pairs = transpose(&pairs, n as usize);
-                    let ranks = transpose(&places, n as usize);
-                    Some((
-                        init("pairs by sender", bytemuck::cast_slice(&pairs)),
-                        init("rank by sender", bytemuck::cast_slice(&ranks)),
-                    ))
+            let geometry = if swarm {
+                let g = &model.geometry;
+                let lists: Vec<u32> = g.starts.iter().chain(&g.senders).copied().collect();
+                // A binding holds at least one element.
+                let mut pairs = g.pairs.clone();
+                pairs.resize(pairs.len().max(1), Default::default());
+                (
+                    init("earshot", bytemuck::cast_slice(&lists)),
+                    init("earshot pairs", bytemuck::cast_slice(&pairs)),
+                )
+            } else {
+                let (mut pairs, mut places) = model.geometry.dense();
+                if thread_layout == ThreadLayout::Workgroup {
+                    // By sender (shaders/wide.wgsl).
+                    pairs = transpose(&pairs, n as usize);
+                    places = transpose(&places, n as usize);
                 }
-                ThreadLayout::Swarm => {
-                    let g = &model.geometry;
-                    let lists: Vec<u32> = g.starts.iter().chain(&g.senders).copied().collect();
-                    // A binding holds at least one element.
-                    let mut pairs = g.pairs.clone();
-                    pairs.resize(pairs.len().max(1), Default::default());
-                    Some((
-                        init("earshot", bytemuck::cast_slice(&lists)),
-                        init("earshot pairs", bytemuck::cast_slice(&pairs)),
-                    ))
-                }
-                _ => None,
+                (
+                    init("pairs", bytemuck::cast_slice(&pairs)),
+                    init("ranks", bytemuck::cast_slice(&places)),
+                )
             };
-            if geometry.is_some() {
-                entries.extend([storage(7, true), storage(8, true)]);
-            }
+            entries.extend([storage(7, true), storage(8, true)]);
             if swarm {
                 entries.extend([storage(9, false), storage(10, false), storage(11, false)]);
             }
@@ -229,9 +227,8 @@ impl Kernel {
             whole(5, batch.records),
             whole(6, batch.steps_done),
         ];
-        if let Some((a, b)) = &self.geometry {
-            entries.extend([whole(7, a), whole(8, b)]);
-        }
+        let (a, b) = &self.geometry;
+        entries.extend([whole(7, a), whole(8, b)]);
         if let Some([signals, rows, spreads]) = batch.swarm {
             entries.extend([whole(9, signals), whole(10, rows), whole(11, spreads)]);
         }

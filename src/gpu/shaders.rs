@@ -36,12 +36,18 @@ fn f32_literal(x: f32) -> String {
     format!("{x:?}f")
 }
 
+/// The largest N whose geometry narrow.wgsl takes as constants. Folded,
+/// it ran lavapipe's `groups` and `robots` layouts 12–15 % faster at N = 4
+/// than read from a buffer; but a table of N² constant pairs indexed at
+/// run time compiles slowly, in minutes at N = 32 (docs/PERFORMANCE.md,
+/// "The first run on a fresh machine").
+pub const FOLDED_GEOMETRY_ROBOTS: u32 = 8;
+
 /// The model as WGSL constants, ahead of the stage files. N fixes every
 /// loop over a group's robots to a constant bound, so it unrolls and the
 /// per-robot arrays stay in registers; the parameters fold into the code
-/// instead of being loaded at every step, and so does the geometry when
-/// `with_geometry` (narrow.wgsl; wide.wgsl reads it from a buffer).
-pub fn model_constants(model: &Model, with_geometry: bool) -> String {
+/// instead of being loaded at every step.
+pub fn model_constants(model: &Model) -> String {
     let p = &model.params;
     let n = p.robots;
     let bearings: Vec<String> = p
@@ -70,8 +76,20 @@ pub fn model_constants(model: &Model, with_geometry: bool) -> String {
         p.received_message,
         bearings.join(", ")
     );
-    if !with_geometry {
-        return s;
+    s
+}
+
+/// narrow.wgsl's `pairs` and `rank_of`, receiver r and sender s at r·N + s:
+/// private copies of constant tables up to `FOLDED_GEOMETRY_ROBOTS`
+/// robots (a const array cannot be indexed at run time cheaply: naga
+/// copies it to a local at every access), else bindings 7 and 8, uploaded
+/// by src/gpu/kernel.rs either way.
+fn narrow_geometry(model: &Model) -> String {
+    let n = model.params.robots;
+    if n > FOLDED_GEOMETRY_ROBOTS {
+        return "@group(0) @binding(7) var<storage, read> pairs: array<Pair>;\n\
+                @group(0) @binding(8) var<storage, read> rank_of: array<u32>;\n"
+            .into();
     }
     let (pairs, places) = model.geometry.dense();
     let pairs: Vec<String> = pairs
@@ -86,26 +104,18 @@ pub fn model_constants(model: &Model, with_geometry: bool) -> String {
             )
         })
         .collect();
-    s += &format!(
-        "const PAIRS = array<Pair, {}>({});\n",
-        n * n,
-        pairs.join(", ")
-    );
     let places: Vec<String> = places.iter().map(|k| format!("{k}u")).collect();
-    s += &format!(
-        "const RANK_OF = array<u32, {}>({});\n",
+    format!(
+        "var<private> pairs: array<Pair, {0}> = array<Pair, {0}>({1});\n\
+         var<private> rank_of: array<u32, {0}> = array<u32, {0}>({2});\n",
         n * n,
+        pairs.join(", "),
         places.join(", ")
-    );
-    s
+    )
 }
 
-fn join<'a>(
-    model: &Model,
-    with_geometry: bool,
-    files: impl IntoIterator<Item = &'a (&'a str, &'a str)>,
-) -> String {
-    let mut source = model_constants(model, with_geometry);
+fn join<'a>(model: &Model, files: impl IntoIterator<Item = &'a (&'a str, &'a str)>) -> String {
+    let mut source = model_constants(model);
     for (name, text) in files {
         source += &format!("// ---- shaders/{name}\n{text}\n");
     }
@@ -116,14 +126,14 @@ fn join<'a>(
 pub fn trial_source(model: &Model, layout: ThreadLayout) -> String {
     match layout {
         ThreadLayout::Robots | ThreadLayout::Groups => {
-            join(model, true, STAGES.iter().chain([&NARROW]))
+            join(model, STAGES.iter().chain([&NARROW])) + &narrow_geometry(model)
         }
-        ThreadLayout::Workgroup => join(model, false, STAGES.iter().chain([&WIDE])),
-        ThreadLayout::Swarm => join(model, false, STAGES.iter().chain([&SWARM])),
+        ThreadLayout::Workgroup => join(model, STAGES.iter().chain([&WIDE])),
+        ThreadLayout::Swarm => join(model, STAGES.iter().chain([&SWARM])),
     }
 }
 
 /// The narrow module plus the one-stage entry points of the cross-check tests.
 pub fn stage_test_source(model: &Model) -> String {
-    join(model, true, STAGES.iter().chain([&NARROW, &STAGE_TESTS]))
+    join(model, STAGES.iter().chain([&NARROW, &STAGE_TESTS])) + &narrow_geometry(model)
 }

@@ -6,7 +6,7 @@ use std::f32::consts::{FRAC_PI_2, PI};
 
 use gpu_align::config::{Layout, Medium};
 use gpu_align::cpu::channel::{nearest_sensor, receive, wrap_pi, Candidate};
-use gpu_align::cpu::lanes::U32s;
+use gpu_align::cpu::lanes::{F32s, U32s, LANES};
 use gpu_align::cpu::random::KeyLanes;
 use gpu_align::cpu::trial::RobotLanes;
 use gpu_align::Model;
@@ -15,8 +15,8 @@ use crate::util::{emitting, noiseless, robot};
 
 fn keys() -> KeyLanes {
     KeyLanes {
-        seed: U32s([1, 2, 3, 4, 5, 6, 7, 8]),
-        trial: U32s([9, 8, 7, 6, 5, 4, 3, 2]),
+        seed: U32s(std::array::from_fn(|l| 1 + l as u32)),
+        trial: U32s(std::array::from_fn(|l| 9 + 3 * l as u32)),
     }
 }
 
@@ -68,10 +68,11 @@ fn sensor_at_each_bearing_and_at_the_boundaries() {
 
 #[test]
 fn wrap_pi_lands_in_the_half_open_range() {
-    assert_eq!(wrap_pi(-PI), PI);
-    assert_eq!(wrap_pi(PI), PI);
-    assert!((wrap_pi(-2.5 * PI) + 0.5 * PI).abs() < 1e-5);
-    assert!((wrap_pi(1.5 * PI) + 0.5 * PI).abs() < 1e-5);
+    let wrap = |phi: f32| wrap_pi(F32s::splat(phi)).0[0];
+    assert_eq!(wrap(-PI), PI);
+    assert_eq!(wrap(PI), PI);
+    assert!((wrap(-2.5 * PI) + 0.5 * PI).abs() < 1e-5);
+    assert!((wrap(1.5 * PI) + 0.5 * PI).abs() < 1e-5);
 }
 
 #[test]
@@ -210,7 +211,7 @@ fn the_message_comes_from_the_nearest_sender_and_is_latched() {
     assert_eq!(robots[0].message_in, U32s::splat(0b010));
 }
 
-/// Robot 0, silent, listens to robot 1 over `steps` steps (8 lanes each):
+/// Robot 0, silent, listens to robot 1 over `steps` steps (LANES lanes each):
 /// the fraction of signals it picks up.
 fn heard_fraction(model: &Model, steps: u32) -> f64 {
     let mut heard = 0;
@@ -229,7 +230,7 @@ fn heard_fraction(model: &Model, steps: u32) -> f64 {
         );
         heard += robots[0].sensors.0.iter().filter(|&&s| s != 0).count();
     }
-    heard as f64 / (8 * steps) as f64
+    heard as f64 / (LANES as u32 * steps) as f64
 }
 
 #[test]

@@ -5,7 +5,7 @@
 #![allow(clippy::assign_op_pattern)]
 
 use gpu_align::cpu::ctrnn::{update, NetworkLanes};
-use gpu_align::cpu::lanes::U32s;
+use gpu_align::cpu::lanes::{U32s, LANES};
 use gpu_align::model::params::EMIT_ON_POTENTIAL;
 use gpu_align::model::sigmoid::sigmoid;
 use gpu_align::model::{Network, Params};
@@ -100,13 +100,13 @@ fn lanes_match_the_equations_bit_for_bit() {
 }
 
 fn lanes_match_the_equations(m: &gpu_align::model::Model) {
-    let nets: Vec<Network> = (0..8)
+    let nets: Vec<Network> = (0..LANES as u32)
         .map(|l| m.decode(&random_genotype(100 + l)))
         .collect();
-    let refs: [&Network; 8] = std::array::from_fn(|l| &nets[l]);
+    let refs: [&Network; LANES] = std::array::from_fn(|l| &nets[l]);
     let lanes = NetworkLanes::new(&refs);
     let mut state = robot(0.0);
-    let mut reference: Vec<Neurons> = (0..8).map(|_| Neurons { y: [0.0; 24] }).collect();
+    let mut reference: Vec<Neurons> = (0..LANES).map(|_| Neurons { y: [0.0; 24] }).collect();
     let mut emitted = 0;
     for step in 0..200u32 {
         // Inputs vary per lane and per step.
@@ -115,7 +115,7 @@ fn lanes_match_the_equations(m: &gpu_align::model::Model) {
         state.sensors = sensors;
         state.message_in = message;
         update(&m.params, &lanes, &mut state);
-        for l in 0..8 {
+        for l in 0..LANES {
             let (o, emits, bits) = reference_step(
                 &m.params,
                 &nets[l],
@@ -172,7 +172,7 @@ fn a_sensor_input_reaches_emission_two_steps_later() {
         gpu_align::config::Medium::Slotted,
     );
     let net = m.decode(&gpu_align::Genotype::new(genes).unwrap());
-    let lanes = NetworkLanes::new(&[&net; 8]);
+    let lanes = NetworkLanes::new(&[&net; LANES]);
     let mut state = robot(0.0);
     let mut emits = vec![];
     for step in 0..4 {

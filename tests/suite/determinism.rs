@@ -2,8 +2,8 @@
 //! the thread count, the batch around it, its lane, or the SIMD build.
 
 use gpu_align::config::{Layout, Medium};
-use gpu_align::cpu::lanes::LANES;
-use gpu_align::cpu::{run_trial, run_trial_portable, CpuEvaluator};
+use gpu_align::cpu::lanes::{Simd, LANES};
+use gpu_align::cpu::{run_trial, CpuEvaluator};
 use gpu_align::evaluator::groups_on_trials;
 use gpu_align::experiments::trace::trace;
 use gpu_align::{Evaluator, Group, TrialKey};
@@ -51,19 +51,26 @@ fn threads_batch_order_and_lanes_do_not_change_fitness() {
 }
 
 #[test]
-fn the_avx2_build_equals_the_portable_one() {
-    let m = model(Layout::Ring, 6, Medium::Slotted);
-    let genotypes = random_genotypes(LANES as u32, 8);
-    let nets: Vec<_> = genotypes.iter().map(|g| m.decode(g)).collect();
-    let refs = std::array::from_fn(|l| &nets[l]);
-    let keys = std::array::from_fn(|l| TrialKey {
-        seed: 9,
-        trial: l as u32,
-    });
-    assert_eq!(
-        run_trial(&m, &refs, &keys),
-        run_trial_portable(&m, &refs, &keys)
-    );
+fn every_vector_level_equals_the_portable_build() {
+    // Portable, AVX2 and AVX-512, those this CPU has (this machine and CI's
+    // have all three); on the three media, where each lane's branches differ.
+    let levels: Vec<Simd> = Simd::ALL.into_iter().filter(|&s| s <= Simd::detected()).collect();
+    eprintln!("comparing {levels:?} with the portable build");
+    for medium in [Medium::Ideal, Medium::HalfDuplex, Medium::Slotted] {
+        let m = model(Layout::Ring, 6, medium);
+        let genotypes = random_genotypes(LANES as u32, 8);
+        let nets: Vec<_> = genotypes.iter().map(|g| m.decode(g)).collect();
+        let refs = std::array::from_fn(|l| &nets[l]);
+        let keys = std::array::from_fn(|l| TrialKey {
+            seed: 9,
+            trial: l as u32,
+        });
+        let portable = run_trial(Simd::Portable, &m, &refs, &keys);
+        for &simd in &levels {
+            let f = run_trial(simd, &m, &refs, &keys);
+            assert_eq!(f.0.map(f32::to_bits), portable.0.map(f32::to_bits), "{simd:?} {medium:?}");
+        }
+    }
 }
 
 #[test]

@@ -198,7 +198,8 @@ fn kinematics_stage_matches() {
         )
         .unwrap();
     for (i, v) in input.chunks(3).enumerate() {
-        let cpu = turn(&m.params, f32::from_bits(v[0]), f32::from_bits(v[1]), v[2]);
+        let (heading, command) = (F32s::splat(f32::from_bits(v[0])), F32s::splat(f32::from_bits(v[1])));
+        let cpu = turn(&m.params, heading, command, U32s::splat(v[2])).0[0];
         let gpu = f32::from_bits(out[i]);
         // Off the exact path, a fused multiply-add in θ + ω·dt: a few ulp
         // of 2π, across the wrap too.

@@ -4,6 +4,7 @@
 //! fitness option, on any number of threads.
 
 use gpu_align::config::{FitnessMeasure, FitnessPairs, Layout, Medium};
+use gpu_align::cpu::lanes::LANES;
 use gpu_align::cpu::{CpuEvaluator, Mapping};
 use gpu_align::evaluator::{groups_on_trials, Evaluator, Samples};
 use gpu_align::model::TrialKey;
@@ -80,8 +81,9 @@ fn small_batches_of_large_groups_run_lanes_over_robots() {
     config.arena.robots = 256;
     let evaluator = CpuEvaluator::new(Model::new(config.clone()).unwrap(), Some(2)).unwrap();
     assert_eq!(evaluator.mapping(1), Mapping::Robots);
-    assert_eq!(evaluator.mapping(15), Mapping::Robots);
-    assert_eq!(evaluator.mapping(16), Mapping::Groups);
+    // Fewer groups than the lanes of 2 threads.
+    assert_eq!(evaluator.mapping(2 * LANES - 1), Mapping::Robots);
+    assert_eq!(evaluator.mapping(2 * LANES), Mapping::Groups);
     config.arena.robots = 255;
     let evaluator = CpuEvaluator::new(Model::new(config).unwrap(), Some(2)).unwrap();
     assert_eq!(evaluator.mapping(1), Mapping::Groups);
