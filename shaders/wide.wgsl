@@ -3,7 +3,7 @@
 // is read from device memory; signals, headings and the fitness rows are
 // exchanged through workgroup memory. Twin: src/cpu/trial.rs.
 
-// narrow.wgsl's `PAIRS` and `RANK_OF`, uploaded once per model, but by
+// narrow.wgsl's `pairs` and `rank_of`, uploaded once per model, but by
 // sender: receiver r of sender s at s·N + r, so that the robots of a group,
 // reading sender s together, read one run of memory.
 @group(0) @binding(7) var<storage, read> pairs_by_sender: array<Pair>;

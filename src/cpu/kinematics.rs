@@ -38,7 +38,13 @@ mod tests {
 
     /// One lane's heading after `turn`.
     fn turn1(p: &Params, heading: f32, command: f32, x: u32) -> f32 {
-        turn(p, F32s::splat(heading), F32s::splat(command), U32s::splat(x)).0[0]
+        turn(
+            p,
+            F32s::splat(heading),
+            F32s::splat(command),
+            U32s::splat(x),
+        )
+        .0[0]
     }
 
     #[test]

@@ -180,7 +180,9 @@ fn act_inline(
         ctrnn::update(params, shared.network, block);
         // A last block short of LANES robots keeps its empty lanes as they were.
         let robots = LANES.min(headings.len() - b * LANES);
-        let x = U32s(each(|l| shared.motor_draws.get(first + l).copied().unwrap_or(0)));
+        let x = U32s(each(|l| {
+            shared.motor_draws.get(first + l).copied().unwrap_or(0)
+        }));
         let turned = turn(params, block.heading, block.command, x);
         for l in 0..robots {
             block.heading.0[l] = turned.0[l];

@@ -54,7 +54,10 @@ fn threads_batch_order_and_lanes_do_not_change_fitness() {
 fn every_vector_level_equals_the_portable_build() {
     // Portable, AVX2 and AVX-512, those this CPU has (this machine and CI's
     // have all three); on the three media, where each lane's branches differ.
-    let levels: Vec<Simd> = Simd::ALL.into_iter().filter(|&s| s <= Simd::detected()).collect();
+    let levels: Vec<Simd> = Simd::ALL
+        .into_iter()
+        .filter(|&s| s <= Simd::detected())
+        .collect();
     eprintln!("comparing {levels:?} with the portable build");
     for medium in [Medium::Ideal, Medium::HalfDuplex, Medium::Slotted] {
         let m = model(Layout::Ring, 6, medium);
@@ -68,7 +71,11 @@ fn every_vector_level_equals_the_portable_build() {
         let portable = run_trial(Simd::Portable, &m, &refs, &keys);
         for &simd in &levels {
             let f = run_trial(simd, &m, &refs, &keys);
-            assert_eq!(f.0.map(f32::to_bits), portable.0.map(f32::to_bits), "{simd:?} {medium:?}");
+            assert_eq!(
+                f.0.map(f32::to_bits),
+                portable.0.map(f32::to_bits),
+                "{simd:?} {medium:?}"
+            );
         }
     }
 }

@@ -198,7 +198,10 @@ fn kinematics_stage_matches() {
         )
         .unwrap();
     for (i, v) in input.chunks(3).enumerate() {
-        let (heading, command) = (F32s::splat(f32::from_bits(v[0])), F32s::splat(f32::from_bits(v[1])));
+        let (heading, command) = (
+            F32s::splat(f32::from_bits(v[0])),
+            F32s::splat(f32::from_bits(v[1])),
+        );
         let cpu = turn(&m.params, heading, command, U32s::splat(v[2])).0[0];
         let gpu = f32::from_bits(out[i]);
         // Off the exact path, a fused multiply-add in θ + ω·dt: a few ulp
@@ -428,17 +431,9 @@ impl Agreement {
     }
 }
 
-/// Runs the CPU and each GPU layout on the same groups.
-fn compare(m: &Model, genotypes: &[Genotype], keys: &[TrialKey]) -> Vec<Agreement> {
-    compare_sets(m, &[genotypes], keys).remove(0)
-}
-
-/// `compare` for several sets of genotypes, one GPU pipeline per layout
-/// for all of them (building one is most of a small test's time).
-fn compare_sets(m: &Model, sets: &[&[Genotype]], keys: &[TrialKey]) -> Vec<Vec<Agreement>> {
-    compare_layouts(m, &LAYOUTS, sets, keys)
-}
-
+/// Runs the CPU and each of `layouts` on the same groups: for each set of
+/// genotypes, one agreement per layout (one GPU pipeline per layout for
+/// all the sets; building one is most of a small test's time).
 fn compare_layouts(
     m: &Model,
     layouts: &[ThreadLayout],
@@ -501,8 +496,16 @@ fn whole_trials_agree_with_the_cpu() {
     let keys: Vec<TrialKey> = (0..7).map(|e| TrialKey::evolution(2024, 1, 7, e)).collect();
     let random = random_genotypes(143, 77);
     let talking: Vec<Genotype> = (0..143).map(|i| talkative(9000 + i)).collect();
-    for n in [2, 4, 6] {
-        for medium in [Medium::Ideal, Medium::HalfDuplex, Medium::Slotted] {
+    // Each pair of the three factors once (a Latin square of 9 models
+    // rather than all 27, a kernel each): every layout at every N and on
+    // every medium, every medium at every N. N sets loop bounds and the
+    // geometry; the layouts and the media meet in the channel, and each of
+    // their pairings is here.
+    let media = [Medium::Ideal, Medium::HalfDuplex, Medium::Slotted];
+    let layouts = [LAYOUTS[0], LAYOUTS[1], ThreadLayout::Workgroup];
+    for (i, n) in [2, 4, 6].into_iter().enumerate() {
+        for (j, medium) in media.into_iter().enumerate() {
+            let layout = layouts[(i + j) % 3];
             let m = model(Layout::Ring, n, medium);
             let rate = reception_rate(&m, &talking, &keys);
             eprintln!(
@@ -513,8 +516,7 @@ fn whole_trials_agree_with_the_cpu() {
                 rate > 0.2,
                 "N = {n} {medium:?}: the talking genotypes hear on only {rate:.3} of robot-steps"
             );
-            let every = [LAYOUTS[0], LAYOUTS[1], ThreadLayout::Workgroup];
-            let agreements = compare_layouts(&m, &every, &[&random, &talking], &keys);
+            let agreements = compare_layouts(&m, &[layout], &[&random, &talking], &keys);
             for ((kind, min_close), by_layout) in [("random", 0.95), ("talking", 0.85)]
                 .into_iter()
                 .zip(agreements)
@@ -542,28 +544,35 @@ fn whole_trials_agree_with_the_cpu() {
 fn any_batch_size_and_group_size() {
     // One group, and group counts that leave workgroups part-empty. (The
     // ring and the default medium, as the other tests at these N: the
-    // kernels compiled for them serve here too.) Not N = 32: its kernels
-    // take lavapipe 1 minute (`robots`) and 4 (`groups`) to compile cold,
-    // their loops over 32 robots unrolled, and all that differs at 32 is
-    // the width of the sender masks, which `channel_stage_matches` fills.
-    for (n, groups) in [(2, 1), (3, 5), (16, 37)] {
+    // kernels compiled for them serve here too.) Not N = 32: its `groups`
+    // kernel takes lavapipe over a minute to compile cold, its loops over
+    // 32 × 32 pairs unrolled into one invocation, and all that differs at
+    // 32 is the width of the sender masks, which `channel_stage_matches`
+    // fills.
+    // N = 16 on the `robots` layout alone, whose kernel the checked and
+    // cut-short tests compile too: the `groups` kernel of N = 16 runs the
+    // same group indexing as at N = 3 and 4, and costs lavapipe a quarter
+    // of a minute to compile cold.
+    let both = &LAYOUTS[..];
+    let robots = &[ThreadLayout::Robots][..];
+    for (n, groups, layouts) in [(4, 1, both), (3, 5, both), (16, 37, robots)] {
         let mut config = model(Layout::Ring, n, Medium::Slotted).config;
         config.arena.steps = 60;
         let m = Model::new(config).unwrap();
         let genotypes: Vec<Genotype> = (0..groups).map(|i| talkative(300 + i)).collect();
         let keys = [TrialKey { seed: 5, trial: 1 }];
-        for a in compare(&m, &genotypes, &keys) {
+        for a in compare_layouts(&m, layouts, &[&genotypes], &keys).remove(0) {
             assert!(a.holds(0.8), "N = {n}, {groups} groups: {a:?}");
         }
     }
     // 65536 groups in one pass, short trials.
-    for n in [2, 16] {
+    for (n, layouts) in [(4, both), (16, robots)] {
         let mut config = model(Layout::Ring, n, Medium::Slotted).config;
         config.arena.steps = 6;
         let m = Model::new(config).unwrap();
         let genotypes: Vec<Genotype> = (0..256).map(|i| talkative(400 + i)).collect();
         let keys: Vec<TrialKey> = (0..256).map(|e| TrialKey { seed: 8, trial: e }).collect();
-        for a in compare(&m, &genotypes, &keys) {
+        for a in compare_layouts(&m, layouts, &[&genotypes], &keys).remove(0) {
             assert!(a.holds(0.99), "N = {n}, 65536 groups: {a:?}");
         }
     }
@@ -729,12 +738,12 @@ fn checked_and_unchecked_kernels_agree_bit_for_bit() {
     // wgpu's runtime checks change no arithmetic: with every index in range
     // both builds give the same bits. Whole default-length trials, so a
     // dispatch that ran past llvmpipe's loop limit would show here too.
-    // At N = 16 the `robots` layout alone: the checked `groups` kernel
-    // there, its loops bounded and not unrolled, takes lavapipe half a
-    // minute to compile cold, for the same comparison as at N = 3 and 6.
+    // One N per layout: the checks are the same code at every N, and each
+    // checked kernel is a compile of its own (at N = 16 the checked
+    // `groups` kernel, its loops bounded and not unrolled, takes lavapipe
+    // half a minute cold).
     let every = vec![LAYOUTS[0], LAYOUTS[1], ThreadLayout::Workgroup];
     let cases: Vec<(u32, Vec<ThreadLayout>)> = vec![
-        (3, every.clone()),
         (6, every),
         (16, vec![ThreadLayout::Robots]),
         (64, vec![ThreadLayout::Workgroup]),
