@@ -197,6 +197,11 @@ pub struct GpuArgs {
     /// bounds): a debugging aid, slower, with the same results.
     #[arg(long)]
     pub gpu_checks: bool,
+    /// Steps per GPU dispatch instead of what the adapter's limits allow,
+    /// to measure what a dispatch costs; a dispatch the adapter cuts short
+    /// (lavapipe's loop cap) is an error, never a fitness.
+    #[arg(long, value_name = "STEPS", value_parser = clap::value_parser!(u32).range(1..))]
+    pub gpu_steps_per_dispatch: Option<u32>,
 }
 
 impl GpuArgs {
@@ -204,7 +209,7 @@ impl GpuArgs {
         GpuOptions {
             layout: self.gpu_layout,
             checked: self.gpu_checks,
-            ..Default::default()
+            steps_per_dispatch: self.gpu_steps_per_dispatch,
         }
     }
 }

@@ -33,6 +33,9 @@ pub struct Args {
     /// Build the GPU kernel with wgpu's runtime checks.
     #[arg(long)]
     gpu_checks: bool,
+    /// Steps per GPU dispatch instead of what the adapter's limits allow.
+    #[arg(long, value_name = "STEPS", value_parser = clap::value_parser!(u32).range(1..))]
+    gpu_steps_per_dispatch: Option<u32>,
     /// Timed evaluations per size (after one warm-up); the median is reported.
     #[arg(long, default_value_t = 3)]
     repeats: usize,
@@ -89,6 +92,7 @@ fn evaluators(args: &Args, robots: u32) -> Vec<BackendArgs> {
                 gpu: GpuArgs {
                     gpu_layout,
                     gpu_checks: args.gpu_checks,
+                    gpu_steps_per_dispatch: args.gpu_steps_per_dispatch,
                 },
             });
         }

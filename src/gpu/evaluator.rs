@@ -133,7 +133,8 @@ pub struct GpuOptions {
     /// debugging; the results are the same, only slower.
     pub checked: bool,
     /// Steps per dispatch instead of what the loop budget allows
-    /// (`LOOPS_PER_DISPATCH`): for tests of the check that catches a
+    /// (`LOOPS_PER_DISPATCH`): to measure a dispatch's cost
+    /// (`--gpu-steps-per-dispatch`) and to test the check that catches a
     /// dispatch cut short.
     pub steps_per_dispatch: Option<u32>,
 }

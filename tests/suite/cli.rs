@@ -354,3 +354,50 @@ fn bad_swarm_configs_are_refused_before_anything_is_written() {
         assert!(!out_dir.exists(), "{text}: nothing is written");
     }
 }
+
+#[test]
+fn vector_level_and_dispatch_size_overrides_are_checked() {
+    let evaluate = |backend: &str, env: &[(&str, &str)], extra: &[&str]| {
+        let mut command = Command::new(env!("CARGO_BIN_EXE_gpu-align"));
+        command.args([
+            "evaluate",
+            "--genotype",
+            "examples/evolved.json",
+            "--trials",
+            "3",
+            "--steps",
+            "40",
+            "--json",
+            "--backend",
+            backend,
+        ]);
+        command.args(extra).env("WGPU_ADAPTER_NAME", "llvmpipe");
+        for (k, v) in env {
+            command.env(k, v);
+        }
+        command.output().unwrap()
+    };
+    let default = evaluate("cpu", &[], &[]);
+    assert!(default.status.success());
+    // A level the CPU path does not know, or one wider than the CPU has,
+    // is a one-line error; a narrower one gives the same bits.
+    let bad = evaluate("cpu", &[("GPU_ALIGN_SIMD", "avx1024")], &[]);
+    assert_eq!(bad.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        stderr.contains("GPU_ALIGN_SIMD") && stderr.contains("portable, avx2, avx512"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    let portable = evaluate("cpu", &[("GPU_ALIGN_SIMD", "portable")], &[]);
+    assert!(portable.status.success());
+    assert_eq!(portable.stdout, default.stdout);
+    // Steps per dispatch: at least 1; any size that runs gives the bits of
+    // the usual one.
+    let zero = evaluate("gpu", &[], &["--gpu-steps-per-dispatch", "0"]);
+    assert_eq!(zero.status.code(), Some(2));
+    let usual = evaluate("gpu", &[], &[]);
+    let short = evaluate("gpu", &[], &["--gpu-steps-per-dispatch", "3"]);
+    assert!(usual.status.success() && short.status.success());
+    assert_eq!(short.stdout, usual.stdout);
+}
