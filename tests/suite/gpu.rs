@@ -551,8 +551,8 @@ fn any_batch_size_and_group_size() {
     // fills.
     // N = 16 on the `robots` layout alone, whose kernel the checked and
     // cut-short tests compile too: the `groups` kernel of N = 16 runs the
-    // same group indexing as at N = 3 and 4, and costs lavapipe a quarter
-    // of a minute to compile cold.
+    // same group indexing as at N = 3 and 4, and takes lavapipe 20 s to
+    // compile cold.
     let both = &LAYOUTS[..];
     let robots = &[ThreadLayout::Robots][..];
     for (n, groups, layouts) in [(4, 1, both), (3, 5, both), (16, 37, robots)] {
