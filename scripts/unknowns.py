@@ -85,12 +85,12 @@ def runs_of(study, label):
     return out
 
 
-def mean_sd(xs):
-    xs = [x for x in xs if x is not None]
+def mean_sd(values):
+    xs = [x for x in values if x is not None]
     if not xs:
         return "–"
     fmt = (lambda x: f"{x:.0f}") if max(abs(x) for x in xs) >= 10 else (lambda x: f"{x:.3f}")
-    missing = "" if len(xs) == 5 else f" ({len(xs)} of 5)"
+    missing = "" if len(xs) == len(values) else f" ({len(xs)} of {len(values)})"
     if len(xs) == 1:
         return fmt(xs[0]) + missing
     return f"{fmt(statistics.mean(xs))} ± {fmt(statistics.stdev(xs))}{missing}"
@@ -183,7 +183,8 @@ def main(studies, out):
             "30 trials; the mean and sd are over the seeds whose mean polarisation comes to stay "
             "below π/4, their count in brackets when not all 5; the test ranks a seed that never "
             "does above every time).", ""]
-    text += lines + ["", "Exact two-sided Mann–Whitney U against the `paper` condition (5 seeds each):", ""]
+    text += lines + ["", "Exact two-sided Mann–Whitney U against the `paper` condition "
+                      f"({len(column('paper', 'seed'))} seeds each):", ""]
     text += tests
     text += fig4
     if pending:

@@ -178,16 +178,14 @@ fn act_inline(
             &mut scratch,
         );
         ctrnn::update(params, shared.network, block);
-        // A last block short of LANES robots keeps its empty lanes as they were.
-        let robots = LANES.min(headings.len() - b * LANES);
+        // A last block short of LANES robots turns its empty lanes too
+        // (they never emit and nobody reads them), with draw 0.
         let x = U32s(each(|l| {
             shared.motor_draws.get(first + l).copied().unwrap_or(0)
         }));
-        let turned = turn(params, block.heading, block.command, x);
-        for l in 0..robots {
-            block.heading.0[l] = turned.0[l];
-            headings[b * LANES + l] = turned.0[l];
-        }
+        block.heading = turn(params, block.heading, block.command, x);
+        let robots = LANES.min(headings.len() - b * LANES);
+        headings[b * LANES..][..robots].copy_from_slice(&block.heading.0[..robots]);
     }
 }
 

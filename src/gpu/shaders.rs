@@ -41,7 +41,7 @@ fn f32_literal(x: f32) -> String {
 /// than read from a buffer; but a table of N² constant pairs indexed at
 /// run time compiles slowly, in minutes at N = 32 (docs/PERFORMANCE.md,
 /// "The first run on a fresh machine").
-pub const FOLDED_GEOMETRY_ROBOTS: u32 = 8;
+const FOLDED_GEOMETRY_ROBOTS: u32 = 8;
 
 /// The model as WGSL constants, ahead of the stage files. N fixes every
 /// loop over a group's robots to a constant bound, so it unrolls and the
