@@ -145,6 +145,11 @@ pub struct Fitness {
     pub measure: FitnessMeasure,
     /// Trials per genotype E.
     pub trials: u32,
+    /// Evaluation at several group sizes at once (not in the paper): each
+    /// genotype runs its E trials at every size and FF is the mean of the
+    /// sizes' FF. Increasing; the last is `arena.robots`. Empty: `arena.robots` only.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub robots: Vec<u32>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -183,6 +188,25 @@ pub struct Ga {
     pub mutation_probability: f64,
     /// Standard deviation of the Gaussian offset of a mutated gene (before clamping to [0, 1]).
     pub mutation_sigma: f64,
+    /// Evolution over growing group sizes (not in the paper); absent, every
+    /// generation runs `arena.robots`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub curriculum: Option<Curriculum>,
+}
+
+/// A curriculum over group size: a run starts at the first size and moves
+/// to the next once its best FF has been at least `threshold` for
+/// `generations` generations in a row; the last size is `arena.robots`,
+/// where it stays. Each run of a batch moves on its own.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Curriculum {
+    /// The sizes, increasing.
+    pub robots: Vec<u32>,
+    /// In (0, 1].
+    pub threshold: f64,
+    /// At least 1.
+    pub generations: u32,
 }
 
 impl Default for Ga {
@@ -194,6 +218,7 @@ impl Default for Ga {
             crossover_probability: 0.3,
             mutation_probability: 0.15,
             mutation_sigma: 0.1,
+            curriculum: None,
         }
     }
 }
@@ -253,6 +278,7 @@ impl Default for Fitness {
             pairs: FitnessPairs::Max,
             measure: FitnessMeasure::Spread,
             trials: 8,
+            robots: vec![],
         }
     }
 }
@@ -433,8 +459,72 @@ impl Config {
         )?;
         within("ga.mutation_probability", ga.mutation_probability, 0.0, 1.0)?;
         non_negative("ga.mutation_sigma", ga.mutation_sigma)?;
+        if let Some(c) = &ga.curriculum {
+            sizes("ga.curriculum.robots", &c.robots, a.robots)?;
+            if !(c.threshold > 0.0 && c.threshold <= 1.0) {
+                return Err(Error::config(
+                    "ga.curriculum.threshold",
+                    format!("must be in (0, 1], got {}", c.threshold),
+                ));
+            }
+            if c.generations == 0 {
+                return Err(Error::config(
+                    "ga.curriculum.generations",
+                    "must be at least 1, got 0",
+                ));
+            }
+            if !self.fitness.robots.is_empty() {
+                return Err(Error::config(
+                    "fitness.robots",
+                    "cannot be combined with ga.curriculum: give one of them",
+                ));
+            }
+        }
+        if !self.fitness.robots.is_empty() {
+            sizes("fitness.robots", &self.fitness.robots, a.robots)?;
+        }
         Ok(())
     }
+
+    /// The group sizes evolution runs: the curriculum's stages, the sizes
+    /// of `fitness.robots`, or `arena.robots` alone.
+    pub fn sizes(&self) -> Vec<u32> {
+        match &self.ga.curriculum {
+            Some(c) => c.robots.clone(),
+            None if !self.fitness.robots.is_empty() => self.fitness.robots.clone(),
+            None => vec![self.arena.robots],
+        }
+    }
+
+    /// This config for groups of `robots`, as one model runs them: the
+    /// sizes of evolution (a curriculum, `fitness.robots`) dropped.
+    pub fn with_robots(&self, robots: u32) -> Config {
+        let mut config = self.clone();
+        config.arena.robots = robots;
+        config.ga.curriculum = None;
+        config.fitness.robots.clear();
+        config
+    }
+}
+
+/// A list of group sizes: not empty, increasing, each a valid N, the last `robots`.
+fn sizes(key: &str, list: &[u32], robots: u32) -> Result<()> {
+    let bad = |message: String| Err(Error::config(key, message));
+    if list.is_empty() {
+        return bad("must name at least one size".into());
+    }
+    if list.windows(2).any(|w| w[0] >= w[1]) {
+        return bad(format!("must be increasing, got {list:?}"));
+    }
+    if let Some(n) = list.iter().find(|&&n| !(2..=MAX_ROBOTS).contains(&n)) {
+        return bad(format!("sizes must be in 2..={MAX_ROBOTS}, got {n}"));
+    }
+    if list[list.len() - 1] != robots {
+        return bad(format!(
+            "must end at arena.robots ({robots}), the size the run is for; got {list:?}"
+        ));
+    }
+    Ok(())
 }
 
 /// toml's message without its multi-line excerpt: "line L, column C: message".

@@ -9,7 +9,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::args::{BackendArgs, ModelArgs};
-use gpu_align::evolution::{Evolution, Report};
+use gpu_align::evolution::{Evaluators, Evolution, Report};
 use gpu_align::{Config, Error};
 
 /// Flags that would change a run, which `--resume` takes from the run
@@ -140,13 +140,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let seeds = args.seeds()?;
             let dir = args.out.clone().unwrap_or_else(|| default_dir(args.seed));
             gpu_align::evolution::run::check_new_dir(&dir)?;
-            // The evaluator first: a GPU that cannot take the model fails before any file is made.
-            let evaluator = args
-                .backend
-                .evaluator(gpu_align::Model::new(config.clone())?)?;
-            let mut evolution =
-                Evolution::create(&dir, config, &seeds, evaluator.backend(), &command)?;
-            return evolve(&mut evolution, evaluator, &args, &interrupted);
+            // The models and the evaluator first: a size the layout or the
+            // memory refuses, or a GPU that cannot take the model, fails
+            // before any file is made.
+            let mut evaluators = Evaluators::new(&config, |m| args.backend.evaluator(m))?;
+            let backend = evaluators.target().backend();
+            let mut evolution = Evolution::create(&dir, config, &seeds, backend, &command)?;
+            return evolve(&mut evolution, &mut evaluators, &args, &interrupted);
         }
     };
     if evolution.is_finished() {
@@ -166,9 +166,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let evaluator = args
-        .backend
-        .evaluator(gpu_align::Model::new(evolution.config().clone())?)?;
+    let mut evaluators = Evaluators::new(evolution.config(), |m| args.backend.evaluator(m))?;
+    let evaluator = evaluators.target();
     if !evolution.backend().ends_with(evaluator.backend()) && !evaluator.exact() && !args.quiet {
         eprintln!(
             "gpu-align: warning: generations so far ran on {}, the rest runs on {} without the exact shaders: results are reproducible per backend only",
@@ -176,17 +175,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             evaluator.backend()
         );
     }
-    evolve(&mut evolution, evaluator, &args, &interrupted)
+    evolve(&mut evolution, &mut evaluators, &args, &interrupted)
 }
 
 fn evolve(
     evolution: &mut Evolution,
-    mut evaluator: Box<dyn gpu_align::Evaluator>,
+    evaluators: &mut Evaluators,
     args: &Args,
     interrupted: &AtomicBool,
 ) -> anyhow::Result<()> {
     let generations = evolution.config().ga.generations;
-    let mut progress = Progress::new(args, evolution, evaluator.describe());
+    let describe = evaluators.target().describe();
+    let mut progress = Progress::new(args, evolution, describe.clone());
     let start = Instant::now();
     let (mut eval_seconds, mut host_seconds) = (0.0, 0.0);
     while !evolution.is_finished() {
@@ -199,19 +199,19 @@ fn evolve(
             ))
             .into());
         }
-        let report = evolution.step(evaluator.as_mut())?;
+        let report = evolution.step(evaluators)?;
         eval_seconds += report.eval_seconds;
         host_seconds += report.host_seconds;
         progress.update(&report);
         if let Some(every) = args.report {
             if evolution.generations_done().is_multiple_of(every) && !evolution.is_finished() {
-                super::report::write_for_run(evolution.dir(), evaluator.as_mut())?;
+                super::report::write_for_run(evolution.dir(), evaluators.target())?;
             }
         }
     }
     evolution.plot()?;
     if args.report.is_some() {
-        super::report::write_for_run(evolution.dir(), evaluator.as_mut())?;
+        super::report::write_for_run(evolution.dir(), evaluators.target())?;
     }
     progress.finish();
     if !args.quiet {
@@ -227,7 +227,7 @@ fn evolve(
             "evolved {} run(s) × {generations} generations in {:.1} s: evaluation {eval_seconds:.1} s ({}), host (GA, files, checkpoints) {host_seconds:.2} s = {:.1}% of evaluation; best FF {}; results in {}",
             evolution.seeds().len(),
             start.elapsed().as_secs_f64(),
-            evaluator.describe(),
+            describe,
             100.0 * host_seconds / eval_seconds.max(1e-9),
             best,
             evolution.dir().display()
@@ -301,6 +301,17 @@ impl Progress {
             .fold(f64::NEG_INFINITY, f64::max);
         let mean = report.runs.iter().map(|r| r.0.mean).sum::<f64>() / report.runs.len() as f64;
         let share = 100.0 * report.host_seconds / report.eval_seconds.max(1e-9);
+        for &(seed, robots) in &report.moved {
+            let line = format!(
+                "generation {}: seed {seed} met the curriculum's threshold; N = {robots} from the next generation",
+                report.generation + 1
+            );
+            match self {
+                Progress::Quiet => {}
+                Progress::Bar(bar) => bar.println(line),
+                Progress::Lines { .. } => eprintln!("{line}"),
+            }
+        }
         match self {
             Progress::Quiet => {}
             Progress::Bar(bar) => {

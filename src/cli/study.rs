@@ -259,7 +259,16 @@ fn plan(study: &Study, seeds_per_task: Option<usize>, backend: &BackendArgs) -> 
         let per_group = (c.arena.robots * c.arena.steps) as f64;
         let runs = task.seeds.len() as f64;
         let g = c.ga.generations as f64;
-        let evolve = g * (c.ga.population * c.fitness.trials) as f64 * per_group * runs;
+        // Every size of `fitness.robots` each generation; a curriculum's
+        // last size throughout, an upper bound.
+        let robots: u32 = match &c.ga.curriculum {
+            Some(_) => c.arena.robots,
+            None => c.sizes().iter().sum(),
+        };
+        let evolve = g
+            * (c.ga.population * c.fitness.trials) as f64
+            * (robots * c.arena.steps) as f64
+            * runs;
         let post_generations = (0..c.ga.generations)
             .filter(|x| x % study.post_every == 0 || x + 1 == c.ga.generations)
             .count() as f64;
@@ -301,13 +310,14 @@ fn plan(study: &Study, seeds_per_task: Option<usize>, backend: &BackendArgs) -> 
         rate / 1e6,
         m.backend
     );
+    let width = rows.iter().map(|r| r.1.len()).max().unwrap_or(0).max(16);
     println!(
-        "{:>5}  {:<16} {:<16} {:>12} {:>12} {:>10} {:>10}",
+        "{:>5}  {:<width$} {:<16} {:>12} {:>12} {:>10} {:>10}",
         "task", "condition", "seeds", "evolve", "post-eval", "analyses", "est. time"
     );
     for (i, label, seeds, evolve, post, analyses, cost) in rows {
         println!(
-            "{i:>5}  {label:<16} {:<16} {:>12.3e} {:>12.3e} {:>10.2e} {:>9.1}s",
+            "{i:>5}  {label:<width$} {:<16} {:>12.3e} {:>12.3e} {:>10.2e} {:>9.1}s",
             format!("{seeds:?}"),
             evolve,
             post,
@@ -320,5 +330,8 @@ fn plan(study: &Study, seeds_per_task: Option<usize>, backend: &BackendArgs) -> 
         total,
         total / rate
     );
+    if study.conditions.iter().any(|c| c.config.ga.curriculum.is_some()) {
+        println!("(a curriculum is costed at its last size throughout: an upper bound)");
+    }
     Ok(())
 }

@@ -45,6 +45,13 @@ pub struct RunState {
     /// Bytes of fitness.csv and best-per-generation.jsonl that count.
     pub fitness_csv_bytes: u64,
     pub bests_bytes: u64,
+    /// Under a curriculum: the index of the run's group size, and the
+    /// generations in a row its best FF has met the threshold there
+    /// (absent in checkpoints from before curricula: 0).
+    #[serde(default)]
+    pub stage: u32,
+    #[serde(default)]
+    pub streak: u32,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -198,6 +205,8 @@ mod tests {
                 best: Some(Best::new(2, 0.5, &p.genotypes[1])),
                 fitness_csv_bytes: 10,
                 bests_bytes: 20,
+                stage: seed - 3,
+                streak: 2,
             })
             .collect();
         let header = Header {

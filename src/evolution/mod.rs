@@ -2,8 +2,10 @@
 //! their run directory with its exact resume.
 
 pub mod checkpoint;
+pub mod evaluators;
 pub mod ga;
 pub mod run;
 
+pub use evaluators::Evaluators;
 pub use ga::{Population, Summary};
 pub use run::{Evolution, Report};

@@ -14,10 +14,11 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use super::checkpoint::{self, Best, Header, RngState, RunState};
+use super::evaluators::Evaluators;
 use super::ga::{Population, Summary};
 use crate::config::Config;
 use crate::error::{Error, Result};
-use crate::evaluator::{Evaluator, Group};
+use crate::evaluator::Group;
 use crate::files::{write_atomic, AppendFile, DirLock, LOCK_FILE};
 use crate::model::{Genotype, TrialKey};
 use crate::plots::{Chart, Series};
@@ -45,6 +46,12 @@ pub struct FitnessRow {
     pub ga_seconds: f64,
     /// Robot-steps per second of the evaluation (the whole batch).
     pub robot_steps_per_s: f64,
+    /// Under a curriculum only: the stage (0 for its first size) and the
+    /// group size this generation ran at.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stage: Option<u32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robots: Option<u32>,
 }
 
 /// One line of best-per-generation.jsonl; its `genes` make it a genotype
@@ -64,6 +71,10 @@ pub struct Report {
     pub generations: u32,
     /// Per run: this generation's summary, and the best FF of any generation so far.
     pub runs: Vec<(Summary, f64)>,
+    /// Per run: the largest group size of this generation.
+    pub robots: Vec<u32>,
+    /// The runs a curriculum moved on after this generation: seed and new size.
+    pub moved: Vec<(u32, u32)>,
     pub eval_seconds: f64,
     /// Selection, crossover, mutation, files and checkpoint.
     pub host_seconds: f64,
@@ -76,6 +87,10 @@ struct RunFiles {
     fitness_csv: AppendFile,
     bests: AppendFile,
     best: Option<Best>,
+    /// Under a curriculum: the index of the run's size, and the generations
+    /// in a row its best FF has met the threshold at that size.
+    stage: u32,
+    streak: u32,
 }
 
 pub struct Evolution {
@@ -211,7 +226,13 @@ pub fn run_dir(dir: &Path, seed: u32, runs: usize) -> PathBuf {
     }
 }
 
-const CSV_HEADER: &str = "generation,best,mean,worst,sd,seconds,ga_seconds,robot_steps_per_s\n";
+const CSV_HEADER: &str = "generation,best,mean,worst,sd,seconds,ga_seconds,robot_steps_per_s";
+
+/// fitness.csv's header line: a curriculum adds the stage and size columns.
+fn csv_header(config: &Config) -> String {
+    let stages = if config.ga.curriculum.is_some() { ",stage,robots" } else { "" };
+    format!("{CSV_HEADER}{stages}\n")
+}
 
 impl Evolution {
     /// Starts runs of `seeds` in `dir`, which must not exist or be empty.
@@ -243,15 +264,18 @@ impl Evolution {
         write_atomic(&dir.join(CONFIG), config_toml.as_bytes())?;
         write_atomic(&dir.join(COMMAND), format!("{command}\n").as_bytes())?;
         let population = config.ga.population as usize;
+        let header = csv_header(&config);
         let mut runs = Vec::with_capacity(seeds.len());
         for &seed in seeds {
             let run = run_dir(dir, seed, seeds.len());
             std::fs::create_dir_all(&run).map_err(Error::io(&run))?;
             runs.push(RunFiles {
                 seed,
-                fitness_csv: AppendFile::create(&run.join(FITNESS_CSV), CSV_HEADER.as_bytes())?,
+                fitness_csv: AppendFile::create(&run.join(FITNESS_CSV), header.as_bytes())?,
                 bests: AppendFile::create(&run.join(BESTS), b"")?,
                 best: None,
+                stage: 0,
+                streak: 0,
                 dir: run,
             });
         }
@@ -302,6 +326,8 @@ impl Evolution {
                     )?,
                     bests: AppendFile::resume(&run.join(BESTS), state.bests_bytes)?,
                     best: state.best,
+                    stage: state.stage,
+                    streak: state.streak,
                     dir: run,
                 })
             })
@@ -382,16 +408,26 @@ impl Evolution {
         self.next_generation >= self.config.ga.generations
     }
 
-    /// Groups a generation simulates, over all runs.
+    /// Groups the next generation simulates, over all runs.
     pub fn groups_per_generation(&self) -> u64 {
-        self.runs.len() as u64
-            * self.config.ga.population as u64
-            * self.config.fitness.trials as u64
+        let per_size = self.config.ga.population as u64 * self.config.fitness.trials as u64;
+        self.runs
+            .iter()
+            .map(|run| self.sizes_of(run).len() as u64 * per_size)
+            .sum()
     }
 
-    /// Evaluates the next generation of every run in one batch, records it,
-    /// breeds the following one and checkpoints.
-    pub fn step(&mut self, evaluator: &mut dyn Evaluator) -> Result<Report> {
+    /// The group sizes a run's next generation is evaluated at.
+    fn sizes_of(&self, run: &RunFiles) -> Vec<u32> {
+        match &self.config.ga.curriculum {
+            Some(c) => vec![c.robots[run.stage as usize]],
+            None => self.config.sizes(),
+        }
+    }
+
+    /// Evaluates the next generation of every run in batches (one per group
+    /// size), records it, breeds the following one and checkpoints.
+    pub fn step(&mut self, evaluators: &mut Evaluators) -> Result<Report> {
         let generation = self.next_generation;
         let trials = self.config.fitness.trials;
         let population = self.config.ga.population as usize;
@@ -400,44 +436,76 @@ impl Evolution {
             .iter()
             .flat_map(|p| p.genotypes.iter().cloned())
             .collect();
-        // Run-major, then genotype-major: group (r·P + i)·E + e is genotype
-        // i of run r on trial g·E + e of that run's seed.
-        let groups: Vec<Group> = self
-            .runs
-            .iter()
-            .enumerate()
-            .flat_map(|(r, run)| {
-                (0..population as u32).flat_map(move |i| {
-                    (0..trials).map(move |e| Group {
-                        genotype: r as u32 * population as u32 + i,
-                        key: TrialKey::evolution(run.seed, generation, trials, e),
+        // Each run's sizes; the trials of size j are j·E + e of E·S per
+        // generation (S sizes), so one size gives the keys of the paper's GA.
+        let sizes: Vec<Vec<u32>> = self.runs.iter().map(|run| self.sizes_of(run)).collect();
+        let mut batches: std::collections::BTreeMap<u32, Vec<(usize, usize)>> = Default::default();
+        for (r, run_sizes) in sizes.iter().enumerate() {
+            for (j, &n) in run_sizes.iter().enumerate() {
+                batches.entry(n).or_default().push((r, j));
+            }
+        }
+        // fitness[r][j]: run r's F_e at its size j, genotype-major.
+        let mut fitness: Vec<Vec<Vec<f32>>> = sizes.iter().map(|s| vec![vec![]; s.len()]).collect();
+        let (mut eval_seconds, mut robot_steps) = (0.0, 0.0);
+        for (&robots, segments) in &batches {
+            // Run-major, then genotype-major: genotype i of run r on its trials.
+            let groups: Vec<Group> = segments
+                .iter()
+                .flat_map(|&(r, j)| {
+                    let (seed, per_generation) = (self.runs[r].seed, trials * sizes[r].len() as u32);
+                    (0..population as u32).flat_map(move |i| {
+                        (0..trials).map(move |e| Group {
+                            genotype: r as u32 * population as u32 + i,
+                            key: TrialKey::evolution(seed, generation, per_generation, j as u32 * trials + e),
+                        })
                     })
                 })
-            })
-            .collect();
-
-        let start = Instant::now();
-        let fitness = evaluator.evaluate(&genotypes, &groups)?;
-        let eval_seconds = start.elapsed().as_secs_f64();
+                .collect();
+            let evaluator = evaluators.get(robots)?;
+            let start = Instant::now();
+            let result = evaluator.evaluate(&genotypes, &groups)?;
+            eval_seconds += start.elapsed().as_secs_f64();
+            robot_steps += groups.len() as f64 * robots as f64 * self.config.arena.steps as f64;
+            for (&(r, j), f) in segments.iter().zip(result.chunks(population * trials as usize)) {
+                fitness[r][j] = f.to_vec();
+            }
+            let backend = evaluator.backend();
+            if !self.backend.ends_with(backend) {
+                self.backend = format!("{} then {backend}", self.backend);
+            }
+        }
         let host_start = Instant::now();
-        let robot_steps =
-            groups.len() as f64 * self.config.arena.robots as f64 * self.config.arena.steps as f64;
         let robot_steps_per_s = robot_steps / eval_seconds;
 
         let mut reports = Vec::with_capacity(self.runs.len());
+        let mut robots = Vec::with_capacity(self.runs.len());
+        let mut moved = vec![];
         for (r, (run, pop)) in self.runs.iter_mut().zip(&mut self.populations).enumerate() {
-            // FF: the mean of F_e over the genotype's E trials, summed in f64.
-            let ff: Vec<f64> = fitness[r * population * trials as usize..]
-                [..population * trials as usize]
-                .chunks(trials as usize)
-                .map(|f| f.iter().map(|&x| x as f64).sum::<f64>() / trials as f64)
+            // FF: the mean of F_e over the genotype's E trials, summed in
+            // f64; over several sizes, the mean of the sizes' FF.
+            let per_size: Vec<Vec<f64>> = fitness[r]
+                .iter()
+                .map(|f| {
+                    f.chunks(trials as usize)
+                        .map(|f| f.iter().map(|&x| x as f64).sum::<f64>() / trials as f64)
+                        .collect()
+                })
                 .collect();
+            let ff: Vec<f64> = if per_size.len() == 1 {
+                per_size.into_iter().next().expect("one size")
+            } else {
+                (0..population)
+                    .map(|i| per_size.iter().map(|s| s[i]).sum::<f64>() / per_size.len() as f64)
+                    .collect()
+            };
             let summary = Summary::of(&ff);
             let best_genotype = pop.genotypes[summary.best_index].clone();
             let ga_start = Instant::now();
             let next = pop.breed(&ff, &self.config.ga);
             let ga_seconds = ga_start.elapsed().as_secs_f64();
 
+            let curriculum = self.config.ga.curriculum.as_ref();
             let row = FitnessRow {
                 generation,
                 best: summary.best,
@@ -447,6 +515,8 @@ impl Evolution {
                 seconds: eval_seconds,
                 ga_seconds,
                 robot_steps_per_s,
+                stage: curriculum.map(|_| run.stage),
+                robots: curriculum.map(|_| sizes[r][0]),
             };
             let mut csv = csv::WriterBuilder::new()
                 .has_headers(false)
@@ -476,17 +546,28 @@ impl Evolution {
                 summary,
                 run.best.as_ref().map_or(summary.best, |b| b.fitness),
             ));
+            // The curriculum's rule: the next size once the best FF has met
+            // the threshold for its generations in a row. FF at a larger
+            // size is another measure, so the best so far starts again.
+            if let Some(c) = curriculum.filter(|c| run.stage as usize + 1 < c.robots.len()) {
+                run.streak = if summary.best >= c.threshold { run.streak + 1 } else { 0 };
+                if run.streak >= c.generations {
+                    run.stage += 1;
+                    run.streak = 0;
+                    run.best = None;
+                    moved.push((run.seed, c.robots[run.stage as usize]));
+                }
+            }
+            robots.push(sizes[r][sizes[r].len() - 1]);
         }
         self.next_generation += 1;
-        let backend = evaluator.backend();
-        if !self.backend.ends_with(backend) {
-            self.backend = format!("{} then {backend}", self.backend);
-        }
         self.checkpoint()?;
         Ok(Report {
             generation,
             generations: self.config.ga.generations,
             runs: reports,
+            robots,
+            moved,
             eval_seconds,
             host_seconds: host_start.elapsed().as_secs_f64(),
             robot_steps_per_s,
@@ -510,6 +591,8 @@ impl Evolution {
                     best: run.best.clone(),
                     fitness_csv_bytes: run.fitness_csv.bytes(),
                     bests_bytes: run.bests.bytes(),
+                    stage: run.stage,
+                    streak: run.streak,
                 })
                 .collect(),
         };
@@ -530,16 +613,41 @@ impl Evolution {
                     rows.iter().map(|r| (r.generation as f64, f(r))).collect(),
                 )
             };
+            // A curriculum's stage changes: a vertical line where each size starts.
+            let starts: Vec<(u32, u32)> = rows
+                .windows(2)
+                .filter_map(|w| match (w[0].robots, w[1].robots) {
+                    (Some(a), Some(b)) if a != b => Some((w[1].generation, b)),
+                    _ => None,
+                })
+                .collect();
+            let mut series = vec![line("best", |r| r.best), line("mean", |r| r.mean)];
+            series.extend(starts.iter().map(|&(g, n)| {
+                Series::line(
+                    format!("N = {n} from generation {g}"),
+                    vec![(g as f64, 0.0), (g as f64, 1.0)],
+                )
+            }));
+            let first = rows.first().and_then(|r| r.robots);
+            let title = match first {
+                Some(n) => format!("Fitness, seed {} (curriculum from N = {n})", run.seed),
+                None => format!("Fitness, seed {}", run.seed),
+            };
             Chart {
-                title: &format!("Fitness, seed {}", run.seed),
+                title: &title,
                 x_label: "generation",
                 y_label: "FF",
                 y_range: Some((0.0, 1.0)),
                 legend_top: false,
-                series: vec![line("best", |r| r.best), line("mean", |r| r.mean)],
+                series,
             }
             .write_svg(&run.dir.join("fitness.svg"))?;
-            bests.push(line(&format!("seed {}", run.seed), |r| r.best));
+            let label = match (first, rows.last().and_then(|r| r.robots)) {
+                (Some(a), Some(b)) if a != b => format!("seed {}: N = {a} to {b}", run.seed),
+                (Some(a), _) => format!("seed {}: N = {a}", run.seed),
+                _ => format!("seed {}", run.seed),
+            };
+            bests.push(line(&label, |r| r.best));
         }
         if self.runs.len() > 1 {
             Chart {

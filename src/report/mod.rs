@@ -227,10 +227,10 @@ fn choose_trial(
             return Ok(None);
         }
     };
-    let mut config = config;
-    if let Some(n) = choice.robots {
-        config.arena.robots = n;
-    }
+    let mut config = match choice.robots {
+        Some(n) => config.with_robots(n),
+        None => config,
+    };
     if let Some(layout) = choice.layout {
         config.arena.layout = layout;
     }

@@ -207,9 +207,8 @@ impl Study {
             }
             for c in &conditions {
                 for &n in &p.robots {
-                    let mut config = c.config.clone();
-                    config.arena.robots = n;
-                    config
+                    c.config
+                        .with_robots(n)
                         .validate()
                         .map_err(|e| bad(format!("[analyses.polarisation]: {e}")))?;
                 }
@@ -221,9 +220,9 @@ impl Study {
             }
         }
         if let Some(c) = &file.analyses.communication {
-            let mut config = conditions[0].config.clone();
-            config.arena.robots = c.robots;
-            config
+            conditions[0]
+                .config
+                .with_robots(c.robots)
                 .validate()
                 .map_err(|e| bad(format!("[analyses.communication]: {e}")))?;
         }
@@ -265,10 +264,10 @@ impl Study {
         dir.join(&self.conditions[task.condition].label).join(name)
     }
 
-    /// This study is `old` with more generations (or as many) and nothing
-    /// else changed.
+    /// This study is `old` with more generations (or as many), or more
+    /// conditions after old's, and nothing else changed.
     fn raises(&self, old: &Study) -> bool {
-        let same_conditions = self.conditions.len() == old.conditions.len()
+        let same_conditions = self.conditions.len() >= old.conditions.len()
             && self.conditions.iter().zip(&old.conditions).all(|(c, o)| {
                 let mut config = c.config.clone();
                 config.ga.generations = o.config.ga.generations;
@@ -301,7 +300,7 @@ impl Study {
         let study_path = dir.join(STUDY_FILE);
         match std::fs::read_to_string(&study_path) {
             Ok(text) if text == self.text => {}
-            // The same study with more generations: its runs go on.
+            // The same study with more generations or conditions: its runs go on.
             Ok(text) if Study::parse(&text).is_ok_and(|old| self.raises(&old)) => {
                 write_atomic(&study_path, self.text.as_bytes())?;
             }

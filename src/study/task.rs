@@ -10,7 +10,7 @@ use super::{Study, Task};
 use crate::error::{Error, Result};
 use crate::evaluator::Evaluator;
 use crate::evolution::run::{run_dir, CHECKPOINT};
-use crate::evolution::Evolution;
+use crate::evolution::{Evaluators, Evolution};
 use crate::experiments::compare::BestEvolved;
 use crate::experiments::polarisation::{polarisation_of, write_results};
 use crate::experiments::post_evaluation::{
@@ -108,7 +108,7 @@ pub fn run_task(
     if run.exists() && !run.join(CHECKPOINT).exists() {
         std::fs::remove_dir_all(&run).map_err(Error::io(&run))?;
     }
-    let mut evaluator = None;
+    let mut evaluators = None;
     let mut evolution = if run.join(CHECKPOINT).exists() {
         let mut evolution = Evolution::resume(&run)?;
         // A study whose generations were raised: the run goes on.
@@ -131,15 +131,15 @@ pub fn run_task(
             "gpu-align study task ({}, seeds {:?})",
             condition.label, task.seeds
         );
-        let e = backend(Model::new(condition.config.clone())?)?;
+        let mut e = Evaluators::new(&condition.config, backend)?;
         let created = Evolution::create(
             &run,
             condition.config.clone(),
             &task.seeds,
-            e.backend(),
+            e.target().backend(),
             &command,
         )?;
-        evaluator = Some(e);
+        evaluators = Some(e);
         created
     };
     if !evolution.is_finished() {
@@ -150,13 +150,13 @@ pub fn run_task(
             evolution.generations_done(),
             condition.config.ga.generations
         ));
-        let mut evaluator = match evaluator.take() {
+        let mut evaluators = match evaluators.take() {
             Some(e) => e,
-            None => backend(Model::new(condition.config.clone())?)?,
+            None => Evaluators::new(&condition.config, backend)?,
         };
         while !evolution.is_finished() {
             stop()?;
-            evolution.step(evaluator.as_mut())?;
+            evolution.step(&mut evaluators)?;
         }
     }
     evolution.plot()?;
@@ -170,7 +170,8 @@ pub fn run_task(
             "{}: post-evaluating seeds {:?}",
             condition.label, task.seeds
         ));
-        let mut evaluator = backend(Model::new(condition.config.clone())?)?;
+        let model = Model::new(condition.config.with_robots(condition.config.arena.robots))?;
+        let mut evaluator = backend(model)?;
         let per_batch = (65536 / study.post_trials).max(1) as usize;
         while !post.is_finished() {
             stop()?;
@@ -199,9 +200,7 @@ pub fn run_task(
             let threshold = p.threshold.unwrap_or(std::f64::consts::FRAC_PI_4);
             let mut results = vec![];
             for &n in &p.robots {
-                let mut config = condition.config.clone();
-                config.arena.robots = n;
-                let model = Model::new(config)?;
+                let model = Model::new(condition.config.with_robots(n))?;
                 let mut evaluator = backend(model.clone())?;
                 results.push(polarisation_of(
                     &model,
@@ -216,9 +215,7 @@ pub fn run_task(
             write_results(&run_dir.join(POLARISATION_DIR), &results, threshold)?;
         }
         if let Some(c) = &study.analyses.communication {
-            let mut config = condition.config.clone();
-            config.arena.robots = c.robots;
-            let model = Model::new(config)?;
+            let model = Model::new(condition.config.with_robots(c.robots))?;
             let mut evaluator = backend(model.clone())?;
             let key = TrialKey {
                 seed: c.seed,

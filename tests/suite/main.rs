@@ -2,6 +2,7 @@
 
 mod channel;
 mod cli;
+mod curriculum;
 mod ctrnn;
 mod determinism;
 mod evolve;

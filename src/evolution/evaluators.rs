@@ -1,0 +1,59 @@
+//! One evaluator per group size that evolution runs (a curriculum's
+//! stages, or the sizes of `fitness.robots`). Every size's model is built
+//! at the start, so a size that its layout or the memory check refuses is
+//! an error before anything runs; its evaluator is made when first used.
+
+use crate::config::Config;
+use crate::error::Result;
+use crate::evaluator::Evaluator;
+use crate::model::Model;
+
+/// Makes the evaluator of a model: the backend the user chose.
+pub type MakeEvaluator<'a> = Box<dyn FnMut(Model) -> Result<Box<dyn Evaluator>> + 'a>;
+
+pub struct Evaluators<'a> {
+    make: MakeEvaluator<'a>,
+    /// Per size, ascending: N, its model, its evaluator once made.
+    sizes: Vec<(u32, Model, Option<Box<dyn Evaluator>>)>,
+}
+
+impl<'a> Evaluators<'a> {
+    /// The models of every size of `config` (`Config::sizes`); the target
+    /// size's evaluator (`arena.robots`) is made at once, so that a backend
+    /// that cannot run it fails here.
+    pub fn new(
+        config: &Config,
+        make: impl FnMut(Model) -> Result<Box<dyn Evaluator>> + 'a,
+    ) -> Result<Evaluators<'a>> {
+        let sizes = config
+            .sizes()
+            .into_iter()
+            .map(|n| Ok((n, Model::new(config.with_robots(n))?, None)))
+            .collect::<Result<Vec<_>>>()?;
+        let mut evaluators = Evaluators {
+            make: Box::new(make),
+            sizes,
+        };
+        evaluators.get(config.arena.robots)?;
+        Ok(evaluators)
+    }
+
+    /// The evaluator of groups of `robots`, one of the config's sizes.
+    pub fn get(&mut self, robots: u32) -> Result<&mut dyn Evaluator> {
+        let (_, model, slot) = self
+            .sizes
+            .iter_mut()
+            .find(|s| s.0 == robots)
+            .expect("evolution evaluates only its config's sizes");
+        if slot.is_none() {
+            *slot = Some((self.make)(model.clone())?);
+        }
+        Ok(slot.as_mut().expect("made above").as_mut())
+    }
+
+    /// The evaluator of the target size, `arena.robots`: the last size.
+    pub fn target(&mut self) -> &mut dyn Evaluator {
+        let (_, _, slot) = self.sizes.last_mut().expect("a config has a size");
+        slot.as_mut().expect("made by new").as_mut()
+    }
+}
