@@ -44,6 +44,11 @@ pub struct SwarmTrial<'m> {
     signals: Vec<u32>,
     motor_draws: Vec<u32>,
     headings: Vec<f32>,
+    /// θ(t + 1) of the last step, while its fitness term is still to be
+    /// added: each term is computed during the next step (it reads only
+    /// a copy of the headings), so the whole-group metric of one step
+    /// and the robots of the next share the cores.
+    pending: Option<Vec<f32>>,
     fitness_sum: f32,
 }
 
@@ -68,12 +73,30 @@ impl<'m> SwarmTrial<'m> {
             signals: vec![0; n + 1],
             motor_draws: vec![0; n],
             headings: (0..n as u32).map(|i| initial_heading(key, i)).collect(),
+            pending: None,
             fitness_sum: 0.0,
         }
     }
 
     /// Step `t` of SPEC §5; the headings afterwards are θ(t + 1).
     pub fn step(&mut self, t: u32) {
+        let (model, pending) = (self.model, self.pending.take());
+        let (term, ()) = rayon::join(
+            || pending.map(|headings| model.fitness_term(&headings)),
+            || self.robots_step(t),
+        );
+        // The terms are added in step order, as if each came at once.
+        if let Some(term) = term {
+            self.fitness_sum += term;
+        }
+        // The fitness reads the second half of the trial.
+        if t >= self.model.steps() / 2 {
+            self.pending = Some(self.headings.clone());
+        }
+    }
+
+    /// Phases A and B of step `t`.
+    fn robots_step(&mut self, t: u32) {
         let n = self.headings.len();
         let task = TASK_BLOCKS * LANES;
         // A. Who emits was set by the last step's outputs; each robot draws its slot.
@@ -103,10 +126,6 @@ impl<'m> SwarmTrial<'m> {
             .for_each(|(k, (blocks, headings))| {
                 act(simd, &shared, k * TASK_BLOCKS, blocks, headings)
             });
-        // The fitness reads the second half of the trial.
-        if t >= self.model.steps() / 2 {
-            self.fitness_sum += self.model.fitness_term(&self.headings);
-        }
     }
 
     /// θ(t) before step t, θ(T) at the end.
@@ -127,7 +146,11 @@ impl<'m> SwarmTrial<'m> {
 
     /// F_e: the mean of the step terms over the second half.
     pub fn fitness(&self) -> f32 {
-        self.fitness_sum / (self.model.steps() / 2) as f32
+        let sum = match &self.pending {
+            Some(headings) => self.fitness_sum + self.model.fitness_term(headings),
+            None => self.fitness_sum,
+        };
+        sum / (self.model.steps() / 2) as f32
     }
 }
 

@@ -121,16 +121,24 @@ pub const SORTED_FROM: usize = 32;
 /// the same bits.
 pub fn widest_pair(headings: &[f32]) -> f32 {
     let n = headings.len();
-    let mut sorted = headings.to_vec();
-    if n < SWEEP_RUN {
-        sorted.sort_unstable_by(f32::total_cmp);
-    } else {
-        radsort::sort(&mut sorted);
-    }
+    // The sorted headings with the last two before and the first two after
+    // them, so that the four beside a place never wrap: sorted[k mod n]
+    // for k in at − 2 ..= at + 1 is ring[at ..= at + 3].
+    let mut ring = Vec::with_capacity(n + 4);
+    ring.extend_from_slice(&headings[..2]);
+    ring.extend_from_slice(headings);
+    ring.extend_from_slice(&headings[..2]);
+    radsort::sort(&mut ring[2..n + 2]);
+    (ring[0], ring[1]) = (ring[n], ring[n + 1]);
+    (ring[n + 2], ring[n + 3]) = (ring[2], ring[3]);
+    let sorted = &ring[2..n + 2];
     let antipode = |h: f32| if h < PI { h + PI } else { h - PI };
     // A run of the sorted headings, from the antipode place of its first.
     let sweep = |run: &[f32]| {
-        let mut widest = 0.0f32;
+        // One running maximum per place beside the antipode, so that the
+        // four are independent (the maximum of a set is one value in any
+        // order); `d > widest` skips a NaN as f32::max does.
+        let mut widest = [0.0f32; 4];
         let mut upper_half = run[0] >= PI;
         let mut at = sorted.partition_point(|&x| x < antipode(run[0]));
         for &h in run {
@@ -142,12 +150,19 @@ pub fn widest_pair(headings: &[f32]) -> f32 {
             while at < n && sorted[at] < a {
                 at += 1;
             }
-            for k in at + n - 2..=at + n + 1 {
-                widest = widest.max(angular_distance(h, sorted[k % n]));
+            let beside: &[f32; 4] = ring[at..at + 4].try_into().expect("at ≤ n");
+            for (w, &c) in widest.iter_mut().zip(beside) {
+                let d = angular_distance(h, c);
+                if d > *w {
+                    *w = d;
+                }
             }
         }
-        widest
+        widest.into_iter().fold(0.0, f32::max)
     };
+    if n < SWEEP_RUN {
+        return sweep(sorted);
+    }
     sorted
         .par_chunks(SWEEP_RUN)
         .map(sweep)
