@@ -34,14 +34,16 @@ pub struct ArenaArgs {
 }
 
 impl ArenaArgs {
-    /// The config file (or the defaults) with these flags and N applied, validated.
+    /// The config file (or the defaults) with these flags and N applied,
+    /// validated. N runs that one size: an evolution's other sizes (a
+    /// curriculum, `fitness.robots`) are dropped (`Config::with_robots`).
     pub fn config_with(&self, robots: Option<u32>) -> gpu_align::Result<Config> {
         let mut config = match &self.config {
             Some(path) => Config::load(path)?,
             None => Config::default(),
         };
         if let Some(n) = robots {
-            config.arena.robots = n;
+            config = config.with_robots(n);
         }
         if let Some(layout) = self.layout {
             config.arena.layout = layout;

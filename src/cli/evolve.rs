@@ -75,6 +75,15 @@ pub struct Args {
 
 impl Args {
     fn config(&self) -> gpu_align::Result<Config> {
+        if let (Some(_), Some(path)) = (self.model.robots, &self.model.arena.config) {
+            let file = Config::load(path)?;
+            if file.ga.curriculum.is_some() || !file.fitness.robots.is_empty() {
+                return Err(gpu_align::Error::Config {
+                    key: "robots".into(),
+                    message: "the config evolves at several sizes (ga.curriculum or fitness.robots); set arena.robots there instead".into(),
+                });
+            }
+        }
         let mut config = self.model.config()?;
         if let Some(trials) = self.trials {
             config.fitness.trials = trials;

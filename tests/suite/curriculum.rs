@@ -213,6 +213,16 @@ fn bad_sizes_are_refused_before_anything_is_written() {
         assert!(stderr.contains(says), "{text}: {stderr}");
         assert!(!out_dir.exists(), "{text}: the run directory was made");
     }
+    // --robots on a config of several sizes: ambiguous for evolve, one
+    // size for every other command.
+    let config = write_config(&root, "stages.toml", STAGES);
+    let out_dir = root.join("out");
+    let out = gpu_align(&["evolve", "--robots", "8", "--config", config.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("set arena.robots there"));
+    assert!(!out_dir.exists());
+    let genotype = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/evolved.json");
+    succeeds(&["evaluate", "--backend", "cpu", "--genotype", genotype, "--robots", "8", "--trials", "1", "--steps", "20", "--config", config.to_str().unwrap()]);
     // A stage the memory check refuses, with the largest N that fits.
     let config = write_config(&root, "big.toml", "[arena]\nrobots = 65534\nlayout = \"grid\"\n[ga.curriculum]\nrobots = [4, 65534]\nthreshold = 0.5\ngenerations = 3\n");
     let out_dir = root.join("out");
