@@ -4,6 +4,7 @@ mod args;
 mod bench;
 mod compare;
 mod config;
+mod correlation;
 mod devices;
 mod evaluate;
 mod evolve;
@@ -44,6 +45,8 @@ enum Command {
     Polarisation(polarisation::Args),
     /// Polarisation, fitness and negotiation time against group size N, per layout.
     Scaling(scaling::Args),
+    /// Heading correlation against distance and time in one swarm: how far alignment reaches.
+    Correlation(correlation::Args),
     /// Write one trial as an animated SVG that a browser plays.
     Replay(replay::Args),
     /// Write one self-contained HTML page for a run, a study or a scaling sweep, with a trial player.
@@ -72,6 +75,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::PostEvaluate(args) => post_evaluate::run(args),
         Command::Polarisation(args) => polarisation::run(args),
         Command::Scaling(args) => scaling::run(args),
+        Command::Correlation(args) => correlation::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Report(args) => report::run(args),
         Command::Compare(args) => compare::run(args),

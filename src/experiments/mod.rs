@@ -4,6 +4,7 @@
 
 pub mod bench;
 pub mod compare;
+pub mod correlation;
 pub mod polarisation;
 pub mod post_evaluation;
 pub mod replay;

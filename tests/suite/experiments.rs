@@ -302,6 +302,63 @@ fn scaling_gives_a_row_per_layout_and_size() {
 }
 
 #[test]
+fn correlation_bins_every_pair_and_starts_from_the_initial_headings() {
+    use gpu_align::model::random::initial_heading;
+    let g = genotype_file("correlation-genotype");
+    let dir = fresh("correlation");
+    let args = [
+        "correlation", "--genotype", g.to_str().unwrap(), "--robots", "40", "--layout", "ring",
+        "--trials", "2", "--steps", "100", "--every-s", "4", "--seed", "9", "--backend", "cpu",
+        "--out", dir.to_str().unwrap(),
+    ];
+    succeeds(&args);
+    let text = std::fs::read_to_string(dir.join("correlation.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), "time_s,from_m,to_m,pairs,correlation,order");
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    let mut times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    times.dedup();
+    assert_eq!(times, [0.0, 4.0, 8.0, 12.0, 16.0, 20.0]);
+    for &t in &times {
+        let pairs: f64 = rows.iter().filter(|r| r[0] == t).map(|r| r[3]).sum();
+        assert_eq!(pairs, 780.0, "t = {t}: every pair of 40 robots in a bin");
+    }
+    assert!(rows.iter().all(|r| (-1.0..=1.0).contains(&r[4])));
+    // At t = 0, the pair-weighted mean over the bins is the mean of
+    // cos(θi − θj) over all pairs of the initial headings of both trials.
+    let by_hand: f64 = (0..2)
+        .map(|trial| {
+            let key = gpu_align::TrialKey { seed: 9, trial };
+            let h: Vec<f64> = (0..40).map(|i| initial_heading(key, i) as f64).collect();
+            let mut sum = 0.0;
+            for i in 0..40 {
+                for j in i + 1..40 {
+                    sum += (h[i] - h[j]).cos();
+                }
+            }
+            sum / 780.0
+        })
+        .sum::<f64>()
+        / 2.0;
+    let binned: f64 = rows.iter().filter(|r| r[0] == 0.0).map(|r| r[3] * r[4]).sum::<f64>() / 780.0;
+    assert!((binned - by_hand).abs() < 1e-12, "{binned} against {by_hand}");
+    for svg in ["correlation.svg", "reach.svg"] {
+        assert!(dir.join(svg).exists(), "{svg}");
+    }
+    // Bad input: one line, exit 2, nothing replaced.
+    for (flag, value) in [("--every-s", "0.3"), ("--bin-m", "0"), ("--max-m", "0")] {
+        let mut bad = args.to_vec();
+        bad.extend(["--force", flag, value]);
+        let out = gpu_align(&bad);
+        assert_eq!(out.status.code(), Some(2), "{flag} {value}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains(flag.trim_start_matches('-')));
+    }
+    assert_eq!(gpu_align(&args).status.code(), Some(2), "replaced without --force");
+}
+
+#[test]
 fn polarisation_gives_a_curve_per_size_and_a_summary() {
     let g = genotype_file("pol-genotype");
     let out_dir = fresh("pol");
