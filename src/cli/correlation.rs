@@ -55,16 +55,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if !(every >= 1.0 && (every * sample_s - args.every_s).abs() < 1e-9) {
         return Err(bad(
             "every-s",
-            format!("must be a positive multiple of {sample_s} s, got {}", args.every_s),
+            format!(
+                "must be a positive multiple of {sample_s} s, got {}",
+                args.every_s
+            ),
         ));
     }
     if !(args.bin_m.is_finite() && args.bin_m > 0.0) {
-        return Err(bad("bin-m", format!("must be a positive distance, got {}", args.bin_m)));
+        return Err(bad(
+            "bin-m",
+            format!("must be a positive distance, got {}", args.bin_m),
+        ));
     }
     let diameter = model.geometry.diameter_m() * (1.0 + 1e-9) + 1e-9;
     let max_m = args.max_m.unwrap_or(diameter);
     if !(max_m.is_finite() && max_m > 0.0) {
-        return Err(bad("max-m", format!("must be a positive distance, got {max_m}")));
+        return Err(bad(
+            "max-m",
+            format!("must be a positive distance, got {max_m}"),
+        ));
     }
     refuse_existing(&output_paths(&args.out), args.force)?;
     let mut evaluator = args.backend.evaluator(model.clone())?;

@@ -330,7 +330,11 @@ fn plan(study: &Study, seeds_per_task: Option<usize>, backend: &BackendArgs) -> 
         total,
         total / rate
     );
-    if study.conditions.iter().any(|c| c.config.ga.curriculum.is_some()) {
+    if study
+        .conditions
+        .iter()
+        .any(|c| c.config.ga.curriculum.is_some())
+    {
         println!("(a curriculum is costed at its last size throughout: an upper bound)");
     }
     Ok(())

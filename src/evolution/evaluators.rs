@@ -13,8 +13,15 @@ pub type MakeEvaluator<'a> = Box<dyn FnMut(Model) -> Result<Box<dyn Evaluator>> 
 
 pub struct Evaluators<'a> {
     make: MakeEvaluator<'a>,
-    /// Per size, ascending: N, its model, its evaluator once made.
-    sizes: Vec<(u32, Model, Option<Box<dyn Evaluator>>)>,
+    /// Ascending.
+    sizes: Vec<Size>,
+}
+
+struct Size {
+    robots: u32,
+    model: Model,
+    /// Made when first used.
+    evaluator: Option<Box<dyn Evaluator>>,
 }
 
 impl<'a> Evaluators<'a> {
@@ -28,7 +35,13 @@ impl<'a> Evaluators<'a> {
         let sizes = config
             .sizes()
             .into_iter()
-            .map(|n| Ok((n, Model::new(config.with_robots(n))?, None)))
+            .map(|robots| {
+                Ok(Size {
+                    robots,
+                    model: Model::new(config.with_robots(robots))?,
+                    evaluator: None,
+                })
+            })
             .collect::<Result<Vec<_>>>()?;
         let mut evaluators = Evaluators {
             make: Box::new(make),
@@ -40,20 +53,20 @@ impl<'a> Evaluators<'a> {
 
     /// The evaluator of groups of `robots`, one of the config's sizes.
     pub fn get(&mut self, robots: u32) -> Result<&mut dyn Evaluator> {
-        let (_, model, slot) = self
+        let size = self
             .sizes
             .iter_mut()
-            .find(|s| s.0 == robots)
+            .find(|s| s.robots == robots)
             .expect("evolution evaluates only its config's sizes");
-        if slot.is_none() {
-            *slot = Some((self.make)(model.clone())?);
+        if size.evaluator.is_none() {
+            size.evaluator = Some((self.make)(size.model.clone())?);
         }
-        Ok(slot.as_mut().expect("made above").as_mut())
+        Ok(size.evaluator.as_mut().expect("made above").as_mut())
     }
 
     /// The evaluator of the target size, `arena.robots`: the last size.
     pub fn target(&mut self) -> &mut dyn Evaluator {
-        let (_, _, slot) = self.sizes.last_mut().expect("a config has a size");
-        slot.as_mut().expect("made by new").as_mut()
+        let size = self.sizes.last_mut().expect("a config has a size");
+        size.evaluator.as_mut().expect("made by new").as_mut()
     }
 }

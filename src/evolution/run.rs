@@ -230,7 +230,11 @@ const CSV_HEADER: &str = "generation,best,mean,worst,sd,seconds,ga_seconds,robot
 
 /// fitness.csv's header line: a curriculum adds the stage and size columns.
 fn csv_header(config: &Config) -> String {
-    let stages = if config.ga.curriculum.is_some() { ",stage,robots" } else { "" };
+    let stages = if config.ga.curriculum.is_some() {
+        ",stage,robots"
+    } else {
+        ""
+    };
     format!("{CSV_HEADER}{stages}\n")
 }
 
@@ -453,11 +457,17 @@ impl Evolution {
             let groups: Vec<Group> = segments
                 .iter()
                 .flat_map(|&(r, j)| {
-                    let (seed, per_generation) = (self.runs[r].seed, trials * sizes[r].len() as u32);
+                    let (seed, per_generation) =
+                        (self.runs[r].seed, trials * sizes[r].len() as u32);
                     (0..population as u32).flat_map(move |i| {
                         (0..trials).map(move |e| Group {
                             genotype: r as u32 * population as u32 + i,
-                            key: TrialKey::evolution(seed, generation, per_generation, j as u32 * trials + e),
+                            key: TrialKey::evolution(
+                                seed,
+                                generation,
+                                per_generation,
+                                j as u32 * trials + e,
+                            ),
                         })
                     })
                 })
@@ -467,7 +477,10 @@ impl Evolution {
             let result = evaluator.evaluate(&genotypes, &groups)?;
             eval_seconds += start.elapsed().as_secs_f64();
             robot_steps += groups.len() as f64 * robots as f64 * self.config.arena.steps as f64;
-            for (&(r, j), f) in segments.iter().zip(result.chunks(population * trials as usize)) {
+            for (&(r, j), f) in segments
+                .iter()
+                .zip(result.chunks(population * trials as usize))
+            {
                 fitness[r][j] = f.to_vec();
             }
             let backend = evaluator.backend();
@@ -550,7 +563,11 @@ impl Evolution {
             // the threshold for its generations in a row. FF at a larger
             // size is another measure, so the best so far starts again.
             if let Some(c) = curriculum.filter(|c| run.stage as usize + 1 < c.robots.len()) {
-                run.streak = if summary.best >= c.threshold { run.streak + 1 } else { 0 };
+                run.streak = if summary.best >= c.threshold {
+                    run.streak + 1
+                } else {
+                    0
+                };
                 if run.streak >= c.generations {
                     run.stage += 1;
                     run.streak = 0;

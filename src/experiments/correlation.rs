@@ -70,9 +70,16 @@ pub fn correlation(
     every_steps: u32,
 ) -> Result<Vec<CorrelationRow>> {
     let n = model.params.robots as u64;
-    crate::memory::check(pair_bytes(n), &format!("the pairs of {n} robots"), |limit| {
-        format!("about {} robots fit", ((2 * limit / 8) as f64).sqrt() as u64)
-    })?;
+    crate::memory::check(
+        pair_bytes(n),
+        &format!("the pairs of {n} robots"),
+        |limit| {
+            format!(
+                "about {} robots fit",
+                ((2 * limit / 8) as f64).sqrt() as u64
+            )
+        },
+    )?;
     let pairs = binned_pairs(model, bin_m, max_m);
     let stride = (every_steps / SAMPLE_STEPS) as usize;
     let times = model.steps() as usize / every_steps as usize + 1;
@@ -85,7 +92,13 @@ pub fn correlation(
             trial: first_trial + k,
         };
         let samples = evaluator.sample(genotype, key)?;
-        for (t, headings) in samples.headings.iter().step_by(stride).take(times).enumerate() {
+        for (t, headings) in samples
+            .headings
+            .iter()
+            .step_by(stride)
+            .take(times)
+            .enumerate()
+        {
             let (sin, cos): (Vec<f64>, Vec<f64>) =
                 headings.iter().map(|&h| (h as f64).sin_cos()).unzip();
             let by_bin: Vec<f64> = pairs

@@ -46,12 +46,30 @@ fn rows(csv: &Path) -> usize {
 
 /// A curriculum N = 2, 3, 4 on a ring whose threshold every run meets:
 /// each run moves on after 4 generations, at generations 4 and 8 of 30.
-const STAGES: &str = "[arena]\nrobots = 4\n[ga.curriculum]\nrobots = [2, 3, 4]\nthreshold = 0.25\ngenerations = 4\n";
+const STAGES: &str =
+    "[arena]\nrobots = 4\n[ga.curriculum]\nrobots = [2, 3, 4]\nthreshold = 0.25\ngenerations = 4\n";
 
 fn spawn(config: &Path, out: &Path) -> std::process::Child {
     Command::new(env!("CARGO_BIN_EXE_gpu-align"))
-        .args(["evolve", "--population", "24", "--trials", "4", "--steps", "600"])
-        .args(["--generations", "30", "--seed", "11", "--runs", "2", "--backend", "cpu"])
+        .args([
+            "evolve",
+            "--population",
+            "24",
+            "--trials",
+            "4",
+            "--steps",
+            "600",
+        ])
+        .args([
+            "--generations",
+            "30",
+            "--seed",
+            "11",
+            "--runs",
+            "2",
+            "--backend",
+            "cpu",
+        ])
         .arg("--config")
         .arg(config)
         .arg("--out")
@@ -84,7 +102,9 @@ fn a_curriculum_resumes_exactly_across_its_stage_changes() {
         assert!(n[9..].iter().all(|&x| x == 4), "seed {seed}: {n:?}");
     }
     let csv = std::fs::read_to_string(whole.join("seed-11/fitness.csv")).unwrap();
-    assert!(csv.starts_with("generation,best,mean,worst,sd,seconds,ga_seconds,robot_steps_per_s,stage,robots\n"));
+    assert!(csv.starts_with(
+        "generation,best,mean,worst,sd,seconds,ga_seconds,robot_steps_per_s,stage,robots\n"
+    ));
 
     // Killed before, at and after each stage change, resumed each time.
     let killed = root.join("killed");
@@ -115,11 +135,26 @@ fn runs_at_different_stages_batch_as_they_run_alone() {
     );
     let evolve = |out: &Path, seed: &str, runs: &str| {
         succeeds(&[
-            "evolve", "--population", "10", "--trials", "2", "--steps", "60",
-            "--generations", "12", "--backend", "cpu", "--quiet",
-            "--seed", seed, "--runs", runs,
-            "--config", config.to_str().unwrap(),
-            "--out", out.to_str().unwrap(),
+            "evolve",
+            "--population",
+            "10",
+            "--trials",
+            "2",
+            "--steps",
+            "60",
+            "--generations",
+            "12",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--seed",
+            seed,
+            "--runs",
+            runs,
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
         ]);
     };
     let batch = root.join("batch");
@@ -135,7 +170,12 @@ fn runs_at_different_stages_batch_as_they_run_alone() {
     for seed in 1..=4 {
         let alone = root.join(format!("alone-{seed}"));
         evolve(&alone, &seed.to_string(), "1");
-        let run_files = ["fitness.csv", "best-per-generation.jsonl", "best.json", "fitness.svg"];
+        let run_files = [
+            "fitness.csv",
+            "best-per-generation.jsonl",
+            "best.json",
+            "fitness.svg",
+        ];
         for (name, bytes) in files(&alone) {
             if !run_files.contains(&name.as_str()) {
                 continue;
@@ -149,7 +189,10 @@ fn runs_at_different_stages_batch_as_they_run_alone() {
     }
     let svg = std::fs::read_to_string(batch.join("seed-1/fitness.svg")).unwrap();
     let moved = stages[0].windows(2).position(|w| w[0] != w[1]).unwrap() + 1;
-    assert!(svg.contains(&format!("N = 4 from generation {moved}")), "fitness.svg marks no stage change");
+    assert!(
+        svg.contains(&format!("N = 4 from generation {moved}")),
+        "fitness.svg marks no stage change"
+    );
 }
 
 #[test]
@@ -175,12 +218,21 @@ fn several_sizes_score_each_genotype_by_the_mean_of_their_fitness() {
         .iter()
         .enumerate()
         .map(|(j, &n)| {
-            let keys: Vec<TrialKey> = (0..2).map(|e| TrialKey::evolution(7, 0, 4, j as u32 * 2 + e)).collect();
-            let mut cpu = CpuEvaluator::new(Model::new(config.with_robots(n)).unwrap(), Some(1)).unwrap();
-            let f = cpu.evaluate(&population, &groups_on_trials(8, &keys)).unwrap();
-            f.chunks(2).map(|f| (f[0] as f64 + f[1] as f64) / 2.0).collect::<Vec<f64>>()
+            let keys: Vec<TrialKey> = (0..2)
+                .map(|e| TrialKey::evolution(7, 0, 4, j as u32 * 2 + e))
+                .collect();
+            let mut cpu =
+                CpuEvaluator::new(Model::new(config.with_robots(n)).unwrap(), Some(1)).unwrap();
+            let f = cpu
+                .evaluate(&population, &groups_on_trials(8, &keys))
+                .unwrap();
+            f.chunks(2)
+                .map(|f| (f[0] as f64 + f[1] as f64) / 2.0)
+                .collect::<Vec<f64>>()
         })
-        .fold(vec![0.0; 8], |acc, size: Vec<f64>| acc.iter().zip(size).map(|(a, b)| a + b).collect())
+        .fold(vec![0.0; 8], |acc, size: Vec<f64>| {
+            acc.iter().zip(size).map(|(a, b)| a + b).collect()
+        })
         .into_iter()
         .map(|sum| sum / 2.0)
         .collect();
@@ -217,16 +269,48 @@ fn bad_sizes_are_refused_before_anything_is_written() {
     // size for every other command.
     let config = write_config(&root, "stages.toml", STAGES);
     let out_dir = root.join("out");
-    let out = gpu_align(&["evolve", "--robots", "8", "--config", config.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let out = gpu_align(&[
+        "evolve",
+        "--robots",
+        "8",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("set arena.robots there"));
     assert!(!out_dir.exists());
     let genotype = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/evolved.json");
-    succeeds(&["evaluate", "--backend", "cpu", "--genotype", genotype, "--robots", "8", "--trials", "1", "--steps", "20", "--config", config.to_str().unwrap()]);
+    succeeds(&[
+        "evaluate",
+        "--backend",
+        "cpu",
+        "--genotype",
+        genotype,
+        "--robots",
+        "8",
+        "--trials",
+        "1",
+        "--steps",
+        "20",
+        "--config",
+        config.to_str().unwrap(),
+    ]);
     // A stage the memory check refuses, with the largest N that fits.
     let config = write_config(&root, "big.toml", "[arena]\nrobots = 65534\nlayout = \"grid\"\n[ga.curriculum]\nrobots = [4, 65534]\nthreshold = 0.5\ngenerations = 3\n");
     let out_dir = root.join("out");
-    let out = gpu_align(&["evolve", "--backend", "cpu", "--max-memory", "64M", "--config", config.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let out = gpu_align(&[
+        "evolve",
+        "--backend",
+        "cpu",
+        "--max-memory",
+        "64M",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("the largest N that fits"), "{stderr}");

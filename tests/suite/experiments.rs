@@ -307,14 +307,33 @@ fn correlation_bins_every_pair_and_starts_from_the_initial_headings() {
     let g = genotype_file("correlation-genotype");
     let dir = fresh("correlation");
     let args = [
-        "correlation", "--genotype", g.to_str().unwrap(), "--robots", "40", "--layout", "ring",
-        "--trials", "2", "--steps", "100", "--every-s", "4", "--seed", "9", "--backend", "cpu",
-        "--out", dir.to_str().unwrap(),
+        "correlation",
+        "--genotype",
+        g.to_str().unwrap(),
+        "--robots",
+        "40",
+        "--layout",
+        "ring",
+        "--trials",
+        "2",
+        "--steps",
+        "100",
+        "--every-s",
+        "4",
+        "--seed",
+        "9",
+        "--backend",
+        "cpu",
+        "--out",
+        dir.to_str().unwrap(),
     ];
     succeeds(&args);
     let text = std::fs::read_to_string(dir.join("correlation.csv")).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next().unwrap(), "time_s,from_m,to_m,pairs,correlation,order");
+    assert_eq!(
+        lines.next().unwrap(),
+        "time_s,from_m,to_m,pairs,correlation,order"
+    );
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
         .collect();
@@ -342,8 +361,16 @@ fn correlation_bins_every_pair_and_starts_from_the_initial_headings() {
         })
         .sum::<f64>()
         / 2.0;
-    let binned: f64 = rows.iter().filter(|r| r[0] == 0.0).map(|r| r[3] * r[4]).sum::<f64>() / 780.0;
-    assert!((binned - by_hand).abs() < 1e-12, "{binned} against {by_hand}");
+    let binned: f64 = rows
+        .iter()
+        .filter(|r| r[0] == 0.0)
+        .map(|r| r[3] * r[4])
+        .sum::<f64>()
+        / 780.0;
+    assert!(
+        (binned - by_hand).abs() < 1e-12,
+        "{binned} against {by_hand}"
+    );
     for svg in ["correlation.svg", "reach.svg"] {
         assert!(dir.join(svg).exists(), "{svg}");
     }
@@ -355,7 +382,11 @@ fn correlation_bins_every_pair_and_starts_from_the_initial_headings() {
         assert_eq!(out.status.code(), Some(2), "{flag} {value}");
         assert!(String::from_utf8_lossy(&out.stderr).contains(flag.trim_start_matches('-')));
     }
-    assert_eq!(gpu_align(&args).status.code(), Some(2), "replaced without --force");
+    assert_eq!(
+        gpu_align(&args).status.code(),
+        Some(2),
+        "replaced without --force"
+    );
 }
 
 #[test]

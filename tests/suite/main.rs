@@ -2,8 +2,8 @@
 
 mod channel;
 mod cli;
-mod curriculum;
 mod ctrnn;
+mod curriculum;
 mod determinism;
 mod evolve;
 mod experiments;

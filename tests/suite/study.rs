@@ -454,13 +454,23 @@ fn a_study_whose_generations_were_raised_goes_on() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("| curriculum | 2 |"));
     let c = super::util::files(&raised);
     for (name, bytes) in &a {
-        assert!(name == "study.toml" || name.starts_with("results") || &c[name] == bytes, "{name} changed");
+        assert!(
+            name == "study.toml" || name.starts_with("results") || &c[name] == bytes,
+            "{name} changed"
+        );
     }
-    let csv = std::fs::read_to_string(raised.join("curriculum/seeds-1-2/seed-1/fitness.csv")).unwrap();
+    let csv =
+        std::fs::read_to_string(raised.join("curriculum/seeds-1-2/seed-1/fitness.csv")).unwrap();
     assert!(csv.lines().nth(1).unwrap().ends_with(",0,2"), "{csv}");
     assert!(csv.lines().last().unwrap().ends_with(",1,4"), "{csv}");
     // A condition taken away is another study.
-    let out = gpu_align(&["study", "run", study_file("fewer", STUDY).to_str().unwrap(), "--out", raised.to_str().unwrap()]);
+    let out = gpu_align(&[
+        "study",
+        "run",
+        study_file("fewer", STUDY).to_str().unwrap(),
+        "--out",
+        raised.to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(2));
     // Anything else changed is another study.
     std::fs::write(&file, STUDY.replace("post_trials = 20", "post_trials = 21")).unwrap();
