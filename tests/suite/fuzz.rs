@@ -226,8 +226,15 @@ proptest! {
                 args.extend_from_slice(&[f, v]);
             }
         }
-        if flag == "--steps" && value.parse::<u64>().is_ok_and(|s| s > 2000) {
-            // A valid T that long is work, not a parser case.
+        // A valid T or trial count that large is work, not a parser case
+        // (`evaluate --trials 1000000` takes 40 s here alone, past the
+        // minute on a loaded machine).
+        let work = match flag {
+            "--steps" => 2000,
+            "--trials" => 100_000,
+            _ => u64::MAX,
+        };
+        if value.parse::<u64>().is_ok_and(|v| v > work) {
             return Ok(());
         }
         args.extend_from_slice(&[flag, value]);
