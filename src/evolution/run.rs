@@ -71,8 +71,6 @@ pub struct Report {
     pub generations: u32,
     /// Per run: this generation's summary, and the best FF of any generation so far.
     pub runs: Vec<(Summary, f64)>,
-    /// Per run: the largest group size of this generation.
-    pub robots: Vec<u32>,
     /// The runs a curriculum moved on after this generation: seed and new size.
     pub moved: Vec<(u32, u32)>,
     pub eval_seconds: f64,
@@ -492,7 +490,6 @@ impl Evolution {
         let robot_steps_per_s = robot_steps / eval_seconds;
 
         let mut reports = Vec::with_capacity(self.runs.len());
-        let mut robots = Vec::with_capacity(self.runs.len());
         let mut moved = vec![];
         for (r, (run, pop)) in self.runs.iter_mut().zip(&mut self.populations).enumerate() {
             // FF: the mean of F_e over the genotype's E trials, summed in
@@ -575,7 +572,6 @@ impl Evolution {
                     moved.push((run.seed, c.robots[run.stage as usize]));
                 }
             }
-            robots.push(sizes[r][sizes[r].len() - 1]);
         }
         self.next_generation += 1;
         self.checkpoint()?;
@@ -583,7 +579,6 @@ impl Evolution {
             generation,
             generations: self.config.ga.generations,
             runs: reports,
-            robots,
             moved,
             eval_seconds,
             host_seconds: host_start.elapsed().as_secs_f64(),

@@ -124,10 +124,8 @@ pub fn widest_pair(headings: &[f32]) -> f32 {
     // The sorted headings with the last two before and the first two after
     // them, so that the four beside a place never wrap: sorted[k mod n]
     // for k in at − 2 ..= at + 1 is ring[at ..= at + 3].
-    let mut ring = Vec::with_capacity(n + 4);
-    ring.extend_from_slice(&headings[..2]);
-    ring.extend_from_slice(headings);
-    ring.extend_from_slice(&headings[..2]);
+    let mut ring = vec![0.0; n + 4];
+    ring[2..n + 2].copy_from_slice(headings);
     radsort::sort(&mut ring[2..n + 2]);
     (ring[0], ring[1]) = (ring[n], ring[n + 1]);
     (ring[n + 2], ring[n + 3]) = (ring[2], ring[3]);

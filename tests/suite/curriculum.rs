@@ -6,7 +6,6 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
 
 use gpu_align::cpu::CpuEvaluator;
 use gpu_align::evaluator::groups_on_trials;
@@ -14,6 +13,7 @@ use gpu_align::evolution::{Evaluators, Evolution};
 use gpu_align::model::TrialKey;
 use gpu_align::{Config, Evaluator, Genotype, Model};
 
+use super::evolve::wait_for_rows;
 use super::util::{files, gpu_align, succeeds};
 
 fn fresh(name: &str) -> PathBuf {
@@ -36,12 +36,6 @@ fn sizes(csv: &Path) -> Vec<u32> {
     lines
         .map(|l| l.split(',').nth(column).unwrap().parse().unwrap())
         .collect()
-}
-
-fn rows(csv: &Path) -> usize {
-    std::fs::read_to_string(csv)
-        .map(|t| t.lines().count().saturating_sub(1))
-        .unwrap_or(0)
 }
 
 /// A curriculum N = 2, 3, 4 on a ring whose threshold every run meets:
@@ -78,14 +72,6 @@ fn spawn(config: &Path, out: &Path) -> std::process::Child {
         .stderr(Stdio::null())
         .spawn()
         .unwrap()
-}
-
-fn wait_for_rows(csv: &Path, at_least: usize) {
-    let start = Instant::now();
-    while rows(csv) < at_least {
-        assert!(start.elapsed() < Duration::from_secs(60), "no progress");
-        std::thread::sleep(Duration::from_millis(2));
-    }
 }
 
 #[test]
@@ -244,43 +230,44 @@ fn several_sizes_score_each_genotype_by_the_mean_of_their_fitness() {
 #[test]
 fn bad_sizes_are_refused_before_anything_is_written() {
     let root = fresh("bad");
-    for (text, says) in [
-        ("[arena]\nrobots = 8\n[ga.curriculum]\nrobots = [8, 4]\nthreshold = 0.5\ngenerations = 3\n", "`ga.curriculum.robots` must be increasing"),
-        ("[arena]\nrobots = 8\n[ga.curriculum]\nrobots = [4, 4, 8]\nthreshold = 0.5\ngenerations = 3\n", "`ga.curriculum.robots` must be increasing"),
-        ("[arena]\nrobots = 8\n[ga.curriculum]\nrobots = [4, 16]\nthreshold = 0.5\ngenerations = 3\n", "must end at arena.robots (8)"),
-        ("[arena]\nrobots = 8\n[ga.curriculum]\nrobots = [4, 8]\nthreshold = 0.0\ngenerations = 3\n", "`ga.curriculum.threshold` must be in (0, 1]"),
-        ("[arena]\nrobots = 8\n[ga.curriculum]\nrobots = [4, 8]\nthreshold = 1.01\ngenerations = 3\n", "`ga.curriculum.threshold` must be in (0, 1]"),
-        ("[arena]\nrobots = 8\n[ga.curriculum]\nrobots = [4, 8]\nthreshold = 0.5\ngenerations = 0\n", "`ga.curriculum.generations` must be at least 1"),
-        ("[arena]\nrobots = 8\n[fitness]\nrobots = [8, 2]\n", "`fitness.robots` must be increasing"),
-        ("[arena]\nrobots = 8\n[fitness]\nrobots = [4, 8]\n[ga.curriculum]\nrobots = [4, 8]\nthreshold = 0.5\ngenerations = 3\n", "cannot be combined"),
+    let cases: &[(&str, &[&str], &str)] = &[
+        ("[arena]\nrobots = 8\n[ga.curriculum]\nrobots = [8, 4]\nthreshold = 0.5\ngenerations = 3\n", &[], "`ga.curriculum.robots` must be increasing"),
+        ("[arena]\nrobots = 8\n[ga.curriculum]\nrobots = [4, 4, 8]\nthreshold = 0.5\ngenerations = 3\n", &[], "`ga.curriculum.robots` must be increasing"),
+        ("[arena]\nrobots = 8\n[ga.curriculum]\nrobots = [4, 16]\nthreshold = 0.5\ngenerations = 3\n", &[], "must end at arena.robots (8)"),
+        ("[arena]\nrobots = 8\n[ga.curriculum]\nrobots = [4, 8]\nthreshold = 0.0\ngenerations = 3\n", &[], "`ga.curriculum.threshold` must be in (0, 1]"),
+        ("[arena]\nrobots = 8\n[ga.curriculum]\nrobots = [4, 8]\nthreshold = 1.01\ngenerations = 3\n", &[], "`ga.curriculum.threshold` must be in (0, 1]"),
+        ("[arena]\nrobots = 8\n[ga.curriculum]\nrobots = [4, 8]\nthreshold = 0.5\ngenerations = 0\n", &[], "`ga.curriculum.generations` must be at least 1"),
+        ("[arena]\nrobots = 8\n[fitness]\nrobots = [8, 2]\n", &[], "`fitness.robots` must be increasing"),
+        ("[arena]\nrobots = 8\n[fitness]\nrobots = [4, 8]\n[ga.curriculum]\nrobots = [4, 8]\nthreshold = 0.5\ngenerations = 3\n", &[], "cannot be combined"),
         // A stage that its layout refuses: two robots a metre apart hear nothing.
-        ("[arena]\nrobots = 3\nlayout = \"line\"\nspacing_m = 1.0\n[fitness]\npairs = \"earshot\"\nrobots = [2, 3]\n", "earshot"),
-    ] {
+        ("[arena]\nrobots = 3\nlayout = \"line\"\nspacing_m = 1.0\n[fitness]\npairs = \"earshot\"\nrobots = [2, 3]\n", &[], "earshot"),
+        // --robots on a config of several sizes: ambiguous for evolve.
+        (STAGES, &["--robots", "8"], "set arena.robots there"),
+        // A stage the memory check refuses, with the largest N that fits.
+        ("[arena]\nrobots = 65534\nlayout = \"grid\"\n[ga.curriculum]\nrobots = [4, 65534]\nthreshold = 0.5\ngenerations = 3\n", &["--max-memory", "64M"], "the largest N that fits"),
+    ];
+    for &(text, extra, says) in cases {
         let config = write_config(&root, "bad.toml", text);
         let out_dir = root.join("out");
-        let out = gpu_align(&["evolve", "--backend", "cpu", "--config", config.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+        let mut args = vec![
+            "evolve",
+            "--backend",
+            "cpu",
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let out = gpu_align(&args);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{text}: {stderr}");
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
         assert!(stderr.contains(says), "{text}: {stderr}");
         assert!(!out_dir.exists(), "{text}: the run directory was made");
     }
-    // --robots on a config of several sizes: ambiguous for evolve, one
-    // size for every other command.
+    // --robots is one size for every other command.
     let config = write_config(&root, "stages.toml", STAGES);
-    let out_dir = root.join("out");
-    let out = gpu_align(&[
-        "evolve",
-        "--robots",
-        "8",
-        "--config",
-        config.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("set arena.robots there"));
-    assert!(!out_dir.exists());
     let genotype = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/evolved.json");
     succeeds(&[
         "evaluate",
@@ -297,22 +284,4 @@ fn bad_sizes_are_refused_before_anything_is_written() {
         "--config",
         config.to_str().unwrap(),
     ]);
-    // A stage the memory check refuses, with the largest N that fits.
-    let config = write_config(&root, "big.toml", "[arena]\nrobots = 65534\nlayout = \"grid\"\n[ga.curriculum]\nrobots = [4, 65534]\nthreshold = 0.5\ngenerations = 3\n");
-    let out_dir = root.join("out");
-    let out = gpu_align(&[
-        "evolve",
-        "--backend",
-        "cpu",
-        "--max-memory",
-        "64M",
-        "--config",
-        config.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("the largest N that fits"), "{stderr}");
-    assert!(!out_dir.exists());
 }

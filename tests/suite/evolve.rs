@@ -200,7 +200,7 @@ fn spawn_long(out: &Path) -> std::process::Child {
         .unwrap()
 }
 
-fn wait_for_rows(csv: &Path, at_least: usize) {
+pub(super) fn wait_for_rows(csv: &Path, at_least: usize) {
     let start = Instant::now();
     while rows(csv) < at_least {
         assert!(
