@@ -119,7 +119,7 @@ impl Evaluator for CpuEvaluator {
         Ok(self.pool.install(|| {
             let mut trial = swarm::SwarmTrial::new(self.simd, model, &network, key);
             let mut samples = Samples {
-                headings: vec![trial.headings().to_vec()],
+                headings: vec![trial.headings()],
                 last: vec![],
                 receptions: 0,
                 robot_steps: 0,
@@ -129,10 +129,10 @@ impl Evaluator for CpuEvaluator {
                 samples.receptions += trial.receptions();
                 samples.robot_steps += model.params.robots as u64;
                 if (t + 1) % SAMPLE_STEPS == 0 {
-                    samples.headings.push(trial.headings().to_vec());
+                    samples.headings.push(trial.headings());
                 }
             }
-            samples.last = trial.headings().to_vec();
+            samples.last = trial.headings();
             samples
         }))
     }

@@ -1,5 +1,6 @@
 //! SPEC §5 for one large group on every core and lane (the swarm mapping):
-//! lane l of block b is robot LANES·b + l, and threads take runs of blocks.
+//! lane l of block b holds the robot at place LANES·b + l (robots take
+//! places by earshot size, `BlockEarshot`), and threads take runs of blocks.
 //! A step runs in two phases, so that no robot reads what another writes
 //! in the same phase: (A) each robot draws its slot and publishes what it
 //! sends; (B) each robot receives from the published signals, updates its
@@ -12,7 +13,7 @@ use rayon::prelude::*;
 use super::channel::{receive_block, signal, BlockEarshot, Candidate};
 use super::ctrnn::{self, NetworkLanes};
 use super::kinematics::turn;
-use super::lanes::{each, with_simd, F32s, Simd, U32s, LANES};
+use super::lanes::{each, with_simd, Simd, U32s, LANES};
 use super::random::{robot_draws, KeyLanes};
 use super::trial::RobotLanes;
 use crate::model::random::{initial_heading, slot};
@@ -22,31 +23,31 @@ use crate::model::{Model, Network, TrialKey};
 /// task's cost at every N the mapping is used for.
 const TASK_BLOCKS: usize = 16;
 
-/// What phase B of a step reads.
-struct Shared<'a> {
-    model: &'a Model,
-    earshot: &'a BlockEarshot,
-    network: &'a NetworkLanes,
-    keys: &'a KeyLanes,
-    t: u32,
-    /// Each robot's packed `signal` at this step, then robot N's (silent).
-    signals: &'a [u32],
-    motor_draws: &'a [u32],
-}
-
-pub struct SwarmTrial<'m> {
+/// What a trial reads and never changes.
+struct Fixed<'m> {
     simd: Simd,
     model: &'m Model,
     earshot: BlockEarshot,
     network: NetworkLanes,
     keys: KeyLanes,
+}
+
+/// The robots by place, and what phase A publishes for phase B.
+struct Robots {
     blocks: Vec<RobotLanes>,
+    /// Each place's packed `signal` at this step, then robot N's (silent).
     signals: Vec<u32>,
     motor_draws: Vec<u32>,
+    /// The headings of places 0..N.
     headings: Vec<f32>,
-    /// θ(t + 1) of the last step, while its fitness term is still to be
-    /// added: each term is computed during the next step (it reads only
-    /// a copy of the headings), so the whole-group metric of one step
+}
+
+pub struct SwarmTrial<'m> {
+    fixed: Fixed<'m>,
+    robots: Robots,
+    /// θ(t + 1) of the last step by place, while its fitness term is still
+    /// to be added: each term is computed during the next step (it reads
+    /// only a copy of the headings), so the whole-group metric of one step
     /// and the robots of the next share the cores.
     pending: Option<Vec<f32>>,
     fitness_sum: f32,
@@ -55,24 +56,31 @@ pub struct SwarmTrial<'m> {
 impl<'m> SwarmTrial<'m> {
     pub fn new(simd: Simd, model: &'m Model, network: &Network, key: TrialKey) -> Self {
         let n = model.params.robots as usize;
-        let blocks = (0..n.div_ceil(LANES))
-            .map(|b| {
-                RobotLanes::at_start(F32s(each(|l| initial_heading(key, (b * LANES + l) as u32))))
-            })
+        let earshot = BlockEarshot::new(&model.geometry);
+        let blocks: Vec<RobotLanes> = earshot
+            .robots
+            .iter()
+            .map(|robots| RobotLanes::at_start(robots.map_f32(|r| initial_heading(key, r))))
             .collect();
+        let places = blocks.len() * LANES;
+        let headings = blocks.iter().flat_map(|b| b.heading.0).take(n).collect();
         SwarmTrial {
-            simd,
-            model,
-            earshot: BlockEarshot::new(&model.geometry),
-            network: NetworkLanes::new(&[network; LANES]),
-            keys: KeyLanes {
-                seed: U32s::splat(key.seed),
-                trial: U32s::splat(key.trial),
+            fixed: Fixed {
+                simd,
+                model,
+                earshot,
+                network: NetworkLanes::new(&[network; LANES]),
+                keys: KeyLanes {
+                    seed: U32s::splat(key.seed),
+                    trial: U32s::splat(key.trial),
+                },
             },
-            blocks,
-            signals: vec![0; n + 1],
-            motor_draws: vec![0; n],
-            headings: (0..n as u32).map(|i| initial_heading(key, i)).collect(),
+            robots: Robots {
+                blocks,
+                signals: vec![0; places + 1],
+                motor_draws: vec![0; places],
+                headings,
+            },
             pending: None,
             fitness_sum: 0.0,
         }
@@ -80,41 +88,73 @@ impl<'m> SwarmTrial<'m> {
 
     /// Step `t` of SPEC §5; the headings afterwards are θ(t + 1).
     pub fn step(&mut self, t: u32) {
-        let (model, pending) = (self.model, self.pending.take());
+        let (fixed, robots, pending) = (&self.fixed, &mut self.robots, self.pending.take());
         let (term, ()) = rayon::join(
-            || pending.map(|headings| model.fitness_term(&headings)),
-            || self.robots_step(t),
+            || pending.map(|headings| fixed.term(&headings)),
+            || robots.step(fixed, t),
         );
         // The terms are added in step order, as if each came at once.
         if let Some(term) = term {
             self.fitness_sum += term;
         }
         // The fitness reads the second half of the trial.
-        if t >= self.model.steps() / 2 {
-            self.pending = Some(self.headings.clone());
+        if t >= fixed.model.steps() / 2 {
+            self.pending = Some(self.robots.headings.clone());
         }
     }
 
+    /// θ(t) before step t, θ(T) at the end, in robot order.
+    pub fn headings(&self) -> Vec<f32> {
+        self.fixed.earshot.by_robot(&self.robots.headings)
+    }
+
+    /// The robots that heard a signal at the last step.
+    pub fn receptions(&self) -> u64 {
+        let n = self.robots.headings.len();
+        let heard = |(b, block): (usize, &RobotLanes)| {
+            (0..LANES)
+                .filter(|&l| b * LANES + l < n && block.sensors.0[l] != 0)
+                .count() as u64
+        };
+        self.robots.blocks.iter().enumerate().map(heard).sum()
+    }
+
+    /// F_e: the mean of the step terms over the second half.
+    pub fn fitness(&self) -> f32 {
+        let fixed = &self.fixed;
+        let sum = match &self.pending {
+            Some(headings) => self.fitness_sum + fixed.term(headings),
+            None => self.fitness_sum,
+        };
+        sum / (fixed.model.steps() / 2) as f32
+    }
+}
+
+impl Fixed<'_> {
+    /// The fitness term of headings by place.
+    fn term(&self, headings: &[f32]) -> f32 {
+        self.model.fitness_term(&self.earshot.by_robot(headings))
+    }
+}
+
+impl Robots {
     /// Phases A and B of step `t`.
-    fn robots_step(&mut self, t: u32) {
-        let n = self.headings.len();
+    fn step(&mut self, fixed: &Fixed, t: u32) {
         let task = TASK_BLOCKS * LANES;
+        let (simd, keys) = (fixed.simd, &fixed.keys);
+        let places = self.motor_draws.len();
         // A. Who emits was set by the last step's outputs; each robot draws its slot.
-        let (simd, keys) = (self.simd, &self.keys);
-        self.signals[..n]
+        self.signals[..places]
             .par_chunks_mut(task)
             .zip(self.motor_draws.par_chunks_mut(task))
             .zip(self.blocks.par_chunks(TASK_BLOCKS))
-            .enumerate()
-            .for_each(|(k, ((signals, motor_draws), blocks))| {
-                emit(simd, keys, t, k * TASK_BLOCKS, blocks, signals, motor_draws)
+            .zip(fixed.earshot.robots.par_chunks(TASK_BLOCKS))
+            .for_each(|(((signals, motor_draws), blocks), robots)| {
+                emit(simd, keys, t, blocks, robots, signals, motor_draws)
             });
         // B. Each robot hears the published signals, then the network, then the wheels.
         let shared = Shared {
-            model: self.model,
-            earshot: &self.earshot,
-            network: &self.network,
-            keys,
+            fixed,
             t,
             signals: &self.signals,
             motor_draws: &self.motor_draws,
@@ -127,53 +167,36 @@ impl<'m> SwarmTrial<'m> {
                 act(simd, &shared, k * TASK_BLOCKS, blocks, headings)
             });
     }
-
-    /// θ(t) before step t, θ(T) at the end.
-    pub fn headings(&self) -> &[f32] {
-        &self.headings
-    }
-
-    /// The robots that heard a signal at the last step.
-    pub fn receptions(&self) -> u64 {
-        let n = self.headings.len();
-        let heard = |(b, block): (usize, &RobotLanes)| {
-            (0..LANES)
-                .filter(|&l| b * LANES + l < n && block.sensors.0[l] != 0)
-                .count() as u64
-        };
-        self.blocks.iter().enumerate().map(heard).sum()
-    }
-
-    /// F_e: the mean of the step terms over the second half.
-    pub fn fitness(&self) -> f32 {
-        let sum = match &self.pending {
-            Some(headings) => self.fitness_sum + self.model.fitness_term(headings),
-            None => self.fitness_sum,
-        };
-        sum / (self.model.steps() / 2) as f32
-    }
 }
 
-/// Phase A for the blocks from `first_block` on: each robot's packed
-/// signal and motor draw (`signals` and `motor_draws` start at the block's
-/// first robot and end at the last robot).
+/// What phase B of a step reads.
+struct Shared<'a> {
+    fixed: &'a Fixed<'a>,
+    t: u32,
+    signals: &'a [u32],
+    motor_draws: &'a [u32],
+}
+
+/// Phase A for `blocks`, whose lanes hold `robots`: each place's packed
+/// signal and motor draw (`signals` and `motor_draws` start at the
+/// blocks' first place).
 #[inline(always)]
 fn emit_inline(
     keys: &KeyLanes,
     t: u32,
-    first_block: usize,
     blocks: &[RobotLanes],
+    robots: &[U32s],
     signals: &mut [u32],
     motor_draws: &mut [u32],
 ) {
-    for (b, block) in blocks.iter().enumerate() {
-        let first = (first_block + b) * LANES;
-        let [x, y, _, _] = robot_draws(keys, t, U32s(each(|l| (first + l) as u32)));
-        for l in 0..LANES.min(signals.len() - b * LANES) {
-            signals[b * LANES + l] =
-                signal(block.emitting.0[l], block.message_out.0[l], slot(y.0[l]));
-            motor_draws[b * LANES + l] = x.0[l];
-        }
+    let places = signals.chunks_exact_mut(LANES).zip(motor_draws.chunks_exact_mut(LANES));
+    for ((block, &robots), (signals, motor_draws)) in blocks.iter().zip(robots).zip(places) {
+        let [x, y, _, _] = robot_draws(keys, t, robots);
+        let sent = U32s(each(|l| {
+            signal(block.emitting.0[l], block.message_out.0[l], slot(y.0[l]))
+        }));
+        signals.copy_from_slice(&sent.0);
+        motor_draws.copy_from_slice(&x.0);
     }
 }
 
@@ -186,26 +209,24 @@ fn act_inline(
     blocks: &mut [RobotLanes],
     headings: &mut [f32],
 ) {
-    let params = &shared.model.params;
-    let mut scratch = vec![Candidate::default(); shared.earshot.longest];
+    let (fixed, params) = (shared.fixed, &shared.fixed.model.params);
+    let mut scratch = vec![(Candidate::default(), U32s::splat(0)); fixed.earshot.longest];
     for (b, block) in blocks.iter_mut().enumerate() {
         let first = (first_block + b) * LANES;
         receive_block(
             params,
-            shared.earshot,
-            shared.keys,
+            &fixed.earshot,
+            &fixed.keys,
             shared.t,
             first_block + b,
             shared.signals,
             block,
             &mut scratch,
         );
-        ctrnn::update(params, shared.network, block);
-        // A last block short of LANES robots turns its empty lanes too
-        // (they never emit and nobody reads them), with draw 0.
-        let x = U32s(each(|l| {
-            shared.motor_draws.get(first + l).copied().unwrap_or(0)
-        }));
+        ctrnn::update(params, &fixed.network, block);
+        // A last block short of LANES robots runs its empty lanes too
+        // (nobody hears them, and their headings are not kept).
+        let x = U32s(each(|l| shared.motor_draws[first + l]));
         block.heading = turn(params, block.heading, block.command, x);
         let robots = LANES.min(headings.len() - b * LANES);
         headings[b * LANES..][..robots].copy_from_slice(&block.heading.0[..robots]);
@@ -215,8 +236,8 @@ fn act_inline(
 with_simd!(fn emit = emit_inline(
     keys: &KeyLanes,
     t: u32,
-    first_block: usize,
     blocks: &[RobotLanes],
+    robots: &[U32s],
     signals: &mut [u32],
     motor_draws: &mut [u32]
 ));

@@ -117,18 +117,30 @@ pub const SORTED_FROM: usize = 32;
 /// θ_i is one of those beside the antipode's place: four are tried. The
 /// headings are taken in sorted order, where the antipode's place only
 /// rises within each half circle: one sweep per half, O(N) after the sort
-/// (by radix for large N), in parallel runs. The maximum of the same distances as over every pair, so
-/// the same bits.
+/// (by radix for large N), in parallel runs. The maximum of the same
+/// distances as over every pair, so the same bits. A NaN heading is left
+/// out (every pair with one is, by `f32::max`); the others are in [0, 2π).
 pub fn widest_pair(headings: &[f32]) -> f32 {
     let n = headings.len();
+    if n < 2 {
+        return 0.0;
+    }
     // The sorted headings with the last two before and the first two after
     // them, so that the four beside a place never wrap: sorted[k mod n]
-    // for k in at − 2 ..= at + 1 is ring[at ..= at + 3].
-    let mut ring = vec![0.0; n + 4];
-    ring[2..n + 2].copy_from_slice(headings);
-    radsort::sort(&mut ring[2..n + 2]);
+    // for k in at − 2 ..= at + 1 is ring[at ..= at + 3]; then ADVANCE − 2
+    // slots, so that the ADVANCE after any place can be read.
+    let mut ring = Vec::with_capacity(n + 2 + ADVANCE);
+    ring.extend([0.0; 2]);
+    ring.extend_from_slice(headings);
+    radsort::sort(&mut ring[2..]);
+    if ring[2].is_nan() || ring[n + 1].is_nan() {
+        // The radix sort put the NaNs at the ends.
+        let numbers: Vec<f32> = headings.iter().copied().filter(|h| !h.is_nan()).collect();
+        return widest_pair(&numbers);
+    }
+    ring.extend([ring[2], ring[3]]);
+    ring.extend([0.0; ADVANCE - 2]);
     (ring[0], ring[1]) = (ring[n], ring[n + 1]);
-    (ring[n + 2], ring[n + 3]) = (ring[2], ring[3]);
     let sorted = &ring[2..n + 2];
     let antipode = |h: f32| if h < PI { h + PI } else { h - PI };
     // A run of the sorted headings, from the antipode place of its first.
@@ -144,9 +156,19 @@ pub fn widest_pair(headings: &[f32]) -> f32 {
                 upper_half = true;
                 at = 0;
             }
+            // The place moves on by how many of the next ADVANCE headings
+            // lie below the antipode (sorted, so the first ones), counted
+            // without a branch: it moves by 0, 1 or 2 at random.
             let a = antipode(h);
-            while at < n && sorted[at] < a {
-                at += 1;
+            loop {
+                let next: &[f32; ADVANCE] = ring[at + 2..][..ADVANCE].try_into().expect("padded");
+                let below: usize = (0..ADVANCE)
+                    .map(|i| usize::from((next[i] < a) & (at + i < n)))
+                    .sum();
+                at += below;
+                if below < ADVANCE {
+                    break;
+                }
             }
             let beside: &[f32; 4] = ring[at..at + 4].try_into().expect("at ≤ n");
             for (w, &c) in widest.iter_mut().zip(beside) {
@@ -166,6 +188,9 @@ pub fn widest_pair(headings: &[f32]) -> f32 {
         .map(sweep)
         .reduce(|| 0.0, f32::max)
 }
+
+/// How far a place in `widest_pair` looks ahead at once.
+const ADVANCE: usize = 4;
 
 /// Sorted headings per parallel task of `widest_pair`.
 const SWEEP_RUN: usize = 8192;
@@ -298,6 +323,14 @@ mod tests {
                 polarisation(&h).to_bits(),
                 every_pair_p(&h).to_bits(),
                 "case {case}"
+            );
+            // Every pair with a NaN heading is left out.
+            let mut h = h;
+            h.iter_mut().step_by(17).for_each(|x| *x = f32::NAN);
+            assert_eq!(
+                heading_spread(&h, FitnessPairs::Max, |_| &[]).to_bits(),
+                every_pair_spread(&h).to_bits(),
+                "case {case} with NaN, N = {n}"
             );
         }
     }
