@@ -1,12 +1,13 @@
 //! SPEC §5 for one large group on every core and lane (the swarm mapping):
 //! lane l of block b holds the robot at place LANES·b + l (robots take
 //! places by earshot size, `BlockEarshot`), and threads take runs of blocks.
-//! A step runs in two phases, so that no robot reads what another writes
-//! in the same phase: (A) each robot draws its slot and publishes what it
-//! sends; (B) each robot receives from the published signals, updates its
-//! network and turns. The fitness term then reads every heading. Per robot
-//! the arithmetic is that of `TrialLanes` (lanes over groups) in the same
-//! order, so the two mappings give the same bits (tests/suite/swarm.rs).
+//! What each robot sends at step t is published before any robot hears
+//! it: each robot receives from the signals of step t, updates its network
+//! and turns, then publishes its signal of step t + 1 in a second buffer,
+//! so that no robot reads what another writes in the same pass. The
+//! fitness term then reads every heading. Per robot the arithmetic is that
+//! of `TrialLanes` (lanes over groups) in the same order, so the two
+//! mappings give the same bits (tests/suite/swarm.rs).
 
 use rayon::prelude::*;
 
@@ -32,11 +33,13 @@ struct Fixed<'m> {
     keys: KeyLanes,
 }
 
-/// The robots by place, and what phase A publishes for phase B.
+/// The robots by place, and what they send.
 struct Robots {
     blocks: Vec<RobotLanes>,
-    /// Each place's packed `signal` at this step, then robot N's (silent).
-    signals: Vec<u32>,
+    /// Each place's packed `signal` at even steps and at odd steps, then
+    /// robot N's (silent).
+    signals: [Vec<u32>; 2],
+    /// Each place's motor draw at the coming step.
     motor_draws: Vec<u32>,
     /// The headings of places 0..N.
     headings: Vec<f32>,
@@ -64,21 +67,25 @@ impl<'m> SwarmTrial<'m> {
             .collect();
         let places = blocks.len() * LANES;
         let headings = blocks.iter().flat_map(|b| b.heading.0).take(n).collect();
+        let (mut signals, mut motor_draws) = (vec![0; places + 1], vec![0; places]);
+        let keys = KeyLanes {
+            seed: U32s::splat(key.seed),
+            trial: U32s::splat(key.trial),
+        };
+        // Step 0's signals (all silent) and draws.
+        emit(simd, &keys, 0, &blocks, &earshot.robots, &mut signals, &mut motor_draws);
         SwarmTrial {
             fixed: Fixed {
                 simd,
                 model,
                 earshot,
                 network: NetworkLanes::new(&[network; LANES]),
-                keys: KeyLanes {
-                    seed: U32s::splat(key.seed),
-                    trial: U32s::splat(key.trial),
-                },
+                keys,
             },
             robots: Robots {
                 blocks,
-                signals: vec![0; places + 1],
-                motor_draws: vec![0; places],
+                signals: [signals, vec![0; places + 1]],
+                motor_draws,
                 headings,
             },
             pending: None,
@@ -133,53 +140,79 @@ impl<'m> SwarmTrial<'m> {
 impl Fixed<'_> {
     /// The fitness term of headings by place.
     fn term(&self, headings: &[f32]) -> f32 {
+        if self.model.term_reads_a_set() {
+            return self.model.fitness_term(headings);
+        }
         self.model.fitness_term(&self.earshot.by_robot(headings))
     }
 }
 
 impl Robots {
-    /// Phases A and B of step `t`.
+    /// Step `t`: each block hears, thinks, turns and publishes.
     fn step(&mut self, fixed: &Fixed, t: u32) {
         let task = TASK_BLOCKS * LANES;
-        let (simd, keys) = (fixed.simd, &fixed.keys);
-        let places = self.motor_draws.len();
-        // A. Who emits was set by the last step's outputs; each robot draws its slot.
-        self.signals[..places]
-            .par_chunks_mut(task)
-            .zip(self.motor_draws.par_chunks_mut(task))
-            .zip(self.blocks.par_chunks(TASK_BLOCKS))
-            .zip(fixed.earshot.robots.par_chunks(TASK_BLOCKS))
-            .for_each(|(((signals, motor_draws), blocks), robots)| {
-                emit(simd, keys, t, blocks, robots, signals, motor_draws)
-            });
-        // B. Each robot hears the published signals, then the network, then the wheels.
+        let [even, odd] = &mut self.signals;
+        let (heard, next) = if t % 2 == 0 { (even, odd) } else { (odd, even) };
         let shared = Shared {
             fixed,
             t,
-            signals: &self.signals,
-            motor_draws: &self.motor_draws,
+            signals: heard,
         };
+        let places = self.motor_draws.len();
         self.blocks
             .par_chunks_mut(TASK_BLOCKS)
             .zip(self.headings.par_chunks_mut(task))
+            .zip(next[..places].par_chunks_mut(task))
+            .zip(self.motor_draws.par_chunks_mut(task))
             .enumerate()
-            .for_each(|(k, (blocks, headings))| {
-                act(simd, &shared, k * TASK_BLOCKS, blocks, headings)
+            .for_each(|(k, (((blocks, headings), next), motor_draws))| {
+                let out = Published {
+                    headings,
+                    signals: next,
+                    motor_draws,
+                };
+                act(fixed.simd, &shared, k * TASK_BLOCKS, blocks, out)
             });
     }
 }
 
-/// What phase B of a step reads.
+/// What every robot of a step reads.
 struct Shared<'a> {
     fixed: &'a Fixed<'a>,
     t: u32,
+    /// Each place's packed `signal` at step t, then robot N's (silent).
     signals: &'a [u32],
-    motor_draws: &'a [u32],
 }
 
-/// Phase A for `blocks`, whose lanes hold `robots`: each place's packed
-/// signal and motor draw (`signals` and `motor_draws` start at the
-/// blocks' first place).
+/// What a run of blocks writes at a step: its robots' headings after it
+/// (the last run's end at robot N), and their signals and motor draws
+/// for the next step (`motor_draws` holds this step's until then).
+struct Published<'a> {
+    headings: &'a mut [f32],
+    signals: &'a mut [u32],
+    motor_draws: &'a mut [u32],
+}
+
+/// The signals and motor draws of step `t` for one block, whose lanes hold
+/// `robots`, in its LANES places of `signals` and `motor_draws`.
+#[inline(always)]
+fn publish(
+    keys: &KeyLanes,
+    t: u32,
+    block: &RobotLanes,
+    robots: U32s,
+    signals: &mut [u32],
+    motor_draws: &mut [u32],
+) {
+    let [x, y, _, _] = robot_draws(keys, t, robots);
+    let sent = U32s(each(|l| {
+        signal(block.emitting.0[l], block.message_out.0[l], slot(y.0[l]))
+    }));
+    signals[..LANES].copy_from_slice(&sent.0);
+    motor_draws[..LANES].copy_from_slice(&x.0);
+}
+
+/// `publish` for every block.
 #[inline(always)]
 fn emit_inline(
     keys: &KeyLanes,
@@ -191,34 +224,24 @@ fn emit_inline(
 ) {
     let places = signals.chunks_exact_mut(LANES).zip(motor_draws.chunks_exact_mut(LANES));
     for ((block, &robots), (signals, motor_draws)) in blocks.iter().zip(robots).zip(places) {
-        let [x, y, _, _] = robot_draws(keys, t, robots);
-        let sent = U32s(each(|l| {
-            signal(block.emitting.0[l], block.message_out.0[l], slot(y.0[l]))
-        }));
-        signals.copy_from_slice(&sent.0);
-        motor_draws.copy_from_slice(&x.0);
+        publish(keys, t, block, robots, signals, motor_draws);
     }
 }
 
-/// Phase B for the blocks from `first_block` on; `headings` starts at the
-/// blocks' first robot and ends at the last robot.
+/// Step `shared.t` for the blocks from `first_block` on.
 #[inline(always)]
-fn act_inline(
-    shared: &Shared,
-    first_block: usize,
-    blocks: &mut [RobotLanes],
-    headings: &mut [f32],
-) {
-    let (fixed, params) = (shared.fixed, &shared.fixed.model.params);
+fn act_inline(shared: &Shared, first_block: usize, blocks: &mut [RobotLanes], out: Published) {
+    let (fixed, params, t) = (shared.fixed, &shared.fixed.model.params, shared.t);
     let mut scratch = vec![(Candidate::default(), U32s::splat(0)); fixed.earshot.longest];
     for (b, block) in blocks.iter_mut().enumerate() {
-        let first = (first_block + b) * LANES;
+        let places = b * LANES..(b + 1) * LANES;
+        let block_index = first_block + b;
         receive_block(
             params,
             &fixed.earshot,
             &fixed.keys,
-            shared.t,
-            first_block + b,
+            t,
+            block_index,
             shared.signals,
             block,
             &mut scratch,
@@ -226,10 +249,18 @@ fn act_inline(
         ctrnn::update(params, &fixed.network, block);
         // A last block short of LANES robots runs its empty lanes too
         // (nobody hears them, and their headings are not kept).
-        let x = U32s(each(|l| shared.motor_draws[first + l]));
+        let x = U32s(each(|l| out.motor_draws[places.start + l]));
         block.heading = turn(params, block.heading, block.command, x);
-        let robots = LANES.min(headings.len() - b * LANES);
-        headings[b * LANES..][..robots].copy_from_slice(&block.heading.0[..robots]);
+        let robots = LANES.min(out.headings.len() - places.start);
+        out.headings[places.start..][..robots].copy_from_slice(&block.heading.0[..robots]);
+        publish(
+            &fixed.keys,
+            t + 1,
+            block,
+            fixed.earshot.robots[block_index],
+            &mut out.signals[places.clone()],
+            &mut out.motor_draws[places],
+        );
     }
 }
 
@@ -245,7 +276,7 @@ with_simd!(fn act = act_inline(
     shared: &Shared,
     first_block: usize,
     blocks: &mut [RobotLanes],
-    headings: &mut [f32]
+    out: Published
 ));
 
 /// A whole trial of one group on the current thread pool; its F_e.

@@ -59,6 +59,13 @@ impl Model {
         })
     }
 
+    /// Whether `fitness_term` reads the headings as a set, the same in any
+    /// order (`max`); the others sum over or look up robots by index.
+    pub fn term_reads_a_set(&self) -> bool {
+        self.config.fitness.measure == crate::config::FitnessMeasure::Spread
+            && self.config.fitness.pairs == crate::config::FitnessPairs::Max
+    }
+
     /// One step's term of F_e for one group: 1 − H_t/π, or R under
     /// `fitness.measure = order`. The CPU path computes the same for
     /// LANES groups at once (src/cpu/fitness.rs).
