@@ -158,16 +158,19 @@ pub fn widest_pair(headings: &[f32]) -> f32 {
             }
             // The place moves on by how many of the next ADVANCE headings
             // lie below the antipode (sorted, so the first ones), counted
-            // without a branch: it moves by 0, 1 or 2 at random.
+            // without a branch where scattered headings move it by 0, 1 or
+            // 2 at random; clustered ones seldom move it at all.
             let a = antipode(h);
-            loop {
-                let next: &[f32; ADVANCE] = ring[at + 2..][..ADVANCE].try_into().expect("padded");
-                let below: usize = (0..ADVANCE)
-                    .map(|i| usize::from((next[i] < a) & (at + i < n)))
-                    .sum();
-                at += below;
-                if below < ADVANCE {
-                    break;
+            if at < n && ring[at + 2] < a {
+                loop {
+                    let next: &[f32; ADVANCE] = ring[at + 2..][..ADVANCE].try_into().expect("padded");
+                    let below: usize = (0..ADVANCE)
+                        .map(|i| usize::from((next[i] < a) & (at + i < n)))
+                        .sum();
+                    at += below;
+                    if below < ADVANCE {
+                        break;
+                    }
                 }
             }
             let beside: &[f32; 4] = ring[at..at + 4].try_into().expect("at ≤ n");
@@ -176,6 +179,12 @@ pub fn widest_pair(headings: &[f32]) -> f32 {
                 if d > *w {
                     *w = d;
                 }
+            }
+            // No pair is farther than π (nor in f32: τ = 2π exactly, so
+            // τ − d rounds to π at most), so a pair at π ends the search:
+            // many large groups of scattered headings hold one.
+            if widest.contains(&PI) {
+                return PI;
             }
         }
         widest.into_iter().fold(0.0, f32::max)
@@ -296,7 +305,7 @@ mod tests {
             } else {
                 SWEEP_RUN + SWEEP_RUN / 2 + 3
             };
-            let h: Vec<f32> = (0..n as u32)
+            let mut h: Vec<f32> = (0..n as u32)
                 .map(|i| {
                     let u = unit(pcg4d([case, i, 77, 1])[0]);
                     match case % 4 {
@@ -314,6 +323,10 @@ mod tests {
                     }
                 })
                 .collect();
+            if case % 8 == 4 {
+                // A pair at π, which ends the sweep.
+                (h[1], h[n / 2]) = (0.0, PI);
+            }
             assert_eq!(
                 heading_spread(&h, FitnessPairs::Max, |_| &[]).to_bits(),
                 every_pair_spread(&h).to_bits(),
