@@ -125,6 +125,11 @@ pub fn widest_pair(headings: &[f32]) -> f32 {
     if n < 2 {
         return 0.0;
     }
+    // A pair at π (see the sweep) among the first PI_SAMPLE headings ends
+    // it too, for a fraction of the sort.
+    if n >= 2 * PI_SAMPLE && widest_pair(&headings[..PI_SAMPLE]) == PI {
+        return PI;
+    }
     // The sorted headings with the last two before and the first two after
     // them, so that the four beside a place never wrap: sorted[k mod n]
     // for k in at − 2 ..= at + 1 is ring[at ..= at + 3]; then ADVANCE − 2
@@ -200,6 +205,11 @@ pub fn widest_pair(headings: &[f32]) -> f32 {
 
 /// How far a place in `widest_pair` looks ahead at once.
 const ADVANCE: usize = 4;
+
+/// The headings `widest_pair` searches first for a pair at π in a large
+/// group: 16384 uniform f32 headings hold 4.3 such pairs on average, and
+/// 20 draws of them all held one (8192: 1.35, 12 of 20).
+const PI_SAMPLE: usize = 16384;
 
 /// Sorted headings per parallel task of `widest_pair`.
 const SWEEP_RUN: usize = 8192;
@@ -344,6 +354,36 @@ mod tests {
                 heading_spread(&h, FitnessPairs::Max, |_| &[]).to_bits(),
                 every_pair_spread(&h).to_bits(),
                 "case {case} with NaN, N = {n}"
+            );
+        }
+    }
+
+    #[test]
+    fn large_groups_search_their_first_headings_for_a_pair_at_pi() {
+        let every_pair_spread = |h: &[f32]| {
+            let mut w = 0.0f32;
+            for r in 0..h.len() {
+                for c in r + 1..h.len() {
+                    w = w.max(angular_distance(h[r], h[c]));
+                }
+            }
+            w
+        };
+        let n = 2 * PI_SAMPLE + 5;
+        for (case, first_spread) in [(0u32, TAU), (1, 1.0), (2, 1e-3)] {
+            // The first PI_SAMPLE over `first_spread` (no pair at π below 1),
+            // the rest over the circle.
+            let h: Vec<f32> = (0..n as u32)
+                .map(|i| {
+                    let u = unit(pcg4d([case, i, 78, 1])[0]);
+                    let spread = if (i as usize) < PI_SAMPLE { first_spread } else { TAU };
+                    (spread * u).min(TAU - 1e-7)
+                })
+                .collect();
+            assert_eq!(
+                widest_pair(&h).to_bits(),
+                every_pair_spread(&h).to_bits(),
+                "case {case}"
             );
         }
     }
