@@ -152,7 +152,7 @@ impl Robots {
     fn step(&mut self, fixed: &Fixed, t: u32) {
         let task = TASK_BLOCKS * LANES;
         let [even, odd] = &mut self.signals;
-        let (heard, next) = if t % 2 == 0 { (even, odd) } else { (odd, even) };
+        let (heard, next) = if t.is_multiple_of(2) { (even, odd) } else { (odd, even) };
         let shared = Shared {
             fixed,
             t,
