@@ -251,7 +251,9 @@ impl BlockEarshot {
             longest: 0,
         };
         for first in (0..n).step_by(LANES) {
-            let robots = U32s(each(|l| by_size.get(first + l).copied().unwrap_or(n as u32)));
+            let robots = U32s(each(|l| {
+                by_size.get(first + l).copied().unwrap_or(n as u32)
+            }));
             let lanes: [(&[u32], &[Pair]); LANES] = each(|l| match robots.0[l] as usize {
                 r if r < n => (geometry.earshot(r), geometry.earshot_pairs(r)),
                 _ => (&[][..], &[][..]),
@@ -288,7 +290,9 @@ impl BlockEarshot {
 /// cm, bits of x and y interleaved): robots close on the curve are close
 /// in the arena, so a block of them shares senders.
 fn z_order(positions: &[glam::DVec2]) -> Vec<u64> {
-    let low = positions.iter().fold(glam::DVec2::MAX, |low, &p| low.min(p));
+    let low = positions
+        .iter()
+        .fold(glam::DVec2::MAX, |low, &p| low.min(p));
     let spread = |v: u32| (0..32).fold(0u64, |z, i| z | u64::from(v >> i & 1) << (2 * i));
     positions
         .iter()

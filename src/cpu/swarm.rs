@@ -73,7 +73,15 @@ impl<'m> SwarmTrial<'m> {
             trial: U32s::splat(key.trial),
         };
         // Step 0's signals (all silent) and draws.
-        emit(simd, &keys, 0, &blocks, &earshot.robots, &mut signals, &mut motor_draws);
+        emit(
+            simd,
+            &keys,
+            0,
+            &blocks,
+            &earshot.robots,
+            &mut signals,
+            &mut motor_draws,
+        );
         SwarmTrial {
             fixed: Fixed {
                 simd,
@@ -152,7 +160,11 @@ impl Robots {
     fn step(&mut self, fixed: &Fixed, t: u32) {
         let task = TASK_BLOCKS * LANES;
         let [even, odd] = &mut self.signals;
-        let (heard, next) = if t.is_multiple_of(2) { (even, odd) } else { (odd, even) };
+        let (heard, next) = if t.is_multiple_of(2) {
+            (even, odd)
+        } else {
+            (odd, even)
+        };
         let shared = Shared {
             fixed,
             t,
@@ -222,7 +234,9 @@ fn emit_inline(
     signals: &mut [u32],
     motor_draws: &mut [u32],
 ) {
-    let places = signals.chunks_exact_mut(LANES).zip(motor_draws.chunks_exact_mut(LANES));
+    let places = signals
+        .chunks_exact_mut(LANES)
+        .zip(motor_draws.chunks_exact_mut(LANES));
     for ((block, &robots), (signals, motor_draws)) in blocks.iter().zip(robots).zip(places) {
         publish(keys, t, block, robots, signals, motor_draws);
     }

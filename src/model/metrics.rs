@@ -168,7 +168,8 @@ pub fn widest_pair(headings: &[f32]) -> f32 {
             let a = antipode(h);
             if at < n && ring[at + 2] < a {
                 loop {
-                    let next: &[f32; ADVANCE] = ring[at + 2..][..ADVANCE].try_into().expect("padded");
+                    let next: &[f32; ADVANCE] =
+                        ring[at + 2..][..ADVANCE].try_into().expect("padded");
                     let below: usize = (0..ADVANCE)
                         .map(|i| usize::from((next[i] < a) & (at + i < n)))
                         .sum();
@@ -376,7 +377,11 @@ mod tests {
             let h: Vec<f32> = (0..n as u32)
                 .map(|i| {
                     let u = unit(pcg4d([case, i, 78, 1])[0]);
-                    let spread = if (i as usize) < PI_SAMPLE { first_spread } else { TAU };
+                    let spread = if (i as usize) < PI_SAMPLE {
+                        first_spread
+                    } else {
+                        TAU
+                    };
                     (spread * u).min(TAU - 1e-7)
                 })
                 .collect();
