@@ -6,6 +6,7 @@ use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 use serde::de::DeserializeOwned;
+use serde::Serialize;
 
 use crate::error::{Error, Result};
 
@@ -162,6 +163,15 @@ impl DirLock {
             Err(std::fs::TryLockError::Error(e)) => Err(Error::io(&path)(e)),
         }
     }
+}
+
+/// `rows` as a CSV file with a header row, written as `write_atomic` does.
+pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
+    let mut csv = csv::Writer::from_writer(vec![]);
+    for row in rows {
+        csv.serialize(row).expect("a row always serialises");
+    }
+    write_atomic(path, &csv.into_inner().expect("writing to a Vec"))
 }
 
 /// Every row of a CSV file with a header row, or an error naming the file.

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use super::args::{BackendArgs, ModelArgs};
 use gpu_align::evaluator::Group;
 use gpu_align::experiments::compare::{compare, markdown, Condition};
-use gpu_align::files::write_atomic;
+use gpu_align::files::write_csv;
 use gpu_align::{Error, TrialKey};
 
 #[derive(clap::Args)]
@@ -95,11 +95,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let rows = compare(&labels, &values, args.success);
     print!("{}", markdown(&rows, args.success));
     if let Some(path) = &args.csv {
-        let mut csv = csv::Writer::from_writer(vec![]);
-        for row in &rows {
-            csv.serialize(row)?;
-        }
-        write_atomic(path, &csv.into_inner()?)?;
+        write_csv(path, &rows)?;
     }
     Ok(())
 }

@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, SAMPLE_STEPS};
-use crate::files::write_atomic;
+use crate::files::write_csv;
 use crate::model::{Genotype, Model, TrialKey};
 use crate::plots::{Chart, Series};
 
@@ -172,11 +172,7 @@ pub fn output_paths(dir: &Path) -> Vec<PathBuf> {
 pub fn write_results(dir: &Path, rows: &[CorrelationRow], title: &str) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
     let paths = output_paths(dir);
-    let mut csv = csv::Writer::from_writer(vec![]);
-    for row in rows {
-        csv.serialize(row).expect("a row always serialises");
-    }
-    write_atomic(&paths[0], &csv.into_inner().expect("writing to a Vec"))?;
+    write_csv(&paths[0], rows)?;
     let mut times: Vec<f64> = rows.iter().map(|r| r.time_s).collect();
     times.dedup();
     // The start, then about every fifth of the trial.

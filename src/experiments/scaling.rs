@@ -9,7 +9,7 @@ use serde::Serialize;
 use crate::config::Layout;
 use crate::error::{Error, Result};
 use crate::experiments::polarisation::SizeResult;
-use crate::files::write_atomic;
+use crate::files::write_csv;
 use crate::model::Model;
 use crate::plots::{Chart, Series};
 
@@ -82,11 +82,7 @@ pub fn output_paths(dir: &Path) -> Vec<PathBuf> {
 pub fn write_results(dir: &Path, rows: &[ScalingRow]) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
     let paths = output_paths(dir);
-    let mut csv = csv::Writer::from_writer(vec![]);
-    for row in rows {
-        csv.serialize(row).expect("a row always serialises");
-    }
-    write_atomic(&paths[0], &csv.into_inner().expect("writing to a Vec"))?;
+    write_csv(&paths[0], rows)?;
 
     let mut layouts: Vec<&str> = rows.iter().map(|r| r.layout.as_str()).collect();
     layouts.dedup();

@@ -349,7 +349,6 @@ mod tests {
                 "case {case}"
             );
             // Every pair with a NaN heading is left out.
-            let mut h = h;
             h.iter_mut().step_by(17).for_each(|x| *x = f32::NAN);
             assert_eq!(
                 heading_spread(&h, FitnessPairs::Max, |_| &[]).to_bits(),

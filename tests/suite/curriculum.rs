@@ -5,7 +5,7 @@
 //! before anything is written.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 use gpu_align::cpu::CpuEvaluator;
 use gpu_align::evaluator::groups_on_trials;
@@ -13,7 +13,7 @@ use gpu_align::evolution::{Evaluators, Evolution};
 use gpu_align::model::TrialKey;
 use gpu_align::{Config, Evaluator, Genotype, Model};
 
-use super::evolve::wait_for_rows;
+use super::evolve::{spawn_long, wait_for_rows};
 use super::util::{files, gpu_align, succeeds};
 
 fn fresh(name: &str) -> PathBuf {
@@ -43,43 +43,12 @@ fn sizes(csv: &Path) -> Vec<u32> {
 const STAGES: &str =
     "[arena]\nrobots = 4\n[ga.curriculum]\nrobots = [2, 3, 4]\nthreshold = 0.25\ngenerations = 4\n";
 
-fn spawn(config: &Path, out: &Path) -> std::process::Child {
-    Command::new(env!("CARGO_BIN_EXE_gpu-align"))
-        .args([
-            "evolve",
-            "--population",
-            "24",
-            "--trials",
-            "4",
-            "--steps",
-            "600",
-        ])
-        .args([
-            "--generations",
-            "30",
-            "--seed",
-            "11",
-            "--runs",
-            "2",
-            "--backend",
-            "cpu",
-        ])
-        .arg("--config")
-        .arg(config)
-        .arg("--out")
-        .arg(out)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap()
-}
-
 #[test]
 fn a_curriculum_resumes_exactly_across_its_stage_changes() {
     let root = fresh("resume");
     let config = write_config(&root, "stages.toml", STAGES);
     let whole = root.join("whole");
-    assert!(spawn(&config, &whole).wait().unwrap().success());
+    assert!(spawn_long(&whole, Some(&config)).wait().unwrap().success());
     let expected = files(&whole);
     // The premise: both runs went through every size, in order.
     for seed in [11, 12] {
@@ -94,7 +63,7 @@ fn a_curriculum_resumes_exactly_across_its_stage_changes() {
 
     // Killed before, at and after each stage change, resumed each time.
     let killed = root.join("killed");
-    let mut child = spawn(&config, &killed);
+    let mut child = spawn_long(&killed, Some(&config));
     let csv = killed.join("seed-11/fitness.csv");
     for at_least in [3, 5, 9, 14] {
         wait_for_rows(&csv, at_least);

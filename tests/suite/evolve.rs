@@ -172,9 +172,11 @@ fn gpu_runs_batched_equal_runs_alone() {
     }
 }
 
-/// Starts a run that takes a while: 24 genotypes × 4 trials of 600 steps a generation.
-fn spawn_long(out: &Path) -> std::process::Child {
-    Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+/// Starts a run that takes a while: 24 genotypes × 4 trials of 600 steps a
+/// generation, under `config` if one is given.
+pub(super) fn spawn_long(out: &Path, config: Option<&Path>) -> std::process::Child {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_gpu-align"));
+    command
         .args([
             "evolve",
             "--population",
@@ -195,9 +197,11 @@ fn spawn_long(out: &Path) -> std::process::Child {
         ])
         .arg(out)
         .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
+        .stderr(Stdio::piped());
+    if let Some(config) = config {
+        command.arg("--config").arg(config);
+    }
+    command.spawn().unwrap()
 }
 
 pub(super) fn wait_for_rows(csv: &Path, at_least: usize) {
@@ -225,13 +229,13 @@ fn resume(dir: &Path) -> Output {
 #[test]
 fn resumes_exactly_after_sigkill_and_sigint() {
     let whole = fresh("whole");
-    let mut child = spawn_long(&whole);
+    let mut child = spawn_long(&whole, None);
     assert!(child.wait().unwrap().success());
     let expected = files(&whole);
 
     // SIGKILL at several moments, resuming each time.
     let killed = fresh("killed");
-    let mut child = spawn_long(&killed);
+    let mut child = spawn_long(&killed, None);
     wait_for_rows(&killed.join("seed-12/fitness.csv"), 3);
     child.kill().unwrap();
     child.wait().unwrap();
@@ -261,7 +265,7 @@ fn resumes_exactly_after_sigkill_and_sigint() {
 
     // SIGINT: the generation in flight finishes, is saved, exit 130 with how to resume.
     let interrupted = fresh("interrupted");
-    let child = spawn_long(&interrupted);
+    let child = spawn_long(&interrupted, None);
     wait_for_rows(&interrupted.join("seed-11/fitness.csv"), 4);
     let status = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
@@ -380,7 +384,7 @@ fn bad_input_is_refused_and_changes_nothing() {
 #[test]
 fn one_process_at_a_time_per_run_directory() {
     let dir = fresh("locked");
-    let mut child = spawn_long(&dir);
+    let mut child = spawn_long(&dir, None);
     wait_for_rows(&dir.join("seed-11/fitness.csv"), 1);
     refused(
         &[
