@@ -15,16 +15,35 @@ use crate::error::{Error, Result};
 /// of the process (a `write_atomic` or an `AppendFile::append`, counted
 /// from 1) writes the first half of its bytes, syncs them and aborts, as
 /// a power cut or SIGKILL in the middle of that write would leave it.
-fn crash_if_due(file: &mut File, bytes: &[u8]) {
+/// With `GPU_ALIGN_STOP_AT_WRITE=K` the process instead stops itself
+/// (SIGSTOP) just before its K-th write, so that a test can act on a live
+/// process at a known point of its work, whatever the machine's speed
+/// (then continue it, or kill it there).
+fn fault_if_due(file: &mut File, bytes: &[u8]) {
     use std::sync::atomic::{AtomicU64, Ordering};
     use std::sync::OnceLock;
-    static DUE: OnceLock<Option<u64>> = OnceLock::new();
+    static DUE: OnceLock<(Option<u64>, Option<u64>)> = OnceLock::new();
     static WRITES: AtomicU64 = AtomicU64::new(0);
-    let due = *DUE.get_or_init(|| std::env::var("GPU_ALIGN_CRASH_AT_WRITE").ok()?.parse().ok());
-    if due.is_some_and(|k| WRITES.fetch_add(1, Ordering::SeqCst) + 1 == k) {
+    let (crash, stop) = *DUE.get_or_init(|| {
+        let at = |name| std::env::var(name).ok()?.parse().ok();
+        (
+            at("GPU_ALIGN_CRASH_AT_WRITE"),
+            at("GPU_ALIGN_STOP_AT_WRITE"),
+        )
+    });
+    if crash.is_none() && stop.is_none() {
+        return;
+    }
+    let write = WRITES.fetch_add(1, Ordering::SeqCst) + 1;
+    if crash == Some(write) {
         let _ = file.write_all(&bytes[..bytes.len() / 2]);
         let _ = file.sync_all();
         std::process::abort();
+    }
+    #[cfg(unix)]
+    if stop == Some(write) {
+        // SAFETY: raise has no preconditions; SIGSTOP cannot be caught.
+        unsafe { libc::raise(libc::SIGSTOP) };
     }
 }
 
@@ -35,7 +54,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let temporary = temporary_path(path);
     let written = (|| {
         let mut file = File::create(&temporary)?;
-        crash_if_due(&mut file, bytes);
+        fault_if_due(&mut file, bytes);
         file.write_all(bytes)?;
         file.sync_all()?;
         std::fs::rename(&temporary, path)
@@ -122,7 +141,7 @@ impl AppendFile {
 
     /// Appends one record and syncs it.
     pub fn append(&mut self, record: &[u8]) -> Result<()> {
-        crash_if_due(&mut self.file, record);
+        fault_if_due(&mut self.file, record);
         self.file
             .write_all(record)
             .and_then(|()| self.file.sync_data())

@@ -43,20 +43,28 @@ for round in $(seq 1 20); do
     "$G" "${args[@]}" --out "$small/run" 2> "$W/stderr" &
     pid=$!
     csv=$small/run/seed-3/fitness.csv
-    until [ -f "$csv" ] && [ "$(wc -l < "$csv")" -gt "$at" ]; do sleep 0.001; done
+    # The moment comes from the run's own rows (or its end, on a quick machine).
+    until { [ -f "$csv" ] && [ "$(wc -l < "$csv")" -gt "$at" ]; } || ! kill -0 "$pid" 2>/dev/null; do sleep 0.001; done
     dd if=/dev/zero of="$small/filler" bs=4k 2>/dev/null || true
     set +e
     wait "$pid"
     code=$?
     set -e
     rows=$(($(wc -l < "$csv") - 1))
+    rm "$small/filler"
+    if [ "$code" = 0 ]; then
+        # The run ended before the disk filled (a quick machine, or a late
+        # poll): one clean run, which must equal the reference; draw again.
+        echo "filled after $at generations: the run had finished ($rows generations)"
+        diff <(compare "$W/whole") <(compare "$small/run") || { echo "FAIL: a clean run differs" >&2; exit 1; }
+        continue
+    fi
     echo "filled after $at generations: exit $code after $rows: $(cat "$W/stderr")"
-    if [ "$code" = 0 ] || ! grep -q "No space left on device" "$W/stderr"; then
+    if ! grep -q "No space left on device" "$W/stderr"; then
         echo "FAIL: a run whose disk filled must fail saying so" >&2
         exit 1
     fi
     failed_in="$failed_in $(sed -E 's|.*/([^/]+): No space.*|\1|' "$W/stderr")"
-    rm "$small/filler"
     "$G" evolve --resume "$small/run" --backend cpu --quiet
     if ! diff <(compare "$W/whole") <(compare "$small/run"); then
         echo "FAIL: the resumed run differs from the one that never ran out of space" >&2

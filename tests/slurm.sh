@@ -125,34 +125,41 @@ say "study run (local reference)"
 say "study slurm"
 # A study directory with a space in its path: sbatch must read the quoted
 # #SBATCH --output line, and the shell the quoted exec line.
+#
+# Requeue array task 3 (ideal, seed 2) mid-evolution. Every process of
+# the study stops itself (SIGSTOP) just before its 16th write
+# (GPU_ALIGN_STOP_AT_WRITE, src/files.rs; sbatch passes the environment
+# on), a few generations in whatever the machine's speed. The loop below
+# continues every stopped process but the first of task 3, which it
+# requeues while stopped, so the requeue cannot race the end of the run.
+# The stopped process saves nothing more: the requeued task must resume
+# from its last checkpoint.
 C="$W/my cluster"
-ids=$("$G" study slurm "$W/tiny.toml" --out "$C" --seeds-per-task 1 --cpus 1 --time 00:10:00)
+ids=$(GPU_ALIGN_STOP_AT_WRITE=16 "$G" study slurm "$W/tiny.toml" --out "$C" --seeds-per-task 1 --cpus 1 --time 00:10:00)
 array=${ids%% *}
 collector=${ids##* }
 say "array $array, collection $collector"
 
-# Requeue array task 3 (ideal, seed 2) mid-evolution. Evolution is fast,
-# so the task is frozen (SIGSTOP) as soon as it has logged a few
-# generations and stays frozen until Slurm kills it: the requeue cannot
-# race the end of the run. The frozen process saves nothing more, so the
-# requeued task must resume from its last checkpoint.
 csv="$C/ideal/seeds-2-2/fitness.csv"
-task3="study task .* --out $C --index 3 "
-deadline=$((SECONDS + 120))
-until [ -f "$csv" ] && [ "$(wc -l < "$csv")" -ge 4 ]; do
-    [ $SECONDS -lt $deadline ] || { say "task 3 never got going"; squeue; cat "$C"/slurm/*.out || true; exit 1; }
-    sleep 0.01
-done
-pkill -STOP -f -- "$task3" || { say "task 3 ended before it could be frozen"; exit 1; }
-before=$(($(wc -l < "$csv") - 1))
-scontrol requeue "${array}_3"
-say "requeued task 3 after $before generations"
-
-deadline=$((SECONDS + 240))
+requeued=""
+# A hang guard, not a speed test.
+deadline=$((SECONDS + 900))
 while squeue -h -j "$array,$collector" 2>/dev/null | grep -q .; do
-    [ $SECONDS -lt $deadline ] || { say "timed out"; squeue; exit 1; }
-    sleep 1
+    [ $SECONDS -lt $deadline ] || { say "hang guard: the jobs ran past 900 s"; squeue; cat "$C"/slurm/*.out || true; exit 1; }
+    for pid in $(pgrep -f -- "$G study" || true); do
+        [ "$(ps -o state= -p "$pid" 2>/dev/null)" = T ] || continue
+        if [ -z "$requeued" ] && tr '\0' ' ' < "/proc/$pid/cmdline" | grep -q -- "--out $C --index 3 "; then
+            before=$(($(wc -l < "$csv") - 1))
+            scontrol requeue "${array}_3"
+            requeued=$pid
+            say "requeued task 3, stopped after $before generations"
+        elif [ "$pid" != "$requeued" ]; then
+            kill -CONT "$pid" 2>/dev/null || true
+        fi
+    done
+    sleep 0.2
 done
+[ -n "$requeued" ] || { say "task 3 never stopped at its write"; exit 1; }
 sacct_state=$(scontrol show job "$collector" 2>/dev/null | grep -o "JobState=[A-Z]*" || true)
 say "collection job: ${sacct_state:-gone}"
 

@@ -181,21 +181,28 @@ def test_the_gil_is_released_while_it_runs(model):
     def tick():
         while not done.is_set():
             ticks.append(time.monotonic())
-            time.sleep(0.01)
+            time.sleep(0.001)
 
     ticker = threading.Thread(target=tick)
     ticker.start()
     start = time.monotonic()
+    # 200 × 8 groups of 1500 steps on one thread: tens of milliseconds on
+    # the quickest machine, so hundreds of ticks while the GIL is free.
     model.evaluate(genes(200), trials=8, backend="cpu", threads=1)
     end = time.monotonic()
     done.set()
     ticker.join()
     during = [t for t in ticks if start < t < end]
-    # The ticker ran all along, not just before and after.
-    assert len(during) >= 0.5 * (end - start) / 0.01 * 0.5, (len(during), end - start)
+    # With the GIL held the ticker could not run at all during the call
+    # (a tick or two at its edges); released, it ticks all along, however
+    # quick or loaded the machine.
+    assert len(during) >= 5, (len(during), end - start)
 
 
-def test_ctrl_c_interrupts_a_long_evaluation(model):
+def test_ctrl_c_interrupts_a_long_evaluation():
+    # 20000 × 8 groups of 150000 steps on one thread: hours of work on any
+    # machine, in chunks of seconds, so Ctrl-C always comes mid-work.
+    model = gpu_align.Model(overrides={"arena.steps": 150000})
     big = genes(20000)
     import _thread
     import signal
@@ -213,8 +220,9 @@ def test_ctrl_c_interrupts_a_long_evaluation(model):
     finally:
         timer.join()
         signal.signal(signal.SIGINT, previous)
-    # 20000 × 8 groups take tens of seconds on one thread; Ctrl-C came after 0.5 s.
-    assert time.monotonic() - start < 10
+    # A hang guard, not a speed test: the whole evaluation would take hours;
+    # an interrupted one returns after its chunk in flight (seconds).
+    assert time.monotonic() - start < 300
     # The model is still usable afterwards.
     assert model.evaluate(genes(1), trials=1, backend="cpu").shape == (1, 1)
 

@@ -13,8 +13,8 @@ use gpu_align::evolution::{Evaluators, Evolution};
 use gpu_align::model::TrialKey;
 use gpu_align::{Config, Evaluator, Genotype, Model};
 
-use super::evolve::{spawn_long, wait_for_rows};
-use super::util::{files, gpu_align, succeeds};
+use super::evolve::spawn_long;
+use super::util::{files, gpu_align, kill_at_marks, rows, succeeds};
 
 fn fresh(name: &str) -> PathBuf {
     super::util::fresh("curriculum", name)
@@ -63,19 +63,26 @@ fn a_curriculum_resumes_exactly_across_its_stage_changes() {
 
     // Killed before, at and after each stage change, resumed each time.
     let killed = root.join("killed");
-    let mut child = spawn_long(&killed, Some(&config));
     let csv = killed.join("seed-11/fitness.csv");
-    for at_least in [3, 5, 9, 14] {
-        wait_for_rows(&csv, at_least);
-        child.kill().unwrap();
-        child.wait().unwrap();
-        child = Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+    let resume = || {
+        Command::new(env!("CARGO_BIN_EXE_gpu-align"))
             .args(["evolve", "--backend", "cpu", "--quiet", "--resume"])
             .arg(&killed)
             .spawn()
-            .unwrap();
-    }
-    assert!(child.wait().unwrap().success());
+            .unwrap()
+    };
+    let clean = kill_at_marks(
+        || spawn_long(&killed, Some(&config)),
+        resume,
+        &[
+            ("generation 3", &|| rows(&csv) >= 3),
+            ("generation 5", &|| rows(&csv) >= 5),
+            ("generation 9", &|| rows(&csv) >= 9),
+            ("generation 14", &|| rows(&csv) >= 14),
+        ],
+        || drop(std::fs::remove_dir_all(&killed)),
+    );
+    eprintln!("curriculum: 4 kills mid-work after {clean} clean runs");
     assert_eq!(files(&killed), expected);
 }
 

@@ -2,11 +2,13 @@
 //! files whatever the thread count, exact resume after SIGKILL and SIGINT,
 //! and bad input refused without touching the run directory.
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Child, Command, Output, Stdio};
 
-use super::util::{files, gpu_align, succeeds};
+use super::util::{
+    files, gpu_align, kill_at_marks, rows, signal_when, succeeds, wait_until_stopped, Ending,
+};
 
 fn fresh(name: &str) -> PathBuf {
     super::util::fresh("evolve", name)
@@ -35,12 +37,6 @@ fn evolve_on(backend: &str, out: &Path, extra: &[&str]) -> Output {
     args.extend_from_slice(&["--out", out.to_str().unwrap()]);
     args.extend_from_slice(extra);
     succeeds(&args)
-}
-
-fn rows(csv: &Path) -> usize {
-    std::fs::read_to_string(csv)
-        .map(|t| t.lines().count().saturating_sub(1))
-        .unwrap_or(0)
 }
 
 #[test]
@@ -174,7 +170,12 @@ fn gpu_runs_batched_equal_runs_alone() {
 
 /// Starts a run that takes a while: 24 genotypes × 4 trials of 600 steps a
 /// generation, under `config` if one is given.
-pub(super) fn spawn_long(out: &Path, config: Option<&Path>) -> std::process::Child {
+pub(super) fn spawn_long(out: &Path, config: Option<&Path>) -> Child {
+    long(out, config).spawn().unwrap()
+}
+
+/// The command of `spawn_long`.
+fn long(out: &Path, config: Option<&Path>) -> Command {
     let mut command = Command::new(env!("CARGO_BIN_EXE_gpu-align"));
     command
         .args([
@@ -201,18 +202,7 @@ pub(super) fn spawn_long(out: &Path, config: Option<&Path>) -> std::process::Chi
     if let Some(config) = config {
         command.arg("--config").arg(config);
     }
-    command.spawn().unwrap()
-}
-
-pub(super) fn wait_for_rows(csv: &Path, at_least: usize) {
-    let start = Instant::now();
-    while rows(csv) < at_least {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "the run made no progress"
-        );
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    command
 }
 
 fn resume(dir: &Path) -> Output {
@@ -226,6 +216,20 @@ fn resume(dir: &Path) -> Output {
     ])
 }
 
+fn resume_process(dir: &Path) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+        .args([
+            "evolve",
+            "--resume",
+            dir.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--quiet",
+        ])
+        .spawn()
+        .unwrap()
+}
+
 #[test]
 fn resumes_exactly_after_sigkill_and_sigint() {
     let whole = fresh("whole");
@@ -233,51 +237,54 @@ fn resumes_exactly_after_sigkill_and_sigint() {
     assert!(child.wait().unwrap().success());
     let expected = files(&whole);
 
-    // SIGKILL at several moments, resuming each time.
+    // SIGKILL at generations 3, 8 and 15 of 30 (the moments come from the
+    // run's own rows), resuming each time.
     let killed = fresh("killed");
-    let mut child = spawn_long(&killed, None);
-    wait_for_rows(&killed.join("seed-12/fitness.csv"), 3);
-    child.kill().unwrap();
-    child.wait().unwrap();
-    let at_kill = rows(&killed.join("seed-11/fitness.csv"));
-    assert!(
-        at_kill > 1 && at_kill < 30,
-        "killed after {at_kill} generations"
+    let (seed_11, seed_12) = (
+        killed.join("seed-11/fitness.csv"),
+        killed.join("seed-12/fitness.csv"),
     );
-    for at_least in [8, 15] {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_gpu-align"))
-            .args([
-                "evolve",
-                "--resume",
-                killed.to_str().unwrap(),
-                "--backend",
-                "cpu",
-                "--quiet",
-            ])
-            .spawn()
-            .unwrap();
-        wait_for_rows(&killed.join("seed-11/fitness.csv"), at_least);
-        child.kill().unwrap();
-        child.wait().unwrap();
-    }
-    resume(&killed);
+    let clean = kill_at_marks(
+        || spawn_long(&killed, None),
+        || resume_process(&killed),
+        &[
+            ("generation 3", &|| rows(&seed_12) >= 3),
+            ("generation 8", &|| rows(&seed_11) >= 8),
+            ("generation 15", &|| rows(&seed_11) >= 15),
+        ],
+        || drop(std::fs::remove_dir_all(&killed)),
+    );
+    eprintln!("SIGKILL: 3 kills mid-work after {clean} clean runs");
     assert_eq!(files(&killed), expected);
 
     // SIGINT: the generation in flight finishes, is saved, exit 130 with how to resume.
     let interrupted = fresh("interrupted");
-    let child = spawn_long(&interrupted, None);
-    wait_for_rows(&interrupted.join("seed-11/fitness.csv"), 4);
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(130));
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let csv = interrupted.join("seed-11/fitness.csv");
+    let mut clean = 0;
+    let stderr = loop {
+        assert!(
+            clean < 10,
+            "the run finished before SIGINT in 10 runs out of 10"
+        );
+        let mut child = spawn_long(&interrupted, None);
+        let ending = signal_when(&mut child, libc::SIGINT, Some(130), "generation 4", || {
+            rows(&csv) >= 4
+        });
+        // A SIGINT in the last generation saves all 30: too late to test anything.
+        if ending == Ending::MidWork && rows(&csv) < 30 {
+            let mut stderr = String::new();
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut stderr)
+                .unwrap();
+            break stderr;
+        }
+        clean += 1;
+        std::fs::remove_dir_all(&interrupted).unwrap();
+    };
     assert!(stderr.contains("--resume"), "{stderr}");
-    let saved = rows(&interrupted.join("seed-11/fitness.csv"));
-    assert!(saved < 30, "SIGINT came too late to test anything");
     resume(&interrupted);
     assert_eq!(files(&interrupted), expected);
 }
@@ -384,8 +391,13 @@ fn bad_input_is_refused_and_changes_nothing() {
 #[test]
 fn one_process_at_a_time_per_run_directory() {
     let dir = fresh("locked");
-    let mut child = spawn_long(&dir, None);
-    wait_for_rows(&dir.join("seed-11/fitness.csv"), 1);
+    // The run stops itself at its 10th write (a few generations in), so
+    // that it holds the directory however quick the machine.
+    let mut child = long(&dir, None)
+        .env("GPU_ALIGN_STOP_AT_WRITE", "10")
+        .spawn()
+        .unwrap();
+    wait_until_stopped(&child);
     refused(
         &[
             "evolve",

@@ -4,9 +4,8 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
 
-use super::util::{gpu_align, succeeds};
+use super::util::{gpu_align, kill_at_marks, kill_when, rows, succeeds, Ending};
 
 fn fresh(name: &str) -> PathBuf {
     super::util::fresh("experiments", name)
@@ -162,24 +161,24 @@ fn post_evaluation_resumes_after_sigkill() {
         "-q",
     ];
     succeeds(&[&["post-evaluate", whole.to_str().unwrap()][..], &args].concat());
-    let mut child = Command::new(env!("CARGO_BIN_EXE_gpu-align"))
-        .arg("post-evaluate")
-        .arg(&dir)
-        .args(args)
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let post = || {
+        Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+            .arg("post-evaluate")
+            .arg(&dir)
+            .args(args)
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap()
+    };
     let csv = dir.join("seed-4/post.csv");
-    let start = Instant::now();
-    while std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count()) < 3 {
-        assert!(start.elapsed() < Duration::from_secs(60));
-        std::thread::sleep(Duration::from_millis(1));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
-    let partial = post_csv(&dir.join("seed-4")).len();
-    assert!(partial < 6, "killed too late ({partial} rows)");
-    succeeds(&[&["post-evaluate", dir.to_str().unwrap()][..], &args].concat());
+    // Killed once its second row of seed 4 is written, then resumed to the end.
+    let clean = kill_at_marks(
+        post,
+        post,
+        &[("the second row of seed 4", &|| rows(&csv) >= 2)],
+        || drop(evolved("post-killed")),
+    );
+    eprintln!("post-evaluate: killed mid-work after {clean} clean runs");
     for seed in ["seed-3", "seed-4"] {
         assert_eq!(
             post_csv(&dir.join(seed)),
@@ -219,13 +218,14 @@ fn post_evaluation_refuses_unfinished_or_foreign_directories() {
         .arg(&run)
         .spawn()
         .unwrap();
-    let start = Instant::now();
-    while std::fs::read_to_string(run.join("fitness.csv")).map_or(0, |t| t.lines().count()) < 3 {
-        assert!(start.elapsed() < Duration::from_secs(60));
-        std::thread::sleep(Duration::from_millis(1));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    let ending = kill_when(&mut child, "generation 3", || {
+        rows(&run.join("fitness.csv")) >= 3
+    });
+    assert_eq!(
+        ending,
+        Ending::MidWork,
+        "200 generations ran before the poll saw the third"
+    );
     let out = gpu_align(&["post-evaluate", run.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");

@@ -1,19 +1,22 @@
 //! Long runs survive faults: `evolve --runs 10`, `post-evaluate` and a
 //! study, each hit by 20 faults and resumed after each, end with the files
-//! of an uninterrupted run. Half the faults are SIGKILL at a random moment
-//! (in an evaluation or between generations); the other half abort the
-//! process in the middle of its K-th file write, K random
-//! (`GPU_ALIGN_CRASH_AT_WRITE`, src/files.rs): a checkpoint, a CSV row or
-//! a result half written.
+//! of an uninterrupted run. Half the faults are SIGKILL at a moment drawn
+//! from the run's own progress (in an evaluation, between writes or
+//! between generations); the other half abort the process in the middle
+//! of its K-th file write, K random (`GPU_ALIGN_CRASH_AT_WRITE`,
+//! src/files.rs): a checkpoint, a CSV row or a result half written. Every
+//! fault counted landed mid-work, on any machine: a process that finished
+//! first is a clean run, checked and started over.
 
+use std::collections::BTreeMap;
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use rand::{Rng, SeedableRng};
 
-use super::util::{files, succeeds};
+use super::util::{files, succeeds, wait_for, Ending};
 
 fn fresh(name: &str) -> PathBuf {
     super::util::fresh("faults", name)
@@ -39,65 +42,95 @@ fn progress(dir: &Path) -> usize {
         .sum()
 }
 
-/// Runs `first` once and then `again` until 20 faults have hit them, then
-/// `again` to the end. Returns the write numbers the aborts came at.
+/// The faults each test lands: this many SIGKILLs mid-work and as many
+/// aborts mid-write.
+const FAULTS: usize = 10;
+
+/// Runs `first` (the work from its start) and then `again` (resumes),
+/// faulting one process after another until `FAULTS` SIGKILLs have landed
+/// mid-work and `FAULTS` aborts mid-write, alternately; then `again` to
+/// the end. A kill's moment comes from the work's own progress: once the
+/// CSV rows under `dir` reach a mark drawn from the rows still to come
+/// (`total` in all), and a random 0–5 ms later, so that kills land in
+/// evaluations, between writes and between generations. A process that
+/// finishes before its fault (the delay, or the abort's write number,
+/// outlasted the work left) is a clean run: its files must be those of
+/// the run never interrupted (`expected`), and `reset` starts the work
+/// over. Returns the write numbers the aborts came at and the clean runs.
+#[allow(clippy::too_many_arguments)]
 fn fault_and_resume(
     first: &[&str],
     again: &[&str],
     dir: &Path,
+    total: usize,
     max_write: u64,
     seed: u64,
-) -> Vec<u64> {
+    expected: &BTreeMap<String, Vec<u8>>,
+    reset: impl Fn(),
+) -> (Vec<u64>, usize) {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut aborted_at = vec![];
-    for fault in 0..20 {
-        let args = if fault == 0 { first } else { again };
+    let (mut kills, mut aborted_at, mut clean) = (0, vec![], 0);
+    let mut from_start = true;
+    while kills < FAULTS || aborted_at.len() < FAULTS {
+        assert!(clean < 20, "20 clean runs before the faults landed");
+        let fault = kills + aborted_at.len();
         let mut command = Command::new(env!("CARGO_BIN_EXE_gpu-align"));
         command
-            .args(args)
+            .args(if from_start { first } else { again })
             .stdout(Stdio::null())
             .stderr(Stdio::null());
-        if fault % 2 == 1 {
+        let ending = if kills > aborted_at.len() {
             let k = rng.random_range(1..=max_write);
             let out = command
                 .env("GPU_ALIGN_CRASH_AT_WRITE", k.to_string())
                 .stderr(Stdio::piped())
                 .output()
                 .unwrap();
-            assert_eq!(
-                out.status.signal(),
-                Some(6),
-                "fault {fault}: not aborted at its write {k} ({}): {}",
-                out.status,
-                String::from_utf8_lossy(&out.stderr)
-            );
-            aborted_at.push(k);
-        } else {
-            let before = progress(dir);
-            let mut child = command.spawn().unwrap();
-            let start = Instant::now();
-            while progress(dir) <= before {
+            if out.status.signal() == Some(6) {
+                aborted_at.push(k);
+                Ending::MidWork
+            } else {
                 assert!(
-                    start.elapsed() < Duration::from_secs(60),
-                    "fault {fault}: no progress"
+                    out.status.success(),
+                    "fault {fault}: neither aborted at its write {k} nor finished ({}): {}",
+                    out.status,
+                    String::from_utf8_lossy(&out.stderr)
                 );
-                assert!(
-                    child.try_wait().unwrap().is_none(),
-                    "fault {fault}: ended before the kill"
-                );
-                std::thread::sleep(Duration::from_millis(1));
+                Ending::Finished
             }
-            std::thread::sleep(Duration::from_micros(rng.random_range(0..20_000)));
-            assert!(
-                child.try_wait().unwrap().is_none(),
-                "fault {fault}: finished before the kill"
+        } else {
+            let done = progress(dir);
+            let spread = (total - done) / (FAULTS - kills + 1);
+            let mark = done + 1 + rng.random_range(0..spread.max(1));
+            let delay = Duration::from_micros(rng.random_range(0..5_000));
+            let mut child = command.spawn().unwrap();
+            let what = format!("fault {fault}: row {mark} of {total}");
+            if wait_for(&mut child, &what, || progress(dir) >= mark) {
+                std::thread::sleep(delay);
+                let _ = child.kill();
+            }
+            let status = child.wait().unwrap();
+            if status.signal() == Some(9) {
+                kills += 1;
+                Ending::MidWork
+            } else {
+                assert!(status.success(), "{what}: {status}");
+                Ending::Finished
+            }
+        };
+        from_start = ending == Ending::Finished;
+        if from_start {
+            assert_eq!(
+                &files(dir),
+                expected,
+                "fault {fault}: a clean run after faults"
             );
-            child.kill().unwrap();
-            child.wait().unwrap();
+            clean += 1;
+            reset();
         }
     }
     succeeds(again);
-    aborted_at
+    (aborted_at, clean)
 }
 
 #[test]
@@ -129,6 +162,7 @@ fn evolve_survives_20_faults() {
     };
     let whole = fresh("evolve-whole");
     succeeds(&run(&whole).iter().map(String::as_str).collect::<Vec<_>>());
+    let expected = files(&whole);
     let hit = fresh("evolve-hit");
     let first = run(&hit);
     let first: Vec<&str> = first.iter().map(String::as_str).collect();
@@ -142,9 +176,18 @@ fn evolve_survives_20_faults() {
     ];
     // A generation of 10 runs writes 21 times: a fitness.csv row and a
     // best per run, then the checkpoint.
-    let aborted = fault_and_resume(&first, &again, &hit, 42, 1);
-    eprintln!("evolve: aborted mid-write at writes {aborted:?}");
-    assert_eq!(files(&hit), files(&whole));
+    let (aborted, clean) = fault_and_resume(
+        &first,
+        &again,
+        &hit,
+        progress(&whole),
+        42,
+        1,
+        &expected,
+        || drop(std::fs::remove_dir_all(&hit)),
+    );
+    eprintln!("evolve: {FAULTS} kills mid-work, aborts mid-write at writes {aborted:?}, {clean} clean runs");
+    assert_eq!(files(&hit), expected);
 }
 
 #[test]
@@ -181,7 +224,18 @@ fn post_evaluate_survives_20_faults() {
         assert!(status.success());
         dir
     };
-    let (whole, hit) = (copy("post-whole"), copy("post-hit"));
+    let (whole, hit) = (copy("post-whole"), fresh("post-hit"));
+    let reset = || {
+        let _ = std::fs::remove_dir_all(&hit);
+        let status = Command::new("cp")
+            .arg("-r")
+            .arg(&evolved)
+            .arg(&hit)
+            .status()
+            .unwrap();
+        assert!(status.success());
+    };
+    reset();
     let args = |dir: &Path| -> Vec<String> {
         [
             "post-evaluate",
@@ -199,12 +253,22 @@ fn post_evaluate_survives_20_faults() {
         .collect()
     };
     succeeds(&args(&whole).iter().map(String::as_str).collect::<Vec<_>>());
+    let expected = files(&whole);
     let again = args(&hit);
     let again: Vec<&str> = again.iter().map(String::as_str).collect();
     // A batch of 300 groups is one generation's best: a post.csv row.
-    let aborted = fault_and_resume(&again, &again, &hit, 3, 2);
-    eprintln!("post-evaluate: aborted mid-write at writes {aborted:?}");
-    assert_eq!(files(&hit), files(&whole));
+    let (aborted, clean) = fault_and_resume(
+        &again,
+        &again,
+        &hit,
+        progress(&whole),
+        3,
+        2,
+        &expected,
+        reset,
+    );
+    eprintln!("post-evaluate: {FAULTS} kills mid-work, aborts mid-write at writes {aborted:?}, {clean} clean runs");
+    assert_eq!(files(&hit), expected);
 
     // An abort at each of the first writes of a new post-evaluation (its
     // progress, then its first row): the next run goes on from there.
@@ -272,10 +336,20 @@ overrides = { "channel.medium" = "ideal" }
     };
     let whole = fresh("study-whole");
     succeeds(&args(&whole).iter().map(String::as_str).collect::<Vec<_>>());
+    let expected = files(&whole);
     let hit = fresh("study-hit");
     let again = args(&hit);
     let again: Vec<&str> = again.iter().map(String::as_str).collect();
-    let aborted = fault_and_resume(&again, &again, &hit, 60, 3);
-    eprintln!("study: aborted mid-write at writes {aborted:?}");
-    assert_eq!(files(&hit), files(&whole));
+    let (aborted, clean) = fault_and_resume(
+        &again,
+        &again,
+        &hit,
+        progress(&whole),
+        60,
+        3,
+        &expected,
+        || drop(std::fs::remove_dir_all(&hit)),
+    );
+    eprintln!("study: {FAULTS} kills mid-work, aborts mid-write at writes {aborted:?}, {clean} clean runs");
+    assert_eq!(files(&hit), expected);
 }

@@ -14,6 +14,8 @@ use gpu_align::study::Study;
 use gpu_align::{Config, Genotype, Model};
 use proptest::prelude::*;
 
+use super::util::HANG_GUARD;
+
 fn fresh(name: &str) -> std::path::PathBuf {
     super::util::fresh("fuzz", name)
 }
@@ -249,9 +251,9 @@ proptest! {
             if let Some(status) = child.try_wait().unwrap() {
                 break status;
             }
-            if start.elapsed() > Duration::from_secs(60) {
+            if start.elapsed() > HANG_GUARD {
                 child.kill().unwrap();
-                prop_assert!(false, "{args:?} ran past a minute");
+                prop_assert!(false, "hang guard: {args:?} ran past {HANG_GUARD:?}");
             }
             std::thread::sleep(Duration::from_millis(5));
         };

@@ -3,11 +3,9 @@
 //! bad study files refused before anything runs. (tests/slurm.sh runs a
 //! study on a real Slurm.)
 
+use super::util::{gpu_align, kill_at_marks, rows};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
-
-use super::util::gpu_align;
 
 fn fresh(name: &str) -> PathBuf {
     super::util::fresh("study", name)
@@ -81,11 +79,8 @@ fn a_study_resumes_after_sigkill_and_any_split_gives_the_same_results() {
 
     // Killed twice mid-study (once while evolving the second condition), then finished.
     let killed = fresh("killed");
-    for csv in [
-        "slotted/seeds-1-2/seed-1/fitness.csv",
-        "ideal/seeds-1-2/seed-2/fitness.csv",
-    ] {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+    let study = || {
+        Command::new(env!("CARGO_BIN_EXE_gpu-align"))
             .args([
                 "study",
                 "run",
@@ -98,24 +93,22 @@ fn a_study_resumes_after_sigkill_and_any_split_gives_the_same_results() {
             .stderr(Stdio::null())
             .stdout(Stdio::null())
             .spawn()
-            .unwrap();
-        let path = killed.join(csv);
-        let start = Instant::now();
-        while std::fs::read_to_string(&path).map_or(0, |t| t.lines().count()) < 4 {
-            assert!(
-                start.elapsed() < Duration::from_secs(60),
-                "no progress on {csv}"
-            );
-            std::thread::sleep(Duration::from_millis(1));
-        }
-        child.kill().unwrap();
-        child.wait().unwrap();
-        assert!(
-            !killed.join("results.csv").exists(),
-            "killed before the end"
-        );
-    }
-    run(&file, &killed, &[]);
+            .unwrap()
+    };
+    let (slotted, ideal) = (
+        killed.join("slotted/seeds-1-2/seed-1/fitness.csv"),
+        killed.join("ideal/seeds-1-2/seed-2/fitness.csv"),
+    );
+    let clean = kill_at_marks(
+        study,
+        study,
+        &[
+            ("slotted seed 1, generation 3", &|| rows(&slotted) >= 3),
+            ("ideal seed 2, generation 3", &|| rows(&ideal) >= 3),
+        ],
+        || drop(std::fs::remove_dir_all(&killed)),
+    );
+    eprintln!("study: 2 kills mid-work after {clean} clean runs");
     assert_eq!(std::fs::read(killed.join("results.csv")).unwrap(), results);
 
     // One seed per task: other run directories, the same results.

@@ -2,7 +2,10 @@
 //! running the binary.
 
 use std::collections::BTreeMap;
+use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
+use std::process::Child;
+use std::time::{Duration, Instant};
 
 use gpu_align::config::{Layout, Medium};
 use gpu_align::cpu::lanes::{F32s, Mask, U32s};
@@ -144,4 +147,120 @@ pub fn without_wall_clock(csv: &[u8]) -> Vec<u8> {
         .collect::<Vec<_>>()
         .join("\n")
         .into_bytes()
+}
+
+/// How long a child may take to reach its next mark of progress before a
+/// test calls it hung. A hang guard only, never a verdict on speed: a
+/// one-core machine under load and the portable lanes stay far inside it.
+pub const HANG_GUARD: Duration = Duration::from_secs(900);
+
+/// Rows of a CSV file, its header aside (0 while it does not exist).
+pub fn rows(csv: &Path) -> usize {
+    std::fs::read_to_string(csv).map_or(0, |t| t.lines().count().saturating_sub(1))
+}
+
+/// How a child that a test meant to stop mid-work ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// The signal landed while the child was still at work.
+    MidWork,
+    /// The child finished on its own first (exit 0): a clean run.
+    Finished,
+}
+
+/// Waits until `reached()` holds or the child exits. Returns whether the
+/// child is still running; a child that exits must have succeeded.
+pub fn wait_for(child: &mut Child, what: &str, reached: impl Fn() -> bool) -> bool {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            assert!(status.success(), "{what}: the child failed first: {status}");
+            return false;
+        }
+        if reached() {
+            return true;
+        }
+        assert!(
+            start.elapsed() < HANG_GUARD,
+            "hang guard: {what} not reached in {HANG_GUARD:?}"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// Sends `signal` to the child once `reached()` holds, and waits for it.
+/// MidWork where the signal came while the child was at work (it then died
+/// of the signal, or exited with `interrupted`, the code it gives on one),
+/// Finished where it had already exited 0.
+pub fn signal_when(
+    child: &mut Child,
+    signal: i32,
+    interrupted: Option<i32>,
+    what: &str,
+    reached: impl Fn() -> bool,
+) -> Ending {
+    if wait_for(child, what, reached) {
+        // SAFETY: kill has no preconditions; the child is not yet reaped.
+        unsafe { libc::kill(child.id() as i32, signal) };
+    }
+    let status = child.wait().unwrap();
+    if status.signal() == Some(signal) || (interrupted.is_some() && status.code() == interrupted) {
+        Ending::MidWork
+    } else {
+        assert!(status.success(), "{what}: {status}");
+        Ending::Finished
+    }
+}
+
+/// SIGKILLs the child once `reached()` holds (see `signal_when`).
+pub fn kill_when(child: &mut Child, what: &str, reached: impl Fn() -> bool) -> Ending {
+    signal_when(child, libc::SIGKILL, None, what, reached)
+}
+
+/// Kills a resumable run at each of `marks` in turn: `start` spawns its
+/// first process, `resume` each one after a kill, and the last resume runs
+/// to the end. A run that finishes before a kill lands (a quick machine,
+/// or a late poll) is one clean run, not a failure: `reset` clears its
+/// directory and the schedule starts over, at most 10 times. Returns the
+/// number of clean runs it took; every kill of the last schedule landed
+/// mid-work.
+pub fn kill_at_marks(
+    mut start: impl FnMut() -> Child,
+    mut resume: impl FnMut() -> Child,
+    marks: &[(&str, &dyn Fn() -> bool)],
+    mut reset: impl FnMut(),
+) -> usize {
+    'schedule: for clean in 0..10 {
+        let mut child = start();
+        for (what, reached) in marks {
+            if kill_when(&mut child, what, reached) == Ending::Finished {
+                eprintln!("finished before the kill at {what}: a clean run, drawn again");
+                reset();
+                continue 'schedule;
+            }
+            child = resume();
+        }
+        let status = child.wait().unwrap();
+        assert!(status.success(), "the last resume: {status}");
+        return clean;
+    }
+    panic!("the run finished before its kills in 10 schedules out of 10")
+}
+
+/// Waits until the child has stopped itself (`GPU_ALIGN_STOP_AT_WRITE`,
+/// src/files.rs): its state in /proc is `T`.
+pub fn wait_until_stopped(child: &Child) {
+    let stat = format!("/proc/{}/stat", child.id());
+    let start = Instant::now();
+    // The state follows the parenthesised command name.
+    while !std::fs::read_to_string(&stat).is_ok_and(|s| {
+        s.rsplit_once(") ")
+            .is_some_and(|(_, rest)| rest.starts_with('T'))
+    }) {
+        assert!(
+            start.elapsed() < HANG_GUARD,
+            "hang guard: the child never stopped at its write"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
 }
