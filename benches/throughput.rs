@@ -46,7 +46,7 @@ fn throughput(c: &mut Criterion) {
         ("gpu-robots", ThreadLayout::Robots),
         ("gpu-groups", ThreadLayout::Groups),
     ] {
-        match GpuContext::new() {
+        match GpuContext::new(true) {
             Ok(ctx) => {
                 eprintln!("{name}: {}", ctx.describe());
                 let options = GpuOptions {

@@ -48,18 +48,27 @@ run)
     # CPU against GPU trial by trial, with the exact SPIR-V and without it
     # (wgpu's own compilation): an evolved genotype, N = 6, slotted, 200
     # trials each of seeds 11 and 12.
-    for exact in 1 0; do
+    for exact in on off; do
         for s in 11 12; do
             e=(evaluate --genotype examples/evolved.json --robots 6 --trials 200 --seed "$s" --json)
             "$G" "${e[@]}" --backend cpu > "$out/cpu-$s.json"
-            GPU_ALIGN_EXACT_SHADERS=$exact "$G" "${e[@]}" --backend gpu > "$out/gpu-$s-exact$exact.json"
-            python3 scripts/agreement.py "$out/cpu-$s.json" "$out/gpu-$s-exact$exact.json" \
-                "seed $s, exact shaders $exact" | tee -a "$out/agreement.txt"
+            "$G" "${e[@]}" --backend gpu --gpu-exact "$exact" > "$out/gpu-$s-exact-$exact.json"
+            python3 scripts/agreement.py "$out/cpu-$s.json" "$out/gpu-$s-exact-$exact.json" \
+                "seed $s, --gpu-exact $exact" | tee -a "$out/agreement.txt"
         done
     done
 
-    # Throughput of both layouts against the CPU path, same run.
+    # Throughput of both layouts against the CPU path, each with the exact
+    # shaders and without (bench measures both), same run; then what
+    # exactness costs: the fused rows' robot-steps/s over the exact ones'.
     "$G" bench --groups 640,8192,65536 --steps 300 --repeats 5 --json -o "$out/bench.json" --force
+    python3 - "$out/bench.json" <<'PY' | tee "$out/exact-cost.txt"
+import json, sys
+for m in json.load(open(sys.argv[1])):
+    if m.get("fused_over_exact"):
+        print(f"N = {m['robots']}, {m['groups']} groups, {m['layout'] or 'default'} layout: "
+              f"fused {m['robot_steps_per_second'] / 1e6:.1f} M/s, {m['fused_over_exact']:.2f}x the exact shaders")
+PY
     "$G" bench --groups 8192 --robots 2,4,8,16 --steps 300 --repeats 3 --json -o "$out/bench-robots.json" --force
     "$G" bench --groups 1024 --robots 32,64,128,256,512,1024 --steps 100 --repeats 3 --json -o "$out/bench-large.json" --force
     # Large groups: the workgroup and swarm layouts, one batch of ~1M robots per N, on disc

@@ -32,7 +32,9 @@ pub trait Evaluator {
     /// What runs the model, for logs and benches ("cpu, 2 threads").
     fn describe(&self) -> String;
 
-    /// Which backend this is: "cpu" or "gpu". Run directories record it.
+    /// Which backend this is: "cpu", "gpu" (the exact shaders) or
+    /// "gpu-fused" (the driver's own compilation, `--gpu-exact off` or a
+    /// platform without the exact path). Run directories record it.
     fn backend(&self) -> &'static str;
 
     /// Whether its results are the CPU path's, bit for bit: the CPU path

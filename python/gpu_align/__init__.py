@@ -98,18 +98,28 @@ class Model:
     takes the TOML's dotted names as they are. A key the config does not
     have, or a value it refuses, raises ``ValueError`` naming the key.
 
+    ``gpu_exact`` (the CLI's ``--gpu-exact``): True, the GPU computes the
+    CPU path's floats bit for bit (on Vulkan); False, the driver may fuse
+    multiply-adds, faster on a GPU and equal to the CPU path to rounding.
+
     The GPU context is made on the first call that uses it and kept. One
     Model serves one call at a time; calls from other threads wait their
     turn (with the GIL released), and give the same numbers.
     """
 
-    def __init__(self, config: Union[None, PathLike, Mapping[str, Mapping[str, Any]]] = None, **overrides: Any):
+    def __init__(
+        self,
+        config: Union[None, PathLike, Mapping[str, Mapping[str, Any]]] = None,
+        *,
+        gpu_exact: bool = True,
+        **overrides: Any,
+    ):
         if config is not None and not isinstance(config, Mapping):
             config = os.fspath(config)
         elif isinstance(config, Mapping):
             config = {section: dict(values) for section, values in config.items()}
         dotted = {_dotted(name): value for name, value in overrides.items()}
-        self._native = _native.Model(config, dotted)
+        self._native = _native.Model(config, dotted, gpu_exact)
 
     @property
     def robots(self) -> int:

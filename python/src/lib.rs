@@ -55,10 +55,11 @@ impl Backend {
 
 /// The evaluators a Model has made so far: one per CPU thread count, and
 /// one GPU context for the Model's life (or the reason there is none).
-#[derive(Default)]
 struct Evaluators {
     cpu: Vec<(Option<usize>, CpuEvaluator)>,
     gpu: Option<Result<GpuEvaluator, String>>,
+    /// The GPU's shaders: exact (bit for bit the CPU path) or fused.
+    gpu_exact: bool,
 }
 
 impl Evaluators {
@@ -92,7 +93,7 @@ impl Evaluators {
 
     fn gpu_evaluator(&mut self, model: &gpu_align::Model) -> &mut Result<GpuEvaluator, String> {
         self.gpu.get_or_insert_with(|| {
-            GpuContext::new()
+            GpuContext::new(self.gpu_exact)
                 .and_then(|ctx| GpuEvaluator::new(ctx, model.clone()))
                 .map_err(|e| e.to_string())
         })
@@ -237,12 +238,15 @@ impl Model {
 #[pymethods]
 impl Model {
     /// `config`: a TOML file's path, a dict of sections (as the TOML), or
-    /// None for the defaults; `overrides`: dotted keys to values.
+    /// None for the defaults; `overrides`: dotted keys to values;
+    /// `gpu_exact`: the GPU computes the CPU path's floats bit for bit
+    /// (True, on Vulkan) or lets the driver fuse multiply-adds (False).
     #[new]
-    #[pyo3(signature = (config = None, overrides = None))]
+    #[pyo3(signature = (config = None, overrides = None, gpu_exact = true))]
     fn new(
         config: Option<&Bound<'_, PyAny>>,
         overrides: Option<&Bound<'_, PyDict>>,
+        gpu_exact: bool,
     ) -> PyResult<Model> {
         // A dict config is the defaults with its sections' keys as dotted
         // overrides; the keyword overrides come after, so they win.
@@ -273,7 +277,11 @@ impl Model {
         let config = base.with_overrides(&table).map_err(PyValueError::new_err)?;
         Ok(Model {
             model: gpu_align::Model::new(config).map_err(py_error)?,
-            evaluators: Mutex::default(),
+            evaluators: Mutex::new(Evaluators {
+                cpu: vec![],
+                gpu: None,
+                gpu_exact,
+            }),
         })
     }
 

@@ -82,6 +82,19 @@ def test_the_swarm_options_reach_both_backends():
         gpu_align.Model(layout="line", robots=2, arena_spacing_m=1.0, fitness_pairs="earshot")
 
 
+def test_gpu_exact_is_a_keyword():
+    # Exact shaders: the CPU path's bits; fused: the driver's own
+    # compilation, which on lavapipe contracts nothing either, so the two
+    # agree to rounding here and the description says which ran.
+    g = genes(6).astype(np.float32)
+    exact = gpu_align.Model(robots=4, steps=200)
+    fused = gpu_align.Model(robots=4, steps=200, gpu_exact=False)
+    cpu = exact.evaluate(g, trials=3, backend="cpu")
+    np.testing.assert_array_equal(exact.evaluate(g, trials=3, backend="gpu"), cpu)
+    np.testing.assert_allclose(fused.evaluate(g, trials=3, backend="gpu"), cpu, atol=1e-3)
+    assert "exact" in exact.describe("gpu") and "fused" in fused.describe("gpu")
+
+
 def test_shapes_and_dtypes(model):
     g = genes(4)
     assert model.evaluate(g, trials=3, backend="cpu").shape == (4, 3)
@@ -202,7 +215,7 @@ def test_the_gil_is_released_while_it_runs(model):
 def test_ctrl_c_interrupts_a_long_evaluation():
     # 20000 × 8 groups of 150000 steps on one thread: hours of work on any
     # machine, in chunks of seconds, so Ctrl-C always comes mid-work.
-    model = gpu_align.Model(overrides={"arena.steps": 150000})
+    model = gpu_align.Model(steps=150000)
     big = genes(20000)
     import _thread
     import signal

@@ -204,9 +204,27 @@ pub struct GpuArgs {
     /// (lavapipe's loop cap) is an error, never a fitness.
     #[arg(long, value_name = "STEPS", value_parser = clap::value_parser!(u32).range(1..))]
     pub gpu_steps_per_dispatch: Option<u32>,
+    /// `on`: the shaders compute the CPU path's floats bit for bit (every
+    /// float operation NoContraction, on Vulkan). `off`: the driver may
+    /// fuse multiply-adds, faster on a GPU, equal to the CPU path to
+    /// rounding only (a run records which; docs/EXACTNESS.md).
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    pub gpu_exact: Switch,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Switch {
+    #[default]
+    On,
+    Off,
 }
 
 impl GpuArgs {
+    /// A device with the shaders `--gpu-exact` asks for.
+    pub fn context(&self) -> gpu_align::Result<GpuContext> {
+        GpuContext::new(self.gpu_exact == Switch::On)
+    }
+
     pub fn options(&self) -> GpuOptions {
         GpuOptions {
             layout: self.gpu_layout,
@@ -223,7 +241,7 @@ impl BackendArgs {
         };
         let gpu = |model| -> gpu_align::Result<Box<dyn Evaluator>> {
             Ok(Box::new(GpuEvaluator::with_options(
-                GpuContext::new()?,
+                self.gpu.context()?,
                 model,
                 self.gpu.options(),
             )?))
@@ -231,7 +249,7 @@ impl BackendArgs {
         match self.backend {
             Backend::Cpu => cpu(model),
             Backend::Gpu => gpu(model),
-            Backend::Auto => match GpuContext::new() {
+            Backend::Auto => match self.gpu.context() {
                 Ok(ctx) if ctx.preferred_over_cpu() => {
                     match GpuEvaluator::with_options(ctx, model.clone(), self.gpu.options()) {
                         Ok(g) => Ok(Box::new(g)),

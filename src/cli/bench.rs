@@ -1,8 +1,8 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use super::args::{refuse_existing, ArenaArgs, Backend, BackendArgs, GpuArgs, OutputArgs};
-use gpu_align::experiments::bench::{gpu_over_cpu, measure, Measurement};
+use super::args::{refuse_existing, ArenaArgs, Backend, BackendArgs, GpuArgs, OutputArgs, Switch};
+use gpu_align::experiments::bench::{fused_over_exact, gpu_over_cpu, measure, Measurement};
 use gpu_align::gpu::ThreadLayout;
 use gpu_align::plots::{Chart, Series};
 use gpu_align::Model;
@@ -33,6 +33,12 @@ pub struct Args {
     /// Build the GPU kernel with wgpu's runtime checks.
     #[arg(long)]
     gpu_checks: bool,
+    /// The GPU shaders to measure, in turn (`on,off`): `on` the exact ones
+    /// (bit for bit the CPU path), `off` the driver's own compilation with
+    /// fused multiply-adds. An adapter without the exact path (not Vulkan)
+    /// has only `off`: its `on` row is skipped where `off` is measured too.
+    #[arg(long, value_enum, value_delimiter = ',', num_args = 1.., default_values_t = [Switch::On, Switch::Off])]
+    gpu_exact: Vec<Switch>,
     /// Steps per GPU dispatch instead of what the adapter's limits allow.
     #[arg(long, value_name = "STEPS", value_parser = clap::value_parser!(u32).range(1..))]
     gpu_steps_per_dispatch: Option<u32>,
@@ -81,11 +87,14 @@ fn evaluators(args: &Args, robots: u32) -> Vec<BackendArgs> {
     };
     let mut out: Vec<BackendArgs> = vec![];
     for &backend in &args.backends {
-        let layouts: Vec<Option<ThreadLayout>> = match backend {
-            Backend::Cpu => vec![None],
-            _ => gpu_layouts.iter().map(|&l| Some(l)).collect(),
+        let layouts: Vec<(Option<ThreadLayout>, Switch)> = match backend {
+            Backend::Cpu => vec![(None, Switch::On)],
+            _ => gpu_layouts
+                .iter()
+                .flat_map(|&l| args.gpu_exact.iter().map(move |&e| (Some(l), e)))
+                .collect(),
         };
-        for gpu_layout in layouts {
+        for (gpu_layout, gpu_exact) in layouts {
             out.push(BackendArgs {
                 backend,
                 threads: args.threads,
@@ -93,6 +102,7 @@ fn evaluators(args: &Args, robots: u32) -> Vec<BackendArgs> {
                     gpu_layout,
                     gpu_checks: args.gpu_checks,
                     gpu_steps_per_dispatch: args.gpu_steps_per_dispatch,
+                    gpu_exact,
                 },
             });
         }
@@ -102,11 +112,14 @@ fn evaluators(args: &Args, robots: u32) -> Vec<BackendArgs> {
 }
 
 fn row(m: &Measurement) -> String {
-    let ratio = m
+    let mut ratio = m
         .gpu_over_cpu
         .map_or(String::new(), |r| format!("  {r:>6.2}× cpu"));
+    if let Some(r) = m.fused_over_exact {
+        ratio += &format!("  {r:.2}× exact");
+    }
     format!(
-        "{:<4} {:<64} {:>6} groups  N = {:<4}  T = {}  {:>8.3} s [{:.3}, {:.3}]  {:>8.2} M robot-steps/s  tables {:.2} s  peak {}{ratio}",
+        "{:<9} {:<64} {:>6} groups  N = {:<4}  T = {}  {:>8.3} s [{:.3}, {:.3}]  {:>8.2} M robot-steps/s  tables {:.2} s  peak {}{ratio}",
         m.backend,
         m.adapter,
         m.groups,
@@ -204,6 +217,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             None => args.groups.clone(),
         };
         for backend in evaluators(&args, robots) {
+            let wants_exact = backend.gpu.gpu_exact == Switch::On;
             let mut evaluator = match backend.evaluator(model.clone()) {
                 // Past the adapter's workgroup, the workgroup layout cannot go.
                 Err(e @ gpu_align::Error::DoesNotFit(_)) if backend.backend != Backend::Cpu => {
@@ -212,9 +226,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 }
                 evaluator => evaluator?,
             };
+            if backend.backend != Backend::Cpu
+                && wants_exact
+                && !evaluator.exact()
+                && args.gpu_exact.contains(&Switch::Off)
+            {
+                eprintln!(
+                    "gpu-align: note: {} has no exact shaders (not Vulkan); measured once, as gpu-fused",
+                    evaluator.describe()
+                );
+                continue;
+            }
             for &groups in &groups {
                 let mut m = measure(&model, evaluator.as_mut(), groups as usize, args.repeats)?;
+                m.layout = backend.gpu.gpu_layout.map(ThreadLayout::name);
                 m.gpu_over_cpu = gpu_over_cpu(&rows, &m);
+                m.fused_over_exact = fused_over_exact(&rows, &m);
                 m.tables_seconds = tables_seconds;
                 if !args.json {
                     writeln!(out, "{}", row(&m))?;

@@ -140,6 +140,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(dir) => {
             let mut evolution = Evolution::resume(dir)?;
             if let Some(generations) = args.generations {
+                // The evaluator first: a backend the run cannot continue on
+                // is refused before the extension is written.
+                if generations > evolution.generations_done() {
+                    let mut evaluators =
+                        Evaluators::new(evolution.config(), |m| args.backend.evaluator(m))?;
+                    evolution.check_backend(evaluators.target().backend())?;
+                    evolution.extend(generations, &command)?;
+                    return evolve(&mut evolution, &mut evaluators, &args, &interrupted);
+                }
                 evolution.extend(generations, &command)?;
             }
             evolution
@@ -176,14 +185,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     let mut evaluators = Evaluators::new(evolution.config(), |m| args.backend.evaluator(m))?;
-    let evaluator = evaluators.target();
-    if !evolution.backend().ends_with(evaluator.backend()) && !evaluator.exact() && !args.quiet {
-        eprintln!(
-            "gpu-align: warning: generations so far ran on {}, the rest runs on {} without the exact shaders: results are reproducible per backend only",
-            evolution.backend(),
-            evaluator.backend()
-        );
-    }
+    evolution.check_backend(evaluators.target().backend())?;
     evolve(&mut evolution, &mut evaluators, &args, &interrupted)
 }
 

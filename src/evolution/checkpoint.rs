@@ -28,7 +28,8 @@ pub struct Header {
     pub written_by: String,
     /// The resolved config as TOML; config.toml in the run directory must still say this.
     pub config: String,
-    /// The backend kind ("cpu" or "gpu") that evaluated the generations so far.
+    /// The backend kinds (`Evaluator::backend`: "cpu", "gpu", "gpu-fused")
+    /// that evaluated the generations so far, as "cpu then gpu".
     pub backend: String,
     /// Generations done; the populations are those of this generation.
     pub next_generation: u32,

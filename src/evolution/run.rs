@@ -238,7 +238,7 @@ fn csv_header(config: &Config) -> String {
 
 impl Evolution {
     /// Starts runs of `seeds` in `dir`, which must not exist or be empty.
-    /// `backend` is the kind ("cpu" or "gpu") that will evaluate them.
+    /// `backend` is the kind (`Evaluator::backend`) that will evaluate them.
     pub fn create(
         dir: &Path,
         config: Config,
@@ -370,6 +370,33 @@ impl Evolution {
         &self.backend
     }
 
+    /// An error where `backend` would mix exact arithmetic (the CPU path,
+    /// or the GPU's exact shaders) with the driver's own (`gpu-fused`) in
+    /// one run: its files would then be reproducible by no single backend.
+    /// Moving between exact backends is fine: they give the same bits.
+    pub fn check_backend(&self, backend: &str) -> Result<()> {
+        let last = self.backend.rsplit(" then ").next().unwrap_or_default();
+        let fused = |kind: &str| kind == "gpu-fused";
+        if self.generations_done() == 0 || fused(last) == fused(backend) {
+            return Ok(());
+        }
+        let (ran, how) = if fused(last) {
+            (
+                "with fused multiply-adds (gpu-fused)",
+                "--backend gpu --gpu-exact off",
+            )
+        } else {
+            ("with exact arithmetic", "--gpu-exact on (or --backend cpu)")
+        };
+        Err(Error::RunDir {
+            path: self.dir.clone(),
+            message: format!(
+                "its generations so far ran {ran} on {}, and this evaluator is {backend}: a run does not mix the two; resume it with {how}",
+                self.backend
+            ),
+        })
+    }
+
     /// Generations done so far.
     /// Sets the generations to evolve to `generations` (more, for a run
     /// whose curve still rises): the run then goes on exactly as a run
@@ -471,6 +498,7 @@ impl Evolution {
                 })
                 .collect();
             let evaluator = evaluators.get(robots)?;
+            self.check_backend(evaluator.backend())?;
             let start = Instant::now();
             let result = evaluator.evaluate(&genotypes, &groups)?;
             eval_seconds += start.elapsed().as_secs_f64();

@@ -26,7 +26,7 @@ pub fn random_genotypes(count: usize, seed: u32) -> Vec<Genotype> {
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Measurement {
-    /// "cpu" or "gpu".
+    /// `Evaluator::backend`: "cpu", "gpu" (exact shaders) or "gpu-fused".
     pub backend: &'static str,
     /// What ran it: the CPU's threads and SIMD, or the GPU adapter, its
     /// thread layout and whether the kernel was checked.
@@ -41,9 +41,15 @@ pub struct Measurement {
     pub min_seconds: f64,
     pub max_seconds: f64,
     pub robot_steps_per_second: f64,
+    /// The GPU thread layout the row asked for (None: the adapter's default
+    /// or the CPU), set by the caller.
+    pub layout: Option<&'static str>,
     /// This row's robot-steps/s over the CPU row of the same groups and N
     /// in the same run (GPU rows, where the run measured the CPU).
     pub gpu_over_cpu: Option<f64>,
+    /// A gpu-fused row's robot-steps/s over the exact GPU row of the same
+    /// groups, N and layout in the same run: what exactness costs.
+    pub fused_over_exact: Option<f64>,
     /// Seconds to build the model (its static tables), set by the caller.
     pub tables_seconds: f64,
     /// The process's peak resident memory after the row (Linux: VmHWM).
@@ -53,12 +59,29 @@ pub struct Measurement {
 /// A GPU row's robot-steps/s over that of the CPU row of the same groups
 /// and N among `rows` (None for a CPU row, or where none was measured).
 pub fn gpu_over_cpu(rows: &[Measurement], m: &Measurement) -> Option<f64> {
-    if m.backend != "gpu" {
+    if m.backend == "cpu" {
         return None;
     }
     rows.iter()
         .find(|c| c.backend == "cpu" && c.groups == m.groups && c.robots == m.robots)
         .map(|c| m.robot_steps_per_second / c.robot_steps_per_second)
+}
+
+/// A gpu-fused row's robot-steps/s over that of the exact GPU row of the
+/// same groups, N and layout among `rows` (None for other rows, or where
+/// none was measured).
+pub fn fused_over_exact(rows: &[Measurement], m: &Measurement) -> Option<f64> {
+    if m.backend != "gpu-fused" {
+        return None;
+    }
+    rows.iter()
+        .find(|e| {
+            e.backend == "gpu"
+                && e.groups == m.groups
+                && e.robots == m.robots
+                && e.layout == m.layout
+        })
+        .map(|e| m.robot_steps_per_second / e.robot_steps_per_second)
 }
 
 /// One untimed warm-up (pipelines, buffers), then `repeats` timed
@@ -98,7 +121,9 @@ pub fn measure(
         max_seconds: sorted[sorted.len() - 1],
         seconds,
         robot_steps_per_second: groups as f64 * robots as f64 * steps as f64 / median,
+        layout: None,
         gpu_over_cpu: None,
+        fused_over_exact: None,
         tables_seconds: 0.0,
         peak_memory_bytes: crate::memory::peak(),
     })

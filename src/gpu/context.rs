@@ -27,7 +27,12 @@ pub fn adapters() -> Vec<wgpu::Adapter> {
 }
 
 impl GpuContext {
-    pub fn new() -> Result<GpuContext> {
+    /// A device on the adapter the environment names (or the default one).
+    /// With `exact`, the shaders are compiled so that they compute the CPU
+    /// path's floats bit for bit where the adapter takes SPIR-V as it is
+    /// (Vulkan); without it, and on other platforms, the driver may fuse
+    /// multiply-adds and the paths agree to rounding (docs/EXACTNESS.md).
+    pub fn new(exact: bool) -> Result<GpuContext> {
         let instance = instance();
         let adapter = match std::env::var("WGPU_ADAPTER_NAME") {
             Ok(wanted) => {
@@ -60,7 +65,7 @@ impl GpuContext {
             )
             .map_err(|e| Error::NoAdapter(e.to_string()))?,
         };
-        let exact = std::env::var_os("GPU_ALIGN_EXACT_SHADERS").is_none_or(|v| v != "0")
+        let exact = exact
             && adapter.get_info().backend == wgpu::Backend::Vulkan
             && adapter
                 .features()

@@ -595,13 +595,17 @@ impl Evaluator for GpuEvaluator {
         let exact = if self.ctx.exact {
             ", exact (bit for bit the CPU path)"
         } else {
-            ""
+            ", fused (multiply-adds as the driver compiles them)"
         };
         format!("gpu, {}, {layout}{checks}{exact}", self.ctx.describe())
     }
 
     fn backend(&self) -> &'static str {
-        "gpu"
+        if self.ctx.exact {
+            "gpu"
+        } else {
+            "gpu-fused"
+        }
     }
 
     fn exact(&self) -> bool {

@@ -532,3 +532,55 @@ fn a_run_moves_between_backends_exactly() {
     extend(&moved, "6", "cpu");
     same_files(&cpu, &moved);
 }
+
+#[test]
+fn a_run_never_mixes_exact_and_fused_arithmetic() {
+    // `--gpu-exact off` runs the driver's own compilation (gpu-fused): a
+    // resume on an exact backend (or the reverse) is refused, naming the
+    // flag that continues the run as it ran, and changes nothing.
+    let fused = fresh("fused");
+    evolve_on("gpu", &fused, &["--generations", "2", "--gpu-exact", "off"]);
+    let exact = fresh("exact");
+    evolve(&exact, &["--generations", "2"]);
+    for (dir, backend, flag, says) in [
+        (&fused, "gpu", "on", "--gpu-exact off"),
+        (&fused, "cpu", "on", "--gpu-exact off"),
+        (&exact, "gpu", "off", "--gpu-exact on"),
+    ] {
+        let before = files(dir);
+        let checkpoint = std::fs::read(dir.join("checkpoint.bin")).unwrap();
+        let d = dir.to_str().unwrap();
+        refused(
+            &[
+                "evolve",
+                "--resume",
+                d,
+                "--generations",
+                "3",
+                "--backend",
+                backend,
+                "--gpu-exact",
+                flag,
+            ],
+            says,
+        );
+        assert_eq!(files(dir), before);
+        assert_eq!(
+            std::fs::read(dir.join("checkpoint.bin")).unwrap(),
+            checkpoint
+        );
+    }
+    extend(&exact, "3", "gpu");
+    succeeds(&[
+        "evolve",
+        "--resume",
+        fused.to_str().unwrap(),
+        "--generations",
+        "3",
+        "--backend",
+        "gpu",
+        "--gpu-exact",
+        "off",
+        "--quiet",
+    ]);
+}

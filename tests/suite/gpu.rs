@@ -28,7 +28,7 @@ use gpu_align::{Evaluator, Genotype, Model, Network, TrialKey};
 use crate::util::{model, random_genotype, random_genotypes, robot, talkative};
 
 pub fn context() -> GpuContext {
-    GpuContext::new().unwrap_or_else(|e| {
+    GpuContext::new(true).unwrap_or_else(|e| {
         panic!("{e}. The GPU tests need an adapter: on Debian, apt-get install mesa-vulkan-drivers (lavapipe)")
     })
 }
