@@ -104,6 +104,14 @@ if player:
     frames = int(re.search(r'data-frames="(\d+)"', player.group(0)).group(1))
     if not 0 < frame < frames:
         sys.exit(f"{name}: the player is at frame {frame} of {frames} after playing")
+    # The robot chart shows 20 s around the frame (the whole trial where shorter).
+    window = re.search(r'data-robot-window="([0-9.]+),([0-9.]+)"', player.group(0))
+    if window:
+        lo, hi = map(float, window.groups())
+        at = frame * float(re.search(r'data-frame-seconds="([0-9.]+)"', player.group(0)).group(1))
+        if not (lo - 1e-6 <= at <= hi + 1e-6 and hi - lo <= 20.0 + 1e-6 and (hi - lo >= 20.0 - 1e-6 or lo == 0)):
+            sys.exit(f"{name}: the robot chart shows {lo}-{hi} s at {at} s")
+        print(f"report test: {name}: robot chart window {lo}-{hi} s at {at} s", file=sys.stderr)
     print(f"report test: {name}: {len(charts)} charts drawn, player at frame {frame} of {frames}", file=sys.stderr)
 else:
     print(f"report test: {name}: {len(charts)} charts drawn, no player", file=sys.stderr)

@@ -57,6 +57,9 @@
   }
 
   // ---- charts ---------------------------------------------------------
+  // The robot chart's two series: the command (blue) and the heading (vermilion).
+  const COMMAND_HEADING = ["#0072b2", "#d55e00"];
+  const WINDOW_S = 20;
   const INTEGER_STEPS = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000, 20000, 50000];
 
   function chartWidth(div) {
@@ -102,6 +105,7 @@
       for (const [name, fns] of Object.entries(extra.hooks)) opts.hooks[name] = (opts.hooks[name] || []).concat(fns);
     }
     if (extra && extra.scales) Object.assign(opts.scales, extra.scales);
+    if (extra && extra.yAxis) Object.assign(opts.axes[1], extra.yAxis);
     if (extra && extra.axes) opts.axes = opts.axes.concat(extra.axes);
     if (extra && extra.seriesOptions) {
       extra.seriesOptions.forEach((o, i) => Object.assign(opts.series[i + 1], o));
@@ -163,7 +167,7 @@
     const theta = (k, i) => (heading[k * n + i] / 65536) * TAU;
     const frameTime = (k) => k * p.stride * p.dt_s;
 
-    const section = el("section", { class: "player", "data-frames": String(p.frames), "data-frame": "0" });
+    const section = el("section", { class: "player", "data-frames": String(p.frames), "data-frame": "0", "data-frame-seconds": String(p.stride * p.dt_s) });
     parent.append(section);
     section.append(el("h2", { text: "Trial player" }));
     section.append(el("p", { class: "sub", text: `${p.title}: N = ${n} on ${p.layout}, seed ${p.seed}, trial ${p.trial}, F_e = ${Number.isFinite(p.fitness) ? p.fitness.toFixed(4) : "not recorded"}` }));
@@ -351,48 +355,114 @@
       // Heading per frame, on the steps' axis.
       const headingAtStep = new Array(steps).fill(null);
       for (let k = 1; k < p.frames; k++) headingAtStep[k * p.stride - 1] = headingSeries[k];
+      // The command swings every few steps: a window of WINDOW_S seconds
+      // that follows the playhead shows it step by step; the overview
+      // below it holds the whole trial and moves the playhead on a click.
       robotPlot = addChart(panel, {
-        title: "Wheel command and heading", x_label: "second", y_label: "command c", x_integer: true, x_log2: false, x: stepTimes,
-        series: [{ label: "command c", values: Array.from(command), dashed: false }, { label: "heading (°)", values: headingAtStep, dashed: true }],
+        title: `Wheel command and heading, ${WINDOW_S} s around the frame`, x_label: "second", y_label: "command c", x_integer: true, x_log2: false, x: stepTimes,
+        series: [{ label: "command c", values: Array.from(command), dashed: false }, { label: "heading (°)", values: headingAtStep, dashed: false }],
       }, {
-        height: 200, hooks: marker,
-        scales: { deg: { range: [0, 360] } },
-        axes: [{ scale: "deg", side: 1, label: "degrees", grid: { show: false }, size: 50 }],
-        seriesOptions: [{}, { scale: "deg" }],
+        height: 220, hooks: marker,
+        yAxis: { stroke: COMMAND_HEADING[0] },
+        scales: { y: { range: [-1.15, 1.15] }, deg: { range: [0, 360] } },
+        axes: [{ scale: "deg", side: 1, label: "heading (°)", stroke: COMMAND_HEADING[1], grid: { show: false }, size: 50, incrs: [45, 90] }],
+        seriesOptions: [
+          { stroke: COMMAND_HEADING[0], width: 1.25, points: { show: false } },
+          // A heading wraps at 360°: points, one a second, no line across the wrap.
+          { scale: "deg", stroke: COMMAND_HEADING[1], fill: COMMAND_HEADING[1], paths: () => null, points: { show: true, size: 5, stroke: COMMAND_HEADING[1], fill: COMMAND_HEADING[1] } },
+        ],
       });
-      const hc = el("canvas", { class: "heat", width: "520", height: String(ROWS.length * 11 + 24) });
-      panel.append(el("p", { class: "hint", text: "Firing rates of the 23 neurons over the trial (white 0, dark 1): inputs S1–S8 and M1–M3, inter-neurons, outputs; red line: this frame." }));
+      const overview = el("canvas", { class: "overview", width: String(robotPlot.width), height: "56", title: "The whole trial: click to move the playhead there" });
+      panel.append(overview);
+      overview.addEventListener("click", (e) => {
+        const box = overview.getBoundingClientRect();
+        const x = ((e.clientX - box.left) / box.width) * overview.width;
+        const [left, w] = overviewSpan();
+        const t = Math.max(0, Math.min(1, (x - left) / w)) * p.steps * p.dt_s;
+        show(Math.round(t / (p.stride * p.dt_s)));
+      });
+      heat.overview = overview;
+      heat.command = command;
+      const hc = el("canvas", { class: "heat", width: String(robotPlot.width), height: String(ROWS.length * 11 + 24) });
+      panel.append(el("p", { class: "hint", text: `Above: the whole trial, the heading and the command's range (the box is the window; click to move there). Below: the firing rates of the 23 neurons in the same ${WINDOW_S} s, step by step (white 0, dark 1): inputs S1–S8 and M1–M3, inter-neurons, outputs; red line: this frame.` }));
       panel.append(hc);
       heat.canvas = hc;
+      followFrame();
       drawHeat();
+    }
+    // The x extent of the overview's plot area, lined up with the chart's.
+    function overviewSpan() {
+      const dpr = window.devicePixelRatio || 1;
+      return [robotPlot.bbox.left / dpr, robotPlot.bbox.width / dpr];
+    }
+    // The window: WINDOW_S seconds around the frame, inside the trial.
+    function windowAt(k) {
+      const end = p.steps * p.dt_s;
+      const lo = Math.max(0, Math.min(frameTime(k) - WINDOW_S / 2, end - WINDOW_S));
+      return [lo, Math.min(end, lo + WINDOW_S)];
+    }
+    function followFrame() {
+      if (!robotPlot || !heat) return;
+      const [lo, hi] = windowAt(frame);
+      robotPlot.setScale("x", { min: lo, max: hi });
+      section.dataset.robotWindow = `${lo},${hi}`;
+      drawOverview(lo, hi);
+    }
+    // The whole trial in two lanes: the heading (dots, 0–360° upwards),
+    // and under it the command's range per pixel column (grey, −1 to 1).
+    function drawOverview(lo, hi) {
+      const c = heat.overview.getContext("2d"), H = heat.overview.height, lane = (H - 6) / 2;
+      const [left, w] = overviewSpan(), end = p.steps * p.dt_s, steps = heat.steps;
+      c.fillStyle = "#fff"; c.fillRect(0, 0, heat.overview.width, H);
+      c.font = "9px sans-serif"; c.textBaseline = "middle"; c.fillStyle = COMMAND_HEADING[1];
+      c.fillText("heading", 2, 2 + lane / 2);
+      c.fillStyle = COMMAND_HEADING[0];
+      c.fillText("command", 2, 4 + 1.5 * lane);
+      for (let k = 0; k < p.frames; k++) {
+        const deg = (theta(k, picked) * 180) / Math.PI;
+        c.fillStyle = COMMAND_HEADING[1];
+        c.fillRect(left + (frameTime(k) / end) * w - 0.5, 2 + (1 - deg / 360) * lane - 0.5, 1.5, 1.5);
+      }
+      const per = Math.max(1, Math.ceil(steps / w));
+      c.fillStyle = "#9ab";
+      for (let t0 = 0; t0 < steps; t0 += per) {
+        let a = 1, b = -1;
+        for (let t = t0; t < Math.min(steps, t0 + per); t++) { a = Math.min(a, heat.command[t]); b = Math.max(b, heat.command[t]); }
+        const y = (v) => 4 + lane + ((1 - v) / 2) * lane;
+        c.fillRect(left + (t0 / steps) * w, y(b), Math.max(1, (per / steps) * w), Math.max(1, y(a) - y(b)));
+      }
+      c.strokeStyle = "#000"; c.lineWidth = 1.5;
+      c.strokeRect(left + (lo / end) * w, 1, Math.max(2, ((hi - lo) / end) * w), H - 2);
+      c.strokeStyle = "#d00";
+      const x = left + (frameTime(frame) / end) * w;
+      c.beginPath(); c.moveTo(x, 0); c.lineTo(x, H); c.stroke();
     }
     function drawHeat() {
       if (!heat) return;
       const c = heat.canvas.getContext("2d");
-      const left = 70, w = heat.canvas.width - left - 4, rowH = 11, steps = heat.steps;
+      const [left, w] = overviewSpan(), rowH = 11, steps = heat.steps;
+      const [lo, hi] = windowAt(frame);
+      // The steps of the window: step t (0-based) ends at (t + 1)·dt.
+      const first = Math.max(0, Math.round(lo / p.dt_s)), last = Math.min(steps, Math.round(hi / p.dt_s));
       c.fillStyle = "#fff"; c.fillRect(0, 0, heat.canvas.width, heat.canvas.height);
       c.font = "10px sans-serif"; c.fillStyle = "#222"; c.textBaseline = "middle";
-      const per = Math.max(1, Math.ceil(steps / w));
-      const cols = Math.ceil(steps / per);
-      const cw = w / cols;
+      const cw = w / Math.max(1, last - first);
       for (let row = 0; row < ROWS.length; row++) {
         c.fillStyle = "#222";
         c.fillText(ROWS[row], 2, row * rowH + rowH / 2);
-        for (let col = 0; col < cols; col++) {
-          let sum = 0, count = 0;
-          for (let t = col * per; t < Math.min(steps, (col + 1) * per); t++) { sum += heat.rates[t * 23 + row]; count++; }
-          const v = 255 - Math.round(sum / count);
+        for (let t = first; t < last; t++) {
+          const v = 255 - heat.rates[t * 23 + row];
           c.fillStyle = `rgb(${v}, ${v}, ${v})`;
-          c.fillRect(left + col * cw, row * rowH, Math.ceil(cw), rowH - 1);
+          c.fillRect(left + (t - first) * cw, row * rowH, Math.ceil(cw), rowH - 1);
         }
       }
       const step = Math.max(0, frame * p.stride - 1);
-      const x = left + (step / steps) * w;
+      const x = left + ((step + 0.5 - first) / Math.max(1, last - first)) * w;
       c.strokeStyle = "#d00"; c.lineWidth = 1.5;
       c.beginPath(); c.moveTo(x, 0); c.lineTo(x, ROWS.length * rowH); c.stroke();
       c.fillStyle = "#222";
-      c.fillText("0 s", left, ROWS.length * rowH + 10);
-      const end = `${(steps * p.dt_s).toFixed(0)} s`;
+      c.fillText(`${lo.toFixed(0)} s`, left, ROWS.length * rowH + 10);
+      const end = `${hi.toFixed(0)} s`;
       c.fillText(end, left + w - c.measureText(end).width, ROWS.length * rowH + 10);
       // What the robot does at this frame's step.
       if (frame > 0) {
@@ -413,7 +483,8 @@
       clock.textContent = `t = ${frameTime(frame).toFixed(1)} s (step ${frame * p.stride} of ${p.steps})`;
       drawArena();
       groupPlot.redraw(false);
-      if (robotPlot) robotPlot.redraw(false);
+      if (robotPlot && heat) followFrame();
+      else if (robotPlot) robotPlot.redraw(false);
       drawHeat();
     }
     let last = null, owed = 0;
