@@ -11,6 +11,7 @@ pub mod escape;
 pub mod evaluator;
 pub mod evolution;
 pub mod experiments;
+pub mod export;
 pub mod files;
 pub mod gpu;
 pub mod memory;

@@ -8,6 +8,7 @@ mod correlation;
 mod devices;
 mod evaluate;
 mod evolve;
+mod export;
 mod polarisation;
 mod post_evaluate;
 mod replay;
@@ -59,6 +60,8 @@ enum Command {
     Evaluate(evaluate::Args),
     /// Write one trial step by step as CSV.
     Trace(trace::Args),
+    /// Write a genotype's network as a C99 controller for the e-puck.
+    Export(export::Args),
     /// Measure robot-steps per second of each backend on random generations.
     Bench(bench::Args),
     /// List the GPU adapters wgpu finds, with the limits that size a batch.
@@ -77,6 +80,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Scaling(args) => scaling::run(args),
         Command::Correlation(args) => correlation::run(args),
         Command::Replay(args) => replay::run(args),
+        Command::Export(args) => export::run(args),
         Command::Report(args) => report::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Study(args) => study::run(args),

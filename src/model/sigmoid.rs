@@ -11,23 +11,46 @@
 //! below for every |x·log2 e| < 2^22), so the GPU path computes the same
 //! bits where its arithmetic is exact (src/gpu/spirv.rs).
 
+/// The exp's constants, named for its twins (shaders/ctrnn.wgsl, and the
+/// C controller of `gpu-align export`, src/export.rs).
+pub mod exp_constants {
+    /// The range x is clamped to.
+    pub const LOW: f32 = -87.3;
+    pub const HIGH: f32 = 88.3;
+    pub const LOG2_E: f32 = std::f32::consts::LOG2_E;
+    /// 1.5 · 2^23: adding it rounds to an integer, held in the low mantissa bits.
+    pub const ROUND: f32 = 12_582_912.0;
+    /// ln 2 in two parts (Cody–Waite).
+    pub const LN2_HI: f32 = 0.693_359_4;
+    pub const LN2_LO: f32 = -2.121_944_4e-4;
+    /// Cephes' polynomial, highest degree first; its last coefficient,
+    /// 5.0000001201e-1, rounds to 0.5 in f32.
+    pub const POLY: [f32; 6] = [
+        1.987_569_1e-4,
+        1.398_199_9e-3,
+        8.333_452e-3,
+        4.166_579_6e-2,
+        1.666_666_5e-1,
+        0.5,
+    ];
+}
+
 /// e^x for x in [−87.3, 88.3]; outside, x is clamped there first, so
 /// e^x never overflows and never underflows to 0 (σ's tails are then
 /// 5e-39 rather than denormal or 0, far below anything a threshold sees).
 #[inline(always)]
 pub fn exp(x: f32) -> f32 {
-    // 1.5 · 2^23: adding it rounds to an integer, held in the low mantissa bits.
-    const ROUND: f32 = 12_582_912.0;
-    let x = x.clamp(-87.3, 88.3);
-    let t = x * std::f32::consts::LOG2_E + ROUND;
+    use exp_constants::*;
+    let x = x.clamp(LOW, HIGH);
+    let t = x * LOG2_E + ROUND;
     let n = t - ROUND;
-    let r = (x - n * 0.693_359_4) - n * -2.121_944_4e-4;
-    let mut p = 1.987_569_1e-4f32;
-    p = p * r + 1.398_199_9e-3;
-    p = p * r + 8.333_452e-3;
-    p = p * r + 4.166_579_6e-2;
-    p = p * r + 1.666_666_5e-1;
-    p = p * r + 0.5; // Cephes' 5.0000001201e-1, which rounds to 0.5 in f32
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    let mut p = POLY[0];
+    p = p * r + POLY[1];
+    p = p * r + POLY[2];
+    p = p * r + POLY[3];
+    p = p * r + POLY[4];
+    p = p * r + POLY[5];
     let y = p * (r * r) + r + 1.0;
     let exponent = (t.to_bits() as i32 - ROUND.to_bits() as i32 + 127) as u32;
     y * f32::from_bits(exponent << 23)

@@ -7,6 +7,7 @@ mod curriculum;
 mod determinism;
 mod evolve;
 mod experiments;
+mod export;
 mod faults;
 mod fitness;
 mod fuzz;

@@ -1,0 +1,342 @@
+//! `gpu-align export`: the C controller, compiled by the system's C
+//! compilers and driven with the inputs a trace recorded, gives the CPU
+//! path's outputs bit for bit: every step's command (and wheel steps),
+//! emission and message, on x86-64 at -O2 and -O0, and on 32-bit ARM
+//! hard-float under qemu-user; it builds for the e-puck2's Cortex-M4F with
+//! no undefined symbol (no libm, no libc). Bad configs are refused before
+//! anything is written.
+//!
+//! Needs gcc, gcc-arm-linux-gnueabihf, qemu-user and gcc-arm-none-eabi
+//! (.ci/run installs them); a missing compiler fails the test.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use gpu_align::config::{Emission, Layout, Medium};
+use gpu_align::cpu::CpuEvaluator;
+use gpu_align::experiments::trace::{trace, TraceRow};
+use gpu_align::export::{flops_per_step, wheel_steps, EPUCK_STEPS_PER_M, HEADER, SOURCE};
+use gpu_align::{Config, Genotype, Model, TrialKey};
+
+use super::util::{gpu_align, random_genotype, succeeds};
+
+fn fresh(name: &str) -> PathBuf {
+    super::util::fresh("export", name)
+}
+
+const DRIVER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/export/driver.c");
+
+/// The C flags of every build: C99, warnings as errors, no contraction.
+const FLAGS: [&str; 6] = [
+    "-std=c99",
+    "-ffp-contract=off",
+    "-Wall",
+    "-Wextra",
+    "-pedantic",
+    "-Werror",
+];
+
+/// Compiles the controller in `dir` with the driver into `exe`.
+fn build(cc: &str, extra: &[&str], dir: &Path, exe: &Path) {
+    let out = Command::new(cc)
+        .args(FLAGS)
+        .args(extra)
+        .arg("-I")
+        .arg(dir)
+        .arg(dir.join(SOURCE))
+        .arg(DRIVER)
+        .arg("-o")
+        .arg(exe)
+        .output()
+        .unwrap_or_else(|e| panic!("{cc}: {e} (install it: .ci/run lists the packages)"));
+    assert!(
+        out.status.success(),
+        "{cc} {extra:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// One step's outputs as the driver prints them.
+#[derive(Debug, PartialEq)]
+struct Step {
+    command_bits: u32,
+    right: i16,
+    left: i16,
+    emit: u8,
+    message: u8,
+}
+
+fn drive(run: &[&str], robots: u32, rows: &[TraceRow]) -> Vec<Step> {
+    let mut input = String::with_capacity(rows.len() * 8);
+    for r in rows {
+        let sensors = [r.s1, r.s2, r.s3, r.s4, r.s5, r.s6, r.s7, r.s8]
+            .iter()
+            .enumerate()
+            .fold(0u32, |acc, (i, &b)| acc | (b as u32) << i);
+        let message = r.in1 as u32 | (r.in2 as u32) << 1 | (r.in3 as u32) << 2;
+        input += &format!("{sensors} {message}\n");
+    }
+    let mut child = Command::new(run[0])
+        .args(&run[1..])
+        .arg(robots.to_string())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{run:?}: {e}"));
+    let mut stdin = child.stdin.take().unwrap();
+    let writer = std::thread::spawn(move || stdin.write_all(input.as_bytes()).unwrap());
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    assert!(out.status.success(), "{run:?}: {}", out.status);
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let f: Vec<&str> = l.split(' ').collect();
+            Step {
+                command_bits: u32::from_str_radix(f[0], 16).unwrap(),
+                right: f[1].parse().unwrap(),
+                left: f[2].parse().unwrap(),
+                emit: f[3].parse().unwrap(),
+                message: f[4].parse().unwrap(),
+            }
+        })
+        .collect()
+}
+
+/// Every step of the trace against the controller's: the command of step
+/// t, and the emission and message that step t + 1 sent.
+fn compare(what: &str, config: &Config, rows: &[TraceRow], steps: &[Step]) {
+    let n = config.arena.robots as usize;
+    let max = (config.arena.max_wheel_speed_m_s * EPUCK_STEPS_PER_M) as f32;
+    assert_eq!(steps.len(), rows.len(), "{what}");
+    for (k, (row, step)) in rows.iter().zip(steps).enumerate() {
+        let at = format!("{what}: step {} robot {}", row.step, row.robot);
+        assert_eq!(step.command_bits, row.command.to_bits(), "{at}: command");
+        assert_eq!(step.right, wheel_steps(row.command, max), "{at}");
+        assert_eq!(step.left, -step.right, "{at}");
+        if let Some(next) = rows.get(k + n) {
+            assert_eq!(step.emit, next.emitted, "{at}: emission");
+            if next.emitted == 1 {
+                let sent = next.m1 | next.m2 << 1 | next.m3 << 2;
+                assert_eq!(step.message, sent, "{at}: message");
+            }
+        }
+    }
+}
+
+fn genotypes() -> Vec<(String, Genotype)> {
+    let examples = concat!(env!("CARGO_MANIFEST_DIR"), "/examples");
+    let load = |name: &str| {
+        Genotype::load_all(&Path::new(examples).join(name))
+            .unwrap()
+            .remove(0)
+    };
+    vec![
+        ("evolved.json".into(), load("evolved.json")),
+        ("talking.json".into(), load("talking.json")),
+        ("random 11".into(), random_genotype(11)),
+    ]
+}
+
+#[test]
+fn the_exported_controller_computes_the_cpu_paths_bits() {
+    let root = fresh("bits");
+    let mut compared = 0;
+    let mut emitted = 0;
+    for emission in [Emission::Rate, Emission::Potential] {
+        for (g, (name, genotype)) in genotypes().iter().enumerate() {
+            let mut config = Config::default();
+            config.controller.emission = emission;
+            let dir = root.join(format!("{emission:?}-{g}"));
+            gpu_align::export::write(&dir, genotype, &config, name).unwrap();
+            let exe = |tag: &str| {
+                dir.join(format!("driver-{tag}"))
+                    .to_str()
+                    .unwrap()
+                    .to_owned()
+            };
+            build("gcc", &["-O2"], &dir, Path::new(&exe("o2")));
+            build("gcc", &["-O0"], &dir, Path::new(&exe("o0")));
+            build(
+                "arm-linux-gnueabihf-gcc",
+                &["-O2", "-static"],
+                &dir,
+                Path::new(&exe("armhf")),
+            );
+            let runs: [Vec<String>; 3] = [
+                vec![exe("o2")],
+                vec![exe("o0")],
+                vec!["qemu-arm".into(), exe("armhf")],
+            ];
+            for robots in [2, 4, 6, 40] {
+                for medium in [Medium::Ideal, Medium::HalfDuplex, Medium::Slotted] {
+                    let mut config = config.clone();
+                    config.arena.robots = robots;
+                    config.channel.medium = medium;
+                    // 40 robots on a ring would sit 64 cm from the centre, most out of range.
+                    if robots == 40 {
+                        config.arena.layout = Layout::Grid;
+                    }
+                    let model = Model::new(config.clone()).unwrap();
+                    let mut cpu = CpuEvaluator::new(model.clone(), Some(1)).unwrap();
+                    let key = TrialKey {
+                        seed: 3,
+                        trial: robots,
+                    };
+                    let rows = trace(&model, &mut cpu, genotype, key).unwrap().rows;
+                    emitted += rows.iter().filter(|r| r.emitted == 1).count();
+                    // qemu-user takes 25 µs a robot-step: 32-bit ARM runs
+                    // every case but the two other media at N = 40.
+                    let arm = robots < 40 || medium == Medium::Slotted;
+                    for run in &runs[..if arm { 3 } else { 2 }] {
+                        let run: Vec<&str> = run.iter().map(String::as_str).collect();
+                        let what = format!(
+                            "{name}, {emission:?}, N = {robots}, {medium:?}, {}",
+                            run.join(" ")
+                        );
+                        compare(&what, &config, &rows, &drive(&run, robots, &rows));
+                        compared += rows.len();
+                    }
+                }
+            }
+        }
+    }
+    // The cases exercise the messages: robots emitted on many steps.
+    assert!(emitted > 50_000, "only {emitted} emissions");
+    eprintln!(
+        "export: {compared} robot-steps compared bit for bit, {emitted} emissions in the traces"
+    );
+}
+
+#[test]
+fn the_controller_builds_for_the_epuck2_without_libraries() {
+    let dir = fresh("m4");
+    let (_, genotype) = genotypes().remove(0);
+    let config = Config::default();
+    gpu_align::export::write(&dir, &genotype, &config, "evolved.json").unwrap();
+    let object = dir.join("controller.o");
+    let cortex = [
+        "-O2",
+        "-mcpu=cortex-m4",
+        "-mthumb",
+        "-mfpu=fpv4-sp-d16",
+        "-mfloat-abi=hard",
+        "-c",
+    ];
+    let out = Command::new("arm-none-eabi-gcc")
+        .args(FLAGS)
+        .args(cortex)
+        .arg(dir.join(SOURCE))
+        .arg("-o")
+        .arg(&object)
+        .output()
+        .expect("arm-none-eabi-gcc (gcc-arm-none-eabi)");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Dependency-free: the object calls nothing outside itself (no libm,
+    // no soft-float helpers: the FPU does every float operation).
+    let tool = |name: &str, args: &[&str]| {
+        let out = Command::new(name).args(args).arg(&object).output().unwrap();
+        assert!(out.status.success());
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let undefined = tool("arm-none-eabi-nm", &["-u"]);
+    assert_eq!(undefined.trim(), "", "undefined symbols");
+    let symbols = tool("arm-none-eabi-nm", &[]);
+    assert!(
+        symbols.contains("T gpu_align_step") && symbols.contains("T gpu_align_init"),
+        "{symbols}"
+    );
+    let size = tool("arm-none-eabi-size", &[]);
+    let fields: Vec<u64> = size
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split_whitespace()
+        .take(3)
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let (flops, divisions) = flops_per_step(&config);
+    eprintln!(
+        "export: Cortex-M4F -O2: text {} B, data {} B, bss {} B; {flops} float operations a step ({divisions} divisions)",
+        fields[0], fields[1], fields[2]
+    );
+    // The parameters (182 of them as 188 floats) are read-only data in text.
+    assert!(fields[0] > 188 * 4, "{size}");
+    // The header is C99 on its own too.
+    let out = Command::new("gcc")
+        .args(FLAGS)
+        .args(["-fsyntax-only", "-x", "c"])
+        .arg(dir.join(HEADER))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn export_refuses_what_it_cannot_honour_and_overwrites_nothing() {
+    let dir = fresh("refused");
+    let genotype = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/evolved.json");
+    let d = dir.to_str().unwrap();
+    let configs = [
+        ("received", "[channel]\nreceived_message = 5\n", "channel.received_message"),
+        (
+            "bearings",
+            "[channel]\nsensor_bearings_deg = [-10.0, -50.0, -90.0, -150.0, 150.0, 90.0, 50.0, 17.0]\n",
+            "channel.sensor_bearings_deg",
+        ),
+    ];
+    for (name, text, key) in configs {
+        let config = fresh(name).with_extension("toml");
+        std::fs::write(&config, text).unwrap();
+        let out = gpu_align(&[
+            "export",
+            "--genotype",
+            genotype,
+            "--config",
+            config.to_str().unwrap(),
+            "-o",
+            d,
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(stderr.contains(key), "{stderr}");
+        assert!(!dir.exists(), "{name}: wrote something");
+    }
+    succeeds(&["export", "--genotype", genotype, "-o", d]);
+    let written = std::fs::read(dir.join(SOURCE)).unwrap();
+    let out = gpu_align(&[
+        "export",
+        "--genotype",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/examples/talking.json"),
+        "-o",
+        d,
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--force"));
+    assert_eq!(std::fs::read(dir.join(SOURCE)).unwrap(), written);
+    // The emission option is honoured: the potentials' controller differs.
+    let potential = fresh("potential").with_extension("toml");
+    std::fs::write(&potential, "[controller]\nemission = \"potential\"\n").unwrap();
+    succeeds(&[
+        "export",
+        "--genotype",
+        genotype,
+        "--config",
+        potential.to_str().unwrap(),
+        "-o",
+        d,
+        "--force",
+    ]);
+    assert_ne!(std::fs::read(dir.join(SOURCE)).unwrap(), written);
+}
