@@ -16,6 +16,10 @@ pub enum Error {
     #[error("genotype file {path}: {message}")]
     GenotypeFile { path: PathBuf, message: String },
 
+    /// A file of headings tracked on physical robots that cannot be read.
+    #[error("tracking file {path}: {message}")]
+    TrackingFile { path: PathBuf, message: String },
+
     #[error("genotype: {0}")]
     Genotype(String),
 

@@ -398,6 +398,7 @@ impl Model {
                 first_trial,
                 trials,
                 threshold,
+                0.0,
             )
             .map_err(py_error)
         })?;

@@ -1,18 +1,39 @@
-//! `gpu-align polarisation`: the paper's Figs. 5–7 for a genotype, per group size.
+//! `gpu-align polarisation`: the paper's Figs. 5–7 for a genotype, per
+//! group size; or for headings tracked on physical robots, beside the
+//! simulated ones.
 
 use std::path::PathBuf;
 
-use super::args::{refuse_existing, ArenaArgs, BackendArgs, CurveArgs, GenotypeArgs};
-use gpu_align::experiments::polarisation::{output_paths, polarisation_of, write_results};
-use gpu_align::Model;
+use super::args::{refuse_existing, ArenaArgs, BackendArgs, CurveArgs};
+use gpu_align::experiments::polarisation::{
+    output_paths, polarisation_of, write_comparison, write_results, SizeResult, SummaryRow,
+};
+use gpu_align::{Error, Genotype, Model};
 
 #[derive(clap::Args)]
 pub struct Args {
-    #[command(flatten)]
-    genotypes: GenotypeArgs,
-    /// Group sizes N (`3,4,6` or `3 4 6`).
-    #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = [3, 4, 6])]
+    /// JSON genotype file (one genotype) to simulate; with --tracking, the
+    /// simulated curve beside the robots'.
+    #[arg(long, value_name = "FILE", required_unless_present = "tracking")]
+    genotype: Option<PathBuf>,
+    /// The seed of the trial keys (seed, trial).
+    #[arg(long, default_value_t = 1)]
+    seed: u32,
+    /// Group sizes N (`3,4,6` or `3 4 6`); with --tracking, the file's.
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = [3, 4, 6], conflicts_with = "tracking")]
     robots: Vec<u32>,
+    /// Headings tracked on physical robots, a CSV file with the columns
+    /// trial, second, robot and heading_deg (README: "Real robots"): their
+    /// polarisation, written as for simulated robots. With --genotype the
+    /// same sizes are simulated too (DIR/simulated/) and both drawn in
+    /// DIR/tracked-vs-simulated.svg.
+    #[arg(long, value_name = "FILE.csv")]
+    tracking: Option<PathBuf>,
+    /// Read every heading as a tracker of this accuracy in degrees would
+    /// before computing P (SPEC §7; the paper's tracker read to 10°): the
+    /// simulated headings, and the tracked ones too. 0: exactly.
+    #[arg(long, value_name = "DEGREES", default_value_t = 0.0)]
+    tracking_deg: f64,
     #[command(flatten)]
     curve: CurveArgs,
     /// Where the CSV files and plots go.
@@ -27,18 +48,18 @@ pub struct Args {
     arena: ArenaArgs,
 }
 
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let genotype = args.genotypes.load_one()?;
-    let threshold = args.curve.threshold()?;
-    let paths = output_paths(&args.out, &args.robots);
-    refuse_existing(&paths, args.force)?;
+/// The trials of a genotype at sizes `robots`.
+fn simulate(
+    args: &Args,
+    genotype: &Genotype,
+    robots: &[u32],
+    threshold: f64,
+) -> gpu_align::Result<Vec<SizeResult>> {
     // Every size's config first: a bad N fails before anything runs.
-    let configs = args
-        .robots
+    let configs = robots
         .iter()
         .map(|&n| args.arena.config_with(Some(n)))
         .collect::<gpu_align::Result<Vec<_>>>()?;
-
     let mut results = vec![];
     for config in configs {
         let model = Model::new(config)?;
@@ -46,17 +67,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         results.push(polarisation_of(
             &model,
             evaluator.as_mut(),
-            &genotype,
-            args.genotypes.seed,
+            genotype,
+            args.seed,
             args.curve.first_trial,
             args.curve.trials,
             threshold,
+            args.tracking_deg,
         )?);
     }
+    Ok(results)
+}
 
-    let summary = write_results(&args.out, &results, threshold)?;
-    println!("robots  trials  mean F ± s.e.      negotiation (P < {threshold:.3})  final P");
-    for r in &summary {
+fn print(what: &str, summary: &[SummaryRow], threshold: f64) {
+    println!(
+        "{what}\nrobots  trials  mean F ± s.e.      negotiation (P < {threshold:.3})  final P"
+    );
+    for r in summary {
         println!(
             "{:>6}  {:>6}  {:.4} ± {:.4}    {:>24}  {:.3}",
             r.robots,
@@ -67,6 +93,72 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 .map_or("never".to_owned(), |s| format!("{s:.0} s")),
             r.final_polarisation
         );
+    }
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let threshold = args.curve.threshold()?;
+    if !(args.tracking_deg.is_finite() && (0.0..=180.0).contains(&args.tracking_deg)) {
+        return Err(Error::Config {
+            key: "tracking-deg".into(),
+            message: format!(
+                "must be a number of degrees in [0, 180], got {}",
+                args.tracking_deg
+            ),
+        }
+        .into());
+    }
+    let genotype = match &args.genotype {
+        Some(path) => {
+            let mut all = Genotype::load_all(path)?;
+            if all.len() != 1 {
+                return Err(Error::GenotypeFile {
+                    path: path.clone(),
+                    message: format!("holds {} genotypes; this command takes one", all.len()),
+                }
+                .into());
+            }
+            Some(all.remove(0))
+        }
+        None => None,
+    };
+    let Some(tracking) = &args.tracking else {
+        let genotype = genotype.expect("clap requires --genotype without --tracking");
+        refuse_existing(&output_paths(&args.out, &args.robots), args.force)?;
+        let results = simulate(&args, &genotype, &args.robots, threshold)?;
+        print(
+            "simulated",
+            &write_results(&args.out, &results, threshold)?,
+            threshold,
+        );
+        eprintln!("wrote {}", args.out.display());
+        return Ok(());
+    };
+    // Robots' headings: the file is read whole (and refused with its line
+    // and column) before anything is written.
+    let tracked = gpu_align::experiments::tracking::read(tracking, args.tracking_deg, threshold)?;
+    let robots: Vec<u32> = tracked.iter().map(|r| r.robots).collect();
+    let simulated_dir = args.out.join("simulated");
+    let comparison = args.out.join("tracked-vs-simulated.svg");
+    let mut paths = output_paths(&args.out, &robots);
+    if genotype.is_some() {
+        paths.extend(output_paths(&simulated_dir, &robots));
+        paths.push(comparison.clone());
+    }
+    refuse_existing(&paths, args.force)?;
+    print(
+        &format!("tracked ({})", tracking.display()),
+        &write_results(&args.out, &tracked, threshold)?,
+        threshold,
+    );
+    if let Some(genotype) = &genotype {
+        let simulated = simulate(&args, genotype, &robots, threshold)?;
+        print(
+            "simulated",
+            &write_results(&simulated_dir, &simulated, threshold)?,
+            threshold,
+        );
+        write_comparison(&comparison, &tracked, &simulated)?;
     }
     eprintln!("wrote {}", args.out.display());
     Ok(())

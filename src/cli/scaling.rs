@@ -72,6 +72,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.curve.first_trial,
             args.curve.trials,
             threshold,
+            0.0,
         )?;
         let row = ScalingRow::new(layout, &model, &result, threshold);
         println!(

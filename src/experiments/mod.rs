@@ -10,3 +10,4 @@ pub mod post_evaluation;
 pub mod replay;
 pub mod scaling;
 pub mod trace;
+pub mod tracking;

@@ -10,7 +10,7 @@ use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, Group};
 use crate::experiments::post_evaluation::mean_and_sem;
 use crate::files::write_atomic;
-use crate::model::metrics::{order_parameter, polarisation};
+use crate::model::metrics::{order_parameter, polarisation, tracked};
 use crate::model::{Genotype, Model, TrialKey};
 use crate::plots::{Chart, Series};
 
@@ -61,7 +61,9 @@ pub struct SeriesRow {
 
 /// Runs `genotype` on trials (seed, first_trial + k), k < trials, on
 /// `evaluator` (whose model sets N): the polarisation series of every trial
-/// from its records, and F_e of the same trials.
+/// from its records, the headings read as a tracker of `tracking_deg`
+/// degrees would (SPEC §7; 0: exactly), and F_e of the same trials.
+#[allow(clippy::too_many_arguments)]
 pub fn polarisation_of(
     model: &Model,
     evaluator: &mut dyn Evaluator,
@@ -70,6 +72,7 @@ pub fn polarisation_of(
     first_trial: u32,
     trials: u32,
     threshold: f64,
+    tracking_deg: f64,
 ) -> Result<SizeResult> {
     let keys: Vec<TrialKey> = (0..trials)
         .map(|k| TrialKey {
@@ -84,18 +87,17 @@ pub fn polarisation_of(
         heard += samples.receptions;
         robot_steps += samples.robot_steps;
         order += order_parameter(&samples.last) / trials as f64;
-        series.push(samples.headings.iter().map(|h| polarisation(h)).collect());
+        series.push(
+            samples
+                .headings
+                .iter()
+                .map(|h| polarisation(&tracked_all(h, tracking_deg)))
+                .collect(),
+        );
     }
     let groups: Vec<Group> = keys.iter().map(|&key| Group { genotype: 0, key }).collect();
     let fitness = evaluator.evaluate(std::slice::from_ref(genotype), &groups)?;
-    let seconds_per_sample = 5.0 * model.config.arena.dt_s;
-    let points: Vec<(f64, f64, f64)> = (0..series[0].len())
-        .map(|i| {
-            let at: Vec<f32> = series.iter().map(|s| s[i]).collect();
-            let (mean, sem) = mean_and_sem(&at);
-            (i as f64 * seconds_per_sample, mean, sem)
-        })
-        .collect();
+    let points = mean_series(&series, 5.0 * model.config.arena.dt_s);
     Ok(SizeResult {
         robots: model.params.robots,
         trials,
@@ -105,6 +107,22 @@ pub fn polarisation_of(
         reception_rate: heard as f64 / robot_steps as f64,
         final_order: order,
     })
+}
+
+/// Every heading of a sample as a tracker of `accuracy_deg` reads it.
+pub fn tracked_all(headings: &[f32], accuracy_deg: f64) -> Vec<f32> {
+    headings.iter().map(|&h| tracked(h, accuracy_deg)).collect()
+}
+
+/// (second, mean, standard error) of the trials' series, sample by sample.
+pub fn mean_series(series: &[Vec<f32>], seconds_per_sample: f64) -> Vec<(f64, f64, f64)> {
+    (0..series[0].len())
+        .map(|i| {
+            let at: Vec<f32> = series.iter().map(|s| s[i]).collect();
+            let (mean, sem) = mean_and_sem(&at);
+            (i as f64 * seconds_per_sample, mean, sem)
+        })
+        .collect()
 }
 
 /// The files `write_results` writes into `dir` for sizes `robots`:
@@ -202,6 +220,43 @@ pub fn write_results(
     }
     .write_svg(&paths[2])?;
     Ok(summary)
+}
+
+/// Tracked and simulated polarisation together, each size's two curves
+/// (mean ± s.e.) on one chart.
+pub fn write_comparison(
+    path: &Path,
+    tracked: &[SizeResult],
+    simulated: &[SizeResult],
+) -> Result<()> {
+    let line = |r: &SizeResult, what: &str| Series {
+        label: format!("N = {}, {what} ({} trials)", r.robots, r.trials),
+        points: r.series.iter().map(|&(t, m, _)| (t, m)).collect(),
+        band: r
+            .series
+            .iter()
+            .map(|&(t, m, s)| (t, m - s, m + s))
+            .collect(),
+    };
+    let series = tracked
+        .iter()
+        .zip(simulated)
+        .flat_map(|(t, s)| [line(t, "robots"), line(s, "simulated")])
+        .collect();
+    let y_max = tracked
+        .iter()
+        .chain(simulated)
+        .flat_map(|r| r.series.iter().map(|p| p.1 + p.2))
+        .fold(std::f64::consts::PI, f64::max);
+    Chart {
+        title: "Polarisation of tracked robots and of simulated ones, mean ± s.e.",
+        x_label: "time (s)",
+        y_label: "polarisation (rad)",
+        y_range: Some((0.0, y_max)),
+        legend_top: true,
+        series,
+    }
+    .write_svg(path)
 }
 
 /// The first sample time after which every mean stays below `threshold`.

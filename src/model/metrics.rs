@@ -215,6 +215,20 @@ const PI_SAMPLE: usize = 16384;
 /// Sorted headings per parallel task of `widest_pair`.
 const SWEEP_RUN: usize = 8192;
 
+/// SPEC §7, tracking accuracy (version 5): `heading` (radians) as a tracker
+/// of accuracy `accuracy_deg` reads it: rounded to the nearest multiple of
+/// that many degrees in f64 (ties away from zero, 360° ≡ 0°), then to f32
+/// radians. An accuracy of 0 reads the heading exactly.
+pub fn tracked(heading: f32, accuracy_deg: f64) -> f32 {
+    if accuracy_deg == 0.0 {
+        return heading;
+    }
+    let degrees = heading as f64 * 180.0 / std::f64::consts::PI;
+    let read = (degrees / accuracy_deg).round() * accuracy_deg;
+    let read = if read >= 360.0 { read - 360.0 } else { read };
+    (read * std::f64::consts::PI / 180.0) as f32
+}
+
 /// P = Σ_i min_{c≠i} d(θ_i, θ_c): 0 aligned, 2π evenly spread, π on average at random.
 /// The nearest heading to θ_i is one of its two neighbours in the sorted
 /// headings, so large groups look only there; the sum runs over i in
@@ -264,6 +278,33 @@ mod tests {
 
     fn spread_evenly(n: usize) -> Vec<f32> {
         (0..n).map(|i| TAU * i as f32 / n as f32).collect()
+    }
+
+    #[test]
+    fn a_tracker_reads_to_the_nearest_multiple_of_its_accuracy() {
+        let rad = |deg: f64| (deg * std::f64::consts::PI / 180.0) as f32;
+        let deg = |r: f32| r as f64 * 180.0 / std::f64::consts::PI;
+        for (heading, read) in [
+            (0.0, 0.0),
+            (4.9, 0.0),
+            (5.01, 10.0),
+            (14.99, 10.0),
+            (15.01, 20.0),
+            (354.9, 350.0),
+            (355.01, 0.0),
+            (359.99, 0.0),
+        ] {
+            let got = deg(tracked(rad(heading), 10.0));
+            assert!(
+                (got - read).abs() < 1e-4,
+                "{heading}° read as {got}°, not {read}°"
+            );
+        }
+        // Exactly the simulator's heading at accuracy 0.
+        assert_eq!(tracked(1.234_567, 0.0), 1.234_567);
+        // (An exact tie cannot arise from an f32 heading: 5° in f32 radians
+        // is 4.99999…° in f64, and reads 0°.)
+        assert_eq!(deg(tracked(rad(5.0), 10.0)), 0.0);
     }
 
     #[test]

@@ -210,6 +210,7 @@ pub fn run_task(
                     0,
                     p.trials,
                     threshold,
+                    0.0,
                 )?);
             }
             write_results(&run_dir.join(POLARISATION_DIR), &results, threshold)?;

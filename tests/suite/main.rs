@@ -17,4 +17,5 @@ mod report;
 mod shaders;
 mod study;
 mod swarm;
+mod tracking;
 mod util;
