@@ -12,8 +12,9 @@ pub struct Args {
     /// The genotype file (one genotype: a best.json, best-evolved.json, …).
     #[arg(long, value_name = "FILE")]
     genotype: PathBuf,
-    /// The config the genotype was evolved with [default: config.toml beside
-    /// the genotype file where there is one, else the defaults].
+    /// The config the genotype was evolved with [default: the config.toml
+    /// beside the genotype file, or in the folder above it (a run of
+    /// `--runs R`), where there is one; else the defaults].
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
     /// The directory to write the controller into (made if missing).
@@ -33,11 +34,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         .into());
     };
-    let beside = args.genotype.with_file_name("config.toml");
-    let (config, from) = match &args.config {
-        Some(path) => (Config::load(path)?, path.display().to_string()),
-        None if beside.is_file() => (Config::load(&beside)?, beside.display().to_string()),
-        None => (Config::default(), "the defaults".to_owned()),
+    let folder = args.genotype.parent().unwrap_or(std::path::Path::new("."));
+    let beside = [folder.join("config.toml"), folder.join("../config.toml")]
+        .into_iter()
+        .find(|p| p.is_file());
+    let (config, from) = match (&args.config, beside) {
+        (Some(path), _) => (Config::load(path)?, path.display().to_string()),
+        (None, Some(path)) => (Config::load(&path)?, path.display().to_string()),
+        (None, None) => (Config::default(), "the defaults".to_owned()),
     };
     let files: Vec<PathBuf> = [HEADER, SOURCE, README]
         .iter()
