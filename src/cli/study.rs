@@ -5,7 +5,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use super::args::BackendArgs;
+use super::args::{BackendArgs, Switch};
 use gpu_align::experiments::bench::measure;
 use gpu_align::study::collect::{collect, RESULTS_MD};
 use gpu_align::study::slurm::{Job, Resources};
@@ -52,6 +52,9 @@ enum StudyCommand {
         /// GPUs per array task (0: none; the tasks then run on the CPU path).
         #[arg(long, default_value_t = 0)]
         gpus: u32,
+        /// The GPU tasks' shaders (`gpu-align evolve --help`).
+        #[arg(long, value_enum, default_value_t = Switch::On)]
+        gpu_exact: Switch,
         /// Time limit per array task, in Slurm's format.
         #[arg(long, default_value = "04:00:00")]
         time: String,
@@ -149,6 +152,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             tasks,
             cpus,
             gpus,
+            gpu_exact,
             time,
             partition,
             dry_run,
@@ -175,6 +179,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 tasks: n,
                 seeds_per_task: tasks.get(),
                 backend: if gpus > 0 { "gpu" } else { "cpu" },
+                gpu_exact: gpu_exact == Switch::On,
                 resources: &resources,
             };
             // Checked before the study directory is made: a value that

@@ -40,6 +40,8 @@ pub struct Job<'a> {
     pub seeds_per_task: Option<usize>,
     /// Passed to every task as --backend.
     pub backend: &'a str,
+    /// Whether a GPU task runs the exact shaders (`--gpu-exact`).
+    pub gpu_exact: bool,
     pub resources: &'a Resources,
 }
 
@@ -90,13 +92,14 @@ impl Job<'_> {
         s += "# from its checkpoint in the shared study directory.\n";
         s += "set -euo pipefail\n";
         s += &format!(
-            "exec {} study task {} --out {} --index \"$SLURM_ARRAY_TASK_ID\"{} --backend {} --threads \"${{SLURM_CPUS_PER_TASK:-{}}}\"\n",
+            "exec {} study task {} --out {} --index \"$SLURM_ARRAY_TASK_ID\"{} --backend {}{} --threads \"${{SLURM_CPUS_PER_TASK:-{}}}\"\n",
             shell_word("binary", self.binary)?,
             shell_word("study file", self.study_file)?,
             shell_word("--out", self.dir)?,
             self.seeds_per_task
                 .map_or(String::new(), |k| format!(" --seeds-per-task {k}")),
             self.backend,
+            if self.gpu_exact { "" } else { " --gpu-exact off" },
             r.cpus,
         );
         Ok(s)

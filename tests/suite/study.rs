@@ -205,12 +205,36 @@ fn slurm_scripts_ask_for_an_array_that_requeues() {
         "#SBATCH --partition=gpu",
         "--index \"$SLURM_ARRAY_TASK_ID\"",
         "--seeds-per-task 1",
-        "--backend gpu",
+        "--backend gpu --threads",
     ] {
         assert!(array.contains(line), "{line}:\n{array}");
     }
     let collect = std::fs::read_to_string(dir.join("slurm/collect.sbatch")).unwrap();
     assert!(collect.contains("study collect"), "{collect}");
+    // The tasks take the shaders asked for.
+    let fused = fresh("slurm-fused");
+    let out = gpu_align(&[
+        "study",
+        "slurm",
+        file.to_str().unwrap(),
+        "--out",
+        fused.to_str().unwrap(),
+        "--gpus",
+        "1",
+        "--gpu-exact",
+        "off",
+        "--dry-run",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let array = std::fs::read_to_string(fused.join("slurm/array.sbatch")).unwrap();
+    assert!(
+        array.contains("--backend gpu --gpu-exact off --threads"),
+        "{array}"
+    );
 }
 
 #[test]
