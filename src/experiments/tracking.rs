@@ -16,6 +16,9 @@ use crate::error::{Error, Result};
 use crate::experiments::polarisation::{mean_series, negotiation_time, tracked_all, SizeResult};
 use crate::model::metrics::polarisation;
 
+/// A trial's headings at each second, robot by robot: [second][robot].
+type Headings = Vec<Vec<f32>>;
+
 /// One trial's headings (radians, [0, 2π)) at each second, robot by robot.
 struct Trial {
     /// seconds[s][r]: robot r at second s, with the file line it came from.
@@ -137,7 +140,7 @@ pub fn read(path: &Path, tracking_deg: f64, threshold: f64) -> Result<Vec<SizeRe
         return Err(bad(path, 2, "-", "no rows"));
     }
     // Check each trial whole, then group the trials by their size.
-    let mut sizes: BTreeMap<u32, Vec<(u32, Vec<Vec<f32>>)>> = BTreeMap::new();
+    let mut sizes: BTreeMap<u32, Vec<(u32, Headings)>> = BTreeMap::new();
     for (&trial, t) in &trials {
         let last_line = |s: &BTreeMap<u32, (f32, u64)>| s.values().map(|v| v.1).max().unwrap_or(0);
         let robots = t.seconds.values().map(|s| s.len()).max().unwrap_or(0) as u32;

@@ -15,13 +15,16 @@ fn fresh(name: &str) -> PathBuf {
     super::util::fresh("tracking", name)
 }
 
+/// (trial, second, robot, heading in degrees): one row of a tracking file.
+type Row = (u32, usize, usize, f64);
+
 const EVOLVED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/evolved.json");
 
 /// Trials 0..3 (seed 1) of the evolved genotype at N = 4 and 3, sampled
 /// once a second as `polarisation` samples them: (trial, second, robot,
 /// heading in degrees), with a tracker's extra column, rows in a shuffled
 /// order.
-fn rows_from_simulation() -> Vec<(u32, usize, usize, f64)> {
+fn rows_from_simulation() -> Vec<Row> {
     let genotype = Genotype::load_all(Path::new(EVOLVED)).unwrap().remove(0);
     let mut rows = vec![];
     for (robots, first) in [(4, 0), (3, 10)] {
@@ -52,7 +55,7 @@ fn rows_from_simulation() -> Vec<(u32, usize, usize, f64)> {
     rows
 }
 
-fn csv(rows: &[(u32, usize, usize, f64)]) -> String {
+fn csv(rows: &[Row]) -> String {
     let mut s = "frame_px,trial,robot,second,heading_deg\n".to_owned();
     for (i, &(trial, second, robot, degrees)) in rows.iter().enumerate() {
         // Trial numbers of a tracker need not start at 0: they name trials.
@@ -202,7 +205,7 @@ fn a_bad_tracking_file_is_refused_naming_its_line_and_column() {
     let dir = fresh("bad");
     std::fs::create_dir_all(&dir).unwrap();
     // In order this time, so that line numbers are known: trial, second, robot.
-    let mut rows: Vec<(u32, usize, usize, f64)> = vec![];
+    let mut rows: Vec<Row> = vec![];
     for trial in 0..2 {
         for second in 0..5 {
             for robot in 0..3 {
@@ -213,9 +216,8 @@ fn a_bad_tracking_file_is_refused_naming_its_line_and_column() {
     // Row i is on line i + 2 (the header is line 1).
     let line_of =
         |trial: u32, second: usize, robot: usize| trial as usize * 15 + second * 3 + robot + 2;
-    let without = |f: &dyn Fn(&(u32, usize, usize, f64)) -> bool| -> Vec<_> {
-        rows.iter().copied().filter(|r| !f(r)).collect()
-    };
+    let without =
+        |f: &dyn Fn(&Row) -> bool| -> Vec<Row> { rows.iter().copied().filter(|r| !f(r)).collect() };
     // The file with one cell replaced (columns: frame_px, trial, robot, second, heading_deg).
     let text_with = |line: usize, cell: usize, value: &str| -> String {
         let text = csv(&rows);
