@@ -187,9 +187,12 @@ class Model:
         threshold: Optional[float] = None,
         backend: str = "auto",
         frame: Optional[bool] = None,
+        tracking_deg: float = 0.0,
     ) -> Dict[str, Any]:
         """Mean polarisation P ± standard error at every simulated second
-        over ``trials`` trials, as ``gpu-align polarisation`` for one N.
+        over ``trials`` trials, as ``gpu-align polarisation`` for one N;
+        ``tracking_deg`` reads the headings as a tracker of that accuracy
+        would (``--tracking-deg``, SPEC §7; 0: exactly).
 
         Returns a dict: "series" (second, mean, sem: a DataFrame when pandas
         is installed or ``frame=True``, else a dict of arrays), "fitness"
@@ -198,7 +201,9 @@ class Model:
         ``threshold`` radians, default π/4; None if it never does)."""
         array, _ = _genes(genes)
         kwargs = {} if threshold is None else {"threshold": threshold}
-        result = self._native.polarisation(array, seed, first_trial, trials, backend=backend, **kwargs)
+        result = self._native.polarisation(
+            array, seed, first_trial, trials, backend=backend, tracking_deg=tracking_deg, **kwargs
+        )
         series = {name: result.pop(name) for name in ("second", "mean", "sem")}
         result["series"] = _frame(series, frame)
         return result

@@ -369,7 +369,7 @@ impl Model {
     /// `trials` trials (seed, first_trial + k): a dict with arrays
     /// "second", "mean", "sem", and the mean F_e ("fitness", "fitness_sem")
     /// and negotiation time in seconds ("negotiation_s", None if never).
-    #[pyo3(signature = (genes, seed = 1, first_trial = 0, trials = 30, threshold = DEFAULT_THRESHOLD_RAD, backend = "auto"))]
+    #[pyo3(signature = (genes, seed = 1, first_trial = 0, trials = 30, threshold = DEFAULT_THRESHOLD_RAD, backend = "auto", tracking_deg = 0.0))]
     #[allow(clippy::too_many_arguments)]
     fn polarisation<'py>(
         &self,
@@ -380,6 +380,7 @@ impl Model {
         trials: u32,
         threshold: f64,
         backend: &str,
+        tracking_deg: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
         let backend = Backend::parse(backend)?;
         let genotype = one(genotypes(genes)?)?;
@@ -387,6 +388,11 @@ impl Model {
         if !(threshold.is_finite() && threshold > 0.0) {
             return Err(PyValueError::new_err(format!(
                 "threshold must be a positive number of radians, got {threshold}"
+            )));
+        }
+        if !(tracking_deg.is_finite() && (0.0..=180.0).contains(&tracking_deg)) {
+            return Err(PyValueError::new_err(format!(
+                "tracking_deg must be a number of degrees in [0, 180], got {tracking_deg}"
             )));
         }
         let result = self.with_evaluator(py, backend, None, |evaluator| {
@@ -398,7 +404,7 @@ impl Model {
                 first_trial,
                 trials,
                 threshold,
-                0.0,
+                tracking_deg,
             )
             .map_err(py_error)
         })?;

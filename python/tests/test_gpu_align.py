@@ -168,6 +168,12 @@ def test_trace_and_polarisation(model):
     assert series["second"][0] == 0.0
     fitness = model.evaluate(g, first_trial=0, trials=4, backend="cpu")
     assert p["fitness"] == pytest.approx(float(np.mean(fitness.astype(np.float64))), abs=1e-6)
+    # Read by a tracker of 10°: the same trials, P within N · 10° of the exact.
+    coarse = model.polarisation(g, trials=4, backend="cpu", frame=False, tracking_deg=10)
+    assert np.all(np.abs(coarse["series"]["mean"] - series["mean"]) <= model.robots * np.radians(10) + 1e-6)
+    assert coarse["fitness"] == p["fitness"]
+    with pytest.raises(ValueError, match="tracking_deg"):
+        model.polarisation(g, trials=1, backend="cpu", tracking_deg=-1)
 
 
 def test_two_threads_at_once_give_the_results_of_one(model):

@@ -182,19 +182,8 @@ pub fn write_results(
     let bytes = |w: csv::Writer<Vec<u8>>| w.into_inner().expect("writing to a Vec");
     write_atomic(&paths[0], &bytes(series_csv))?;
     write_atomic(&paths[1], &bytes(summary_csv))?;
-    let line = |r: &SizeResult| Series {
-        label: format!("N = {}", r.robots),
-        points: r.series.iter().map(|&(t, m, _)| (t, m)).collect(),
-        band: r
-            .series
-            .iter()
-            .map(|&(t, m, s)| (t, m - s, m + s))
-            .collect(),
-    };
-    let y_max = results
-        .iter()
-        .flat_map(|r| r.series.iter().map(|p| p.1 + p.2))
-        .fold(std::f64::consts::PI, f64::max);
+    let line = |r: &SizeResult| curve(r, format!("N = {}", r.robots));
+    let y_max = top(results);
     for (r, path) in results.iter().zip(&paths[3..]) {
         Chart {
             title: &format!(
@@ -222,6 +211,27 @@ pub fn write_results(
     Ok(summary)
 }
 
+/// A size's mean polarisation with its ± s.e. band.
+fn curve(r: &SizeResult, label: String) -> Series {
+    Series {
+        label,
+        points: r.series.iter().map(|&(t, m, _)| (t, m)).collect(),
+        band: r
+            .series
+            .iter()
+            .map(|&(t, m, s)| (t, m - s, m + s))
+            .collect(),
+    }
+}
+
+/// The top of a polarisation chart: π, or the highest mean + s.e. above it.
+fn top(results: &[SizeResult]) -> f64 {
+    results
+        .iter()
+        .flat_map(|r| r.series.iter().map(|p| p.1 + p.2))
+        .fold(std::f64::consts::PI, f64::max)
+}
+
 /// Tracked and simulated polarisation together, each size's two curves
 /// (mean ± s.e.) on one chart.
 pub fn write_comparison(
@@ -229,25 +239,15 @@ pub fn write_comparison(
     tracked: &[SizeResult],
     simulated: &[SizeResult],
 ) -> Result<()> {
-    let line = |r: &SizeResult, what: &str| Series {
-        label: format!("N = {}, {what} ({} trials)", r.robots, r.trials),
-        points: r.series.iter().map(|&(t, m, _)| (t, m)).collect(),
-        band: r
-            .series
-            .iter()
-            .map(|&(t, m, s)| (t, m - s, m + s))
-            .collect(),
+    let line = |r: &SizeResult, what: &str| {
+        curve(r, format!("N = {}, {what} ({} trials)", r.robots, r.trials))
     };
     let series = tracked
         .iter()
         .zip(simulated)
         .flat_map(|(t, s)| [line(t, "robots"), line(s, "simulated")])
         .collect();
-    let y_max = tracked
-        .iter()
-        .chain(simulated)
-        .flat_map(|r| r.series.iter().map(|p| p.1 + p.2))
-        .fold(std::f64::consts::PI, f64::max);
+    let y_max = top(tracked).max(top(simulated));
     Chart {
         title: "Polarisation of tracked robots and of simulated ones, mean ± s.e.",
         x_label: "time (s)",

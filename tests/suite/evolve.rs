@@ -205,27 +205,24 @@ fn long(out: &Path, config: Option<&Path>) -> Command {
     command
 }
 
-fn resume(dir: &Path) -> Output {
-    succeeds(&[
+fn resume_args(dir: &Path) -> [&str; 6] {
+    [
         "evolve",
         "--resume",
         dir.to_str().unwrap(),
         "--backend",
         "cpu",
         "--quiet",
-    ])
+    ]
+}
+
+fn resume(dir: &Path) -> Output {
+    succeeds(&resume_args(dir))
 }
 
 fn resume_process(dir: &Path) -> Child {
     Command::new(env!("CARGO_BIN_EXE_gpu-align"))
-        .args([
-            "evolve",
-            "--resume",
-            dir.to_str().unwrap(),
-            "--backend",
-            "cpu",
-            "--quiet",
-        ])
+        .args(resume_args(dir))
         .spawn()
         .unwrap()
 }

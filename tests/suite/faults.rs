@@ -56,9 +56,10 @@ const FAULTS: usize = 10;
 /// finishes before its fault (the delay, or the abort's write number,
 /// outlasted the work left) is a clean run: its files must be those of
 /// the run never interrupted (`expected`), and `reset` starts the work
-/// over. Returns the write numbers the aborts came at and the clean runs.
+/// over. At the end the files must be `expected`; the counts are printed.
 #[allow(clippy::too_many_arguments)]
 fn fault_and_resume(
+    what: &str,
     first: &[&str],
     again: &[&str],
     dir: &Path,
@@ -67,7 +68,7 @@ fn fault_and_resume(
     seed: u64,
     expected: &BTreeMap<String, Vec<u8>>,
     reset: impl Fn(),
-) -> (Vec<u64>, usize) {
+) {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let (mut kills, mut aborted_at, mut clean) = (0, vec![], 0);
     let mut from_start = true;
@@ -130,7 +131,8 @@ fn fault_and_resume(
         }
     }
     succeeds(again);
-    (aborted_at, clean)
+    eprintln!("{what}: {FAULTS} kills mid-work, aborts mid-write at writes {aborted_at:?}, {clean} clean runs");
+    assert_eq!(&files(dir), expected);
 }
 
 #[test]
@@ -176,7 +178,8 @@ fn evolve_survives_20_faults() {
     ];
     // A generation of 10 runs writes 21 times: a fitness.csv row and a
     // best per run, then the checkpoint.
-    let (aborted, clean) = fault_and_resume(
+    fault_and_resume(
+        "evolve",
         &first,
         &again,
         &hit,
@@ -186,8 +189,6 @@ fn evolve_survives_20_faults() {
         &expected,
         || drop(std::fs::remove_dir_all(&hit)),
     );
-    eprintln!("evolve: {FAULTS} kills mid-work, aborts mid-write at writes {aborted:?}, {clean} clean runs");
-    assert_eq!(files(&hit), expected);
 }
 
 #[test]
@@ -257,7 +258,8 @@ fn post_evaluate_survives_20_faults() {
     let again = args(&hit);
     let again: Vec<&str> = again.iter().map(String::as_str).collect();
     // A batch of 300 groups is one generation's best: a post.csv row.
-    let (aborted, clean) = fault_and_resume(
+    fault_and_resume(
+        "post-evaluate",
         &again,
         &again,
         &hit,
@@ -267,8 +269,6 @@ fn post_evaluate_survives_20_faults() {
         &expected,
         reset,
     );
-    eprintln!("post-evaluate: {FAULTS} kills mid-work, aborts mid-write at writes {aborted:?}, {clean} clean runs");
-    assert_eq!(files(&hit), expected);
 
     // An abort at each of the first writes of a new post-evaluation (its
     // progress, then its first row): the next run goes on from there.
@@ -340,7 +340,8 @@ overrides = { "channel.medium" = "ideal" }
     let hit = fresh("study-hit");
     let again = args(&hit);
     let again: Vec<&str> = again.iter().map(String::as_str).collect();
-    let (aborted, clean) = fault_and_resume(
+    fault_and_resume(
+        "study",
         &again,
         &again,
         &hit,
@@ -350,6 +351,4 @@ overrides = { "channel.medium" = "ideal" }
         &expected,
         || drop(std::fs::remove_dir_all(&hit)),
     );
-    eprintln!("study: {FAULTS} kills mid-work, aborts mid-write at writes {aborted:?}, {clean} clean runs");
-    assert_eq!(files(&hit), expected);
 }
