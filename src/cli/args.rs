@@ -2,7 +2,7 @@
 
 use std::fs::File;
 use std::io::{self, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use gpu_align::config::{Layout, Medium};
 use gpu_align::cpu::CpuEvaluator;
@@ -117,18 +117,23 @@ impl GenotypeArgs {
 
     /// The one genotype of a file that must hold exactly one.
     pub fn load_one(&self) -> gpu_align::Result<Genotype> {
-        let mut genotypes = self.load()?;
-        if genotypes.len() != 1 {
-            return Err(Error::GenotypeFile {
-                path: self.genotype.clone(),
-                message: format!(
-                    "holds {} genotypes; this command takes one",
-                    genotypes.len()
-                ),
-            });
-        }
-        Ok(genotypes.remove(0))
+        load_one(&self.genotype)
     }
+}
+
+/// The one genotype of the file at `path`, which must hold exactly one.
+pub fn load_one(path: &Path) -> gpu_align::Result<Genotype> {
+    let mut genotypes = Genotype::load_all(path)?;
+    if genotypes.len() != 1 {
+        return Err(Error::GenotypeFile {
+            path: path.to_owned(),
+            message: format!(
+                "holds {} genotypes; this command takes one",
+                genotypes.len()
+            ),
+        });
+    }
+    Ok(genotypes.remove(0))
 }
 
 #[derive(clap::Args, Debug)]

@@ -136,19 +136,24 @@ impl Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let interrupted = super::signals::catch();
     let command = gpu_align::escape::command_line(std::env::args());
-    let mut evolution = match &args.resume {
+    let evolution = match &args.resume {
         Some(dir) => {
             let mut evolution = Evolution::resume(dir)?;
-            if let Some(generations) = args.generations {
+            let total = args
+                .generations
+                .unwrap_or(evolution.config().ga.generations);
+            if total > evolution.generations_done() {
                 // The evaluator first: a backend the run cannot continue on
-                // is refused before the extension is written.
-                if generations > evolution.generations_done() {
-                    let mut evaluators =
-                        Evaluators::new(evolution.config(), |m| args.backend.evaluator(m))?;
-                    evolution.check_backend(evaluators.target().backend())?;
+                // is refused before anything (an extension) is written.
+                let mut evaluators =
+                    Evaluators::new(evolution.config(), |m| args.backend.evaluator(m))?;
+                evolution.check_backend(evaluators.target().backend())?;
+                if let Some(generations) = args.generations {
                     evolution.extend(generations, &command)?;
-                    return evolve(&mut evolution, &mut evaluators, &args, &interrupted);
                 }
+                return evolve(&mut evolution, &mut evaluators, &args, &interrupted);
+            }
+            if let Some(generations) = args.generations {
                 evolution.extend(generations, &command)?;
             }
             evolution
@@ -167,26 +172,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             return evolve(&mut evolution, &mut evaluators, &args, &interrupted);
         }
     };
-    if evolution.is_finished() {
-        evolution.plot()?;
-        if args.report.is_some() {
-            let mut evaluator = args
-                .backend
-                .evaluator(gpu_align::Model::new(evolution.config().clone())?)?;
-            super::report::write_for_run(evolution.dir(), evaluator.as_mut())?;
-        }
-        if !args.quiet {
-            eprintln!(
-                "{}: all {} generations are done; plots (and --report's page) redrawn",
-                evolution.dir().display(),
-                evolution.config().ga.generations
-            );
-        }
-        return Ok(());
+    // A run with all its generations done: its plots (and page) redrawn.
+    evolution.plot()?;
+    if args.report.is_some() {
+        let mut evaluator = args
+            .backend
+            .evaluator(gpu_align::Model::new(evolution.config().clone())?)?;
+        super::report::write_for_run(evolution.dir(), evaluator.as_mut())?;
     }
-    let mut evaluators = Evaluators::new(evolution.config(), |m| args.backend.evaluator(m))?;
-    evolution.check_backend(evaluators.target().backend())?;
-    evolve(&mut evolution, &mut evaluators, &args, &interrupted)
+    if !args.quiet {
+        eprintln!(
+            "{}: all {} generations are done; plots (and --report's page) redrawn",
+            evolution.dir().display(),
+            evolution.config().ga.generations
+        );
+    }
+    Ok(())
 }
 
 fn evolve(

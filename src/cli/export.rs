@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
-use super::args::refuse_existing;
+use super::args::{load_one, refuse_existing};
 use gpu_align::export::{flops_per_step, HEADER, README, SOURCE};
-use gpu_align::{Config, Genotype};
+use gpu_align::Config;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -26,14 +26,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let genotypes = Genotype::load_all(&args.genotype)?;
-    let [genotype] = genotypes.as_slice() else {
-        return Err(gpu_align::Error::GenotypeFile {
-            path: args.genotype.clone(),
-            message: format!("holds {} genotypes; export takes one", genotypes.len()),
-        }
-        .into());
-    };
+    let genotype = load_one(&args.genotype)?;
     let folder = args.genotype.parent().unwrap_or(std::path::Path::new("."));
     let beside = [folder.join("config.toml"), folder.join("../config.toml")]
         .into_iter()
@@ -49,7 +42,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .collect();
     refuse_existing(&files, args.force)?;
     let origin = format!("{} (config: {from})", args.genotype.display());
-    gpu_align::export::write(&args.out, genotype, &config, &origin)?;
+    gpu_align::export::write(&args.out, &genotype, &config, &origin)?;
     let (flops, divisions) = flops_per_step(&config);
     eprintln!(
         "wrote {} and {} into {} (config: {from}; {flops} float operations a step, {divisions} divisions)",

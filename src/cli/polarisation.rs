@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use super::args::{refuse_existing, ArenaArgs, BackendArgs, CurveArgs};
+use super::args::{load_one, refuse_existing, ArenaArgs, BackendArgs, CurveArgs};
 use gpu_align::experiments::polarisation::{
     output_paths, polarisation_of, write_comparison, write_results, SizeResult, SummaryRow,
 };
@@ -108,20 +108,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         .into());
     }
-    let genotype = match &args.genotype {
-        Some(path) => {
-            let mut all = Genotype::load_all(path)?;
-            if all.len() != 1 {
-                return Err(Error::GenotypeFile {
-                    path: path.clone(),
-                    message: format!("holds {} genotypes; this command takes one", all.len()),
-                }
-                .into());
-            }
-            Some(all.remove(0))
-        }
-        None => None,
-    };
+    let genotype = args.genotype.as_deref().map(load_one).transpose()?;
     let Some(tracking) = &args.tracking else {
         let genotype = genotype.expect("clap requires --genotype without --tracking");
         refuse_existing(&output_paths(&args.out, &args.robots), args.force)?;

@@ -2,6 +2,7 @@
 //! at every simulated second, mean ± standard error over trials, per group
 //! size; the negotiation time and the mean F over the same trials.
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -109,8 +110,12 @@ pub fn polarisation_of(
     })
 }
 
-/// Every heading of a sample as a tracker of `accuracy_deg` reads it.
-pub fn tracked_all(headings: &[f32], accuracy_deg: f64) -> Vec<f32> {
+/// Every heading of a sample as a tracker of `accuracy_deg` reads it (the
+/// sample itself at 0, uncopied).
+pub fn tracked_all(headings: &[f32], accuracy_deg: f64) -> Cow<'_, [f32]> {
+    if accuracy_deg == 0.0 {
+        return Cow::Borrowed(headings);
+    }
     headings.iter().map(|&h| tracked(h, accuracy_deg)).collect()
 }
 
