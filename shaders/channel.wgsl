@@ -17,6 +17,8 @@ struct Signal {
     emitting: u32,
     message: u32,
     slot: u32,
+    // θ_s(t), before this step's turn (read by heading messages only).
+    heading: f32,
 }
 
 var<private> sensor_bearing_rad: array<f32, 8> = PARAMS.sensor_bearing_rad;
@@ -80,7 +82,30 @@ fn sensor_of(pair: Pair, draw: vec4<u32>, heading: f32) -> u32 {
     return nearest_sensor(wrap_pi((pair.bearing_rad - heading) + noise));
 }
 
-// The message a receiver latches from the nearest sender it received.
-fn message_of(sender: Signal) -> u32 {
-    return select(PARAMS.received_message, sender.message, PARAMS.received_message == AS_SENT);
+const FRAC_PI_8: f32 = 0.39269908169872415481;
+const FOUR_OVER_PI: f32 = 1.27323954473516268615;
+
+// SPEC §3 "Heading messages": the Gray code of the sector of the sender's
+// heading relative to the receiver's, with the compass noise of draw.w.
+fn heading_message(sender: f32, receiver: f32, draw: vec4<u32>) -> u32 {
+    let noise = (2.0 * unit(draw.w) - 1.0) * PARAMS.heading_noise_rad;
+    var delta = ((sender - receiver) + noise) + FRAC_PI_8;
+    while (delta < 0.0) {
+        delta += TAU;
+    }
+    while (delta >= TAU) {
+        delta -= TAU;
+    }
+    let k = min(u32(floor(delta * FOUR_OVER_PI)), 7u);
+    return k ^ (k >> 1u);
+}
+
+// The message a receiver heading `heading` latches from the nearest
+// sender it received, whose pair draw is `draw`.
+fn message_of(sender: Signal, draw: vec4<u32>, heading: f32) -> u32 {
+    var carried = sender.message;
+    if (PARAMS.message == MESSAGE_HEADING) {
+        carried = heading_message(sender.heading, heading, draw);
+    }
+    return select(PARAMS.received_message, carried, PARAMS.received_message == AS_SENT);
 }

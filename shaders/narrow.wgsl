@@ -59,7 +59,7 @@ fn receive(signals: ptr<function, array<Signal, ROBOTS>>, r: u32, key: TrialKey,
         let place = rank_of[r * ROBOTS + s];
         if (place < nearest) {
             nearest = place;
-            message = message_of(sender);
+            message = message_of(sender, draw, heading);
         }
     }
     return vec3<u32>(sensors, message, senders);

@@ -19,6 +19,9 @@ struct Params {
     dt_s: f32,
     // AS_SENT, or the 3 bits every received message reads as (an ablation).
     received_message: u32,
+    // MESSAGE_HEADING: a signal carries the sender's heading (SPEC §3, v5).
+    message: u32,
+    heading_noise_rad: f32,
     sensor_bearing_rad: array<f32, 8>,
 }
 
@@ -32,6 +35,7 @@ const MEASURE_ORDER: u32 = 1u;
 const NOISE_MULTIPLICATIVE: u32 = 1u;
 const EMIT_ON_POTENTIAL: u32 = 1u;
 const AS_SENT: u32 = 0xFFFFFFFFu;
+const MESSAGE_HEADING: u32 = 1u;
 
 const PI: f32 = 3.14159265358979323846;
 const TAU: f32 = 6.28318530717958647692;

@@ -74,7 +74,7 @@ fn test_channel(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id) 
     var signals: array<Signal, ROBOTS>;
     for (var s = 0u; s < n; s++) {
         let sender = at + 3u + 5u * s;
-        signals[s] = Signal(test_in[sender], test_in[sender + 1u], test_in[sender + 2u]);
+        signals[s] = Signal(test_in[sender], test_in[sender + 1u], test_in[sender + 2u], bitcast<f32>(test_in[sender + 3u]));
     }
     if (r < n) {
         let heard = receive(&signals, r, key, t, bitcast<f32>(test_in[me + 3u]), test_in[me + 4u]);

@@ -13,8 +13,10 @@
 // earshot[r]..earshot[r + 1], and what r knows of each is earshot_pairs[k].
 @group(0) @binding(7) var<storage, read> earshot: array<u32>;
 @group(0) @binding(8) var<storage, read> earshot_pairs: array<Pair>;
-// What each robot of each group sends at this step: bit 0 emits, bits
-// 1–3 the message, bits 4–6 the slot (src/cpu/channel.rs `signal`).
+// What each robot of each group sends at this step, 2N words a group:
+// robot r's packed signal at 2gN + r (bit 0 emits, bits 1–3 the message,
+// bits 4–6 the slot: src/cpu/channel.rs `signal`), its heading's bits at
+// 2gN + N + r (read by heading messages only).
 @group(0) @binding(9) var<storage, read_write> signals: array<u32>;
 // Each robot's share of the step's term: its row sum (PAIRS_MEAN) or its
 // (sin θ, cos θ) (MEASURE_ORDER).
@@ -27,8 +29,13 @@
 // Columns of one `spread_rows` invocation under PAIRS_MAX.
 const COLUMNS: u32 = 4096u;
 
-fn unpack(bits: u32) -> Signal {
-    return Signal(bits & 1u, (bits >> 1u) & 7u, bits >> 4u);
+fn signal_at(g: u32, r: u32) -> Signal {
+    let bits = signals[2u * g * ROBOTS + r];
+    var heading = 0.0;
+    if (PARAMS.message == MESSAGE_HEADING) {
+        heading = bitcast<f32>(signals[(2u * g + 1u) * ROBOTS + r]);
+    }
+    return Signal(bits & 1u, (bits >> 1u) & 7u, bits >> 4u, heading);
 }
 
 // SPEC §3 for receiver r of group g: (sensor bits, latched message,
@@ -36,14 +43,14 @@ fn unpack(bits: u32) -> Signal {
 // nearest first, so the first received sets the message; pass 2 tests
 // each sender's reach again rather than keeping one bit per sender.
 fn receive_earshot(g: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3<u32> {
-    let me = unpack(signals[g * ROBOTS + r]);
+    let me = signal_at(g, r);
     let first = earshot[r];
     let end = earshot[r + 1u];
     var seen = 0u;
     var collided = 0u;
     for (var k = first; k < end; k++) {
         let s = earshot[ROBOTS + 1u + k];
-        let sender = unpack(signals[g * ROBOTS + s]);
+        let sender = signal_at(g, s);
         if (sender.emitting != 0u && in_reach(earshot_pairs[k], pair_draw(key, t, r, s))) {
             let bit = 1u << sender.slot;
             collided |= seen & bit;
@@ -56,7 +63,7 @@ fn receive_earshot(g: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_
     var got = false;
     for (var k = first; k < end; k++) {
         let s = earshot[ROBOTS + 1u + k];
-        let sender = unpack(signals[g * ROBOTS + s]);
+        let sender = signal_at(g, s);
         if (sender.emitting == 0u) {
             continue;
         }
@@ -71,7 +78,7 @@ fn receive_earshot(g: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_
         }
         if (!got) {
             got = true;
-            message = message_of(sender);
+            message = message_of(sender, draw, heading);
         }
     }
     return vec3<u32>(sensors, message, senders);
@@ -98,7 +105,8 @@ fn emit(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec
     let spec = groups[g];
     let robot = robot_at_dispatch(spec.key, g, r);
     let s = signal_of(robot, robot_draw(spec.key, chunk.first_step, r).y);
-    signals[g * ROBOTS + r] = s.emitting | (s.message << 1u) | (s.slot << 4u);
+    signals[2u * g * ROBOTS + r] = s.emitting | (s.message << 1u) | (s.slot << 4u);
+    signals[(2u * g + 1u) * ROBOTS + r] = bitcast<u32>(s.heading);
 }
 
 // SPEC §5 steps 2–4 at t: channel, network, wheels.

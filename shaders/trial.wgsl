@@ -99,7 +99,7 @@ fn end_dispatch(g: u32, fitness_sum: f32, done: u32, writer: bool) {
 
 // SPEC §5 step 2 at t: what a robot sends, decided at the step before.
 fn signal_of(robot: Robot, slot_draw: u32) -> Signal {
-    return Signal(robot.flags & 1u, (robot.flags >> 1u) & 7u, slot(slot_draw));
+    return Signal(robot.flags & 1u, (robot.flags >> 1u) & 7u, slot(slot_draw), robot.heading);
 }
 
 // SPEC §5 steps 3–4 of a robot that heard `heard` (sensor bits, latched

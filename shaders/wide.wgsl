@@ -56,7 +56,7 @@ fn receive(r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3
         let place = rank_by_sender[s * ROBOTS + r];
         if (place < nearest) {
             nearest = place;
-            message = message_of(sender);
+            message = message_of(sender, draw, heading);
         }
     }
     return vec3<u32>(sensors, message, senders);

@@ -79,6 +79,22 @@ pub struct Channel {
     /// sender sent; range, bearing and reception are unchanged. Absent: as sent.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub received_message: Option<u32>,
+    /// What a signal carries (SPEC §3 "Heading messages", version 5): the
+    /// 3 bits the sender's network chose, or the sender's heading relative
+    /// to the receiver's, as a Gray-coded sector (an ablation: a compass).
+    pub message: Message,
+    /// Compass noise of heading messages, uniform in ±this, in [0, 180]
+    /// (at 180 a message says nothing of the sender's heading).
+    pub heading_noise: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Message {
+    /// The paper's: the sender's o_21..o_23.
+    Network,
+    /// The sender's heading relative to the receiver's, in 8 sectors.
+    Heading,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -252,6 +268,8 @@ impl Default for Channel {
             loss_far_m: 0.25,
             sensor_bearings_deg: [-17.0, -50.0, -90.0, -150.0, 150.0, 90.0, 50.0, 17.0],
             received_message: None,
+            message: Message::Network,
+            heading_noise: 0.0,
         }
     }
 }
@@ -419,6 +437,8 @@ impl Config {
                 format!("must be 3 bits, 0..=7, got {m}"),
             ));
         }
+
+        within("channel.heading_noise", c.heading_noise, 0.0, 180.0)?;
 
         let k = &self.controller;
         range("controller.weight_range", k.weight_range)?;

@@ -14,7 +14,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::config::{Channel, Config, Emission};
+use crate::config::{Channel, Config, Emission, Message};
 use crate::error::{Error, Result};
 use crate::files::write_atomic;
 use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS};
@@ -70,6 +70,12 @@ fn refuse_unsupported(config: &Config) -> Result<()> {
         return refuse(
             "channel.received_message",
             "is an ablation of what messages say; a controller on real robots hears what they send, so the export cannot honour it",
+        );
+    }
+    if config.channel.message == Message::Heading {
+        return refuse(
+            "channel.message",
+            "is heading: its messages are compass readings the e-puck has no sensor for, so the export cannot honour it",
         );
     }
     if config.channel.sensor_bearings_deg != Channel::default().sensor_bearings_deg {

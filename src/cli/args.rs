@@ -4,7 +4,7 @@ use std::fs::File;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-use gpu_align::config::{Layout, Medium};
+use gpu_align::config::{Layout, Medium, Message};
 use gpu_align::cpu::CpuEvaluator;
 use gpu_align::gpu::{GpuContext, GpuEvaluator, GpuOptions, ThreadLayout};
 use gpu_align::{Config, Error, Evaluator, Genotype, Model};
@@ -28,6 +28,12 @@ pub struct ArenaArgs {
     pub layout: Option<Layout>,
     #[arg(long, value_enum)]
     pub medium: Option<Medium>,
+    /// What a signal carries (config `channel.message`; SPEC §3 "Heading messages").
+    #[arg(long, value_enum)]
+    pub message: Option<Message>,
+    /// Compass noise of heading messages, ±degrees in [0, 180] (config `channel.heading_noise`).
+    #[arg(long, value_name = "DEG")]
+    pub heading_noise: Option<f64>,
     /// Trial length T in steps (even).
     #[arg(long)]
     pub steps: Option<u32>,
@@ -50,6 +56,12 @@ impl ArenaArgs {
         }
         if let Some(medium) = self.medium {
             config.channel.medium = medium;
+        }
+        if let Some(message) = self.message {
+            config.channel.message = message;
+        }
+        if let Some(noise) = self.heading_noise {
+            config.channel.heading_noise = noise;
         }
         if let Some(steps) = self.steps {
             config.arena.steps = steps;

@@ -1,13 +1,13 @@
 //! SPEC §3 "Per step": which emitted signals each receiver picks up, on
 //! which sensor, and the message it latches. Twin: shaders/channel.wgsl.
 
-use std::f32::consts::{PI, TAU};
+use std::f32::consts::{FRAC_PI_8, PI, TAU};
 
 use super::lanes::{each, F32s, Mask, U32s, LANES};
 use super::random::{pair_draw, pair_draws, KeyLanes};
 use super::trial::RobotLanes;
 use crate::model::geometry::Pair;
-use crate::model::params::{AS_SENT, MEDIUM_IDEAL, MEDIUM_SLOTTED};
+use crate::model::params::{AS_SENT, MEDIUM_IDEAL, MEDIUM_SLOTTED, MESSAGE_HEADING};
 use crate::model::random::unit;
 use crate::model::{Geometry, Params};
 
@@ -43,12 +43,40 @@ pub fn nearest_sensor(phi: f32, bearings: &[f32; 8]) -> u32 {
     best
 }
 
+/// 4/π as an f32 constant (SPEC §3 "Heading messages").
+const FOUR_OVER_PI: f32 = (4.0 / std::f64::consts::PI) as f32;
+
+/// SPEC §3 "Heading messages": the message inputs a signal of a sender
+/// heading `sender` gives a receiver heading `receiver`, with compass
+/// noise `noise` (n_h, radians): the sector of the relative heading, 0
+/// within ±22.5° and counting counter-clockwise, as its Gray code.
+#[inline(always)]
+pub fn heading_message(sender: f32, receiver: f32, noise: f32) -> u32 {
+    let mut delta = ((sender - receiver) + noise) + FRAC_PI_8;
+    while delta < 0.0 {
+        delta += TAU;
+    }
+    while delta >= TAU {
+        delta -= TAU;
+    }
+    let k = ((delta * FOUR_OVER_PI).floor() as u32).min(7);
+    k ^ (k >> 1)
+}
+
+/// n_h of SPEC §3 from `pair_draw(key, t, r, s).w`.
+#[inline(always)]
+pub fn compass_noise(params: &Params, w: u32) -> f32 {
+    (2.0 * unit(w) - 1.0) * params.heading_noise_rad
+}
+
 /// Per-sender results of the first pass, reused by the second.
 #[derive(Clone, Copy)]
 pub struct Candidate {
     pub mask: Mask,
     pub bearing_draw: U32s,
     pub loss_draw: U32s,
+    /// pair_draw's .w, the compass noise of a heading message.
+    pub heading_draw: U32s,
 }
 
 impl Default for Candidate {
@@ -57,8 +85,23 @@ impl Default for Candidate {
             mask: Mask::splat(false),
             bearing_draw: U32s::splat(0),
             loss_draw: U32s::splat(0),
+            heading_draw: U32s::splat(0),
         }
     }
+}
+
+/// What a received signal's message reads as, before the ablation of
+/// `received_message`: the sender's bits `sent`, or under `message =
+/// heading` the sector of its heading `sender` relative to `receiver`.
+#[inline(always)]
+fn carried(params: &Params, c: &Candidate, sent: U32s, sender: F32s, receiver: F32s) -> U32s {
+    if params.message != MESSAGE_HEADING {
+        return sent;
+    }
+    U32s(each(|l| {
+        let noise = compass_noise(params, c.heading_draw.0[l]);
+        heading_message(sender.0[l], receiver.0[l], noise)
+    }))
 }
 
 /// Sets every robot's `sensors`, `senders` and latched `message_in` for step `t` from
@@ -91,7 +134,7 @@ pub fn receive(
                 continue;
             }
             let pair = pairs[k];
-            let [x, y, z, _] = pair_draw(keys, t, r as u32, s as u32);
+            let [x, y, z, w] = pair_draw(keys, t, r as u32, s as u32);
             let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
             let mask = robots[s].emitting & (F32s::splat(pair.distance_m) + noise).lt(range);
             let bit = slots[s].map(|k| 1 << k);
@@ -101,6 +144,7 @@ pub fn receive(
                 mask,
                 bearing_draw: x,
                 loss_draw: z,
+                heading_draw: w,
             };
         }
 
@@ -125,7 +169,8 @@ pub fn receive(
             }
             let phi = relative_bearing(params, &c, F32s::splat(pair.bearing_rad), me.heading);
             let sender_bit = U32s::splat(if s < 32 { 1 << s } else { 0 });
-            heard.add(params, received, phi, sender_bit, robots[s].message_out);
+            let sent = carried(params, &c, robots[s].message_out, robots[s].heading, me.heading);
+            heard.add(params, received, phi, sender_bit, sent);
         }
         heard.write(&mut robots[r]);
     }
@@ -310,9 +355,16 @@ pub fn signal(emitting: bool, message: u32, slot: u32) -> u32 {
     u32::from(emitting) | message << 1 | slot << 4
 }
 
+/// What every place sends at a step in the swarm mapping, then robot N
+/// (silent): its packed `signal`, and its heading (for heading messages).
+#[derive(Clone, Copy)]
+pub struct Broadcast<'a> {
+    pub signals: &'a [u32],
+    pub headings: &'a [f32],
+}
+
 /// `receive` for the swarm mapping: the lanes are the receivers of block
-/// `block` of `earshot`, and `signals` holds each place's packed `signal`
-/// (then robot N's, silent). The lanes walk their own earshots side by
+/// `block` of `earshot`, and `sent` what each place sends. The lanes walk their own earshots side by
 /// side, the k-th sender of each at once; per lane the arithmetic and its
 /// order are `receive`'s, so the same bits. `scratch` holds a candidate
 /// and its senders' signals for each entry of a block.
@@ -324,29 +376,29 @@ pub fn receive_block(
     keys: &KeyLanes,
     t: u32,
     block: usize,
-    signals: &[u32],
+    sent: Broadcast,
     me: &mut RobotLanes,
     scratch: &mut [(Candidate, U32s)],
 ) {
     let range = F32s::splat(params.range_m);
     let entries = earshot.starts[block]..earshot.starts[block + 1];
     let receivers = earshot.robots[block];
-    let mine = U32s(each(|l| signals[block * LANES + l]));
+    let mine = U32s(each(|l| sent.signals[block * LANES + l]));
     let my_slot = mine.map(|x| x >> 4);
-    let sent = |e: usize| U32s(each(|l| signals[earshot.places[e].0[l] as usize]));
+    let signal_of = |e: usize| U32s(each(|l| sent.signals[earshot.places[e].0[l] as usize]));
 
     // Pass 1: candidates, and per lane which slots hold one or more than one.
     let mut seen = U32s::splat(0);
     let mut collided = U32s::splat(0);
     for (e, candidate) in entries.clone().zip(scratch.iter_mut()) {
         let s = earshot.senders[e];
-        let signal = sent(e);
+        let signal = signal_of(e);
         let emitting = signal.bit(0);
         candidate.0.mask = Mask::splat(false);
         if !emitting.any() {
             continue;
         }
-        let [x, y, z, _] = pair_draws(keys, t, receivers, s);
+        let [x, y, z, w] = pair_draws(keys, t, receivers, s);
         let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
         let mask = emitting & (earshot.distance[e] + noise).lt(range);
         let bit = signal.map(|x| 1 << (x >> 4));
@@ -357,6 +409,7 @@ pub fn receive_block(
                 mask,
                 bearing_draw: x,
                 loss_draw: z,
+                heading_draw: w,
             },
             signal,
         );
@@ -383,13 +436,9 @@ pub fn receive_block(
         }
         let phi = relative_bearing(params, c, earshot.bearing[e], me.heading);
         let sender_bit = s.map(|s| if s < 32 { 1 << s } else { 0 });
-        heard.add(
-            params,
-            received,
-            phi,
-            sender_bit,
-            signal.map(|x| (x >> 1) & 7),
-        );
+        let heading = F32s(each(|l| sent.headings[earshot.places[e].0[l] as usize]));
+        let bits = carried(params, c, signal.map(|x| (x >> 1) & 7), heading, me.heading);
+        heard.add(params, received, phi, sender_bit, bits);
     }
     heard.write(me);
 }

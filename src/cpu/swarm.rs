@@ -11,7 +11,7 @@
 
 use rayon::prelude::*;
 
-use super::channel::{receive_block, signal, BlockEarshot, Candidate};
+use super::channel::{receive_block, signal, BlockEarshot, Broadcast, Candidate};
 use super::ctrnn::{self, NetworkLanes};
 use super::kinematics::turn;
 use super::lanes::{each, with_simd, Simd, U32s, LANES};
@@ -39,6 +39,9 @@ struct Robots {
     /// Each place's packed `signal` at even steps and at odd steps, then
     /// robot N's (silent).
     signals: [Vec<u32>; 2],
+    /// Each place's heading as it sends at even steps and at odd steps
+    /// (for heading messages), then robot N's.
+    sent_headings: [Vec<f32>; 2],
     /// Each place's motor draw at the coming step.
     motor_draws: Vec<u32>,
     /// The headings of places 0..N.
@@ -68,20 +71,19 @@ impl<'m> SwarmTrial<'m> {
         let places = blocks.len() * LANES;
         let headings = blocks.iter().flat_map(|b| b.heading.0).take(n).collect();
         let (mut signals, mut motor_draws) = (vec![0; places + 1], vec![0; places]);
+        let mut sent_headings = vec![0.0; places + 1];
         let keys = KeyLanes {
             seed: U32s::splat(key.seed),
             trial: U32s::splat(key.trial),
         };
         // Step 0's signals (all silent) and draws.
-        emit(
-            simd,
-            &keys,
-            0,
-            &blocks,
-            &earshot.robots,
-            &mut signals,
-            &mut motor_draws,
-        );
+        let out = Published {
+            headings: &mut [],
+            signals: &mut signals,
+            sent_headings: &mut sent_headings,
+            motor_draws: &mut motor_draws,
+        };
+        emit(simd, &keys, 0, &blocks, &earshot.robots, out);
         SwarmTrial {
             fixed: Fixed {
                 simd,
@@ -93,6 +95,7 @@ impl<'m> SwarmTrial<'m> {
             robots: Robots {
                 blocks,
                 signals: [signals, vec![0; places + 1]],
+                sent_headings: [sent_headings, vec![0.0; places + 1]],
                 motor_draws,
                 headings,
             },
@@ -160,27 +163,33 @@ impl Robots {
     fn step(&mut self, fixed: &Fixed, t: u32) {
         let task = TASK_BLOCKS * LANES;
         let [even, odd] = &mut self.signals;
-        let (heard, next) = if t.is_multiple_of(2) {
-            (even, odd)
+        let [even_headings, odd_headings] = &mut self.sent_headings;
+        let (heard, next, heard_headings, next_headings) = if t.is_multiple_of(2) {
+            (even, odd, even_headings, odd_headings)
         } else {
-            (odd, even)
+            (odd, even, odd_headings, even_headings)
         };
         let shared = Shared {
             fixed,
             t,
-            signals: heard,
+            sent: Broadcast {
+                signals: heard,
+                headings: heard_headings,
+            },
         };
         let places = self.motor_draws.len();
         self.blocks
             .par_chunks_mut(TASK_BLOCKS)
             .zip(self.headings.par_chunks_mut(task))
             .zip(next[..places].par_chunks_mut(task))
+            .zip(next_headings[..places].par_chunks_mut(task))
             .zip(self.motor_draws.par_chunks_mut(task))
             .enumerate()
-            .for_each(|(k, (((blocks, headings), next), motor_draws))| {
+            .for_each(|(k, ((((blocks, headings), next), sent), motor_draws))| {
                 let out = Published {
                     headings,
                     signals: next,
+                    sent_headings: sent,
                     motor_draws,
                 };
                 act(fixed.simd, &shared, k * TASK_BLOCKS, blocks, out)
@@ -192,8 +201,8 @@ impl Robots {
 struct Shared<'a> {
     fixed: &'a Fixed<'a>,
     t: u32,
-    /// Each place's packed `signal` at step t, then robot N's (silent).
-    signals: &'a [u32],
+    /// What each place sends at step t, then robot N (silent).
+    sent: Broadcast<'a>,
 }
 
 /// What a run of blocks writes at a step: its robots' headings after it
@@ -202,49 +211,36 @@ struct Shared<'a> {
 struct Published<'a> {
     headings: &'a mut [f32],
     signals: &'a mut [u32],
+    sent_headings: &'a mut [f32],
     motor_draws: &'a mut [u32],
 }
 
-/// The signals and motor draws of step `t` for one block, whose lanes hold
-/// `robots`, in its LANES places of `signals` and `motor_draws`.
-#[inline(always)]
-fn publish(
-    keys: &KeyLanes,
-    t: u32,
-    block: &RobotLanes,
-    robots: U32s,
-    signals: &mut [u32],
-    motor_draws: &mut [u32],
-) {
-    let [x, y, _, _] = robot_draws(keys, t, robots);
-    let sent = U32s(each(|l| {
-        signal(block.emitting.0[l], block.message_out.0[l], slot(y.0[l]))
-    }));
-    signals[..LANES].copy_from_slice(&sent.0);
-    motor_draws[..LANES].copy_from_slice(&x.0);
+impl Published<'_> {
+    /// The signals, sent headings and motor draws of step `t` for one
+    /// block, whose lanes hold `robots`, in its LANES places from `place`.
+    #[inline(always)]
+    fn publish(&mut self, keys: &KeyLanes, t: u32, block: &RobotLanes, robots: U32s, place: usize) {
+        let [x, y, _, _] = robot_draws(keys, t, robots);
+        let sent = U32s(each(|l| {
+            signal(block.emitting.0[l], block.message_out.0[l], slot(y.0[l]))
+        }));
+        self.signals[place..][..LANES].copy_from_slice(&sent.0);
+        self.sent_headings[place..][..LANES].copy_from_slice(&block.heading.0);
+        self.motor_draws[place..][..LANES].copy_from_slice(&x.0);
+    }
 }
 
 /// `publish` for every block.
 #[inline(always)]
-fn emit_inline(
-    keys: &KeyLanes,
-    t: u32,
-    blocks: &[RobotLanes],
-    robots: &[U32s],
-    signals: &mut [u32],
-    motor_draws: &mut [u32],
-) {
-    let places = signals
-        .chunks_exact_mut(LANES)
-        .zip(motor_draws.chunks_exact_mut(LANES));
-    for ((block, &robots), (signals, motor_draws)) in blocks.iter().zip(robots).zip(places) {
-        publish(keys, t, block, robots, signals, motor_draws);
+fn emit_inline(keys: &KeyLanes, t: u32, blocks: &[RobotLanes], robots: &[U32s], mut out: Published) {
+    for (b, (block, &robots)) in blocks.iter().zip(robots).enumerate() {
+        out.publish(keys, t, block, robots, b * LANES);
     }
 }
 
 /// Step `shared.t` for the blocks from `first_block` on.
 #[inline(always)]
-fn act_inline(shared: &Shared, first_block: usize, blocks: &mut [RobotLanes], out: Published) {
+fn act_inline(shared: &Shared, first_block: usize, blocks: &mut [RobotLanes], mut out: Published) {
     let (fixed, params, t) = (shared.fixed, &shared.fixed.model.params, shared.t);
     let mut scratch = vec![(Candidate::default(), U32s::splat(0)); fixed.earshot.longest];
     for (b, block) in blocks.iter_mut().enumerate() {
@@ -256,7 +252,7 @@ fn act_inline(shared: &Shared, first_block: usize, blocks: &mut [RobotLanes], ou
             &fixed.keys,
             t,
             block_index,
-            shared.signals,
+            shared.sent,
             block,
             &mut scratch,
         );
@@ -267,14 +263,8 @@ fn act_inline(shared: &Shared, first_block: usize, blocks: &mut [RobotLanes], ou
         block.heading = turn(params, block.heading, block.command, x);
         let robots = LANES.min(out.headings.len() - places.start);
         out.headings[places.start..][..robots].copy_from_slice(&block.heading.0[..robots]);
-        publish(
-            &fixed.keys,
-            t + 1,
-            block,
-            fixed.earshot.robots[block_index],
-            &mut out.signals[places.clone()],
-            &mut out.motor_draws[places],
-        );
+        let robots = fixed.earshot.robots[block_index];
+        out.publish(&fixed.keys, t + 1, block, robots, places.start);
     }
 }
 
@@ -283,8 +273,7 @@ with_simd!(fn emit = emit_inline(
     t: u32,
     blocks: &[RobotLanes],
     robots: &[U32s],
-    signals: &mut [u32],
-    motor_draws: &mut [u32]
+    out: Published
 ));
 with_simd!(fn act = act_inline(
     shared: &Shared,

@@ -273,7 +273,7 @@ impl GpuEvaluator {
         let n = self.model.params.robots as u64;
         let per_workgroup = self.layout.groups_per_workgroup(self.model.params.robots) as u64;
         let dim = limits.max_compute_workgroups_per_dimension as u64;
-        // The swarm layout's groups run along y, its rows are 8 bytes a robot.
+        // The swarm layout's groups run along y, its rows and signals are 8 bytes a robot.
         let (grid, row_bytes) = match self.layout {
             ThreadLayout::Swarm => (dim, 8),
             _ => (per_workgroup * dim * dim, 0),
@@ -372,7 +372,7 @@ impl GpuEvaluator {
             );
             let swarm = (self.layout == ThreadLayout::Swarm).then(|| {
                 [
-                    buffer("signals", capacity.groups * n * 4, U::STORAGE),
+                    buffer("signals", capacity.groups * n * 8, U::STORAGE),
                     buffer("rows", capacity.groups * n * 8, U::STORAGE),
                     buffer("spreads", capacity.groups * 4, U::STORAGE | U::COPY_DST),
                 ]

@@ -58,7 +58,7 @@ pub fn model_constants(model: &Model) -> String {
     let mut s =
         format!("// The model, written by src/gpu/shaders.rs.\nconst ROBOTS: u32 = {n}u;\n");
     s += &format!(
-        "const PARAMS = Params({}u, {}u, {}u, {}u, {}, {}, {}, {}, {}u, {}u, {}, {}, {}, {}, {}u, array<f32, 8>({}));\n",
+        "const PARAMS = Params({}u, {}u, {}u, {}u, {}, {}, {}, {}, {}u, {}u, {}, {}, {}, {}, {}u, {}u, {}, array<f32, 8>({}));\n",
         p.robots,
         p.medium,
         p.fitness_pairs,
@@ -74,6 +74,8 @@ pub fn model_constants(model: &Model) -> String {
         f32_literal(p.axle_m),
         f32_literal(p.dt_s),
         p.received_message,
+        p.message,
+        f32_literal(p.heading_noise_rad),
         bearings.join(", ")
     );
     s

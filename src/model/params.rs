@@ -1,6 +1,8 @@
 //! The per-step constants of SPEC §2–5, rounded once to f32 for both backends.
 
-use crate::config::{Config, Emission, FitnessMeasure, FitnessPairs, Medium, MotorNoise};
+use crate::config::{
+    Config, Emission, FitnessMeasure, FitnessPairs, Medium, Message, MotorNoise,
+};
 
 /// Mirrors `Params` in shaders/params.wgsl.
 #[repr(C)]
@@ -30,6 +32,10 @@ pub struct Params {
     /// What every received message reads as, or `AS_SENT` (config
     /// `channel.received_message`, an ablation).
     pub received_message: u32,
+    /// 0: a signal carries the network's bits; 1: the sender's heading (SPEC §3, v5).
+    pub message: u32,
+    /// Compass noise of heading messages, ±this.
+    pub heading_noise_rad: f32,
     /// S1..S8, relative to the heading.
     pub sensor_bearing_rad: [f32; 8],
 }
@@ -48,6 +54,8 @@ pub const NOISE_ADDITIVE: u32 = 0;
 pub const NOISE_MULTIPLICATIVE: u32 = 1;
 pub const EMIT_ON_RATE: u32 = 0;
 pub const EMIT_ON_POTENTIAL: u32 = 1;
+pub const MESSAGE_NETWORK: u32 = 0;
+pub const MESSAGE_HEADING: u32 = 1;
 
 impl Params {
     pub fn new(config: &Config) -> Params {
@@ -90,6 +98,11 @@ impl Params {
             axle_m: a.axle_m as f32,
             dt_s: a.dt_s as f32,
             received_message: c.received_message.unwrap_or(AS_SENT),
+            message: match c.message {
+                Message::Network => MESSAGE_NETWORK,
+                Message::Heading => MESSAGE_HEADING,
+            },
+            heading_noise_rad: radians(c.heading_noise),
             sensor_bearing_rad: c.sensor_bearings_deg.map(radians),
         }
     }

@@ -4,8 +4,10 @@
 
 use std::f32::consts::{FRAC_PI_2, PI};
 
-use gpu_align::config::{Layout, Medium};
-use gpu_align::cpu::channel::{nearest_sensor, receive, wrap_pi, Candidate};
+use gpu_align::config::{Layout, Medium, Message};
+use gpu_align::cpu::channel::{
+    compass_noise, heading_message, nearest_sensor, receive, wrap_pi, Candidate,
+};
 use gpu_align::cpu::lanes::{F32s, U32s, LANES};
 use gpu_align::cpu::random::KeyLanes;
 use gpu_align::cpu::trial::RobotLanes;
@@ -260,4 +262,121 @@ fn range_is_checked_with_distance_noise() {
     // P(26 cm + n < 25 cm) = P(n < −1 cm) = 0.3.
     let p = heard_fraction(&Model::new(config).unwrap(), 1000);
     assert!((p - 0.3).abs() < 0.03, "{p}");
+}
+
+/// SPEC §3 "Heading messages": the Gray codes of sectors 0..8.
+const GRAY: [u32; 8] = [0b000, 0b001, 0b011, 0b010, 0b110, 0b111, 0b101, 0b100];
+
+#[test]
+fn a_heading_message_is_the_gray_coded_sector_of_the_relative_heading() {
+    // Neighbouring sectors differ in one input, 7 and 0 too.
+    for k in 0..8 {
+        assert_eq!(GRAY[k], (k ^ (k >> 1)) as u32);
+        assert_eq!((GRAY[k] ^ GRAY[(k + 1) % 8]).count_ones(), 1);
+    }
+    // Each sector's centre and both sides of each boundary (k·45° − 22.5°),
+    // from receivers facing anywhere: sector 0 is aligned, sectors count
+    // counter-clockwise.
+    for receiver in [0.0f32, 1.0, 3.0, 5.5, 6.28] {
+        for k in 0..8 {
+            let centre = deg(45.0 * k as f32);
+            let boundary = deg(45.0 * k as f32 - 22.5);
+            let at = |rel: f32| {
+                let mut sender = receiver + rel;
+                sender = sender.rem_euclid(std::f32::consts::TAU);
+                heading_message(sender, receiver, 0.0)
+            };
+            assert_eq!(at(centre), GRAY[k], "sector {k} from {receiver}");
+            assert_eq!(at(boundary + deg(0.01)), GRAY[k], "above boundary {k}");
+            assert_eq!(at(boundary - deg(0.01)), GRAY[(k + 7) % 8], "below boundary {k}");
+        }
+    }
+    // The boundary itself belongs to the sector above it: δ = k·π/4 in
+    // f32 exactly, by headings whose difference is exact.
+    let quarter = std::f32::consts::FRAC_PI_4;
+    let eighth = std::f32::consts::FRAC_PI_8;
+    assert_eq!(heading_message(quarter - eighth, 0.0, 0.0), GRAY[1]);
+    assert_eq!(heading_message(0.0, eighth, 0.0), GRAY[0]);
+    assert_eq!(heading_message(0.0, eighth + 1e-3, 0.0), GRAY[7]);
+    // δ = −1 ulp: adding 2π rounds to 2π exactly, which the second loop
+    // takes back to 0.
+    let just_past = f32::from_bits(eighth.to_bits() + 1);
+    assert_eq!(heading_message(0.0, just_past, 0.0), GRAY[0]);
+    // The wraps: below 0 twice (difference −2π and noise −π), at and past
+    // 2π, and δ within an ulp of 2π, where δ·4/π rounds to 8: sector 7.
+    assert_eq!(heading_message(0.0, 6.28, -3.0), GRAY[4], "−531.7° is 188.3°");
+    assert_eq!(heading_message(6.28, 0.0, 3.0), GRAY[4], "531.7° is 171.7°");
+    assert_eq!(heading_message(6.2, 0.1, 0.0), GRAY[0], "−10.5°");
+    assert_eq!(heading_message(0.1, 6.2, 0.0), GRAY[0], "+10.5°");
+    assert_eq!(heading_message(0.0, eighth, -std::f32::consts::TAU), GRAY[0]);
+    let mut clamped = 0;
+    let mut sender = std::f32::consts::TAU - eighth - 1e-5;
+    while sender < std::f32::consts::TAU - eighth + 1e-5 {
+        let m = heading_message(sender, 0.0, 0.0);
+        assert!(m == GRAY[7] || m == GRAY[0], "{sender}: {m}");
+        let delta = (sender + eighth) as f64;
+        clamped += (delta < std::f64::consts::TAU && m == GRAY[7]) as u32;
+        sender = f32::from_bits(sender.to_bits() + 1);
+    }
+    assert!(clamped > 0);
+}
+
+#[test]
+fn heading_messages_reach_the_receiver_with_the_pair_draws_compass_noise() {
+    // Robots 0 and 1 side by side on the line, noiseless but for the
+    // compass: robot 1 sends, robot 0 latches the sector of θ_1 − θ_0 with
+    // n_h from pair_draw(key, 3, 0, 1).w, in every lane its own draw.
+    let heading_model = |noise: f64| {
+        let mut config = noiseless(Layout::Line, 2, Medium::Slotted).config;
+        config.channel.message = Message::Heading;
+        config.channel.heading_noise = noise;
+        Model::new(config).unwrap()
+    };
+    let (theta_0, theta_1) = (deg(10.0), deg(100.0));
+    for noise in [0.0, 30.0, 180.0] {
+        let model = heading_model(noise);
+        let mut robots = [robot(theta_0), emitting(theta_1, 0b111)];
+        channel(&model, &mut robots, &[0, 1]);
+        let w = gpu_align::cpu::random::pair_draw(&keys(), 3, 0, 1)[3];
+        let mut differ = 0;
+        for l in 0..LANES {
+            let n_h = compass_noise(&model.params, w.0[l]);
+            assert!(n_h.abs() <= deg(noise as f32));
+            let want = heading_message(theta_1, theta_0, n_h);
+            assert_eq!(robots[0].message_in.0[l], want, "noise {noise}°, lane {l}");
+            differ += (want != GRAY[2]) as u32;
+        }
+        // 90° is sector 2 without noise; ±180° moves most lanes off it.
+        if noise == 0.0 {
+            assert_eq!(differ, 0);
+        } else if noise == 180.0 {
+            assert!(differ > 0, "the compass noise never moved a sector");
+        }
+        // The sensors do not change with the message.
+        let mut paper = [robot(theta_0), emitting(theta_1, 0b111)];
+        channel(&noiseless(Layout::Line, 2, Medium::Slotted), &mut paper, &[0, 1]);
+        assert_ne!(paper[0].sensors, U32s::splat(0));
+        assert_eq!(robots[0].sensors, paper[0].sensors);
+        assert_eq!(paper[0].message_in, U32s::splat(0b111));
+        // The held message: nobody emits, M stays.
+        let held = robots[0].message_in;
+        robots[1].emitting = gpu_align::cpu::lanes::Mask::splat(false);
+        robots[0].heading = F32s::splat(deg(250.0));
+        channel(&model, &mut robots, &[0, 1]);
+        assert_eq!(robots[0].message_in, held);
+        assert_eq!(robots[0].sensors, U32s::splat(0));
+    }
+    // The nearest sender received sets it, as for the network's bits: on
+    // the grid of 4, robot 2 (north) before robot 3 (diagonal).
+    let mut config = noiseless(Layout::Grid, 4, Medium::Slotted).config;
+    config.channel.message = Message::Heading;
+    let model = Model::new(config).unwrap();
+    let mut robots = [
+        robot(0.0),
+        robot(0.0),
+        emitting(deg(45.0), 0b000),
+        emitting(deg(180.0), 0b000),
+    ];
+    channel(&model, &mut robots, &[0, 1, 2, 3]);
+    assert_eq!(robots[0].message_in, U32s::splat(GRAY[1]));
 }

@@ -3,7 +3,7 @@
 //! robots. They must give the same bits for every size, layout, medium and
 //! fitness option, on any number of threads.
 
-use gpu_align::config::{FitnessMeasure, FitnessPairs, Layout, Medium};
+use gpu_align::config::{FitnessMeasure, FitnessPairs, Layout, Medium, Message};
 use gpu_align::cpu::lanes::LANES;
 use gpu_align::cpu::{CpuEvaluator, Mapping};
 use gpu_align::evaluator::{groups_on_trials, Evaluator, Samples};
@@ -60,6 +60,29 @@ fn lanes_over_robots_give_the_bits_of_lanes_over_groups() {
                     );
                 }
             }
+        }
+    }
+    // Heading messages (SPEC v5): the sender's heading as it sends reaches
+    // each receiver through the published signals, not the headings the
+    // robots turn to in the same pass. They change the trials' bits.
+    for (layout, robots) in [(Layout::Grid, 64), (Layout::Disc, 301), (Layout::Ring, 40)] {
+        let mut config = Config::default();
+        config.arena.layout = layout;
+        config.arena.robots = robots;
+        config.arena.steps = 60;
+        config.fitness.measure = FitnessMeasure::Order;
+        let network = fitness(&Model::new(config.clone()).unwrap(), Mapping::Groups, 2);
+        config.channel.message = Message::Heading;
+        config.channel.heading_noise = 30.0;
+        let model = Model::new(config).unwrap();
+        let by_groups = fitness(&model, Mapping::Groups, 2);
+        assert_ne!(by_groups, network, "{layout:?} N = {robots}: heading messages changed nothing");
+        for threads in [1, 2] {
+            assert_eq!(
+                fitness(&model, Mapping::Robots, threads),
+                by_groups,
+                "{layout:?} N = {robots}, heading messages, {threads} threads"
+            );
         }
     }
     // `mean` is O(N²) per step: a small group.
