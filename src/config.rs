@@ -211,9 +211,10 @@ pub struct Ga {
 }
 
 /// A curriculum over group size: a run starts at the first size and moves
-/// to the next once its best FF has been at least `threshold` for
-/// `generations` generations in a row; the last size is `arena.robots`,
-/// where it stays. Each run of a batch moves on its own.
+/// to the next once its best FF (or the `advance_on` statistic) has been
+/// at least `threshold` for `generations` generations in a row; the last
+/// size is `arena.robots`, where it stays. Each run of a batch moves on
+/// its own.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Curriculum {
@@ -223,6 +224,22 @@ pub struct Curriculum {
     pub threshold: f64,
     /// At least 1.
     pub generations: u32,
+    /// What must meet the threshold.
+    #[serde(default)]
+    pub advance_on: Advance,
+}
+
+/// The statistic of a generation a curriculum tests against its threshold.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Advance {
+    /// The generation's best FF: one genotype, on one generation's trials,
+    /// which a lucky set of trials can lift.
+    #[default]
+    Best,
+    /// The mean FF of the generation's elite (`ga.elite` genotypes): a
+    /// steadier measure of what the population can do.
+    Elite,
 }
 
 impl Default for Ga {

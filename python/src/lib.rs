@@ -362,6 +362,10 @@ impl Model {
         }
         column!(step, robot, heading, emitted, m1, m2, m3, s1, s2, s3, s4, s5, s6, s7, s8);
         column!(in1, in2, in3, senders, command, spread, polarisation);
+        if self.model.params.message == gpu_align::model::params::MESSAGE_HEADING {
+            let sector = rows.iter().map(|r| r.sector.unwrap_or_default());
+            out.set_item("sector", sector.collect::<Vec<_>>().into_pyarray(py))?;
+        }
         Ok(out)
     }
 

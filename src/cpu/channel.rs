@@ -169,7 +169,13 @@ pub fn receive(
             }
             let phi = relative_bearing(params, &c, F32s::splat(pair.bearing_rad), me.heading);
             let sender_bit = U32s::splat(if s < 32 { 1 << s } else { 0 });
-            let sent = carried(params, &c, robots[s].message_out, robots[s].heading, me.heading);
+            let sent = carried(
+                params,
+                &c,
+                robots[s].message_out,
+                robots[s].heading,
+                me.heading,
+            );
             heard.add(params, received, phi, sender_bit, sent);
         }
         heard.write(&mut robots[r]);

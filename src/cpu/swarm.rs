@@ -232,7 +232,13 @@ impl Published<'_> {
 
 /// `publish` for every block.
 #[inline(always)]
-fn emit_inline(keys: &KeyLanes, t: u32, blocks: &[RobotLanes], robots: &[U32s], mut out: Published) {
+fn emit_inline(
+    keys: &KeyLanes,
+    t: u32,
+    blocks: &[RobotLanes],
+    robots: &[U32s],
+    mut out: Published,
+) {
     for (b, (block, &robots)) in blocks.iter().zip(robots).enumerate() {
         out.publish(keys, t, block, robots, b * LANES);
     }

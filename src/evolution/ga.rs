@@ -133,6 +133,12 @@ pub struct Summary {
     pub best_index: usize,
 }
 
+/// The mean of the `elite` best of `fitness` (all of them if fewer).
+pub fn elite_mean(fitness: &[f64], elite: usize) -> f64 {
+    let top = &rank(fitness)[..elite.clamp(1, fitness.len())];
+    top.iter().map(|&i| fitness[i]).sum::<f64>() / top.len() as f64
+}
+
 impl Summary {
     pub fn of(fitness: &[f64]) -> Summary {
         let n = fitness.len() as f64;
@@ -152,6 +158,14 @@ impl Summary {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_elite_mean_is_the_mean_of_the_best() {
+        let ff = [0.5, 0.9, 0.1, 0.7, 0.3];
+        assert_eq!(elite_mean(&ff, 2), 0.8);
+        assert_eq!(elite_mean(&ff, 1), 0.9);
+        assert_eq!(elite_mean(&ff, 9), 0.5);
+    }
 
     #[test]
     fn rank_breaks_ties_by_lower_index() {

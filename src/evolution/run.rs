@@ -15,8 +15,8 @@ use serde::{Deserialize, Serialize};
 
 use super::checkpoint::{self, Best, Header, RngState, RunState};
 use super::evaluators::Evaluators;
-use super::ga::{Population, Summary};
-use crate::config::Config;
+use super::ga::{elite_mean, Population, Summary};
+use crate::config::{Advance, Config};
 use crate::error::{Error, Result};
 use crate::evaluator::Group;
 use crate::files::{write_atomic, AppendFile, DirLock, LOCK_FILE};
@@ -588,7 +588,11 @@ impl Evolution {
             // the threshold for its generations in a row. FF at a larger
             // size is another measure, so the best so far starts again.
             if let Some(c) = curriculum.filter(|c| run.stage as usize + 1 < c.robots.len()) {
-                run.streak = if summary.best >= c.threshold {
+                let reached = match c.advance_on {
+                    Advance::Best => summary.best,
+                    Advance::Elite => elite_mean(&ff, self.config.ga.elite as usize),
+                };
+                run.streak = if reached >= c.threshold {
                     run.streak + 1
                 } else {
                     0

@@ -7,6 +7,7 @@ use serde::Serialize;
 use crate::error::Result;
 use crate::evaluator::{Evaluator, Samples, StepRecord};
 use crate::model::metrics::polarisation;
+use crate::model::params::MESSAGE_HEADING;
 use crate::model::{Genotype, Model, TrialKey};
 
 /// One robot at one step; the CSV row of `gpu-align trace`.
@@ -34,6 +35,10 @@ pub struct TraceRow {
     pub in1: u8,
     pub in2: u8,
     pub in3: u8,
+    /// Under heading messages (SPEC §3), the sector 0–7 of the relative
+    /// heading that M1..M3 encode (0 aligned, counter-clockwise); empty
+    /// under the network's messages.
+    pub sector: Option<u8>,
     /// Whom it received from at step t: bit s for robot s (s < 32).
     pub senders: u32,
     /// The right-wheel command c ∈ [−1, 1] before motor noise.
@@ -60,6 +65,7 @@ pub fn trace(
     let n = model.params.robots as usize;
     let steps = model.steps();
     let bit = |x: u32, i: u32| ((x >> i) & 1) as u8;
+    let headings_sent = model.params.message == MESSAGE_HEADING;
     let mut rows = Vec::with_capacity(records.len());
     let mut fitness_sum = 0.0f32;
     for (t, step) in records.chunks(n).enumerate() {
@@ -93,6 +99,7 @@ pub fn trace(
                 in1: bit(m, 0),
                 in2: bit(m, 1),
                 in3: bit(m, 2),
+                sector: headings_sent.then(|| sector_of_gray(m & 7) as u8),
                 senders: r.senders,
                 command: r.command,
                 spread,
@@ -104,6 +111,11 @@ pub fn trace(
         rows,
         fitness: fitness_sum / (steps / 2) as f32,
     })
+}
+
+/// The sector whose Gray code (k ⊕ (k ≫ 1), SPEC §3) is the 3 bits `g`.
+pub fn sector_of_gray(g: u32) -> u32 {
+    g ^ (g >> 1) ^ (g >> 2)
 }
 
 /// SPEC §7: P(θ(0)), then P after every 5 steps, θ(5k) for 5k ≤ T, from a

@@ -1,8 +1,6 @@
 //! The per-step constants of SPEC §2–5, rounded once to f32 for both backends.
 
-use crate::config::{
-    Config, Emission, FitnessMeasure, FitnessPairs, Medium, Message, MotorNoise,
-};
+use crate::config::{Config, Emission, FitnessMeasure, FitnessPairs, Medium, Message, MotorNoise};
 
 /// Mirrors `Params` in shaders/params.wgsl.
 #[repr(C)]

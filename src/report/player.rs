@@ -42,6 +42,8 @@ pub struct Player {
     pub title: String,
     pub robots: u32,
     pub layout: String,
+    /// What a signal carries: "network" (the paper's) or "heading" (SPEC §3, v5).
+    pub message: String,
     pub seed: u32,
     pub trial: u32,
     pub steps: u32,
@@ -214,6 +216,7 @@ pub fn player(
         title: title.to_owned(),
         robots: n as u32,
         layout: format!("{:?}", model.config.arena.layout).to_lowercase(),
+        message: format!("{:?}", model.config.channel.message).to_lowercase(),
         seed: key.seed,
         trial: key.trial,
         steps: steps as u32,

@@ -170,7 +170,7 @@
     const section = el("section", { class: "player", "data-frames": String(p.frames), "data-frame": "0", "data-frame-seconds": String(p.stride * p.dt_s) });
     parent.append(section);
     section.append(el("h2", { text: "Trial player" }));
-    section.append(el("p", { class: "sub", text: `${p.title}: N = ${n} on ${p.layout}, seed ${p.seed}, trial ${p.trial}, F_e = ${Number.isFinite(p.fitness) ? p.fitness.toFixed(4) : "not recorded"}` }));
+    section.append(el("p", { class: "sub", text: `${p.title}: N = ${n} on ${p.layout}${p.message === "heading" ? ", heading messages" : ""}, seed ${p.seed}, trial ${p.trial}, F_e = ${Number.isFinite(p.fitness) ? p.fitness.toFixed(4) : "not recorded"}` }));
     for (const note of p.notes) section.append(el("p", { class: "note", text: note }));
 
     const grid = el("div", { class: "player-grid" });
@@ -469,8 +469,13 @@
         const t = frame * p.stride - 1;
         const bits = (x, k) => Array.from({ length: k }, (_, j) => (x >> j) & 1).join("");
         const s = heat.sent[t];
-        heat.status.textContent = `step ${t + 1}: heading ${((theta(frame, picked) * 180) / Math.PI).toFixed(1)}°, sensors S1–S8 ${bits(heat.sensors[t], 8)}, message in ${bits(heat.messageIn[t], 3)}, ` +
-          (s & 1 ? `emits ${bits(s >> 1, 3)}` : "silent");
+        // Heading messages latch a Gray-coded sector of the sender's heading relative to the receiver's.
+        const m = heat.messageIn[t], k = m ^ (m >> 1) ^ (m >> 2);
+        const heard = p.message === "heading"
+          ? `message in ${bits(m, 3)} (a neighbour ${k * 45}° ± 22.5° from this heading)`
+          : `message in ${bits(m, 3)}`;
+        heat.status.textContent = `step ${t + 1}: heading ${((theta(frame, picked) * 180) / Math.PI).toFixed(1)}°, sensors S1–S8 ${bits(heat.sensors[t], 8)}, ${heard}, ` +
+          (s & 1 ? (p.message === "heading" ? "emits its heading" : `emits ${bits(s >> 1, 3)}`) : "silent");
       } else {
         heat.status.textContent = `start: heading ${((theta(0, picked) * 180) / Math.PI).toFixed(1)}°, every potential 0`;
       }

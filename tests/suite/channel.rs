@@ -288,7 +288,11 @@ fn a_heading_message_is_the_gray_coded_sector_of_the_relative_heading() {
             };
             assert_eq!(at(centre), GRAY[k], "sector {k} from {receiver}");
             assert_eq!(at(boundary + deg(0.01)), GRAY[k], "above boundary {k}");
-            assert_eq!(at(boundary - deg(0.01)), GRAY[(k + 7) % 8], "below boundary {k}");
+            assert_eq!(
+                at(boundary - deg(0.01)),
+                GRAY[(k + 7) % 8],
+                "below boundary {k}"
+            );
         }
     }
     // The boundary itself belongs to the sector above it: δ = k·π/4 in
@@ -304,11 +308,18 @@ fn a_heading_message_is_the_gray_coded_sector_of_the_relative_heading() {
     assert_eq!(heading_message(0.0, just_past, 0.0), GRAY[0]);
     // The wraps: below 0 twice (difference −2π and noise −π), at and past
     // 2π, and δ within an ulp of 2π, where δ·4/π rounds to 8: sector 7.
-    assert_eq!(heading_message(0.0, 6.28, -3.0), GRAY[4], "−531.7° is 188.3°");
+    assert_eq!(
+        heading_message(0.0, 6.28, -3.0),
+        GRAY[4],
+        "−531.7° is 188.3°"
+    );
     assert_eq!(heading_message(6.28, 0.0, 3.0), GRAY[4], "531.7° is 171.7°");
     assert_eq!(heading_message(6.2, 0.1, 0.0), GRAY[0], "−10.5°");
     assert_eq!(heading_message(0.1, 6.2, 0.0), GRAY[0], "+10.5°");
-    assert_eq!(heading_message(0.0, eighth, -std::f32::consts::TAU), GRAY[0]);
+    assert_eq!(
+        heading_message(0.0, eighth, -std::f32::consts::TAU),
+        GRAY[0]
+    );
     let mut clamped = 0;
     let mut sender = std::f32::consts::TAU - eighth - 1e-5;
     while sender < std::f32::consts::TAU - eighth + 1e-5 {
@@ -354,7 +365,11 @@ fn heading_messages_reach_the_receiver_with_the_pair_draws_compass_noise() {
         }
         // The sensors do not change with the message.
         let mut paper = [robot(theta_0), emitting(theta_1, 0b111)];
-        channel(&noiseless(Layout::Line, 2, Medium::Slotted), &mut paper, &[0, 1]);
+        channel(
+            &noiseless(Layout::Line, 2, Medium::Slotted),
+            &mut paper,
+            &[0, 1],
+        );
         assert_ne!(paper[0].sensors, U32s::splat(0));
         assert_eq!(robots[0].sensors, paper[0].sensors);
         assert_eq!(paper[0].message_in, U32s::splat(0b111));

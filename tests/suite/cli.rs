@@ -180,6 +180,129 @@ fn trace_writes_csv_and_never_overwrites() {
 }
 
 #[test]
+fn heading_messages_are_refused_out_of_range_and_traced_as_sectors() {
+    // Bad input: one line naming the key, exit 2, nothing written.
+    let g = write_genotype("trace-heading.json", &[0.6; 182]);
+    let csv = temp("trace-heading.csv");
+    let _ = std::fs::remove_file(&csv);
+    let csv_s = csv.to_str().unwrap();
+    let bad = temp("bad-heading.toml");
+    for (toml, key) in [
+        ("[channel]\nmessage = \"compass\"\n", "message"),
+        (
+            "[channel]\nheading_noise = 180.5\n",
+            "channel.heading_noise",
+        ),
+        ("[channel]\nheading_noise = -1\n", "channel.heading_noise"),
+        ("[channel]\nheading_noise = nan\n", "channel.heading_noise"),
+        ("[channel]\nheading_noise = inf\n", "channel.heading_noise"),
+    ] {
+        std::fs::write(&bad, toml).unwrap();
+        let out = gpu_align(&[
+            "trace",
+            "--genotype",
+            &g,
+            "--config",
+            bad.to_str().unwrap(),
+            "-o",
+            csv_s,
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{toml}: {stderr}");
+        assert!(stderr.contains(key), "{toml}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{toml}: {stderr}");
+        assert!(!csv.exists(), "{toml}: a file was written");
+    }
+    let out = gpu_align(&[
+        "trace",
+        "--genotype",
+        &g,
+        "--heading-noise",
+        "200",
+        "-o",
+        csv_s,
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("channel.heading_noise"));
+
+    // The latched sector: where a robot heard exactly one sender, it is
+    // the sector of the sender's heading relative to its own, both as they
+    // were before the step (the rows of the step before).
+    let genes: Vec<f64> = crate::util::talkative(77)
+        .genes()
+        .iter()
+        .map(|&g| g.into())
+        .collect();
+    let talk = write_genotype("talking-trace.json", &genes);
+    crate::util::succeeds(&[
+        "trace",
+        "--genotype",
+        &talk,
+        "--robots",
+        "4",
+        "--steps",
+        "200",
+        "--message",
+        "heading",
+        "--backend",
+        "cpu",
+        "-o",
+        csv_s,
+    ]);
+    let mut reader = csv::Reader::from_path(&csv).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let column = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (step, robot, heading, senders, sector) = (
+        column("step"),
+        column("robot"),
+        column("heading"),
+        column("senders"),
+        column("sector"),
+    );
+    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
+    let at = |t: usize, r: usize| &rows[4 * t + r];
+    let mut checked = 0;
+    for t in 1..200 {
+        for r in 0..4 {
+            let row = at(t, r);
+            assert_eq!(row[step].parse::<usize>().unwrap(), t);
+            assert_eq!(row[robot].parse::<usize>().unwrap(), r);
+            let from: u32 = row[senders].parse().unwrap();
+            if from.count_ones() != 1 {
+                continue;
+            }
+            let s = from.trailing_zeros() as usize;
+            let theta = |r: usize| at(t - 1, r)[heading].parse::<f32>().unwrap();
+            let g = gpu_align::cpu::channel::heading_message(theta(s), theta(r), 0.0);
+            let want = gpu_align::experiments::trace::sector_of_gray(g);
+            assert_eq!(
+                row[sector].parse::<u32>().unwrap(),
+                want,
+                "step {t} robot {r}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 50, "only {checked} single receptions");
+    // Under the network's messages the column is there and empty.
+    std::fs::remove_file(&csv).unwrap();
+    crate::util::succeeds(&[
+        "trace",
+        "--genotype",
+        &talk,
+        "--robots",
+        "4",
+        "--steps",
+        "20",
+        "-o",
+        csv_s,
+    ]);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    assert!(reader.records().all(|r| r.unwrap()[sector].is_empty()));
+}
+
+#[test]
 fn config_errors_name_the_key() {
     let bad = temp("bad.toml");
     std::fs::write(&bad, "[channel]\nloss_far = 1.5\n").unwrap();

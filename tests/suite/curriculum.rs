@@ -158,6 +158,70 @@ fn runs_at_different_stages_batch_as_they_run_alone() {
 }
 
 #[test]
+fn a_curriculum_can_advance_on_the_elites_mean() {
+    // `advance_on = "elite"`: the mean FF of the ga.elite best must meet
+    // the threshold. It is at most the best, so the run moves no earlier
+    // (here a generation later); until the first move both runs are the
+    // same GA on the same trials, generation for generation.
+    let root = fresh("elite");
+    let run = |name: &str, advance_on: &str| {
+        let config = write_config(
+            &root,
+            &format!("{name}.toml"),
+            &format!(
+                "[arena]\nrobots = 4\n[ga]\nelite = 5\n[ga.curriculum]\nrobots = [2, 4]\nthreshold = 0.75\ngenerations = 2\nadvance_on = \"{advance_on}\"\n"
+            ),
+        );
+        let out = root.join(name);
+        succeeds(&[
+            "evolve",
+            "--population",
+            "20",
+            "--trials",
+            "2",
+            "--steps",
+            "60",
+            "--generations",
+            "40",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--seed",
+            "3",
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let csv = out.join("fitness.csv");
+        let moved = sizes(&csv).iter().position(|&n| n == 4);
+        (moved, std::fs::read_to_string(csv).unwrap())
+    };
+    let (best, best_csv) = run("best", "best");
+    let (elite, elite_csv) = run("elite", "elite");
+    let best = best.expect("the best met 0.75 at N = 2");
+    assert!(
+        elite.is_none_or(|e| e > best),
+        "best {best}, elite {elite:?}"
+    );
+    // generation, best, mean, worst, sd: the GA's numbers, not its timings.
+    let first = |text: &str| -> Vec<String> {
+        let row = |l: &str| l.split(',').take(5).collect::<Vec<_>>().join(",");
+        text.lines().take(best + 1).map(row).collect()
+    };
+    assert_eq!(first(&best_csv), first(&elite_csv));
+    // A statistic other than the two is refused.
+    let bad = write_config(
+        &root,
+        "bad.toml",
+        "[arena]\nrobots = 4\n[ga.curriculum]\nrobots = [2, 4]\nthreshold = 0.8\ngenerations = 2\nadvance_on = \"mean\"\n",
+    );
+    let out = super::util::gpu_align(&["config", "--config", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("advance_on"));
+}
+
+#[test]
 fn several_sizes_score_each_genotype_by_the_mean_of_their_fitness() {
     let dir = fresh("sizes");
     let mut config = Config::default();

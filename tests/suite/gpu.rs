@@ -221,18 +221,24 @@ fn kinematics_stage_matches() {
 #[test]
 fn channel_stage_matches() {
     // The three media, and the slotted one with message content ablated;
-    // and the narrow layouts' widest group, 32 robots on a grid, whose
-    // senders fill every bit of the masks.
-    for (layout, n, medium, received) in [
-        (Layout::Ring, 6, Medium::Ideal, None),
-        (Layout::Ring, 6, Medium::HalfDuplex, None),
-        (Layout::Ring, 6, Medium::Slotted, None),
-        (Layout::Ring, 6, Medium::Slotted, Some(0b011)),
-        (Layout::Grid, 32, Medium::Ideal, None),
+    // the narrow layouts' widest group, 32 robots on a grid, whose senders
+    // fill every bit of the masks; and heading messages (SPEC v5), with
+    // and without compass noise.
+    use gpu_align::config::Message::{Heading, Network};
+    for (layout, n, medium, received, message, noise) in [
+        (Layout::Ring, 6, Medium::Ideal, None, Network, 0.0),
+        (Layout::Ring, 6, Medium::HalfDuplex, None, Network, 0.0),
+        (Layout::Ring, 6, Medium::Slotted, None, Network, 0.0),
+        (Layout::Ring, 6, Medium::Slotted, Some(0b011), Network, 0.0),
+        (Layout::Grid, 32, Medium::Ideal, None, Network, 0.0),
+        (Layout::Ring, 6, Medium::Slotted, None, Heading, 0.0),
+        (Layout::Grid, 32, Medium::Ideal, None, Heading, 60.0),
     ] {
         let n: u32 = n;
         let mut config = model(layout, n, medium).config;
         config.channel.received_message = received;
+        config.channel.message = message;
+        config.channel.heading_noise = noise;
         let m = Model::new(config).unwrap();
         let groups = 400u32;
         let mut input = vec![];
@@ -315,6 +321,17 @@ fn channel_stage_matches() {
         if n == 32 {
             let from_31 = cpu.iter().filter(|(_, _, from)| from >> 31 != 0).count();
             assert!(from_31 > 0, "no receiver heard robot 31");
+        }
+        if message == Heading {
+            // Every sector latched somewhere: the messages are headings.
+            let mut codes = [0; 8];
+            for &(s, msg, _) in &cpu {
+                codes[msg as usize] += (s != 0) as u32;
+            }
+            assert!(
+                codes.iter().all(|&c| c > 0),
+                "{layout:?} N = {n}: {codes:?}"
+            );
         }
     }
 }
@@ -897,13 +914,17 @@ fn the_disc_layout_and_the_model_options_agree_with_the_cpu() {
         ThreadLayout::Workgroup,
         ThreadLayout::Swarm,
     ];
-    let cases: [(u32, _, _, bool, &[ThreadLayout]); 4] = [
+    // The last two cases carry heading messages (SPEC v5) with compass
+    // noise.
+    let cases: [(u32, _, _, bool, &[ThreadLayout]); 6] = [
         (6, Earshot, Spread, false, &every),
         (6, Max, Order, true, &every[1..]),
         (64, Earshot, Spread, false, &every[2..]),
         (64, Max, Order, false, &every[2..]),
+        (6, Max, Order, false, &every),
+        (64, Max, Order, false, &every[2..]),
     ];
-    for (n, pairs, measure, unknowns, layouts) in cases {
+    for (i, (n, pairs, measure, unknowns, layouts)) in cases.into_iter().enumerate() {
         let mut config = model(Layout::Disc, n, Medium::Slotted).config;
         config.arena.steps = 200;
         config.fitness.pairs = pairs;
@@ -912,6 +933,10 @@ fn the_disc_layout_and_the_model_options_agree_with_the_cpu() {
             config.controller.emission = Emission::Potential;
             config.controller.input_tau_s = Some(1.0);
             config.controller.motor_noise_kind = MotorNoise::Multiplicative;
+        }
+        if i >= 4 {
+            config.channel.message = gpu_align::config::Message::Heading;
+            config.channel.heading_noise = 20.0;
         }
         let m = Model::new(config).unwrap();
         let genotypes: Vec<Genotype> = (0..12).map(|i| talkative(1200 + i)).collect();
@@ -944,23 +969,33 @@ fn the_swarm_layout_agrees_with_the_cpu_past_a_workgroup() {
     assert_eq!(ThreadLayout::for_adapter(&ctx, 64), at_64);
     let past = ctx.max_robots() + 1;
     assert_eq!(ThreadLayout::for_adapter(&ctx, past), ThreadLayout::Swarm);
-    for (layout, n) in [
-        (Layout::Grid, 64),
-        (Layout::Disc, 64),
-        (Layout::Grid, 1024),
-        (Layout::Disc, 1024),
-        (Layout::Grid, 4096),
-        (Layout::Disc, 4096),
+    // Heading messages reach each receiver as their senders sent them,
+    // through the signals buffer, not the headings being turned.
+    use gpu_align::config::Message::{Heading, Network};
+    for (layout, n, message) in [
+        (Layout::Grid, 64, Network),
+        (Layout::Disc, 64, Network),
+        (Layout::Grid, 1024, Network),
+        (Layout::Disc, 1024, Network),
+        (Layout::Grid, 4096, Network),
+        (Layout::Disc, 4096, Network),
+        (Layout::Disc, 1024, Heading),
     ] {
         let mut config = model(layout, n, Medium::Slotted).config;
         config.arena.steps = 60;
         config.fitness.measure = Order;
+        config.channel.message = message;
+        config.channel.heading_noise = 10.0;
         let m = Model::new(config).unwrap();
         let genotypes: Vec<Genotype> = (0..3).map(|i| talkative(1300 + i)).collect();
         let keys: Vec<TrialKey> = (0..2).map(|e| TrialKey { seed: 17, trial: e }).collect();
         let a = compare_layouts(&m, &[ThreadLayout::Swarm], &[&genotypes], &keys).remove(0);
-        eprintln!("{layout:?} N = {n}: {:?}", a[0]);
-        assert!(a[0].holds(0.8), "{layout:?} N = {n}: {:?}", a[0]);
+        eprintln!("{layout:?} N = {n} {message:?}: {:?}", a[0]);
+        assert!(
+            a[0].holds(0.8),
+            "{layout:?} N = {n} {message:?}: {:?}",
+            a[0]
+        );
     }
     // Step by step at N = 100: who hears what, and the messages latched.
     let m = model(Layout::Disc, 100, Medium::Slotted);

@@ -76,7 +76,10 @@ fn lanes_over_robots_give_the_bits_of_lanes_over_groups() {
         config.channel.heading_noise = 30.0;
         let model = Model::new(config).unwrap();
         let by_groups = fitness(&model, Mapping::Groups, 2);
-        assert_ne!(by_groups, network, "{layout:?} N = {robots}: heading messages changed nothing");
+        assert_ne!(
+            by_groups, network,
+            "{layout:?} N = {robots}: heading messages changed nothing"
+        );
         for threads in [1, 2] {
             assert_eq!(
                 fitness(&model, Mapping::Robots, threads),
