@@ -70,6 +70,32 @@ def test_overrides_reach_the_model(tmp_path):
         np.testing.assert_array_equal(other.evaluate(g, trials=2, backend="cpu"), theirs)
 
 
+def test_heading_messages_reach_both_backends_and_the_trace(tmp_path):
+    # SPEC v5: a signal carries the sender's heading; the CLI, both
+    # backends and the trace's latched sector.
+    g = genes(3).astype(np.float32)
+    model = gpu_align.Model(robots=6, channel_message="heading", channel_heading_noise=30, arena_steps=300)
+    assert 'message = "heading"' in model.config_toml()
+    theirs = cli_fitness(
+        tmp_path, g, "--robots", "6", "--message", "heading", "--heading-noise", "30",
+        "--steps", "300", "--trials", "2", "--backend", "cpu",
+    )
+    cpu = model.evaluate(g, trials=2, backend="cpu")
+    np.testing.assert_array_equal(cpu, theirs)
+    np.testing.assert_array_equal(model.evaluate(g, trials=2, backend="gpu"), cpu)
+    paper = gpu_align.Model(robots=6, arena_steps=300)
+    assert not np.array_equal(paper.evaluate(g, trials=2, backend="cpu"), cpu)
+    trace = model.trace(g[0], backend="cpu", frame=False)
+    assert set(np.unique(trace["sector"]).tolist()) <= set(range(8))
+    gray = trace["in1"] | (trace["in2"] << 1) | (trace["in3"] << 2)
+    np.testing.assert_array_equal(trace["sector"] ^ (trace["sector"] >> 1), gray)
+    assert "sector" not in paper.trace(g[0], backend="cpu", frame=False)
+    with pytest.raises(ValueError, match="heading_noise"):
+        gpu_align.Model(channel_heading_noise=200)
+    with pytest.raises(ValueError, match="compass"):
+        gpu_align.Model(channel_message="compass")
+
+
 def test_the_swarm_options_reach_both_backends():
     # SPEC v4: the disc layout and the two fitness options, bit for bit on both backends.
     g = genes(4).astype(np.float32)

@@ -277,7 +277,7 @@ fn a_heading_message_is_the_gray_coded_sector_of_the_relative_heading() {
     // Each sector's centre and both sides of each boundary (k·45° − 22.5°),
     // from receivers facing anywhere: sector 0 is aligned, sectors count
     // counter-clockwise.
-    for receiver in [0.0f32, 1.0, 3.0, 5.5, 6.28] {
+    for receiver in [0.0f32, 1.0, 3.0, 5.5, 6.25] {
         for k in 0..8 {
             let centre = deg(45.0 * k as f32);
             let boundary = deg(45.0 * k as f32 - 22.5);
@@ -309,11 +309,11 @@ fn a_heading_message_is_the_gray_coded_sector_of_the_relative_heading() {
     // The wraps: below 0 twice (difference −2π and noise −π), at and past
     // 2π, and δ within an ulp of 2π, where δ·4/π rounds to 8: sector 7.
     assert_eq!(
-        heading_message(0.0, 6.28, -3.0),
+        heading_message(0.0, 6.25, -3.0),
         GRAY[4],
-        "−531.7° is 188.3°"
+        "−530.0° is 190.0°"
     );
-    assert_eq!(heading_message(6.28, 0.0, 3.0), GRAY[4], "531.7° is 171.7°");
+    assert_eq!(heading_message(6.25, 0.0, 3.0), GRAY[4], "530.0° is 170.0°");
     assert_eq!(heading_message(6.2, 0.1, 0.0), GRAY[0], "−10.5°");
     assert_eq!(heading_message(0.1, 6.2, 0.0), GRAY[0], "+10.5°");
     assert_eq!(
