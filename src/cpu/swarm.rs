@@ -206,8 +206,8 @@ struct Shared<'a> {
 }
 
 /// What a run of blocks writes at a step: its robots' headings after it
-/// (the last run's end at robot N), and their signals and motor draws
-/// for the next step (`motor_draws` holds this step's until then).
+/// (the last run's end at robot N), and their signals, the headings they send
+/// and motor draws for the next step (`motor_draws` holds this step's until then).
 struct Published<'a> {
     headings: &'a mut [f32],
     signals: &'a mut [u32],

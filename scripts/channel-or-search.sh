@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# What limits alignment in large swarms, the channel or the search?
+# docs/SCALING.md, "The channel or the search": heading messages (SPEC v5)
+# against the paper's channel. Every step skips what is done, so the
+# script can be run again after an interruption.
+# Usage: scripts/channel-or-search.sh [WORK_DIR [GENERATIONS]]
+#   (default: study/, 300 generations for the N = 4 protocol)
+#
+# GPU_ALIGN names the binary (default: target/release/gpu-align);
+# BACKEND is passed as --backend (default: auto).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+W=${1:-study}
+GENERATIONS=${2:-300}
+G=${GPU_ALIGN:-target/release/gpu-align}
+B=${BACKEND:-auto}
+mkdir -p "$W"
+step() { echo "== $(date -u +%H:%M:%S) $*" >&2; }
+sizes="4 16 32 64 256 1024 4096 16384 65534"
+# Every score is R averaged over the second half of 1500-step trials.
+order=docs/scaling/order.toml
+
+# 1. The paper's protocol at N = 4 with heading messages: 5 seeds, every
+# 10th generation's best post-evaluated on 500 trials.
+step "heading messages, N = 4"
+if [ -f "$W/heading-n4/checkpoint.bin" ]; then
+    "$G" evolve --resume "$W/heading-n4" --backend "$B" --log-every 50
+else
+    "$G" evolve --runs 5 --seed 1 --robots 4 --message heading --generations "$GENERATIONS" \
+        --backend "$B" --log-every 50 --out "$W/heading-n4"
+fi
+[ -f "$W/heading-n4/best-evolved.json" ] ||
+    "$G" post-evaluate "$W/heading-n4" --trials 500 --every 10 --backend "$B"
+best=$W/heading-n4/best-evolved.json
+
+# 2. Its best on both layouts up to N = 65534 (4 trials), and how far alignment reaches at N = 1024.
+step "scaling"
+[ -d "$W/scaling-heading" ] ||
+    "$G" scaling --genotype "$best" --config "$order" --message heading --layouts disc grid --robots $sizes \
+        --trials 4 --seed 2026 --backend "$B" --out "$W/scaling-heading"
+[ -d "$W/correlation-heading" ] ||
+    "$G" correlation --genotype "$best" --message heading --robots 1024 --layout grid \
+        --trials 4 --seed 2026 --max-m 2.0 --backend "$B" --out "$W/correlation-heading"
+
+# 3. How much information it takes: the same controller under compass
+# noise, and controllers evolved at that noise (N = 4, one seed).
+step "compass noise"
+for a in 0 45 90 135 180; do
+    [ -d "$W/noise/$a" ] ||
+        "$G" scaling --genotype "$best" --config "$order" --message heading --heading-noise "$a" --layouts disc grid \
+            --robots 256 4096 --trials 4 --seed 2026 --backend "$B" --out "$W/noise/$a"
+done
+for a in 45 90 180; do
+    run=$W/evolved-noise/$a
+    [ -f "$run/fitness.csv" ] ||
+        "$G" evolve --robots 4 --message heading --heading-noise "$a" --generations 150 --seed 1 \
+            --backend "$B" --quiet --out "$run"
+    [ -f "$run/best-evolved.json" ] ||
+        "$G" post-evaluate "$run" --trials 200 --every 10 --backend "$B" --quiet
+    [ -d "$run/scaling" ] ||
+        "$G" scaling --genotype "$run/best-evolved.json" --config "$order" --message heading --heading-noise "$a" \
+            --layouts disc grid --robots 4 256 4096 --trials 4 --seed 2026 --backend "$B" \
+            --out "$run/scaling"
+done
+
+# 4. Search at scale: both channels, both layouts, 80 and 1024 genotypes.
+step "search"
+"$G" study plan docs/scaling/search.toml
+"$G" study run docs/scaling/search.toml --out "$W/search"
+
+# 5. A curriculum to N = 256 that advances on the elite's mean R.
+step "curriculum"
+"$G" study plan docs/scaling/curriculum-heading.toml
+"$G" study run docs/scaling/curriculum-heading.toml --out "$W/curriculum-heading"
