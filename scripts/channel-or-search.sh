@@ -72,3 +72,26 @@ step "search"
 step "curriculum"
 "$G" study plan docs/scaling/curriculum-heading.toml
 "$G" study run docs/scaling/curriculum-heading.toml --out "$W/curriculum-heading"
+
+# 6. Each study's picks on their own layout and channel: N = 32, 256 and
+# 4096 (4 trials), and 65534 (2 trials) where R at 4096 is above twice
+# random (0.028).
+step "picks"
+for study in "$W/search" "$W/curriculum-heading"; do
+    for run in "$study"/*/seeds-1-1; do
+        [ -f "$run/best-evolved.json" ] || continue
+        c=$(basename "$(dirname "$run")")
+        layout=$(grep -o 'disc\|grid' <<< "$c")
+        message=network
+        [[ $c == heading* ]] && message=heading
+        out=$W/picks/$c
+        [ -d "$out" ] ||
+            "$G" scaling --genotype "$run/best-evolved.json" --config "$order" --message "$message" \
+                --layouts "$layout" --robots 32 256 4096 --trials 4 --seed 2026 --backend "$B" --out "$out"
+        r=$(awk -F, '$2 == 4096 {print $4}' "$out/scaling.csv")
+        if [ ! -d "$out-65534" ] && awk -v r="$r" 'BEGIN {exit !(r > 0.028)}'; then
+            "$G" scaling --genotype "$run/best-evolved.json" --config "$order" --message "$message" \
+                --layouts "$layout" --robots 65534 --trials 2 --seed 2026 --backend "$B" --out "$out-65534"
+        fi
+    done
+done
