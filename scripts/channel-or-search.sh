@@ -4,19 +4,19 @@
 # against the paper's channel. Every step skips what is done, so the
 # script can be run again after an interruption.
 # Usage: scripts/channel-or-search.sh [WORK_DIR [GENERATIONS]]
-#   (default: study/, 300 generations for the N = 4 protocol)
+#   (default: study/, the paper's 1000 generations for the N = 4 protocol)
 #
 # GPU_ALIGN names the binary (default: target/release/gpu-align);
 # BACKEND is passed as --backend (default: auto).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 W=${1:-study}
-GENERATIONS=${2:-300}
+GENERATIONS=${2:-1000}
 G=${GPU_ALIGN:-target/release/gpu-align}
 B=${BACKEND:-auto}
 mkdir -p "$W"
 step() { echo "== $(date -u +%H:%M:%S) $*" >&2; }
-sizes="4 16 32 64 256 1024 4096 16384 65534"
+sizes="4 16 32 64 256 1024 4096 16384"
 # Every score is R averaged over the second half of 1500-step trials.
 order=docs/scaling/order.toml
 
@@ -33,11 +33,14 @@ fi
     "$G" post-evaluate "$W/heading-n4" --trials 500 --every 10 --backend "$B"
 best=$W/heading-n4/best-evolved.json
 
-# 2. Its best on both layouts up to N = 65534 (4 trials), and how far alignment reaches at N = 1024.
+# 2. Its best on both layouts up to N = 65534 (4 trials, 2 at 65534), and how far alignment reaches at N = 1024.
 step "scaling"
 [ -d "$W/scaling-heading" ] ||
     "$G" scaling --genotype "$best" --config "$order" --message heading --layouts disc grid --robots $sizes \
         --trials 4 --seed 2026 --backend "$B" --out "$W/scaling-heading"
+[ -d "$W/scaling-heading-65534" ] ||
+    "$G" scaling --genotype "$best" --config "$order" --message heading --layouts disc grid --robots 65534 \
+        --trials 2 --seed 2026 --backend "$B" --out "$W/scaling-heading-65534"
 [ -d "$W/correlation-heading" ] ||
     "$G" correlation --genotype "$best" --message heading --robots 1024 --layout grid \
         --trials 4 --seed 2026 --max-m 2.0 --backend "$B" --out "$W/correlation-heading"
@@ -66,7 +69,7 @@ done
 # 4. Search at scale: both channels, both layouts, 80 and 1024 genotypes.
 step "search"
 "$G" study plan docs/scaling/search.toml
-"$G" study run docs/scaling/search.toml --out "$W/search"
+"$G" study run docs/scaling/search.toml --out "$W/search" --seeds-per-task 1
 
 # 5. A curriculum to N = 256 that advances on the elite's mean R.
 step "curriculum"
@@ -78,13 +81,13 @@ step "curriculum"
 # random (0.028).
 step "picks"
 for study in "$W/search" "$W/curriculum-heading"; do
-    for run in "$study"/*/seeds-1-1; do
+    for run in "$study"/*/seeds-*; do
         [ -f "$run/best-evolved.json" ] || continue
         c=$(basename "$(dirname "$run")")
         layout=$(grep -o 'disc\|grid' <<< "$c")
         message=network
         [[ $c == heading* ]] && message=heading
-        out=$W/picks/$c
+        out=$W/picks/$c/$(basename "$run")
         [ -d "$out" ] ||
             "$G" scaling --genotype "$run/best-evolved.json" --config "$order" --message "$message" \
                 --layouts "$layout" --robots 32 256 4096 --trials 4 --seed 2026 --backend "$B" --out "$out"
@@ -94,4 +97,38 @@ for study in "$W/search" "$W/curriculum-heading"; do
                 --layouts "$layout" --robots 65534 --trials 2 --seed 2026 --backend "$B" --out "$out-65534"
         fi
     done
+    scripts/collect-picks.py "$study" "$W/picks" > "$study/picks.csv"
 done
+
+# 7. Evolution at the sizes where alignment stalls in 1500 steps: a
+# curriculum with heading messages to N = 4096; its picks at 32 to 4096 (4
+# trials) and 65534 (2 trials).
+step "curriculum to 4096"
+"$G" study plan docs/scaling/curriculum-large.toml
+"$G" study run docs/scaling/curriculum-large.toml --out "$W/curriculum-large"
+for run in "$W"/curriculum-large/*/seeds-*; do
+    c=$(basename "$(dirname "$run")")
+    noise=0
+    [[ $c == *noise45 ]] && noise=45
+    out=$W/picks-large/$c/$(basename "$run")
+    [ -d "$out" ] ||
+        "$G" scaling --genotype "$run/best-evolved.json" --config "$order" --message heading --heading-noise "$noise" \
+            --layouts "$(grep -o 'disc\|grid' <<< "$c")" --robots 32 256 1024 4096 --trials 4 --seed 2026 --backend "$B" --out "$out"
+    [ -d "$out-65534" ] ||
+        "$G" scaling --genotype "$run/best-evolved.json" --config "$order" --message heading --heading-noise "$noise" \
+            --layouts "$(grep -o 'disc\|grid' <<< "$c")" --robots 65534 --trials 2 --seed 2026 --backend "$B" --out "$out-65534"
+done
+scripts/collect-picks.py "$W/curriculum-large" "$W/picks-large" > "$W/curriculum-large/picks.csv"
+
+# 8. Frozen or slow? The curriculum-to-256 pick in trials far longer than 1500 steps:
+# the order parameter every 100 s (the correlation's `order` column).
+step "long trials"
+long() { # layout robots steps trials
+    [ -d "$W/long/$1-$2" ] ||
+        "$G" correlation --genotype docs/scaling/curriculum-heading/heading-grid.json --config docs/scaling/best-heading.toml \
+            --layout "$1" --robots "$2" --steps "$3" --trials "$4" --seed 2026 --every-s 100 --max-m 0.15 \
+            --backend "$B" --out "$W/long/$1-$2"
+}
+for n in 256 1024 4096; do long grid $n 24000 4; long disc $n 24000 4; done
+long grid 16384 48000 2
+long grid 65534 96000 1
