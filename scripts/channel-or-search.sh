@@ -131,4 +131,15 @@ long() { # layout robots steps trials
 }
 for n in 256 1024 4096; do long grid $n 24000 4; long disc $n 24000 4; done
 long grid 16384 48000 2
-long grid 65534 96000 1
+long grid 65534 24000 1
+# The order parameter of each (the rows at the first distance bin), as
+# docs/scaling/long-trials.csv.
+{
+    echo "layout,robots,trials,time_s,order"
+    for spec in "grid 256 4" "grid 1024 4" "grid 4096 4" "grid 16384 2" "grid 65534 1" \
+        "disc 256 4" "disc 1024 4" "disc 4096 4"; do
+        set -- $spec
+        awk -F, -v l="$1" -v n="$2" -v t="$3" 'NR > 1 && $2 == 0 {print l "," n "," t "," $1 "," $6}' \
+            "$W/long/$1-$2/correlation.csv"
+    done
+} > "$W/long-trials.csv"
