@@ -76,25 +76,28 @@ step "curriculum"
 "$G" study plan docs/scaling/curriculum-heading.toml
 "$G" study run docs/scaling/curriculum-heading.toml --out "$W/curriculum-heading"
 
-# 6. Each study's picks on their own layout and channel: N = 32, 256 and
-# 4096 (4 trials), and 65534 (2 trials) where R at 4096 is above twice
-# random (0.028).
+# A run's pick on its own layout and channel (the run's config.toml):
+# score RUN OUT TRIALS SIZES...
+score() {
+    local run=$1 out=$2 trials=$3 layout
+    shift 3
+    layout=$(sed -n 's/^layout = "\(.*\)"$/\1/p' "$run/config.toml")
+    [ -d "$out" ] ||
+        "$G" scaling --genotype "$run/best-evolved.json" --config "$run/config.toml" --layouts "$layout" \
+            --robots "$@" --trials "$trials" --seed 2026 --backend "$B" --out "$out"
+}
+
+# 6. Each study's picks: N = 32, 256 and 4096 (4 trials), and 65534 (2
+# trials) where R at 4096 is above twice random (0.028).
 step "picks"
 for study in "$W/search" "$W/curriculum-heading"; do
     for run in "$study"/*/seeds-*; do
         [ -f "$run/best-evolved.json" ] || continue
-        c=$(basename "$(dirname "$run")")
-        layout=$(grep -o 'disc\|grid' <<< "$c")
-        message=network
-        [[ $c == heading* ]] && message=heading
-        out=$W/picks/$c/$(basename "$run")
-        [ -d "$out" ] ||
-            "$G" scaling --genotype "$run/best-evolved.json" --config "$order" --message "$message" \
-                --layouts "$layout" --robots 32 256 4096 --trials 4 --seed 2026 --backend "$B" --out "$out"
+        out=$W/picks/$(basename "$(dirname "$run")")/$(basename "$run")
+        score "$run" "$out" 4 32 256 4096
         r=$(awk -F, '$2 == 4096 {print $4}' "$out/scaling.csv")
-        if [ ! -d "$out-65534" ] && awk -v r="$r" 'BEGIN {exit !(r > 0.028)}'; then
-            "$G" scaling --genotype "$run/best-evolved.json" --config "$order" --message "$message" \
-                --layouts "$layout" --robots 65534 --trials 2 --seed 2026 --backend "$B" --out "$out-65534"
+        if awk -v r="$r" 'BEGIN {exit !(r > 0.028)}'; then
+            score "$run" "$out-65534" 2 65534
         fi
     done
     scripts/collect-picks.py "$study" "$W/picks" > "$study/picks.csv"
@@ -107,39 +110,31 @@ step "curriculum to 4096"
 "$G" study plan docs/scaling/curriculum-large.toml
 "$G" study run docs/scaling/curriculum-large.toml --out "$W/curriculum-large"
 for run in "$W"/curriculum-large/*/seeds-*; do
-    c=$(basename "$(dirname "$run")")
-    noise=0
-    [[ $c == *noise45 ]] && noise=45
-    out=$W/picks-large/$c/$(basename "$run")
-    [ -d "$out" ] ||
-        "$G" scaling --genotype "$run/best-evolved.json" --config "$order" --message heading --heading-noise "$noise" \
-            --layouts "$(grep -o 'disc\|grid' <<< "$c")" --robots 32 256 1024 4096 --trials 4 --seed 2026 --backend "$B" --out "$out"
-    [ -d "$out-65534" ] ||
-        "$G" scaling --genotype "$run/best-evolved.json" --config "$order" --message heading --heading-noise "$noise" \
-            --layouts "$(grep -o 'disc\|grid' <<< "$c")" --robots 65534 --trials 2 --seed 2026 --backend "$B" --out "$out-65534"
+    out=$W/picks-large/$(basename "$(dirname "$run")")/$(basename "$run")
+    score "$run" "$out" 4 32 256 1024 4096
+    score "$run" "$out-65534" 2 65534
 done
 scripts/collect-picks.py "$W/curriculum-large" "$W/picks-large" > "$W/curriculum-large/picks.csv"
 
-# 8. Frozen or slow? The curriculum-to-256 pick in trials far longer than 1500 steps:
-# the order parameter every 100 s (the correlation's `order` column).
+# 8. Frozen or slow? The curriculum-to-256 pick in trials far longer than
+# 1500 steps: the order parameter every 100 s (the correlation's `order`
+# column, its rows at the first distance bin), gathered as
+# docs/scaling/long-trials.csv. Each: layout, robots, steps, trials.
 step "long trials"
-long() { # layout robots steps trials
-    [ -d "$W/long/$1-$2" ] ||
+long_runs=("grid 256 24000 4" "grid 1024 24000 4" "grid 4096 24000 4" "grid 16384 48000 2"
+    "grid 65534 24000 1" "disc 256 24000 4" "disc 1024 24000 4" "disc 4096 24000 4")
+for spec in "${long_runs[@]}"; do
+    read -r layout n steps trials <<< "$spec"
+    [ -d "$W/long/$layout-$n" ] ||
         "$G" correlation --genotype docs/scaling/curriculum-heading/heading-grid.json --config docs/scaling/best-heading.toml \
-            --layout "$1" --robots "$2" --steps "$3" --trials "$4" --seed 2026 --every-s 100 --max-m 0.15 \
-            --backend "$B" --out "$W/long/$1-$2"
-}
-for n in 256 1024 4096; do long grid $n 24000 4; long disc $n 24000 4; done
-long grid 16384 48000 2
-long grid 65534 24000 1
-# The order parameter of each (the rows at the first distance bin), as
-# docs/scaling/long-trials.csv.
+            --layout "$layout" --robots "$n" --steps "$steps" --trials "$trials" --seed 2026 --every-s 100 --max-m 0.15 \
+            --backend "$B" --out "$W/long/$layout-$n"
+done
 {
     echo "layout,robots,trials,time_s,order"
-    for spec in "grid 256 4" "grid 1024 4" "grid 4096 4" "grid 16384 2" "grid 65534 1" \
-        "disc 256 4" "disc 1024 4" "disc 4096 4"; do
-        set -- $spec
-        awk -F, -v l="$1" -v n="$2" -v t="$3" 'NR > 1 && $2 == 0 {print l "," n "," t "," $1 "," $6}' \
-            "$W/long/$1-$2/correlation.csv"
+    for spec in "${long_runs[@]}"; do
+        read -r layout n steps trials <<< "$spec"
+        awk -F, -v l="$layout" -v n="$n" -v t="$trials" 'NR > 1 && $2 == 0 {print l "," n "," t "," $1 "," $6}' \
+            "$W/long/$layout-$n/correlation.csv"
     done
 } > "$W/long-trials.csv"
