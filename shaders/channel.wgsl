@@ -109,3 +109,35 @@ fn message_of(sender: Signal, draw: vec4<u32>, heading: f32) -> u32 {
     }
     return select(PARAMS.received_message, carried, PARAMS.received_message == AS_SENT);
 }
+
+// Pass 2's running result for one receiver: its sensor bits, whom it
+// received from (bit s for s < 32, as src/cpu/channel.rs records it), the
+// latched message and where its sender stands in the receiver's ranking.
+struct Heard {
+    sensors: u32,
+    senders: u32,
+    message: u32,
+    nearest: u32,
+}
+
+// Before pass 2: nothing received, the message held from the last step.
+fn nothing_heard(message_in: u32) -> Heard {
+    return Heard(0u, 0u, message_in, 0xFFFFFFFFu);
+}
+
+// Pass 2 for candidate s, at `place` in the receiver's ranking (0 =
+// nearest): unless the medium drowns it or the loss draw drops it, it
+// lights its sensor, and the best-ranked sender received sets the message.
+fn hear(heard: ptr<function, Heard>, me: Signal, sender: Signal, s: u32, place: u32, pair: Pair, draw: vec4<u32>, collided: u32, heading: f32) {
+    if (drowned(me, sender, collided) || !survives(pair, draw)) {
+        return;
+    }
+    (*heard).sensors |= 1u << sensor_of(pair, draw, heading);
+    if (s < 32u) {
+        (*heard).senders |= 1u << s;
+    }
+    if (place < (*heard).nearest) {
+        (*heard).nearest = place;
+        (*heard).message = message_of(sender, draw, heading);
+    }
+}

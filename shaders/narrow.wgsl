@@ -40,29 +40,15 @@ fn receive(signals: ptr<function, array<Signal, ROBOTS>>, r: u32, key: TrialKey,
     // first in r's ranking, as SPEC §3 walks it). The draw is made again
     // rather than kept: registers are scarcer than ALU.
     let me = (*signals)[r];
-    var sensors = 0u;
-    var senders = 0u;
-    var message = message_in;
-    var nearest = ROBOTS;
+    var heard = nothing_heard(message_in);
     for (var s = 0u; s < ROBOTS; s++) {
         if ((candidates & (1u << s)) == 0u) {
             continue;
         }
-        let sender = (*signals)[s];
-        let pair = pairs[r * ROBOTS + s];
-        let draw = pair_draw(key, t, r, s);
-        if (drowned(me, sender, collided) || !survives(pair, draw)) {
-            continue;
-        }
-        sensors |= 1u << sensor_of(pair, draw, heading);
-        senders |= 1u << s;
-        let place = rank_of[r * ROBOTS + s];
-        if (place < nearest) {
-            nearest = place;
-            message = message_of(sender, draw, heading);
-        }
+        let i = r * ROBOTS + s;
+        hear(&heard, me, (*signals)[s], s, rank_of[i], pairs[i], pair_draw(key, t, r, s), collided, heading);
     }
-    return vec3<u32>(sensors, message, senders);
+    return vec3<u32>(heard.sensors, heard.message, heard.senders);
 }
 
 // SPEC §5 steps 2–4 of robot r: channel, network, wheels.

@@ -57,10 +57,7 @@ fn receive_earshot(g: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_
             seen |= bit;
         }
     }
-    var sensors = 0u;
-    var senders = 0u;
-    var message = message_in;
-    var got = false;
+    var heard = nothing_heard(message_in);
     for (var k = first; k < end; k++) {
         let s = earshot[ROBOTS + 1u + k];
         let sender = signal_at(g, s);
@@ -69,19 +66,11 @@ fn receive_earshot(g: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_
         }
         let pair = earshot_pairs[k];
         let draw = pair_draw(key, t, r, s);
-        if (!in_reach(pair, draw) || drowned(me, sender, collided) || !survives(pair, draw)) {
-            continue;
-        }
-        sensors |= 1u << sensor_of(pair, draw, heading);
-        if (s < 32u) {
-            senders |= 1u << s;
-        }
-        if (!got) {
-            got = true;
-            message = message_of(sender, draw, heading);
+        if (in_reach(pair, draw)) {
+            hear(&heard, me, sender, s, k, pair, draw, collided, heading);
         }
     }
-    return vec3<u32>(sensors, message, senders);
+    return vec3<u32>(heard.sensors, heard.message, heard.senders);
 }
 
 // SPEC §3: r and c can ever hear each other.

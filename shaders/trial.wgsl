@@ -29,6 +29,8 @@ struct Chunk {
     workgroups_x: u32,
     // 1: write a StepRecord of every robot and step (for traces).
     record: u32,
+    // The step whose records go first in `records` (a segment of the trace).
+    record_first: u32,
     canary: u32,
     // The trial length T (not a module constant, so one kernel serves every T).
     steps: u32,
@@ -133,5 +135,5 @@ fn report_steps(g: u32, done: u32, writer: bool) {
 }
 
 fn record_step(t: u32, g: u32, r: u32, record: StepRecord) {
-    records[(t * chunk.groups + g) * ROBOTS + r] = record;
+    records[((t - chunk.record_first) * chunk.groups + g) * ROBOTS + r] = record;
 }

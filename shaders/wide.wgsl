@@ -14,8 +14,7 @@ var<workgroup> group_headings: array<f32, ROBOTS>;
 var<workgroup> group_rows: array<f32, ROBOTS>;
 
 // SPEC §3 for receiver r, the group's signals in `group_signals`: returns
-// (sensor bits, latched message, senders received from: bit s for s < 32,
-// as src/cpu/channel.rs records them).
+// (sensor bits, latched message, senders received from).
 // Pass 2 tests each sender's reach again rather than keeping N bits.
 fn receive(r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3<u32> {
     // Pass 1: which slots hold one candidate or more than one.
@@ -35,10 +34,7 @@ fn receive(r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3
 
     // Pass 2: the message is the one of the best-ranked sender received.
     let me = group_signals[r];
-    var sensors = 0u;
-    var senders = 0u;
-    var message = message_in;
-    var nearest = ROBOTS;
+    var heard = nothing_heard(message_in);
     for (var s = 0u; s < ROBOTS; s++) {
         let sender = group_signals[s];
         if (s == r || sender.emitting == 0u) {
@@ -46,20 +42,11 @@ fn receive(r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3
         }
         let pair = pairs_by_sender[s * ROBOTS + r];
         let draw = pair_draw(key, t, r, s);
-        if (!in_reach(pair, draw) || drowned(me, sender, collided) || !survives(pair, draw)) {
-            continue;
-        }
-        sensors |= 1u << sensor_of(pair, draw, heading);
-        if (s < 32u) {
-            senders |= 1u << s;
-        }
-        let place = rank_by_sender[s * ROBOTS + r];
-        if (place < nearest) {
-            nearest = place;
-            message = message_of(sender, draw, heading);
+        if (in_reach(pair, draw)) {
+            hear(&heard, me, sender, s, rank_by_sender[s * ROBOTS + r], pair, draw, collided, heading);
         }
     }
-    return vec3<u32>(sensors, message, senders);
+    return vec3<u32>(heard.sensors, heard.message, heard.senders);
 }
 
 // SPEC §3: r and c can ever hear each other (for `fitness.pairs = earshot`).

@@ -1,7 +1,7 @@
 //! The one interface both backends implement: fitness for a batch of groups.
 
 use crate::error::Result;
-use crate::model::{Genotype, TrialKey};
+use crate::model::{Genotype, Group, TrialKey};
 
 /// One robot after one step, as either backend records it for a trace.
 /// Mirrors `StepRecord` in shaders/trial.wgsl.
@@ -21,14 +21,7 @@ pub struct StepRecord {
     pub senders: u32,
 }
 
-/// One group: N clones of `genotypes[genotype]` on trial `key`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Group {
-    pub genotype: u32,
-    pub key: TrialKey,
-}
-
-pub trait Evaluator {
+pub trait Evaluator: Send {
     /// What runs the model, for logs and benches ("cpu, 2 threads").
     fn describe(&self) -> String;
 
@@ -46,32 +39,63 @@ pub trait Evaluator {
     /// Every F_e is in [0, 1] (`check_fitness`), or this is an error.
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>>;
 
-    /// One trial step by step: `steps × N` records, step-major.
-    fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>>;
+    /// One trial step by step: `each(t, records)` gets step t's N records
+    /// as they are made, in step order. What it keeps is its own: a trace
+    /// of any length costs the backend one segment of steps.
+    fn record_each(
+        &mut self,
+        genotype: &Genotype,
+        key: TrialKey,
+        each: &mut RecordSink,
+    ) -> Result<()>;
 
-    /// One trial sampled for the polarisation experiments (`Samples`); by
-    /// default read from `record`.
-    fn sample(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Samples> {
-        let robots = self.model().params.robots;
-        Ok(Samples::from_records(
-            robots,
-            key,
-            &self.record(genotype, key)?,
-        ))
+    /// One trial step by step, kept whole: `steps × N` records, step-major
+    /// (`check_records` counts them first).
+    fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>> {
+        let model = self.model();
+        check_records(model)?;
+        let mut records = Vec::with_capacity((model.steps() * model.params.robots) as usize);
+        self.record_each(genotype, key, &mut |_, step| {
+            records.extend_from_slice(step);
+            Ok(())
+        })?;
+        Ok(records)
+    }
+
+    /// One trial's headings every `every` steps (`Samples`), by default
+    /// from `record_each`; `check_samples` counts what they hold.
+    fn sample(&mut self, genotype: &Genotype, key: TrialKey, every: u32) -> Result<Samples> {
+        let model = self.model();
+        check_samples(model, every)?;
+        let mut samples = Samples::start(model.params.robots, key, every);
+        self.record_each(genotype, key, &mut |t, step| {
+            samples.add(
+                t,
+                step.iter().map(|r| r.heading),
+                step.iter().filter(|r| r.sensors != 0).count() as u64,
+            );
+            Ok(())
+        })?;
+        Ok(samples)
     }
 
     /// The model it runs.
     fn model(&self) -> &crate::model::Model;
 }
 
-/// Steps between two samples of a trial's headings.
+/// Where a recorded trial's steps go: step t's records, in step order.
+pub type RecordSink<'a> = dyn FnMut(u32, &[StepRecord]) -> Result<()> + 'a;
+
+/// Steps between two samples of a trial's headings for the polarisation
+/// experiments.
 pub const SAMPLE_STEPS: u32 = 5;
 
-/// What the polarisation experiments read of one trial, without keeping
-/// every step of every robot: the headings θ(0), θ(5), θ(10), … (5k ≤ T)
-/// and θ(T), and the robot-steps that heard a signal.
+/// What an experiment reads of one trial, without keeping every step of
+/// every robot: the headings θ(0), θ(k), θ(2k), … (jk ≤ T) for a stride
+/// of k steps, and θ(T), and the robot-steps that heard a signal.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Samples {
+    pub every: u32,
     pub headings: Vec<Vec<f32>>,
     pub last: Vec<f32>,
     pub receptions: u64,
@@ -79,28 +103,57 @@ pub struct Samples {
 }
 
 impl Samples {
-    /// From a trial's records (`record`) of N = `robots`.
-    pub fn from_records(robots: u32, key: TrialKey, records: &[StepRecord]) -> Samples {
-        let n = robots as usize;
+    /// θ(0) of trial `key`, before any step.
+    pub fn start(robots: u32, key: TrialKey, every: u32) -> Samples {
         let start = (0..robots)
             .map(|i| crate::model::random::initial_heading(key, i))
             .collect();
-        let headings = |step: &[StepRecord]| step.iter().map(|r| r.heading).collect();
         Samples {
-            headings: std::iter::once(start)
-                .chain(
-                    records
-                        .chunks(n)
-                        .skip(SAMPLE_STEPS as usize - 1)
-                        .step_by(SAMPLE_STEPS as usize)
-                        .map(headings),
-                )
-                .collect(),
-            last: records.chunks(n).last().map_or(vec![], headings),
-            receptions: records.iter().filter(|r| r.sensors != 0).count() as u64,
-            robot_steps: records.len() as u64,
+            every,
+            headings: vec![start],
+            last: vec![],
+            receptions: 0,
+            robot_steps: 0,
         }
     }
+
+    /// Step t's headings θ(t + 1) and how many of its robots heard a signal.
+    pub fn add(&mut self, t: u32, headings: impl Iterator<Item = f32>, receptions: u64) {
+        self.last.clear();
+        self.last.extend(headings);
+        self.receptions += receptions;
+        self.robot_steps += self.last.len() as u64;
+        if (t + 1) % self.every == 0 {
+            self.headings.push(self.last.clone());
+        }
+    }
+
+    /// From a trial's records (`record`) of N = `robots`.
+    pub fn from_records(robots: u32, key: TrialKey, every: u32, records: &[StepRecord]) -> Samples {
+        let mut samples = Samples::start(robots, key, every);
+        for (t, step) in records.chunks(robots as usize).enumerate() {
+            let heard = step.iter().filter(|r| r.sensors != 0).count() as u64;
+            samples.add(t as u32, step.iter().map(|r| r.heading), heard);
+        }
+        samples
+    }
+}
+
+/// An error (exit 2) unless the samples of one trial of `model` every
+/// `every` steps fit in memory, before anything runs.
+pub fn check_samples(model: &crate::model::Model, every: u32) -> Result<()> {
+    let (steps, robots) = (model.steps() as u64, model.params.robots as u64);
+    let samples = steps / every.max(1) as u64 + 2;
+    crate::memory::check(
+        samples * robots * 4,
+        &format!("{samples} samples of {robots} headings"),
+        |limit| {
+            format!(
+                "a stride of at least {} steps fits",
+                (steps * robots * 4).div_ceil(limit.max(1))
+            )
+        },
+    )
 }
 
 /// Bytes a command holds per group of a batch: its spec, its F_e and its

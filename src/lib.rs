@@ -1,9 +1,10 @@
 //! gpu-align: evolution of CTRNN controllers for e-puck alignment
 //! (../shared/SPEC.md), simulated for thousands of groups at once.
 //!
-//! Data flows down: `cli` → `evolution` / `experiments` → `evaluator` (the one interface)
-//! → `cpu` / `gpu` → `model`. The model knows nothing of backends or files.
+//! Data flows down: `cli` → `evolution` / `experiments` → `evaluator` (the one interface,
+//! made by `backend`) → `cpu` / `gpu` → `model`. The model knows nothing of backends or files.
 
+pub mod backend;
 pub mod config;
 pub mod cpu;
 pub mod error;
@@ -21,7 +22,8 @@ pub mod report;
 pub mod stats;
 pub mod study;
 
+pub use backend::{Backend, BackendChoice};
 pub use config::Config;
 pub use error::{Error, Result};
-pub use evaluator::{Evaluator, Group};
-pub use model::{Genotype, Model, Network, TrialKey};
+pub use evaluator::Evaluator;
+pub use model::{Genotype, Group, Model, Network, TrialKey};

@@ -10,13 +10,11 @@ use pyo3::exceptions::{PyMemoryError, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use gpu_align::cpu::CpuEvaluator;
 use gpu_align::evaluator::groups_on_trials;
 use gpu_align::experiments::polarisation::{polarisation_of, DEFAULT_THRESHOLD_RAD};
 use gpu_align::experiments::trace::trace;
-use gpu_align::gpu::{GpuContext, GpuEvaluator};
 use gpu_align::model::genotype::GENES;
-use gpu_align::{Config, Error, Evaluator, Genotype, Group, TrialKey};
+use gpu_align::{Backend, BackendChoice, Config, Error, Evaluator, Genotype, Group, TrialKey};
 
 /// Model errors are the caller's (ValueError), files the system's
 /// (OSError), sizes past the machine's memory MemoryError, and the GPU's
@@ -33,31 +31,21 @@ fn py_error(e: Error) -> PyErr {
 }
 
 /// Where a call runs, as the CLI's --backend.
-#[derive(Clone, Copy, PartialEq)]
-enum Backend {
-    Auto,
-    Cpu,
-    Gpu,
-}
-
-impl Backend {
-    fn parse(name: &str) -> PyResult<Backend> {
-        match name {
-            "auto" => Ok(Backend::Auto),
-            "cpu" => Ok(Backend::Cpu),
-            "gpu" => Ok(Backend::Gpu),
-            _ => Err(PyValueError::new_err(format!(
-                "backend must be \"auto\", \"cpu\" or \"gpu\", not {name:?}"
-            ))),
-        }
+fn parse_backend(name: &str) -> PyResult<Backend> {
+    match name {
+        "auto" => Ok(Backend::Auto),
+        "cpu" => Ok(Backend::Cpu),
+        "gpu" => Ok(Backend::Gpu),
+        _ => Err(PyValueError::new_err(format!(
+            "backend must be \"auto\", \"cpu\" or \"gpu\", not {name:?}"
+        ))),
     }
 }
 
-/// The evaluators a Model has made so far: one per CPU thread count, and
-/// one GPU context for the Model's life (or the reason there is none).
+/// The evaluators a Model has made so far, one per backend choice (the
+/// library's factory makes them; `auto` falls back to the CPU path quietly).
 struct Evaluators {
-    cpu: Vec<(Option<usize>, CpuEvaluator)>,
-    gpu: Option<Result<GpuEvaluator, String>>,
+    made: Vec<(BackendChoice, Box<dyn Evaluator>)>,
     /// The GPU's shaders: exact (bit for bit the CPU path) or fused.
     gpu_exact: bool,
 }
@@ -69,34 +57,23 @@ impl Evaluators {
         backend: Backend,
         threads: Option<usize>,
     ) -> PyResult<&mut dyn Evaluator> {
-        let gpu_wanted = match backend {
-            Backend::Cpu => false,
-            Backend::Gpu => true,
-            Backend::Auto => {
-                self.gpu_evaluator(model);
-                matches!(&self.gpu, Some(Ok(g)) if g.context().preferred_over_cpu())
+        let choice = BackendChoice {
+            backend,
+            threads,
+            gpu_exact: self.gpu_exact,
+            ..BackendChoice::default()
+        };
+        let at = match self.made.iter().position(|(c, _)| *c == choice) {
+            Some(at) => at,
+            None => {
+                let (evaluator, _fallback) = choice
+                    .evaluator_and_fallback(model.clone())
+                    .map_err(py_error)?;
+                self.made.push((choice, evaluator));
+                self.made.len() - 1
             }
         };
-        if gpu_wanted {
-            return match self.gpu_evaluator(model) {
-                Ok(g) => Ok(g),
-                Err(message) => Err(PyRuntimeError::new_err(message.clone())),
-            };
-        }
-        if let Some(at) = self.cpu.iter().position(|(t, _)| *t == threads) {
-            return Ok(&mut self.cpu[at].1);
-        }
-        let cpu = CpuEvaluator::new(model.clone(), threads).map_err(py_error)?;
-        self.cpu.push((threads, cpu));
-        Ok(&mut self.cpu.last_mut().expect("just pushed").1)
-    }
-
-    fn gpu_evaluator(&mut self, model: &gpu_align::Model) -> &mut Result<GpuEvaluator, String> {
-        self.gpu.get_or_insert_with(|| {
-            GpuContext::new(self.gpu_exact)
-                .and_then(|ctx| GpuEvaluator::new(ctx, model.clone()))
-                .map_err(|e| e.to_string())
-        })
+        Ok(self.made[at].1.as_mut())
     }
 }
 
@@ -278,8 +255,7 @@ impl Model {
         Ok(Model {
             model: gpu_align::Model::new(config).map_err(py_error)?,
             evaluators: Mutex::new(Evaluators {
-                cpu: vec![],
-                gpu: None,
+                made: vec![],
                 gpu_exact,
             }),
         })
@@ -303,7 +279,7 @@ impl Model {
     /// What `backend` runs on: "cpu, 2 threads, avx2", or the GPU adapter.
     #[pyo3(signature = (backend = "auto", threads = None))]
     fn describe(&self, py: Python<'_>, backend: &str, threads: Option<usize>) -> PyResult<String> {
-        let backend = Backend::parse(backend)?;
+        let backend = parse_backend(backend)?;
         self.with_evaluator(py, backend, threads, |e| Ok(e.describe()))
     }
 
@@ -321,7 +297,7 @@ impl Model {
         backend: &str,
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let backend = Backend::parse(backend)?;
+        let backend = parse_backend(backend)?;
         let genotypes = genotypes(genes)?;
         let keys = keys(seed, first_trial, trials)?;
         let groups = groups_on_trials(genotypes.len(), &keys);
@@ -345,7 +321,7 @@ impl Model {
         trial: u32,
         backend: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let backend = Backend::parse(backend)?;
+        let backend = parse_backend(backend)?;
         let genotype = one(genotypes(genes)?)?;
         let t = self.with_evaluator(py, backend, None, |e| {
             trace(&self.model, e, &genotype, TrialKey { seed, trial }).map_err(py_error)
@@ -386,7 +362,7 @@ impl Model {
         backend: &str,
         tracking_deg: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let backend = Backend::parse(backend)?;
+        let backend = parse_backend(backend)?;
         let genotype = one(genotypes(genes)?)?;
         keys(seed, first_trial, trials)?;
         if !(threshold.is_finite() && threshold > 0.0) {

@@ -5,9 +5,9 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use gpu_align::config::{Layout, Medium, Message};
-use gpu_align::cpu::CpuEvaluator;
-use gpu_align::gpu::{GpuContext, GpuEvaluator, GpuOptions, ThreadLayout};
-use gpu_align::{Config, Error, Evaluator, Genotype, Model};
+use gpu_align::gpu::{GpuOptions, ThreadLayout};
+pub use gpu_align::Backend;
+use gpu_align::{BackendChoice, Config, Error, Evaluator, Genotype, Model};
 
 #[derive(clap::Args, Debug)]
 pub struct ModelArgs {
@@ -184,16 +184,6 @@ impl OutputArgs {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Backend {
-    /// A real GPU if there is one, else the CPU path (a software adapter
-    /// such as lavapipe is slower than the CPU path: it is used only when
-    /// named with WGPU_ADAPTER_NAME).
-    Auto,
-    Cpu,
-    Gpu,
-}
-
 #[derive(clap::Args, Debug)]
 pub struct BackendArgs {
     /// Where the model runs; the GPU adapter follows WGPU_BACKEND and WGPU_ADAPTER_NAME.
@@ -237,11 +227,6 @@ pub enum Switch {
 }
 
 impl GpuArgs {
-    /// A device with the shaders `--gpu-exact` asks for.
-    pub fn context(&self) -> gpu_align::Result<GpuContext> {
-        GpuContext::new(self.gpu_exact == Switch::On)
-    }
-
     pub fn options(&self) -> GpuOptions {
         GpuOptions {
             layout: self.gpu_layout,
@@ -252,43 +237,17 @@ impl GpuArgs {
 }
 
 impl BackendArgs {
-    pub fn evaluator(&self, model: Model) -> gpu_align::Result<Box<dyn Evaluator>> {
-        let cpu = |model| -> gpu_align::Result<Box<dyn Evaluator>> {
-            Ok(Box::new(CpuEvaluator::new(model, self.threads)?))
-        };
-        let gpu = |model| -> gpu_align::Result<Box<dyn Evaluator>> {
-            Ok(Box::new(GpuEvaluator::with_options(
-                self.gpu.context()?,
-                model,
-                self.gpu.options(),
-            )?))
-        };
-        match self.backend {
-            Backend::Cpu => cpu(model),
-            Backend::Gpu => gpu(model),
-            Backend::Auto => match self.gpu.context() {
-                Ok(ctx) if ctx.preferred_over_cpu() => {
-                    match GpuEvaluator::with_options(ctx, model.clone(), self.gpu.options()) {
-                        Ok(g) => Ok(Box::new(g)),
-                        Err(e) => {
-                            eprintln!("gpu-align: warning: {e}; running on the CPU");
-                            cpu(model)
-                        }
-                    }
-                }
-                Ok(ctx) => {
-                    eprintln!(
-                        "gpu-align: warning: only a software adapter ({}); running on the CPU path",
-                        ctx.describe()
-                    );
-                    cpu(model)
-                }
-                Err(e) => {
-                    eprintln!("gpu-align: warning: {e}; running on the CPU");
-                    cpu(model)
-                }
-            },
+    pub fn choice(&self) -> BackendChoice {
+        BackendChoice {
+            backend: self.backend,
+            threads: self.threads,
+            gpu_exact: self.gpu.gpu_exact == Switch::On,
+            gpu: self.gpu.options(),
         }
+    }
+
+    pub fn evaluator(&self, model: Model) -> gpu_align::Result<Box<dyn Evaluator>> {
+        self.choice().evaluator(model)
     }
 }
 

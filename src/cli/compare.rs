@@ -4,9 +4,9 @@
 use std::path::PathBuf;
 
 use super::args::{BackendArgs, ModelArgs};
-use gpu_align::evaluator::Group;
 use gpu_align::experiments::compare::{compare, markdown, Condition};
 use gpu_align::files::write_csv;
+use gpu_align::model::Group;
 use gpu_align::{Error, TrialKey};
 
 #[derive(clap::Args)]

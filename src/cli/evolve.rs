@@ -13,19 +13,23 @@ use gpu_align::evolution::{Evaluators, Evolution, Report};
 use gpu_align::{Config, Error};
 
 /// Flags that would change a run, which `--resume` takes from the run
-/// directory instead. `--generations` may come with `--resume`: it extends
-/// the run (or shortens one not yet that far).
-const RUN_FLAGS: [&str; 11] = [
+/// directory instead: the GA's and every model flag (each by name, so
+/// that clap's refusal names it; a test walks `ModelArgs` and fails on a
+/// model flag missing here). `--generations` may come with `--resume`:
+/// it extends the run.
+const RUN_FLAGS: [&str; 13] = [
     "groups",
     "population",
     "trials",
     "seed",
     "runs",
     "out",
-    "config",
     "robots",
+    "config",
     "layout",
     "medium",
+    "message",
+    "heading_noise",
     "steps",
 ];
 
@@ -136,6 +140,7 @@ impl Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let interrupted = super::signals::catch();
     let command = gpu_align::escape::command_line(std::env::args());
+    let backend = args.backend.choice();
     let evolution = match &args.resume {
         Some(dir) => {
             let mut evolution = Evolution::resume(dir)?;
@@ -145,8 +150,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if total > evolution.generations_done() {
                 // The evaluator first: a backend the run cannot continue on
                 // is refused before anything (an extension) is written.
-                let mut evaluators =
-                    Evaluators::new(evolution.config(), |m| args.backend.evaluator(m))?;
+                let mut evaluators = Evaluators::new(evolution.config(), &backend)?;
                 evolution.check_backend(evaluators.target().backend())?;
                 if let Some(generations) = args.generations {
                     evolution.extend(generations, &command)?;
@@ -166,9 +170,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             // The models and the evaluator first: a size the layout or the
             // memory refuses, or a GPU that cannot take the model, fails
             // before any file is made.
-            let mut evaluators = Evaluators::new(&config, |m| args.backend.evaluator(m))?;
-            let backend = evaluators.target().backend();
-            let mut evolution = Evolution::create(&dir, config, &seeds, backend, &command)?;
+            let mut evaluators = Evaluators::new(&config, &backend)?;
+            let kind = evaluators.target().backend();
+            let mut evolution = Evolution::create(&dir, config, &seeds, kind, &command)?;
             return evolve(&mut evolution, &mut evaluators, &args, &interrupted);
         }
     };
@@ -351,6 +355,56 @@ impl Progress {
     fn finish(&self) {
         if let Progress::Bar(bar) = self {
             bar.finish();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::{Args as _, CommandFactory};
+
+    /// Every flag of the model is refused beside `--resume`, which takes
+    /// the model from the run directory: walked from the model's own
+    /// argument structs, so the next flag added is covered too.
+    #[test]
+    fn resume_refuses_every_model_flag() {
+        let model = super::ModelArgs::augment_args(clap::Command::new("model"));
+        let flags: Vec<&clap::Arg> = model.get_arguments().collect();
+        assert!(flags.len() >= 7, "{} model flags", flags.len());
+        let cli = super::super::Cli::command();
+        for flag in flags {
+            let long = flag.get_long().expect("model flags are long");
+            let value = flag
+                .get_possible_values()
+                .first()
+                .map_or("1".to_owned(), |v| v.get_name().to_owned());
+            let argv = [
+                "gpu-align",
+                "evolve",
+                "--resume",
+                "runs/x",
+                &format!("--{long}"),
+                &value,
+            ];
+            let err = cli
+                .clone()
+                .try_get_matches_from(argv)
+                .expect_err(&format!("--resume with --{long} is refused"));
+            assert_eq!(
+                err.kind(),
+                clap::error::ErrorKind::ArgumentConflict,
+                "--{long}: {err}"
+            );
+            let first = err
+                .to_string()
+                .lines()
+                .next()
+                .unwrap_or_default()
+                .to_owned();
+            assert!(
+                first.contains(&format!("--{long}")),
+                "one line naming --{long}: {err}"
+            );
         }
     }
 }

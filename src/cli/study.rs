@@ -224,14 +224,20 @@ fn run_one(
     backend: &BackendArgs,
     interrupted: &std::sync::atomic::AtomicBool,
 ) -> anyhow::Result<()> {
-    let make = |model: Model| backend.evaluator(model);
     let verbose = std::io::stderr().is_terminal() || std::env::var_os("SLURM_JOB_ID").is_some();
     let log = |line: &str| {
         if verbose {
             eprintln!("{line}");
         }
     };
-    Ok(run_task(study, out, task, &make, interrupted, &log)?)
+    Ok(run_task(
+        study,
+        out,
+        task,
+        &backend.choice(),
+        interrupted,
+        &log,
+    )?)
 }
 
 /// Submits with `sbatch --parsable`; the job id.

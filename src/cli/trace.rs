@@ -1,6 +1,8 @@
 use super::args::{BackendArgs, GenotypeArgs, ModelArgs, OutputArgs};
-use gpu_align::experiments::trace::{trace, trace_chart, MessageSummary};
-use gpu_align::TrialKey;
+use gpu_align::experiments::trace::{
+    check_rows, trace, trace_chart, trace_each, MessageSummary, TraceSummary,
+};
+use gpu_align::{Error, TrialKey};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -30,23 +32,44 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(plot) = &args.plot {
         super::args::refuse_existing(std::slice::from_ref(plot), args.output.force)?;
     }
+    if args.plot.is_some() {
+        // Before any file is made.
+        check_rows(&model)?;
+    }
     let mut evaluator = args.backend.evaluator(model.clone())?;
-    let trace = trace(&model, evaluator.as_mut(), genotype, key)?;
     let mut csv = csv::Writer::from_writer(args.output.open()?);
-    for row in &trace.rows {
-        csv.serialize(row)?;
-    }
+    // The plot needs every row; the CSV alone streams them as they are made.
+    let summary = match &args.plot {
+        Some(plot) => {
+            let trace = trace(&model, evaluator.as_mut(), genotype, key)?;
+            for row in &trace.rows {
+                csv.serialize(row)?;
+            }
+            trace_chart(&model, &trace, plot)?;
+            TraceSummary {
+                fitness: trace.fitness,
+                messages: MessageSummary::of(&trace),
+            }
+        }
+        None => trace_each(&model, evaluator.as_mut(), genotype, key, &mut |row| {
+            csv.serialize(&row).map_err(|e| Error::Io {
+                path: args
+                    .output
+                    .output
+                    .clone()
+                    .unwrap_or_else(|| "standard output".into()),
+                error: std::io::Error::other(e),
+            })
+        })?,
+    };
     csv.flush()?;
-    if let Some(plot) = &args.plot {
-        trace_chart(&model, &trace, plot)?;
-    }
     eprintln!(
         "F_e = {:.6} over {} steps, {} robots ({})",
-        trace.fitness,
+        summary.fitness,
         model.steps(),
         model.params.robots,
         evaluator.describe()
     );
-    eprintln!("messages: {}", MessageSummary::of(&trace).line());
+    eprintln!("messages: {}", summary.messages.line());
     Ok(())
 }

@@ -6,7 +6,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::lanes::F32s;
-use super::trial::RobotLanes;
+use super::robot::RobotLanes;
 use crate::model::genotype::{
     INPUT_NEURONS, INTER_NEURONS, MESSAGE_NEURONS, OUTPUT_NEURONS, SENSOR_NEURONS,
 };

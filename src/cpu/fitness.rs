@@ -3,7 +3,7 @@
 //! `model::metrics::order` are the same reductions for one group.
 
 use super::lanes::{F32s, LANES};
-use super::trial::RobotLanes;
+use super::robot::RobotLanes;
 use crate::model::metrics::{
     alignment, angular_distance, order_of, sin_cos, widest_pair, SORTED_FROM,
 };

@@ -7,16 +7,15 @@ pub mod fitness;
 pub mod kinematics;
 pub mod lanes;
 pub mod random;
+pub mod robot;
 pub mod swarm;
 pub mod trial;
 
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::evaluator::{
-    check_fitness, check_records, Evaluator, Group, Samples, StepRecord, SAMPLE_STEPS,
-};
-use crate::model::{Genotype, Model, Network, TrialKey};
+use crate::evaluator::{check_fitness, check_samples, Evaluator, RecordSink, Samples, StepRecord};
+use crate::model::{Genotype, Group, Model, Network, TrialKey};
 use lanes::{with_simd, F32s, Simd, LANES};
 use trial::TrialLanes;
 
@@ -106,33 +105,27 @@ impl Evaluator for CpuEvaluator {
 
     /// Large groups run lanes over robots on every thread, sampling as
     /// they go instead of recording every step.
-    fn sample(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Samples> {
+    fn sample(&mut self, genotype: &Genotype, key: TrialKey, every: u32) -> Result<Samples> {
         let model = &self.model;
-        if model.params.robots < SWARM_FROM {
-            return Ok(Samples::from_records(
-                model.params.robots,
-                key,
-                &self.record(genotype, key)?,
-            ));
+        check_samples(model, every)?;
+        let robots = model.params.robots;
+        if robots < SWARM_FROM {
+            let mut samples = Samples::start(robots, key, every);
+            self.record_each(genotype, key, &mut |t, step| {
+                let heard = step.iter().filter(|r| r.sensors != 0).count() as u64;
+                samples.add(t, step.iter().map(|r| r.heading), heard);
+                Ok(())
+            })?;
+            return Ok(samples);
         }
         let network = model.decode(genotype);
         Ok(self.pool.install(|| {
             let mut trial = swarm::SwarmTrial::new(self.simd, model, &network, key);
-            let mut samples = Samples {
-                headings: vec![trial.headings()],
-                last: vec![],
-                receptions: 0,
-                robot_steps: 0,
-            };
+            let mut samples = Samples::start(robots, key, every);
             for t in 0..model.steps() {
                 trial.step(t);
-                samples.receptions += trial.receptions();
-                samples.robot_steps += model.params.robots as u64;
-                if (t + 1) % SAMPLE_STEPS == 0 {
-                    samples.headings.push(trial.headings());
-                }
+                samples.add(t, trial.headings().into_iter(), trial.receptions());
             }
-            samples.last = trial.headings();
             samples
         }))
     }
@@ -165,12 +158,15 @@ impl Evaluator for CpuEvaluator {
         check_fitness(fitness, &self.describe())
     }
 
-    fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>> {
-        check_records(&self.model)?;
+    fn record_each(
+        &mut self,
+        genotype: &Genotype,
+        key: TrialKey,
+        each: &mut RecordSink,
+    ) -> Result<()> {
         let network = self.model.decode(genotype);
         let mut trial = TrialLanes::new(&self.model, &[&network; LANES], &[key; LANES]);
-        let mut records =
-            Vec::with_capacity((self.model.steps() * self.model.params.robots) as usize);
+        let mut records = Vec::with_capacity(self.model.params.robots as usize);
         for t in 0..self.model.steps() {
             let sent: Vec<u32> = trial
                 .robots()
@@ -178,6 +174,7 @@ impl Evaluator for CpuEvaluator {
                 .map(|r| r.emitting.0[0] as u32 | r.message_out.0[0] << 1)
                 .collect();
             trial.step(t);
+            records.clear();
             records.extend(trial.robots().iter().zip(sent).map(|(r, sent)| StepRecord {
                 heading: r.heading.0[0],
                 command: r.command.0[0],
@@ -185,8 +182,9 @@ impl Evaluator for CpuEvaluator {
                 senders: r.senders.0[0],
                 flags: sent | r.message_in.0[0] << 4,
             }));
+            each(t, &records)?;
         }
-        Ok(records)
+        Ok(())
     }
 }
 

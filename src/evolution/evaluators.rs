@@ -3,16 +3,15 @@
 //! at the start, so a size that its layout or the memory check refuses is
 //! an error before anything runs; its evaluator is made when first used.
 
+use crate::backend::BackendChoice;
 use crate::config::Config;
 use crate::error::Result;
 use crate::evaluator::Evaluator;
 use crate::model::Model;
 
-/// Makes the evaluator of a model: the backend the user chose.
-pub type MakeEvaluator<'a> = Box<dyn FnMut(Model) -> Result<Box<dyn Evaluator>> + 'a>;
-
 pub struct Evaluators<'a> {
-    make: MakeEvaluator<'a>,
+    /// The backend the user chose.
+    backend: &'a BackendChoice,
     /// Ascending.
     sizes: Vec<Size>,
 }
@@ -28,10 +27,7 @@ impl<'a> Evaluators<'a> {
     /// The models of every size of `config` (`Config::sizes`); the target
     /// size's evaluator (`arena.robots`) is made at once, so that a backend
     /// that cannot run it fails here.
-    pub fn new(
-        config: &Config,
-        make: impl FnMut(Model) -> Result<Box<dyn Evaluator>> + 'a,
-    ) -> Result<Evaluators<'a>> {
+    pub fn new(config: &Config, backend: &'a BackendChoice) -> Result<Evaluators<'a>> {
         let sizes = config
             .sizes()
             .into_iter()
@@ -43,10 +39,7 @@ impl<'a> Evaluators<'a> {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        let mut evaluators = Evaluators {
-            make: Box::new(make),
-            sizes,
-        };
+        let mut evaluators = Evaluators { backend, sizes };
         evaluators.get(config.arena.robots)?;
         Ok(evaluators)
     }
@@ -59,7 +52,7 @@ impl<'a> Evaluators<'a> {
             .find(|s| s.robots == robots)
             .expect("evolution evaluates only its config's sizes");
         if size.evaluator.is_none() {
-            size.evaluator = Some((self.make)(size.model.clone())?);
+            size.evaluator = Some(self.backend.evaluator(size.model.clone())?);
         }
         Ok(size.evaluator.as_mut().expect("made above").as_mut())
     }

@@ -18,8 +18,8 @@ use super::evaluators::Evaluators;
 use super::ga::{elite_mean, Population, Summary};
 use crate::config::{Advance, Config};
 use crate::error::{Error, Result};
-use crate::evaluator::Group;
 use crate::files::{write_atomic, AppendFile, DirLock, LOCK_FILE};
+use crate::model::Group;
 use crate::model::{Genotype, TrialKey};
 use crate::plots::{Chart, Series};
 

@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::evaluator::{Evaluator, SAMPLE_STEPS};
+use crate::evaluator::Evaluator;
 use crate::files::write_csv;
 use crate::model::{Genotype, Model, TrialKey};
 use crate::plots::{Chart, Series};
@@ -56,7 +56,7 @@ pub fn pair_bytes(robots: u64) -> u64 {
 }
 
 /// C(d, t) of `genotype` on trials (seed, first_trial + k), k < trials,
-/// sampled every `every_steps` steps (a multiple of SAMPLE_STEPS).
+/// sampled every `every_steps` steps.
 #[allow(clippy::too_many_arguments)]
 pub fn correlation(
     model: &Model,
@@ -70,19 +70,28 @@ pub fn correlation(
     every_steps: u32,
 ) -> Result<Vec<CorrelationRow>> {
     let n = model.params.robots as u64;
+    // The pairs, and one trial's samples: N headings every `every_steps`.
+    let times = model.steps() as u64 / every_steps as u64 + 1;
+    let sample_bytes = (times + 1) * n * 4;
     crate::memory::check(
-        pair_bytes(n),
-        &format!("the pairs of {n} robots"),
+        pair_bytes(n) + sample_bytes,
+        &format!("the pairs of {n} robots and {times} samples of their headings"),
         |limit| {
-            format!(
-                "about {} robots fit",
-                ((2 * limit / 8) as f64).sqrt() as u64
-            )
+            if sample_bytes > limit / 2 {
+                format!(
+                    "samples every {} steps or more fit",
+                    (model.steps() as u64 * n * 8).div_ceil(limit.max(1))
+                )
+            } else {
+                format!(
+                    "about {} robots fit",
+                    ((2 * limit / 8) as f64).sqrt() as u64
+                )
+            }
         },
     )?;
     let pairs = binned_pairs(model, bin_m, max_m);
-    let stride = (every_steps / SAMPLE_STEPS) as usize;
-    let times = model.steps() as usize / every_steps as usize + 1;
+    let times = times as usize;
     // Sums over trials, per time and bin.
     let mut sums = vec![vec![0.0f64; pairs.len()]; times];
     let mut order = vec![0.0f64; times];
@@ -91,14 +100,8 @@ pub fn correlation(
             seed,
             trial: first_trial + k,
         };
-        let samples = evaluator.sample(genotype, key)?;
-        for (t, headings) in samples
-            .headings
-            .iter()
-            .step_by(stride)
-            .take(times)
-            .enumerate()
-        {
+        let samples = evaluator.sample(genotype, key, every_steps)?;
+        for (t, headings) in samples.headings.iter().take(times).enumerate() {
             let (sin, cos): (Vec<f64>, Vec<f64>) =
                 headings.iter().map(|&h| (h as f64).sin_cos()).unzip();
             let by_bin: Vec<f64> = pairs

@@ -8,10 +8,11 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::evaluator::{Evaluator, Group};
+use crate::evaluator::{Evaluator, SAMPLE_STEPS};
 use crate::experiments::post_evaluation::mean_and_sem;
 use crate::files::write_atomic;
 use crate::model::metrics::{order_parameter, polarisation, tracked};
+use crate::model::Group;
 use crate::model::{Genotype, Model, TrialKey};
 use crate::plots::{Chart, Series};
 
@@ -84,7 +85,7 @@ pub fn polarisation_of(
     let mut series: Vec<Vec<f32>> = vec![];
     let (mut heard, mut robot_steps, mut order) = (0u64, 0u64, 0.0);
     for &key in &keys {
-        let samples = evaluator.sample(genotype, key)?;
+        let samples = evaluator.sample(genotype, key, SAMPLE_STEPS)?;
         heard += samples.receptions;
         robot_steps += samples.robot_steps;
         order += order_parameter(&samples.last) / trials as f64;

@@ -14,9 +14,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::Config;
 use crate::error::{Error, Result};
-use crate::evaluator::{Evaluator, Group};
+use crate::evaluator::Evaluator;
 use crate::evolution::run::{read_fitness_csv, Saved, FITNESS_CSV};
 use crate::files::{write_atomic, AppendFile, DirLock};
+use crate::model::Group;
 use crate::model::{Genotype, TrialKey};
 use crate::plots::{Chart, Series};
 

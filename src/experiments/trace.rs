@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::evaluator::{Evaluator, Samples, StepRecord};
+use crate::evaluator::{Evaluator, Samples, StepRecord, SAMPLE_STEPS};
 use crate::model::metrics::polarisation;
 use crate::model::params::MESSAGE_HEADING;
 use crate::model::{Genotype, Model, TrialKey};
@@ -54,23 +54,52 @@ pub struct Trace {
     pub fitness: f32,
 }
 
-/// Records one trial of one genotype on `evaluator` and makes its rows.
+/// Records one trial of one genotype on `evaluator` and makes its rows,
+/// kept whole (`check_rows` counts them first).
 pub fn trace(
     model: &Model,
     evaluator: &mut dyn Evaluator,
     genotype: &Genotype,
     key: TrialKey,
 ) -> Result<Trace> {
-    let records = evaluator.record(genotype, key)?;
-    let n = model.params.robots as usize;
+    check_rows(model)?;
+    let mut rows = Vec::with_capacity((model.steps() * model.params.robots) as usize);
+    let summary = trace_each(model, evaluator, genotype, key, &mut |row| {
+        rows.push(row);
+        Ok(())
+    })?;
+    Ok(Trace {
+        rows,
+        fitness: summary.fitness,
+    })
+}
+
+/// What a trace sums up besides its rows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TraceSummary {
+    /// F_e recomputed from the trace's own H_t.
+    pub fitness: f32,
+    pub messages: MessageSummary,
+}
+
+/// Records one trial and hands each row to `each` as it is made, in step
+/// order and robot order within a step: what stays in memory is one step.
+pub fn trace_each(
+    model: &Model,
+    evaluator: &mut dyn Evaluator,
+    genotype: &Genotype,
+    key: TrialKey,
+    each: &mut dyn FnMut(TraceRow) -> Result<()>,
+) -> Result<TraceSummary> {
     let steps = model.steps();
     let bit = |x: u32, i: u32| ((x >> i) & 1) as u8;
     let headings_sent = model.params.message == MESSAGE_HEADING;
-    let mut rows = Vec::with_capacity(records.len());
     let mut fitness_sum = 0.0f32;
-    for (t, step) in records.chunks(n).enumerate() {
-        let t = t as u32;
-        let headings: Vec<f32> = step.iter().map(|r| r.heading).collect();
+    let mut messages = MessageSummary::default();
+    let mut headings = Vec::with_capacity(model.params.robots as usize);
+    evaluator.record_each(genotype, key, &mut |t, step| {
+        headings.clear();
+        headings.extend(step.iter().map(|r| r.heading));
         let spread = model.spread(&headings);
         let p = polarisation(&headings);
         if t >= steps / 2 {
@@ -80,7 +109,7 @@ pub fn trace(
             let emitted = r.flags & 1;
             let sent = if emitted == 1 { r.flags >> 1 } else { 0 };
             let (s, m) = (r.sensors, r.flags >> 4);
-            rows.push(TraceRow {
+            let row = TraceRow {
                 step: t,
                 robot: i as u32,
                 heading: r.heading,
@@ -104,16 +133,30 @@ pub fn trace(
                 command: r.command,
                 spread,
                 polarisation: p,
-            });
+            };
+            messages.add(&row);
+            each(row)?;
         }
-    }
-    Ok(Trace {
-        rows,
+        Ok(())
+    })?;
+    Ok(TraceSummary {
         fitness: fitness_sum / (steps / 2) as f32,
+        messages,
     })
 }
 
-/// The sector whose Gray code (k ⊕ (k ≫ 1), SPEC §3) is the 3 bits `g`.
+/// An error (exit 2) unless every row of one trial of `model` fits in
+/// memory, for a caller that keeps them all (`trace`).
+pub fn check_rows(model: &Model) -> Result<()> {
+    let (steps, robots) = (model.steps() as u64, model.params.robots as u64);
+    let row = size_of::<TraceRow>() as u64;
+    crate::memory::check(
+        steps * robots * row,
+        &format!("the rows of a trace of {steps} steps × {robots} robots"),
+        |limit| format!("at most {} steps fit", limit / (robots * row)),
+    )
+}
+
 pub fn sector_of_gray(g: u32) -> u32 {
     g ^ (g >> 1) ^ (g >> 2)
 }
@@ -121,7 +164,7 @@ pub fn sector_of_gray(g: u32) -> u32 {
 /// SPEC §7: P(θ(0)), then P after every 5 steps, θ(5k) for 5k ≤ T, from a
 /// trial's records.
 pub fn polarisation_series(model: &Model, key: TrialKey, records: &[StepRecord]) -> Vec<f32> {
-    Samples::from_records(model.params.robots, key, records)
+    Samples::from_records(model.params.robots, key, SAMPLE_STEPS, records)
         .headings
         .iter()
         .map(|h| polarisation(h))
@@ -130,7 +173,7 @@ pub fn polarisation_series(model: &Model, key: TrialKey, records: &[StepRecord])
 
 /// What the robots of a trace said to each other (the paper's §10 asks
 /// whether the messages carry information).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct MessageSummary {
     pub robot_steps: u64,
     pub emissions: u64,
@@ -142,20 +185,21 @@ pub struct MessageSummary {
 
 impl MessageSummary {
     pub fn of(trace: &Trace) -> MessageSummary {
-        let mut counts = [0; 8];
-        let mut receptions = 0;
+        let mut summary = MessageSummary::default();
         for row in &trace.rows {
-            if row.emitted == 1 {
-                counts[(row.m1 | row.m2 << 1 | row.m3 << 2) as usize] += 1;
-            }
-            receptions += (row.senders != 0) as u64;
+            summary.add(row);
         }
-        MessageSummary {
-            robot_steps: trace.rows.len() as u64,
-            emissions: counts.iter().sum(),
-            counts,
-            receptions,
+        summary
+    }
+
+    /// One more robot-step.
+    pub fn add(&mut self, row: &TraceRow) {
+        if row.emitted == 1 {
+            self.counts[(row.m1 | row.m2 << 1 | row.m3 << 2) as usize] += 1;
+            self.emissions += 1;
         }
+        self.receptions += (row.senders != 0) as u64;
+        self.robot_steps += 1;
     }
 
     pub fn distinct(&self) -> usize {

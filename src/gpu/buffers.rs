@@ -35,6 +35,9 @@ pub struct Chunk {
     pub workgroups_x: u32,
     /// 1: write a `StepRecord` of every robot and step (for traces).
     pub record: u32,
+    /// The step whose records go first in the records buffer: a trace is
+    /// recorded a segment of steps at a time (`GpuEvaluator::record_each`).
+    pub record_first: u32,
     /// The iterations of the loop that checks no loop was cut short
     /// (`report_steps` in shaders/trial.wgsl): `CANARY_LOOPS`.
     pub canary: u32,

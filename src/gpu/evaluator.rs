@@ -12,7 +12,8 @@ use super::kernel::{BatchBindings, Kernel};
 use super::shaders::trial_source;
 use super::{GpuContext, MAX_NARROW_ROBOTS, WORKGROUP};
 use crate::error::{Error, Result};
-use crate::evaluator::{check_fitness, check_records, Evaluator, Group, StepRecord};
+use crate::evaluator::{check_fitness, Evaluator, RecordSink, StepRecord};
+use crate::model::Group;
 use crate::model::{Genotype, Model, Network, TrialKey};
 
 /// Robot-steps one dispatch may run: ~1 ms on a large discrete GPU, well
@@ -149,6 +150,9 @@ pub struct GpuEvaluator {
     batch: Option<BatchBuffers>,
     pass_limit: Option<u64>,
     steps_per_dispatch: Option<u32>,
+    /// The most bytes of step records the device holds at once while
+    /// recording (`RECORD_SEGMENT_BYTES`).
+    record_segment_bytes: u64,
 }
 
 /// How many of each thing the batch buffers hold.
@@ -247,6 +251,7 @@ impl GpuEvaluator {
             batch: None,
             pass_limit: None,
             steps_per_dispatch: options.steps_per_dispatch,
+            record_segment_bytes: RECORD_SEGMENT_BYTES,
         })
     }
 
@@ -258,6 +263,13 @@ impl GpuEvaluator {
     /// can see a batch split into passes.
     pub fn limit_groups_per_pass(&mut self, groups: u64) {
         self.pass_limit = Some(groups.max(1));
+    }
+
+    /// Caps the step records the device holds at once below
+    /// `RECORD_SEGMENT_BYTES`, so a test can see a trace streamed in
+    /// segments (at least one chunk of steps each).
+    pub fn limit_record_segment(&mut self, bytes: u64) {
+        self.record_segment_bytes = bytes;
     }
 
     pub fn context(&self) -> &GpuContext {
@@ -423,31 +435,39 @@ impl GpuEvaluator {
         Ok(())
     }
 
-    /// Runs whole trials of `part`; with `record`, also returns every robot's step records.
+    /// Runs whole trials of `part`, F_e per group. With `records`, every
+    /// step's records (the groups' robots, group-major) are handed to it in
+    /// step order, a segment of chunks at a time: the device holds one
+    /// segment's records, at most `RECORD_SEGMENT_BYTES` where a chunk fits.
     fn run_pass(
         &mut self,
         networks: &[Network],
         part: &[Group],
-        record: bool,
-    ) -> Result<(Vec<f32>, Vec<StepRecord>)> {
+        mut records: Option<&mut RecordSink>,
+    ) -> Result<Vec<f32>> {
         let groups = part.len() as u64;
         let layout = self.layout(groups);
         let steps = self.model.steps();
-        let records = if record {
-            groups * (steps * self.model.params.robots) as u64
-        } else {
-            1
+        let step_records = groups * self.model.params.robots as u64;
+        let chunk_bytes_recorded =
+            layout.steps_per_chunk as u64 * step_records * size_of::<StepRecord>() as u64;
+        let per_segment = match records {
+            Some(_) => (self.record_segment_bytes / chunk_bytes_recorded)
+                .clamp(1, layout.chunks as u64) as u32,
+            None => layout.chunks,
         };
+        let segment_steps = (per_segment * layout.steps_per_chunk).min(steps);
         self.ensure_buffers(Capacity {
             groups,
             networks: networks.len() as u64,
             chunks: layout.chunks as u64,
-            records,
+            records: if records.is_some() {
+                segment_steps as u64 * step_records
+            } else {
+                1
+            },
         })?;
         let stride = self.chunk_stride();
-        let batch = self.batch.as_ref().expect("ensured above");
-        let queue = &self.ctx.queue;
-
         let specs: Vec<GroupSpec> = part
             .iter()
             .map(|g| GroupSpec {
@@ -464,7 +484,8 @@ impl GpuEvaluator {
                 groups: groups as u32,
                 groups_per_workgroup: layout.groups_per_workgroup,
                 workgroups_x: layout.workgroups_x,
-                record: record as u32,
+                record: records.is_some() as u32,
+                record_first: c / per_segment * segment_steps,
                 canary: CANARY_LOOPS,
                 steps,
             };
@@ -472,82 +493,104 @@ impl GpuEvaluator {
             chunk_bytes[at..at + size_of::<Chunk>()].copy_from_slice(bytemuck::bytes_of(&chunk));
         }
 
-        self.ctx.checked("running the trial kernel", || {
-            queue.write_buffer(&batch.networks, 0, bytemuck::cast_slice(networks));
-            queue.write_buffer(&batch.groups, 0, bytemuck::cast_slice(&specs));
-            queue.write_buffer(&batch.chunks, 0, &chunk_bytes);
-            let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
-            encoder.clear_buffer(&batch.steps_done, 0, Some(groups * 4));
-            if let Some([_, _, spreads]) = &batch.swarm {
-                encoder.clear_buffer(&batch.fitness_sums, 0, Some(groups * 4));
-                encoder.clear_buffer(spreads, 0, Some(groups * 4));
-            }
-            {
-                let mut pass = encoder.begin_compute_pass(&Default::default());
-                for c in 0..layout.chunks {
-                    pass.set_bind_group(0, &batch.bind_group, &[(c as u64 * stride) as u32]);
-                    if self.layout == ThreadLayout::Swarm {
-                        self.dispatch_step(&mut pass, &layout, c);
-                    } else {
-                        pass.set_pipeline(&self.pipelines[0]);
-                        pass.dispatch_workgroups(layout.workgroups_x, layout.workgroups_y, 1);
+        let batch = self.batch.as_ref().expect("ensured above");
+        let queue = &self.ctx.queue;
+        let segments: Vec<u32> = (0..layout.chunks).step_by(per_segment as usize).collect();
+        let mut sums = vec![];
+        for (k, &first_chunk) in segments.iter().enumerate() {
+            let end_chunk = (first_chunk + per_segment).min(layout.chunks);
+            let last = k + 1 == segments.len();
+            let first_step = first_chunk * layout.steps_per_chunk;
+            let end_step = (end_chunk * layout.steps_per_chunk).min(steps);
+            let recorded = (end_step - first_step) as u64 * step_records;
+            self.ctx.checked("running the trial kernel", || {
+                let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+                if k == 0 {
+                    queue.write_buffer(&batch.networks, 0, bytemuck::cast_slice(networks));
+                    queue.write_buffer(&batch.groups, 0, bytemuck::cast_slice(&specs));
+                    queue.write_buffer(&batch.chunks, 0, &chunk_bytes);
+                    encoder.clear_buffer(&batch.steps_done, 0, Some(groups * 4));
+                    if let Some([_, _, spreads]) = &batch.swarm {
+                        encoder.clear_buffer(&batch.fitness_sums, 0, Some(groups * 4));
+                        encoder.clear_buffer(spreads, 0, Some(groups * 4));
                     }
                 }
+                {
+                    let mut pass = encoder.begin_compute_pass(&Default::default());
+                    for c in first_chunk..end_chunk {
+                        pass.set_bind_group(0, &batch.bind_group, &[(c as u64 * stride) as u32]);
+                        if self.layout == ThreadLayout::Swarm {
+                            self.dispatch_step(&mut pass, &layout, c);
+                        } else {
+                            pass.set_pipeline(&self.pipelines[0]);
+                            pass.dispatch_workgroups(layout.workgroups_x, layout.workgroups_y, 1);
+                        }
+                    }
+                }
+                let copy = |encoder: &mut wgpu::CommandEncoder, from, to| {
+                    encoder.copy_buffer_to_buffer(from, 0, &batch.fitness_readback, to, groups * 4)
+                };
+                copy(&mut encoder, &batch.fitness_sums, 0);
+                copy(&mut encoder, &batch.steps_done, groups * 4);
+                if records.is_some() {
+                    let bytes = recorded * size_of::<StepRecord>() as u64;
+                    encoder.copy_buffer_to_buffer(
+                        &batch.records,
+                        0,
+                        &batch.records_readback,
+                        0,
+                        bytes,
+                    );
+                }
+                queue.submit([encoder.finish()]);
+            })?;
+            if !last && records.is_none() {
+                continue;
             }
-            encoder.copy_buffer_to_buffer(
-                &batch.fitness_sums,
-                0,
-                &batch.fitness_readback,
-                0,
-                groups * 4,
-            );
-            encoder.copy_buffer_to_buffer(
-                &batch.steps_done,
-                0,
-                &batch.fitness_readback,
-                groups * 4,
-                groups * 4,
-            );
-            if record {
-                let bytes = records * size_of::<StepRecord>() as u64;
-                encoder.copy_buffer_to_buffer(&batch.records, 0, &batch.records_readback, 0, bytes);
+            let bytes = self.ctx.read(&batch.fitness_readback, groups * 8)?;
+            let (s, done) = bytes.split_at(groups as usize * 4);
+            self.check_steps_done(&bytemuck::pod_collect_to_vec(done), end_step, &layout)?;
+            if let Some(sink) = records.as_mut() {
+                let bytes = self.ctx.read(
+                    &batch.records_readback,
+                    recorded * size_of::<StepRecord>() as u64,
+                )?;
+                let got: Vec<StepRecord> = bytemuck::pod_collect_to_vec(&bytes);
+                for (i, step) in got.chunks(step_records as usize).enumerate() {
+                    sink(first_step + i as u32, step)?;
+                }
             }
-            queue.submit([encoder.finish()]);
-        })?;
-        let bytes = self.ctx.read(&batch.fitness_readback, groups * 8)?;
-        let (sums, done) = bytes.split_at(groups as usize * 4);
-        let done: Vec<u32> = bytemuck::pod_collect_to_vec(done);
-        if let Some(g) = done.iter().position(|&d| d != steps) {
-            let cut = if done[g] & CUT_SHORT != 0 {
-                ", and loops of its invocations ended early"
-            } else {
-                ""
-            };
-            return Err(Error::Gpu(format!(
-                "group {g} of {groups} ran {} of its {steps} steps{cut}, on {} in dispatches of {} steps \
-                 (a driver limit on loop iterations?); no fitness is returned",
-                done[g] & !CUT_SHORT,
-                self.ctx.describe(),
-                layout.steps_per_chunk
-            )));
+            sums = bytemuck::pod_collect_to_vec::<u8, f32>(s);
         }
         let half = (steps / 2) as f32;
-        let fitness = bytemuck::pod_collect_to_vec::<u8, f32>(sums)
-            .iter()
-            .map(|s| s / half)
-            .collect();
-        let records = if record {
-            let bytes = self.ctx.read(
-                &batch.records_readback,
-                records * size_of::<StepRecord>() as u64,
-            )?;
-            bytemuck::pod_collect_to_vec(&bytes)
-        } else {
-            Vec::new()
+        Ok(sums.iter().map(|s| s / half).collect())
+    }
+
+    /// An error unless every group ran its steps up to `end`: a dispatch
+    /// the driver cut short gives no fitness and no records.
+    fn check_steps_done(&self, done: &[u32], end: u32, layout: &Layout) -> Result<()> {
+        let Some(g) = done.iter().position(|&d| d != end) else {
+            return Ok(());
         };
-        Ok((fitness, records))
+        let cut = if done[g] & CUT_SHORT != 0 {
+            ", and loops of its invocations ended early"
+        } else {
+            ""
+        };
+        Err(Error::Gpu(format!(
+            "group {g} of {} ran {} of its first {end} steps{cut}, on {} in dispatches of {} steps \
+             (a driver limit on loop iterations?); no fitness is returned",
+            done.len(),
+            done[g] & !CUT_SHORT,
+            self.ctx.describe(),
+            layout.steps_per_chunk
+        )))
     }
 }
+
+/// The most bytes of step records the device holds at once while
+/// recording: a trace of any length streams through them.
+pub const RECORD_SEGMENT_BYTES: u64 = 64 << 20;
 
 impl GpuEvaluator {
     /// The swarm layout's step `t`: emit and act, then in the second half
@@ -637,15 +680,19 @@ impl Evaluator for GpuEvaluator {
         let per_pass = self.max_groups_per_pass() as usize;
         let mut fitness = Vec::with_capacity(groups.len());
         for part in groups.chunks(per_pass) {
-            fitness.extend(self.run_pass(&networks, part, false)?.0);
+            fitness.extend(self.run_pass(&networks, part, None)?);
         }
         check_fitness(fitness, &self.describe())
     }
 
-    fn record(&mut self, genotype: &Genotype, key: TrialKey) -> Result<Vec<StepRecord>> {
-        check_records(&self.model)?;
+    fn record_each(
+        &mut self,
+        genotype: &Genotype,
+        key: TrialKey,
+        each: &mut RecordSink,
+    ) -> Result<()> {
         let network = self.model.decode(genotype);
         let group = Group { genotype: 0, key };
-        Ok(self.run_pass(&[network], &[group], true)?.1)
+        self.run_pass(&[network], &[group], Some(each)).map(drop)
     }
 }

@@ -3,7 +3,8 @@
 //! model's constants.
 
 use super::ThreadLayout;
-use crate::model::Model;
+use crate::model::params::{wgsl_constants, WgslField};
+use crate::model::{Model, Params};
 
 /// What every thread layout's module holds.
 const STAGES: [(&str, &str); 7] = [
@@ -30,12 +31,6 @@ const STAGE_TESTS: (&str, &str) = (
     include_str!("../../shaders/stage_tests.wgsl"),
 );
 
-/// A WGSL literal of exactly `x` (Rust prints the shortest decimal that
-/// reads back as the same f32, and naga reads it correctly rounded).
-fn f32_literal(x: f32) -> String {
-    format!("{x:?}f")
-}
-
 /// The largest N whose geometry narrow.wgsl takes as constants. Folded,
 /// it ran lavapipe's `groups` and `robots` layouts 12–15 % faster at N = 4
 /// than read from a buffer; but a table of N² constant pairs indexed at
@@ -43,42 +38,23 @@ fn f32_literal(x: f32) -> String {
 /// "The first run on a fresh machine").
 const FOLDED_GEOMETRY_ROBOTS: u32 = 8;
 
-/// The model as WGSL constants, ahead of the stage files. N fixes every
-/// loop over a group's robots to a constant bound, so it unrolls and the
-/// per-robot arrays stay in registers; the parameters fold into the code
-/// instead of being loaded at every step.
+/// The model as WGSL, ahead of the stage files: `Params` and its
+/// selectors from src/model/params.rs, and this model's values. N fixes
+/// every loop over a group's robots to a constant bound, so it unrolls and
+/// the per-robot arrays stay in registers; the parameters fold into the
+/// code instead of being loaded at every step. WORKGROUP is the
+/// invocations per workgroup: ⌊WORKGROUP / N⌋ whole groups in
+/// `run_robots`, WORKGROUP groups in `run_groups`.
 pub fn model_constants(model: &Model) -> String {
     let p = &model.params;
-    let n = p.robots;
-    let bearings: Vec<String> = p
-        .sensor_bearing_rad
-        .iter()
-        .map(|&b| f32_literal(b))
-        .collect();
-    let mut s =
-        format!("// The model, written by src/gpu/shaders.rs.\nconst ROBOTS: u32 = {n}u;\n");
-    s += &format!(
-        "const PARAMS = Params({}u, {}u, {}u, {}u, {}, {}, {}, {}, {}u, {}u, {}, {}, {}, {}, {}u, {}u, {}, array<f32, 8>({}));\n",
+    format!(
+        "// The model, written by src/gpu/shaders.rs.\n{}{}const PARAMS = {};\nconst ROBOTS: u32 = {}u;\nconst WORKGROUP: u32 = {}u;\n",
+        Params::wgsl_struct(),
+        wgsl_constants(),
+        p.wgsl_value(),
         p.robots,
-        p.medium,
-        p.fitness_pairs,
-        p.fitness_measure,
-        f32_literal(p.range_m),
-        f32_literal(p.distance_noise_m),
-        f32_literal(p.bearing_noise_rad),
-        f32_literal(p.motor_noise),
-        p.motor_noise_kind,
-        p.emission,
-        f32_literal(p.input_rate),
-        f32_literal(p.max_wheel_speed_m_s),
-        f32_literal(p.axle_m),
-        f32_literal(p.dt_s),
-        p.received_message,
-        p.message,
-        f32_literal(p.heading_noise_rad),
-        bearings.join(", ")
-    );
-    s
+        super::WORKGROUP
+    )
 }
 
 /// narrow.wgsl's `pairs` and `rank_of`, receiver r and sender s at r·N + s:
@@ -98,11 +74,11 @@ fn narrow_geometry(model: &Model) -> String {
         .iter()
         .map(|q| {
             format!(
-                "Pair({}, {}, {}, {}u)",
-                f32_literal(q.distance_m),
-                f32_literal(q.bearing_rad),
-                f32_literal(q.loss_probability),
-                q.flags
+                "Pair({}, {}, {}, {})",
+                q.distance_m.literal(),
+                q.bearing_rad.literal(),
+                q.loss_probability.literal(),
+                q.flags.literal()
             )
         })
         .collect();

@@ -15,7 +15,13 @@ pub use random::TrialKey;
 
 use crate::config::Config;
 use crate::error::{Error, Result};
-use crate::evaluator::Group;
+
+/// One group: N clones of `genotypes[genotype]` on trial `key`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Group {
+    pub genotype: u32,
+    pub key: TrialKey,
+}
 
 /// A validated config with what it implies: the f32 step constants and the
 /// static geometry of the layout.

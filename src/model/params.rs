@@ -2,58 +2,146 @@
 
 use crate::config::{Config, Emission, FitnessMeasure, FitnessPairs, Medium, Message, MotorNoise};
 
-/// Mirrors `Params` in shaders/params.wgsl.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct Params {
-    pub robots: u32,
-    /// 0 ideal, 1 half-duplex, 2 slotted.
-    pub medium: u32,
-    /// 0 max, 1 mean, 2 earshot.
-    pub fitness_pairs: u32,
-    /// 0 spread (1 − H_t/π), 1 order (R).
-    pub fitness_measure: u32,
-    pub range_m: f32,
-    pub distance_noise_m: f32,
-    pub bearing_noise_rad: f32,
-    pub motor_noise: f32,
-    /// 0 additive, 1 multiplicative.
-    pub motor_noise_kind: u32,
-    /// 0: emission and message bits from the firing rates o_i; 1: from the potentials y_i.
-    pub emission: u32,
-    /// k = dt/τ of the input neurons, or 0 where they follow their input
-    /// within the step (SPEC §4; config `controller.input_tau_s`).
-    pub input_rate: f32,
-    pub max_wheel_speed_m_s: f32,
-    pub axle_m: f32,
-    pub dt_s: f32,
-    /// What every received message reads as, or `AS_SENT` (config
-    /// `channel.received_message`, an ablation).
-    pub received_message: u32,
-    /// 0: a signal carries the network's bits; 1: the sender's heading (SPEC §3, v5).
-    pub message: u32,
-    /// Compass noise of heading messages, ±this.
-    pub heading_noise_rad: f32,
-    /// S1..S8, relative to the heading.
-    pub sensor_bearing_rad: [f32; 8],
+/// A field's WGSL type and how a value of it is written as a WGSL literal.
+pub trait WgslField {
+    const TYPE: &'static str;
+    fn literal(&self) -> String;
 }
 
-pub const MEDIUM_IDEAL: u32 = 0;
-pub const MEDIUM_HALF_DUPLEX: u32 = 1;
-pub const MEDIUM_SLOTTED: u32 = 2;
-pub const PAIRS_MAX: u32 = 0;
-/// `received_message` when messages arrive as they were sent.
-pub const AS_SENT: u32 = 0xFFFF_FFFF;
-pub const PAIRS_MEAN: u32 = 1;
-pub const PAIRS_EARSHOT: u32 = 2;
-pub const MEASURE_SPREAD: u32 = 0;
-pub const MEASURE_ORDER: u32 = 1;
-pub const NOISE_ADDITIVE: u32 = 0;
-pub const NOISE_MULTIPLICATIVE: u32 = 1;
-pub const EMIT_ON_RATE: u32 = 0;
-pub const EMIT_ON_POTENTIAL: u32 = 1;
-pub const MESSAGE_NETWORK: u32 = 0;
-pub const MESSAGE_HEADING: u32 = 1;
+impl WgslField for u32 {
+    const TYPE: &'static str = "u32";
+    fn literal(&self) -> String {
+        format!("{self}u")
+    }
+}
+
+impl WgslField for f32 {
+    const TYPE: &'static str = "f32";
+    /// Exactly `self`: Rust prints the shortest decimal that reads back as
+    /// the same f32, and naga reads it correctly rounded.
+    fn literal(&self) -> String {
+        format!("{self:?}f")
+    }
+}
+
+impl WgslField for [f32; 8] {
+    const TYPE: &'static str = "array<f32, 8>";
+    fn literal(&self) -> String {
+        let items: Vec<String> = self.iter().map(WgslField::literal).collect();
+        format!("array<f32, 8>({})", items.join(", "))
+    }
+}
+
+/// Declares `Params` once for both backends: the Rust struct, its WGSL
+/// twin (`wgsl_struct`, with these doc comments) and the WGSL value of one
+/// model (`wgsl_value`), field for field in this order. A new parameter is
+/// one line here, its value in `Params::new`, and the code that reads it.
+macro_rules! params {
+    ($(#[$meta:meta])* pub struct Params {
+        $($(#[doc = $doc:expr])* pub $field:ident: $ty:ty,)*
+    }) => {
+        $(#[$meta])*
+        pub struct Params {
+            $($(#[doc = $doc])* pub $field: $ty,)*
+        }
+
+        impl Params {
+            /// Each field's name and byte offset, in order.
+            pub const FIELDS: &[(&str, usize)] = &[$((stringify!($field), std::mem::offset_of!(Params, $field))),*];
+
+            /// The WGSL declaration of `Params`, in the fields' order.
+            pub fn wgsl_struct() -> String {
+                let mut s = String::from("struct Params {\n");
+                $(
+                    $(s += &format!("    //{}\n", $doc);)*
+                    s += &format!("    {}: {},\n", stringify!($field), <$ty as WgslField>::TYPE);
+                )*
+                s + "}\n"
+            }
+
+            /// These values as a WGSL constant expression of type `Params`.
+            pub fn wgsl_value(&self) -> String {
+                let fields: Vec<String> = vec![$(WgslField::literal(&self.$field)),*];
+                format!("Params({})", fields.join(", "))
+            }
+        }
+    };
+}
+
+/// Declares the u32 constants that select among a parameter's values, for
+/// Rust and, through `wgsl_constants`, for WGSL.
+macro_rules! selectors {
+    ($($(#[doc = $doc:expr])* pub const $name:ident: u32 = $value:expr;)*) => {
+        $($(#[doc = $doc])* pub const $name: u32 = $value;)*
+
+        /// The constants above as WGSL declarations.
+        pub fn wgsl_constants() -> String {
+            let mut s = String::new();
+            $(s += &format!("const {}: u32 = {}u;\n", stringify!($name), $name);)*
+            s
+        }
+    };
+}
+
+params! {
+    /// The per-step constants of one model; the shaders read the same as
+    /// `PARAMS` (src/gpu/shaders.rs writes it ahead of the stage files).
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+    pub struct Params {
+        pub robots: u32,
+        /// MEDIUM_IDEAL, MEDIUM_HALF_DUPLEX or MEDIUM_SLOTTED.
+        pub medium: u32,
+        /// PAIRS_MAX, PAIRS_MEAN or PAIRS_EARSHOT.
+        pub fitness_pairs: u32,
+        /// MEASURE_SPREAD (1 − H_t/π) or MEASURE_ORDER (R).
+        pub fitness_measure: u32,
+        pub range_m: f32,
+        pub distance_noise_m: f32,
+        pub bearing_noise_rad: f32,
+        pub motor_noise: f32,
+        /// NOISE_ADDITIVE or NOISE_MULTIPLICATIVE.
+        pub motor_noise_kind: u32,
+        /// EMIT_ON_RATE: emission and message bits from the firing rates o_i;
+        /// EMIT_ON_POTENTIAL: from the potentials y_i.
+        pub emission: u32,
+        /// k = dt/τ of the input neurons, or 0 where they follow their input
+        /// within the step (SPEC §4; config `controller.input_tau_s`).
+        pub input_rate: f32,
+        pub max_wheel_speed_m_s: f32,
+        pub axle_m: f32,
+        pub dt_s: f32,
+        /// What every received message reads as, or AS_SENT (config
+        /// `channel.received_message`, an ablation).
+        pub received_message: u32,
+        /// MESSAGE_NETWORK: a signal carries the network's bits;
+        /// MESSAGE_HEADING: the sender's heading (SPEC §3, v5).
+        pub message: u32,
+        /// Compass noise of heading messages, ±this.
+        pub heading_noise_rad: f32,
+        /// S1..S8, relative to the heading.
+        pub sensor_bearing_rad: [f32; 8],
+    }
+}
+
+selectors! {
+    pub const MEDIUM_IDEAL: u32 = 0;
+    pub const MEDIUM_HALF_DUPLEX: u32 = 1;
+    pub const MEDIUM_SLOTTED: u32 = 2;
+    pub const PAIRS_MAX: u32 = 0;
+    pub const PAIRS_MEAN: u32 = 1;
+    pub const PAIRS_EARSHOT: u32 = 2;
+    pub const MEASURE_SPREAD: u32 = 0;
+    pub const MEASURE_ORDER: u32 = 1;
+    pub const NOISE_ADDITIVE: u32 = 0;
+    pub const NOISE_MULTIPLICATIVE: u32 = 1;
+    pub const EMIT_ON_RATE: u32 = 0;
+    pub const EMIT_ON_POTENTIAL: u32 = 1;
+    /// `received_message` when messages arrive as they were sent.
+    pub const AS_SENT: u32 = 0xFFFF_FFFF;
+    pub const MESSAGE_NETWORK: u32 = 0;
+    pub const MESSAGE_HEADING: u32 = 1;
+}
 
 impl Params {
     pub fn new(config: &Config) -> Params {

@@ -14,9 +14,9 @@ use serde::Serialize;
 
 use crate::cpu::ctrnn::{update, NetworkLanes};
 use crate::cpu::lanes::{F32s, U32s, LANES};
-use crate::cpu::trial::RobotLanes;
+use crate::cpu::robot::RobotLanes;
 use crate::error::Result;
-use crate::evaluator::{Evaluator, StepRecord, SAMPLE_STEPS};
+use crate::evaluator::{Evaluator, StepRecord};
 use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS};
 use crate::model::metrics::{order, polarisation};
 use crate::model::random::initial_heading;
@@ -121,10 +121,10 @@ pub fn player(
     let steps = model.steps() as usize;
     let mut notes = vec![];
     let recorded = n * steps * std::mem::size_of::<StepRecord>() <= RECORD_BYTES;
-    let mut stride = (1..=steps)
+    let stride = (1..=steps)
         .find(|s| (steps / s + 1) * n * 3 <= FRAME_BYTES)
         .unwrap_or(steps);
-    // Frame headings θ(k·stride): from the records, or from the 5-step samples.
+    // Frame headings θ(k·stride): from the records, or sampled every `stride` steps.
     let (records, frames_heading) = if recorded {
         let records = evaluator.record(genotype, key)?;
         let mut frames = vec![(0..n as u32).map(|i| initial_heading(key, i)).collect()];
@@ -134,14 +134,11 @@ pub fn player(
         }
         (Some(records), frames)
     } else {
-        stride = stride.div_ceil(SAMPLE_STEPS as usize) * SAMPLE_STEPS as usize;
-        let samples = evaluator.sample(genotype, key)?;
-        let every = stride / SAMPLE_STEPS as usize;
+        let samples = evaluator.sample(genotype, key, stride as u32)?;
         notes.push(format!(
             "{n} robots × {steps} steps is too large to record every step: the player shows headings only, every {stride} steps (no emitters or signals)"
         ));
-        let frames: Vec<Vec<f32>> = samples.headings.into_iter().step_by(every).collect();
-        (None, frames)
+        (None, samples.headings)
     };
     if stride > 1 && recorded {
         notes.push(format!(

@@ -7,8 +7,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::{Deserialize, Serialize};
 
 use super::{Study, Task};
+use crate::backend::BackendChoice;
 use crate::error::{Error, Result};
-use crate::evaluator::Evaluator;
 use crate::evolution::run::{run_dir, CHECKPOINT};
 use crate::evolution::{Evaluators, Evolution};
 use crate::experiments::compare::BestEvolved;
@@ -19,9 +19,6 @@ use crate::experiments::post_evaluation::{
 use crate::experiments::trace::{trace, MessageSummary};
 use crate::files::write_atomic;
 use crate::model::{Model, TrialKey};
-
-/// Makes the evaluator for a model (the caller's backend choice).
-pub type Backend<'a> = &'a dyn Fn(Model) -> Result<Box<dyn Evaluator>>;
 
 pub const DONE: &str = "task-done.json";
 pub const MESSAGES: &str = "messages.json";
@@ -82,7 +79,7 @@ pub fn run_task(
     study: &Study,
     dir: &Path,
     task: &Task,
-    backend: Backend,
+    backend: &BackendChoice,
     interrupted: &AtomicBool,
     log: &dyn Fn(&str),
 ) -> Result<()> {
@@ -171,7 +168,7 @@ pub fn run_task(
             condition.label, task.seeds
         ));
         let model = Model::new(condition.config.with_robots(condition.config.arena.robots))?;
-        let mut evaluator = backend(model)?;
+        let mut evaluator = backend.evaluator(model)?;
         let per_batch = (65536 / study.post_trials).max(1) as usize;
         while !post.is_finished() {
             stop()?;
@@ -201,7 +198,7 @@ pub fn run_task(
             let mut results = vec![];
             for &n in &p.robots {
                 let model = Model::new(condition.config.with_robots(n))?;
-                let mut evaluator = backend(model.clone())?;
+                let mut evaluator = backend.evaluator(model.clone())?;
                 results.push(polarisation_of(
                     &model,
                     evaluator.as_mut(),
@@ -217,7 +214,7 @@ pub fn run_task(
         }
         if let Some(c) = &study.analyses.communication {
             let model = Model::new(condition.config.with_robots(c.robots))?;
-            let mut evaluator = backend(model.clone())?;
+            let mut evaluator = backend.evaluator(model.clone())?;
             let key = TrialKey {
                 seed: c.seed,
                 trial: c.trial,

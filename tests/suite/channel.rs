@@ -10,7 +10,7 @@ use gpu_align::cpu::channel::{
 };
 use gpu_align::cpu::lanes::{F32s, U32s, LANES};
 use gpu_align::cpu::random::KeyLanes;
-use gpu_align::cpu::trial::RobotLanes;
+use gpu_align::cpu::robot::RobotLanes;
 use gpu_align::Model;
 
 use crate::util::{emitting, noiseless, robot};

@@ -524,3 +524,109 @@ fn vector_level_and_dispatch_size_overrides_are_checked() {
     assert!(usual.status.success() && short.status.success());
     assert_eq!(short.stdout, usual.stdout);
 }
+
+/// `correlation` keeps one trial's samples every `--every-s` and the
+/// pairs; `trace` streams its rows unless `--plot` needs them all. What
+/// must stay in memory is counted up front, refused with one line, and
+/// nothing is written.
+#[test]
+fn correlation_and_trace_count_what_they_keep() {
+    let genotype = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/evolved.json");
+    let out_dir = super::util::fresh("cli", "correlation-too-many");
+    let base = [
+        "--max-memory",
+        "64M",
+        "correlation",
+        "--genotype",
+        genotype,
+        "--robots",
+        "256",
+        "--layout",
+        "disc",
+        "--backend",
+        "cpu",
+        "--trials",
+        "1",
+    ];
+    // 200 001 samples of 256 headings: 205 MB.
+    let args = [
+        &base[..],
+        &[
+            "--steps",
+            "1000000",
+            "--every-s",
+            "1",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ],
+    ]
+    .concat();
+    let out = gpu_align(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("samples of their headings") && stderr.contains("samples every"),
+        "{stderr}"
+    );
+    assert!(!out_dir.exists(), "correlation wrote {}", out_dir.display());
+    // The same trial sampled every 100 s keeps 2 001 samples: it runs far
+    // enough to start (a short trial of the same N, to keep the test quick).
+    let args = [
+        &base[..],
+        &[
+            "--steps",
+            "400",
+            "--every-s",
+            "10",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ],
+    ]
+    .concat();
+    super::util::succeeds(&args);
+
+    // 2000 steps × 256 robots: 10 MB of records, more rows; streamed, the
+    // CSV needs neither in memory, while --plot keeps every row.
+    let csv = super::util::fresh("cli", "trace.csv");
+    let trace = |extra: &[&str]| {
+        let args = [
+            &[
+                "--max-memory",
+                "8M",
+                "trace",
+                "--genotype",
+                genotype,
+                "--robots",
+                "256",
+                "--layout",
+                "disc",
+                "--steps",
+                "2000",
+                "--backend",
+                "cpu",
+                "-o",
+                csv.to_str().unwrap(),
+            ][..],
+            extra,
+        ]
+        .concat();
+        gpu_align(&args)
+    };
+    let plot = super::util::fresh("cli", "trace.svg");
+    let out = trace(&["--plot", plot.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("the rows of a trace of 2000 steps × 256 robots"),
+        "{stderr}"
+    );
+    assert!(!csv.exists() && !plot.exists(), "trace wrote a file");
+    let out = trace(&[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(super::util::rows(&csv), 2000 * 256);
+}

@@ -231,10 +231,8 @@ fn several_sizes_score_each_genotype_by_the_mean_of_their_fitness() {
     config.fitness.trials = 2;
     config.ga.population = 8;
     config.ga.generations = 1;
-    let make = |m: Model| -> gpu_align::Result<Box<dyn Evaluator>> {
-        Ok(Box::new(CpuEvaluator::new(m, Some(1))?))
-    };
-    let mut evaluators = Evaluators::new(&config, make).unwrap();
+    let backend = gpu_align::BackendChoice::cpu(Some(1));
+    let mut evaluators = Evaluators::new(&config, &backend).unwrap();
     let mut evolution = Evolution::create(&dir, config.clone(), &[7], "cpu", "test").unwrap();
     let population: Vec<Genotype> = gpu_align::evolution::Population::random(7, 8).genotypes;
     let report = evolution.step(&mut evaluators).unwrap();

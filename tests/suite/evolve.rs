@@ -311,6 +311,15 @@ fn bad_input_is_refused_and_changes_nothing() {
         "is not empty",
     );
     refused(&["evolve", "--resume", d, "--seed", "3"], "--seed");
+    // Model flags too (src/cli/evolve.rs walks every one of them).
+    refused(
+        &["evolve", "--resume", d, "--heading-noise", "10"],
+        "--heading-noise",
+    );
+    refused(
+        &["evolve", "--resume", d, "--message", "heading"],
+        "--message",
+    );
     refused(&["evolve", "--groups", "641"], "multiple of the trials");
     refused(&["evolve", "--groups", "40"], "must exceed the elite");
     refused(

@@ -717,7 +717,7 @@ fn compare_tests_conditions_against_the_base() {
 #[test]
 fn post_evaluation_simulates_each_distinct_genotype_once_with_the_same_rows() {
     use gpu_align::experiments::post_evaluation::{mean_and_sem, read_post_csv, PostEvaluation};
-    use gpu_align::{cpu::CpuEvaluator, evaluator::Group, Evaluator, Genotype, Model, TrialKey};
+    use gpu_align::{cpu::CpuEvaluator, Evaluator, Genotype, Group, Model, TrialKey};
     // Elitism makes a run's best the same genotype for generations on end.
     let dir = fresh("post-distinct");
     succeeds(&[

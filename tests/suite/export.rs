@@ -145,11 +145,19 @@ fn the_exported_controller_computes_the_cpu_paths_bits() {
     let root = fresh("bits");
     let mut compared = 0;
     let mut emitted = 0;
-    for emission in [Emission::Rate, Emission::Potential] {
+    // Every option the C takes a different shape under: emission on the
+    // rates or the potentials, input neurons that integrate or follow.
+    let options = [
+        (Emission::Rate, None),
+        (Emission::Potential, None),
+        (Emission::Rate, Some(0.6)),
+    ];
+    for (emission, input_tau_s) in options {
         for (g, (name, genotype)) in genotypes().iter().enumerate() {
             let mut config = Config::default();
             config.controller.emission = emission;
-            let dir = root.join(format!("{emission:?}-{g}"));
+            config.controller.input_tau_s = input_tau_s;
+            let dir = root.join(format!("{emission:?}-{input_tau_s:?}-{g}"));
             gpu_align::export::write(&dir, genotype, &config, name).unwrap();
             let exe = |tag: &str| {
                 dir.join(format!("driver-{tag}"))
@@ -193,7 +201,7 @@ fn the_exported_controller_computes_the_cpu_paths_bits() {
                     for run in &runs[..if arm { 3 } else { 2 }] {
                         let run: Vec<&str> = run.iter().map(String::as_str).collect();
                         let what = format!(
-                            "{name}, {emission:?}, N = {robots}, {medium:?}, {}",
+                            "{name}, {emission:?}, input τ {input_tau_s:?}, N = {robots}, {medium:?}, {}",
                             run.join(" ")
                         );
                         compare(&what, &config, &rows, &drive(&run, robots, &rows));
@@ -339,4 +347,41 @@ fn export_refuses_what_it_cannot_honour_and_overwrites_nothing() {
         "--force",
     ]);
     assert_ne!(std::fs::read(dir.join(SOURCE)).unwrap(), written);
+}
+
+/// The README says what the config gives (the control period, its rate,
+/// the slots, the medium) and what firmware needs: when `emit` is sent,
+/// what `message` holds when nothing was heard, the bearings' sign and
+/// which e-puck sensor each S_i is.
+#[test]
+fn the_readme_says_what_the_config_gives() {
+    let (_, genotype) = genotypes().remove(0);
+    let read = |config: &Config, name: &str| {
+        let dir = fresh(name);
+        gpu_align::export::write(&dir, &genotype, config, "evolved.json").unwrap();
+        let text = std::fs::read_to_string(dir.join(gpu_align::export::README)).unwrap();
+        // Its sentences as one line each, whatever the wrapping.
+        text.split_whitespace().collect::<Vec<_>>().join(" ")
+    };
+    let paper = read(&Config::default(), "readme-paper");
+    for says in [
+        "200 ms",
+        "5 Hz",
+        "8 slots of 25 ms",
+        "`slotted` medium",
+        "is sent in the next",
+        "held from the last period that received a signal",
+        "counter-clockwise",
+        "| e-puck | IR0 | IR1 | IR2 | IR3 | IR4 | IR5 | IR6 | IR7 |",
+    ] {
+        assert!(paper.contains(says), "README lacks {says:?}:\n{paper}");
+    }
+    let mut config = Config::default();
+    config.arena.dt_s = 0.1;
+    config.channel.medium = Medium::Ideal;
+    let fast = read(&config, "readme-fast");
+    for says in ["100 ms", "10 Hz", "8 slots of 12.5 ms", "`ideal` medium"] {
+        assert!(fast.contains(says), "README lacks {says:?}:\n{fast}");
+    }
+    assert!(!fast.contains("5 Hz") && !fast.contains("25 ms"), "{fast}");
 }

@@ -751,6 +751,51 @@ fn gpu_traces_follow_the_cpu_trace() {
 }
 
 #[test]
+fn a_trace_streamed_in_segments_is_the_whole_trace() {
+    // The device holds one segment of a trace's records at a time; with a
+    // segment of one chunk (dispatches of 7 steps, so segments end inside
+    // the trial's halves), every step still arrives once, in order, with
+    // the bits of the whole trace and, on the exact path, the CPU's.
+    for (layout, robots) in [(Layout::Ring, 4), (Layout::Disc, 64)] {
+        let m = model(layout, robots, Medium::Slotted);
+        let options = gpu_align::gpu::GpuOptions {
+            steps_per_dispatch: Some(7),
+            ..Default::default()
+        };
+        let mut whole = GpuEvaluator::with_options(context(), m.clone(), options).unwrap();
+        let mut streamed = GpuEvaluator::with_options(context(), m.clone(), options).unwrap();
+        streamed.limit_record_segment(1);
+        let g = talkative(5);
+        let key = TrialKey { seed: 2, trial: 1 };
+        let records = whole.record(&g, key).unwrap();
+        let mut seen = vec![];
+        let mut steps = vec![];
+        streamed
+            .record_each(&g, key, &mut |t, step| {
+                steps.push(t);
+                seen.extend_from_slice(step);
+                Ok(())
+            })
+            .unwrap();
+        assert_eq!(steps, (0..m.steps()).collect::<Vec<_>>(), "N = {robots}");
+        assert!(
+            bits(&seen) == bits(&records),
+            "N = {robots}: the streamed records differ"
+        );
+        if whole.exact() {
+            let cpu = CpuEvaluator::new(m.clone(), Some(1))
+                .unwrap()
+                .record(&g, key)
+                .unwrap();
+            assert!(
+                bits(&cpu) == bits(&records),
+                "N = {robots}: GPU and CPU records differ"
+            );
+        }
+    }
+}
+
+#[test]
 fn checked_and_unchecked_kernels_agree_bit_for_bit() {
     // wgpu's runtime checks change no arithmetic: with every index in range
     // both builds give the same bits. Whole default-length trials, so a
@@ -869,7 +914,7 @@ fn batches_past_the_adapters_limits_split_or_are_refused() {
     let many = (binding / size_of::<gpu_align::Network>() as u64 + 1) as usize;
     let genotypes = vec![talkative(5); many];
     let groups: Vec<_> = (0..many as u32)
-        .map(|g| gpu_align::evaluator::Group {
+        .map(|g| gpu_align::Group {
             genotype: g,
             key: TrialKey { seed: 1, trial: 0 },
         })

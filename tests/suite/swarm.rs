@@ -127,9 +127,15 @@ fn large_groups_are_sampled_as_their_records_say() {
     let key = TrialKey { seed: 4, trial: 9 };
     let mut cpu = CpuEvaluator::new(model, Some(2)).unwrap();
     let records = cpu.record(&genotype, key).unwrap();
-    let sampled = cpu.sample(&genotype, key).unwrap();
-    assert_eq!(sampled, Samples::from_records(300, key, &records));
+    let sampled = cpu.sample(&genotype, key, 5).unwrap();
+    assert_eq!(sampled, Samples::from_records(300, key, 5, &records));
     // θ(0), θ(5), …, θ(50).
     assert_eq!(sampled.headings.len(), 11);
     assert!(sampled.receptions > 0);
+    // Any stride: θ(0), θ(13), θ(26), θ(39), θ(52), and the same θ(T).
+    let coarse = cpu.sample(&genotype, key, 13).unwrap();
+    assert_eq!(coarse, Samples::from_records(300, key, 13, &records));
+    assert_eq!(coarse.headings.len(), 5);
+    assert_eq!(coarse.last, sampled.last);
+    assert_eq!(coarse.headings[4], coarse.last);
 }

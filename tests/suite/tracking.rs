@@ -33,7 +33,7 @@ fn rows_from_simulation() -> Vec<Row> {
         let mut cpu = CpuEvaluator::new(Model::new(config).unwrap(), Some(1)).unwrap();
         for k in 0..3 {
             let samples = cpu
-                .sample(&genotype, TrialKey { seed: 1, trial: k })
+                .sample(&genotype, TrialKey { seed: 1, trial: k }, 5)
                 .unwrap();
             for (second, headings) in samples.headings.iter().enumerate() {
                 for (robot, &h) in headings.iter().enumerate() {

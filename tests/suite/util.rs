@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use gpu_align::config::{Layout, Medium};
 use gpu_align::cpu::lanes::{F32s, Mask, U32s};
-use gpu_align::cpu::trial::RobotLanes;
+use gpu_align::cpu::robot::RobotLanes;
 use gpu_align::model::genotype::GENES;
 use gpu_align::model::random::{pcg4d, unit};
 use gpu_align::{Config, Genotype, Model};

@@ -9,16 +9,19 @@
 //! of `TrialLanes` (lanes over groups) in the same order, so the two
 //! mappings give the same bits (tests/suite/swarm.rs).
 
+mod channel;
+
 use rayon::prelude::*;
 
-use super::channel::{receive_block, signal, BlockEarshot, Broadcast, Candidate};
+use super::channel::Candidate;
 use super::ctrnn::{self, NetworkLanes};
 use super::kinematics::turn;
 use super::lanes::{each, with_simd, Simd, U32s, LANES};
 use super::random::{robot_draws, KeyLanes};
-use super::trial::RobotLanes;
+use super::robot::RobotLanes;
 use crate::model::random::{initial_heading, slot};
 use crate::model::{Model, Network, TrialKey};
+use channel::{receive_block, signal, BlockEarshot, Broadcast};
 
 /// Blocks of LANES robots per parallel task: enough work to outweigh a
 /// task's cost at every N the mapping is used for.

@@ -1,0 +1,49 @@
+/* @HEADER@: an evolved CTRNN controller for the e-puck (SPEC §4).
+ * Exported by gpu-align @VERSION@ from @ORIGIN@.
+ * C99, no dependencies, no libm, no allocation. Compile with
+ * -ffp-contract=off (no fused multiply-add) on a target whose float
+ * arithmetic is IEEE single precision (FLT_EVAL_METHOD 0: x86-64 SSE, ARM
+ * VFP), and it computes the simulator's floats bit for bit. */
+#ifndef GPU_ALIGN_CONTROLLER_H
+#define GPU_ALIGN_CONTROLLER_H
+
+#include <stdint.h>
+
+/* The control step the network was evolved with: call gpu_align_step once
+ * every period. */
+#define GPU_ALIGN_PERIOD_MS @PERIOD_MS@
+
+/* The network's state: the cell potentials. */
+typedef struct {
+    float inter[@INTER_NEURONS@];
+    float output[@OUTPUT_NEURONS@];
+    /* The input neurons', where they integrate (config input_tau_s). */
+    float input[@INPUT_NEURONS@];
+} gpu_align_state;
+
+/* What one step decides. */
+typedef struct {
+    /* The right wheel's command c in [-1, 1]; the left wheel's is -c. */
+    float command;
+    /* The same as e-puck motor speeds, in steps per second. */
+    int16_t right_steps_s;
+    int16_t left_steps_s;
+    /* 1: emit a signal during the next step (the one after this call). */
+    uint8_t emit;
+    /* That signal's 3 message bits: bit 0 is m1. */
+    uint8_t message;
+} gpu_align_output;
+
+/* Every potential 0: the state at the start of a trial. */
+void gpu_align_init(gpu_align_state *state);
+
+/* One control step. sensors: bit i set when infrared sensor S(i+1), the
+ * e-puck's IR(i), picked up a signal this step. Bearings are counter-
+ * clockwise from the heading, seen from above: bit 0 = S1 = IR0 at -17
+ * degrees (front right), ... bit 7 = S8 = IR7 at +17 (front left).
+ * message: the 3 bits of the nearest sender's signal received this step,
+ * bit 0 = M1; when nothing was received, the bits held from the last step
+ * that received one (all 0 until the first signal). */
+gpu_align_output gpu_align_step(gpu_align_state *state, uint8_t sensors, uint8_t message);
+
+#endif
