@@ -184,6 +184,28 @@ impl OutputArgs {
     }
 }
 
+/// What every experiment that writes a folder of results takes: where
+/// they go, whether they may replace an earlier run's, and where it runs.
+#[derive(clap::Args, Debug)]
+pub struct ExperimentArgs {
+    /// Where the CSV files and plots go [default: a folder named after the
+    /// command, in the current directory].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Replace files of an earlier run in DIR.
+    #[arg(long)]
+    pub force: bool,
+    #[command(flatten)]
+    pub backend: BackendArgs,
+}
+
+impl ExperimentArgs {
+    /// --out, else ./`command`.
+    pub fn out(&self, command: &str) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| PathBuf::from(command))
+    }
+}
+
 #[derive(clap::Args, Debug)]
 pub struct BackendArgs {
     /// Where the model runs; the GPU adapter follows WGPU_BACKEND and WGPU_ADAPTER_NAME.

@@ -1,9 +1,7 @@
 //! `gpu-align correlation`: how far alignment reaches in one swarm and how
 //! fast it spreads, the heading correlation against distance and time.
 
-use std::path::PathBuf;
-
-use super::args::{refuse_existing, BackendArgs, GenotypeArgs, ModelArgs};
+use super::args::{refuse_existing, ExperimentArgs, GenotypeArgs, ModelArgs};
 use gpu_align::evaluator::SAMPLE_STEPS;
 use gpu_align::experiments::correlation::{correlation, output_paths, reach, write_results};
 use gpu_align::Error;
@@ -26,14 +24,8 @@ pub struct Args {
     /// Seconds between two samples (a multiple of SAMPLE_STEPS · dt, 1 s by default).
     #[arg(long, default_value_t = 10.0)]
     every_s: f64,
-    /// Where correlation.csv and the plots go.
-    #[arg(long, value_name = "DIR", default_value = "correlation")]
-    out: PathBuf,
-    /// Replace files of an earlier run in DIR.
-    #[arg(long)]
-    force: bool,
     #[command(flatten)]
-    backend: BackendArgs,
+    run: ExperimentArgs,
     #[command(flatten)]
     model: ModelArgs,
 }
@@ -47,6 +39,7 @@ fn bad(key: &str, message: String) -> anyhow::Error {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let out = args.run.out("correlation");
     let genotype = args.genotypes.load_one()?;
     let model = args.model.model()?;
     let dt = model.config.arena.dt_s;
@@ -75,8 +68,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             format!("must be a positive distance, got {max_m}"),
         ));
     }
-    refuse_existing(&output_paths(&args.out), args.force)?;
-    let mut evaluator = args.backend.evaluator(model.clone())?;
+    refuse_existing(&output_paths(&out), args.run.force)?;
+    let mut evaluator = args.run.backend.evaluator(model.clone())?;
     let rows = correlation(
         &model,
         evaluator.as_mut(),
@@ -93,13 +86,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         model.params.robots, model.config.arena.layout, args.trials
     )
     .to_lowercase();
-    write_results(&args.out, &rows, &title)?;
+    write_results(&out, &rows, &title)?;
     println!("time (s)  order  reach (m)");
     let mut order: Vec<(f64, f64)> = rows.iter().map(|r| (r.time_s, r.order)).collect();
     order.dedup();
     for ((t, reach), (_, order)) in reach(&rows).into_iter().zip(order) {
         println!("{t:>8.0}  {order:.3}  {reach:>9.2}");
     }
-    eprintln!("results in {}", args.out.display());
+    eprintln!("results in {}", out.display());
     Ok(())
 }

@@ -166,7 +166,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let config = args.config()?;
             let seeds = args.seeds()?;
             let dir = args.out.clone().unwrap_or_else(|| default_dir(args.seed));
-            gpu_align::evolution::run::check_new_dir(&dir)?;
+            gpu_align::evolution::run_dir::check_new_dir(&dir)?;
             // The models and the evaluator first: a size the layout or the
             // memory refuses, or a GPU that cannot take the model, fails
             // before any file is made.

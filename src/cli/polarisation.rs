@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use super::args::{load_one, refuse_existing, ArenaArgs, BackendArgs, CurveArgs};
+use super::args::{load_one, refuse_existing, ArenaArgs, CurveArgs, ExperimentArgs};
 use gpu_align::experiments::polarisation::{
     output_paths, polarisation_of, write_comparison, write_results, SizeResult, SummaryRow,
 };
@@ -36,14 +36,8 @@ pub struct Args {
     tracking_deg: f64,
     #[command(flatten)]
     curve: CurveArgs,
-    /// Where the CSV files and plots go.
-    #[arg(long, value_name = "DIR", default_value = "polarisation")]
-    out: PathBuf,
-    /// Replace files of an earlier run in DIR.
-    #[arg(long)]
-    force: bool,
     #[command(flatten)]
-    backend: BackendArgs,
+    run: ExperimentArgs,
     #[command(flatten)]
     arena: ArenaArgs,
 }
@@ -63,7 +57,7 @@ fn simulate(
     let mut results = vec![];
     for config in configs {
         let model = Model::new(config)?;
-        let mut evaluator = args.backend.evaluator(model.clone())?;
+        let mut evaluator = args.run.backend.evaluator(model.clone())?;
         results.push(polarisation_of(
             &model,
             evaluator.as_mut(),
@@ -97,6 +91,7 @@ fn print(what: &str, summary: &[SummaryRow], threshold: f64) {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let out = args.run.out("polarisation");
     let threshold = args.curve.threshold()?;
     if !(args.tracking_deg.is_finite() && (0.0..=180.0).contains(&args.tracking_deg)) {
         return Err(Error::Config {
@@ -111,31 +106,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let genotype = args.genotype.as_deref().map(load_one).transpose()?;
     let Some(tracking) = &args.tracking else {
         let genotype = genotype.expect("clap requires --genotype without --tracking");
-        refuse_existing(&output_paths(&args.out, &args.robots), args.force)?;
+        refuse_existing(&output_paths(&out, &args.robots), args.run.force)?;
         let results = simulate(&args, &genotype, &args.robots, threshold)?;
         print(
             "simulated",
-            &write_results(&args.out, &results, threshold)?,
+            &write_results(&out, &results, threshold)?,
             threshold,
         );
-        eprintln!("wrote {}", args.out.display());
+        eprintln!("wrote {}", out.display());
         return Ok(());
     };
     // Robots' headings: the file is read whole (and refused with its line
     // and column) before anything is written.
     let tracked = gpu_align::experiments::tracking::read(tracking, args.tracking_deg, threshold)?;
     let robots: Vec<u32> = tracked.iter().map(|r| r.robots).collect();
-    let simulated_dir = args.out.join("simulated");
-    let comparison = args.out.join("tracked-vs-simulated.svg");
-    let mut paths = output_paths(&args.out, &robots);
+    let simulated_dir = out.join("simulated");
+    let comparison = out.join("tracked-vs-simulated.svg");
+    let mut paths = output_paths(&out, &robots);
     if genotype.is_some() {
         paths.extend(output_paths(&simulated_dir, &robots));
         paths.push(comparison.clone());
     }
-    refuse_existing(&paths, args.force)?;
+    refuse_existing(&paths, args.run.force)?;
     print(
         &format!("tracked ({})", tracking.display()),
-        &write_results(&args.out, &tracked, threshold)?,
+        &write_results(&out, &tracked, threshold)?,
         threshold,
     );
     if let Some(genotype) = &genotype {
@@ -147,6 +142,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         write_comparison(&comparison, &tracked, &simulated)?;
     }
-    eprintln!("wrote {}", args.out.display());
+    eprintln!("wrote {}", out.display());
     Ok(())
 }

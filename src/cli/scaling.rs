@@ -1,9 +1,7 @@
 //! `gpu-align scaling`: a genotype's polarisation, fitness and negotiation
 //! time against group size N, per layout.
 
-use std::path::PathBuf;
-
-use super::args::{refuse_existing, ArenaArgs, BackendArgs, CurveArgs, GenotypeArgs};
+use super::args::{refuse_existing, ArenaArgs, CurveArgs, ExperimentArgs, GenotypeArgs};
 use gpu_align::config::Layout;
 use gpu_align::experiments::polarisation::polarisation_of;
 use gpu_align::experiments::scaling::{output_paths, write_results, ScalingRow};
@@ -23,19 +21,14 @@ pub struct Args {
     layouts: Vec<Layout>,
     #[command(flatten)]
     curve: CurveArgs,
-    /// Where scaling.csv and the plots go.
-    #[arg(long, value_name = "DIR", default_value = "scaling")]
-    out: PathBuf,
-    /// Replace files of an earlier run in DIR.
-    #[arg(long)]
-    force: bool,
     #[command(flatten)]
-    backend: BackendArgs,
+    run: ExperimentArgs,
     #[command(flatten)]
     arena: ArenaArgs,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let out = args.run.out("scaling");
     let genotype = args.genotypes.load_one()?;
     let threshold = args.curve.threshold()?;
     if args.arena.layout.is_some() {
@@ -45,7 +38,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         .into());
     }
-    refuse_existing(&output_paths(&args.out), args.force)?;
+    refuse_existing(&output_paths(&out), args.run.force)?;
     // Every config first: a bad N fails before anything runs.
     let mut configs = vec![];
     for &layout in &args.layouts {
@@ -63,7 +56,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut rows = vec![];
     for (layout, config) in configs {
         let model = Model::new(config)?;
-        let mut evaluator = args.backend.evaluator(model.clone())?;
+        let mut evaluator = args.run.backend.evaluator(model.clone())?;
         let result = polarisation_of(
             &model,
             evaluator.as_mut(),
@@ -90,7 +83,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         rows.push(row);
     }
-    write_results(&args.out, &rows)?;
-    eprintln!("wrote {}", args.out.display());
+    write_results(&out, &rows)?;
+    eprintln!("wrote {}", out.display());
     Ok(())
 }

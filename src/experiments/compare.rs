@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::escape::markdown_cell;
-use crate::evolution::run::{run_dir, Saved};
+use crate::evolution::run_dir::{run_dir, Saved};
 use crate::experiments::post_evaluation::BEST_EVOLVED;
 use crate::model::Genotype;
 use crate::stats::{bootstrap_mean_difference, mann_whitney, Describe, MannWhitney};

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::evaluator::Evaluator;
-use crate::evolution::run::{read_fitness_csv, Saved, FITNESS_CSV};
+use crate::evolution::run_dir::{read_fitness_csv, BestOfGeneration, Saved, FITNESS_CSV};
 use crate::files::{write_atomic, AppendFile, DirLock};
 use crate::model::Group;
 use crate::model::{Genotype, TrialKey};
@@ -114,90 +114,11 @@ impl PostEvaluation {
         let seeds: Vec<u32> = saved.header.runs.iter().map(|r| r.seed).collect();
         let bests = saved.bests(dir)?;
         let run_dirs: Vec<PathBuf> = bests.iter().map(|(d, _)| d.clone()).collect();
-        // Generation-major, so every batch holds every run's generations.
-        let mut items = vec![];
-        for g in (0..generations).filter(|g| g % every == 0 || g + 1 == generations) {
-            for (run, (path, list)) in bests.iter().enumerate() {
-                let best = list
-                    .get(g as usize)
-                    .filter(|b| b.generation == g)
-                    .ok_or_else(|| Error::RunDir {
-                        path: path.join(crate::evolution::run::BESTS),
-                        message: format!("has no best genotype of generation {g}"),
-                    })?;
-                items.push(Item {
-                    run,
-                    generation: g,
-                    genotype: Genotype::new(best.genes.clone())?,
-                    source: items.len(),
-                });
-            }
-        }
-        let mut first = std::collections::HashMap::new();
-        for (i, item) in items.iter_mut().enumerate() {
-            let bits: Vec<u32> = item.genotype.genes().iter().map(|g| g.to_bits()).collect();
-            item.source = *first.entry((item.run, bits)).or_insert(i);
-        }
-
-        let progress_path = dir.join(PROGRESS);
-        let progress = match std::fs::read(&progress_path) {
-            Ok(bytes) if !force => {
-                let p: Progress = serde_json::from_slice(&bytes).map_err(|e| Error::RunDir {
-                    path: progress_path.clone(),
-                    message: format!(
-                        "is corrupt ({e}); pass --force to start the post-evaluation over"
-                    ),
-                })?;
-                if p.generations.is_some_and(|g| g != generations) {
-                    return Err(Error::RunDir {
-                        path: dir.to_owned(),
-                        message: format!(
-                            "was post-evaluated with {} generations and now has {generations}; pass --force to post-evaluate it again",
-                            p.generations.unwrap_or_default()
-                        ),
-                    });
-                }
-                if (p.trials, p.every) != (trials, every) {
-                    return Err(Error::RunDir {
-                        path: dir.to_owned(),
-                        message: format!(
-                            "was post-evaluated with --trials {} --every {}; pass those to go on, or --force to start over",
-                            p.trials, p.every
-                        ),
-                    });
-                }
-                if p.csv_bytes.len() != run_dirs.len() || p.done > items.len() {
-                    return Err(Error::RunDir {
-                        path: progress_path,
-                        message: "does not match the runs; pass --force to start over".into(),
-                    });
-                }
-                Some(p)
-            }
-            Ok(_) => None,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-            Err(e) => return Err(Error::io(&progress_path)(e)),
-        };
-        let outputs = |run: &Path| {
-            [
-                run.join(POST_CSV),
-                run.join(BEST_EVOLVED),
-                run.join("post.svg"),
-            ]
-        };
-        // A start writes its progress (nothing done) before its post.csv
-        // files, so a crash between the two is resumed, not refused.
-        let start = |run_dirs: &[PathBuf]| -> Result<Vec<AppendFile>> {
-            run_dirs
-                .iter()
-                .map(|run| {
-                    let path = run.join(POST_CSV);
-                    if path.exists() {
-                        std::fs::remove_file(&path).map_err(Error::io(&path))?;
-                    }
-                    AppendFile::create(&path, CSV_HEADER.as_bytes())
-                })
-                .collect()
+        let items = items(&bests, generations, every)?;
+        let progress = if force {
+            None
+        } else {
+            read_progress(dir, trials, every, generations, run_dirs.len(), items.len())?
         };
         let csv = match &progress {
             Some(p) if p.done > 0 => run_dirs
@@ -206,21 +127,11 @@ impl PostEvaluation {
                 .map(|(run, &bytes)| AppendFile::resume(&run.join(POST_CSV), bytes))
                 .collect::<Result<Vec<_>>>()?,
             // Started, nothing counted yet: its post.csv files may be missing or half made.
-            Some(_) => start(&run_dirs)?,
+            Some(_) => start_csv(&run_dirs)?,
             None => {
-                let mut all: Vec<PathBuf> = run_dirs.iter().flat_map(|r| outputs(r)).collect();
-                all.extend([dir.join(BEST_EVOLVED), dir.join("post-runs.svg")]);
-                for path in &all {
-                    if path.exists() {
-                        if !force {
-                            return Err(Error::RunDir {
-                                path: path.clone(),
-                                message: "already exists (pass --force to replace it)".into(),
-                            });
-                        }
-                        std::fs::remove_file(path).map_err(Error::io(path))?;
-                    }
-                }
+                clear_outputs(dir, &run_dirs, force)?;
+                // A start writes its progress (nothing done) before its
+                // post.csv files, so a crash between the two is resumed, not refused.
                 write_progress(
                     dir,
                     &Progress {
@@ -231,31 +142,11 @@ impl PostEvaluation {
                         csv_bytes: vec![CSV_HEADER.len() as u64; run_dirs.len()],
                     },
                 )?;
-                start(&run_dirs)?
+                start_csv(&run_dirs)?
             }
         };
-        // The results done so far, from the rows of post.csv that count.
         let done = progress.map_or(0, |p| p.done);
-        let mut results = vec![None; items.len()];
-        if done > 0 {
-            let mut rows = std::collections::HashMap::new();
-            for (run, dir) in run_dirs.iter().enumerate() {
-                for row in read_post_csv(&dir.join(POST_CSV))? {
-                    rows.insert((run, row.generation), (row.mean, row.sem));
-                }
-            }
-            for (item, result) in items[..done].iter().zip(&mut results) {
-                *result = Some(rows.get(&(item.run, item.generation)).copied().ok_or_else(
-                    || Error::RunDir {
-                        path: run_dirs[item.run].join(POST_CSV),
-                        message: format!(
-                            "has no row of generation {}; pass --force to start over",
-                            item.generation
-                        ),
-                    },
-                )?);
-            }
-        }
+        let results = results_so_far(&run_dirs, &items, done)?;
         let post = PostEvaluation {
             dir: dir.to_owned(),
             config: saved.config,
@@ -445,6 +336,162 @@ impl PostEvaluation {
         }
         Ok((seed, row))
     }
+}
+
+/// Every `every`-th generation's best of each run, and the last
+/// generation's, generation-major so that every batch holds every run's
+/// generations; a genotype met before in its run is evaluated once
+/// (`Item::source`).
+fn items(
+    bests: &[(PathBuf, Vec<BestOfGeneration>)],
+    generations: u32,
+    every: u32,
+) -> Result<Vec<Item>> {
+    let mut items = vec![];
+    for g in (0..generations).filter(|g| g % every == 0 || g + 1 == generations) {
+        for (run, (path, list)) in bests.iter().enumerate() {
+            let best = list
+                .get(g as usize)
+                .filter(|b| b.generation == g)
+                .ok_or_else(|| Error::RunDir {
+                    path: path.join(crate::evolution::run_dir::BESTS),
+                    message: format!("has no best genotype of generation {g}"),
+                })?;
+            items.push(Item {
+                run,
+                generation: g,
+                genotype: Genotype::new(best.genes.clone())?,
+                source: items.len(),
+            });
+        }
+    }
+    let mut first = std::collections::HashMap::new();
+    for (i, item) in items.iter_mut().enumerate() {
+        let bits: Vec<u32> = item.genotype.genes().iter().map(|g| g.to_bits()).collect();
+        item.source = *first.entry((item.run, bits)).or_insert(i);
+    }
+    Ok(items)
+}
+
+/// The progress an earlier post-evaluation of `dir` saved, if any, after
+/// checking it was made with these options for these runs.
+fn read_progress(
+    dir: &Path,
+    trials: u32,
+    every: u32,
+    generations: u32,
+    runs: usize,
+    items: usize,
+) -> Result<Option<Progress>> {
+    let path = dir.join(PROGRESS);
+    let bytes = match std::fs::read(&path) {
+        Ok(bytes) => bytes,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(Error::io(&path)(e)),
+    };
+    let p: Progress = serde_json::from_slice(&bytes).map_err(|e| Error::RunDir {
+        path: path.clone(),
+        message: format!("is corrupt ({e}); pass --force to start the post-evaluation over"),
+    })?;
+    if p.generations.is_some_and(|g| g != generations) {
+        return Err(Error::RunDir {
+            path: dir.to_owned(),
+            message: format!(
+                "was post-evaluated with {} generations and now has {generations}; pass --force to post-evaluate it again",
+                p.generations.unwrap_or_default()
+            ),
+        });
+    }
+    if (p.trials, p.every) != (trials, every) {
+        return Err(Error::RunDir {
+            path: dir.to_owned(),
+            message: format!(
+                "was post-evaluated with --trials {} --every {}; pass those to go on, or --force to start over",
+                p.trials, p.every
+            ),
+        });
+    }
+    if p.csv_bytes.len() != runs || p.done > items {
+        return Err(Error::RunDir {
+            path,
+            message: "does not match the runs; pass --force to start over".into(),
+        });
+    }
+    Ok(Some(p))
+}
+
+/// Before a new post-evaluation: what an earlier one wrote, refused
+/// unless `force`, which removes it.
+fn clear_outputs(dir: &Path, run_dirs: &[PathBuf], force: bool) -> Result<()> {
+    let mut all: Vec<PathBuf> = run_dirs
+        .iter()
+        .flat_map(|run| {
+            [
+                run.join(POST_CSV),
+                run.join(BEST_EVOLVED),
+                run.join("post.svg"),
+            ]
+        })
+        .collect();
+    all.extend([dir.join(BEST_EVOLVED), dir.join("post-runs.svg")]);
+    for path in &all {
+        if path.exists() {
+            if !force {
+                return Err(Error::RunDir {
+                    path: path.clone(),
+                    message: "already exists (pass --force to replace it)".into(),
+                });
+            }
+            std::fs::remove_file(path).map_err(Error::io(path))?;
+        }
+    }
+    Ok(())
+}
+
+/// Each run's post.csv, new: its header only.
+fn start_csv(run_dirs: &[PathBuf]) -> Result<Vec<AppendFile>> {
+    run_dirs
+        .iter()
+        .map(|run| {
+            let path = run.join(POST_CSV);
+            if path.exists() {
+                std::fs::remove_file(&path).map_err(Error::io(&path))?;
+            }
+            AppendFile::create(&path, CSV_HEADER.as_bytes())
+        })
+        .collect()
+}
+
+/// The results of the first `done` items, from the rows of post.csv that count.
+fn results_so_far(
+    run_dirs: &[PathBuf],
+    items: &[Item],
+    done: usize,
+) -> Result<Vec<Option<(f64, f64)>>> {
+    let mut results = vec![None; items.len()];
+    if done == 0 {
+        return Ok(results);
+    }
+    let mut rows = std::collections::HashMap::new();
+    for (run, dir) in run_dirs.iter().enumerate() {
+        for row in read_post_csv(&dir.join(POST_CSV))? {
+            rows.insert((run, row.generation), (row.mean, row.sem));
+        }
+    }
+    for (item, result) in items[..done].iter().zip(&mut results) {
+        *result = Some(
+            rows.get(&(item.run, item.generation))
+                .copied()
+                .ok_or_else(|| Error::RunDir {
+                    path: run_dirs[item.run].join(POST_CSV),
+                    message: format!(
+                        "has no row of generation {}; pass --force to start over",
+                        item.generation
+                    ),
+                })?,
+        );
+    }
+    Ok(results)
 }
 
 /// Mean of the F_e (summed in f64) and its standard error.

@@ -12,7 +12,7 @@
 use svg::node::element::{Animate, Circle, Group, Line, Rectangle, Text};
 use svg::Document;
 
-use crate::experiments::trace::Trace;
+use crate::experiments::trace::{Trace, TraceRow};
 use crate::model::random::initial_heading;
 use crate::model::{Model, TrialKey};
 
@@ -26,31 +26,52 @@ pub struct Replay {
 const PIXELS_PER_M: f64 = 2500.0;
 const MARGIN_M: f64 = 0.06;
 
+/// World metres (y up) to screen pixels (y down), below a 40 px banner.
+struct Screen {
+    min_x: f64,
+    max_y: f64,
+    width: f64,
+    height: f64,
+}
+
+impl Screen {
+    fn of(positions: &[glam::DVec2]) -> Screen {
+        let (min_x, max_x) = extent(positions.iter().map(|p| p.x));
+        let (min_y, max_y) = extent(positions.iter().map(|p| p.y));
+        Screen {
+            min_x,
+            max_y,
+            width: (max_x - min_x + 2.0 * MARGIN_M) * PIXELS_PER_M,
+            height: (max_y - min_y + 2.0 * MARGIN_M) * PIXELS_PER_M + 40.0,
+        }
+    }
+
+    fn at(&self, p: glam::DVec2) -> (f64, f64) {
+        (
+            (p.x - self.min_x + MARGIN_M) * PIXELS_PER_M,
+            40.0 + (self.max_y - p.y + MARGIN_M) * PIXELS_PER_M,
+        )
+    }
+}
+
 /// The animated SVG of `trace` (a trial of `key` on `model`).
 pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) -> String {
     let n = model.params.robots as usize;
     let radius = model.config.arena.body_radius_m;
     let positions = &model.geometry.positions;
-    let (min_x, max_x) = extent(positions.iter().map(|p| p.x));
-    let (min_y, max_y) = extent(positions.iter().map(|p| p.y));
-    let width = (max_x - min_x + 2.0 * MARGIN_M) * PIXELS_PER_M;
-    let height = (max_y - min_y + 2.0 * MARGIN_M) * PIXELS_PER_M + 40.0;
-    // World metres (y up) to screen pixels (y down), below a 40 px banner.
-    let screen = |x: f64, y: f64| {
-        (
-            (x - min_x + MARGIN_M) * PIXELS_PER_M,
-            40.0 + (max_y - y + MARGIN_M) * PIXELS_PER_M,
-        )
-    };
+    let screen = Screen::of(positions);
     let steps = model.steps() as usize;
     let every = replay.every.max(1) as usize;
     let frame_s = every as f64 * model.config.arena.dt_s / replay.speed;
     let frames = steps / every + 1;
 
     let mut doc = Document::new()
-        .set("width", width.round())
-        .set("height", height.round())
-        .set("viewBox", (0, 0, width.round(), height.round()))
+        .set("width", screen.width.round())
+        .set("height", screen.height.round())
+        .set(
+            "viewBox",
+            (0, 0, screen.width.round(), screen.height.round()),
+        )
         .set("data-frames", frames)
         .set("data-robots", n)
         .add(
@@ -59,8 +80,8 @@ pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) 
                 .set("height", "100%")
                 .set("fill", "white"),
         );
-    for (i, p) in positions.iter().enumerate() {
-        let (x, y) = screen(p.x, p.y);
+    for (i, &p) in positions.iter().enumerate() {
+        let (x, y) = screen.at(p);
         doc = doc.add(
             Text::new(format!("{}", i + 1))
                 .set("x", x)
@@ -72,7 +93,7 @@ pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) 
     }
     for frame in 0..frames {
         // θ(0) for frame 0, else the rows of step frame·every − 1 (θ after it).
-        let (headings, rows): (Vec<f64>, Option<&[_]>) = if frame == 0 {
+        let (headings, rows): (Vec<f64>, Option<&[TraceRow]>) = if frame == 0 {
             (
                 (0..n as u32)
                     .map(|i| initial_heading(key, i) as f64)
@@ -108,63 +129,77 @@ pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) 
                     .set("font-family", "sans-serif")
                     .set("font-size", 16),
             );
-        if let Some(rows) = rows {
-            for (r, row) in rows.iter().enumerate() {
-                for s in (0..n.min(32)).filter(|&s| row.senders >> s & 1 == 1) {
-                    let (x0, y0) = screen(positions[s].x, positions[s].y);
-                    let (x1, y1) = screen(positions[r].x, positions[r].y);
-                    group = group.add(
-                        Line::new()
-                            .set("class", "signal")
-                            .set("data-from", s)
-                            .set("data-to", r)
-                            .set("x1", x0)
-                            .set("y1", y0)
-                            .set("x2", x1)
-                            .set("y2", y1)
-                            .set("stroke", "#d62728")
-                            .set("stroke-width", 2)
-                            .set("stroke-dasharray", "6 4"),
-                    );
-                }
-            }
+        for line in rows
+            .into_iter()
+            .flat_map(|rows| signals(&screen, positions, rows))
+        {
+            group = group.add(line);
         }
         for (i, &heading) in headings.iter().enumerate() {
             let emitting = rows.is_some_and(|rows| rows[i].emitted == 1);
-            let (x, y) = screen(positions[i].x, positions[i].y);
-            let tip = (
-                x + radius * PIXELS_PER_M * heading.cos(),
-                y - radius * PIXELS_PER_M * heading.sin(),
-            );
-            group = group.add(
-                Group::new()
-                    .set("class", "robot")
-                    .set("data-robot", i)
-                    .set("data-heading", format!("{}", heading as f32))
-                    .set("data-emitting", emitting as u8)
-                    .add(
-                        Circle::new()
-                            .set("cx", x)
-                            .set("cy", y)
-                            .set("r", radius * PIXELS_PER_M)
-                            .set("fill", if emitting { "#ffb000" } else { "#dddddd" })
-                            .set("stroke", "black")
-                            .set("stroke-width", 2),
-                    )
-                    .add(
-                        Line::new()
-                            .set("x1", x)
-                            .set("y1", y)
-                            .set("x2", tip.0)
-                            .set("y2", tip.1)
-                            .set("stroke", "black")
-                            .set("stroke-width", 4),
-                    ),
-            );
+            group = group.add(robot(screen.at(positions[i]), radius, i, heading, emitting));
         }
         doc = doc.add(group);
     }
     doc.to_string()
+}
+
+/// One line from sender to receiver per signal received at a step
+/// (senders s < 32, as the records keep them).
+fn signals(screen: &Screen, positions: &[glam::DVec2], rows: &[TraceRow]) -> Vec<Line> {
+    let mut lines = vec![];
+    for (r, row) in rows.iter().enumerate() {
+        for s in (0..rows.len().min(32)).filter(|&s| row.senders >> s & 1 == 1) {
+            let (x0, y0) = screen.at(positions[s]);
+            let (x1, y1) = screen.at(positions[r]);
+            lines.push(
+                Line::new()
+                    .set("class", "signal")
+                    .set("data-from", s)
+                    .set("data-to", r)
+                    .set("x1", x0)
+                    .set("y1", y0)
+                    .set("x2", x1)
+                    .set("y2", y1)
+                    .set("stroke", "#d62728")
+                    .set("stroke-width", 2)
+                    .set("stroke-dasharray", "6 4"),
+            );
+        }
+    }
+    lines
+}
+
+/// Robot `i` at screen point (x, y): a disc, filled while it emits, and
+/// a mark from its centre along `heading`.
+fn robot((x, y): (f64, f64), radius: f64, i: usize, heading: f64, emitting: bool) -> Group {
+    let tip = (
+        x + radius * PIXELS_PER_M * heading.cos(),
+        y - radius * PIXELS_PER_M * heading.sin(),
+    );
+    Group::new()
+        .set("class", "robot")
+        .set("data-robot", i)
+        .set("data-heading", format!("{}", heading as f32))
+        .set("data-emitting", emitting as u8)
+        .add(
+            Circle::new()
+                .set("cx", x)
+                .set("cy", y)
+                .set("r", radius * PIXELS_PER_M)
+                .set("fill", if emitting { "#ffb000" } else { "#dddddd" })
+                .set("stroke", "black")
+                .set("stroke-width", 2),
+        )
+        .add(
+            Line::new()
+                .set("x1", x)
+                .set("y1", y)
+                .set("x2", tip.0)
+                .set("y2", tip.1)
+                .set("stroke", "black")
+                .set("stroke-width", 4),
+        )
 }
 
 fn extent(values: impl Iterator<Item = f64>) -> (f64, f64) {

@@ -37,6 +37,14 @@ fn bad(path: &Path, line: u64, column: &str, message: impl std::fmt::Display) ->
 /// `tracking_deg` degrees first, 0: as measured), mean ± s.e. over trials.
 /// Fitness and reception are not measured on robots: NaN.
 pub fn read(path: &Path, tracking_deg: f64, threshold: f64) -> Result<Vec<SizeResult>> {
+    let trials = read_trials(path)?;
+    let sizes = by_size(path, &trials)?;
+    size_results(path, &trials, sizes, tracking_deg, threshold)
+}
+
+/// Each trial's headings, from the file's rows: every field checked,
+/// each (trial, second, robot) once.
+fn read_trials(path: &Path) -> Result<BTreeMap<u32, Trial>> {
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_path(path)
@@ -136,12 +144,21 @@ pub fn read(path: &Path, tracking_deg: f64, threshold: f64) -> Result<Vec<SizeRe
             ));
         }
     }
+    Ok(trials)
+}
+
+/// Each trial checked whole (every second from 0, every robot at each,
+/// at least 2 robots), its headings second by second, grouped by size.
+fn by_size(
+    path: &Path,
+    trials: &BTreeMap<u32, Trial>,
+) -> Result<BTreeMap<u32, Vec<(u32, Headings)>>> {
     if trials.is_empty() {
         return Err(bad(path, 2, "-", "no rows"));
     }
     // Check each trial whole, then group the trials by their size.
     let mut sizes: BTreeMap<u32, Vec<(u32, Headings)>> = BTreeMap::new();
-    for (&trial, t) in &trials {
+    for (&trial, t) in trials {
         let last_line = |s: &BTreeMap<u32, (f32, u64)>| s.values().map(|v| v.1).max().unwrap_or(0);
         let robots = t.seconds.values().map(|s| s.len()).max().unwrap_or(0) as u32;
         let mut headings = Vec::with_capacity(t.seconds.len());
@@ -172,6 +189,18 @@ pub fn read(path: &Path, tracking_deg: f64, threshold: f64) -> Result<Vec<SizeRe
         }
         sizes.entry(robots).or_default().push((trial, headings));
     }
+    Ok(sizes)
+}
+
+/// The polarisation of each size's trials, mean ± s.e. at each second;
+/// the trials of one size must have the same seconds.
+fn size_results(
+    path: &Path,
+    trials: &BTreeMap<u32, Trial>,
+    sizes: BTreeMap<u32, Vec<(u32, Headings)>>,
+    tracking_deg: f64,
+    threshold: f64,
+) -> Result<Vec<SizeResult>> {
     let mut results = vec![];
     for (robots, trials_of_size) in sizes {
         let (first, ref first_headings) = trials_of_size[0];

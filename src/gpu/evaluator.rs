@@ -577,8 +577,13 @@ impl GpuEvaluator {
         } else {
             ""
         };
+        let of = if end == self.model.steps() {
+            format!("of its {end} steps")
+        } else {
+            format!("of its first {end} steps")
+        };
         Err(Error::Gpu(format!(
-            "group {g} of {} ran {} of its first {end} steps{cut}, on {} in dispatches of {} steps \
+            "group {g} of {} ran {} {of}{cut}, on {} in dispatches of {} steps \
              (a driver limit on loop iterations?); no fitness is returned",
             done.len(),
             done[g] & !CUT_SHORT,

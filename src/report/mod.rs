@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::config::Config;
-use crate::evolution::run::Saved;
+use crate::evolution::run_dir::{BEST, CONFIG, FITNESS_CSV};
 use crate::files::write_atomic;
 use crate::model::Genotype;
 use crate::study::STUDY_FILE;
@@ -132,7 +132,7 @@ pub fn read(dir: &Path, choice: &PlayerChoice) -> Result<(Report, Option<Trial>)
     } else if dir.join("scaling.csv").is_file() {
         read_scaling(dir, &mut sections);
         "scaling"
-    } else if !run_dirs(dir).is_empty() || dir.join("config.toml").is_file() {
+    } else if !run_dirs(dir).is_empty() || dir.join(CONFIG).is_file() {
         read_run(dir, &mut sections, &mut candidates, &mut player_at);
         "run"
     } else {
@@ -244,7 +244,7 @@ fn choose_trial(
 
 /// The run folders of a run directory: itself, or its seed-S folders.
 fn run_dirs(dir: &Path) -> Vec<(Option<u32>, PathBuf)> {
-    if dir.join(crate::evolution::run::FITNESS_CSV).is_file() {
+    if dir.join(FITNESS_CSV).is_file() {
         return vec![(None, dir.to_owned())];
     }
     let mut runs: Vec<(Option<u32>, PathBuf)> = std::fs::read_dir(dir)
@@ -375,22 +375,22 @@ fn read_run(
     player_at: &mut Option<usize>,
 ) {
     let mut items = vec![];
-    if let Some(command) = read_text(&dir.join("command.txt")) {
+    if let Some(command) = read_text(&dir.join(crate::evolution::run_dir::COMMAND)) {
         items.push(("command".into(), command.trim().to_owned()));
     }
-    let config = read_text(&dir.join("config.toml"));
+    let config = read_text(&dir.join(CONFIG));
     let planned = config
         .as_deref()
         .and_then(|c| Config::from_toml(c).ok())
         .map(|c| c.ga.generations);
-    match Saved::read(dir) {
-        Ok(saved) => {
-            items.push(("backend".into(), saved.header.backend.clone()));
+    match crate::evolution::run_dir::progress(dir) {
+        Ok(progress) => {
+            items.push(("backend".into(), progress.backend));
             items.push((
                 "generations done".into(),
                 match planned {
-                    Some(p) => format!("{} of {p}", saved.header.next_generation),
-                    None => saved.header.next_generation.to_string(),
+                    Some(p) => format!("{} of {p}", progress.generations_done),
+                    None => progress.generations_done.to_string(),
                 },
             ));
         }
@@ -412,7 +412,7 @@ fn read_run(
     let mut post = vec![];
     let mut missing_post = vec![];
     for (seed, run) in &runs {
-        if let Some(t) = read_table(&run.join(crate::evolution::run::FITNESS_CSV)) {
+        if let Some(t) = read_table(&run.join(FITNESS_CSV)) {
             training.push((
                 format!("{} best", name(*seed)),
                 t.points("generation", "best"),
@@ -428,13 +428,13 @@ fn read_run(
             Some(t) => post.push((name(*seed), t.points("generation", "mean"), false)),
             None => missing_post.push(name(*seed)),
         }
-        if let Some(best) = read_best(&run.join(crate::evolution::run::BEST)) {
+        if let Some(best) = read_best(&run.join(BEST)) {
             candidates.push(Candidate {
                 label: format!("{} best.json (training FF {:.4})", name(*seed), best),
-                path: run.join(crate::evolution::run::BEST),
+                path: run.join(BEST),
                 post_evaluated: false,
                 score: best,
-                config: dir.join("config.toml"),
+                config: dir.join(CONFIG),
             });
         }
     }
@@ -449,7 +449,7 @@ fn read_run(
                 path: evolved,
                 post_evaluated: true,
                 score: mean,
-                config: dir.join("config.toml"),
+                config: dir.join(CONFIG),
             });
         }
     }
@@ -574,7 +574,7 @@ fn read_study(dir: &Path, sections: &mut Vec<Section>, candidates: &mut Vec<Cand
         for task in task_dirs.iter().filter(|p| p.is_dir()) {
             for (seed, run) in run_dirs(task) {
                 let seed = seed.map_or(String::new(), |s| format!(" seed {s}"));
-                if let Some(t) = read_table(&run.join(crate::evolution::run::FITNESS_CSV)) {
+                if let Some(t) = read_table(&run.join(FITNESS_CSV)) {
                     best_curves.push(t.points("generation", "best"));
                 }
                 if let Some(t) =
@@ -582,13 +582,13 @@ fn read_study(dir: &Path, sections: &mut Vec<Section>, candidates: &mut Vec<Cand
                 {
                     post_curves.push(t.points("generation", "mean"));
                 }
-                if let Some(best) = read_best(&run.join(crate::evolution::run::BEST)) {
+                if let Some(best) = read_best(&run.join(BEST)) {
                     candidates.push(Candidate {
                         label: format!("{label}{seed} best.json (training FF {best:.4})"),
-                        path: run.join(crate::evolution::run::BEST),
+                        path: run.join(BEST),
                         post_evaluated: false,
                         score: best,
-                        config: task.join("config.toml"),
+                        config: task.join(CONFIG),
                     });
                 }
                 let evolved = run.join(crate::experiments::post_evaluation::BEST_EVOLVED);
@@ -600,7 +600,7 @@ fn read_study(dir: &Path, sections: &mut Vec<Section>, candidates: &mut Vec<Cand
                         path: evolved,
                         post_evaluated: true,
                         score: mean,
-                        config: task.join("config.toml"),
+                        config: task.join(CONFIG),
                     });
                 }
             }

@@ -198,7 +198,7 @@ pub fn player(
         detail = robot_details(model, genotype, records);
         if n > DETAIL_ALL {
             notes.push(format!(
-                "step-by-step detail is kept for {DETAIL_SPREAD} robots spread over the indices (outlined by a dashed ring)"
+                "step-by-step detail is kept for {DETAIL_SPREAD} robots spread over the swarm's area (outlined by a dashed ring)"
             ));
         }
         fitness = trial_fitness(model, records);
@@ -250,14 +250,38 @@ fn trial_fitness(model: &Model, records: &[StepRecord]) -> f32 {
     sum / (steps / 2) as f32
 }
 
-/// The detail robots: all up to `DETAIL_ALL`, else `DETAIL_SPREAD` spread
-/// over the indices.
-pub fn detail_robots(n: usize) -> Vec<usize> {
+/// The detail robots, ascending: all up to `DETAIL_ALL`, else up to
+/// `DETAIL_SPREAD` spread over the swarm's area: the layout's bounding box
+/// cut into a √K × √K grid of cells and, for each cell, the robot nearest
+/// its centre (interior and edges alike; a robot nearest two centres
+/// counts once).
+pub fn detail_robots(positions: &[glam::DVec2]) -> Vec<usize> {
+    let n = positions.len();
     if n <= DETAIL_ALL {
-        (0..n).collect()
-    } else {
-        (0..DETAIL_SPREAD).map(|k| k * n / DETAIL_SPREAD).collect()
+        return (0..n).collect();
     }
+    let side = (DETAIL_SPREAD as f64).sqrt().round() as usize;
+    let low = positions.iter().fold(glam::DVec2::MAX, |a, &p| a.min(p));
+    let high = positions.iter().fold(glam::DVec2::MIN, |a, &p| a.max(p));
+    let cell = (high - low) / side as f64;
+    let mut robots: Vec<usize> = (0..side * side)
+        .map(|c| {
+            let centre =
+                low + cell * glam::DVec2::new((c % side) as f64 + 0.5, (c / side) as f64 + 0.5);
+            (0..n)
+                .min_by(|&a, &b| {
+                    let (da, db) = (
+                        positions[a].distance_squared(centre),
+                        positions[b].distance_squared(centre),
+                    );
+                    da.total_cmp(&db)
+                })
+                .expect("n > DETAIL_ALL robots")
+        })
+        .collect();
+    robots.sort_unstable();
+    robots.dedup();
+    robots
 }
 
 /// Each detail robot's network run again on its recorded inputs (SPEC §4:
@@ -268,7 +292,7 @@ fn robot_details(model: &Model, genotype: &Genotype, records: &[StepRecord]) -> 
     let steps = model.steps() as usize;
     let net = model.decode(genotype);
     let lanes = NetworkLanes::new(&[&net; LANES]);
-    let robots = detail_robots(n);
+    let robots = detail_robots(&model.geometry.positions);
     let mut details = vec![];
     for chunk in robots.chunks(LANES) {
         let mut state = RobotLanes::at_start(F32s::splat(0.0));
@@ -337,10 +361,27 @@ mod tests {
     }
 
     #[test]
-    fn detail_robots_spread_over_a_large_group() {
-        assert_eq!(detail_robots(4), vec![0, 1, 2, 3]);
-        let many = detail_robots(1024);
-        assert_eq!(many.len(), DETAIL_SPREAD);
-        assert_eq!((many[0], many[1], many[15]), (0, 64, 960));
+    fn detail_robots_spread_over_the_swarms_area() {
+        // At N = 256 on a 16 × 16 grid: one robot per quarter of each
+        // axis, interior included, not a column of indices.
+        let grid = |n: u32| {
+            let mut config = crate::Config::default();
+            config.arena.layout = crate::config::Layout::Grid;
+            config.arena.robots = n;
+            crate::Model::new(config).unwrap().geometry.positions
+        };
+        assert_eq!(detail_robots(&grid(4)), vec![0, 1, 2, 3]);
+        let positions = grid(256);
+        let picked = detail_robots(&positions);
+        assert_eq!(picked.len(), DETAIL_SPREAD);
+        let columns: std::collections::BTreeSet<i64> = picked
+            .iter()
+            .map(|&r| (positions[r].x * 1000.0).round() as i64)
+            .collect();
+        let rows: std::collections::BTreeSet<i64> = picked
+            .iter()
+            .map(|&r| (positions[r].y * 1000.0).round() as i64)
+            .collect();
+        assert_eq!((columns.len(), rows.len()), (4, 4), "{picked:?}");
     }
 }

@@ -9,14 +9,14 @@ use serde::{Deserialize, Serialize};
 use super::{Study, Task};
 use crate::backend::BackendChoice;
 use crate::error::{Error, Result};
-use crate::evolution::run::{run_dir, CHECKPOINT};
+use crate::evolution::run_dir::{run_dir, CHECKPOINT};
 use crate::evolution::{Evaluators, Evolution};
 use crate::experiments::compare::BestEvolved;
 use crate::experiments::polarisation::{polarisation_of, write_results};
 use crate::experiments::post_evaluation::{
     post_evaluated_generations, PostEvaluation, BEST_EVOLVED,
 };
-use crate::experiments::trace::{trace, MessageSummary};
+use crate::experiments::trace::trace_each;
 use crate::files::write_atomic;
 use crate::model::{Model, TrialKey};
 
@@ -48,7 +48,7 @@ pub fn stage(study: &Study, dir: &Path, task: &Task) -> Stage {
     let run = study.task_dir(dir, task);
     // The study's generations may have been raised since the task ran.
     let generations = study.conditions[task.condition].config.ga.generations;
-    match crate::evolution::run::Saved::read(&run) {
+    match crate::evolution::run_dir::Saved::read(&run) {
         Err(_) => Stage::NotStarted,
         Ok(saved) if saved.header.next_generation < generations => Stage::Evolving {
             done: saved.header.next_generation,
@@ -73,6 +73,18 @@ fn run_dirs(run: &Path, task: &Task) -> Vec<PathBuf> {
         .collect()
 }
 
+/// What the stages of one task share.
+struct TaskRun<'a> {
+    study: &'a Study,
+    task: &'a Task,
+    condition: &'a super::Condition,
+    /// The task's run directory.
+    run: PathBuf,
+    backend: &'a BackendChoice,
+    interrupted: &'a AtomicBool,
+    log: &'a dyn Fn(&str),
+}
+
 /// Runs (or finishes) one task. `interrupted` is checked between
 /// generations and batches; `log` gets one line per step of the task.
 pub fn run_task(
@@ -83,156 +95,179 @@ pub fn run_task(
     interrupted: &AtomicBool,
     log: &dyn Fn(&str),
 ) -> Result<()> {
-    let run = study.task_dir(dir, task);
-    let condition = &study.conditions[task.condition];
-    let generations = condition.config.ga.generations;
     if matches!(stage(study, dir, task), Stage::Done) {
         return Ok(());
     }
-    let stop = || -> Result<()> {
-        if interrupted.load(Ordering::SeqCst) {
+    let t = TaskRun {
+        study,
+        task,
+        condition: &study.conditions[task.condition],
+        run: study.task_dir(dir, task),
+        backend,
+        interrupted,
+        log,
+    };
+    t.evolve()?;
+    t.post_evaluate()?;
+    t.analyse()?;
+    write_atomic(&t.run.join(DONE), b"{}\n")
+}
+
+impl TaskRun<'_> {
+    fn stop(&self) -> Result<()> {
+        if self.interrupted.load(Ordering::SeqCst) {
             Err(Error::Interrupted(format!(
                 "interrupted in {}, saved; run the same command again to go on",
-                run.display()
+                self.run.display()
             )))
         } else {
             Ok(())
         }
-    };
-
-    // 1. Evolution. A folder without a checkpoint holds nothing a run
-    // needs (the checkpoint is the last thing a new run writes): start over.
-    if run.exists() && !run.join(CHECKPOINT).exists() {
-        std::fs::remove_dir_all(&run).map_err(Error::io(&run))?;
     }
-    let mut evaluators = None;
-    let mut evolution = if run.join(CHECKPOINT).exists() {
-        let mut evolution = Evolution::resume(&run)?;
-        // A study whose generations were raised: the run goes on.
-        if evolution.config().ga.generations < generations {
-            std::fs::remove_file(run.join(DONE)).or_else(|e| match e.kind() {
-                std::io::ErrorKind::NotFound => Ok(()),
-                _ => Err(Error::io(&run.join(DONE))(e)),
-            })?;
-            evolution.extend(
-                generations,
-                &format!(
-                    "gpu-align study task ({}, seeds {:?}), extended",
-                    condition.label, task.seeds
-                ),
-            )?;
-        }
-        evolution
-    } else {
-        let command = format!(
-            "gpu-align study task ({}, seeds {:?})",
-            condition.label, task.seeds
-        );
-        let mut e = Evaluators::new(&condition.config, backend)?;
-        let created = Evolution::create(
-            &run,
-            condition.config.clone(),
-            &task.seeds,
-            e.target().backend(),
-            &command,
-        )?;
-        evaluators = Some(e);
-        created
-    };
-    if !evolution.is_finished() {
-        log(&format!(
-            "{}: evolving seeds {:?} from generation {} of {}",
-            condition.label,
-            task.seeds,
-            evolution.generations_done(),
-            condition.config.ga.generations
-        ));
-        let mut evaluators = match evaluators.take() {
-            Some(e) => e,
-            None => Evaluators::new(&condition.config, backend)?,
-        };
-        while !evolution.is_finished() {
-            stop()?;
-            evolution.step(&mut evaluators)?;
-        }
-    }
-    evolution.plot()?;
-    drop(evolution);
 
-    // 2. Post-evaluation, again from the start for a run extended since.
-    let stale = post_evaluated_generations(&run).is_some_and(|g| g != generations);
-    let mut post = PostEvaluation::open(&run, study.post_trials, study.post_every, stale)?;
-    if !post.is_finished() {
-        log(&format!(
-            "{}: post-evaluating seeds {:?}",
-            condition.label, task.seeds
-        ));
-        let model = Model::new(condition.config.with_robots(condition.config.arena.robots))?;
-        let mut evaluator = backend.evaluator(model)?;
-        let per_batch = (65536 / study.post_trials).max(1) as usize;
-        while !post.is_finished() {
-            stop()?;
-            post.step(evaluator.as_mut(), per_batch)?;
+    /// 1. Evolution. A folder without a checkpoint holds nothing a run
+    /// needs (the checkpoint is the last thing a new run writes): start over.
+    fn evolve(&self) -> Result<()> {
+        let (run, condition, task) = (&self.run, self.condition, self.task);
+        let generations = condition.config.ga.generations;
+        if run.exists() && !run.join(CHECKPOINT).exists() {
+            std::fs::remove_dir_all(run).map_err(Error::io(run))?;
         }
-    }
-    post.finish()?;
-    drop(post);
-
-    // 3. Analyses of each run's best evolved genotype.
-    log(&format!(
-        "{}: analysing seeds {:?}",
-        condition.label, task.seeds
-    ));
-    for run_dir in run_dirs(&run, task) {
-        stop()?;
-        let best_path = run_dir.join(BEST_EVOLVED);
-        let best: BestEvolved =
-            serde_json::from_slice(&std::fs::read(&best_path).map_err(Error::io(&best_path))?)
-                .map_err(|e| Error::RunDir {
-                    path: best_path.clone(),
-                    message: e.to_string(),
+        let mut evaluators = None;
+        let mut evolution = if run.join(CHECKPOINT).exists() {
+            let mut evolution = Evolution::resume(run)?;
+            // A study whose generations were raised: the run goes on.
+            if evolution.config().ga.generations < generations {
+                std::fs::remove_file(run.join(DONE)).or_else(|e| match e.kind() {
+                    std::io::ErrorKind::NotFound => Ok(()),
+                    _ => Err(Error::io(&run.join(DONE))(e)),
                 })?;
-        let genotype = best.genotype()?;
-        if let Some(p) = &study.analyses.polarisation {
-            let threshold = p.threshold.unwrap_or(std::f64::consts::FRAC_PI_4);
-            let mut results = vec![];
-            for &n in &p.robots {
-                let model = Model::new(condition.config.with_robots(n))?;
-                let mut evaluator = backend.evaluator(model.clone())?;
-                results.push(polarisation_of(
-                    &model,
-                    evaluator.as_mut(),
-                    &genotype,
-                    p.seed,
-                    0,
-                    p.trials,
-                    threshold,
-                    0.0,
-                )?);
+                evolution.extend(
+                    generations,
+                    &format!(
+                        "gpu-align study task ({}, seeds {:?}), extended",
+                        condition.label, task.seeds
+                    ),
+                )?;
             }
-            write_results(&run_dir.join(POLARISATION_DIR), &results, threshold)?;
-        }
-        if let Some(c) = &study.analyses.communication {
-            let model = Model::new(condition.config.with_robots(c.robots))?;
-            let mut evaluator = backend.evaluator(model.clone())?;
-            let key = TrialKey {
-                seed: c.seed,
-                trial: c.trial,
-            };
-            let t = trace(&model, evaluator.as_mut(), &genotype, key)?;
-            let m = MessageSummary::of(&t);
-            let messages = Messages {
-                robots: c.robots,
-                emissions: m.emissions,
-                robot_steps: m.robot_steps,
-                distinct: m.distinct(),
-                entropy_bits: m.entropy_bits(),
-            };
-            write_atomic(
-                &run_dir.join(MESSAGES),
-                &serde_json::to_vec_pretty(&messages).expect("serialises"),
+            evolution
+        } else {
+            let command = format!(
+                "gpu-align study task ({}, seeds {:?})",
+                condition.label, task.seeds
+            );
+            let mut e = Evaluators::new(&condition.config, self.backend)?;
+            let created = Evolution::create(
+                run,
+                condition.config.clone(),
+                &task.seeds,
+                e.target().backend(),
+                &command,
             )?;
+            evaluators = Some(e);
+            created
+        };
+        if !evolution.is_finished() {
+            (self.log)(&format!(
+                "{}: evolving seeds {:?} from generation {} of {}",
+                condition.label,
+                task.seeds,
+                evolution.generations_done(),
+                generations
+            ));
+            let mut evaluators = match evaluators.take() {
+                Some(e) => e,
+                None => Evaluators::new(&condition.config, self.backend)?,
+            };
+            while !evolution.is_finished() {
+                self.stop()?;
+                evolution.step(&mut evaluators)?;
+            }
         }
+        evolution.plot()
     }
-    write_atomic(&run.join(DONE), b"{}\n")
+
+    /// 2. Post-evaluation, again from the start for a run extended since.
+    fn post_evaluate(&self) -> Result<()> {
+        let (study, condition) = (self.study, self.condition);
+        let generations = condition.config.ga.generations;
+        let stale = post_evaluated_generations(&self.run).is_some_and(|g| g != generations);
+        let mut post = PostEvaluation::open(&self.run, study.post_trials, study.post_every, stale)?;
+        if !post.is_finished() {
+            (self.log)(&format!(
+                "{}: post-evaluating seeds {:?}",
+                condition.label, self.task.seeds
+            ));
+            let model = Model::new(condition.config.with_robots(condition.config.arena.robots))?;
+            let mut evaluator = self.backend.evaluator(model)?;
+            let per_batch = (65536 / study.post_trials).max(1) as usize;
+            while !post.is_finished() {
+                self.stop()?;
+                post.step(evaluator.as_mut(), per_batch)?;
+            }
+        }
+        post.finish().map(drop)
+    }
+
+    /// 3. Analyses of each run's best evolved genotype.
+    fn analyse(&self) -> Result<()> {
+        let (study, condition) = (self.study, self.condition);
+        (self.log)(&format!(
+            "{}: analysing seeds {:?}",
+            condition.label, self.task.seeds
+        ));
+        for run_dir in run_dirs(&self.run, self.task) {
+            self.stop()?;
+            let best_path = run_dir.join(BEST_EVOLVED);
+            let best: BestEvolved =
+                serde_json::from_slice(&std::fs::read(&best_path).map_err(Error::io(&best_path))?)
+                    .map_err(|e| Error::RunDir {
+                        path: best_path.clone(),
+                        message: e.to_string(),
+                    })?;
+            let genotype = best.genotype()?;
+            if let Some(p) = &study.analyses.polarisation {
+                let threshold = p.threshold.unwrap_or(std::f64::consts::FRAC_PI_4);
+                let mut results = vec![];
+                for &n in &p.robots {
+                    let model = Model::new(condition.config.with_robots(n))?;
+                    let mut evaluator = self.backend.evaluator(model.clone())?;
+                    results.push(polarisation_of(
+                        &model,
+                        evaluator.as_mut(),
+                        &genotype,
+                        p.seed,
+                        0,
+                        p.trials,
+                        threshold,
+                        0.0,
+                    )?);
+                }
+                write_results(&run_dir.join(POLARISATION_DIR), &results, threshold)?;
+            }
+            if let Some(c) = &study.analyses.communication {
+                let model = Model::new(condition.config.with_robots(c.robots))?;
+                let mut evaluator = self.backend.evaluator(model.clone())?;
+                let key = TrialKey {
+                    seed: c.seed,
+                    trial: c.trial,
+                };
+                let summary =
+                    trace_each(&model, evaluator.as_mut(), &genotype, key, &mut |_| Ok(()))?;
+                let m = summary.messages;
+                let messages = Messages {
+                    robots: c.robots,
+                    emissions: m.emissions,
+                    robot_steps: m.robot_steps,
+                    distinct: m.distinct(),
+                    entropy_bits: m.entropy_bits(),
+                };
+                write_atomic(
+                    &run_dir.join(MESSAGES),
+                    &serde_json::to_vec_pretty(&messages).expect("serialises"),
+                )?;
+            }
+        }
+        Ok(())
+    }
 }
