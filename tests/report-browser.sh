@@ -69,9 +69,9 @@ if "$G" report "$W/run" -o "$W/mine.html" --no-player 2>/dev/null; then
 fi
 grep -q mine "$W/mine.html" || fail "report changed a page that is not a report"
 
-browse() { # page, what to pass, log file
+browse() { # page, what to pass, log file[, window width]
     timeout 120 chromium --headless --no-sandbox --disable-gpu --no-first-run \
-        --enable-logging=stderr --v=0 --window-size=1280,2400 \
+        --enable-logging=stderr --v=0 --window-size="${4:-1280}",2400 \
         --virtual-time-budget=6000 "$2" "file://$1#autoplay" 2>"$3"
 }
 
@@ -81,6 +81,12 @@ check() { # name, page, charts expected at least
     browse "$page" --screenshot="$SHOTS/$name.png" "$W/$name.shot.log" >/dev/null
     [ -s "$SHOTS/$name.png" ] || fail "$name: no screenshot"
     grep -q 'data-status="ready"' "$dom" || fail "$name: the page did not finish rendering"
+    # No horizontal scrollbar at the widths a reader has: 900 and 1400 px.
+    for width in 900 1400; do
+        browse "$page" --dump-dom "$W/$name.$width.log" "$width" > "$W/$name.$width.dom"
+        grep -q 'data-overflow-x="0"' "$W/$name.$width.dom" ||
+            fail "$name: wider than a $width px window ($(grep -o 'data-overflow-x="[0-9]*"' "$W/$name.$width.dom"))"
+    done
     grep -q 'data-errors="0"' "$dom" || fail "$name: errors on the page: $(grep -o 'This page hit an error[^<]*' "$dom")"
     if grep -E 'CONSOLE|Uncaught' "$log" "$W/$name.shot.log"; then
         fail "$name: console messages"

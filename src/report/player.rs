@@ -44,6 +44,9 @@ pub struct Player {
     pub layout: String,
     /// What a signal carries: "network" (the paper's) or "heading" (SPEC §3, v5).
     pub message: String,
+    /// The trial's own model in words, for the caption: its channel,
+    /// message and fitness measure (the run's config may differ).
+    pub model: String,
     pub seed: u32,
     pub trial: u32,
     pub steps: u32,
@@ -214,6 +217,7 @@ pub fn player(
         robots: n as u32,
         layout: format!("{:?}", model.config.arena.layout).to_lowercase(),
         message: format!("{:?}", model.config.channel.message).to_lowercase(),
+        model: model_in_words(&model.config),
         seed: key.seed,
         trial: key.trial,
         steps: steps as u32,
@@ -248,6 +252,33 @@ fn trial_fitness(model: &Model, records: &[StepRecord]) -> f32 {
         })
         .sum();
     sum / (steps / 2) as f32
+}
+
+/// "slotted medium, network messages, F_e from 1 − H_t/π (max over pairs)".
+fn model_in_words(config: &crate::Config) -> String {
+    use crate::config::{FitnessMeasure, FitnessPairs, Medium, Message};
+    let c = &config.channel;
+    let medium = match c.medium {
+        Medium::Ideal => "ideal",
+        Medium::HalfDuplex => "half-duplex",
+        Medium::Slotted => "slotted",
+    };
+    let message = match c.message {
+        Message::Network => "network messages".to_owned(),
+        Message::Heading => format!("heading messages (±{}° compass noise)", c.heading_noise),
+    };
+    let measure = match config.fitness.measure {
+        FitnessMeasure::Order => "R".to_owned(),
+        FitnessMeasure::Spread => format!(
+            "1 − H_t/π ({} over pairs)",
+            match config.fitness.pairs {
+                FitnessPairs::Max => "max",
+                FitnessPairs::Mean => "mean",
+                FitnessPairs::Earshot => "max in earshot",
+            }
+        ),
+    };
+    format!("{medium} medium, {message}, F_e from {measure}")
 }
 
 /// The detail robots, ascending: all up to `DETAIL_ALL`, else up to

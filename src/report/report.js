@@ -59,12 +59,27 @@
   // ---- charts ---------------------------------------------------------
   // The robot chart's two series: the command (blue) and the heading (vermilion).
   const COMMAND_HEADING = ["#0072b2", "#d55e00"];
+  // The absolute heading, a toggled series beside the relative one.
+  const ABSOLUTE_HEADING = "#777";
   const WINDOW_S = 20;
   const INTEGER_STEPS = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000, 20000, 50000];
 
+  // The parent's content width (its padding aside), so that no chart
+  // overflows the page.
   function chartWidth(div) {
-    return Math.max(320, Math.min(1100, div.parentElement.clientWidth - 8));
+    const parent = div.parentElement, css = getComputedStyle(parent);
+    const inner = parent.clientWidth - parseFloat(css.paddingLeft) - parseFloat(css.paddingRight);
+    return Math.max(300, Math.min(1100, Math.floor(inner) - 4));
   }
+
+  // One line for each quantity a chart shows (SPEC §7), under the chart.
+  const DEFINITIONS = [
+    [/\bFF\b/, "FF: a genotype's training fitness, the mean of F_e over its trials; F_e: one trial's mean over its second half of 1 − H_t/π (or of R)."],
+    [/mean F\b/, "mean F: a generation's best genotype, its mean F_e over fresh trials (post-evaluation)."],
+    [/\bH_t\b/, "H_t: the largest angular distance between two robots' headings after step t, 0 (aligned) to π (opposite)."],
+    [/\bP\b/, "P: polarisation, the sum over robots of the angular distance to the nearest other heading: 0 aligned, π on average for random headings."],
+    [/\bR\b/, "R: the order parameter, the length of the mean of the robots' unit heading vectors: 1 aligned, about √(π/4N) for random headings."],
+  ];
 
   function addChart(parent, spec, extra) {
     const div = el("div", { class: "chart", "data-chart": spec.title, "data-series": String(spec.series.length) });
@@ -74,6 +89,8 @@
       xAxis.incrs = INTEGER_STEPS;
       xAxis.values = (u, splits) => splits.map((v) => (Number.isInteger(v) ? String(v) : ""));
     }
+    // A run's best (solid) and mean (dashed) share a colour: the legend says which is which.
+    const paired = isPaired(spec);
     const opts = {
       title: spec.title,
       width: chartWidth(div),
@@ -81,7 +98,7 @@
       scales: { x: spec.x_log2 ? { time: false, distr: 3, log: 2 } : { time: false } },
       axes: [xAxis, { label: spec.y_label, stroke: "#333", grid: { stroke: "#eee" }, size: 60 }],
       series: [{ label: spec.x_label }].concat(spec.series.map((s, i) => ({
-        label: s.label,
+        label: paired ? `${s.label} (${s.dashed ? "dashed" : "solid"})` : s.label,
         stroke: PALETTE[Math.floor(seriesColour(spec, i)) % PALETTE.length],
         width: 1.5,
         dash: s.dashed ? [6, 4] : undefined,
@@ -110,8 +127,13 @@
     if (extra && extra.seriesOptions) {
       extra.seriesOptions.forEach((o, i) => Object.assign(opts.series[i + 1], o));
     }
+    // A series hidden until its legend entry is clicked does not count as one to draw.
+    div.dataset.series = String(opts.series.slice(1).filter((s) => s.show !== false).length);
     const data = [spec.x].concat(spec.series.map((s) => s.values));
     const plot = new uPlot(opts, data, div);
+    const words = [spec.title, spec.y_label].concat(spec.series.map((s) => s.label)).join(" ");
+    const defined = DEFINITIONS.filter(([term]) => term.test(words)).map(([, text]) => text);
+    if (defined.length) div.append(el("p", { class: "hint definitions", text: defined.join(" ") }));
     state.charts.push({ title: spec.title, series: spec.series.length, plot: plot, div: div });
     if (spec.series.length > 8) {
       div.append(el("p", { class: "hint", text: "Click a legend entry to hide or show its series; drag across the plot to zoom, double-click to zoom out." }));
@@ -120,9 +142,11 @@
   }
 
   // A run's best and mean share a colour: series i of "seed S best/mean" pairs.
+  function isPaired(spec) {
+    return spec.series.length > 0 && spec.series.length % 2 === 0 && spec.series.every((s, j) => s.dashed === (j % 2 === 1));
+  }
   function seriesColour(spec, i) {
-    const paired = spec.series.length % 2 === 0 && spec.series.every((s, j) => s.dashed === (j % 2 === 1));
-    return paired ? i / 2 : i;
+    return isPaired(spec) ? i / 2 : i;
   }
 
   window.addEventListener("resize", () => {
@@ -166,11 +190,27 @@
     const TAU = 2 * Math.PI;
     const theta = (k, i) => (heading[k * n + i] / 65536) * TAU;
     const frameTime = (k) => k * p.stride * p.dt_s;
+    // The group's mean heading at each frame, atan2(Σ sin θ, Σ cos θ):
+    // what alignment is measured against.
+    const meanHeading = Array.from({ length: p.frames }, (_, k) => {
+      let x = 0, y = 0;
+      for (let i = 0; i < n; i++) { const a = theta(k, i); x += Math.cos(a); y += Math.sin(a); }
+      return Math.atan2(y, x);
+    });
+    // Robot i's heading relative to the group's mean at frame k, degrees in (−180, 180].
+    const relative = (k, i) => {
+      let d = ((theta(k, i) - meanHeading[k]) * 180) / Math.PI;
+      d -= 360 * Math.round(d / 360);
+      return d <= -180 ? d + 360 : d;
+    };
+    // A series of wrapped angles with a gap (null) where it wraps, so no
+    // line crosses the chart.
+    const unwrapGaps = (values) => values.map((v, k) => (k > 0 && values[k - 1] !== null && v !== null && Math.abs(v - values[k - 1]) > 180 ? null : v));
 
     const section = el("section", { class: "player", "data-frames": String(p.frames), "data-frame": "0", "data-frame-seconds": String(p.stride * p.dt_s) });
     parent.append(section);
     section.append(el("h2", { text: "Trial player" }));
-    section.append(el("p", { class: "sub", text: `${p.title}: N = ${n} on ${p.layout}${p.message === "heading" ? ", heading messages" : ""}, seed ${p.seed}, trial ${p.trial}, F_e = ${Number.isFinite(p.fitness) ? p.fitness.toFixed(4) : "not recorded"}` }));
+    section.append(el("p", { class: "sub", text: `${p.title}: N = ${n} on ${p.layout}, ${p.model}; seed ${p.seed}, trial ${p.trial}, F_e = ${Number.isFinite(p.fitness) ? p.fitness.toFixed(4) : "not recorded"}` }));
     for (const note of p.notes) section.append(el("p", { class: "note", text: note }));
 
     const grid = el("div", { class: "player-grid" });
@@ -341,10 +381,23 @@
       panel.append(status);
       const steps = p.steps;
       const headingSeries = times.map((_, k) => (theta(k, picked) * 180) / Math.PI);
+      const relativeSeries = unwrapGaps(times.map((_, k) => relative(k, picked)));
+      // The relative heading as a line that goes to 0 as the group aligns;
+      // the absolute heading as dots on its own 0–360° scale, hidden until
+      // its legend entry is clicked.
+      const headingOptions = [
+        { scale: "deg", stroke: COMMAND_HEADING[1], width: 1.5, spanGaps: false, points: { show: false } },
+        { scale: "abs", show: false, stroke: ABSOLUTE_HEADING, paths: () => null, points: { show: true, size: 4, stroke: ABSOLUTE_HEADING, fill: ABSOLUTE_HEADING } },
+      ];
+      const headingScales = { deg: { range: [-180, 180] }, abs: { range: [0, 360] } };
+      const headingAxis = { scale: "deg", label: "heading − group mean (°)", stroke: COMMAND_HEADING[1], grid: { show: false }, size: 50, incrs: [45, 90] };
       if (!d) {
         const kept = p.detail.map((x) => x.robot).join(", ");
         panel.append(el("p", { class: "note", text: kept ? `No step-by-step record for robot ${picked}: the page keeps it for robots ${kept} (dashed rings).` : "The page keeps no step-by-step record at this group size: headings only." }));
-        robotPlot = addChart(panel, { title: "Heading", x_label: "second", y_label: "degrees", x_integer: true, x_log2: false, x: times, series: [{ label: "heading (°)", values: headingSeries, dashed: false }] }, { height: 200, hooks: marker });
+        robotPlot = addChart(panel, {
+          title: "Heading relative to the group's mean", x_label: "second", y_label: "degrees", x_integer: true, x_log2: false, x: times,
+          series: [{ label: "heading − group mean (°)", values: relativeSeries, dashed: false }, { label: "heading (°, 0–360)", values: headingSeries, dashed: false }],
+        }, { height: 220, hooks: marker, scales: headingScales, yAxis: Object.assign({}, headingAxis, { side: 3 }), seriesOptions: headingOptions });
         heat = null;
         return;
       }
@@ -352,25 +405,29 @@
       const command = f32(d.command);
       heat = { rates, sensors, messageIn, sent, status, steps };
       const stepTimes = Array.from({ length: steps }, (_, t) => (t + 1) * p.dt_s);
-      // Heading per frame, on the steps' axis.
-      const headingAtStep = new Array(steps).fill(null);
-      for (let k = 1; k < p.frames; k++) headingAtStep[k * p.stride - 1] = headingSeries[k];
+      // Heading per frame, on the steps' axis (frame k ends step k·stride − 1).
+      const relativeAtStep = new Array(steps).fill(null), headingAtStep = new Array(steps).fill(null);
+      for (let k = 1; k < p.frames; k++) {
+        relativeAtStep[k * p.stride - 1] = relativeSeries[k];
+        headingAtStep[k * p.stride - 1] = headingSeries[k];
+      }
       // The command swings every few steps: a window of WINDOW_S seconds
       // that follows the playhead shows it step by step; the overview
       // below it holds the whole trial and moves the playhead on a click.
       robotPlot = addChart(panel, {
-        title: `Wheel command and heading, ${WINDOW_S} s around the frame`, x_label: "second", y_label: "command c", x_integer: true, x_log2: false, x: stepTimes,
-        series: [{ label: "command c", values: Array.from(command), dashed: false }, { label: "heading (°)", values: headingAtStep, dashed: false }],
-      }, {
-        height: 220, hooks: marker,
-        yAxis: { stroke: COMMAND_HEADING[0] },
-        scales: { y: { range: [-1.15, 1.15] }, deg: { range: [0, 360] } },
-        axes: [{ scale: "deg", side: 1, label: "heading (°)", stroke: COMMAND_HEADING[1], grid: { show: false }, size: 50, incrs: [45, 90] }],
-        seriesOptions: [
-          { stroke: COMMAND_HEADING[0], width: 1.25, points: { show: false } },
-          // A heading wraps at 360°: points, one a second, no line across the wrap.
-          { scale: "deg", stroke: COMMAND_HEADING[1], fill: COMMAND_HEADING[1], paths: () => null, points: { show: true, size: 5, stroke: COMMAND_HEADING[1], fill: COMMAND_HEADING[1] } },
+        title: `Wheel command and heading relative to the group's mean, ${WINDOW_S} s around the frame`, x_label: "second", y_label: "command c", x_integer: true, x_log2: false, x: stepTimes,
+        series: [
+          { label: "command c", values: Array.from(command), dashed: false },
+          { label: "heading − group mean (°)", values: relativeAtStep, dashed: false },
+          { label: "heading (°, 0–360)", values: headingAtStep, dashed: false },
         ],
+      }, {
+        height: 260, hooks: marker,
+        yAxis: { stroke: COMMAND_HEADING[0] },
+        scales: Object.assign({ y: { range: [-1.15, 1.15] } }, headingScales),
+        axes: [Object.assign({}, headingAxis, { side: 1 })],
+        // The relative heading is sampled once a frame: its line joins the frames across the steps between.
+        seriesOptions: [{ stroke: COMMAND_HEADING[0], width: 1.25, points: { show: false } }, Object.assign({}, headingOptions[0], { spanGaps: p.stride > 1 }), headingOptions[1]],
       });
       const overview = el("canvas", { class: "overview", width: String(robotPlot.width), height: "56", title: "The whole trial: click to move the playhead there" });
       panel.append(overview);
@@ -383,8 +440,8 @@
       });
       heat.overview = overview;
       heat.command = command;
-      const hc = el("canvas", { class: "heat", width: String(robotPlot.width), height: String(ROWS.length * 11 + 24) });
-      panel.append(el("p", { class: "hint", text: `Above: the whole trial, the heading and the command's range (the box is the window; click to move there). Below: the firing rates of the 23 neurons in the same ${WINDOW_S} s, step by step (white 0, dark 1): inputs S1–S8 and M1–M3, inter-neurons, outputs; red line: this frame.` }));
+      const hc = el("canvas", { class: "heat", width: String(robotPlot.width), height: String(ROWS.length * 11 + 44) });
+      panel.append(el("p", { class: "hint", text: `Above: the whole trial, the heading relative to the group's mean (−180° to 180°, 0 in the middle) and the command's range (the box is the window; click to move there). Below: the firing rates of the 23 neurons in the same ${WINDOW_S} s, step by step, on the key at its foot (white 0, black 1; an input neuron with nothing sensed fires σ(0) = 0.5, mid grey): inputs S1–S8 and M1–M3, inter-neurons, outputs; red line: this frame. Click "heading (°, 0–360)" in the legend for the absolute heading.` }));
       panel.append(hc);
       heat.canvas = hc;
       followFrame();
@@ -408,20 +465,21 @@
       section.dataset.robotWindow = `${lo},${hi}`;
       drawOverview(lo, hi);
     }
-    // The whole trial in two lanes: the heading (dots, 0–360° upwards),
-    // and under it the command's range per pixel column (grey, −1 to 1).
+    // The whole trial in two lanes: the heading relative to the group's
+    // mean (dots, −180° to 180° upwards), and under it the command's range
+    // per pixel column (grey, −1 to 1).
     function drawOverview(lo, hi) {
       const c = heat.overview.getContext("2d"), H = heat.overview.height, lane = (H - 6) / 2;
       const [left, w] = overviewSpan(), end = p.steps * p.dt_s, steps = heat.steps;
       c.fillStyle = "#fff"; c.fillRect(0, 0, heat.overview.width, H);
       c.font = "9px sans-serif"; c.textBaseline = "middle"; c.fillStyle = COMMAND_HEADING[1];
-      c.fillText("heading", 2, 2 + lane / 2);
+      c.fillText("heading − mean", 2, 2 + lane / 2);
       c.fillStyle = COMMAND_HEADING[0];
       c.fillText("command", 2, 4 + 1.5 * lane);
       for (let k = 0; k < p.frames; k++) {
-        const deg = (theta(k, picked) * 180) / Math.PI;
+        const deg = relative(k, picked);
         c.fillStyle = COMMAND_HEADING[1];
-        c.fillRect(left + (frameTime(k) / end) * w - 0.5, 2 + (1 - deg / 360) * lane - 0.5, 1.5, 1.5);
+        c.fillRect(left + (frameTime(k) / end) * w - 0.5, 2 + (1 - (deg + 180) / 360) * lane - 0.5, 1.5, 1.5);
       }
       const per = Math.max(1, Math.ceil(steps / w));
       c.fillStyle = "#9ab";
@@ -464,6 +522,19 @@
       c.fillText(`${lo.toFixed(0)} s`, left, ROWS.length * rowH + 10);
       const end = `${hi.toFixed(0)} s`;
       c.fillText(end, left + w - c.measureText(end).width, ROWS.length * rowH + 10);
+      // The key: the shades a firing rate takes, as the cells draw them.
+      const keyY = ROWS.length * rowH + 22, keyW = Math.min(240, w / 2);
+      for (let x = 0; x < keyW; x++) {
+        const v = 255 - Math.round((x / (keyW - 1)) * 255);
+        c.fillStyle = `rgb(${v}, ${v}, ${v})`;
+        c.fillRect(left + x, keyY, 1, 8);
+      }
+      c.strokeStyle = "#999"; c.lineWidth = 1;
+      c.strokeRect(left, keyY, keyW, 8);
+      c.beginPath(); c.moveTo(left + keyW / 2, keyY - 3); c.lineTo(left + keyW / 2, keyY + 11); c.stroke();
+      c.fillStyle = "#222";
+      c.fillText("firing rate 0 (white) to 1 (black); the mark: 0.5 = σ(0), an input neuron with nothing sensed", left + keyW + 8, keyY + 4);
+      c.textBaseline = "middle";
       // What the robot does at this frame's step.
       if (frame > 0) {
         const t = frame * p.stride - 1;
@@ -471,13 +542,24 @@
         const s = heat.sent[t];
         // Heading messages latch a Gray-coded sector of the sender's heading relative to the receiver's.
         const m = heat.messageIn[t], k = m ^ (m >> 1) ^ (m >> 2);
-        const heard = p.message === "heading"
-          ? `message in ${bits(m, 3)} (a neighbour ${k * 45}° ± 22.5° from this heading)`
-          : `message in ${bits(m, 3)}`;
-        heat.status.textContent = `step ${t + 1}: heading ${((theta(frame, picked) * 180) / Math.PI).toFixed(1)}°, sensors S1–S8 ${bits(heat.sensors[t], 8)}, ${heard}, ` +
+        // A received signal always lights a sensor: none lit, nothing heard,
+        // and the message input holds what the last step that heard set.
+        let heard;
+        if (heat.sensors[t] === 0) {
+          let from = t - 1;
+          while (from >= 0 && heat.sensors[from] === 0) from--;
+          heard = from < 0
+            ? `nothing heard yet (message in ${bits(m, 3)}, as at the start)`
+            : `nothing heard (message in ${bits(m, 3)} held from step ${from})`;
+        } else {
+          heard = p.message === "heading"
+            ? `message in ${bits(m, 3)} (a neighbour ${k * 45}° ± 22.5° from this heading)`
+            : `message in ${bits(m, 3)}`;
+        }
+        heat.status.textContent = `step ${t} (as trace.csv numbers it): heading ${((theta(frame, picked) * 180) / Math.PI).toFixed(1)}° (${relative(frame, picked).toFixed(1)}° from the group's mean), sensors S1–S8 ${bits(heat.sensors[t], 8)}, ${heard}, ` +
           (s & 1 ? (p.message === "heading" ? "emits its heading" : `emits ${bits(s >> 1, 3)}`) : "silent");
       } else {
-        heat.status.textContent = `start: heading ${((theta(0, picked) * 180) / Math.PI).toFixed(1)}°, every potential 0`;
+        heat.status.textContent = `start, before step 0: heading ${((theta(0, picked) * 180) / Math.PI).toFixed(1)}° (${relative(0, picked).toFixed(1)}° from the group's mean), every potential 0`;
       }
     }
 
@@ -485,7 +567,10 @@
       frame = Math.max(0, Math.min(p.frames - 1, k));
       scrub.value = String(frame);
       section.dataset.frame = String(frame);
-      clock.textContent = `t = ${frameTime(frame).toFixed(1)} s (step ${frame * p.stride} of ${p.steps})`;
+      // Steps numbered from 0, as trace.csv does: frame k shows the group after step k·stride − 1.
+      clock.textContent = frame === 0
+        ? `t = 0.0 s (start, before step 0; steps 0–${p.steps - 1})`
+        : `t = ${frameTime(frame).toFixed(1)} s (after step ${frame * p.stride - 1} of 0–${p.steps - 1})`;
       drawArena();
       groupPlot.redraw(false);
       if (robotPlot && heat) followFrame();
@@ -585,6 +670,9 @@
       else if (s.type === "player") addPlayer(root, s);
     }
     body.dataset.charts = String(state.charts.length);
+    // How far the page is wider than the window (0: no horizontal scrollbar).
+    const page = document.documentElement;
+    body.dataset.overflowX = String(Math.max(0, page.scrollWidth - page.clientWidth));
     body.dataset.status = "ready";
   } catch (e) {
     recordError(e && e.stack ? e.stack : e);
