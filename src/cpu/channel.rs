@@ -90,19 +90,22 @@ impl Default for Candidate {
 }
 
 /// What a received signal's message reads as, before the ablation of
-/// `received_message`: the sender's bits `sent`, or under `message =
-/// heading` the sector of its heading `sender` relative to `receiver`.
+/// `received_message`: the sender's bits `sent`, or with `HEADING`
+/// (`message = heading`, chosen once a trial: `receive` and
+/// `receive_block` are compiled for each) the sector of its heading
+/// `sender()` relative to `receiver`.
 #[inline(always)]
-pub(in crate::cpu) fn carried(
+pub(in crate::cpu) fn carried<const HEADING: bool>(
     params: &Params,
     c: &Candidate,
     sent: U32s,
-    sender: F32s,
+    sender: impl FnOnce() -> F32s,
     receiver: F32s,
 ) -> U32s {
-    if params.message != MESSAGE_HEADING {
+    if !HEADING {
         return sent;
     }
+    let sender = sender();
     U32s(each(|l| {
         let noise = compass_noise(params, c.heading_draw.0[l]);
         heading_message(sender.0[l], receiver.0[l], noise)
@@ -111,9 +114,10 @@ pub(in crate::cpu) fn carried(
 
 /// Sets every robot's `sensors`, `senders` and latched `message_in` for step `t` from
 /// who emits (`emitting`, `message_out`) and in which slot.
-/// `scratch` holds one `Candidate` per robot.
+/// `scratch` holds one `Candidate` per robot. `HEADING`: whether
+/// `params.message` is MESSAGE_HEADING (`receive_any` picks it).
 #[inline(always)]
-pub fn receive(
+pub fn receive<const HEADING: bool>(
     params: &Params,
     geometry: &Geometry,
     keys: &KeyLanes,
@@ -149,7 +153,7 @@ pub fn receive(
                 mask,
                 bearing_draw: x,
                 loss_draw: z,
-                heading_draw: w,
+                heading_draw: if HEADING { w } else { U32s::splat(0) },
             };
         }
 
@@ -174,16 +178,29 @@ pub fn receive(
             }
             let phi = relative_bearing(params, &c, F32s::splat(pair.bearing_rad), me.heading);
             let sender_bit = U32s::splat(if s < 32 { 1 << s } else { 0 });
-            let sent = carried(
-                params,
-                &c,
-                robots[s].message_out,
-                robots[s].heading,
-                me.heading,
-            );
+            let sender = robots[s].heading;
+            let sent = carried::<HEADING>(params, &c, robots[s].message_out, || sender, me.heading);
             heard.add(params, received, phi, sender_bit, sent);
         }
         heard.write(&mut robots[r]);
+    }
+}
+
+/// `receive` for the message kind of `params`, chosen once a call.
+#[inline(always)]
+pub fn receive_any(
+    params: &Params,
+    geometry: &Geometry,
+    keys: &KeyLanes,
+    t: u32,
+    slots: &[U32s],
+    robots: &mut [RobotLanes],
+    scratch: &mut [Candidate],
+) {
+    if params.message == MESSAGE_HEADING {
+        receive::<true>(params, geometry, keys, t, slots, robots, scratch)
+    } else {
+        receive::<false>(params, geometry, keys, t, slots, robots, scratch)
     }
 }
 

@@ -63,7 +63,7 @@ impl<'m> TrialLanes<'m> {
             self.slots[i] = y.map(slot);
         }
         // 2. The channel sets each robot's sensor bits and message.
-        channel::receive(
+        channel::receive_any(
             self.params,
             self.geometry,
             &self.keys,

@@ -134,7 +134,7 @@ pub struct Broadcast<'a> {
 /// and its senders' signals for each entry of a block.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn receive_block(
+pub fn receive_block<const HEADING: bool>(
     params: &Params,
     earshot: &BlockEarshot,
     keys: &KeyLanes,
@@ -173,7 +173,7 @@ pub fn receive_block(
                 mask,
                 bearing_draw: x,
                 loss_draw: z,
-                heading_draw: w,
+                heading_draw: if HEADING { w } else { U32s::splat(0) },
             },
             signal,
         );
@@ -200,8 +200,8 @@ pub fn receive_block(
         }
         let phi = relative_bearing(params, c, earshot.bearing[e], me.heading);
         let sender_bit = s.map(|s| if s < 32 { 1 << s } else { 0 });
-        let heading = F32s(each(|l| sent.headings[earshot.places[e].0[l] as usize]));
-        let bits = carried(params, c, signal.map(|x| (x >> 1) & 7), heading, me.heading);
+        let heading = || F32s(each(|l| sent.headings[earshot.places[e].0[l] as usize]));
+        let bits = carried::<HEADING>(params, c, signal.map(|x| (x >> 1) & 7), heading, me.heading);
         heard.add(params, received, phi, sender_bit, bits);
     }
     heard.write(me);

@@ -19,6 +19,7 @@ use super::kinematics::turn;
 use super::lanes::{each, with_simd, Simd, U32s, LANES};
 use super::random::{robot_draws, KeyLanes};
 use super::robot::RobotLanes;
+use crate::model::params::MESSAGE_HEADING;
 use crate::model::random::{initial_heading, slot};
 use crate::model::{Model, Network, TrialKey};
 use channel::{receive_block, signal, BlockEarshot, Broadcast};
@@ -255,7 +256,12 @@ fn act_inline(shared: &Shared, first_block: usize, blocks: &mut [RobotLanes], mu
     for (b, block) in blocks.iter_mut().enumerate() {
         let places = b * LANES..(b + 1) * LANES;
         let block_index = first_block + b;
-        receive_block(
+        let receive = if params.message == MESSAGE_HEADING {
+            receive_block::<true>
+        } else {
+            receive_block::<false>
+        };
+        receive(
             params,
             &fixed.earshot,
             &fixed.keys,
