@@ -65,18 +65,7 @@ pub trait Evaluator: Send {
     /// One trial's headings every `every` steps (`Samples`), by default
     /// from `record_each`; `check_samples` counts what they hold.
     fn sample(&mut self, genotype: &Genotype, key: TrialKey, every: u32) -> Result<Samples> {
-        let model = self.model();
-        check_samples(model, every)?;
-        let mut samples = Samples::start(model.params.robots, key, every);
-        self.record_each(genotype, key, &mut |t, step| {
-            samples.add(
-                t,
-                step.iter().map(|r| r.heading),
-                step.iter().filter(|r| r.sensors != 0).count() as u64,
-            );
-            Ok(())
-        })?;
-        Ok(samples)
+        sample_by_records(self, genotype, key, every)
     }
 
     /// The model it runs.
@@ -137,6 +126,24 @@ impl Samples {
         }
         samples
     }
+}
+
+/// `Evaluator::sample` from `record_each`, keeping only the samples.
+pub fn sample_by_records<E: Evaluator + ?Sized>(
+    evaluator: &mut E,
+    genotype: &Genotype,
+    key: TrialKey,
+    every: u32,
+) -> Result<Samples> {
+    let robots = evaluator.model().params.robots;
+    check_samples(evaluator.model(), every)?;
+    let mut samples = Samples::start(robots, key, every);
+    evaluator.record_each(genotype, key, &mut |t, step| {
+        let heard = step.iter().filter(|r| r.sensors != 0).count() as u64;
+        samples.add(t, step.iter().map(|r| r.heading), heard);
+        Ok(())
+    })?;
+    Ok(samples)
 }
 
 /// An error (exit 2) unless the samples of one trial of `model` every

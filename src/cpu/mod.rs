@@ -14,7 +14,9 @@ pub mod trial;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::evaluator::{check_fitness, check_samples, Evaluator, RecordSink, Samples, StepRecord};
+use crate::evaluator::{
+    check_fitness, check_samples, sample_by_records, Evaluator, RecordSink, Samples, StepRecord,
+};
 use crate::model::{Genotype, Group, Model, Network, TrialKey};
 use lanes::{with_simd, F32s, Simd, LANES};
 use trial::TrialLanes;
@@ -106,18 +108,12 @@ impl Evaluator for CpuEvaluator {
     /// Large groups run lanes over robots on every thread, sampling as
     /// they go instead of recording every step.
     fn sample(&mut self, genotype: &Genotype, key: TrialKey, every: u32) -> Result<Samples> {
+        if self.model.params.robots < SWARM_FROM {
+            return sample_by_records(self, genotype, key, every);
+        }
         let model = &self.model;
         check_samples(model, every)?;
         let robots = model.params.robots;
-        if robots < SWARM_FROM {
-            let mut samples = Samples::start(robots, key, every);
-            self.record_each(genotype, key, &mut |t, step| {
-                let heard = step.iter().filter(|r| r.sensors != 0).count() as u64;
-                samples.add(t, step.iter().map(|r| r.heading), heard);
-                Ok(())
-            })?;
-            return Ok(samples);
-        }
         let network = model.decode(genotype);
         Ok(self.pool.install(|| {
             let mut trial = swarm::SwarmTrial::new(self.simd, model, &network, key);

@@ -256,21 +256,32 @@ fn act_inline(shared: &Shared, first_block: usize, blocks: &mut [RobotLanes], mu
     for (b, block) in blocks.iter_mut().enumerate() {
         let places = b * LANES..(b + 1) * LANES;
         let block_index = first_block + b;
-        let receive = if params.message == MESSAGE_HEADING {
-            receive_block::<true>
+        // Direct calls, not a function pointer: each inlines into this
+        // function's vector build.
+        let (earshot, keys, sent) = (&fixed.earshot, &fixed.keys, shared.sent);
+        if params.message == MESSAGE_HEADING {
+            receive_block::<true>(
+                params,
+                earshot,
+                keys,
+                t,
+                block_index,
+                sent,
+                block,
+                &mut scratch,
+            );
         } else {
-            receive_block::<false>
-        };
-        receive(
-            params,
-            &fixed.earshot,
-            &fixed.keys,
-            t,
-            block_index,
-            shared.sent,
-            block,
-            &mut scratch,
-        );
+            receive_block::<false>(
+                params,
+                earshot,
+                keys,
+                t,
+                block_index,
+                sent,
+                block,
+                &mut scratch,
+            );
+        }
         ctrnn::update(params, &fixed.network, block);
         // A last block short of LANES robots runs its empty lanes too
         // (nobody hears them, and their headings are not kept).
