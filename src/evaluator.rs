@@ -112,7 +112,7 @@ impl Samples {
         self.last.extend(headings);
         self.receptions += receptions;
         self.robot_steps += self.last.len() as u64;
-        if (t + 1) % self.every == 0 {
+        if (t + 1).is_multiple_of(self.every) {
             self.headings.push(self.last.clone());
         }
     }

@@ -125,8 +125,8 @@ impl TaskRun<'_> {
         }
     }
 
-    /// 1. Evolution. A folder without a checkpoint holds nothing a run
-    /// needs (the checkpoint is the last thing a new run writes): start over.
+    /// Stage 1, evolution. A folder without a checkpoint holds nothing a
+    /// run needs (the checkpoint is the last thing a new run writes): start over.
     fn evolve(&self) -> Result<()> {
         let (run, condition, task) = (&self.run, self.condition, self.task);
         let generations = condition.config.ga.generations;
@@ -187,7 +187,7 @@ impl TaskRun<'_> {
         evolution.plot()
     }
 
-    /// 2. Post-evaluation, again from the start for a run extended since.
+    /// Stage 2, post-evaluation, again from the start for a run extended since.
     fn post_evaluate(&self) -> Result<()> {
         let (study, condition) = (self.study, self.condition);
         let generations = condition.config.ga.generations;
@@ -209,7 +209,7 @@ impl TaskRun<'_> {
         post.finish().map(drop)
     }
 
-    /// 3. Analyses of each run's best evolved genotype.
+    /// Stage 3, the analyses of each run's best evolved genotype.
     fn analyse(&self) -> Result<()> {
         let (study, condition) = (self.study, self.condition);
         (self.log)(&format!(

@@ -359,6 +359,19 @@ fn the_readme_says_what_the_config_gives() {
     let read = |config: &Config, name: &str| {
         let dir = fresh(name);
         gpu_align::export::write(&dir, &genotype, config, "evolved.json").unwrap();
+        // Every config exported here builds with -Werror too.
+        let out = Command::new("gcc")
+            .args(FLAGS)
+            .args(["-c", "-o"])
+            .arg(dir.join("controller.o"))
+            .arg(dir.join(SOURCE))
+            .output()
+            .expect("gcc");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let text = std::fs::read_to_string(dir.join(gpu_align::export::README)).unwrap();
         // Its sentences as one line each, whatever the wrapping.
         text.split_whitespace().collect::<Vec<_>>().join(" ")
