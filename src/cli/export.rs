@@ -1,5 +1,5 @@
 //! `gpu-align export`: a genotype's network as a C99 controller for the
-//! e-puck (src/export.rs).
+//! e-puck (src/export/).
 
 use std::path::PathBuf;
 

@@ -34,7 +34,7 @@ pub enum Mapping {
     /// Lane l of a batch is group l; threads take batches (src/cpu/trial.rs).
     Groups,
     /// One group at a time, its robots over the lanes and threads
-    /// (src/cpu/swarm.rs).
+    /// (src/cpu/swarm/mod.rs).
     Robots,
 }
 

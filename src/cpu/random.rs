@@ -35,13 +35,13 @@ pub fn pair_draw(keys: &KeyLanes, t: u32, r: u32, s: u32) -> [U32s; 4] {
     draw(keys, t, U32s::splat(pair_counter(r, s)))
 }
 
-/// The same draws with a robot per lane (src/cpu/swarm.rs).
+/// The same draws with a robot per lane (src/cpu/swarm/mod.rs).
 #[inline(always)]
 pub fn robot_draws(keys: &KeyLanes, t: u32, i: U32s) -> [U32s; 4] {
     draw(keys, t, i.map(robot_counter))
 }
 
-/// The same draws with a receiver and a sender per lane (src/cpu/swarm.rs).
+/// The same draws with a receiver and a sender per lane (src/cpu/swarm/mod.rs).
 #[inline(always)]
 pub fn pair_draws(keys: &KeyLanes, t: u32, r: U32s, s: U32s) -> [U32s; 4] {
     draw(

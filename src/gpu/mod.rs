@@ -15,7 +15,7 @@ pub mod stages;
 pub use context::GpuContext;
 pub use evaluator::{GpuEvaluator, GpuOptions, ThreadLayout};
 
-/// Invocations per workgroup; shaders/params.wgsl says the same.
+/// Invocations per workgroup; src/gpu/shaders.rs writes it into the WGSL.
 pub const WORKGROUP: u32 = 64;
 
 /// The most robots per group of the `robots` and `groups` layouts

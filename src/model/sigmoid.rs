@@ -12,7 +12,7 @@
 //! bits where its arithmetic is exact (src/gpu/spirv.rs).
 
 /// The exp's constants, named for its twins (shaders/ctrnn.wgsl, and the
-/// C controller of `gpu-align export`, src/export.rs).
+/// C controller of `gpu-align export`, src/export/).
 pub mod exp_constants {
     /// The range x is clamped to.
     pub const LOW: f32 = -87.3;

@@ -11,7 +11,7 @@ use crate::model::random::unit;
 use crate::model::{Geometry, Params};
 
 /// The earshots of each block of LANES receivers side by side, for the
-/// swarm mapping (src/cpu/swarm.rs): entry k of block b holds the k-th
+/// swarm mapping (src/cpu/swarm/mod.rs): entry k of block b holds the k-th
 /// sender of each lane's receiver, nearest first, and what the receiver
 /// knows of it. A block runs as many entries as its longest earshot, so
 /// the robots take their places in the blocks by earshot size, largest
