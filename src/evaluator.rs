@@ -65,7 +65,15 @@ pub trait Evaluator: Send {
     /// One trial's headings every `every` steps (`Samples`), by default
     /// from `record_each`; `check_samples` counts what they hold.
     fn sample(&mut self, genotype: &Genotype, key: TrialKey, every: u32) -> Result<Samples> {
-        sample_by_records(self, genotype, key, every)
+        let robots = self.model().params.robots;
+        check_samples(self.model(), every)?;
+        let mut samples = Samples::start(robots, key, every);
+        self.record_each(genotype, key, &mut |t, step| {
+            let heard = step.iter().filter(|r| r.sensors != 0).count() as u64;
+            samples.add(t, step.iter().map(|r| r.heading), heard);
+            Ok(())
+        })?;
+        Ok(samples)
     }
 
     /// The model it runs.
@@ -126,24 +134,6 @@ impl Samples {
         }
         samples
     }
-}
-
-/// `Evaluator::sample` from `record_each`, keeping only the samples.
-pub fn sample_by_records<E: Evaluator + ?Sized>(
-    evaluator: &mut E,
-    genotype: &Genotype,
-    key: TrialKey,
-    every: u32,
-) -> Result<Samples> {
-    let robots = evaluator.model().params.robots;
-    check_samples(evaluator.model(), every)?;
-    let mut samples = Samples::start(robots, key, every);
-    evaluator.record_each(genotype, key, &mut |t, step| {
-        let heard = step.iter().filter(|r| r.sensors != 0).count() as u64;
-        samples.add(t, step.iter().map(|r| r.heading), heard);
-        Ok(())
-    })?;
-    Ok(samples)
 }
 
 /// An error (exit 2) unless the samples of one trial of `model` every

@@ -14,9 +14,7 @@ pub mod trial;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::evaluator::{
-    check_fitness, check_samples, sample_by_records, Evaluator, RecordSink, Samples, StepRecord,
-};
+use crate::evaluator::{check_fitness, Evaluator, RecordSink, StepRecord};
 use crate::model::{Genotype, Group, Model, Network, TrialKey};
 use lanes::{with_simd, F32s, Simd, LANES};
 use trial::TrialLanes;
@@ -105,27 +103,6 @@ impl Evaluator for CpuEvaluator {
         &self.model
     }
 
-    /// Large groups run lanes over robots on every thread, sampling as
-    /// they go instead of recording every step.
-    fn sample(&mut self, genotype: &Genotype, key: TrialKey, every: u32) -> Result<Samples> {
-        if self.model.params.robots < SWARM_FROM {
-            return sample_by_records(self, genotype, key, every);
-        }
-        let model = &self.model;
-        check_samples(model, every)?;
-        let robots = model.params.robots;
-        let network = model.decode(genotype);
-        Ok(self.pool.install(|| {
-            let mut trial = swarm::SwarmTrial::new(self.simd, model, &network, key);
-            let mut samples = Samples::start(robots, key, every);
-            for t in 0..model.steps() {
-                trial.step(t);
-                samples.add(t, trial.headings().into_iter(), trial.receptions());
-            }
-            samples
-        }))
-    }
-
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {
         let networks = self.model.decode_all(genotypes, groups)?;
         let (model, simd) = (&self.model, self.simd);
@@ -154,34 +131,58 @@ impl Evaluator for CpuEvaluator {
         check_fitness(fitness, &self.describe())
     }
 
+    /// Large groups run lanes over robots on every thread, as `evaluate`
+    /// does; smaller ones lanes over groups, every lane the one trial.
     fn record_each(
         &mut self,
         genotype: &Genotype,
         key: TrialKey,
         each: &mut RecordSink,
     ) -> Result<()> {
+        if self.model.params.robots < SWARM_FROM {
+            return record_lanes(&self.model, genotype, key, each);
+        }
         let network = self.model.decode(genotype);
-        let mut trial = TrialLanes::new(&self.model, &[&network; LANES], &[key; LANES]);
-        let mut records = Vec::with_capacity(self.model.params.robots as usize);
+        let mut trial = swarm::SwarmTrial::new(self.simd, &self.model, &network, key);
         for t in 0..self.model.steps() {
-            let sent: Vec<u32> = trial
-                .robots()
-                .iter()
-                .map(|r| r.emitting.0[0] as u32 | r.message_out.0[0] << 1)
-                .collect();
-            trial.step(t);
-            records.clear();
-            records.extend(trial.robots().iter().zip(sent).map(|(r, sent)| StepRecord {
-                heading: r.heading.0[0],
-                command: r.command.0[0],
-                sensors: r.sensors.0[0],
-                senders: r.senders.0[0],
-                flags: sent | r.message_in.0[0] << 4,
-            }));
-            each(t, &records)?;
+            let sent = trial.sending();
+            self.pool.install(|| trial.step(t));
+            each(t, &trial.records(&sent))?;
         }
         Ok(())
     }
+}
+
+/// One trial recorded step by step on lanes over groups, each lane the
+/// same trial: the records of the paper's mapping, against which the
+/// swarm mapping's are tested (tests/suite/swarm.rs).
+pub fn record_lanes(
+    model: &Model,
+    genotype: &Genotype,
+    key: TrialKey,
+    each: &mut RecordSink,
+) -> Result<()> {
+    let network = model.decode(genotype);
+    let mut trial = TrialLanes::new(model, &[&network; LANES], &[key; LANES]);
+    let mut records = Vec::with_capacity(model.params.robots as usize);
+    for t in 0..model.steps() {
+        let sent: Vec<u32> = trial
+            .robots()
+            .iter()
+            .map(|r| r.emitting.0[0] as u32 | r.message_out.0[0] << 1)
+            .collect();
+        trial.step(t);
+        records.clear();
+        records.extend(trial.robots().iter().zip(sent).map(|(r, sent)| StepRecord {
+            heading: r.heading.0[0],
+            command: r.command.0[0],
+            sensors: r.sensors.0[0],
+            senders: r.senders.0[0],
+            flags: sent | r.message_in.0[0] << 4,
+        }));
+        each(t, &records)?;
+    }
+    Ok(())
 }
 
 with_simd!(

@@ -116,26 +116,45 @@ fn small_batches_of_large_groups_run_lanes_over_robots() {
 }
 
 #[test]
-fn large_groups_are_sampled_as_their_records_say() {
-    // `sample` runs lanes over robots from N = 256 on, without records.
-    let mut config = Config::default();
-    config.arena.layout = Layout::Disc;
-    config.arena.robots = 300;
-    config.arena.steps = 52;
-    let model = Model::new(config).unwrap();
-    let genotype = talkative(77);
-    let key = TrialKey { seed: 4, trial: 9 };
-    let mut cpu = CpuEvaluator::new(model, Some(2)).unwrap();
-    let records = cpu.record(&genotype, key).unwrap();
-    let sampled = cpu.sample(&genotype, key, 5).unwrap();
-    assert_eq!(sampled, Samples::from_records(300, key, 5, &records));
-    // θ(0), θ(5), …, θ(50).
-    assert_eq!(sampled.headings.len(), 11);
-    assert!(sampled.receptions > 0);
-    // Any stride: θ(0), θ(13), θ(26), θ(39), θ(52), and the same θ(T).
-    let coarse = cpu.sample(&genotype, key, 13).unwrap();
-    assert_eq!(coarse, Samples::from_records(300, key, 13, &records));
-    assert_eq!(coarse.headings.len(), 5);
-    assert_eq!(coarse.last, sampled.last);
-    assert_eq!(coarse.headings[4], coarse.last);
+fn large_groups_are_recorded_and_sampled_with_the_bits_of_lanes_over_groups() {
+    // From N = 256 on, `record_each` (and `sample`, from it) runs lanes
+    // over robots on every thread: every record of every step is that of
+    // lanes over groups, for both message kinds and the slotted medium.
+    for message in [Message::Network, Message::Heading] {
+        let mut config = Config::default();
+        config.arena.layout = Layout::Disc;
+        config.arena.robots = 300;
+        config.arena.steps = 52;
+        config.channel.message = message;
+        let model = Model::new(config).unwrap();
+        let genotype = talkative(77);
+        let key = TrialKey { seed: 4, trial: 9 };
+        let mut lanes = vec![];
+        gpu_align::cpu::record_lanes(&model, &genotype, key, &mut |_, step| {
+            lanes.extend_from_slice(step);
+            Ok(())
+        })
+        .unwrap();
+        let mut cpu = CpuEvaluator::new(model, Some(2)).unwrap();
+        let records = cpu.record(&genotype, key).unwrap();
+        let bits = |r: &[gpu_align::evaluator::StepRecord]| -> Vec<u32> {
+            bytemuck::cast_slice(r).to_vec()
+        };
+        assert!(
+            bits(&records) == bits(&lanes),
+            "{message:?}: the mappings' records differ"
+        );
+        assert!(records.iter().any(|r| r.sensors != 0 && r.flags & 1 == 1));
+        let sampled = cpu.sample(&genotype, key, 5).unwrap();
+        assert_eq!(sampled, Samples::from_records(300, key, 5, &records));
+        // θ(0), θ(5), …, θ(50).
+        assert_eq!(sampled.headings.len(), 11);
+        assert!(sampled.receptions > 0);
+        // Any stride: θ(0), θ(13), θ(26), θ(39), θ(52), and the same θ(T).
+        let coarse = cpu.sample(&genotype, key, 13).unwrap();
+        assert_eq!(coarse, Samples::from_records(300, key, 13, &records));
+        assert_eq!(coarse.headings.len(), 5);
+        assert_eq!(coarse.last, sampled.last);
+        assert_eq!(coarse.headings[4], coarse.last);
+    }
 }

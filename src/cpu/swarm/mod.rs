@@ -19,6 +19,7 @@ use super::kinematics::turn;
 use super::lanes::{each, with_simd, Simd, U32s, LANES};
 use super::random::{robot_draws, KeyLanes};
 use super::robot::RobotLanes;
+use crate::evaluator::StepRecord;
 use crate::model::params::MESSAGE_HEADING;
 use crate::model::random::{initial_heading, slot};
 use crate::model::{Model, Network, TrialKey};
@@ -125,20 +126,39 @@ impl<'m> SwarmTrial<'m> {
         }
     }
 
-    /// θ(t) before step t, θ(T) at the end, in robot order.
-    pub fn headings(&self) -> Vec<f32> {
-        self.fixed.earshot.by_robot(&self.robots.headings)
+    /// What each place sends at the coming step, as `StepRecord::flags`
+    /// holds it: bit 0 emits, bits 1–3 its message.
+    pub fn sending(&self) -> Vec<u32> {
+        let sent = |b: &RobotLanes| {
+            each::<u32, LANES>(|l| b.emitting.0[l] as u32 | b.message_out.0[l] << 1)
+        };
+        self.robots.blocks.iter().flat_map(sent).collect()
     }
 
-    /// The robots that heard a signal at the last step.
-    pub fn receptions(&self) -> u64 {
+    /// The last step's records in robot order, as `TrialLanes` records
+    /// them; `sent` is what each place sent at that step (`sending`,
+    /// before the step).
+    pub fn records(&self, sent: &[u32]) -> Vec<StepRecord> {
         let n = self.robots.headings.len();
-        let heard = |(b, block): (usize, &RobotLanes)| {
-            (0..LANES)
-                .filter(|&l| b * LANES + l < n && block.sensors.0[l] != 0)
-                .count() as u64
-        };
-        self.robots.blocks.iter().enumerate().map(heard).sum()
+        let mut records = vec![StepRecord::default(); n];
+        let blocks = self.robots.blocks.iter().zip(&self.fixed.earshot.robots);
+        for (b, (block, robots)) in blocks.enumerate() {
+            for (l, &r) in robots
+                .0
+                .iter()
+                .enumerate()
+                .filter(|&(_, &r)| (r as usize) < n)
+            {
+                records[r as usize] = StepRecord {
+                    heading: block.heading.0[l],
+                    command: block.command.0[l],
+                    sensors: block.sensors.0[l],
+                    senders: block.senders.0[l],
+                    flags: sent[b * LANES + l] | block.message_in.0[l] << 4,
+                };
+            }
+        }
+        records
     }
 
     /// F_e: the mean of the step terms over the second half.
