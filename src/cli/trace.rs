@@ -1,7 +1,5 @@
 use super::args::{BackendArgs, GenotypeArgs, ModelArgs, OutputArgs};
-use gpu_align::experiments::trace::{
-    check_rows, trace, trace_chart, trace_each, MessageSummary, TraceSummary,
-};
+use gpu_align::experiments::trace::{check_rows, trace_chart, trace_each, Trace};
 use gpu_align::{Error, TrialKey};
 
 #[derive(clap::Args)]
@@ -38,30 +36,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let mut evaluator = args.backend.evaluator(model.clone())?;
     let mut csv = csv::Writer::from_writer(args.output.open()?);
-    // The plot needs every row; the CSV alone streams them as they are made.
-    let summary = match &args.plot {
-        Some(plot) => {
-            let trace = trace(&model, evaluator.as_mut(), genotype, key)?;
-            for row in &trace.rows {
-                csv.serialize(row)?;
-            }
-            trace_chart(&model, &trace, plot)?;
-            TraceSummary {
-                fitness: trace.fitness,
-                messages: MessageSummary::of(&trace),
-            }
+    // Each row goes to the CSV as it is made; only the plot keeps them.
+    let mut kept = vec![];
+    let summary = trace_each(&model, evaluator.as_mut(), genotype, key, &mut |row| {
+        csv.serialize(&row).map_err(|e| Error::Io {
+            path: args
+                .output
+                .output
+                .clone()
+                .unwrap_or_else(|| "standard output".into()),
+            error: std::io::Error::other(e),
+        })?;
+        if args.plot.is_some() {
+            kept.push(row);
         }
-        None => trace_each(&model, evaluator.as_mut(), genotype, key, &mut |row| {
-            csv.serialize(&row).map_err(|e| Error::Io {
-                path: args
-                    .output
-                    .output
-                    .clone()
-                    .unwrap_or_else(|| "standard output".into()),
-                error: std::io::Error::other(e),
-            })
-        })?,
-    };
+        Ok(())
+    })?;
+    if let Some(plot) = &args.plot {
+        let trace = Trace {
+            rows: kept,
+            fitness: summary.fitness,
+        };
+        trace_chart(&model, &trace, plot)?;
+    }
     csv.flush()?;
     eprintln!(
         "F_e = {:.6} over {} steps, {} robots ({})",

@@ -146,7 +146,8 @@ impl Evaluator for CpuEvaluator {
         let mut trial = swarm::SwarmTrial::new(self.simd, &self.model, &network, key);
         for t in 0..self.model.steps() {
             let sent = trial.sending();
-            self.pool.install(|| trial.step(t));
+            // The fitness term is the caller's, from the records.
+            self.pool.install(|| trial.step_robots(t));
             each(t, &trial.records(&sent))?;
         }
         Ok(())

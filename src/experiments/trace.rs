@@ -184,14 +184,6 @@ pub struct MessageSummary {
 }
 
 impl MessageSummary {
-    pub fn of(trace: &Trace) -> MessageSummary {
-        let mut summary = MessageSummary::default();
-        for row in &trace.rows {
-            summary.add(row);
-        }
-        summary
-    }
-
     /// One more robot-step.
     pub fn add(&mut self, row: &TraceRow) {
         if row.emitted == 1 {

@@ -499,7 +499,6 @@ impl GpuEvaluator {
         let mut sums = vec![];
         for (k, &first_chunk) in segments.iter().enumerate() {
             let end_chunk = (first_chunk + per_segment).min(layout.chunks);
-            let last = k + 1 == segments.len();
             let first_step = first_chunk * layout.steps_per_chunk;
             let end_step = (end_chunk * layout.steps_per_chunk).min(steps);
             let recorded = (end_step - first_step) as u64 * step_records;
@@ -544,9 +543,6 @@ impl GpuEvaluator {
                 }
                 queue.submit([encoder.finish()]);
             })?;
-            if !last && records.is_none() {
-                continue;
-            }
             let bytes = self.ctx.read(&batch.fitness_readback, groups * 8)?;
             let (s, done) = bytes.split_at(groups as usize * 4);
             self.check_steps_done(&bytemuck::pod_collect_to_vec(done), end_step, &layout)?;

@@ -126,6 +126,12 @@ impl<'m> SwarmTrial<'m> {
         }
     }
 
+    /// Step `t` without the fitness term, for a caller that records the
+    /// trial and computes its own metrics from the records.
+    pub fn step_robots(&mut self, t: u32) {
+        self.robots.step(&self.fixed, t);
+    }
+
     /// What each place sends at the coming step, as `StepRecord::flags`
     /// holds it: bit 0 emits, bits 1–3 its message.
     pub fn sending(&self) -> Vec<u32> {
