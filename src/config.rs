@@ -42,6 +42,22 @@ pub struct Arena {
     pub steps: u32,
     /// The seed of the `disc` layout's placement (SPEC §1); unused by the others.
     pub layout_seed: u32,
+    /// Whether robots turn on the spot (`spin`, the paper's) or drive
+    /// forward while they steer (`drive`, SPEC §10).
+    pub motion: Motion,
+    /// Under `drive`, the forward speed f as a fraction of
+    /// `max_wheel_speed_m_s`, in [0, 1) (SPEC §10).
+    pub forward_speed: f64,
+}
+
+/// SPEC §10: how robots move.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Motion {
+    /// Robots turn on the spot; positions are fixed (SPEC §1–9).
+    Spin,
+    /// Robots drive forward at `forward_speed` while the network steers.
+    Drive,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -187,6 +203,10 @@ pub enum FitnessMeasure {
     Spread,
     /// R = |(1/N) Σ (cos θ_i, sin θ_i)|, comparable across N (`pairs` unused).
     Order,
+    /// Under `arena.motion = drive`: Φ × the mean of K over the second
+    /// half, the group's net travel times the share of robots not alone
+    /// (SPEC §10; `pairs` unused).
+    Flock,
 }
 
 /// SPEC §8: the generational genetic algorithm on the host.
@@ -268,6 +288,8 @@ impl Default for Arena {
             dt_s: 0.2,
             steps: 1500,
             layout_seed: 1,
+            motion: Motion::Spin,
+            forward_speed: 0.25,
         }
     }
 }
@@ -424,6 +446,40 @@ impl Config {
         positive("arena.axle_m", a.axle_m)?;
         non_negative("arena.max_wheel_speed_m_s", a.max_wheel_speed_m_s)?;
         positive("arena.dt_s", a.dt_s)?;
+        finite("arena.forward_speed", a.forward_speed)?;
+        if !(0.0..1.0).contains(&a.forward_speed) {
+            return Err(Error::config(
+                "arena.forward_speed",
+                format!("must be in [0, 1), got {}", a.forward_speed),
+            ));
+        }
+        let drives = a.motion == Motion::Drive;
+        if self.fitness.measure == FitnessMeasure::Flock && !(drives && a.forward_speed > 0.0) {
+            return Err(Error::config(
+                "fitness.measure",
+                "flock needs arena.motion = drive and arena.forward_speed > 0",
+            ));
+        }
+        if drives
+            && self.fitness.pairs == FitnessPairs::Earshot
+            && self.fitness.measure == FitnessMeasure::Spread
+        {
+            return Err(Error::config(
+                "fitness.pairs",
+                "earshot is a static notion: under arena.motion = drive use max or mean, or another fitness.measure",
+            ));
+        }
+        // SPEC §10: f32 positions would round away a visible share of each step.
+        let travel_m = a.steps as f64 * a.forward_speed * a.max_wheel_speed_m_s * a.dt_s;
+        if drives && travel_m > 1000.0 {
+            return Err(Error::config(
+                "arena.steps",
+                format!(
+                    "{} steps at forward_speed {} drive {travel_m:.0} m, over the 1 km that f32 positions hold",
+                    a.steps, a.forward_speed
+                ),
+            ));
+        }
 
         let c = &self.channel;
         non_negative("channel.range_m", c.range_m)?;

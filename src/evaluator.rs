@@ -15,10 +15,25 @@ pub struct StepRecord {
     /// Sensor bits of step t (bit i is S_{i+1}).
     pub sensors: u32,
     /// Bit 0: emitted at step t; bits 1–3 the message it would send;
-    /// bits 4–6 the latched message input after step t.
+    /// bits 4–6 the latched message input after step t; `BLOCKED`.
     pub flags: u32,
     /// The senders it received from at step t: bit s for robot s (s < 32).
     pub senders: u32,
+    /// The centre p(t + 1) (SPEC §10; the layout's under spin).
+    pub x: f32,
+    pub y: f32,
+}
+
+/// `StepRecord::flags`: the robot's move of step t was blocked (SPEC §10).
+pub const BLOCKED: u32 = 1 << 7;
+
+impl StepRecord {
+    pub fn centre(&self) -> crate::model::Point {
+        crate::model::Point {
+            x: self.x,
+            y: self.y,
+        }
+    }
 }
 
 pub trait Evaluator: Send {

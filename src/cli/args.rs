@@ -4,7 +4,7 @@ use std::fs::File;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-use gpu_align::config::{Layout, Medium, Message};
+use gpu_align::config::{Layout, Medium, Message, Motion};
 use gpu_align::gpu::{GpuOptions, ThreadLayout};
 pub use gpu_align::Backend;
 use gpu_align::{BackendChoice, Config, Error, Evaluator, Genotype, Model};
@@ -37,6 +37,14 @@ pub struct ArenaArgs {
     /// Trial length T in steps (even).
     #[arg(long)]
     pub steps: Option<u32>,
+    /// Whether robots turn on the spot or drive while they steer (config
+    /// `arena.motion`; SPEC §10).
+    #[arg(long, value_enum)]
+    pub motion: Option<Motion>,
+    /// Under drive, the forward speed as a fraction of the wheels' top
+    /// speed, in [0, 1) (config `arena.forward_speed`).
+    #[arg(long, value_name = "F")]
+    pub forward_speed: Option<f64>,
 }
 
 impl ArenaArgs {
@@ -65,6 +73,12 @@ impl ArenaArgs {
         }
         if let Some(steps) = self.steps {
             config.arena.steps = steps;
+        }
+        if let Some(motion) = self.motion {
+            config.arena.motion = motion;
+        }
+        if let Some(f) = self.forward_speed {
+            config.arena.forward_speed = f;
         }
         config.validate()?;
         Ok(config)

@@ -17,7 +17,7 @@ use gpu_align::{Config, Error};
 /// that clap's refusal names it; a test walks `ModelArgs` and fails on a
 /// model flag missing here). `--generations` may come with `--resume`:
 /// it extends the run.
-const RUN_FLAGS: [&str; 13] = [
+const RUN_FLAGS: [&str; 15] = [
     "groups",
     "population",
     "trials",
@@ -31,6 +31,8 @@ const RUN_FLAGS: [&str; 13] = [
     "message",
     "heading_noise",
     "steps",
+    "motion",
+    "forward_speed",
 ];
 
 #[derive(clap::Args)]

@@ -210,6 +210,9 @@ pub(in crate::cpu) struct Heard {
     senders: U32s,
     message: U32s,
     got: Mask,
+    /// Under drive: the d2 and index of the sender whose message is held.
+    nearest_d2: F32s,
+    nearest: U32s,
 }
 
 impl Heard {
@@ -220,7 +223,36 @@ impl Heard {
             senders: U32s::splat(0),
             message: message_in,
             got: Mask::splat(false),
+            nearest_d2: F32s::splat(f32::INFINITY),
+            nearest: U32s::splat(u32::MAX),
         }
+    }
+
+    /// `add` under drive (SPEC §10), for senders visited in any order:
+    /// the message is that of the received sender with the smallest `d2`,
+    /// ties to the lower index `s`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(in crate::cpu) fn add_nearest(
+        &mut self,
+        params: &Params,
+        received: Mask,
+        phi: F32s,
+        sender_bit: U32s,
+        sent: U32s,
+        d2: F32s,
+        s: U32s,
+    ) {
+        let closer = received
+            & Mask(each(|l| {
+                let (d, best) = (d2.0[l], self.nearest_d2.0[l]);
+                d < best || (d == best && s.0[l] < self.nearest.0[l])
+            }));
+        // `add` sets the message where nothing was received before.
+        self.got = !closer;
+        self.add(params, received, phi, sender_bit, sent);
+        self.nearest_d2 = closer.select(d2, self.nearest_d2);
+        self.nearest = closer.select_u32(s, self.nearest);
     }
 
     /// A candidate `received` in some lanes, at relative bearing `phi`: its

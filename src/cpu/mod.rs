@@ -3,6 +3,7 @@
 
 pub mod channel;
 pub mod ctrnn;
+pub mod drive;
 pub mod fitness;
 pub mod kinematics;
 pub mod lanes;
@@ -14,7 +15,7 @@ pub mod trial;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::evaluator::{check_fitness, Evaluator, RecordSink, StepRecord};
+use crate::evaluator::{check_fitness, Evaluator, RecordSink, StepRecord, BLOCKED};
 use crate::model::{Genotype, Group, Model, Network, TrialKey};
 use lanes::{with_simd, F32s, Simd, LANES};
 use trial::TrialLanes;
@@ -39,6 +40,11 @@ pub enum Mapping {
 /// From this many robots on, a batch too small to fill every lane of every
 /// thread runs group by group, lanes over robots (docs/PERFORMANCE.md).
 pub const SWARM_FROM: u32 = 256;
+
+/// Under drive (SPEC §10), lanes over groups visit every pair of a group
+/// each step; from this many robots on, every group runs on the swarm
+/// mapping, whose neighbour cells make a robot-step O(its neighbours).
+pub const DRIVE_SWARM_FROM: u32 = 33;
 
 impl CpuEvaluator {
     /// `threads = None` uses every core; the vector level is
@@ -70,10 +76,16 @@ impl CpuEvaluator {
     /// groups cannot fill every lane of every thread and the groups are
     /// large enough to share out.
     pub fn mapping(&self, groups: usize) -> Mapping {
+        let n = self.model.params.robots;
+        if self.model.drives() {
+            return self.mapping.unwrap_or(if n >= DRIVE_SWARM_FROM {
+                Mapping::Robots
+            } else {
+                Mapping::Groups
+            });
+        }
         self.mapping.unwrap_or(
-            if self.model.params.robots >= SWARM_FROM
-                && groups < LANES * self.pool.current_num_threads()
-            {
+            if n >= SWARM_FROM && groups < LANES * self.pool.current_num_threads() {
                 Mapping::Robots
             } else {
                 Mapping::Groups
@@ -106,6 +118,15 @@ impl Evaluator for CpuEvaluator {
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {
         let networks = self.model.decode_all(genotypes, groups)?;
         let (model, simd) = (&self.model, self.simd);
+        if self.mapping(groups.len()) == Mapping::Robots && model.drives() {
+            let fitness = self.pool.install(|| {
+                groups
+                    .par_iter()
+                    .map(|g| swarm::drive::run_drive(model, &networks[g.genotype as usize], g.key))
+                    .collect()
+            });
+            return check_fitness(fitness, &self.describe());
+        }
         if self.mapping(groups.len()) == Mapping::Robots {
             let fitness = self.pool.install(|| {
                 groups
@@ -139,10 +160,19 @@ impl Evaluator for CpuEvaluator {
         key: TrialKey,
         each: &mut RecordSink,
     ) -> Result<()> {
-        if self.model.params.robots < SWARM_FROM {
+        if self.mapping(1) == Mapping::Groups {
             return record_lanes(&self.model, genotype, key, each);
         }
         let network = self.model.decode(genotype);
+        if self.model.drives() {
+            let mut trial = swarm::drive::DriveSwarm::new(&self.model, &network, key);
+            for t in 0..self.model.steps() {
+                let sent = trial.sending();
+                self.pool.install(|| trial.step_robots(t));
+                each(t, &trial.records(&sent))?;
+            }
+            return Ok(());
+        }
         let mut trial = swarm::SwarmTrial::new(self.simd, &self.model, &network, key);
         for t in 0..self.model.steps() {
             let sent = trial.sending();
@@ -179,7 +209,9 @@ pub fn record_lanes(
             command: r.command.0[0],
             sensors: r.sensors.0[0],
             senders: r.senders.0[0],
-            flags: sent | r.message_in.0[0] << 4,
+            flags: sent | r.message_in.0[0] << 4 | if r.blocked.0[0] { BLOCKED } else { 0 },
+            x: r.x.0[0],
+            y: r.y.0[0],
         }));
         each(t, &records)?;
     }

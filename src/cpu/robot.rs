@@ -26,11 +26,17 @@ pub struct RobotLanes {
     pub senders: U32s,
     /// This step's wheel command c ∈ [−1, 1] before motor noise.
     pub command: F32s,
+    /// The centre (SPEC §10: it changes under drive only).
+    pub x: F32s,
+    pub y: F32s,
+    /// Whether this step's move was blocked (under drive).
+    pub blocked: Mask,
 }
 
 impl RobotLanes {
-    /// SPEC §5 step 1: at `heading`, every potential 0, silent.
-    pub fn at_start(heading: F32s) -> RobotLanes {
+    /// SPEC §5 step 1: at `heading` and the centre (`x`, `y`), every
+    /// potential 0, silent.
+    pub fn at_start(heading: F32s, x: F32s, y: F32s) -> RobotLanes {
         RobotLanes {
             heading,
             input: [F32s::splat(0.0); INPUT_NEURONS],
@@ -42,6 +48,9 @@ impl RobotLanes {
             sensors: U32s::splat(0),
             senders: U32s::splat(0),
             command: F32s::splat(0.0),
+            x,
+            y,
+            blocked: Mask::splat(false),
         }
     }
 }

@@ -3,11 +3,15 @@
 
 use super::channel::{self, Candidate};
 use super::ctrnn::{self, NetworkLanes};
+use super::drive;
 use super::fitness::alignment_term;
 use super::kinematics::turn;
+use super::lanes::Mask;
 use super::lanes::{F32s, U32s, LANES};
 use super::random::{robot_draw, KeyLanes};
 use super::robot::RobotLanes;
+use crate::model::motion::{self, Point};
+use crate::model::params::{MEASURE_FLOCK, MESSAGE_HEADING, MOTION_DRIVE};
 use crate::model::random::{initial_heading, slot};
 use crate::model::{Geometry, Model, Network, Params, TrialKey};
 
@@ -22,6 +26,11 @@ pub struct TrialLanes<'m> {
     motor_draws: Vec<U32s>,
     candidates: Vec<Candidate>,
     fitness_sum: F32s,
+    /// Under drive: pass 1's candidates, the proposals, and the centres
+    /// at T/2 (for Φ).
+    seen: Vec<drive::Seen>,
+    proposals: Vec<(F32s, F32s)>,
+    half: Option<[Vec<Point>; LANES]>,
 }
 
 impl<'m> TrialLanes<'m> {
@@ -29,7 +38,11 @@ impl<'m> TrialLanes<'m> {
         let (params, geometry) = (&model.params, &model.geometry);
         let n = params.robots as usize;
         let robots = (0..n)
-            .map(|i| RobotLanes::at_start(F32s(keys.map(|k| initial_heading(k, i as u32)))))
+            .map(|i| {
+                let heading = F32s(keys.map(|k| initial_heading(k, i as u32)));
+                let at = geometry.positions[i];
+                RobotLanes::at_start(heading, F32s::splat(at.x as f32), F32s::splat(at.y as f32))
+            })
             .collect();
         TrialLanes {
             params,
@@ -45,6 +58,9 @@ impl<'m> TrialLanes<'m> {
             motor_draws: vec![U32s::splat(0); n],
             candidates: vec![Candidate::default(); n],
             fitness_sum: F32s::splat(0.0),
+            seen: vec![drive::Seen::default(); n],
+            proposals: vec![(F32s::splat(0.0), F32s::splat(0.0)); n],
+            half: None,
         }
     }
 
@@ -55,6 +71,9 @@ impl<'m> TrialLanes<'m> {
     /// Step `t` of SPEC §5; the headings afterwards are θ(t + 1).
     #[inline(always)]
     pub fn step(&mut self, t: u32) {
+        if self.params.motion == MOTION_DRIVE {
+            return self.step_drive(t);
+        }
         let n = self.robots.len();
         // 1. Who emits was set by the last step's outputs; each emitter draws its slot.
         for i in 0..n {
@@ -84,8 +103,159 @@ impl<'m> TrialLanes<'m> {
         }
     }
 
-    /// F_e of each lane: the mean of 1 − H_t/π over the second half.
+    /// Step `t` under drive (SPEC §10): the channel on the centres of
+    /// the step's start, the network, the proposals, the collisions, then
+    /// the term on θ(t + 1) and p(t + 1).
+    #[inline(always)]
+    fn step_drive(&mut self, t: u32) {
+        let n = self.robots.len();
+        for i in 0..n {
+            let [x, y, _, _] = robot_draw(&self.keys, t, i as u32);
+            self.motor_draws[i] = x;
+            self.slots[i] = y.map(slot);
+        }
+        for r in 0..n {
+            let mut me = self.robots[r];
+            let near = GroupLanes {
+                robots: &self.robots,
+                slots: &self.slots,
+                proposals: &self.proposals,
+            };
+            let (params, keys) = (self.params, &self.keys);
+            let receivers = U32s::splat(r as u32);
+            if params.message == MESSAGE_HEADING {
+                drive::receive::<true>(
+                    params,
+                    keys,
+                    t,
+                    receivers,
+                    self.slots[r],
+                    &mut me,
+                    &near,
+                    &mut self.seen,
+                );
+            } else {
+                drive::receive::<false>(
+                    params,
+                    keys,
+                    t,
+                    receivers,
+                    self.slots[r],
+                    &mut me,
+                    &near,
+                    &mut self.seen,
+                );
+            }
+            self.robots[r] = me;
+        }
+        for (robot, (x, proposal)) in self
+            .robots
+            .iter_mut()
+            .zip(self.motor_draws.iter().zip(&mut self.proposals))
+        {
+            ctrnn::update(self.params, &self.network, robot);
+            *proposal = drive::propose(self.params, robot, *x);
+        }
+        let near = GroupLanes {
+            robots: &self.robots,
+            slots: &self.slots,
+            proposals: &self.proposals,
+        };
+        let blocked: Vec<Mask> = (0..n)
+            .map(|i| {
+                let (px, py) = self.proposals[i];
+                drive::blocked(self.params, U32s::splat(i as u32), px, py, &near)
+            })
+            .collect();
+        for (i, robot) in self.robots.iter_mut().enumerate() {
+            let (px, py) = self.proposals[i];
+            drive::settle(robot, px, py, blocked[i]);
+        }
+        if t + 1 == self.steps / 2 {
+            self.half = Some(self.centres());
+        }
+        if t >= self.steps / 2 {
+            let term = if self.params.fitness_measure == MEASURE_FLOCK {
+                self.not_alone()
+            } else {
+                alignment_term(self.params, self.geometry, &self.robots)
+            };
+            self.fitness_sum = self.fitness_sum + term;
+        }
+    }
+
+    /// K of each lane on the current centres.
+    fn not_alone(&self) -> F32s {
+        let near = GroupLanes {
+            robots: &self.robots,
+            slots: &self.slots,
+            proposals: &self.proposals,
+        };
+        let n = self.robots.len();
+        let mut count = [0usize; LANES];
+        for (i, r) in self.robots.iter().enumerate() {
+            let found = drive::not_alone(self.params, U32s::splat(i as u32), r.x, r.y, &near);
+            for l in 0..LANES {
+                count[l] += found.0[l] as usize;
+            }
+        }
+        F32s(count.map(|c| motion::share_not_alone(n, c)))
+    }
+
+    /// Each lane's centres, in robot order.
+    pub fn centres(&self) -> [Vec<Point>; LANES] {
+        std::array::from_fn(|l| {
+            self.robots
+                .iter()
+                .map(|r| Point {
+                    x: r.x.0[l],
+                    y: r.y.0[l],
+                })
+                .collect()
+        })
+    }
+
+    /// F_e of each lane: the mean of the step terms over the second half;
+    /// under `measure = flock`, times Φ.
     pub fn fitness(&self) -> F32s {
+        if self.params.fitness_measure == MEASURE_FLOCK {
+            let (half, end) = (self.half.as_ref().expect("the trial ran"), self.centres());
+            return F32s(std::array::from_fn(|l| {
+                let travel = motion::travel(self.params, self.steps, &half[l], &end[l]);
+                motion::flock(travel, self.fitness_sum.0[l], self.steps)
+            }));
+        }
         self.fitness_sum / (self.steps / 2) as f32
+    }
+}
+
+/// Lanes over groups under drive: every robot of lane l's group is near
+/// each of its robots (SPEC §10 allows every pair for small N).
+struct GroupLanes<'a> {
+    robots: &'a [RobotLanes],
+    slots: &'a [U32s],
+    proposals: &'a [(F32s, F32s)],
+}
+
+impl drive::Near for GroupLanes<'_> {
+    fn entries(&self) -> usize {
+        self.robots.len()
+    }
+
+    #[inline(always)]
+    fn entry(&self, e: usize) -> drive::Entry {
+        let r = &self.robots[e];
+        let (proposal_x, proposal_y) = self.proposals[e];
+        drive::Entry {
+            index: U32s::splat(e as u32),
+            x: r.x,
+            y: r.y,
+            emitting: r.emitting,
+            slot: self.slots[e],
+            message: r.message_out,
+            heading: r.heading,
+            proposal_x,
+            proposal_y,
+        }
     }
 }

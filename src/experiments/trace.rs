@@ -97,13 +97,19 @@ pub fn trace_each(
     let mut fitness_sum = 0.0f32;
     let mut messages = MessageSummary::default();
     let mut headings = Vec::with_capacity(model.params.robots as usize);
+    let (mut centres, mut half) = (vec![], vec![]);
     evaluator.record_each(genotype, key, &mut |t, step| {
         headings.clear();
         headings.extend(step.iter().map(|r| r.heading));
         let spread = model.spread(&headings);
         let p = polarisation(&headings);
+        centres.clear();
+        centres.extend(step.iter().map(StepRecord::centre));
         if t >= steps / 2 {
-            fitness_sum += model.fitness_term(&headings);
+            fitness_sum += model.fitness_term(&headings, &centres);
+        }
+        if t + 1 == steps / 2 {
+            half.clone_from(&centres);
         }
         for (i, r) in step.iter().enumerate() {
             let emitted = r.flags & 1;
@@ -140,7 +146,7 @@ pub fn trace_each(
         Ok(())
     })?;
     Ok(TraceSummary {
-        fitness: fitness_sum / (steps / 2) as f32,
+        fitness: model.fitness_of(fitness_sum, &half, &centres),
         messages,
     })
 }

@@ -4,12 +4,14 @@
 pub mod genotype;
 pub mod geometry;
 pub mod metrics;
+pub mod motion;
 pub mod params;
 pub mod random;
 pub mod sigmoid;
 
 pub use genotype::{Genotype, Network};
 pub use geometry::Geometry;
+pub use motion::Point;
 pub use params::Params;
 pub use random::TrialKey;
 
@@ -51,11 +53,27 @@ impl Model {
                 "earshot: no two robots of this layout are in each other's earshot",
             ));
         }
-        Ok(Model {
+        let model = Model {
             params: Params::new(&config),
             geometry,
             config,
-        })
+        };
+        if model.drives() {
+            // SPEC §10: robots are discs that never overlap.
+            let centres = model.start_centres();
+            let mut cells = motion::Cells::new(&model.params);
+            cells.fill(&centres);
+            if let Some((i, j)) = cells.any_closer(&centres, model.params.contact2_m2) {
+                return Err(Error::config(
+                    "arena.spacing_m",
+                    format!(
+                        "robots {i} and {j} of this layout overlap (closer than 2 · arena.body_radius_m); \
+                         under arena.motion = drive the bodies must not"
+                    ),
+                ));
+            }
+        }
+        Ok(model)
     }
 
     /// H_t of one group's headings, under `fitness.pairs` (SPEC §7).
@@ -72,14 +90,44 @@ impl Model {
             && self.config.fitness.pairs == crate::config::FitnessPairs::Max
     }
 
-    /// One step's term of F_e for one group: 1 − H_t/π, or R under
-    /// `fitness.measure = order`. The CPU path computes the same for
-    /// LANES groups at once (src/cpu/fitness.rs).
-    pub fn fitness_term(&self, headings: &[f32]) -> f32 {
+    /// One step's term of F_e for one group: 1 − H_t/π, R under
+    /// `fitness.measure = order`, or K on `centres` (robot order) under
+    /// `flock` (SPEC §10). The CPU path computes the same for LANES groups
+    /// at once (src/cpu/fitness.rs).
+    pub fn fitness_term(&self, headings: &[f32], centres: &[Point]) -> f32 {
         match self.config.fitness.measure {
             crate::config::FitnessMeasure::Spread => metrics::alignment(self.spread(headings)),
             crate::config::FitnessMeasure::Order => metrics::order(headings),
+            crate::config::FitnessMeasure::Flock => motion::not_alone(&self.params, centres),
         }
+    }
+
+    /// F_e from the sum of the second half's terms, and under `flock` the
+    /// centres at T/2 and T (SPEC §10).
+    pub fn fitness_of(&self, term_sum: f32, half: &[Point], end: &[Point]) -> f32 {
+        let steps = self.steps();
+        if self.config.fitness.measure == crate::config::FitnessMeasure::Flock {
+            let travel = motion::travel(&self.params, steps, half, end);
+            return motion::flock(travel, term_sum, steps);
+        }
+        term_sum / (steps / 2) as f32
+    }
+
+    /// Whether robots drive (SPEC §10).
+    pub fn drives(&self) -> bool {
+        self.config.arena.motion == crate::config::Motion::Drive
+    }
+
+    /// The layout's centres rounded once to f32: p(0) (SPEC §10).
+    pub fn start_centres(&self) -> Vec<Point> {
+        self.geometry
+            .positions
+            .iter()
+            .map(|p| Point {
+                x: p.x as f32,
+                y: p.y as f32,
+            })
+            .collect()
     }
 
     pub fn decode(&self, genotype: &Genotype) -> Network {

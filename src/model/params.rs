@@ -1,6 +1,8 @@
 //! The per-step constants of SPEC §2–5, rounded once to f32 for both backends.
 
-use crate::config::{Config, Emission, FitnessMeasure, FitnessPairs, Medium, Message, MotorNoise};
+use crate::config::{
+    Config, Emission, FitnessMeasure, FitnessPairs, Medium, Message, Motion, MotorNoise,
+};
 
 /// A field's WGSL type and how a value of it is written as a WGSL literal.
 pub trait WgslField {
@@ -94,7 +96,7 @@ params! {
         pub medium: u32,
         /// PAIRS_MAX, PAIRS_MEAN or PAIRS_EARSHOT.
         pub fitness_pairs: u32,
-        /// MEASURE_SPREAD (1 − H_t/π) or MEASURE_ORDER (R).
+        /// MEASURE_SPREAD (1 − H_t/π), MEASURE_ORDER (R) or MEASURE_FLOCK (Φ · K).
         pub fitness_measure: u32,
         pub range_m: f32,
         pub distance_noise_m: f32,
@@ -121,6 +123,36 @@ params! {
         pub heading_noise_rad: f32,
         /// S1..S8, relative to the heading.
         pub sensor_bearing_rad: [f32; 8],
+        /// MOTION_SPIN or MOTION_DRIVE (SPEC §10); the fields below are
+        /// read under drive only.
+        pub motion: u32,
+        /// A = f32(1 − f): the share of the wheel speeds left for steering.
+        pub steer_share: f32,
+        /// V = f32(f · v_max · dt): a step's forward move.
+        pub step_m: f32,
+        /// R2 = f32(R²): a third robot's centre this close (squared) to a
+        /// line of sight blocks it.
+        pub body_radius2_m2: f32,
+        /// D2 = f32((2R)²): two centres never come closer (squared).
+        pub contact2_m2: f32,
+        /// Rg2 = f32(range_m²): a robot with another this close (squared)
+        /// is not alone (K).
+        pub range2_m2: f32,
+        /// p_loss = L0 + L1·clamp((d − d0)·m, 0, 1): L0 ...
+        pub loss_near: f32,
+        /// ... L1 ...
+        pub loss_span: f32,
+        /// ... d0 ...
+        pub loss_near_m: f32,
+        /// ... and m = 1 / (loss_far_m − loss_near_m).
+        pub loss_slope: f32,
+        /// Only senders closer than this (squared) can be candidates:
+        /// (range_m + distance_noise_m + 1 mm)².
+        pub hear2_m2: f32,
+        /// The side of the neighbour cells: every robot a robot-step reads
+        /// (sender, occluder, blocker, neighbour for K) lies in its own
+        /// cell or one of the 8 around it.
+        pub cell_m: f32,
     }
 }
 
@@ -141,13 +173,29 @@ selectors! {
     pub const AS_SENT: u32 = 0xFFFF_FFFF;
     pub const MESSAGE_NETWORK: u32 = 0;
     pub const MESSAGE_HEADING: u32 = 1;
+    pub const MEASURE_FLOCK: u32 = 2;
+    pub const MOTION_SPIN: u32 = 0;
+    pub const MOTION_DRIVE: u32 = 1;
 }
+
+/// SPEC §10: each cutoff of the neighbour search is this much wider
+/// than the model's, so that f32 rounding never leaves out a robot that counts.
+pub const CUTOFF_MARGIN_M: f64 = 1e-3;
 
 impl Params {
     pub fn new(config: &Config) -> Params {
         let a = &config.arena;
         let c = &config.channel;
         let radians = |deg: f64| (deg * std::f64::consts::PI / 180.0) as f32;
+        let f = a.forward_speed;
+        let step_m = f * a.max_wheel_speed_m_s * a.dt_s;
+        // SPEC §10's cutoffs, each 1 mm wider against f32 rounding: a
+        // sender, its occluders, a blocker, a neighbour after the move.
+        let hear_m = c.range_m + c.distance_noise_m + CUTOFF_MARGIN_M;
+        let cell_m = (hear_m + a.body_radius_m)
+            .max(2.0 * a.body_radius_m + 2.0 * step_m)
+            .max(c.range_m + 2.0 * step_m)
+            + 2.0 * CUTOFF_MARGIN_M;
         Params {
             robots: a.robots,
             medium: match c.medium {
@@ -163,6 +211,7 @@ impl Params {
             fitness_measure: match config.fitness.measure {
                 FitnessMeasure::Spread => MEASURE_SPREAD,
                 FitnessMeasure::Order => MEASURE_ORDER,
+                FitnessMeasure::Flock => MEASURE_FLOCK,
             },
             range_m: c.range_m as f32,
             distance_noise_m: c.distance_noise_m as f32,
@@ -190,6 +239,21 @@ impl Params {
             },
             heading_noise_rad: radians(c.heading_noise),
             sensor_bearing_rad: c.sensor_bearings_deg.map(radians),
+            motion: match a.motion {
+                Motion::Spin => MOTION_SPIN,
+                Motion::Drive => MOTION_DRIVE,
+            },
+            steer_share: (1.0 - f) as f32,
+            step_m: step_m as f32,
+            body_radius2_m2: (a.body_radius_m * a.body_radius_m) as f32,
+            contact2_m2: (4.0 * a.body_radius_m * a.body_radius_m) as f32,
+            range2_m2: (c.range_m * c.range_m) as f32,
+            loss_near: c.loss_near as f32,
+            loss_span: (c.loss_far - c.loss_near) as f32,
+            loss_near_m: c.loss_near_m as f32,
+            loss_slope: (1.0 / (c.loss_far_m - c.loss_near_m)) as f32,
+            hear2_m2: hear_m.powi(2) as f32,
+            cell_m: cell_m as f32,
         }
     }
 }

@@ -243,15 +243,17 @@ pub fn player(
 fn trial_fitness(model: &Model, records: &[StepRecord]) -> f32 {
     let n = model.params.robots as usize;
     let steps = model.steps() as usize;
+    let centres = |step: &[StepRecord]| step.iter().map(StepRecord::centre).collect::<Vec<_>>();
     let sum: f32 = records
         .chunks(n)
         .skip(steps / 2)
         .map(|step| {
             let headings: Vec<f32> = step.iter().map(|r| r.heading).collect();
-            model.fitness_term(&headings)
+            model.fitness_term(&headings, &centres(step))
         })
         .sum();
-    sum / (steps / 2) as f32
+    let at = |t: usize| centres(&records[(t - 1) * n..t * n]);
+    model.fitness_of(sum, &at(steps / 2), &at(steps))
 }
 
 /// "slotted medium, network messages, F_e from 1 − H_t/π (max over pairs)".
@@ -269,6 +271,7 @@ fn model_in_words(config: &crate::Config) -> String {
     };
     let measure = match config.fitness.measure {
         FitnessMeasure::Order => "R".to_owned(),
+        FitnessMeasure::Flock => "Φ × mean K".to_owned(),
         FitnessMeasure::Spread => format!(
             "1 − H_t/π ({} over pairs)",
             match config.fitness.pairs {
@@ -278,7 +281,13 @@ fn model_in_words(config: &crate::Config) -> String {
             }
         ),
     };
-    format!("{medium} medium, {message}, F_e from {measure}")
+    let motion = match config.arena.motion {
+        crate::config::Motion::Spin => String::new(),
+        crate::config::Motion::Drive => {
+            format!(", driving at {} of full speed", config.arena.forward_speed)
+        }
+    };
+    format!("{medium} medium, {message}, F_e from {measure}{motion}")
 }
 
 /// The detail robots, ascending: all up to `DETAIL_ALL`, else up to
@@ -326,7 +335,7 @@ fn robot_details(model: &Model, genotype: &Genotype, records: &[StepRecord]) -> 
     let robots = detail_robots(&model.geometry.positions);
     let mut details = vec![];
     for chunk in robots.chunks(LANES) {
-        let mut state = RobotLanes::at_start(F32s::splat(0.0));
+        let mut state = RobotLanes::at_start(F32s::splat(0.0), F32s::splat(0.0), F32s::splat(0.0));
         let mut rates = vec![vec![0u8; steps * NEURONS]; chunk.len()];
         let mut commands = vec![vec![0f32; steps]; chunk.len()];
         for t in 0..steps {

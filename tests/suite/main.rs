@@ -5,6 +5,7 @@ mod cli;
 mod ctrnn;
 mod curriculum;
 mod determinism;
+mod drive;
 mod evolve;
 mod experiments;
 mod export;

@@ -60,7 +60,7 @@ pub fn random_genotypes(count: u32, seed: u32) -> Vec<Genotype> {
 
 /// A robot with the given heading in every lane, silent, all else 0.
 pub fn robot(heading: f32) -> RobotLanes {
-    RobotLanes::at_start(F32s::splat(heading))
+    RobotLanes::at_start(F32s::splat(heading), F32s::splat(0.0), F32s::splat(0.0))
 }
 
 pub fn emitting(heading: f32, message: u32) -> RobotLanes {

@@ -10,6 +10,7 @@
 //! mappings give the same bits (tests/suite/swarm.rs).
 
 mod channel;
+pub mod drive;
 
 use rayon::prelude::*;
 
@@ -27,7 +28,7 @@ use channel::{receive_block, signal, BlockEarshot, Broadcast};
 
 /// Blocks of LANES robots per parallel task: enough work to outweigh a
 /// task's cost at every N the mapping is used for.
-const TASK_BLOCKS: usize = 16;
+pub(crate) const TASK_BLOCKS: usize = 16;
 
 /// What a trial reads and never changes.
 struct Fixed<'m> {
@@ -71,7 +72,20 @@ impl<'m> SwarmTrial<'m> {
         let blocks: Vec<RobotLanes> = earshot
             .robots
             .iter()
-            .map(|robots| RobotLanes::at_start(robots.map_f32(|r| initial_heading(key, r))))
+            .map(|robots| {
+                let at = |r: u32, f: fn(glam::DVec2) -> f64| {
+                    model
+                        .geometry
+                        .positions
+                        .get(r as usize)
+                        .map_or(0.0, |&p| f(p) as f32)
+                };
+                RobotLanes::at_start(
+                    robots.map_f32(|r| initial_heading(key, r)),
+                    robots.map_f32(|r| at(r, |p| p.x)),
+                    robots.map_f32(|r| at(r, |p| p.y)),
+                )
+            })
             .collect();
         let places = blocks.len() * LANES;
         let headings = blocks.iter().flat_map(|b| b.heading.0).take(n).collect();
@@ -161,6 +175,8 @@ impl<'m> SwarmTrial<'m> {
                     sensors: block.sensors.0[l],
                     senders: block.senders.0[l],
                     flags: sent[b * LANES + l] | block.message_in.0[l] << 4,
+                    x: block.x.0[l],
+                    y: block.y.0[l],
                 };
             }
         }
@@ -182,9 +198,10 @@ impl Fixed<'_> {
     /// The fitness term of headings by place.
     fn term(&self, headings: &[f32]) -> f32 {
         if self.model.term_reads_a_set() {
-            return self.model.fitness_term(headings);
+            return self.model.fitness_term(headings, &[]);
         }
-        self.model.fitness_term(&self.earshot.by_robot(headings))
+        self.model
+            .fitness_term(&self.earshot.by_robot(headings), &[])
     }
 }
 

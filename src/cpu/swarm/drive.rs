@@ -1,0 +1,359 @@
+//! SPEC §10 for one large group (the swarm mapping under drive): lane l of
+//! block b is robot LANES·b + l, threads take runs of blocks. Each step
+//! bins the centres into neighbour cells (`model::motion::Cells`, a
+//! counting sort), and each robot reads only the robots of its 3 × 3
+//! cells: the channel, then (once every proposal is known) the
+//! collisions, then K on the new centres. A robot-step costs O(its
+//! neighbours). The per-lane arithmetic is src/cpu/drive.rs's, as in lanes
+//! over groups, so the same bits (tests/suite/drive.rs).
+
+use rayon::prelude::*;
+
+use super::TASK_BLOCKS;
+use crate::cpu::ctrnn::{self, NetworkLanes};
+use crate::cpu::drive::{self, Entry, Near, Seen};
+use crate::cpu::lanes::{each, F32s, Mask, U32s, LANES};
+use crate::cpu::random::{robot_draws, KeyLanes};
+use crate::cpu::robot::RobotLanes;
+use crate::evaluator::{StepRecord, BLOCKED};
+use crate::model::motion::{self, Cells, Point};
+use crate::model::params::{MEASURE_FLOCK, MESSAGE_HEADING};
+use crate::model::random::{initial_heading, slot};
+use crate::model::{Model, Network, TrialKey};
+
+/// What every robot sends and where it stands at the step's start, by
+/// index, and (once known) its proposal.
+#[derive(Default)]
+struct Snapshot {
+    centres: Vec<Point>,
+    emitting: Vec<bool>,
+    slots: Vec<u32>,
+    messages: Vec<u32>,
+    headings: Vec<f32>,
+    proposals: Vec<Point>,
+}
+
+pub struct DriveSwarm<'m> {
+    model: &'m Model,
+    network: NetworkLanes,
+    keys: KeyLanes,
+    n: usize,
+    blocks: Vec<RobotLanes>,
+    cells: Cells,
+    snapshot: Snapshot,
+    motor_draws: Vec<U32s>,
+    half: Vec<Point>,
+    fitness_sum: f32,
+}
+
+/// Each lane's robots of the 3 × 3 cells around it, side by side.
+struct CellLanes<'a> {
+    lists: [Vec<u32>; LANES],
+    longest: usize,
+    snapshot: &'a Snapshot,
+    /// Where entries stand: the step's start, or (for K) the centres after it.
+    centres: &'a [Point],
+}
+
+impl<'a> CellLanes<'a> {
+    fn new(
+        cells: &Cells,
+        block: &RobotLanes,
+        snapshot: &'a Snapshot,
+        centres: &'a [Point],
+    ) -> Self {
+        let lists: [Vec<u32>; LANES] = std::array::from_fn(|l| {
+            let at = Point {
+                x: block.x.0[l],
+                y: block.y.0[l],
+            };
+            cells.around(at).collect()
+        });
+        CellLanes {
+            longest: lists.iter().map(Vec::len).max().unwrap_or(0),
+            lists,
+            snapshot,
+            centres,
+        }
+    }
+}
+
+impl Near for CellLanes<'_> {
+    fn entries(&self) -> usize {
+        self.longest
+    }
+
+    #[inline(always)]
+    fn entry(&self, e: usize) -> Entry {
+        let mut entry = Entry::far();
+        let s = self.snapshot;
+        for l in 0..LANES {
+            let Some(&j) = self.lists[l].get(e) else {
+                continue;
+            };
+            let j_ = j as usize;
+            entry.index.0[l] = j;
+            entry.x.0[l] = self.centres[j_].x;
+            entry.y.0[l] = self.centres[j_].y;
+            entry.emitting.0[l] = s.emitting[j_];
+            entry.slot.0[l] = s.slots[j_];
+            entry.message.0[l] = s.messages[j_];
+            entry.heading.0[l] = s.headings[j_];
+            if let Some(p) = s.proposals.get(j_) {
+                entry.proposal_x.0[l] = p.x;
+                entry.proposal_y.0[l] = p.y;
+            }
+        }
+        entry
+    }
+}
+
+impl<'m> DriveSwarm<'m> {
+    pub fn new(model: &'m Model, network: &Network, key: TrialKey) -> Self {
+        let n = model.params.robots as usize;
+        let centres = model.start_centres();
+        let blocks = (0..n.div_ceil(LANES))
+            .map(|b| {
+                // Lanes past the last robot stand far away and never emit.
+                let at = |l: usize| centres.get(b * LANES + l).copied();
+                RobotLanes::at_start(
+                    F32s(each(|l| initial_heading(key, (b * LANES + l) as u32))),
+                    F32s(each(|l| at(l).map_or(f32::INFINITY, |p| p.x))),
+                    F32s(each(|l| at(l).map_or(f32::INFINITY, |p| p.y))),
+                )
+            })
+            .collect();
+        DriveSwarm {
+            model,
+            network: NetworkLanes::new(&[network; LANES]),
+            keys: KeyLanes {
+                seed: U32s::splat(key.seed),
+                trial: U32s::splat(key.trial),
+            },
+            n,
+            blocks,
+            cells: Cells::new(&model.params),
+            snapshot: Snapshot::default(),
+            motor_draws: vec![],
+            half: vec![],
+            fitness_sum: 0.0,
+        }
+    }
+
+    fn robots(b: usize) -> U32s {
+        U32s(each(|l| (b * LANES + l) as u32))
+    }
+
+    /// What each robot sends at the coming step, as `StepRecord::flags`
+    /// holds it: bit 0 emits, bits 1–3 its message.
+    pub fn sending(&self) -> Vec<u32> {
+        let sent = |b: &RobotLanes| {
+            each::<u32, LANES>(|l| b.emitting.0[l] as u32 | b.message_out.0[l] << 1)
+        };
+        self.blocks.iter().flat_map(sent).take(self.n).collect()
+    }
+
+    /// The centres, in robot order.
+    pub fn centres(&self) -> Vec<Point> {
+        let point = |b: &RobotLanes| {
+            each::<Point, LANES>(|l| Point {
+                x: b.x.0[l],
+                y: b.y.0[l],
+            })
+        };
+        self.blocks.iter().flat_map(point).take(self.n).collect()
+    }
+
+    fn headings(&self) -> Vec<f32> {
+        self.blocks
+            .iter()
+            .flat_map(|b| b.heading.0)
+            .take(self.n)
+            .collect()
+    }
+
+    /// The last step's records in robot order; `sent` as `sending` gave
+    /// it before the step.
+    pub fn records(&self, sent: &[u32]) -> Vec<StepRecord> {
+        (0..self.n)
+            .map(|i| {
+                let (b, l) = (&self.blocks[i / LANES], i % LANES);
+                StepRecord {
+                    heading: b.heading.0[l],
+                    command: b.command.0[l],
+                    sensors: b.sensors.0[l],
+                    senders: b.senders.0[l],
+                    flags: sent[i]
+                        | b.message_in.0[l] << 4
+                        | if b.blocked.0[l] { BLOCKED } else { 0 },
+                    x: b.x.0[l],
+                    y: b.y.0[l],
+                }
+            })
+            .collect()
+    }
+
+    /// Step `t` (SPEC §10), robots only.
+    pub fn step_robots(&mut self, t: u32) {
+        let params = &self.model.params;
+        let n = self.n;
+        // What every robot sends and where it stands, before anyone moves.
+        let centres = self.centres();
+        self.cells.fill(&centres);
+        let mut s = std::mem::take(&mut self.snapshot);
+        s.emitting.clear();
+        s.slots.clear();
+        s.messages.clear();
+        s.headings.clear();
+        s.proposals.clear();
+        self.motor_draws.clear();
+        for (b, block) in self.blocks.iter().enumerate() {
+            let [x, y, _, _] = robot_draws(&self.keys, t, Self::robots(b));
+            self.motor_draws.push(x);
+            s.emitting.extend(block.emitting.0);
+            s.slots.extend(y.0.map(slot));
+            s.messages.extend(block.message_out.0);
+            s.headings.extend(block.heading.0);
+        }
+        s.centres = centres;
+        let (cells, keys, net) = (&self.cells, &self.keys, &self.network);
+        // Channel, network, proposals.
+        let snapshot = &s;
+        let proposals: Vec<(F32s, F32s)> = self
+            .blocks
+            .par_chunks_mut(TASK_BLOCKS)
+            .zip(self.motor_draws.par_chunks(TASK_BLOCKS))
+            .enumerate()
+            .flat_map_iter(|(k, (blocks, draws))| {
+                let mut scratch = vec![Seen::default(); 64];
+                let mut out = Vec::with_capacity(blocks.len());
+                for (i, (block, &x)) in blocks.iter_mut().zip(draws).enumerate() {
+                    let b = k * TASK_BLOCKS + i;
+                    let near = CellLanes::new(cells, block, snapshot, &snapshot.centres);
+                    if scratch.len() < near.longest {
+                        scratch.resize(near.longest, Seen::default());
+                    }
+                    let my_slot = U32s(each(|l| snapshot.slots[b * LANES + l]));
+                    let receivers = Self::robots(b);
+                    if params.message == MESSAGE_HEADING {
+                        drive::receive::<true>(
+                            params,
+                            keys,
+                            t,
+                            receivers,
+                            my_slot,
+                            block,
+                            &near,
+                            &mut scratch,
+                        );
+                    } else {
+                        drive::receive::<false>(
+                            params,
+                            keys,
+                            t,
+                            receivers,
+                            my_slot,
+                            block,
+                            &near,
+                            &mut scratch,
+                        );
+                    }
+                    ctrnn::update(params, net, block);
+                    out.push(drive::propose(params, block, x));
+                }
+                out
+            })
+            .collect();
+        s.proposals = proposals
+            .iter()
+            .flat_map(|(x, y)| {
+                each::<Point, LANES>(|l| Point {
+                    x: x.0[l],
+                    y: y.0[l],
+                })
+            })
+            .take(n)
+            .collect();
+        // Collisions against the centres and proposals of the step's start.
+        let snapshot = &s;
+        self.blocks
+            .par_iter_mut()
+            .zip(proposals.par_iter())
+            .enumerate()
+            .for_each(|(b, (block, &(px, py)))| {
+                let near = CellLanes::new(cells, block, snapshot, &snapshot.centres);
+                let blocked = drive::blocked(params, Self::robots(b), px, py, &near);
+                let real = Mask(each(|l| b * LANES + l < n));
+                drive::settle(block, px, py, blocked & real);
+            });
+        self.snapshot = s;
+    }
+
+    /// K on the current centres, through the cells of the step's start
+    /// (a robot within range after the step was within range + 2V before).
+    fn not_alone(&self) -> f32 {
+        let centres = self.centres();
+        let (params, n, cells, snapshot) =
+            (&self.model.params, self.n, &self.cells, &self.snapshot);
+        let count: usize = self
+            .blocks
+            .par_iter()
+            .enumerate()
+            .map(|(b, block)| {
+                // The lists come from where the robots stood before the step.
+                let start = RobotLanes {
+                    x: F32s(each(|l| {
+                        snapshot
+                            .centres
+                            .get(b * LANES + l)
+                            .map_or(f32::INFINITY, |p| p.x)
+                    })),
+                    y: F32s(each(|l| {
+                        snapshot
+                            .centres
+                            .get(b * LANES + l)
+                            .map_or(f32::INFINITY, |p| p.y)
+                    })),
+                    ..*block
+                };
+                let near = CellLanes::new(cells, &start, snapshot, &centres);
+                let found = drive::not_alone(params, Self::robots(b), block.x, block.y, &near);
+                (0..LANES)
+                    .filter(|&l| found.0[l] && b * LANES + l < n)
+                    .count()
+            })
+            .sum();
+        motion::share_not_alone(n, count)
+    }
+
+    /// Step `t` and its fitness term.
+    pub fn step(&mut self, t: u32) {
+        self.step_robots(t);
+        let steps = self.model.steps();
+        if t + 1 == steps / 2 {
+            self.half = self.centres();
+        }
+        if t >= steps / 2 {
+            self.fitness_sum += if self.model.params.fitness_measure == MEASURE_FLOCK {
+                self.not_alone()
+            } else {
+                self.model.fitness_term(&self.headings(), &[])
+            };
+        }
+    }
+
+    /// F_e of the trial.
+    pub fn fitness(&self) -> f32 {
+        self.model
+            .fitness_of(self.fitness_sum, &self.half, &self.centres())
+    }
+}
+
+/// A whole trial of one group under drive on the current thread pool; its F_e.
+pub fn run_drive(model: &Model, network: &Network, key: TrialKey) -> f32 {
+    let mut trial = DriveSwarm::new(model, network, key);
+    for t in 0..model.steps() {
+        trial.step(t);
+    }
+    trial.fitness()
+}

@@ -1,0 +1,402 @@
+//! SPEC §10: robots that drive. The per-step geometry, the kinematics,
+//! the collisions and the measures K and Φ, each an f32 function written
+//! operation by operation (no fused multiply-add, no platform call) so that
+//! both CPU mappings and the shaders (shaders/motion.wgsl) compute the
+//! same bits. The neighbour cells (`Cells`) let a robot-step visit only
+//! the robots near it.
+
+use std::f32::consts::TAU;
+
+use super::metrics::sin_cos;
+use super::random::unit;
+use super::Params;
+
+/// SPEC §10 `atan2(y, x)` ∈ [−π, π]: Cephes' atanf on the ratio of the
+/// smaller to the larger magnitude, one division a call.
+#[inline(always)]
+pub fn atan2(y: f32, x: f32) -> f32 {
+    let (ax, ay) = (x.abs(), y.abs());
+    if ax == 0.0 && ay == 0.0 {
+        return 0.0;
+    }
+    let swap = ay > ax;
+    let (n, m) = if swap { (ax, ay) } else { (ay, ax) };
+    let (b, t) = if n > 0.414_213_57 * m {
+        (0.785_398_2, (n - m) / (n + m))
+    } else {
+        (0.0, n / m)
+    };
+    let w = t * t;
+    let mut a = b
+        + ((((8.053_744_6e-2 * w - 1.387_768_5e-1) * w + 1.997_771_1e-1) * w - 3.333_295e-1)
+            * w
+            * t
+            + t);
+    if swap {
+        a = 1.570_796_4 - a;
+    }
+    if x < 0.0 {
+        a = std::f32::consts::PI - a;
+    }
+    if y < 0.0 {
+        a = -a;
+    }
+    a
+}
+
+/// A position in the plane, f32 state under drive.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Point {
+    pub x: f32,
+    pub y: f32,
+}
+
+/// Sender `s` as receiver `r` sees it at one step (SPEC §10 "Geometry, per
+/// step"): the offset and its square length.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Offset {
+    pub dx: f32,
+    pub dy: f32,
+    pub d2: f32,
+}
+
+impl Offset {
+    #[inline(always)]
+    pub fn between(r: Point, s: Point) -> Offset {
+        let (dx, dy) = (s.x - r.x, s.y - r.y);
+        Offset {
+            dx,
+            dy,
+            d2: dx * dx + dy * dy,
+        }
+    }
+
+    /// Third robot `k` hides s from r: its centre closer than R to the
+    /// segment, its projection strictly inside.
+    #[inline(always)]
+    pub fn hidden_by(&self, params: &Params, r: Point, k: Point) -> bool {
+        let (ex, ey) = (k.x - r.x, k.y - r.y);
+        let p = ex * self.dx + ey * self.dy;
+        let q = ex * self.dy - ey * self.dx;
+        0.0 < p && p < self.d2 && q * q < params.body_radius2_m2 * self.d2
+    }
+
+    /// The world bearing b_rs.
+    #[inline(always)]
+    pub fn bearing(&self) -> f32 {
+        atan2(self.dy, self.dx)
+    }
+}
+
+/// p_loss at distance `d` (SPEC §10).
+#[inline(always)]
+pub fn loss_probability(params: &Params, d: f32) -> f32 {
+    params.loss_near
+        + params.loss_span * ((d - params.loss_near_m) * params.loss_slope).clamp(0.0, 1.0)
+}
+
+/// Adds 2π below 0, then subtracts it at 2π and above (SPEC §5 step 4).
+#[inline(always)]
+pub fn wrap_tau(theta: f32) -> f32 {
+    let theta = if theta < 0.0 { theta + TAU } else { theta };
+    if theta >= TAU {
+        theta - TAU
+    } else {
+        theta
+    }
+}
+
+/// The noisy, clamped wheel command c' of SPEC §5 step 4 from command `c`
+/// and motor draw `x` (additive or multiplicative noise, SPEC §9.8).
+#[inline(always)]
+pub fn noisy_command(params: &Params, command: f32, x: u32) -> f32 {
+    let noise = (unit(x) * 2.0 - 1.0) * params.motor_noise;
+    let c = if params.motor_noise_kind == super::params::NOISE_MULTIPLICATIVE {
+        command * (1.0 + noise)
+    } else {
+        command + noise
+    };
+    // f32::clamp(−1, 1) as the selects of the CPU path: a NaN stays NaN.
+    let c = if c < -1.0 { -1.0 } else { c };
+    if c > 1.0 {
+        1.0
+    } else {
+        c
+    }
+}
+
+/// SPEC §10 "Kinematics": the heading after the step and the proposed
+/// centre, from the noisy command `c` (`noisy_command`).
+#[inline(always)]
+pub fn drive(params: &Params, heading: f32, at: Point, c: f32) -> (f32, Point) {
+    let a = params.steer_share * c;
+    let turn = (((2.0 * a) * params.max_wheel_speed_m_s) / params.axle_m) * params.dt_s;
+    let (sn, cs) = sin_cos(wrap_tau(heading + 0.5 * turn));
+    let proposal = Point {
+        x: at.x + params.step_m * cs,
+        y: at.y + params.step_m * sn,
+    };
+    (wrap_tau(heading + turn), proposal)
+}
+
+/// The two wheel speeds in m/s of command `c` under drive: v_R = v_max·(f + a),
+/// v_L = v_max·(f − a) with a = A·c (in f64, for the firmware).
+pub fn wheel_speeds(forward_speed: f64, max_wheel_speed: f64, c: f64) -> (f64, f64) {
+    let a = (1.0 - forward_speed) * c;
+    (
+        max_wheel_speed * (forward_speed + a),
+        max_wheel_speed * (forward_speed - a),
+    )
+}
+
+/// Squared distance of two centres, each square one product.
+#[inline(always)]
+pub fn distance2(a: Point, b: Point) -> f32 {
+    let (u, v) = (a.x - b.x, a.y - b.y);
+    u * u + v * v
+}
+
+/// SPEC §10 "Collisions": robot i's proposal `mine` is blocked by robot j
+/// at `other` proposing `theirs`.
+#[inline(always)]
+pub fn blocks(params: &Params, mine: Point, other: Point, theirs: Point) -> bool {
+    distance2(mine, other) < params.contact2_m2 || distance2(mine, theirs) < params.contact2_m2
+}
+
+/// Travel Φ of SPEC §10 from the centres at T/2 and at T, in robot order.
+pub fn travel(params: &Params, steps: u32, half: &[Point], end: &[Point]) -> f32 {
+    if params.step_m == 0.0 {
+        return 0.0;
+    }
+    let (mut dx, mut dy) = (0.0f32, 0.0f32);
+    for (h, e) in half.iter().zip(end) {
+        dx += e.x - h.x;
+        dy += e.y - h.y;
+    }
+    let most = (half.len() as f32 * params.step_m) * (steps / 2) as f32;
+    ((dx * dx + dy * dy).sqrt() / most).min(1.0)
+}
+
+/// F_e under `measure = flock`: Φ times the mean of K over the second half
+/// (`k_sum`, the sum of K(t + 1) for t in T/2..T).
+pub fn flock(travel: f32, k_sum: f32, steps: u32) -> f32 {
+    travel * (k_sum / (steps / 2) as f32)
+}
+
+/// K of one group: the share of robots with another within range_m.
+#[inline(always)]
+pub fn share_not_alone(robots: usize, not_alone: usize) -> f32 {
+    not_alone as f32 / robots as f32
+}
+
+/// K of one group on `centres` (robot order), through the neighbour cells.
+pub fn not_alone(params: &Params, centres: &[Point]) -> f32 {
+    let mut cells = Cells::new(params);
+    cells.fill(centres);
+    let count = centres
+        .iter()
+        .enumerate()
+        .filter(|&(i, &p)| {
+            cells
+                .around(p)
+                .any(|j| j as usize != i && distance2(p, centres[j as usize]) < params.range2_m2)
+        })
+        .count();
+    share_not_alone(centres.len(), count)
+}
+
+/// The neighbour cells of one group at one step: a hashed grid of squares
+/// of side `Params::cell_m`, its buckets filled by a counting sort in robot
+/// order, so that a bucket lists its robots by index whatever the order of
+/// filling. Every robot within `cell_m` of a point lies in one of the
+/// point's 3 × 3 cells; `around` visits their buckets once each.
+#[derive(Clone, Debug, Default)]
+pub struct Cells {
+    cell_m: f32,
+    mask: u32,
+    /// Bucket b's robots are `members[starts[b]..starts[b + 1]]`.
+    starts: Vec<u32>,
+    members: Vec<u32>,
+}
+
+/// The buckets of a group of `robots`: the power of two at or above N.
+pub fn buckets(robots: u32) -> u32 {
+    robots.next_power_of_two().max(2)
+}
+
+/// The cell of a coordinate: ⌊x / cell_m⌋ (shaders/motion.wgsl's twin).
+#[inline(always)]
+pub fn cell_of(x: f32, cell_m: f32) -> i32 {
+    (x / cell_m).floor() as i32
+}
+
+/// The bucket of cell (cx, cy) of `mask + 1` buckets.
+#[inline(always)]
+pub fn bucket_of(cx: i32, cy: i32, mask: u32) -> u32 {
+    ((cx as u32).wrapping_mul(0x9E37_79B1) ^ (cy as u32).wrapping_mul(0x85EB_CA77)) & mask
+}
+
+impl Cells {
+    pub fn new(params: &Params) -> Cells {
+        let b = buckets(params.robots);
+        Cells {
+            cell_m: params.cell_m,
+            mask: b - 1,
+            starts: vec![0; b as usize + 1],
+            members: vec![0; params.robots as usize],
+        }
+    }
+
+    fn bucket(&self, p: Point) -> u32 {
+        bucket_of(
+            cell_of(p.x, self.cell_m),
+            cell_of(p.y, self.cell_m),
+            self.mask,
+        )
+    }
+
+    /// Bins `positions` (robot order) afresh.
+    pub fn fill(&mut self, positions: &[Point]) {
+        self.starts.iter_mut().for_each(|s| *s = 0);
+        for &p in positions {
+            let b = self.bucket(p) as usize;
+            self.starts[b + 1] += 1;
+        }
+        for b in 1..self.starts.len() {
+            self.starts[b] += self.starts[b - 1];
+        }
+        let mut next = self.starts.clone();
+        for (i, &p) in positions.iter().enumerate() {
+            let b = self.bucket(p) as usize;
+            self.members[next[b] as usize] = i as u32;
+            next[b] += 1;
+        }
+    }
+
+    /// The distinct buckets of the 3 × 3 cells around `p`.
+    pub fn buckets_around(&self, p: Point) -> ([u32; 9], usize) {
+        let (cx, cy) = (cell_of(p.x, self.cell_m), cell_of(p.y, self.cell_m));
+        let mut found = [0u32; 9];
+        let mut count = 0;
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                let b = bucket_of(cx.wrapping_add(dx), cy.wrapping_add(dy), self.mask);
+                if !found[..count].contains(&b) {
+                    found[count] = b;
+                    count += 1;
+                }
+            }
+        }
+        (found, count)
+    }
+
+    /// Every robot of the 3 × 3 cells around `p` (and of any cell sharing
+    /// their buckets), each once: a superset of those within `cell_m`.
+    pub fn around(&self, p: Point) -> impl Iterator<Item = u32> + '_ {
+        let (found, count) = self.buckets_around(p);
+        (0..count).flat_map(move |k| {
+            let b = found[k] as usize;
+            self.members[self.starts[b] as usize..self.starts[b + 1] as usize]
+                .iter()
+                .copied()
+        })
+    }
+
+    /// Whether some robot has another within `cell_m` whose squared
+    /// distance is below `limit2`.
+    pub fn any_closer(&self, positions: &[Point], limit2: f32) -> Option<(u32, u32)> {
+        positions.iter().enumerate().find_map(|(i, &p)| {
+            self.around(p)
+                .find(|&j| j as usize != i && distance2(p, positions[j as usize]) < limit2)
+                .map(|j| (i as u32, j))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bits(x: u32) -> f32 {
+        f32::from_bits(x)
+    }
+
+    #[test]
+    fn sin_cos_meets_the_specs_vectors() {
+        for (x, s, c) in [
+            (0x3a83126f, 0x3a83126e, 0x3f7ffff8),
+            (0x3f800000, 0x3f576aa4, 0x3f0a5140),
+            (0x40200000, 0x3f193579, 0xbf4d17bf),
+            (0x40490fdb, 0xb3bbbd2e, 0xbf800000),
+            (0x40b00000, 0xbf349e4a, 0x3f356b62),
+            (0x40c90fda, 0xb4a22169, 0x3f800000),
+        ] {
+            let (sn, cs) = sin_cos(bits(x));
+            assert_eq!((sn.to_bits(), cs.to_bits()), (s, c), "x = {x:08x}");
+        }
+    }
+
+    #[test]
+    fn atan2_meets_the_specs_vectors() {
+        for (y, x, a) in [
+            (0x3dcccccd, 0x3e800000, 0x3ec2d1bb),
+            (0x3e4ccccd, 0xbd4ccccd, 0x3fe86b51),
+            (0xbcf5c28f, 0xbe4ccccd, 0xc03f8871),
+            (0xbe800000, 0x3c23d70a, 0xbfc3f1d5),
+            (0x00000000, 0xbdcccccd, 0x40490fdb),
+            (0xb3d6bf95, 0xbdcccccd, 0xc0490fd7),
+        ] {
+            assert_eq!(atan2(bits(y), bits(x)).to_bits(), a, "({y:08x}, {x:08x})");
+        }
+        assert_eq!(atan2(0.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn atan2_is_within_3_ulp_of_the_library() {
+        let mut v = 12345u32;
+        let mut draw = || {
+            v = super::super::random::pcg4d([v, 1, 2, 3])[0];
+            (unit(v) * 2.0 - 1.0) * 0.5
+        };
+        for _ in 0..100_000 {
+            let (y, x) = (draw(), draw());
+            let ours = atan2(y, x);
+            let exact = (y as f64).atan2(x as f64) as f32;
+            let ulps = (ours.to_bits() as i64 - exact.to_bits() as i64).abs();
+            assert!(ulps <= 3, "atan2({y}, {x}) = {ours}, library {exact}");
+        }
+    }
+
+    #[test]
+    fn cells_list_every_robot_near_a_point_once() {
+        let config = crate::config::Config::default();
+        let params = Params::new(&config);
+        let mut v = 7u32;
+        let mut draw = || {
+            v = super::super::random::pcg4d([v, 9, 9, 9])[0];
+            unit(v) * 3.0 - 1.5
+        };
+        let positions: Vec<Point> = (0..200)
+            .map(|_| Point {
+                x: draw(),
+                y: draw(),
+            })
+            .collect();
+        let mut cells = Cells::new(&Params {
+            robots: 200,
+            ..params
+        });
+        cells.fill(&positions);
+        for &p in &positions {
+            let mut seen: Vec<u32> = cells.around(p).collect();
+            let near: Vec<u32> = (0..200u32)
+                .filter(|&j| distance2(p, positions[j as usize]) < params.cell_m * params.cell_m)
+                .collect();
+            assert!(near.iter().all(|j| seen.contains(j)));
+            let all = seen.len();
+            seen.sort_unstable();
+            seen.dedup();
+            assert_eq!(seen.len(), all, "a robot listed twice");
+        }
+    }
+}
