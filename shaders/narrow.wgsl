@@ -157,3 +157,151 @@ fn run_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
     }
     end_dispatch(g, fitness_sum, t - chunk.first_step, true);
 }
+
+// SPEC §10 (robots that drive), one invocation per group: every pair in
+// index order, on the centres of the step's start; the network; the
+// proposals; the collisions; then the term on θ(t + 1) and p(t + 1).
+// Under `measure = flock` the last step leaves F_e itself (Φ times the
+// mean K), which the host reads as it is. Twin: src/cpu/trial.rs `step_drive`.
+@compute @workgroup_size(WORKGROUP)
+fn drive_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec3<u32>) {
+    let g = group_index(wg, li);
+    if (g >= chunk.groups) {
+        return;
+    }
+    let spec = groups[g];
+    var net = networks[spec.genotype];
+    var group: array<Robot, ROBOTS>;
+    for (var r = 0u; r < ROBOTS; r++) {
+        group[r] = robot_at_dispatch(spec.key, g, r);
+    }
+    var fitness_sum = fitness_at_dispatch(g);
+
+    let half = chunk.steps / 2u;
+    var t = chunk.first_step;
+    for (; t < chunk.first_step + chunk.step_count; t++) {
+        var signals: array<Signal, ROBOTS>;
+        var motor_draws: array<u32, ROBOTS>;
+        var centres: array<vec2<f32>, ROBOTS>;
+        for (var r = 0u; r < ROBOTS; r++) {
+            let draw = robot_draw(spec.key, t, r);
+            signals[r] = signal_of(group[r], draw.y);
+            motor_draws[r] = draw.x;
+            centres[r] = vec2<f32>(group[r].x, group[r].y);
+        }
+        var proposals: array<vec2<f32>, ROBOTS>;
+        var commands: array<f32, ROBOTS>;
+        var sent: array<u32, ROBOTS>;
+        var senders: array<u32, ROBOTS>;
+        var sensors: array<u32, ROBOTS>;
+        for (var r = 0u; r < ROBOTS; r++) {
+            var robot = group[r];
+            let heard = receive_drive(&signals, &centres, r, spec.key, t, robot.heading, (robot.flags >> 4u) & 7u);
+            sent[r] = robot.flags & 15u;
+            senders[r] = heard.z;
+            sensors[r] = heard.x;
+            let d = ctrnn_update(&net, &robot, heard.x, heard.y);
+            commands[r] = d.command;
+            proposals[r] = drive_robot(&robot, d.command, motor_draws[r]);
+            robot.flags = d.emitting | (d.message << 1u) | (heard.y << 4u);
+            group[r] = robot;
+        }
+        var headings: array<f32, ROBOTS>;
+        for (var i = 0u; i < ROBOTS; i++) {
+            var blocked = false;
+            for (var j = 0u; j < ROBOTS; j++) {
+                if (j != i && blocks(proposals[i], centres[j], proposals[j])) {
+                    blocked = true;
+                }
+            }
+            if (!blocked) {
+                group[i].x = proposals[i].x;
+                group[i].y = proposals[i].y;
+            }
+            if (t + 1u == half) {
+                group[i].half_x = group[i].x;
+                group[i].half_y = group[i].y;
+            }
+            headings[i] = group[i].heading;
+            if (chunk.record != 0u) {
+                let flags = sent[i] | (group[i].flags & 0x70u) | select(0u, BLOCKED, blocked);
+                record_step(t, g, i, StepRecord(group[i].heading, commands[i], sensors[i], flags, senders[i], group[i].x, group[i].y));
+            }
+        }
+        if (t >= half) {
+            if (PARAMS.fitness_measure == MEASURE_FLOCK) {
+                var count = 0u;
+                for (var i = 0u; i < ROBOTS; i++) {
+                    var found = false;
+                    for (var j = 0u; j < ROBOTS; j++) {
+                        if (j != i && distance2(vec2<f32>(group[i].x, group[i].y), vec2<f32>(group[j].x, group[j].y)) < PARAMS.range2_m2) {
+                            found = true;
+                        }
+                    }
+                    count += u32(found);
+                }
+                fitness_sum += f32(count) / f32(ROBOTS);
+            } else {
+                fitness_sum += alignment_term(&headings);
+            }
+        }
+        if (t + 1u == chunk.steps && PARAMS.fitness_measure == MEASURE_FLOCK) {
+            var dx = 0.0;
+            var dy = 0.0;
+            for (var i = 0u; i < ROBOTS; i++) {
+                dx += group[i].x - group[i].half_x;
+                dy += group[i].y - group[i].half_y;
+            }
+            fitness_sum = travel(dx, dy) * (fitness_sum / f32(half));
+        }
+    }
+
+    for (var r = 0u; r < ROBOTS; r++) {
+        leave_robot(g, r, group[r]);
+    }
+    end_dispatch(g, fitness_sum, t - chunk.first_step, true);
+}
+
+// SPEC §10's channel for receiver r of a group whose robots send
+// `signals` from `centres`: (sensor bits, latched message, senders).
+fn receive_drive(signals: ptr<function, array<Signal, ROBOTS>>, centres: ptr<function, array<vec2<f32>, ROBOTS>>, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3<u32> {
+    let me_at = (*centres)[r];
+    var candidates = 0u;
+    var seen = 0u;
+    var collided = 0u;
+    for (var s = 0u; s < ROBOTS; s++) {
+        if (s == r || (*signals)[s].emitting == 0u) {
+            continue;
+        }
+        let o = offset_between(me_at, (*centres)[s]);
+        if (o.d2 >= PARAMS.hear2_m2) {
+            continue;
+        }
+        if (!in_reach(drive_pair(o), pair_draw(key, t, r, s))) {
+            continue;
+        }
+        var hidden = false;
+        for (var k = 0u; k < ROBOTS; k++) {
+            if (k != r && k != s && hidden_by(o, me_at, (*centres)[k])) {
+                hidden = true;
+            }
+        }
+        if (!hidden) {
+            candidates |= 1u << s;
+            let bit = 1u << (*signals)[s].slot;
+            collided |= seen & bit;
+            seen |= bit;
+        }
+    }
+    let me = (*signals)[r];
+    var heard = nothing_heard(message_in);
+    var nearest_d2 = FAR_D2;
+    for (var s = 0u; s < ROBOTS; s++) {
+        if ((candidates & (1u << s)) == 0u) {
+            continue;
+        }
+        let o = offset_between(me_at, (*centres)[s]);
+        hear_drive(&heard, &nearest_d2, me, (*signals)[s], s, o.d2, drive_pair(o), pair_draw(key, t, r, s), collided, heading);
+    }
+    return vec3<u32>(heard.sensors, heard.message, heard.senders);
+}

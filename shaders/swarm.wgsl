@@ -26,6 +26,13 @@
 // atomicMax takes the largest.
 @group(0) @binding(11) var<storage, read_write> spreads: array<atomic<u32>>;
 
+// The layout's centres, robot r's at r (SPEC §1, rounded once to f32).
+@group(0) @binding(12) var<storage, read> centres: array<vec2<f32>>;
+
+fn start_centre(r: u32) -> vec2<f32> {
+    return centres[r];
+}
+
 // Columns of one `spread_rows` invocation under PAIRS_MAX.
 const COLUMNS: u32 = 4096u;
 

@@ -1,7 +1,8 @@
 // SPEC §5: what every thread layout of a trial shares. The robots' state
 // stays in the robots buffer between dispatches. The layouts' entry points
-// are in narrow.wgsl (N ≤ 32: `run_robots`, `run_groups`) and wide.wgsl
-// (`run_workgroup`). Twin: src/cpu/trial.rs.
+// are in narrow.wgsl (N ≤ 32: `run_robots`, `run_groups`, `drive_groups`),
+// wide.wgsl (`run_workgroup`) and swarm.wgsl. Each defines
+// `start_centre(r)`, robot r's centre in the layout. Twin: src/cpu/trial.rs.
 
 // Mirrors `gpu_align::gpu::buffers::RobotState`.
 struct Robot {
@@ -12,6 +13,12 @@ struct Robot {
     heading: f32,
     // Bit 0: emits at the next step; bits 1–3 its message; bits 4–6 the latched message input.
     flags: u32,
+    // The centre (it changes under drive only, SPEC §10), and where it
+    // stood at T/2 (for Φ).
+    x: f32,
+    y: f32,
+    half_x: f32,
+    half_y: f32,
 }
 
 // Mirrors `gpu_align::gpu::buffers::GroupSpec`.
@@ -43,6 +50,8 @@ struct StepRecord {
     sensors: u32,
     flags: u32,
     senders: u32,
+    x: f32,
+    y: f32,
 }
 
 @group(0) @binding(1) var<storage, read> groups: array<Group>;
@@ -56,6 +65,10 @@ struct StepRecord {
 
 const CUT_SHORT: u32 = 0x80000000u;
 
+// StepRecord.flags: the step's move was blocked (SPEC §10). Mirrors
+// `gpu_align::evaluator::BLOCKED`.
+const BLOCKED: u32 = 0x80u;
+
 // The group `member` of workgroup `wg` works on.
 fn group_index(wg: vec3<u32>, member: u32) -> u32 {
     return (wg.x + wg.y * chunk.workgroups_x) * chunk.groups_per_workgroup + member;
@@ -65,6 +78,9 @@ fn group_index(wg: vec3<u32>, member: u32) -> u32 {
 fn start(key: TrialKey, r: u32) -> Robot {
     var robot: Robot;
     robot.heading = TAU * unit(robot_draw(key, INIT_STEP, r).x);
+    let at = start_centre(r);
+    robot.x = at.x;
+    robot.y = at.y;
     return robot;
 }
 
@@ -112,7 +128,7 @@ fn act(net: ptr<function, Network>, robot: ptr<function, Robot>, heard: vec3<u32
     let d = ctrnn_update(net, robot, heard.x, heard.y);
     (*robot).heading = turn((*robot).heading, d.command, motor_draw);
     (*robot).flags = d.emitting | (d.message << 1u) | (heard.y << 4u);
-    return StepRecord((*robot).heading, d.command, heard.x, sent | (heard.y << 4u), heard.z);
+    return StepRecord((*robot).heading, d.command, heard.x, sent | (heard.y << 4u), heard.z, (*robot).x, (*robot).y);
 }
 
 // After a dispatch's steps: `done` steps ran of chunk.step_count. A

@@ -116,3 +116,10 @@ fn run_workgroup(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id)
         end_dispatch(g, fitness_sum, t - chunk.first_step, r == 0u);
     }
 }
+
+// The layout's centres, robot r's at r (SPEC §1, rounded once to f32).
+@group(0) @binding(9) var<storage, read> centres: array<vec2<f32>>;
+
+fn start_centre(r: u32) -> vec2<f32> {
+    return centres[r];
+}

@@ -195,8 +195,8 @@ impl<'m> TrialLanes<'m> {
         let mut count = [0usize; LANES];
         for (i, r) in self.robots.iter().enumerate() {
             let found = drive::not_alone(self.params, U32s::splat(i as u32), r.x, r.y, &near);
-            for l in 0..LANES {
-                count[l] += found.0[l] as usize;
+            for (c, f) in count.iter_mut().zip(found.0) {
+                *c += f as usize;
             }
         }
         F32s(count.map(|c| motion::share_not_alone(n, c)))

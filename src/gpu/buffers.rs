@@ -14,6 +14,11 @@ pub struct RobotState {
     pub heading: f32,
     /// Bit 0: emits at the next step; bits 1–3 its message; bits 4–6 the latched message input.
     pub flags: u32,
+    /// The centre (SPEC §10), and where it stood at T/2.
+    pub x: f32,
+    pub y: f32,
+    pub half_x: f32,
+    pub half_y: f32,
 }
 
 /// A group as the kernel reads it. Mirrors `Group` in shaders/trial.wgsl.

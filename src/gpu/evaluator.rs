@@ -50,8 +50,17 @@ impl ThreadLayout {
     /// robot-steps/s there at N = 64 to 1024, docs/PERFORMANCE.md); the
     /// workgroup layout past 32 robots elsewhere; below, per group on a CPU
     /// adapter and per robot anywhere else.
-    pub fn for_adapter(ctx: &GpuContext, robots: u32) -> ThreadLayout {
+    /// Under drive (SPEC §10), per group up to 32 robots and the swarm
+    /// layout past them, on any adapter: the others do not run it.
+    pub fn for_adapter(ctx: &GpuContext, robots: u32, drives: bool) -> ThreadLayout {
         let cpu_like = ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        if drives {
+            return if robots > MAX_NARROW_ROBOTS {
+                ThreadLayout::Swarm
+            } else {
+                ThreadLayout::Groups
+            };
+        }
         if robots > ctx.max_robots() || (cpu_like && robots > MAX_NARROW_ROBOTS) {
             ThreadLayout::Swarm
         } else if robots > MAX_NARROW_ROBOTS {
@@ -81,9 +90,10 @@ impl ThreadLayout {
 
     /// The entry points, dispatched in this order (the swarm layout's
     /// phases of a step: shaders/swarm.wgsl).
-    fn entries(self) -> &'static [&'static str] {
+    fn entries(self, drives: bool) -> &'static [&'static str] {
         match self {
             ThreadLayout::Robots => &["run_robots"],
+            ThreadLayout::Groups if drives => &["drive_groups"],
             ThreadLayout::Groups => &["run_groups"],
             ThreadLayout::Workgroup => &["run_workgroup"],
             ThreadLayout::Swarm => &["emit", "act_swarm", "spread_rows", "add_term"],
@@ -103,8 +113,12 @@ impl ThreadLayout {
     /// of 7 per sender received, the CTRNN's ~200. The swarm layout's
     /// dispatches are one step each; its longest loop folds N shares
     /// (`add_term` under `mean` and `order`, checked in `with_options`).
-    fn loops_per_step(self, robots: u32, checked: bool) -> u64 {
+    fn loops_per_step(self, robots: u32, checked: bool, drives: bool) -> u64 {
         let n = robots as u64;
+        if drives && self == ThreadLayout::Groups {
+            // Every pair, its occluders and blockers: N³ at most, as if nothing unrolled.
+            return n * (200 + 12 * n + n * n);
+        }
         match (self, checked) {
             (ThreadLayout::Swarm, _) => n,
             (ThreadLayout::Workgroup, _) => 200 + 11 * n,
@@ -218,9 +232,16 @@ impl GpuEvaluator {
         model: Model,
         options: GpuOptions,
     ) -> Result<GpuEvaluator> {
+        let drives = model.drives();
         let layout = options
             .layout
-            .unwrap_or_else(|| ThreadLayout::for_adapter(&ctx, model.params.robots));
+            .unwrap_or_else(|| ThreadLayout::for_adapter(&ctx, model.params.robots, drives));
+        if drives && layout != ThreadLayout::Groups {
+            return Err(Error::DoesNotFit(format!(
+                "the {} layout does not run arena.motion = drive (use --gpu-layout groups, up to {MAX_NARROW_ROBOTS} robots, or --backend cpu)",
+                layout.name()
+            )));
+        }
         let folds = model.config.fitness.pairs == crate::config::FitnessPairs::Mean
             || model.config.fitness.measure == crate::config::FitnessMeasure::Order;
         if layout == ThreadLayout::Swarm
@@ -238,7 +259,7 @@ impl GpuEvaluator {
         let kernel = Kernel::new(&ctx, &model, layout, options.checked)?;
         let source = trial_source(&model, layout);
         let pipelines = layout
-            .entries()
+            .entries(drives)
             .iter()
             .map(|entry| kernel.pipeline(&ctx, &source, entry, &[]))
             .collect::<Result<Vec<_>>>()?;
@@ -320,8 +341,12 @@ impl GpuEvaluator {
         let workgroups = groups.div_ceil(per_workgroup as u64);
         let dim = self.ctx.limits().max_compute_workgroups_per_dimension as u64;
         let x = workgroups.min(dim);
-        let budget = (ROBOT_STEPS_PER_DISPATCH / (groups * n as u64))
-            .min(LOOPS_PER_DISPATCH / self.layout.loops_per_step(n, self.kernel.checked));
+        let budget = (ROBOT_STEPS_PER_DISPATCH / (groups * n as u64)).min(
+            LOOPS_PER_DISPATCH
+                / self
+                    .layout
+                    .loops_per_step(n, self.kernel.checked, self.model.drives()),
+        );
         let per_chunk = self
             .steps_per_dispatch
             .map_or(budget, u64::from)
@@ -557,6 +582,10 @@ impl GpuEvaluator {
                 }
             }
             sums = bytemuck::pod_collect_to_vec::<u8, f32>(s);
+        }
+        // Under `flock` the kernel leaves F_e itself (Φ is known at the end only).
+        if self.model.config.fitness.measure == crate::config::FitnessMeasure::Flock {
+            return Ok(sums);
         }
         let half = (steps / 2) as f32;
         Ok(sums.iter().map(|s| s / half).collect())

@@ -19,6 +19,9 @@ pub struct Kernel {
     /// shaders/wide.wgsl's `pairs_by_sender` and `rank_by_sender`, or
     /// shaders/swarm.wgsl's `earshot` and `earshot_pairs`.
     geometry: (wgpu::Buffer, wgpu::Buffer),
+    /// The layout's centres in f32 (binding 9, or 12 in the swarm layout):
+    /// `start_centre` of shaders/wide.wgsl and swarm.wgsl.
+    centres: wgpu::Buffer,
 }
 
 /// The buffers of a batch.
@@ -44,6 +47,15 @@ pub(crate) fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEnt
             min_binding_size: None,
         },
         count: None,
+    }
+}
+
+/// The binding of the layout's centres: after the swarm layout's own.
+fn centres_binding(swarm: bool) -> u32 {
+    if swarm {
+        12
+    } else {
+        9
     }
 }
 
@@ -127,6 +139,9 @@ impl Kernel {
             if swarm {
                 entries.extend([storage(9, false), storage(10, false), storage(11, false)]);
             }
+            entries.push(storage(centres_binding(swarm), true));
+            let centres: Vec<[f32; 2]> = model.start_centres().iter().map(|p| [p.x, p.y]).collect();
+            let centres = init("centres", bytemuck::cast_slice(&centres));
             Kernel {
                 layout: device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                     label: Some("trial"),
@@ -134,6 +149,7 @@ impl Kernel {
                 }),
                 checked,
                 geometry,
+                centres,
             }
         })
     }
@@ -232,6 +248,7 @@ impl Kernel {
         if let Some([signals, rows, spreads]) = batch.swarm {
             entries.extend([whole(9, signals), whole(10, rows), whole(11, spreads)]);
         }
+        entries.push(whole(centres_binding(batch.swarm.is_some()), &self.centres));
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trial"),
             layout: &self.layout,

@@ -7,7 +7,7 @@ use crate::model::params::{wgsl_constants, WgslField};
 use crate::model::{Model, Params};
 
 /// What every thread layout's module holds.
-const STAGES: [(&str, &str); 7] = [
+const STAGES: [(&str, &str); 8] = [
     ("params.wgsl", include_str!("../../shaders/params.wgsl")),
     ("random.wgsl", include_str!("../../shaders/random.wgsl")),
     ("channel.wgsl", include_str!("../../shaders/channel.wgsl")),
@@ -17,6 +17,7 @@ const STAGES: [(&str, &str); 7] = [
         include_str!("../../shaders/kinematics.wgsl"),
     ),
     ("fitness.wgsl", include_str!("../../shaders/fitness.wgsl")),
+    ("motion.wgsl", include_str!("../../shaders/motion.wgsl")),
     ("trial.wgsl", include_str!("../../shaders/trial.wgsl")),
 ];
 
@@ -63,6 +64,22 @@ pub fn model_constants(model: &Model) -> String {
 /// copies it to a local at every access), else bindings 7 and 8, uploaded
 /// by src/gpu/kernel.rs either way.
 fn narrow_geometry(model: &Model) -> String {
+    let n = model.params.robots;
+    let centres: Vec<String> = model
+        .start_centres()
+        .iter()
+        .map(|p| format!("vec2<f32>({}, {})", p.x.literal(), p.y.literal()))
+        .collect();
+    let centres = format!(
+        "var<private> start_centres: array<vec2<f32>, {n}> = array<vec2<f32>, {n}>({});\n\
+         fn start_centre(r: u32) -> vec2<f32> {{\n    return start_centres[r];\n}}\n",
+        centres.join(", ")
+    );
+    centres + &narrow_tables(model)
+}
+
+/// `narrow_geometry`'s pair tables.
+fn narrow_tables(model: &Model) -> String {
     let n = model.params.robots;
     if n > FOLDED_GEOMETRY_ROBOTS {
         return "@group(0) @binding(7) var<storage, read> pairs: array<Pair>;\n\

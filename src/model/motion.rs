@@ -22,7 +22,7 @@ pub fn atan2(y: f32, x: f32) -> f32 {
     let swap = ay > ax;
     let (n, m) = if swap { (ax, ay) } else { (ay, ax) };
     let (b, t) = if n > 0.414_213_57 * m {
-        (0.785_398_2, (n - m) / (n + m))
+        (std::f32::consts::FRAC_PI_4, (n - m) / (n + m))
     } else {
         (0.0, n / m)
     };
@@ -33,7 +33,7 @@ pub fn atan2(y: f32, x: f32) -> f32 {
             * t
             + t);
     if swap {
-        a = 1.570_796_4 - a;
+        a = std::f32::consts::FRAC_PI_2 - a;
     }
     if x < 0.0 {
         a = std::f32::consts::PI - a;

@@ -1011,9 +1011,12 @@ fn the_swarm_layout_agrees_with_the_cpu_past_a_workgroup() {
     } else {
         ThreadLayout::Workgroup
     };
-    assert_eq!(ThreadLayout::for_adapter(&ctx, 64), at_64);
+    assert_eq!(ThreadLayout::for_adapter(&ctx, 64, false), at_64);
     let past = ctx.max_robots() + 1;
-    assert_eq!(ThreadLayout::for_adapter(&ctx, past), ThreadLayout::Swarm);
+    assert_eq!(
+        ThreadLayout::for_adapter(&ctx, past, false),
+        ThreadLayout::Swarm
+    );
     // Heading messages reach each receiver as their senders sent them,
     // through the signals buffer, not the headings being turned.
     use gpu_align::config::Message::{Heading, Network};

@@ -1,0 +1,141 @@
+// SPEC §10: robots that drive. The per-step geometry, the kinematics, the
+// collisions and K, operation for operation as src/model/motion.rs (its
+// twin) writes them, so that CPU and GPU compute the same bits.
+
+// SPEC §10 atan2(y, x) in [−π, π]: Cephes' atanf on the ratio of the
+// smaller to the larger magnitude.
+fn atan2_twin(y: f32, x: f32) -> f32 {
+    let ax = abs(x);
+    let ay = abs(y);
+    if (ax == 0.0 && ay == 0.0) {
+        return 0.0;
+    }
+    let swap = ay > ax;
+    let n = select(ay, ax, swap);
+    let m = select(ax, ay, swap);
+    var b = 0.0;
+    var t = n / m;
+    if (n > 0.41421357 * m) {
+        b = 0.7853982;
+        t = (n - m) / (n + m);
+    }
+    let w = t * t;
+    var a = b + ((((8.0537446e-2 * w - 1.3877685e-1) * w + 1.9977711e-1) * w - 3.3332950e-1) * w * t + t);
+    if (swap) {
+        a = 1.5707964 - a;
+    }
+    if (x < 0.0) {
+        a = 3.1415927 - a;
+    }
+    if (y < 0.0) {
+        a = -a;
+    }
+    return a;
+}
+
+// Sender s as receiver r sees it: the offset and its square length.
+struct Offset {
+    dx: f32,
+    dy: f32,
+    d2: f32,
+}
+
+fn offset_between(r: vec2<f32>, s: vec2<f32>) -> Offset {
+    let dx = s.x - r.x;
+    let dy = s.y - r.y;
+    return Offset(dx, dy, dx * dx + dy * dy);
+}
+
+// Third robot k hides s from r.
+fn hidden_by(o: Offset, r: vec2<f32>, k: vec2<f32>) -> bool {
+    let ex = k.x - r.x;
+    let ey = k.y - r.y;
+    let p = ex * o.dx + ey * o.dy;
+    let q = ex * o.dy - ey * o.dx;
+    return 0.0 < p && p < o.d2 && q * q < PARAMS.body_radius2_m2 * o.d2;
+}
+
+// The pair of this step's geometry, as section 3's tables hold it.
+fn drive_pair(o: Offset) -> Pair {
+    let d = sqrt(o.d2);
+    let loss = PARAMS.loss_near + PARAMS.loss_span * clamp((d - PARAMS.loss_near_m) * PARAMS.loss_slope, 0.0, 1.0);
+    return Pair(d, atan2_twin(o.dy, o.dx), loss, EARSHOT);
+}
+
+fn wrap_tau(theta: f32) -> f32 {
+    var h = theta;
+    if (h < 0.0) {
+        h += TAU;
+    }
+    if (h >= TAU) {
+        h -= TAU;
+    }
+    return h;
+}
+
+// The noisy, clamped command c' of SPEC §5 step 4.
+fn noisy_command(command: f32, x: u32) -> f32 {
+    let noise = (unit(x) * 2.0 - 1.0) * PARAMS.motor_noise;
+    var c = command + noise;
+    if (PARAMS.motor_noise_kind == NOISE_MULTIPLICATIVE) {
+        c = command * (1.0 + noise);
+    }
+    if (c < -1.0) {
+        c = -1.0;
+    }
+    if (c > 1.0) {
+        c = 1.0;
+    }
+    return c;
+}
+
+// SPEC §10 "Kinematics": the robot's heading after the step; returns its proposal.
+fn drive_robot(robot: ptr<function, Robot>, command: f32, x: u32) -> vec2<f32> {
+    let c = noisy_command(command, x);
+    let a = PARAMS.steer_share * c;
+    let turn = (((2.0 * a) * PARAMS.max_wheel_speed_m_s) / PARAMS.axle_m) * PARAMS.dt_s;
+    let sc = sin_cos_twin(wrap_tau((*robot).heading + 0.5 * turn));
+    (*robot).heading = wrap_tau((*robot).heading + turn);
+    return vec2<f32>((*robot).x + PARAMS.step_m * sc.y, (*robot).y + PARAMS.step_m * sc.x);
+}
+
+fn distance2(a: vec2<f32>, b: vec2<f32>) -> f32 {
+    let u = a.x - b.x;
+    let v = a.y - b.y;
+    return u * u + v * v;
+}
+
+// SPEC §10 "Collisions": `mine` is blocked by a robot at `other` proposing `theirs`.
+fn blocks(mine: vec2<f32>, other: vec2<f32>, theirs: vec2<f32>) -> bool {
+    return distance2(mine, other) < PARAMS.contact2_m2 || distance2(mine, theirs) < PARAMS.contact2_m2;
+}
+
+// Above every finite squared distance: nobody's message is held yet.
+const FAR_D2: f32 = 3.0e38;
+
+// Pass 2 of the channel under drive for candidate s at squared distance
+// d2: as `hear`, but the message is that of the received sender with the
+// smallest d2, ties to the lower index, in whatever order they come.
+fn hear_drive(heard: ptr<function, Heard>, nearest_d2: ptr<function, f32>, me: Signal, sender: Signal, s: u32, d2: f32, pair: Pair, draw: vec4<u32>, collided: u32, heading: f32) {
+    if (drowned(me, sender, collided) || !survives(pair, draw)) {
+        return;
+    }
+    (*heard).sensors |= 1u << sensor_of(pair, draw, heading);
+    if (s < 32u) {
+        (*heard).senders |= 1u << s;
+    }
+    if (d2 < *nearest_d2 || (d2 == *nearest_d2 && s < (*heard).nearest)) {
+        *nearest_d2 = d2;
+        (*heard).nearest = s;
+        (*heard).message = message_of(sender, draw, heading);
+    }
+}
+
+// Φ of SPEC §10 from the sums of the moves over the second half.
+fn travel(dx: f32, dy: f32) -> f32 {
+    if (PARAMS.step_m == 0.0) {
+        return 0.0;
+    }
+    let most = (f32(ROBOTS) * PARAMS.step_m) * f32(chunk.steps / 2u);
+    return min(1.0, sqrt(dx * dx + dy * dy) / most);
+}
