@@ -96,3 +96,47 @@ fn test_fitness(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id) 
         test_out[wg.x] = bitcast<u32>(alignment_term(&headings));
     }
 }
+
+fn test_f32(i: u32) -> f32 {
+    return bitcast<f32>(test_in[i]);
+}
+
+// SPEC §10's helpers and per-pair geometry. In per item: receiver x, y,
+// sender x, y, third robot x, y, heading in [0, 2π), command, motor draw.
+// Out: d2, sqrt(d2), atan2(dy, dx), p_loss, hidden, sin, cos of the
+// heading, then the drive's heading and proposal, and whether the third
+// robot (standing, and proposing the sender's centre) blocks the proposal.
+const MOTION_IN: u32 = 9u;
+const MOTION_OUT: u32 = 11u;
+
+@compute @workgroup_size(WORKGROUP)
+fn test_motion(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if (MOTION_IN * (i + 1u) > arrayLength(&test_in)) {
+        return;
+    }
+    let at = MOTION_IN * i;
+    let r = vec2<f32>(test_f32(at), test_f32(at + 1u));
+    let s = vec2<f32>(test_f32(at + 2u), test_f32(at + 3u));
+    let k = vec2<f32>(test_f32(at + 4u), test_f32(at + 5u));
+    let o = offset_between(r, s);
+    let pair = drive_pair(o);
+    let out = MOTION_OUT * i;
+    test_out[out] = bitcast<u32>(o.d2);
+    test_out[out + 1u] = bitcast<u32>(pair.distance_m);
+    test_out[out + 2u] = bitcast<u32>(pair.bearing_rad);
+    test_out[out + 3u] = bitcast<u32>(pair.loss_probability);
+    test_out[out + 4u] = u32(hidden_by(o, r, k));
+    let sc = sin_cos_twin(test_f32(at + 6u));
+    test_out[out + 5u] = bitcast<u32>(sc.x);
+    test_out[out + 6u] = bitcast<u32>(sc.y);
+    var robot: Robot;
+    robot.heading = test_f32(at + 6u);
+    robot.x = r.x;
+    robot.y = r.y;
+    let p = drive_robot(&robot, test_f32(at + 7u), test_in[at + 8u]);
+    test_out[out + 7u] = bitcast<u32>(robot.heading);
+    test_out[out + 8u] = bitcast<u32>(p.x);
+    test_out[out + 9u] = bitcast<u32>(p.y);
+    test_out[out + 10u] = u32(blocks(p, k, s));
+}

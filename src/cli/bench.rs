@@ -2,7 +2,10 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use super::args::{refuse_existing, ArenaArgs, Backend, BackendArgs, GpuArgs, OutputArgs, Switch};
-use gpu_align::experiments::bench::{fused_over_exact, gpu_over_cpu, measure, Measurement};
+use gpu_align::config::Motion;
+use gpu_align::experiments::bench::{
+    drive_over_spin, fused_over_exact, gpu_over_cpu, measure, Measurement,
+};
 use gpu_align::gpu::ThreadLayout;
 use gpu_align::plots::{Chart, Series};
 use gpu_align::Model;
@@ -18,6 +21,10 @@ pub struct Args {
     #[arg(long, value_name = "M", conflicts_with = "groups",
           value_parser = clap::value_parser!(u64).range(1..))]
     robots_per_batch: Option<u64>,
+    /// How robots move, in turn (`spin,drive`) [default: the config's
+    /// arena.motion]; drive rows give their rate over the spin row's.
+    #[arg(long, value_enum, value_delimiter = ',', num_args = 1..)]
+    motions: Vec<Motion>,
     /// Robots per group N to measure, in turn [default: the config's].
     #[arg(long, value_delimiter = ',', num_args = 1..)]
     robots: Vec<u32>,
@@ -63,10 +70,17 @@ pub struct Args {
 /// What one row at N = `robots` runs on: a backend, and for the GPU a
 /// thread layout. The CPU comes first, so each GPU row finds the CPU row it
 /// is compared with.
-fn evaluators(args: &Args, robots: u32) -> Vec<BackendArgs> {
+fn evaluators(args: &Args, robots: u32, motion: Motion) -> Vec<BackendArgs> {
     let gpu_layouts: Vec<ThreadLayout> = if args.gpu_layouts.is_empty() {
-        // The layouts for large groups only where the others cannot go.
-        if ThreadLayout::Robots.takes(robots) {
+        // The layouts for large groups only where the others cannot go;
+        // under drive those that run it.
+        if motion == Motion::Drive {
+            vec![if ThreadLayout::Groups.takes(robots) {
+                ThreadLayout::Groups
+            } else {
+                ThreadLayout::Swarm
+            }]
+        } else if ThreadLayout::Robots.takes(robots) {
             vec![ThreadLayout::Robots, ThreadLayout::Groups]
         } else {
             vec![ThreadLayout::Workgroup, ThreadLayout::Swarm]
@@ -118,9 +132,13 @@ fn row(m: &Measurement) -> String {
     if let Some(r) = m.fused_over_exact {
         ratio += &format!("  {r:.2}× exact");
     }
+    if let Some(r) = m.drive_over_spin {
+        ratio += &format!("  {r:.2}× spin");
+    }
     format!(
-        "{:<9} {:<64} {:>6} groups  N = {:<4}  T = {}  {:>8.3} s [{:.3}, {:.3}]  {:>8.2} M robot-steps/s  tables {:.2} s  peak {}{ratio}",
+        "{:<9} {:<5} {:<64} {:>6} groups  N = {:<4}  T = {}  {:>8.3} s [{:.3}, {:.3}]  {:>8.2} M robot-steps/s  tables {:.2} s  peak {}{ratio}",
         m.backend,
+        m.motion,
         m.adapter,
         m.groups,
         m.robots,
@@ -149,14 +167,19 @@ fn plot(rows: &[Measurement], path: &std::path::Path) -> gpu_align::Result<()> {
         (lo.min(m.robots), hi.max(m.robots))
     });
     let log_n = largest > 64 * smallest;
+    // Rows of robots that drive say so.
+    let motion = |m: &Measurement| if m.motion == "drive" { ", drive" } else { "" };
     let mut series: Vec<Series> = vec![];
     for m in rows {
         let (label, x) = if one_size {
             let n = m.robots as f64;
-            (m.adapter.clone(), if log_n { n.log2() } else { n })
+            (
+                format!("{}{}", m.adapter, motion(m)),
+                if log_n { n.log2() } else { n },
+            )
         } else {
             (
-                format!("{}, N = {}", m.adapter, m.robots),
+                format!("{}{}, N = {}", m.adapter, motion(m), m.robots),
                 (m.groups as f64).log2(),
             )
         };
@@ -208,15 +231,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let mut out = args.output.open()?;
     let mut rows = vec![];
-    for &robots in &sizes {
+    let motions = if args.motions.is_empty() {
+        vec![base.arena.motion]
+    } else {
+        args.motions.clone()
+    };
+    for (&robots, &motion) in sizes
+        .iter()
+        .flat_map(|n| motions.iter().map(move |m| (n, m)))
+    {
         let start = std::time::Instant::now();
-        let model = Model::new(args.arena.config_with(Some(robots))?)?;
+        let mut config = args.arena.config_with(Some(robots))?;
+        config.arena.motion = motion;
+        config.validate()?;
+        let model = Model::new(config)?;
         let tables_seconds = start.elapsed().as_secs_f64();
         let groups = match args.robots_per_batch {
             Some(m) => vec![m.div_ceil(robots as u64)],
             None => args.groups.clone(),
         };
-        for backend in evaluators(&args, robots) {
+        for backend in evaluators(&args, robots, motion) {
             let wants_exact = backend.gpu.gpu_exact == Switch::On;
             let mut evaluator = match backend.evaluator(model.clone()) {
                 // Past the adapter's workgroup, the workgroup layout cannot go.
@@ -242,6 +276,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 m.layout = backend.gpu.gpu_layout.map(ThreadLayout::name);
                 m.gpu_over_cpu = gpu_over_cpu(&rows, &m);
                 m.fused_over_exact = fused_over_exact(&rows, &m);
+                m.drive_over_spin = drive_over_spin(&rows, &m);
                 m.tables_seconds = tables_seconds;
                 if !args.json {
                     writeln!(out, "{}", row(&m))?;

@@ -34,6 +34,8 @@ pub struct Measurement {
     pub groups: usize,
     pub robots: u32,
     pub steps: u32,
+    /// `arena.motion`: "spin" or "drive" (SPEC §10).
+    pub motion: &'static str,
     /// Wall time of each timed repeat, in seconds.
     pub seconds: Vec<f64>,
     pub median_seconds: f64,
@@ -50,6 +52,9 @@ pub struct Measurement {
     /// A gpu-fused row's robot-steps/s over the exact GPU row of the same
     /// groups, N and layout in the same run: what exactness costs.
     pub fused_over_exact: Option<f64>,
+    /// A drive row's robot-steps/s over the spin row of the same backend,
+    /// adapter, groups and N in the same run.
+    pub drive_over_spin: Option<f64>,
     /// Seconds to build the model (its static tables), set by the caller.
     pub tables_seconds: f64,
     /// The process's peak resident memory after the row (Linux: VmHWM).
@@ -63,7 +68,12 @@ pub fn gpu_over_cpu(rows: &[Measurement], m: &Measurement) -> Option<f64> {
         return None;
     }
     rows.iter()
-        .find(|c| c.backend == "cpu" && c.groups == m.groups && c.robots == m.robots)
+        .find(|c| {
+            c.backend == "cpu"
+                && c.groups == m.groups
+                && c.robots == m.robots
+                && c.motion == m.motion
+        })
         .map(|c| m.robot_steps_per_second / c.robot_steps_per_second)
 }
 
@@ -80,8 +90,27 @@ pub fn fused_over_exact(rows: &[Measurement], m: &Measurement) -> Option<f64> {
                 && e.groups == m.groups
                 && e.robots == m.robots
                 && e.layout == m.layout
+                && e.motion == m.motion
         })
         .map(|e| m.robot_steps_per_second / e.robot_steps_per_second)
+}
+
+/// A drive row's robot-steps/s over that of the spin row with the same
+/// backend, adapter, groups and N among `rows` (None for a spin row, or
+/// where none was measured).
+pub fn drive_over_spin(rows: &[Measurement], m: &Measurement) -> Option<f64> {
+    if m.motion != "drive" {
+        return None;
+    }
+    rows.iter()
+        .find(|s| {
+            s.motion == "spin"
+                && s.backend == m.backend
+                && s.adapter == m.adapter
+                && s.groups == m.groups
+                && s.robots == m.robots
+        })
+        .map(|s| m.robot_steps_per_second / s.robot_steps_per_second)
 }
 
 /// One untimed warm-up (pipelines, buffers), then `repeats` timed
@@ -116,6 +145,7 @@ pub fn measure(
         groups,
         robots,
         steps,
+        motion: if model.drives() { "drive" } else { "spin" },
         median_seconds: median,
         min_seconds: sorted[0],
         max_seconds: sorted[sorted.len() - 1],
@@ -124,6 +154,7 @@ pub fn measure(
         layout: None,
         gpu_over_cpu: None,
         fused_over_exact: None,
+        drive_over_spin: None,
         tables_seconds: 0.0,
         peak_memory_bytes: crate::memory::peak(),
     })

@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::evaluator::{Evaluator, Samples, StepRecord, SAMPLE_STEPS};
+use crate::evaluator::{Evaluator, Samples, StepRecord, BLOCKED, SAMPLE_STEPS};
 use crate::model::metrics::polarisation;
 use crate::model::params::MESSAGE_HEADING;
 use crate::model::{Genotype, Model, TrialKey};
@@ -46,6 +46,14 @@ pub struct TraceRow {
     /// H_t and P of the group on θ(t + 1), repeated on each robot's row.
     pub spread: f32,
     pub polarisation: f32,
+    /// Under drive (SPEC §10): the centre p(t + 1) in metres and whether
+    /// the step's move was blocked; no columns under spin.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub x: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub y: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub blocked: Option<u8>,
 }
 
 pub struct Trace {
@@ -94,6 +102,7 @@ pub fn trace_each(
     let steps = model.steps();
     let bit = |x: u32, i: u32| ((x >> i) & 1) as u8;
     let headings_sent = model.params.message == MESSAGE_HEADING;
+    let drives = model.drives();
     let mut fitness_sum = 0.0f32;
     let mut messages = MessageSummary::default();
     let mut headings = Vec::with_capacity(model.params.robots as usize);
@@ -139,6 +148,9 @@ pub fn trace_each(
                 command: r.command,
                 spread,
                 polarisation: p,
+                x: drives.then_some(r.x),
+                y: drives.then_some(r.y),
+                blocked: drives.then_some((r.flags & BLOCKED != 0) as u8),
             };
             messages.add(&row);
             each(row)?;

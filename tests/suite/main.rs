@@ -14,6 +14,7 @@ mod fitness;
 mod fuzz;
 mod geometry;
 mod gpu;
+mod gpu_drive;
 mod report;
 mod shaders;
 mod study;

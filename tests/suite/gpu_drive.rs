@@ -1,0 +1,214 @@
+//! SPEC §10 (robots that drive) on the GPU against the CPU path: each
+//! helper and per-pair stage on given inputs, then whole trials and their
+//! records, bit for bit on the exact path (Vulkan: lavapipe in CI).
+
+use gpu_align::config::{FitnessMeasure, Layout, Medium, Message};
+use gpu_align::cpu::CpuEvaluator;
+use gpu_align::evaluator::{groups_on_trials, Evaluator, StepRecord};
+use gpu_align::gpu::stages::StageHarness;
+use gpu_align::gpu::{GpuEvaluator, GpuOptions, ThreadLayout};
+use gpu_align::model::metrics::sin_cos;
+use gpu_align::model::motion::{self, Offset, Point};
+use gpu_align::model::random::{pcg4d, unit};
+use gpu_align::{Model, TrialKey};
+
+use crate::drive::drive_config;
+use crate::gpu::context;
+use crate::util::{random_genotypes, talkative};
+
+#[test]
+fn motion_stages_match() {
+    let model = Model::new(drive_config(Layout::Ring, 4, FitnessMeasure::Flock)).unwrap();
+    let p = &model.params;
+    // Centres within a few ranges of each other, third robots near the
+    // line of sight, headings over [0, 2π) and commands past ±1.
+    let items = 4096u32;
+    let mut input = Vec::with_capacity(9 * items as usize);
+    for i in 0..items {
+        let [a, b, c, d] = pcg4d([i, 77, 5, 1]);
+        let [e, f, g, h] = pcg4d([i, 78, 5, 1]);
+        let u = |x: u32| unit(x) * 0.8 - 0.4;
+        let (rx, ry, sx, sy) = (u(a), u(b), u(c), u(d));
+        // Half the third robots close to the segment's middle.
+        let (kx, ky) = if i % 2 == 0 {
+            ((rx + sx) * 0.5 + u(e) * 0.1, (ry + sy) * 0.5 + u(f) * 0.1)
+        } else {
+            (u(e), u(f))
+        };
+        let heading = unit(g) * std::f32::consts::TAU;
+        let command = unit(h) * 3.0 - 1.5;
+        for x in [rx, ry, sx, sy, kx, ky, heading, command] {
+            input.push(x.to_bits());
+        }
+        input.push(pcg4d([i, 79, 5, 1])[0]);
+    }
+    let mut harness = StageHarness::new(context(), &model).unwrap();
+    let exact = harness.exact();
+    let out = harness
+        .run(
+            "test_motion",
+            &[],
+            &input,
+            11 * items as usize,
+            StageHarness::workgroups_for(items as usize),
+        )
+        .unwrap();
+    let (mut hidden, mut blocked) = (0, 0);
+    for (i, v) in input.chunks(9).enumerate() {
+        let f = |k: usize| f32::from_bits(v[k]);
+        let (r, s, k) = (
+            Point { x: f(0), y: f(1) },
+            Point { x: f(2), y: f(3) },
+            Point { x: f(4), y: f(5) },
+        );
+        let o = Offset::between(r, s);
+        let d = o.d2.sqrt();
+        let (sn, cs) = sin_cos(f(6));
+        let c = motion::noisy_command(p, f(7), v[8]);
+        let (heading, proposal) = motion::drive(p, f(6), r, c);
+        let cpu = [
+            o.d2.to_bits(),
+            d.to_bits(),
+            o.bearing().to_bits(),
+            motion::loss_probability(p, d).to_bits(),
+            o.hidden_by(p, r, k) as u32,
+            sn.to_bits(),
+            cs.to_bits(),
+            heading.to_bits(),
+            proposal.x.to_bits(),
+            proposal.y.to_bits(),
+            motion::blocks(p, proposal, k, s) as u32,
+        ];
+        hidden += cpu[4];
+        blocked += cpu[10];
+        let gpu = &out[11 * i..11 * (i + 1)];
+        if exact {
+            assert_eq!(gpu, cpu, "item {i}");
+        } else {
+            // Off the exact path a fused multiply-add moves the floats by ulps.
+            assert!(
+                gpu.iter()
+                    .zip(cpu)
+                    .all(|(g, c)| (*g as i64 - c as i64).abs() <= 8
+                        || (f32::from_bits(*g) - f32::from_bits(c)).abs() < 1e-5),
+                "item {i}"
+            );
+        }
+    }
+    // The inputs reach both sides of the occlusion and collision tests.
+    assert!(hidden > 100 && hidden < items - 100, "{hidden} hidden");
+    assert!(blocked > 0, "none blocked");
+}
+
+fn fitness(evaluator: &mut dyn Evaluator, keys: &[TrialKey]) -> Vec<u32> {
+    let genotypes = vec![talkative(17), random_genotypes(1, 17).remove(0)];
+    evaluator
+        .evaluate(&genotypes, &groups_on_trials(genotypes.len(), keys))
+        .unwrap()
+        .iter()
+        .map(|f| f.to_bits())
+        .collect()
+}
+
+/// Up to 9 robots: lavapipe unrolls drive_groups' nested loops over the
+/// group (N³ at most), and its compile time grows steeply with N (about
+/// 40 s at N = 12, minutes at 32 on the 2-core VM).
+#[test]
+fn whole_drive_trials_agree_with_the_cpu() {
+    let keys: Vec<TrialKey> = (0..6).map(|trial| TrialKey { seed: 21, trial }).collect();
+    for (layout, n, measure, medium, message) in [
+        (
+            Layout::Ring,
+            6,
+            FitnessMeasure::Flock,
+            Medium::Slotted,
+            Message::Network,
+        ),
+        (
+            Layout::Ring,
+            4,
+            FitnessMeasure::Order,
+            Medium::Ideal,
+            Message::Heading,
+        ),
+        (
+            Layout::Disc,
+            9,
+            FitnessMeasure::Flock,
+            Medium::HalfDuplex,
+            Message::Heading,
+        ),
+        (
+            Layout::Grid,
+            8,
+            FitnessMeasure::Spread,
+            Medium::Slotted,
+            Message::Network,
+        ),
+    ] {
+        let mut config = drive_config(layout, n, measure);
+        config.arena.steps = 120;
+        config.channel.medium = medium;
+        config.channel.message = message;
+        let model = Model::new(config).unwrap();
+        let cpu = fitness(
+            &mut CpuEvaluator::new(model.clone(), Some(2)).unwrap(),
+            &keys,
+        );
+        let mut gpu = GpuEvaluator::new(context(), model).unwrap();
+        assert_eq!(gpu.thread_layout(), ThreadLayout::Groups);
+        let got = fitness(&mut gpu, &keys);
+        if gpu.exact() {
+            assert_eq!(got, cpu, "{layout:?} N = {n} {measure:?}");
+        }
+        assert!(cpu.iter().any(|&f| f32::from_bits(f) > 0.0));
+    }
+}
+
+#[test]
+fn drive_records_agree_with_the_cpu() {
+    let mut config = drive_config(Layout::Grid, 9, FitnessMeasure::Flock);
+    config.arena.steps = 200;
+    config.arena.spacing_m = 0.075;
+    let model = Model::new(config).unwrap();
+    let key = TrialKey { seed: 2, trial: 3 };
+    let record = |e: &mut dyn Evaluator| {
+        let mut all: Vec<StepRecord> = vec![];
+        e.record_each(&talkative(5), key, &mut |_, step| {
+            all.extend_from_slice(step);
+            Ok(())
+        })
+        .unwrap();
+        all
+    };
+    let cpu = record(&mut CpuEvaluator::new(model.clone(), Some(2)).unwrap());
+    let mut gpu = GpuEvaluator::new(context(), model).unwrap();
+    if gpu.exact() {
+        assert_eq!(record(&mut gpu), cpu);
+    }
+    assert!(cpu
+        .iter()
+        .any(|r| r.flags & gpu_align::evaluator::BLOCKED != 0));
+}
+
+#[test]
+fn layouts_that_cannot_drive_refuse_it() {
+    let model = Model::new(drive_config(Layout::Ring, 6, FitnessMeasure::Flock)).unwrap();
+    for layout in [
+        ThreadLayout::Robots,
+        ThreadLayout::Workgroup,
+        ThreadLayout::Swarm,
+    ] {
+        let options = GpuOptions {
+            layout: Some(layout),
+            ..Default::default()
+        };
+        let Err(e) = GpuEvaluator::with_options(context(), model.clone(), options) else {
+            panic!("{layout:?} took drive");
+        };
+        assert!(
+            e.to_string().contains("does not run arena.motion = drive"),
+            "{e}"
+        );
+    }
+}
