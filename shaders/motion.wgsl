@@ -73,22 +73,6 @@ fn wrap_tau(theta: f32) -> f32 {
     return h;
 }
 
-// The noisy, clamped command c' of SPEC §5 step 4.
-fn noisy_command(command: f32, x: u32) -> f32 {
-    let noise = (unit(x) * 2.0 - 1.0) * PARAMS.motor_noise;
-    var c = command + noise;
-    if (PARAMS.motor_noise_kind == NOISE_MULTIPLICATIVE) {
-        c = command * (1.0 + noise);
-    }
-    if (c < -1.0) {
-        c = -1.0;
-    }
-    if (c > 1.0) {
-        c = 1.0;
-    }
-    return c;
-}
-
 // SPEC §10 "Kinematics": the robot's heading after the step; returns its proposal.
 fn drive_robot(robot: ptr<function, Robot>, command: f32, x: u32) -> vec2<f32> {
     let c = noisy_command(command, x);

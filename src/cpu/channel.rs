@@ -228,6 +228,23 @@ impl Heard {
         }
     }
 
+    /// A candidate `received` in some lanes, at relative bearing `phi`: its
+    /// sensor bit, its sender bit, and its message `sent` (or the ablation's
+    /// fixed one) where none was received before in this pass.
+    #[inline(always)]
+    pub(in crate::cpu) fn add(
+        &mut self,
+        params: &Params,
+        received: Mask,
+        phi: F32s,
+        sender_bit: U32s,
+        sent: U32s,
+    ) {
+        self.light(params, received, phi, sender_bit);
+        self.hold(params, received & !self.got, sent);
+        self.got = self.got | received;
+    }
+
     /// `add` under drive (SPEC §10), for senders visited in any order:
     /// the message is that of the received sender with the smallest `d2`,
     /// ties to the lower index `s`.
@@ -248,38 +265,32 @@ impl Heard {
                 let (d, best) = (d2.0[l], self.nearest_d2.0[l]);
                 d < best || (d == best && s.0[l] < self.nearest.0[l])
             }));
-        // `add` sets the message where nothing was received before.
-        self.got = !closer;
-        self.add(params, received, phi, sender_bit, sent);
+        self.light(params, received, phi, sender_bit);
+        self.hold(params, closer, sent);
         self.nearest_d2 = closer.select(d2, self.nearest_d2);
         self.nearest = closer.select_u32(s, self.nearest);
     }
 
-    /// A candidate `received` in some lanes, at relative bearing `phi`: its
-    /// sensor bit, its sender bit, and its message `sent` (or the ablation's
-    /// fixed one) where none was received before in this pass.
+    /// A received signal's sensor bit and sender bit.
     #[inline(always)]
-    pub(in crate::cpu) fn add(
-        &mut self,
-        params: &Params,
-        received: Mask,
-        phi: F32s,
-        sender_bit: U32s,
-        sent: U32s,
-    ) {
+    fn light(&mut self, params: &Params, received: Mask, phi: F32s, sender_bit: U32s) {
         let sensor = U32s(each(|l| {
             nearest_sensor(phi.0[l], &params.sensor_bearing_rad)
         }));
         let none = U32s::splat(0);
         self.sensors = self.sensors | received.select_u32(sensor.map(|k| 1 << k), none);
         self.senders = self.senders | received.select_u32(sender_bit, none);
+    }
+
+    /// Holds message `sent` (or the ablation's fixed one) where `take`.
+    #[inline(always)]
+    fn hold(&mut self, params: &Params, take: Mask, sent: U32s) {
         let sent = if params.received_message == AS_SENT {
             sent
         } else {
             U32s::splat(params.received_message)
         };
-        self.message = (received & !self.got).select_u32(sent, self.message);
-        self.got = self.got | received;
+        self.message = take.select_u32(sent, self.message);
     }
 
     #[inline(always)]

@@ -9,10 +9,12 @@
 //! is `model::motion`'s, as in shaders/motion.wgsl.
 
 use super::channel::{carried, drowned, wrap_pi, Candidate, Heard};
+use super::kinematics::noisy_command;
 use super::lanes::{each, F32s, Mask, U32s, LANES};
 use super::random::{pair_draws, KeyLanes};
 use super::robot::RobotLanes;
 use crate::model::motion::{self, Offset, Point};
+use crate::model::params::MESSAGE_HEADING;
 use crate::model::random::unit;
 use crate::model::Params;
 
@@ -175,14 +177,34 @@ pub fn receive<const HEADING: bool>(
     heard.write(me);
 }
 
+/// `receive` for the message kind of `params`, chosen once a call.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn receive_any(
+    params: &Params,
+    keys: &KeyLanes,
+    t: u32,
+    receivers: U32s,
+    my_slot: U32s,
+    me: &mut RobotLanes,
+    near: &impl Near,
+    scratch: &mut [Seen],
+) {
+    if params.message == MESSAGE_HEADING {
+        receive::<true>(params, keys, t, receivers, my_slot, me, near, scratch)
+    } else {
+        receive::<false>(params, keys, t, receivers, my_slot, me, near, scratch)
+    }
+}
+
 /// SPEC §10 "Kinematics": `robot`'s heading after the step, and its
 /// proposed centre, from its command and motor draws `x`.
 #[inline(always)]
 pub fn propose(params: &Params, robot: &mut RobotLanes, x: U32s) -> (F32s, F32s) {
     let (mut px, mut py) = (F32s::splat(0.0), F32s::splat(0.0));
+    let c = noisy_command(params, robot.command, x);
     for l in 0..LANES {
-        let c = motion::noisy_command(params, robot.command.0[l], x.0[l]);
-        let (heading, p) = motion::drive(params, robot.heading.0[l], centre(robot, l), c);
+        let (heading, p) = motion::drive(params, robot.heading.0[l], centre(robot, l), c.0[l]);
         robot.heading.0[l] = heading;
         (px.0[l], py.0[l]) = (p.x, p.y);
     }

@@ -7,12 +7,11 @@ use crate::model::params::NOISE_MULTIPLICATIVE;
 use crate::model::random::unit;
 use crate::model::Params;
 
-/// The headings after one step of wheel commands `command` ∈ [−1, 1] (right
-/// wheel; the left is its opposite), with motor noise from draws `x`:
-/// added to the command, or scaling it (SPEC §9.8). Lane by lane, in the
-/// vector unit: every branch is a select.
+/// The command c' of SPEC §5 step 4: command `command` with motor noise
+/// from draws `x`, added to it or scaling it (SPEC §9.8), clamped to
+/// [−1, 1]. Twin: `noisy_command` in shaders/kinematics.wgsl.
 #[inline(always)]
-pub fn turn(params: &Params, heading: F32s, command: F32s, x: U32s) -> F32s {
+pub fn noisy_command(params: &Params, command: F32s, x: U32s) -> F32s {
     let one = F32s::splat(1.0);
     let noise = (x.map_f32(unit) * 2.0 - one) * params.motor_noise;
     let c = if params.motor_noise_kind == NOISE_MULTIPLICATIVE {
@@ -23,7 +22,16 @@ pub fn turn(params: &Params, heading: F32s, command: F32s, x: U32s) -> F32s {
     // f32::clamp(−1, 1): a NaN stays NaN.
     let minus_one = F32s::splat(-1.0);
     let c = c.lt(minus_one).select(minus_one, c);
-    let c = c.gt(one).select(one, c);
+    c.gt(one).select(one, c)
+}
+
+/// The headings after one step of wheel commands `command` ∈ [−1, 1] (right
+/// wheel; the left is its opposite), with motor noise from draws `x`:
+/// added to the command, or scaling it (SPEC §9.8). Lane by lane, in the
+/// vector unit: every branch is a select.
+#[inline(always)]
+pub fn turn(params: &Params, heading: F32s, command: F32s, x: U32s) -> F32s {
+    let c = noisy_command(params, command, x);
     let omega = ((c * 2.0) * params.max_wheel_speed_m_s) / params.axle_m;
     let theta = heading + omega * params.dt_s;
     let theta = theta.lt(F32s::splat(0.0)).select(theta + TAU, theta);

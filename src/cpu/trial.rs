@@ -6,12 +6,11 @@ use super::ctrnn::{self, NetworkLanes};
 use super::drive;
 use super::fitness::alignment_term;
 use super::kinematics::turn;
-use super::lanes::Mask;
-use super::lanes::{F32s, U32s, LANES};
+use super::lanes::{F32s, Mask, U32s, LANES};
 use super::random::{robot_draw, KeyLanes};
 use super::robot::RobotLanes;
 use crate::model::motion::{self, Point};
-use crate::model::params::{MEASURE_FLOCK, MESSAGE_HEADING, MOTION_DRIVE};
+use crate::model::params::{MEASURE_FLOCK, MOTION_DRIVE};
 use crate::model::random::{initial_heading, slot};
 use crate::model::{Geometry, Model, Network, Params, TrialKey};
 
@@ -121,31 +120,18 @@ impl<'m> TrialLanes<'m> {
                 slots: &self.slots,
                 proposals: &self.proposals,
             };
-            let (params, keys) = (self.params, &self.keys);
             let receivers = U32s::splat(r as u32);
-            if params.message == MESSAGE_HEADING {
-                drive::receive::<true>(
-                    params,
-                    keys,
-                    t,
-                    receivers,
-                    self.slots[r],
-                    &mut me,
-                    &near,
-                    &mut self.seen,
-                );
-            } else {
-                drive::receive::<false>(
-                    params,
-                    keys,
-                    t,
-                    receivers,
-                    self.slots[r],
-                    &mut me,
-                    &near,
-                    &mut self.seen,
-                );
-            }
+            let (params, keys, slot) = (self.params, &self.keys, self.slots[r]);
+            drive::receive_any(
+                params,
+                keys,
+                t,
+                receivers,
+                slot,
+                &mut me,
+                &near,
+                &mut self.seen,
+            );
             self.robots[r] = me;
         }
         for (robot, (x, proposal)) in self

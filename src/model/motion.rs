@@ -8,7 +8,6 @@
 use std::f32::consts::TAU;
 
 use super::metrics::sin_cos;
-use super::random::unit;
 use super::Params;
 
 /// SPEC §10 `atan2(y, x)` ∈ [−π, π]: Cephes' atanf on the ratio of the
@@ -106,27 +105,8 @@ pub fn wrap_tau(theta: f32) -> f32 {
     }
 }
 
-/// The noisy, clamped wheel command c' of SPEC §5 step 4 from command `c`
-/// and motor draw `x` (additive or multiplicative noise, SPEC §9.8).
-#[inline(always)]
-pub fn noisy_command(params: &Params, command: f32, x: u32) -> f32 {
-    let noise = (unit(x) * 2.0 - 1.0) * params.motor_noise;
-    let c = if params.motor_noise_kind == super::params::NOISE_MULTIPLICATIVE {
-        command * (1.0 + noise)
-    } else {
-        command + noise
-    };
-    // f32::clamp(−1, 1) as the selects of the CPU path: a NaN stays NaN.
-    let c = if c < -1.0 { -1.0 } else { c };
-    if c > 1.0 {
-        1.0
-    } else {
-        c
-    }
-}
-
 /// SPEC §10 "Kinematics": the heading after the step and the proposed
-/// centre, from the noisy command `c` (`noisy_command`).
+/// centre, from the noisy command c' (`cpu::kinematics::noisy_command`).
 #[inline(always)]
 pub fn drive(params: &Params, heading: f32, at: Point, c: f32) -> (f32, Point) {
     let a = params.steer_share * c;
@@ -137,16 +117,6 @@ pub fn drive(params: &Params, heading: f32, at: Point, c: f32) -> (f32, Point) {
         y: at.y + params.step_m * sn,
     };
     (wrap_tau(heading + turn), proposal)
-}
-
-/// The two wheel speeds in m/s of command `c` under drive: v_R = v_max·(f + a),
-/// v_L = v_max·(f − a) with a = A·c (in f64, for the firmware).
-pub fn wheel_speeds(forward_speed: f64, max_wheel_speed: f64, c: f64) -> (f64, f64) {
-    let a = (1.0 - forward_speed) * c;
-    (
-        max_wheel_speed * (forward_speed + a),
-        max_wheel_speed * (forward_speed - a),
-    )
 }
 
 /// Squared distance of two centres, each square one product.
@@ -220,19 +190,19 @@ pub struct Cells {
 }
 
 /// The buckets of a group of `robots`: the power of two at or above N.
-pub fn buckets(robots: u32) -> u32 {
+fn buckets(robots: u32) -> u32 {
     robots.next_power_of_two().max(2)
 }
 
-/// The cell of a coordinate: ⌊x / cell_m⌋ (shaders/motion.wgsl's twin).
+/// The cell of a coordinate: ⌊x / cell_m⌋.
 #[inline(always)]
-pub fn cell_of(x: f32, cell_m: f32) -> i32 {
+fn cell_of(x: f32, cell_m: f32) -> i32 {
     (x / cell_m).floor() as i32
 }
 
 /// The bucket of cell (cx, cy) of `mask + 1` buckets.
 #[inline(always)]
-pub fn bucket_of(cx: i32, cy: i32, mask: u32) -> u32 {
+fn bucket_of(cx: i32, cy: i32, mask: u32) -> u32 {
     ((cx as u32).wrapping_mul(0x9E37_79B1) ^ (cy as u32).wrapping_mul(0x85EB_CA77)) & mask
 }
 
@@ -274,7 +244,7 @@ impl Cells {
     }
 
     /// The distinct buckets of the 3 × 3 cells around `p`.
-    pub fn buckets_around(&self, p: Point) -> ([u32; 9], usize) {
+    fn buckets_around(&self, p: Point) -> ([u32; 9], usize) {
         let (cx, cy) = (cell_of(p.x, self.cell_m), cell_of(p.y, self.cell_m));
         let mut found = [0u32; 9];
         let mut count = 0;
@@ -315,6 +285,7 @@ impl Cells {
 
 #[cfg(test)]
 mod tests {
+    use super::super::random::unit;
     use super::*;
 
     fn bits(x: u32) -> f32 {

@@ -9,6 +9,7 @@ use gpu_align::model::motion::{distance2, Point};
 use gpu_align::model::TrialKey;
 use gpu_align::{Config, Model};
 
+use crate::swarm::fitness;
 use crate::util::{random_genotypes, talkative};
 
 pub fn drive_config(layout: Layout, robots: u32, measure: FitnessMeasure) -> Config {
@@ -20,19 +21,6 @@ pub fn drive_config(layout: Layout, robots: u32, measure: FitnessMeasure) -> Con
     config.arena.forward_speed = 0.5;
     config.fitness.measure = measure;
     config
-}
-
-fn fitness(model: &Model, mapping: Mapping, threads: usize) -> Vec<u32> {
-    let genotypes = vec![talkative(31), random_genotypes(1, 31).remove(0)];
-    let keys: Vec<TrialKey> = (0..3).map(|trial| TrialKey { seed: 9, trial }).collect();
-    CpuEvaluator::new(model.clone(), Some(threads))
-        .unwrap()
-        .with_mapping(mapping)
-        .evaluate(&genotypes, &groups_on_trials(genotypes.len(), &keys))
-        .unwrap()
-        .iter()
-        .map(|f| f.to_bits())
-        .collect()
 }
 
 #[test]

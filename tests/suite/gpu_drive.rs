@@ -3,6 +3,8 @@
 //! records, bit for bit on the exact path (Vulkan: lavapipe in CI).
 
 use gpu_align::config::{FitnessMeasure, Layout, Medium, Message};
+use gpu_align::cpu::kinematics::noisy_command;
+use gpu_align::cpu::lanes::{F32s, U32s};
 use gpu_align::cpu::CpuEvaluator;
 use gpu_align::evaluator::{groups_on_trials, Evaluator, StepRecord};
 use gpu_align::gpu::stages::StageHarness;
@@ -64,7 +66,7 @@ fn motion_stages_match() {
         let o = Offset::between(r, s);
         let d = o.d2.sqrt();
         let (sn, cs) = sin_cos(f(6));
-        let c = motion::noisy_command(p, f(7), v[8]);
+        let c = noisy_command(p, F32s::splat(f(7)), U32s::splat(v[8])).0[0];
         let (heading, proposal) = motion::drive(p, f(6), r, c);
         let cpu = [
             o.d2.to_bits(),

@@ -12,7 +12,8 @@ use gpu_align::{Config, Model};
 
 use crate::util::{random_genotypes, talkative};
 
-fn fitness(model: &Model, mapping: Mapping, threads: usize) -> Vec<u32> {
+/// The bits of F_e of two genotypes (one that talks) on three trials.
+pub fn fitness(model: &Model, mapping: Mapping, threads: usize) -> Vec<u32> {
     let genotypes = vec![talkative(31), random_genotypes(1, 31).remove(0)];
     let keys: Vec<TrialKey> = (0..3).map(|trial| TrialKey { seed: 9, trial }).collect();
     CpuEvaluator::new(model.clone(), Some(threads))

@@ -17,7 +17,7 @@ use crate::cpu::random::{robot_draws, KeyLanes};
 use crate::cpu::robot::RobotLanes;
 use crate::evaluator::{StepRecord, BLOCKED};
 use crate::model::motion::{self, Cells, Point};
-use crate::model::params::{MEASURE_FLOCK, MESSAGE_HEADING};
+use crate::model::params::MEASURE_FLOCK;
 use crate::model::random::{initial_heading, slot};
 use crate::model::{Model, Network, TrialKey};
 
@@ -41,46 +41,45 @@ pub struct DriveSwarm<'m> {
     blocks: Vec<RobotLanes>,
     cells: Cells,
     snapshot: Snapshot,
+    /// Each block's lists of the robots near its lanes, built once a step
+    /// and read by the channel, the collisions and K.
+    lists: Vec<Lists>,
     motor_draws: Vec<U32s>,
     half: Vec<Point>,
     fitness_sum: f32,
 }
 
-/// Each lane's robots of the 3 × 3 cells around it, side by side.
-struct CellLanes<'a> {
-    lists: [Vec<u32>; LANES],
+/// Each lane's robots of the 3 × 3 cells around its centre at the step's
+/// start (none for a lane past the last robot).
+#[derive(Clone, Default)]
+struct Lists {
+    lanes: [Vec<u32>; LANES],
     longest: usize,
-    snapshot: &'a Snapshot,
-    /// Where entries stand: the step's start, or (for K) the centres after it.
-    centres: &'a [Point],
 }
 
-impl<'a> CellLanes<'a> {
-    fn new(
-        cells: &Cells,
-        block: &RobotLanes,
-        snapshot: &'a Snapshot,
-        centres: &'a [Point],
-    ) -> Self {
-        let lists: [Vec<u32>; LANES] = std::array::from_fn(|l| {
-            let at = Point {
-                x: block.x.0[l],
-                y: block.y.0[l],
-            };
-            cells.around(at).collect()
-        });
-        CellLanes {
-            longest: lists.iter().map(Vec::len).max().unwrap_or(0),
-            lists,
-            snapshot,
-            centres,
+impl Lists {
+    fn fill(&mut self, cells: &Cells, centres: &[Point], block: usize) {
+        for (l, list) in self.lanes.iter_mut().enumerate() {
+            list.clear();
+            if let Some(&at) = centres.get(block * LANES + l) {
+                list.extend(cells.around(at));
+            }
         }
+        self.longest = self.lanes.iter().map(Vec::len).max().unwrap_or(0);
     }
+}
+
+/// A block's lists as `Near` entries, the robots standing at `centres`:
+/// the step's start, or (for K) the centres after it.
+struct CellLanes<'a> {
+    lists: &'a Lists,
+    snapshot: &'a Snapshot,
+    centres: &'a [Point],
 }
 
 impl Near for CellLanes<'_> {
     fn entries(&self) -> usize {
-        self.longest
+        self.lists.longest
     }
 
     #[inline(always)]
@@ -88,7 +87,7 @@ impl Near for CellLanes<'_> {
         let mut entry = Entry::far();
         let s = self.snapshot;
         for l in 0..LANES {
-            let Some(&j) = self.lists[l].get(e) else {
+            let Some(&j) = self.lists.lanes[l].get(e) else {
                 continue;
             };
             let j_ = j as usize;
@@ -134,6 +133,7 @@ impl<'m> DriveSwarm<'m> {
             blocks,
             cells: Cells::new(&model.params),
             snapshot: Snapshot::default(),
+            lists: vec![Lists::default(); n.div_ceil(LANES)],
             motor_draws: vec![],
             half: vec![],
             fitness_sum: 0.0,
@@ -216,48 +216,43 @@ impl<'m> DriveSwarm<'m> {
             s.headings.extend(block.heading.0);
         }
         s.centres = centres;
-        let (cells, keys, net) = (&self.cells, &self.keys, &self.network);
+        let cells = &self.cells;
+        self.lists
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(b, lists)| lists.fill(cells, &s.centres, b));
+        let (keys, net, lists) = (&self.keys, &self.network, &self.lists);
         // Channel, network, proposals.
         let snapshot = &s;
         let proposals: Vec<(F32s, F32s)> = self
             .blocks
             .par_chunks_mut(TASK_BLOCKS)
             .zip(self.motor_draws.par_chunks(TASK_BLOCKS))
+            .zip(lists.par_chunks(TASK_BLOCKS))
             .enumerate()
-            .flat_map_iter(|(k, (blocks, draws))| {
-                let mut scratch = vec![Seen::default(); 64];
+            .flat_map_iter(|(k, ((blocks, draws), lists))| {
+                let longest = lists.iter().map(|l| l.longest).max().unwrap_or(0);
+                let mut scratch = vec![Seen::default(); longest];
                 let mut out = Vec::with_capacity(blocks.len());
-                for (i, (block, &x)) in blocks.iter_mut().zip(draws).enumerate() {
+                for (i, ((block, &x), lists)) in blocks.iter_mut().zip(draws).zip(lists).enumerate()
+                {
                     let b = k * TASK_BLOCKS + i;
-                    let near = CellLanes::new(cells, block, snapshot, &snapshot.centres);
-                    if scratch.len() < near.longest {
-                        scratch.resize(near.longest, Seen::default());
-                    }
+                    let near = CellLanes {
+                        lists,
+                        snapshot,
+                        centres: &snapshot.centres,
+                    };
                     let my_slot = U32s(each(|l| snapshot.slots[b * LANES + l]));
-                    let receivers = Self::robots(b);
-                    if params.message == MESSAGE_HEADING {
-                        drive::receive::<true>(
-                            params,
-                            keys,
-                            t,
-                            receivers,
-                            my_slot,
-                            block,
-                            &near,
-                            &mut scratch,
-                        );
-                    } else {
-                        drive::receive::<false>(
-                            params,
-                            keys,
-                            t,
-                            receivers,
-                            my_slot,
-                            block,
-                            &near,
-                            &mut scratch,
-                        );
-                    }
+                    drive::receive_any(
+                        params,
+                        keys,
+                        t,
+                        Self::robots(b),
+                        my_slot,
+                        block,
+                        &near,
+                        &mut scratch,
+                    );
                     ctrnn::update(params, net, block);
                     out.push(drive::propose(params, block, x));
                 }
@@ -279,9 +274,14 @@ impl<'m> DriveSwarm<'m> {
         self.blocks
             .par_iter_mut()
             .zip(proposals.par_iter())
+            .zip(lists.par_iter())
             .enumerate()
-            .for_each(|(b, (block, &(px, py)))| {
-                let near = CellLanes::new(cells, block, snapshot, &snapshot.centres);
+            .for_each(|(b, ((block, &(px, py)), lists))| {
+                let near = CellLanes {
+                    lists,
+                    snapshot,
+                    centres: &snapshot.centres,
+                };
                 let blocked = drive::blocked(params, Self::robots(b), px, py, &near);
                 let real = Mask(each(|l| b * LANES + l < n));
                 drive::settle(block, px, py, blocked & real);
@@ -289,34 +289,22 @@ impl<'m> DriveSwarm<'m> {
         self.snapshot = s;
     }
 
-    /// K on the current centres, through the cells of the step's start
+    /// K on the current centres, through the lists of the step's start
     /// (a robot within range after the step was within range + 2V before).
     fn not_alone(&self) -> f32 {
         let centres = self.centres();
-        let (params, n, cells, snapshot) =
-            (&self.model.params, self.n, &self.cells, &self.snapshot);
+        let (params, n, snapshot) = (&self.model.params, self.n, &self.snapshot);
         let count: usize = self
             .blocks
             .par_iter()
+            .zip(self.lists.par_iter())
             .enumerate()
-            .map(|(b, block)| {
-                // The lists come from where the robots stood before the step.
-                let start = RobotLanes {
-                    x: F32s(each(|l| {
-                        snapshot
-                            .centres
-                            .get(b * LANES + l)
-                            .map_or(f32::INFINITY, |p| p.x)
-                    })),
-                    y: F32s(each(|l| {
-                        snapshot
-                            .centres
-                            .get(b * LANES + l)
-                            .map_or(f32::INFINITY, |p| p.y)
-                    })),
-                    ..*block
+            .map(|(b, (block, lists))| {
+                let near = CellLanes {
+                    lists,
+                    snapshot,
+                    centres: &centres,
                 };
-                let near = CellLanes::new(cells, &start, snapshot, &centres);
                 let found = drive::not_alone(params, Self::robots(b), block.x, block.y, &near);
                 (0..LANES)
                     .filter(|&l| found.0[l] && b * LANES + l < n)
