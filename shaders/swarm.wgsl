@@ -6,6 +6,7 @@
 // turns; in the second half `spread_rows` computes each robot's share of
 // the fitness term and `add_term` folds them in index order. Workgroup
 // x covers robots, y the groups (z: PAIRS_MAX's blocks of columns).
+// Under drive swarm_drive.wgsl's phases replace `emit` and `act_swarm`.
 // Twin: src/cpu/swarm.rs.
 
 // src/model/geometry.rs's earshot lists: the N + 1 starts, then the
@@ -19,11 +20,12 @@
 // 2gN + N + r (read by heading messages only).
 @group(0) @binding(9) var<storage, read_write> signals: array<u32>;
 // Each robot's share of the step's term: its row sum (PAIRS_MEAN) or its
-// (sin θ, cos θ) (MEASURE_ORDER).
+// (sin θ, cos θ) (MEASURE_ORDER); under flock after the last step its
+// move over the second half.
 @group(0) @binding(10) var<storage, read_write> rows: array<vec2<f32>>;
 // Per group, the step's spread under PAIRS_MAX or PAIRS_EARSHOT as f32
 // bits: for non-negative floats the bits order as the values, so
-// atomicMax takes the largest.
+// atomicMax takes the largest; under flock, K's count of robots.
 @group(0) @binding(11) var<storage, read_write> spreads: array<atomic<u32>>;
 
 // The layout's centres, robot r's at r (SPEC §1, rounded once to f32).
@@ -176,7 +178,10 @@ fn add_term(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg:
     }
     let base = g * ROBOTS;
     var term: f32;
-    if (PARAMS.fitness_measure == MEASURE_ORDER) {
+    if (PARAMS.fitness_measure == MEASURE_FLOCK) {
+        // K(t + 1) from swarm_drive.wgsl's count.
+        term = f32(atomicExchange(&spreads[g], 0u)) / f32(ROBOTS);
+    } else if (PARAMS.fitness_measure == MEASURE_ORDER) {
         var sum = vec2<f32>(0.0, 0.0);
         for (var r = 0u; r < ROBOTS; r++) {
             let sc = rows[base + r];

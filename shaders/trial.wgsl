@@ -1,7 +1,7 @@
 // SPEC §5: what every thread layout of a trial shares. The robots' state
 // stays in the robots buffer between dispatches. The layouts' entry points
 // are in narrow.wgsl (N ≤ 32: `run_robots`, `run_groups`, `drive_groups`),
-// wide.wgsl (`run_workgroup`) and swarm.wgsl. Each defines
+// wide.wgsl (`run_workgroup`), swarm.wgsl and swarm_drive.wgsl. Each defines
 // `start_centre(r)`, robot r's centre in the layout. Twin: src/cpu/trial.rs.
 
 // Mirrors `gpu_align::gpu::buffers::RobotState`.
@@ -150,6 +150,10 @@ fn report_steps(g: u32, done: u32, writer: bool) {
     }
 }
 
+fn record_index(t: u32, g: u32, r: u32) -> u32 {
+    return ((t - chunk.record_first) * chunk.groups + g) * ROBOTS + r;
+}
+
 fn record_step(t: u32, g: u32, r: u32, record: StepRecord) {
-    records[((t - chunk.record_first) * chunk.groups + g) * ROBOTS + r] = record;
+    records[record_index(t, g, r)] = record;
 }

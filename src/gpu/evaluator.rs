@@ -13,8 +13,8 @@ use super::shaders::trial_source;
 use super::{GpuContext, MAX_NARROW_ROBOTS, WORKGROUP};
 use crate::error::{Error, Result};
 use crate::evaluator::{check_fitness, Evaluator, RecordSink, StepRecord};
-use crate::model::Group;
-use crate::model::{Genotype, Model, Network, TrialKey};
+use crate::model::params::MEASURE_FLOCK;
+use crate::model::{motion, Genotype, Group, Model, Network, TrialKey};
 
 /// Robot-steps one dispatch may run: ~1 ms on a large discrete GPU, well
 /// under a second on lavapipe, so no watchdog fires.
@@ -88,15 +88,33 @@ impl ThreadLayout {
         }
     }
 
-    /// The entry points, dispatched in this order (the swarm layout's
-    /// phases of a step: shaders/swarm.wgsl).
-    fn entries(self, drives: bool) -> &'static [&'static str] {
+    /// The entry points the layout runs for `model` (the swarm layout's
+    /// phases of a step: shaders/swarm.wgsl and swarm_drive.wgsl).
+    fn entries(self, model: &Model) -> Vec<&'static str> {
+        let flock = model.params.fitness_measure == MEASURE_FLOCK;
         match self {
-            ThreadLayout::Robots => &["run_robots"],
-            ThreadLayout::Groups if drives => &["drive_groups"],
-            ThreadLayout::Groups => &["run_groups"],
-            ThreadLayout::Workgroup => &["run_workgroup"],
-            ThreadLayout::Swarm => &["emit", "act_swarm", "spread_rows", "add_term"],
+            ThreadLayout::Robots => vec!["run_robots"],
+            ThreadLayout::Groups if model.drives() => vec!["drive_groups"],
+            ThreadLayout::Groups => vec!["run_groups"],
+            ThreadLayout::Workgroup => vec!["run_workgroup"],
+            ThreadLayout::Swarm if model.drives() => {
+                let mut entries = vec![
+                    "emit_drive",
+                    "scan_cells",
+                    "place_cells",
+                    "order_cells",
+                    "act_drive",
+                    "settle_drive",
+                    "add_term",
+                ];
+                if flock {
+                    entries.extend(["count_not_alone", "travel_rows"]);
+                } else {
+                    entries.push("spread_rows");
+                }
+                entries
+            }
+            ThreadLayout::Swarm => vec!["emit", "act_swarm", "spread_rows", "add_term"],
         }
     }
 
@@ -159,8 +177,8 @@ pub struct GpuEvaluator {
     model: Model,
     kernel: Kernel,
     layout: ThreadLayout,
-    /// One per entry point of the layout, in dispatch order.
-    pipelines: Vec<wgpu::ComputePipeline>,
+    /// One per entry point the layout runs, by name.
+    pipelines: Vec<(&'static str, wgpu::ComputePipeline)>,
     batch: Option<BatchBuffers>,
     pass_limit: Option<u64>,
     steps_per_dispatch: Option<u32>,
@@ -209,6 +227,12 @@ struct BatchBuffers {
     records_readback: wgpu::Buffer,
     /// The swarm layout's signals, rows and spreads (shaders/swarm.wgsl).
     swarm: Option<[wgpu::Buffer; 3]>,
+    /// Under drive, its places, cell counts and cell lists
+    /// (shaders/swarm_drive.wgsl).
+    cells: Option<[wgpu::Buffer; 3]>,
+    /// Under drive and flock, the swarm layout's rows (each robot's move
+    /// over the second half) as the host reads them for Φ.
+    moves_readback: Option<wgpu::Buffer>,
     bind_group: wgpu::BindGroup,
 }
 
@@ -236,9 +260,9 @@ impl GpuEvaluator {
         let layout = options
             .layout
             .unwrap_or_else(|| ThreadLayout::for_adapter(&ctx, model.params.robots, drives));
-        if drives && layout != ThreadLayout::Groups {
+        if drives && !matches!(layout, ThreadLayout::Groups | ThreadLayout::Swarm) {
             return Err(Error::DoesNotFit(format!(
-                "the {} layout does not run arena.motion = drive (use --gpu-layout groups, up to {MAX_NARROW_ROBOTS} robots, or --backend cpu)",
+                "the {} layout does not run arena.motion = drive (use --gpu-layout groups, up to {MAX_NARROW_ROBOTS} robots, or swarm)",
                 layout.name()
             )));
         }
@@ -259,9 +283,9 @@ impl GpuEvaluator {
         let kernel = Kernel::new(&ctx, &model, layout, options.checked)?;
         let source = trial_source(&model, layout);
         let pipelines = layout
-            .entries(drives)
-            .iter()
-            .map(|entry| kernel.pipeline(&ctx, &source, entry, &[]))
+            .entries(&model)
+            .into_iter()
+            .map(|entry| Ok((entry, kernel.pipeline(&ctx, &source, entry, &[])?)))
             .collect::<Result<Vec<_>>>()?;
         Ok(GpuEvaluator {
             ctx,
@@ -306,21 +330,41 @@ impl GpuEvaluator {
         let n = self.model.params.robots as u64;
         let per_workgroup = self.layout.groups_per_workgroup(self.model.params.robots) as u64;
         let dim = limits.max_compute_workgroups_per_dimension as u64;
-        // The swarm layout's groups run along y, its rows and signals are 8 bytes a robot.
+        // The swarm layout's groups run along y, its rows and signals are
+        // 8 bytes a robot, and under drive its places 16 and its cells
+        // (shaders/swarm_drive.wgsl) 4 a bucket and 4 a robot.
         let (grid, row_bytes) = match self.layout {
             ThreadLayout::Swarm => (dim, 8),
             _ => (per_workgroup * dim * dim, 0),
+        };
+        let (place_bytes, cell_bytes) = match self.cell_buckets() {
+            Some(b) => (16 * n, 4 * (b + 1 + n)),
+            None => (0, 0),
         };
         [
             binding / (n * size_of::<RobotState>() as u64),
             binding / size_of::<GroupSpec>() as u64,
             binding / (n * row_bytes).max(1),
+            binding / place_bytes.max(1),
+            binding / cell_bytes.max(1),
             grid,
             self.pass_limit.unwrap_or(u64::MAX),
         ]
         .into_iter()
         .min()
         .unwrap()
+    }
+
+    /// The neighbour cells' buckets of a group, where the swarm layout
+    /// drives (SPEC §10).
+    fn cell_buckets(&self) -> Option<u64> {
+        (self.layout == ThreadLayout::Swarm && self.model.drives())
+            .then(|| crate::model::motion::buckets(self.model.params.robots) as u64)
+    }
+
+    fn pipeline(&self, entry: &str) -> &wgpu::ComputePipeline {
+        let found = self.pipelines.iter().find(|(name, _)| *name == entry);
+        &found.unwrap_or_else(|| panic!("no pipeline {entry}")).1
     }
 
     /// The dispatch grid and step chunks for `groups` groups.
@@ -410,10 +454,20 @@ impl GpuEvaluator {
             let swarm = (self.layout == ThreadLayout::Swarm).then(|| {
                 [
                     buffer("signals", capacity.groups * n * 8, U::STORAGE),
-                    buffer("rows", capacity.groups * n * 8, U::STORAGE),
+                    buffer("rows", capacity.groups * n * 8, U::STORAGE | U::COPY_SRC),
                     buffer("spreads", capacity.groups * 4, U::STORAGE | U::COPY_DST),
                 ]
             });
+            let cells = self.cell_buckets().map(|b| {
+                [
+                    buffer("places", capacity.groups * n * 16, U::STORAGE),
+                    buffer("cell counts", capacity.groups * b * 4, U::STORAGE | U::COPY_DST),
+                    buffer("cell lists", capacity.groups * (b + 1 + n) * 4, U::STORAGE),
+                ]
+            });
+            let moves_readback = (swarm.is_some()
+                && self.model.params.fitness_measure == MEASURE_FLOCK)
+                .then(|| buffer("moves readback", capacity.groups * n * 8, U::MAP_READ | U::COPY_DST));
             let steps_done = buffer(
                 "steps done",
                 capacity.groups * 4,
@@ -432,6 +486,7 @@ impl GpuEvaluator {
                     chunks: &chunks,
                     records: &records,
                     swarm: swarm.as_ref().map(|[a, b, c]| [a, b, c]),
+                    cells: cells.as_ref().map(|[a, b, c]| [a, b, c]),
                 },
             );
             BatchBuffers {
@@ -453,6 +508,8 @@ impl GpuEvaluator {
                 ),
                 records,
                 swarm,
+                cells,
+                moves_readback,
                 bind_group,
             }
         })?;
@@ -538,6 +595,9 @@ impl GpuEvaluator {
                         encoder.clear_buffer(&batch.fitness_sums, 0, Some(groups * 4));
                         encoder.clear_buffer(spreads, 0, Some(groups * 4));
                     }
+                    if let Some([_, counts, _]) = &batch.cells {
+                        encoder.clear_buffer(counts, 0, None);
+                    }
                 }
                 {
                     let mut pass = encoder.begin_compute_pass(&Default::default());
@@ -546,7 +606,7 @@ impl GpuEvaluator {
                         if self.layout == ThreadLayout::Swarm {
                             self.dispatch_step(&mut pass, &layout, c);
                         } else {
-                            pass.set_pipeline(&self.pipelines[0]);
+                            pass.set_pipeline(&self.pipelines[0].1);
                             pass.dispatch_workgroups(layout.workgroups_x, layout.workgroups_y, 1);
                         }
                     }
@@ -556,6 +616,12 @@ impl GpuEvaluator {
                 };
                 copy(&mut encoder, &batch.fitness_sums, 0);
                 copy(&mut encoder, &batch.steps_done, groups * 4);
+                if let (Some(moves), Some([_, rows, _]), true) =
+                    (&batch.moves_readback, &batch.swarm, end_step == steps)
+                {
+                    let bytes = step_records * 8;
+                    encoder.copy_buffer_to_buffer(rows, 0, moves, 0, bytes);
+                }
                 if records.is_some() {
                     let bytes = recorded * size_of::<StepRecord>() as u64;
                     encoder.copy_buffer_to_buffer(
@@ -583,8 +649,24 @@ impl GpuEvaluator {
             }
             sums = bytemuck::pod_collect_to_vec::<u8, f32>(s);
         }
-        // Under `flock` the kernel leaves F_e itself (Φ is known at the end only).
-        if self.model.config.fitness.measure == crate::config::FitnessMeasure::Flock {
+        // Under `flock` the narrow kernel leaves F_e itself (Φ is known at
+        // the end only); the swarm layout leaves the robots' moves, folded
+        // here in robot order.
+        if let Some(moves) = &batch.moves_readback {
+            let n = self.model.params.robots as usize;
+            let bytes = self.ctx.read(moves, step_records * 8)?;
+            let moves: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&bytes);
+            let params = &self.model.params;
+            return Ok(sums
+                .iter()
+                .zip(moves.chunks(n))
+                .map(|(&k_sum, group)| {
+                    let travel = motion::travel_of_moves(params, steps, group.iter().map(|m| (m[0], m[1])));
+                    motion::flock(travel, k_sum, steps)
+                })
+                .collect());
+        }
+        if self.model.params.fitness_measure == MEASURE_FLOCK {
             return Ok(sums);
         }
         let half = (steps / 2) as f32;
@@ -623,19 +705,40 @@ impl GpuEvaluator {
 pub const RECORD_SEGMENT_BYTES: u64 = 64 << 20;
 
 impl GpuEvaluator {
-    /// The swarm layout's step `t`: emit and act, then in the second half
-    /// each robot's share of the term (under `max` over blocks of 4096
-    /// columns) and each group's fold (shaders/swarm.wgsl).
+    /// The swarm layout's step `t`: emit and act (under drive: the cells
+    /// binned, act, the collisions), then in the second half each robot's
+    /// share of the term (under `max` over blocks of 4096 columns; under
+    /// flock whether it is alone) and each group's fold (shaders/swarm.wgsl,
+    /// swarm_drive.wgsl); under flock after the last step the moves for Φ.
     fn dispatch_step(&self, pass: &mut wgpu::ComputePass, layout: &Layout, t: u32) {
         let (x, y) = (layout.workgroups_x, layout.workgroups_y);
-        let [emit, act, rows, fold] = &self.pipelines[..] else {
-            unreachable!("the swarm layout has four entry points");
+        let mut run = |entry: &str, grid: (u32, u32, u32)| {
+            pass.set_pipeline(self.pipeline(entry));
+            pass.dispatch_workgroups(grid.0, grid.1, grid.2);
         };
-        for pipeline in [emit, act] {
-            pass.set_pipeline(pipeline);
-            pass.dispatch_workgroups(x, y, 1);
+        let steps = self.model.steps();
+        if let Some(buckets) = self.cell_buckets() {
+            run("emit_drive", (x, y, 1));
+            run("scan_cells", (1, y, 1));
+            run("place_cells", (x, y, 1));
+            run("order_cells", ((buckets as u32).div_ceil(WORKGROUP), y, 1));
+            run("act_drive", (x, y, 1));
+            run("settle_drive", (x, y, 1));
+            if self.model.params.fitness_measure == MEASURE_FLOCK {
+                if t >= steps / 2 {
+                    run("count_not_alone", (x, y, 1));
+                    run("add_term", (y.div_ceil(WORKGROUP), 1, 1));
+                }
+                if t + 1 == steps {
+                    run("travel_rows", (x, y, 1));
+                }
+                return;
+            }
+        } else {
+            run("emit", (x, y, 1));
+            run("act_swarm", (x, y, 1));
         }
-        if t >= self.model.steps() / 2 {
+        if t >= steps / 2 {
             let config = &self.model.config.fitness;
             let blocks = if config.pairs == crate::config::FitnessPairs::Max
                 && config.measure == crate::config::FitnessMeasure::Spread
@@ -644,10 +747,8 @@ impl GpuEvaluator {
             } else {
                 1
             };
-            pass.set_pipeline(rows);
-            pass.dispatch_workgroups(x, y, blocks);
-            pass.set_pipeline(fold);
-            pass.dispatch_workgroups(y.div_ceil(WORKGROUP), 1, 1);
+            run("spread_rows", (x, y, blocks));
+            run("add_term", (y.div_ceil(WORKGROUP), 1, 1));
         }
     }
 }

@@ -35,6 +35,9 @@ pub struct BatchBindings<'a> {
     pub steps_done: &'a wgpu::Buffer,
     /// The swarm layout's signals, rows and spreads (bindings 9–11).
     pub swarm: Option<[&'a wgpu::Buffer; 3]>,
+    /// Under drive, its places, cell counts and cell lists (bindings
+    /// 13–15, shaders/swarm_drive.wgsl).
+    pub cells: Option<[&'a wgpu::Buffer; 3]>,
 }
 
 pub(crate) fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -140,6 +143,9 @@ impl Kernel {
                 entries.extend([storage(9, false), storage(10, false), storage(11, false)]);
             }
             entries.push(storage(centres_binding(swarm), true));
+            if swarm && model.drives() {
+                entries.extend((13..=15).map(|b| storage(b, false)));
+            }
             let centres: Vec<[f32; 2]> = model.start_centres().iter().map(|p| [p.x, p.y]).collect();
             let centres = init("centres", bytemuck::cast_slice(&centres));
             Kernel {
@@ -249,6 +255,9 @@ impl Kernel {
             entries.extend([whole(9, signals), whole(10, rows), whole(11, spreads)]);
         }
         entries.push(whole(centres_binding(batch.swarm.is_some()), &self.centres));
+        if let Some([places, counts, lists]) = batch.cells {
+            entries.extend([whole(13, places), whole(14, counts), whole(15, lists)]);
+        }
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trial"),
             layout: &self.layout,

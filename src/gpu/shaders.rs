@@ -26,6 +26,11 @@ const STAGES: [(&str, &str); 8] = [
 const NARROW: (&str, &str) = ("narrow.wgsl", include_str!("../../shaders/narrow.wgsl"));
 const WIDE: (&str, &str) = ("wide.wgsl", include_str!("../../shaders/wide.wgsl"));
 const SWARM: (&str, &str) = ("swarm.wgsl", include_str!("../../shaders/swarm.wgsl"));
+/// The swarm layout's phases under drive (SPEC §10).
+const SWARM_DRIVE: (&str, &str) = (
+    "swarm_drive.wgsl",
+    include_str!("../../shaders/swarm_drive.wgsl"),
+);
 
 const STAGE_TESTS: (&str, &str) = (
     "stage_tests.wgsl",
@@ -124,6 +129,13 @@ pub fn trial_source(model: &Model, layout: ThreadLayout) -> String {
             join(model, STAGES.iter().chain([&NARROW])) + &narrow_geometry(model)
         }
         ThreadLayout::Workgroup => join(model, STAGES.iter().chain([&WIDE])),
+        ThreadLayout::Swarm if model.drives() => {
+            join(model, STAGES.iter().chain([&SWARM, &SWARM_DRIVE]))
+                + &format!(
+                    "const BUCKETS: u32 = {}u;\n",
+                    crate::model::motion::buckets(model.params.robots)
+                )
+        }
         ThreadLayout::Swarm => join(model, STAGES.iter().chain([&SWARM])),
     }
 }

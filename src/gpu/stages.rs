@@ -110,6 +110,7 @@ impl StageHarness {
                 records: &records,
                 steps_done: &steps_done,
                 swarm: None,
+                cells: None,
             },
         );
         let io_group = device.create_bind_group(&wgpu::BindGroupDescriptor {

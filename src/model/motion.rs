@@ -135,15 +135,27 @@ pub fn blocks(params: &Params, mine: Point, other: Point, theirs: Point) -> bool
 
 /// Travel Φ of SPEC §10 from the centres at T/2 and at T, in robot order.
 pub fn travel(params: &Params, steps: u32, half: &[Point], end: &[Point]) -> f32 {
+    let moves = half.iter().zip(end).map(|(h, e)| (e.x - h.x, e.y - h.y));
+    travel_of_moves(params, steps, moves)
+}
+
+/// Φ from each robot's move over the second half, (x(T) − x(T/2),
+/// y(T) − y(T/2)) in robot order: the GPU's swarm layout leaves them.
+pub fn travel_of_moves(
+    params: &Params,
+    steps: u32,
+    moves: impl ExactSizeIterator<Item = (f32, f32)>,
+) -> f32 {
     if params.step_m == 0.0 {
         return 0.0;
     }
+    let robots = moves.len();
     let (mut dx, mut dy) = (0.0f32, 0.0f32);
-    for (h, e) in half.iter().zip(end) {
-        dx += e.x - h.x;
-        dy += e.y - h.y;
+    for (x, y) in moves {
+        dx += x;
+        dy += y;
     }
-    let most = (half.len() as f32 * params.step_m) * (steps / 2) as f32;
+    let most = (robots as f32 * params.step_m) * (steps / 2) as f32;
     ((dx * dx + dy * dy).sqrt() / most).min(1.0)
 }
 
@@ -189,8 +201,9 @@ pub struct Cells {
     members: Vec<u32>,
 }
 
-/// The buckets of a group of `robots`: the power of two at or above N.
-fn buckets(robots: u32) -> u32 {
+/// The buckets of a group of `robots`: the power of two at or above N
+/// (at least 2).
+pub fn buckets(robots: u32) -> u32 {
     robots.next_power_of_two().max(2)
 }
 
