@@ -167,6 +167,68 @@ fn whole_drive_trials_agree_with_the_cpu() {
     }
 }
 
+/// The swarm layout under drive: the cells binned on the device, from
+/// N = 6 (forced) to the grid of 1024 the program picks it for.
+#[test]
+fn whole_swarm_drive_trials_agree_with_the_cpu() {
+    let keys: Vec<TrialKey> = (0..3).map(|trial| TrialKey { seed: 8, trial }).collect();
+    for (layout, n, measure, medium, message, steps) in [
+        (
+            Layout::Ring,
+            6,
+            FitnessMeasure::Flock,
+            Medium::Slotted,
+            Message::Network,
+            120,
+        ),
+        (
+            Layout::Disc,
+            64,
+            FitnessMeasure::Flock,
+            Medium::HalfDuplex,
+            Message::Heading,
+            120,
+        ),
+        (
+            Layout::Grid,
+            40,
+            FitnessMeasure::Spread,
+            Medium::Slotted,
+            Message::Network,
+            80,
+        ),
+        (
+            Layout::Grid,
+            1024,
+            FitnessMeasure::Order,
+            Medium::Slotted,
+            Message::Heading,
+            60,
+        ),
+    ] {
+        let mut config = drive_config(layout, n, measure);
+        config.arena.steps = steps;
+        config.channel.medium = medium;
+        config.channel.message = message;
+        let model = Model::new(config).unwrap();
+        let cpu = fitness(
+            &mut CpuEvaluator::new(model.clone(), Some(2)).unwrap(),
+            &keys,
+        );
+        let options = GpuOptions {
+            layout: (n <= 32).then_some(ThreadLayout::Swarm),
+            ..Default::default()
+        };
+        let mut gpu = GpuEvaluator::with_options(context(), model, options).unwrap();
+        assert_eq!(gpu.thread_layout(), ThreadLayout::Swarm);
+        let got = fitness(&mut gpu, &keys);
+        if gpu.exact() {
+            assert_eq!(got, cpu, "{layout:?} N = {n} {measure:?}");
+        }
+        assert!(cpu.iter().any(|&f| f32::from_bits(f) > 0.0));
+    }
+}
+
 #[test]
 fn drive_records_agree_with_the_cpu() {
     let mut config = drive_config(Layout::Grid, 9, FitnessMeasure::Flock);
@@ -184,23 +246,56 @@ fn drive_records_agree_with_the_cpu() {
         all
     };
     let cpu = record(&mut CpuEvaluator::new(model.clone(), Some(2)).unwrap());
-    let mut gpu = GpuEvaluator::new(context(), model).unwrap();
-    if gpu.exact() {
-        assert_eq!(record(&mut gpu), cpu);
+    for layout in [ThreadLayout::Groups, ThreadLayout::Swarm] {
+        let options = GpuOptions {
+            layout: Some(layout),
+            ..Default::default()
+        };
+        let mut gpu = GpuEvaluator::with_options(context(), model.clone(), options).unwrap();
+        if gpu.exact() {
+            assert!(record(&mut gpu) == cpu, "{layout:?}");
+        }
     }
     assert!(cpu
         .iter()
         .any(|r| r.flags & gpu_align::evaluator::BLOCKED != 0));
 }
 
+/// A jammed disc of 64 (robots 7.5 cm apart) on the swarm layout: blocked
+/// moves in the records, cells that change every step.
+#[test]
+fn swarm_drive_records_agree_with_the_cpu() {
+    let mut config = drive_config(Layout::Disc, 64, FitnessMeasure::Flock);
+    config.arena.steps = 150;
+    config.arena.spacing_m = 0.075;
+    let model = Model::new(config).unwrap();
+    let key = TrialKey { seed: 4, trial: 1 };
+    let record = |e: &mut dyn Evaluator| {
+        let mut all: Vec<StepRecord> = vec![];
+        e.record_each(&talkative(9), key, &mut |_, step| {
+            all.extend_from_slice(step);
+            Ok(())
+        })
+        .unwrap();
+        all
+    };
+    let cpu = record(&mut CpuEvaluator::new(model.clone(), Some(2)).unwrap());
+    let mut gpu = GpuEvaluator::new(context(), model).unwrap();
+    assert_eq!(gpu.thread_layout(), ThreadLayout::Swarm);
+    if gpu.exact() {
+        assert!(record(&mut gpu) == cpu);
+    }
+    let blocked = cpu
+        .iter()
+        .filter(|r| r.flags & gpu_align::evaluator::BLOCKED != 0)
+        .count();
+    assert!(blocked > 0, "none blocked");
+}
+
 #[test]
 fn layouts_that_cannot_drive_refuse_it() {
     let model = Model::new(drive_config(Layout::Ring, 6, FitnessMeasure::Flock)).unwrap();
-    for layout in [
-        ThreadLayout::Robots,
-        ThreadLayout::Workgroup,
-        ThreadLayout::Swarm,
-    ] {
+    for layout in [ThreadLayout::Robots, ThreadLayout::Workgroup] {
         let options = GpuOptions {
             layout: Some(layout),
             ..Default::default()
