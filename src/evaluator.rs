@@ -1,7 +1,8 @@
 //! The one interface both backends implement: fitness for a batch of groups.
 
 use crate::error::Result;
-use crate::model::{Genotype, Group, TrialKey};
+use crate::model::flocking::Travel;
+use crate::model::{Genotype, Group, Model, TrialKey};
 
 /// One robot after one step, as either backend records it for a trace.
 /// Mirrors `StepRecord` in shaders/trial.wgsl.
@@ -80,12 +81,10 @@ pub trait Evaluator: Send {
     /// One trial's headings every `every` steps (`Samples`), by default
     /// from `record_each`; `check_samples` counts what they hold.
     fn sample(&mut self, genotype: &Genotype, key: TrialKey, every: u32) -> Result<Samples> {
-        let robots = self.model().params.robots;
         check_samples(self.model(), every)?;
-        let mut samples = Samples::start(robots, key, every);
+        let mut samples = Samples::start(self.model(), key, every);
         self.record_each(genotype, key, &mut |t, step| {
-            let heard = step.iter().filter(|r| r.sensors != 0).count() as u64;
-            samples.add(t, step.iter().map(|r| r.heading), heard);
+            samples.add(t, step);
             Ok(())
         })?;
         Ok(samples)
@@ -104,7 +103,8 @@ pub const SAMPLE_STEPS: u32 = 5;
 
 /// What an experiment reads of one trial, without keeping every step of
 /// every robot: the headings θ(0), θ(k), θ(2k), … (jk ≤ T) for a stride
-/// of k steps, and θ(T), and the robot-steps that heard a signal.
+/// of k steps, and θ(T), and the robot-steps that heard a signal; under
+/// drive what the robots' positions say (SPEC §10 "Metrics").
 #[derive(Clone, Debug, PartialEq)]
 pub struct Samples {
     pub every: u32,
@@ -112,12 +112,13 @@ pub struct Samples {
     pub last: Vec<f32>,
     pub receptions: u64,
     pub robot_steps: u64,
+    pub travel: Option<Travel>,
 }
 
 impl Samples {
-    /// θ(0) of trial `key`, before any step.
-    pub fn start(robots: u32, key: TrialKey, every: u32) -> Samples {
-        let start = (0..robots)
+    /// θ(0) of trial `key` of `model`, before any step.
+    pub fn start(model: &Model, key: TrialKey, every: u32) -> Samples {
+        let start = (0..model.params.robots)
             .map(|i| crate::model::random::initial_heading(key, i))
             .collect();
         Samples {
@@ -126,26 +127,30 @@ impl Samples {
             last: vec![],
             receptions: 0,
             robot_steps: 0,
+            travel: model.drives().then(|| Travel::start(model, every)),
         }
     }
 
-    /// Step t's headings θ(t + 1) and how many of its robots heard a signal.
-    pub fn add(&mut self, t: u32, headings: impl Iterator<Item = f32>, receptions: u64) {
+    /// Step t's records: the headings θ(t + 1), how many robots heard a
+    /// signal, under drive the centres p(t + 1) and the blocked moves.
+    pub fn add(&mut self, t: u32, step: &[StepRecord]) {
         self.last.clear();
-        self.last.extend(headings);
-        self.receptions += receptions;
+        self.last.extend(step.iter().map(|r| r.heading));
+        self.receptions += step.iter().filter(|r| r.sensors != 0).count() as u64;
+        if let Some(travel) = &mut self.travel {
+            travel.add(t, step);
+        }
         self.robot_steps += self.last.len() as u64;
         if (t + 1).is_multiple_of(self.every) {
             self.headings.push(self.last.clone());
         }
     }
 
-    /// From a trial's records (`record`) of N = `robots`.
-    pub fn from_records(robots: u32, key: TrialKey, every: u32, records: &[StepRecord]) -> Samples {
-        let mut samples = Samples::start(robots, key, every);
-        for (t, step) in records.chunks(robots as usize).enumerate() {
-            let heard = step.iter().filter(|r| r.sensors != 0).count() as u64;
-            samples.add(t as u32, step.iter().map(|r| r.heading), heard);
+    /// From a trial's records (`record`) of `model`.
+    pub fn from_records(model: &Model, key: TrialKey, every: u32, records: &[StepRecord]) -> Samples {
+        let mut samples = Samples::start(model, key, every);
+        for (t, step) in records.chunks(model.params.robots as usize).enumerate() {
+            samples.add(t as u32, step);
         }
         samples
     }
@@ -156,8 +161,14 @@ impl Samples {
 pub fn check_samples(model: &crate::model::Model, every: u32) -> Result<()> {
     let (steps, robots) = (model.steps() as u64, model.params.robots as u64);
     let samples = steps / every.max(1) as u64 + 2;
+    // Under drive also p(T/2), p(T) and K and C per sample.
+    let travel = if model.drives() {
+        16 * robots + 8 * samples
+    } else {
+        0
+    };
     crate::memory::check(
-        samples * robots * 4,
+        samples * robots * 4 + travel,
         &format!("{samples} samples of {robots} headings"),
         |limit| {
             format!(

@@ -50,8 +50,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
 
+    let drives = configs
+        .iter()
+        .any(|(_, c)| c.arena.motion == gpu_align::config::Motion::Drive);
     println!(
-        "layout  robots  mean F ± s.e.      final P  order  negotiation  receptions  neighbours"
+        "layout  robots  mean F ± s.e.      final P  order  negotiation  receptions  neighbours{}",
+        if drives {
+            "  final K  final C      Φ  blocked/robot-s  centroid m/s"
+        } else {
+            ""
+        }
     );
     let mut rows = vec![];
     for (layout, config) in configs {
@@ -68,8 +76,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             0.0,
         )?;
         let row = ScalingRow::new(layout, &model, &result, threshold);
+        let drive = result.drive.map_or(String::new(), |d| {
+            format!(
+                "  {:>7.3}  {:>7.3}  {:.3}  {:>15.3}  {:>12.4}",
+                d.final_not_alone,
+                d.final_cluster,
+                d.travel,
+                d.blocked_per_robot_s,
+                d.centroid_speed_m_s
+            )
+        });
         println!(
-            "{:<6}  {:>6}  {:.4} ± {:.4}    {:.3}  {:.3}  {:>11}  {:>9.1}%  {:>10.2}",
+            "{:<6}  {:>6}  {:.4} ± {:.4}    {:.3}  {:.3}  {:>11}  {:>9.1}%  {:>10.2}{drive}",
             row.layout,
             row.robots,
             row.mean_f,

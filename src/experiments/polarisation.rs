@@ -35,6 +35,22 @@ pub struct SizeResult {
     pub reception_rate: f64,
     /// The order parameter (`metrics::order_parameter`) at θ(T), mean over trials.
     pub final_order: f64,
+    /// Under drive, SPEC §10's metrics, means over the trials.
+    pub drive: Option<DriveResult>,
+}
+
+/// What robots that drive did, mean over trials (SPEC §10 "Metrics").
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DriveResult {
+    /// K at p(T).
+    pub final_not_alone: f64,
+    /// C, the largest cluster's share, at p(T).
+    pub final_cluster: f64,
+    /// Φ over the second half.
+    pub travel: f64,
+    pub blocked_per_robot_s: f64,
+    /// The centroid's mean speed over the second half.
+    pub centroid_speed_m_s: f64,
 }
 
 /// One row of summary.csv.
@@ -84,11 +100,20 @@ pub fn polarisation_of(
         .collect();
     let mut series: Vec<Vec<f32>> = vec![];
     let (mut heard, mut robot_steps, mut order) = (0u64, 0u64, 0.0);
+    let mut drive = model.drives().then(DriveResult::default);
     for &key in &keys {
         let samples = evaluator.sample(genotype, key, SAMPLE_STEPS)?;
         heard += samples.receptions;
         robot_steps += samples.robot_steps;
         order += order_parameter(&samples.last) / trials as f64;
+        if let (Some(sum), Some(travel)) = (&mut drive, &samples.travel) {
+            let share = 1.0 / trials as f64;
+            sum.final_not_alone += *travel.not_alone.last().expect("p(T)") as f64 * share;
+            sum.final_cluster += *travel.cluster.last().expect("p(T)") as f64 * share;
+            sum.travel += travel.travel() as f64 * share;
+            sum.blocked_per_robot_s += travel.blocked_per_robot_s(model.steps()) * share;
+            sum.centroid_speed_m_s += travel.centroid_speed_m_s() * share;
+        }
         series.push(
             samples
                 .headings
@@ -108,6 +133,7 @@ pub fn polarisation_of(
         fitness: mean_and_sem(&fitness),
         reception_rate: heard as f64 / robot_steps as f64,
         final_order: order,
+        drive,
     })
 }
 

@@ -35,6 +35,19 @@ pub struct ScalingRow {
     pub neighbours_in_range: f64,
     /// The largest distance between two robots, in metres.
     pub diameter_m: f64,
+    /// Under drive (SPEC §10, no columns under spin): K and C at the end,
+    /// Φ over the second half, blocked moves per robot-second, the
+    /// centroid's speed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub final_not_alone: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub final_cluster: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub travel: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub blocked_per_robot_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub centroid_speed_m_s: Option<f64>,
 }
 
 impl ScalingRow {
@@ -58,6 +71,11 @@ impl ScalingRow {
             reception_rate: result.reception_rate,
             neighbours_in_range: audible as f64 / n as f64,
             diameter_m: diameter,
+            final_not_alone: result.drive.map(|d| d.final_not_alone),
+            final_cluster: result.drive.map(|d| d.final_cluster),
+            travel: result.drive.map(|d| d.travel),
+            blocked_per_robot_s: result.drive.map(|d| d.blocked_per_robot_s),
+            centroid_speed_m_s: result.drive.map(|d| d.centroid_speed_m_s),
         }
     }
 }

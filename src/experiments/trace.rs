@@ -182,7 +182,7 @@ pub fn sector_of_gray(g: u32) -> u32 {
 /// SPEC §7: P(θ(0)), then P after every 5 steps, θ(5k) for 5k ≤ T, from a
 /// trial's records.
 pub fn polarisation_series(model: &Model, key: TrialKey, records: &[StepRecord]) -> Vec<f32> {
-    Samples::from_records(model.params.robots, key, SAMPLE_STEPS, records)
+    Samples::from_records(model, key, SAMPLE_STEPS, records)
         .headings
         .iter()
         .map(|h| polarisation(h))

@@ -234,6 +234,7 @@ fn size_results(
             fitness: (f64::NAN, f64::NAN),
             reception_rate: f64::NAN,
             final_order: f64::NAN,
+            drive: None,
         });
     }
     Ok(results)

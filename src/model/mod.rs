@@ -1,6 +1,7 @@
 //! The model of SPEC.md, apart from any backend: genotypes and their
 //! decoding, layouts and static geometry, random draws, metrics.
 
+pub mod flocking;
 pub mod genotype;
 pub mod geometry;
 pub mod metrics;
@@ -59,6 +60,14 @@ impl Model {
             config,
         };
         if model.drives() {
+            let bytes = motion::step_state_bytes(&model.params);
+            let n = model.params.robots;
+            crate::memory::check(bytes, &format!("N = {n} driving (its neighbour lists)"), |limit| {
+                format!(
+                    "at most about {} robots fit",
+                    limit * n as u64 / bytes.max(1)
+                )
+            })?;
             // SPEC §10: robots are discs that never overlap.
             let centres = model.start_centres();
             let mut cells = motion::Cells::new(&model.params);

@@ -201,6 +201,24 @@ pub struct Cells {
     members: Vec<u32>,
 }
 
+/// The most robots the 3 × 3 cells around a point can list: discs of
+/// radius R that never overlap fill at most the hexagonal packing's share
+/// π/√12 of the cells' area, and the buckets that other cells share add
+/// about one a bucket.
+pub fn most_around(params: &Params) -> u64 {
+    let area = 9.0 * (params.cell_m as f64).powi(2);
+    let packed = area / (12f64.sqrt() * params.body_radius2_m2 as f64);
+    (packed.ceil() as u64 + 9).min(params.robots as u64)
+}
+
+/// The bytes a group's per-step state under drive can take at its densest
+/// (the swarm mapping's: every robot's list of the robots around it, its
+/// snapshot, the cells), so that a size that cannot fit is refused up front.
+pub fn step_state_bytes(params: &Params) -> u64 {
+    let n = params.robots as u64;
+    n * (4 * most_around(params) + 48) + 8 * buckets(params.robots) as u64
+}
+
 /// The buckets of a group of `robots`: the power of two at or above N
 /// (at least 2).
 pub fn buckets(robots: u32) -> u32 {

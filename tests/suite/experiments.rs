@@ -242,6 +242,64 @@ fn genotype_file(name: &str) -> PathBuf {
     path
 }
 
+/// Under drive scaling.csv gains SPEC §10's columns: standing still
+/// (f = 0) nothing travels or blocks; driving, the centroid's speed is Φ
+/// times the most a robot drives, f · v_max.
+#[test]
+fn scaling_under_drive_reports_travel_clusters_and_blocks() {
+    let g = genotype_file("scaling-drive-genotype");
+    let columns = |speed: &str| -> Vec<Vec<f64>> {
+        let dir = fresh(&format!("scaling-drive-{speed}"));
+        succeeds(&[
+            "scaling",
+            "--genotype",
+            g.to_str().unwrap(),
+            "--robots",
+            "4,9",
+            "--layouts",
+            "grid",
+            "--trials",
+            "2",
+            "--steps",
+            "300",
+            "--motion",
+            "drive",
+            "--forward-speed",
+            speed,
+            "--backend",
+            "cpu",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        let text = std::fs::read_to_string(dir.join("scaling.csv")).unwrap();
+        let header = text.lines().next().unwrap();
+        assert!(
+            header.ends_with(
+                "diameter_m,final_not_alone,final_cluster,travel,blocked_per_robot_s,centroid_speed_m_s"
+            ),
+            "{header}"
+        );
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').skip(12).map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    for row in columns("0") {
+        // A grid 10 cm apart: everyone within range of someone, one cluster.
+        assert_eq!(row, [1.0, 1.0, 0.0, 0.0, 0.0]);
+    }
+    let config = gpu_align::config::Config::default();
+    let most = 0.5 * config.arena.max_wheel_speed_m_s;
+    for row in columns("0.5") {
+        let [k, c, travel, blocked, speed] = row[..] else {
+            panic!("{row:?}")
+        };
+        assert!((0.0..=1.0).contains(&k) && (0.0..=1.0).contains(&c), "{row:?}");
+        assert!(travel > 0.0 && travel <= 1.0 && blocked >= 0.0, "{row:?}");
+        assert!((speed - travel * most).abs() < 1e-4 * most, "{row:?}");
+    }
+}
+
 #[test]
 fn scaling_gives_a_row_per_layout_and_size() {
     let g = genotype_file("scaling-genotype");

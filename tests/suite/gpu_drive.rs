@@ -229,6 +229,28 @@ fn whole_swarm_drive_trials_agree_with_the_cpu() {
     }
 }
 
+/// SPEC §10 at the largest N: a disc of 65534 driving, a few steps.
+#[test]
+fn a_swarm_of_65534_drives_alike_on_both_backends() {
+    let mut config = drive_config(Layout::Disc, 65534, FitnessMeasure::Flock);
+    config.arena.steps = 10;
+    config.channel.message = Message::Heading;
+    let model = Model::new(config).unwrap();
+    let genotypes = vec![talkative(3)];
+    let groups = groups_on_trials(1, &[TrialKey { seed: 1, trial: 0 }]);
+    let cpu = CpuEvaluator::new(model.clone(), Some(2))
+        .unwrap()
+        .evaluate(&genotypes, &groups)
+        .unwrap();
+    let mut gpu = GpuEvaluator::new(context(), model).unwrap();
+    assert_eq!(gpu.thread_layout(), ThreadLayout::Swarm);
+    let got = gpu.evaluate(&genotypes, &groups).unwrap();
+    if gpu.exact() {
+        assert_eq!(got[0].to_bits(), cpu[0].to_bits());
+    }
+    assert!(cpu[0] > 0.0);
+}
+
 #[test]
 fn drive_records_agree_with_the_cpu() {
     let mut config = drive_config(Layout::Grid, 9, FitnessMeasure::Flock);

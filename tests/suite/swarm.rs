@@ -136,7 +136,7 @@ fn large_groups_are_recorded_and_sampled_with_the_bits_of_lanes_over_groups() {
             Ok(())
         })
         .unwrap();
-        let mut cpu = CpuEvaluator::new(model, Some(2)).unwrap();
+        let mut cpu = CpuEvaluator::new(model.clone(), Some(2)).unwrap();
         let records = cpu.record(&genotype, key).unwrap();
         let bits = |r: &[gpu_align::evaluator::StepRecord]| -> Vec<u32> {
             bytemuck::cast_slice(r).to_vec()
@@ -147,13 +147,13 @@ fn large_groups_are_recorded_and_sampled_with_the_bits_of_lanes_over_groups() {
         );
         assert!(records.iter().any(|r| r.sensors != 0 && r.flags & 1 == 1));
         let sampled = cpu.sample(&genotype, key, 5).unwrap();
-        assert_eq!(sampled, Samples::from_records(300, key, 5, &records));
+        assert_eq!(sampled, Samples::from_records(&model, key, 5, &records));
         // θ(0), θ(5), …, θ(50).
         assert_eq!(sampled.headings.len(), 11);
         assert!(sampled.receptions > 0);
         // Any stride: θ(0), θ(13), θ(26), θ(39), θ(52), and the same θ(T).
         let coarse = cpu.sample(&genotype, key, 13).unwrap();
-        assert_eq!(coarse, Samples::from_records(300, key, 13, &records));
+        assert_eq!(coarse, Samples::from_records(&model, key, 13, &records));
         assert_eq!(coarse.headings.len(), 5);
         assert_eq!(coarse.last, sampled.last);
         assert_eq!(coarse.headings[4], coarse.last);
