@@ -147,7 +147,12 @@ impl Samples {
     }
 
     /// From a trial's records (`record`) of `model`.
-    pub fn from_records(model: &Model, key: TrialKey, every: u32, records: &[StepRecord]) -> Samples {
+    pub fn from_records(
+        model: &Model,
+        key: TrialKey,
+        every: u32,
+        records: &[StepRecord],
+    ) -> Samples {
         let mut samples = Samples::start(model, key, every);
         for (t, step) in records.chunks(model.params.robots as usize).enumerate() {
             samples.add(t as u32, step);

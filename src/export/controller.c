@@ -37,6 +37,13 @@ static float sigmoid(float x) {
     return 1.0f / (1.0f + exp_twin(-x));
 }
 
+/* A wheel's speed v in [-1, 1] of the most as motor steps/s, rounded
+ * half away from zero. */
+static int16_t wheel_steps(float v) {
+    const float x = v * MAX_STEPS_S;
+    return (int16_t)(v >= 0.0f ? x + 0.5f : x - 0.5f);
+}
+
 void gpu_align_init(gpu_align_state *state) {
 @ZEROS@}
 
@@ -66,11 +73,7 @@ gpu_align_output gpu_align_step(gpu_align_state *state, uint8_t sensors, uint8_t
     for (i = 0; i < 5; i++) o[i] = sigmoid(state->output[i] + OUTPUT_BIAS);
 
     out.command = o[0] * 2.0f - 1.0f;
-    {
-        const float x = out.command * MAX_STEPS_S;
-        out.right_steps_s = (int16_t)(out.command >= 0.0f ? x + 0.5f : x - 0.5f);
-        out.left_steps_s = (int16_t)-out.right_steps_s;
-    }
+@WHEELS@
     emit_on = @EMIT_ON@
     out.emit = emit_on[1] > 0.5f;
     out.message = (uint8_t)((emit_on[2] > 0.5f) | ((emit_on[3] > 0.5f) << 1) | ((emit_on[4] > 0.5f) << 2));

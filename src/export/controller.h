@@ -23,9 +23,9 @@ typedef struct {
 
 /* What one step decides. */
 typedef struct {
-    /* The right wheel's command c in [-1, 1]; the left wheel's is -c. */
+    /* The network's command c in [-1, 1]: @COMMAND@ */
     float command;
-    /* The same as e-puck motor speeds, in steps per second. */
+    /* The wheels' speeds as e-puck motor speeds, in steps per second. */
     int16_t right_steps_s;
     int16_t left_steps_s;
     /* 1: emit a signal during the next step (the one after this call). */

@@ -14,7 +14,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::config::{Channel, Config, Emission, Medium, Message};
+use crate::config::{Channel, Config, Emission, Medium, Message, Motion};
 use crate::error::{Error, Result};
 use crate::files::write_atomic;
 use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS};
@@ -53,6 +53,15 @@ pub fn wheel_steps(c: f32, max: f32) -> i16 {
     (if c >= 0.0 { x + 0.5 } else { x - 0.5 }) as i16
 }
 
+/// The wheels' motor steps per second under drive (SPEC §10) at command
+/// `c`: v_R = v_max·(f + a) and v_L = v_max·(f − a) with a = A·c, f =
+/// `forward` and A = `steer_share` (Params' f32 values), each rounded as
+/// `wheel_steps` rounds. (right, left).
+pub fn drive_wheel_steps(c: f32, forward: f32, steer_share: f32, max: f32) -> (i16, i16) {
+    let a = steer_share * c;
+    (wheel_steps(forward + a, max), wheel_steps(forward - a, max))
+}
+
 /// What the export bakes in besides the network.
 struct Baked {
     /// k = dt/τ of the input neurons, where they integrate (`input_tau_s`).
@@ -60,6 +69,9 @@ struct Baked {
     emission: Emission,
     /// Motor steps per second at |c| = 1: v_max in steps.
     max_steps_s: f32,
+    /// Under drive (SPEC §10): the forward speed f and the steering share
+    /// A = 1 − f, as f32.
+    drive: Option<(f32, f32)>,
 }
 
 /// An error for the config options the export cannot honour on an
@@ -100,6 +112,10 @@ pub fn write(dir: &Path, genotype: &Genotype, config: &Config, origin: &str) -> 
             .map(|tau| (config.arena.dt_s / tau) as f32),
         emission: config.controller.emission,
         max_steps_s: (config.arena.max_wheel_speed_m_s * EPUCK_STEPS_PER_M) as f32,
+        drive: (config.arena.motion == Motion::Drive).then(|| {
+            let params = crate::model::Params::new(config);
+            (config.arena.forward_speed as f32, params.steer_share)
+        }),
     };
     std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
     let files = [
@@ -146,6 +162,14 @@ fn header(origin: &str, config: &Config) -> String {
             ("VERSION", env!("CARGO_PKG_VERSION").into()),
             ("ORIGIN", origin.into()),
             ("PERIOD_MS", period_ms(config).round().to_string()),
+            (
+                "COMMAND",
+                match config.arena.motion {
+                    Motion::Spin => "the right wheel's, the left's is -c.",
+                    Motion::Drive => "the steering (SPEC section 10), a = (1 - f)*c of the most.",
+                }
+                .into(),
+            ),
             ("INTER_NEURONS", INTER_NEURONS.to_string()),
             ("OUTPUT_NEURONS", OUTPUT_NEURONS.to_string()),
             ("INPUT_NEURONS", INPUT_NEURONS.to_string()),
@@ -237,8 +261,28 @@ fn source(net: &Network, baked: &Baked, origin: &str) -> String {
             ("OUTPUT_NEURONS", OUTPUT_NEURONS.to_string()),
             ("INPUT_STEP", input_step.into()),
             ("EMIT_ON", emit_on.into()),
+            ("WHEELS", wheels(baked)),
         ],
     )
+}
+
+/// How the command sets the wheels: turning on the spot (right at c, left
+/// at −c), or under drive SPEC §10's two speeds (`drive_wheel_steps`).
+fn wheels(baked: &Baked) -> String {
+    match baked.drive {
+        None => "    out.right_steps_s = wheel_steps(out.command);\n    \
+                 out.left_steps_s = (int16_t)-out.right_steps_s;"
+            .into(),
+        Some((forward, steer_share)) => format!(
+            "    {{\n        /* SPEC section 10: forward at f = {forward} of the most, steering by a = A*c. */\n        \
+             const float a = {} * out.command;\n        \
+             out.right_steps_s = wheel_steps({} + a);\n        \
+             out.left_steps_s = wheel_steps({} - a);\n    }}",
+            c_float(steer_share),
+            c_float(forward),
+            c_float(forward)
+        ),
+    }
 }
 
 /// The body of `gpu_align_init`: every potential set to 0 one by one, as
@@ -271,8 +315,13 @@ pub fn flops_per_step(config: &Config) -> (u32, u32) {
     };
     let inter = 7 * (1 + sigmoid) + 7 * (18 + 17) + 7 * 3;
     let output = 5 * (7 + 6) + 5 * 3 + 5 * (1 + sigmoid);
-    // Command, wheel steps (multiply, compare, add, convert), 4 thresholds.
-    let tail = 2 + 4 + 4;
+    // Command, wheel steps (multiply, compare, add, convert: under drive
+    // also A·c and f ± a, for both wheels), 4 thresholds.
+    let wheels = match config.arena.motion {
+        Motion::Spin => 4,
+        Motion::Drive => 1 + 2 * (1 + 4),
+    };
+    let tail = 2 + wheels + 4;
     let sigmoids = 12 + if inputs > 0 { 11 } else { 0 };
     (inputs + inter + output + tail, sigmoids)
 }
@@ -308,6 +357,16 @@ fn readme(baked: &Baked, config: &Config, origin: &str) -> String {
             ("SLOT_MS", short(period_ms(config) / 8.0)),
             ("MEDIUM", medium.into()),
             ("MOTOR_NOISE", config.controller.motor_noise.to_string()),
+            (
+                "WHEELS",
+                match config.arena.motion {
+                    Motion::Spin => "the left wheel turns backwards: the robots only turn on the spot".to_owned(),
+                    Motion::Drive => format!(
+                        "the robots drive forward at f = {} of the most speed while the network steers: right at f + a, left at f − a of it, a = (1 − f)·c (SPEC §10)",
+                        config.arena.forward_speed
+                    ),
+                },
+            ),
             ("MAX_STEPS_S", format!("{:.1}", baked.max_steps_s)),
             ("MAX_SPEED", config.arena.max_wheel_speed_m_s.to_string()),
             (

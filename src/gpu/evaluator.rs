@@ -461,13 +461,23 @@ impl GpuEvaluator {
             let cells = self.cell_buckets().map(|b| {
                 [
                     buffer("places", capacity.groups * n * 16, U::STORAGE),
-                    buffer("cell counts", capacity.groups * b * 4, U::STORAGE | U::COPY_DST),
+                    buffer(
+                        "cell counts",
+                        capacity.groups * b * 4,
+                        U::STORAGE | U::COPY_DST,
+                    ),
                     buffer("cell lists", capacity.groups * (b + 1 + n) * 4, U::STORAGE),
                 ]
             });
             let moves_readback = (swarm.is_some()
                 && self.model.params.fitness_measure == MEASURE_FLOCK)
-                .then(|| buffer("moves readback", capacity.groups * n * 8, U::MAP_READ | U::COPY_DST));
+                .then(|| {
+                    buffer(
+                        "moves readback",
+                        capacity.groups * n * 8,
+                        U::MAP_READ | U::COPY_DST,
+                    )
+                });
             let steps_done = buffer(
                 "steps done",
                 capacity.groups * 4,
@@ -661,7 +671,8 @@ impl GpuEvaluator {
                 .iter()
                 .zip(moves.chunks(n))
                 .map(|(&k_sum, group)| {
-                    let travel = motion::travel_of_moves(params, steps, group.iter().map(|m| (m[0], m[1])));
+                    let travel =
+                        motion::travel_of_moves(params, steps, group.iter().map(|m| (m[0], m[1])));
                     motion::flock(travel, k_sum, steps)
                 })
                 .collect());

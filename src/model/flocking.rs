@@ -70,9 +70,13 @@ impl Travel {
     /// The centroid's mean speed over the second half, m/s:
     /// |(DX, DY)| / (N · (T/2) · dt) in f64.
     pub fn centroid_speed_m_s(&self) -> f64 {
-        let (dx, dy) = self.half.iter().zip(&self.last).fold((0.0, 0.0), |(x, y), (h, e)| {
-            (x + (e.x - h.x) as f64, y + (e.y - h.y) as f64)
-        });
+        let (dx, dy) = self
+            .half
+            .iter()
+            .zip(&self.last)
+            .fold((0.0, 0.0), |(x, y), (h, e)| {
+                (x + (e.x - h.x) as f64, y + (e.y - h.y) as f64)
+            });
         let time = self.last.len() as f64 * (self.steps / 2) as f64 * self.dt_s;
         dx.hypot(dy) / time
     }

@@ -62,12 +62,16 @@ impl Model {
         if model.drives() {
             let bytes = motion::step_state_bytes(&model.params);
             let n = model.params.robots;
-            crate::memory::check(bytes, &format!("N = {n} driving (its neighbour lists)"), |limit| {
-                format!(
-                    "at most about {} robots fit",
-                    limit * n as u64 / bytes.max(1)
-                )
-            })?;
+            crate::memory::check(
+                bytes,
+                &format!("N = {n} driving (its neighbour lists)"),
+                |limit| {
+                    format!(
+                        "at most about {} robots fit",
+                        limit * n as u64 / bytes.max(1)
+                    )
+                },
+            )?;
             // SPEC §10: robots are discs that never overlap.
             let centres = model.start_centres();
             let mut cells = motion::Cells::new(&model.params);

@@ -294,7 +294,10 @@ fn scaling_under_drive_reports_travel_clusters_and_blocks() {
         let [k, c, travel, blocked, speed] = row[..] else {
             panic!("{row:?}")
         };
-        assert!((0.0..=1.0).contains(&k) && (0.0..=1.0).contains(&c), "{row:?}");
+        assert!(
+            (0.0..=1.0).contains(&k) && (0.0..=1.0).contains(&c),
+            "{row:?}"
+        );
         assert!(travel > 0.0 && travel <= 1.0 && blocked >= 0.0, "{row:?}");
         assert!((speed - travel * most).abs() < 1e-4 * most, "{row:?}");
     }

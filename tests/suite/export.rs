@@ -13,10 +13,13 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use gpu_align::config::{Emission, Layout, Medium};
+use gpu_align::config::{Emission, Layout, Medium, Motion};
 use gpu_align::cpu::CpuEvaluator;
 use gpu_align::experiments::trace::{trace, TraceRow};
-use gpu_align::export::{flops_per_step, wheel_steps, EPUCK_STEPS_PER_M, HEADER, SOURCE};
+use gpu_align::export::{
+    drive_wheel_steps, flops_per_step, wheel_steps, EPUCK_STEPS_PER_M, HEADER, SOURCE,
+};
+use gpu_align::model::Params;
 use gpu_align::{Config, Genotype, Model, TrialKey};
 
 use super::util::{gpu_align, random_genotype, succeeds};
@@ -114,8 +117,18 @@ fn compare(what: &str, config: &Config, rows: &[TraceRow], steps: &[Step]) {
     for (k, (row, step)) in rows.iter().zip(steps).enumerate() {
         let at = format!("{what}: step {} robot {}", row.step, row.robot);
         assert_eq!(step.command_bits, row.command.to_bits(), "{at}: command");
-        assert_eq!(step.right, wheel_steps(row.command, max), "{at}");
-        assert_eq!(step.left, -step.right, "{at}");
+        let wheels = match config.arena.motion {
+            Motion::Spin => {
+                let right = wheel_steps(row.command, max);
+                (right, -right)
+            }
+            Motion::Drive => {
+                let p = Params::new(config);
+                let f = config.arena.forward_speed as f32;
+                drive_wheel_steps(row.command, f, p.steer_share, max)
+            }
+        };
+        assert_eq!((step.right, step.left), wheels, "{at}: wheels");
         if let Some(next) = rows.get(k + n) {
             assert_eq!(step.emit, next.emitted, "{at}: emission");
             if next.emitted == 1 {
@@ -216,6 +229,57 @@ fn the_exported_controller_computes_the_cpu_paths_bits() {
     eprintln!(
         "export: {compared} robot-steps compared bit for bit, {emitted} emissions in the traces"
     );
+}
+
+/// Under drive (SPEC §10) the controller sets two wheel speeds, f + a and
+/// f − a of the most: the C against the CPU path's trace of robots that
+/// drive, on x86-64 and 32-bit ARM.
+#[test]
+fn the_exported_controller_drives_both_wheels() {
+    let root = fresh("drive");
+    let mut asymmetric = 0;
+    for (k, forward_speed) in [0.25, 0.5].into_iter().enumerate() {
+        for (g, (name, genotype)) in genotypes().iter().enumerate() {
+            let mut config = Config::default();
+            config.arena.motion = Motion::Drive;
+            config.arena.forward_speed = forward_speed;
+            let dir = root.join(format!("{k}-{g}"));
+            gpu_align::export::write(&dir, genotype, &config, name).unwrap();
+            let exe = dir.join("driver").to_str().unwrap().to_owned();
+            let arm = dir.join("driver-armhf").to_str().unwrap().to_owned();
+            build("gcc", &["-O2"], &dir, Path::new(&exe));
+            build(
+                "arm-linux-gnueabihf-gcc",
+                &["-O2", "-static"],
+                &dir,
+                Path::new(&arm),
+            );
+            for (layout, robots) in [(Layout::Ring, 4), (Layout::Grid, 9)] {
+                let mut config = config.clone();
+                config.arena.layout = layout;
+                config.arena.robots = robots;
+                let model = Model::new(config.clone()).unwrap();
+                let mut cpu = CpuEvaluator::new(model.clone(), Some(1)).unwrap();
+                let key = TrialKey {
+                    seed: 8,
+                    trial: g as u32,
+                };
+                let rows = trace(&model, &mut cpu, genotype, key).unwrap().rows;
+                for run in [vec![exe.as_str()], vec!["qemu-arm", arm.as_str()]] {
+                    let steps = drive(&run, robots, &rows);
+                    compare(
+                        &format!("{name}, f = {forward_speed}, {layout:?}"),
+                        &config,
+                        &rows,
+                        &steps,
+                    );
+                    asymmetric += steps.iter().filter(|s| s.left != -s.right).count();
+                }
+            }
+        }
+    }
+    // Left is no longer minus right.
+    assert!(asymmetric > 1000, "{asymmetric}");
 }
 
 #[test]
