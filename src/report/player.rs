@@ -18,13 +18,18 @@ use crate::cpu::robot::RobotLanes;
 use crate::error::Result;
 use crate::evaluator::{Evaluator, StepRecord};
 use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS};
+use crate::model::flocking::largest_cluster;
 use crate::model::metrics::{order, polarisation};
+use crate::model::motion;
 use crate::model::random::initial_heading;
 use crate::model::sigmoid::sigmoid;
 use crate::model::{Genotype, Model, TrialKey};
 
-/// About the most bytes of frames (3 per robot and frame) a page carries.
+/// About the most bytes of frames (3 per robot and frame, 11 under drive)
+/// a page carries.
 pub const FRAME_BYTES: usize = 2 << 20;
+/// Under drive, the window of the player's travel Φ, seconds.
+pub const TRAVEL_WINDOW_S: f64 = 10.0;
 /// Groups up to this size keep every robot's every step for the page
 /// (30 bytes a step) ...
 pub const DETAIL_ALL: usize = 32;
@@ -57,8 +62,13 @@ pub struct Player {
     pub frames: u32,
     /// F_e of the trial under the run's fitness.
     pub fitness: f32,
-    /// x, y of each robot in metres: f32 pairs.
+    /// x, y of each robot in metres: f32 pairs (the layout's).
     pub positions: String,
+    /// Under drive, the centres at each frame, frame-major: f32 pairs
+    /// (SPEC §10). Absent when sampled without records.
+    pub tracks: Option<String>,
+    /// Under drive, K, C and Φ at each frame.
+    pub drive: Option<DriveSeries>,
     /// θ of each robot at each frame, frame-major: u16, θ·65536/2π.
     pub heading: String,
     /// Per robot and frame, u8: bit 0 emitted at the frame's step, bit 1
@@ -79,6 +89,19 @@ pub struct Player {
     pub detail: Vec<RobotDetail>,
     /// What the page must say about what it does not show.
     pub notes: Vec<String>,
+}
+
+/// What robots that drive do, frame by frame (SPEC §10 "Metrics").
+#[derive(Clone, Debug, Serialize)]
+pub struct DriveSeries {
+    /// K: the share of robots with another within range.
+    pub not_alone: Vec<f32>,
+    /// C: the largest cluster's share.
+    pub cluster: Vec<f32>,
+    /// Φ over the last `travel_window_s` (from the start, earlier): the
+    /// group's net move as a share of the most it could drive.
+    pub travel: Vec<f32>,
+    pub travel_window_s: f64,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -124,8 +147,10 @@ pub fn player(
     let steps = model.steps() as usize;
     let mut notes = vec![];
     let recorded = n * steps * std::mem::size_of::<StepRecord>() <= RECORD_BYTES;
+    let drives = model.drives() && recorded;
+    let frame_bytes = if drives { 11 } else { 3 };
     let stride = (1..=steps)
-        .find(|s| (steps / s + 1) * n * 3 <= FRAME_BYTES)
+        .find(|s| (steps / s + 1) * n * frame_bytes <= FRAME_BYTES)
         .unwrap_or(steps);
     // Frame headings θ(k·stride): from the records, or sampled every `stride` steps.
     let (records, frames_heading) = if recorded {
@@ -139,7 +164,8 @@ pub fn player(
     } else {
         let samples = evaluator.sample(genotype, key, stride as u32)?;
         notes.push(format!(
-            "{n} robots × {steps} steps is too large to record every step: the player shows headings only, every {stride} steps (no emitters or signals)"
+            "{n} robots × {steps} steps is too large to record every step: the player shows headings only, every {stride} steps (no emitters or signals{})",
+            if model.drives() { ", and the robots where the layout put them" } else { "" }
         ));
         (None, samples.headings)
     };
@@ -181,6 +207,10 @@ pub fn player(
                 .map(|j| at(j / n, j % n).map_or(0, |r| r.senders))
                 .collect();
             senders = Some(b64(&s));
+        } else if drives {
+            notes.push(format!(
+                "{n} robots driving: signals are not drawn (the records name the senders only below 33 robots, and the earshot moves)"
+            ));
         } else {
             let g = &model.geometry;
             let entries = g.starts[n] as usize;
@@ -212,6 +242,13 @@ pub fn player(
         .iter()
         .flat_map(|p| [p.x as f32, p.y as f32])
         .collect();
+    let (tracks, drive) = match (&records, drives) {
+        (Some(records), true) => {
+            let (tracks, series) = drive_frames(model, records, stride);
+            (Some(tracks), Some(series))
+        }
+        _ => (None, None),
+    };
     Ok(Player {
         title: title.to_owned(),
         robots: n as u32,
@@ -227,6 +264,8 @@ pub fn player(
         frames: frames as u32,
         fitness,
         positions: b64(&positions),
+        tracks,
+        drive,
         heading: b64(&heading),
         flags,
         senders,
@@ -237,6 +276,42 @@ pub fn player(
         detail,
         notes,
     })
+}
+
+/// Under drive, the frames' centres (base64 f32 pairs, frame-major) and
+/// K, C and the windowed Φ at each frame.
+fn drive_frames(model: &Model, records: &[StepRecord], stride: usize) -> (String, DriveSeries) {
+    let n = model.params.robots as usize;
+    let steps = model.steps() as usize;
+    let mut frames = vec![model.start_centres()];
+    for k in 1..=steps / stride {
+        let step = &records[(k * stride - 1) * n..k * stride * n];
+        frames.push(step.iter().map(StepRecord::centre).collect());
+    }
+    let params = &model.params;
+    let window = ((TRAVEL_WINDOW_S / (stride as f64 * model.config.arena.dt_s)).round() as usize).max(1);
+    let travel = (0..frames.len())
+        .map(|k| {
+            let from = k.saturating_sub(window);
+            let most = n as f64 * params.step_m as f64 * ((k - from) * stride) as f64;
+            let (dx, dy) = frames[from].iter().zip(&frames[k]).fold((0.0, 0.0), |(x, y), (a, b)| {
+                (x + (b.x - a.x) as f64, y + (b.y - a.y) as f64)
+            });
+            if most > 0.0 {
+                (dx.hypot(dy) / most).min(1.0) as f32
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let series = DriveSeries {
+        not_alone: frames.iter().map(|f| motion::not_alone(params, f)).collect(),
+        cluster: frames.iter().map(|f| largest_cluster(params, f)).collect(),
+        travel,
+        travel_window_s: window as f64 * stride as f64 * model.config.arena.dt_s,
+    };
+    let flat: Vec<f32> = frames.iter().flatten().flat_map(|p| [p.x, p.y]).collect();
+    (b64(&flat), series)
 }
 
 /// F_e from the records, as the evaluator scores it (SPEC §7).

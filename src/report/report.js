@@ -62,6 +62,9 @@
   // The absolute heading, a toggled series beside the relative one.
   const ABSOLUTE_HEADING = "#777";
   const WINDOW_S = 20;
+  // Under drive: the seconds of path drawn behind each robot, for up to this many robots.
+  const TRAIL_S = 5;
+  const TRAIL_ROBOTS = 4096;
   const INTEGER_STEPS = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000, 20000, 50000];
 
   // The parent's content width (its padding aside), so that no chart
@@ -185,7 +188,11 @@
     const senders = p.senders ? u32(p.senders) : null;
     const earshot = p.earshot ? { starts: u32(p.earshot.starts), senders: u32(p.earshot.senders) } : null;
     const pos = f32(p.positions);
+    // Under drive each frame's centres (SPEC §10), else the layout's.
+    const tracks = p.tracks ? f32(p.tracks) : null;
     const n = p.robots;
+    const X = tracks ? (k, i) => tracks[2 * (k * n + i)] : (k, i) => pos[2 * i];
+    const Y = tracks ? (k, i) => tracks[2 * (k * n + i) + 1] : (k, i) => pos[2 * i + 1];
     const details = new Map(p.detail.map((d) => [d.robot, d]));
     const TAU = 2 * Math.PI;
     const theta = (k, i) => (heading[k * n + i] / 65536) * TAU;
@@ -234,16 +241,36 @@
     const clock = el("span", { class: "clock" });
     controls.append(first, back, play, fwd, scrub, speed, clock);
     stage.append(controls);
-    stage.append(el("p", { class: "legend", text: "Disc colour: heading (hue wheel, red = 0°); black mark: heading; orange ring: emitting at this step; blue line: a signal received, sender → receiver. Scroll to zoom, drag to pan, click a robot to pick it." }));
+    stage.append(el("p", { class: "legend", text: "Disc colour: heading (hue wheel, red = 0°); black mark: heading; orange ring: emitting at this step; blue line: a signal received, sender → receiver" + (tracks ? `; grey: each robot's path over the last ${TRAIL_S} s, the view following the swarm's centroid` : "") + ". Scroll to zoom, drag to pan, click a robot to pick it." }));
     grid.append(stage);
     const panel = el("div", { class: "robot-panel" });
     grid.append(panel);
 
-    // World (metres, y up) to canvas pixels, with zoom and pan.
+    // World (metres, y up) to canvas pixels, with zoom and pan. Robots
+    // that drive: the view centres on each frame's centroid, at the scale
+    // that holds the widest frame.
     let minX = Infinity, maxX = -Infinity, minY = Infinity, maxY = -Infinity;
-    for (let i = 0; i < n; i++) {
-      minX = Math.min(minX, pos[2 * i]); maxX = Math.max(maxX, pos[2 * i]);
-      minY = Math.min(minY, pos[2 * i + 1]); maxY = Math.max(maxY, pos[2 * i + 1]);
+    const centroid = [];
+    for (let k = 0; k < (tracks ? p.frames : 1); k++) {
+      let lx = Infinity, hx = -Infinity, ly = Infinity, hy = -Infinity, sx = 0, sy = 0;
+      for (let i = 0; i < n; i++) {
+        const x = X(k, i), y = Y(k, i);
+        lx = Math.min(lx, x); hx = Math.max(hx, x); ly = Math.min(ly, y); hy = Math.max(hy, y);
+        sx += x; sy += y;
+      }
+      centroid.push([sx / n, sy / n]);
+      minX = Math.min(minX, lx - sx / n); maxX = Math.max(maxX, hx - sx / n);
+      minY = Math.min(minY, ly - sy / n); maxY = Math.max(maxY, hy - sy / n);
+    }
+    if (!tracks) {
+      // The layout's own box, centred on its middle.
+      minX = Infinity; maxX = -Infinity; minY = Infinity; maxY = -Infinity;
+      for (let i = 0; i < n; i++) {
+        minX = Math.min(minX, pos[2 * i]); maxX = Math.max(maxX, pos[2 * i]);
+        minY = Math.min(minY, pos[2 * i + 1]); maxY = Math.max(maxY, pos[2 * i + 1]);
+      }
+      centroid[0] = [(minX + maxX) / 2, (minY + maxY) / 2];
+      minX -= centroid[0][0]; maxX -= centroid[0][0]; minY -= centroid[0][1]; maxY -= centroid[0][1];
     }
     const margin = 3 * p.body_radius_m;
     const view = { zoom: 1, panX: 0, panY: 0 };
@@ -265,8 +292,11 @@
     }
     function toScreen(x, y) {
       const s = scale();
-      return [view.w / 2 + (x - (minX + maxX) / 2) * s + view.panX, view.h / 2 - (y - (minY + maxY) / 2) * s + view.panY];
+      const [cx, cy] = centroid[tracks ? frame : 0];
+      const mx = cx + (minX + maxX) / 2, my = cy + (minY + maxY) / 2;
+      return [view.w / 2 + (x - mx) * s + view.panX, view.h / 2 - (y - my) * s + view.panY];
     }
+    const at = (k, i) => toScreen(X(k, i), Y(k, i));
 
     let frame = 0, playing = false, picked = p.detail.length ? p.detail[0].robot : 0;
     function drawArena() {
@@ -275,6 +305,19 @@
       ctx.fillRect(0, 0, view.w, view.h);
       const s = scale();
       const r = Math.max(p.body_radius_m * s, 0.75);
+      // Paths under everything.
+      if (tracks && n <= TRAIL_ROBOTS) {
+        const back = Math.max(1, Math.round(TRAIL_S / (p.stride * p.dt_s)));
+        ctx.strokeStyle = "rgba(90, 90, 90, 0.45)";
+        ctx.lineWidth = 1;
+        ctx.beginPath();
+        for (let i = 0; i < n; i++) {
+          const [x0, y0] = at(Math.max(0, k - back), i);
+          ctx.moveTo(x0, y0);
+          for (let j = Math.max(0, k - back) + 1; j <= k; j++) { const [x, y] = at(j, i); ctx.lineTo(x, y); }
+        }
+        ctx.stroke();
+      }
       // Signals under the robots.
       if (k > 0 && flags) {
         ctx.strokeStyle = "rgba(0, 90, 200, 0.55)";
@@ -282,12 +325,12 @@
         ctx.beginPath();
         let lines = 0;
         for (let i = 0; i < n && lines < 20000; i++) {
-          const [x1, y1] = toScreen(pos[2 * i], pos[2 * i + 1]);
+          const [x1, y1] = at(k, i);
           if (senders) {
             const bits = senders[k * n + i];
             for (let j = 0; j < n; j++) {
               if ((bits >>> j) & 1) {
-                const [x0, y0] = toScreen(pos[2 * j], pos[2 * j + 1]);
+                const [x0, y0] = at(k, j);
                 ctx.moveTo(x0, y0); ctx.lineTo(x1, y1); lines++;
               }
             }
@@ -295,7 +338,7 @@
             for (let e = earshot.starts[i]; e < earshot.starts[i + 1]; e++) {
               const j = earshot.senders[e];
               if (flags[k * n + j] & 1) {
-                const [x0, y0] = toScreen(pos[2 * j], pos[2 * j + 1]);
+                const [x0, y0] = at(k, j);
                 ctx.moveTo(x0, y0); ctx.lineTo(x1, y1); lines++;
               }
             }
@@ -305,7 +348,7 @@
       }
       const small = r < 3;
       for (let i = 0; i < n; i++) {
-        const [x, y] = toScreen(pos[2 * i], pos[2 * i + 1]);
+        const [x, y] = at(k, i);
         if (x < -r || y < -r || x > view.w + r || y > view.h + r) continue;
         const t = theta(k, i);
         const emitting = flags && k > 0 && (flags[k * n + i] & 1);
@@ -333,7 +376,7 @@
         }
       }
       // The picked robot.
-      const [px, py] = toScreen(pos[2 * picked], pos[2 * picked + 1]);
+      const [px, py] = at(k, picked);
       ctx.lineWidth = 2.5;
       ctx.strokeStyle = "#000";
       ctx.beginPath();
@@ -360,13 +403,17 @@
         { label: "H_t (rad)", values: p.spread, dashed: false },
         { label: "polarisation P (rad)", values: p.polarisation, dashed: false },
         { label: "order parameter R", values: p.order, dashed: true },
-      ],
+      ].concat(p.drive ? [
+        { label: "K, not alone", values: p.drive.not_alone, dashed: true },
+        { label: "C, largest cluster", values: p.drive.cluster, dashed: true },
+        { label: `Φ, travel over the last ${p.drive.travel_window_s} s`, values: p.drive.travel, dashed: true },
+      ] : []),
     }, {
       height: 240,
       hooks: marker,
       scales: { R: { range: [0, 1] } },
-      axes: [{ scale: "R", side: 1, label: "R", grid: { show: false }, size: 50 }],
-      seriesOptions: [{}, {}, { scale: "R" }],
+      axes: [{ scale: "R", side: 1, label: p.drive ? "R, K, C, Φ" : "R", grid: { show: false }, size: 50 }],
+      seriesOptions: [{}, {}, { scale: "R" }].concat(p.drive ? [{ scale: "R" }, { scale: "R" }, { scale: "R" }] : []),
     });
 
     // The picked robot, step by step.
@@ -637,7 +684,7 @@
         const mx = e.clientX - rect.left, my = e.clientY - rect.top;
         let best = -1, bestD = Infinity;
         for (let i = 0; i < n; i++) {
-          const [x, y] = toScreen(pos[2 * i], pos[2 * i + 1]);
+          const [x, y] = at(frame, i);
           const d = (x - mx) ** 2 + (y - my) ** 2;
           if (d < bestD) { bestD = d; best = i; }
         }
