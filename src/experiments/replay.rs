@@ -1,6 +1,7 @@
 //! One trial as an animated SVG that a browser plays: robots as discs
 //! with a heading mark, emitters highlighted, received signals drawn from
-//! sender to receiver, time and polarisation shown.
+//! sender to receiver, time and polarisation shown; robots that drive
+//! (SPEC §10) move, over their whole paths (`<polyline class="trajectory">`).
 //!
 //! Frame k shows the group after step k·every (and frame 0 before any
 //! step, from θ(0) only). Each frame is a `<g class="frame">` hidden until
@@ -24,46 +25,90 @@ pub struct Replay {
 }
 
 const PIXELS_PER_M: f64 = 2500.0;
+/// Robots that drive cover more ground: the scale shrinks to keep the
+/// picture within this many pixels a side.
+const MAX_PIXELS: f64 = 1600.0;
 const MARGIN_M: f64 = 0.06;
 
 /// World metres (y up) to screen pixels (y down), below a 40 px banner.
 struct Screen {
     min_x: f64,
     max_y: f64,
+    pixels_per_m: f64,
     width: f64,
     height: f64,
 }
 
 impl Screen {
-    fn of(positions: &[glam::DVec2]) -> Screen {
+    /// Holds every point of `positions`, at `PIXELS_PER_M` or (`fit`)
+    /// within `MAX_PIXELS`.
+    fn of(positions: &[glam::DVec2], fit: bool) -> Screen {
         let (min_x, max_x) = extent(positions.iter().map(|p| p.x));
         let (min_y, max_y) = extent(positions.iter().map(|p| p.y));
+        let (w, h) = (
+            max_x - min_x + 2.0 * MARGIN_M,
+            max_y - min_y + 2.0 * MARGIN_M,
+        );
+        let pixels_per_m = if fit {
+            PIXELS_PER_M.min(MAX_PIXELS / w.max(h))
+        } else {
+            PIXELS_PER_M
+        };
         Screen {
             min_x,
             max_y,
-            width: (max_x - min_x + 2.0 * MARGIN_M) * PIXELS_PER_M,
-            height: (max_y - min_y + 2.0 * MARGIN_M) * PIXELS_PER_M + 40.0,
+            pixels_per_m,
+            width: w * pixels_per_m,
+            height: h * pixels_per_m + 40.0,
         }
     }
 
     fn at(&self, p: glam::DVec2) -> (f64, f64) {
         (
-            (p.x - self.min_x + MARGIN_M) * PIXELS_PER_M,
-            40.0 + (self.max_y - p.y + MARGIN_M) * PIXELS_PER_M,
+            (p.x - self.min_x + MARGIN_M) * self.pixels_per_m,
+            40.0 + (self.max_y - p.y + MARGIN_M) * self.pixels_per_m,
         )
     }
+}
+
+/// The robots' centres at each frame: the layout's, or under drive
+/// (SPEC §10) where the trace puts them after step frame·every − 1.
+fn frame_centres(
+    model: &Model,
+    trace: &Trace,
+    every: usize,
+    frames: usize,
+) -> Vec<Vec<glam::DVec2>> {
+    let n = model.params.robots as usize;
+    let layout = &model.geometry.positions;
+    (0..frames)
+        .map(|frame| {
+            if frame == 0 || !model.drives() {
+                return layout.clone();
+            }
+            trace.rows[(frame * every - 1) * n..][..n]
+                .iter()
+                .zip(layout)
+                .map(|(r, &p)| match (r.x, r.y) {
+                    (Some(x), Some(y)) => glam::DVec2::new(x as f64, y as f64),
+                    _ => p,
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// The animated SVG of `trace` (a trial of `key` on `model`).
 pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) -> String {
     let n = model.params.robots as usize;
-    let radius = model.config.arena.body_radius_m;
-    let positions = &model.geometry.positions;
-    let screen = Screen::of(positions);
     let steps = model.steps() as usize;
     let every = replay.every.max(1) as usize;
     let frame_s = every as f64 * model.config.arena.dt_s / replay.speed;
     let frames = steps / every + 1;
+    let centres = frame_centres(model, trace, every, frames);
+    let screen = Screen::of(&centres.concat(), model.drives());
+    let radius = model.config.arena.body_radius_m * screen.pixels_per_m;
+    let positions = &centres[0];
 
     let mut doc = Document::new()
         .set("width", screen.width.round())
@@ -80,12 +125,33 @@ pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) 
                 .set("height", "100%")
                 .set("fill", "white"),
         );
+    // Under drive each robot's whole path, under the frames.
+    if model.drives() {
+        for i in 0..n {
+            let points: Vec<String> = centres
+                .iter()
+                .map(|frame| {
+                    let (x, y) = screen.at(frame[i]);
+                    format!("{x:.1},{y:.1}")
+                })
+                .collect();
+            doc = doc.add(
+                svg::node::element::Polyline::new()
+                    .set("class", "trajectory")
+                    .set("data-robot", i)
+                    .set("points", points.join(" "))
+                    .set("fill", "none")
+                    .set("stroke", "#9ab")
+                    .set("stroke-width", 1.5),
+            );
+        }
+    }
     for (i, &p) in positions.iter().enumerate() {
         let (x, y) = screen.at(p);
         doc = doc.add(
             Text::new(format!("{}", i + 1))
                 .set("x", x)
-                .set("y", y + radius * PIXELS_PER_M + 14.0)
+                .set("y", y + radius + 14.0)
                 .set("text-anchor", "middle")
                 .set("font-family", "sans-serif")
                 .set("font-size", 12),
@@ -129,15 +195,16 @@ pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) 
                     .set("font-family", "sans-serif")
                     .set("font-size", 16),
             );
+        let here = &centres[frame];
         for line in rows
             .into_iter()
-            .flat_map(|rows| signals(&screen, positions, rows))
+            .flat_map(|rows| signals(&screen, here, rows))
         {
             group = group.add(line);
         }
         for (i, &heading) in headings.iter().enumerate() {
             let emitting = rows.is_some_and(|rows| rows[i].emitted == 1);
-            group = group.add(robot(screen.at(positions[i]), radius, i, heading, emitting));
+            group = group.add(robot(screen.at(here[i]), radius, i, heading, emitting));
         }
         doc = doc.add(group);
     }
@@ -170,13 +237,10 @@ fn signals(screen: &Screen, positions: &[glam::DVec2], rows: &[TraceRow]) -> Vec
     lines
 }
 
-/// Robot `i` at screen point (x, y): a disc, filled while it emits, and
-/// a mark from its centre along `heading`.
+/// Robot `i` at screen point (x, y), `radius` pixels: a disc, filled
+/// while it emits, and a mark from its centre along `heading`.
 fn robot((x, y): (f64, f64), radius: f64, i: usize, heading: f64, emitting: bool) -> Group {
-    let tip = (
-        x + radius * PIXELS_PER_M * heading.cos(),
-        y - radius * PIXELS_PER_M * heading.sin(),
-    );
+    let tip = (x + radius * heading.cos(), y - radius * heading.sin());
     Group::new()
         .set("class", "robot")
         .set("data-robot", i)
@@ -186,7 +250,7 @@ fn robot((x, y): (f64, f64), radius: f64, i: usize, heading: f64, emitting: bool
             Circle::new()
                 .set("cx", x)
                 .set("cy", y)
-                .set("r", radius * PIXELS_PER_M)
+                .set("r", radius)
                 .set("fill", if emitting { "#ffb000" } else { "#dddddd" })
                 .set("stroke", "black")
                 .set("stroke-width", 2),

@@ -17,8 +17,8 @@ use crate::cpu::lanes::{F32s, U32s, LANES};
 use crate::cpu::robot::RobotLanes;
 use crate::error::Result;
 use crate::evaluator::{Evaluator, StepRecord};
-use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS};
 use crate::model::flocking::largest_cluster;
+use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS};
 use crate::model::metrics::{order, polarisation};
 use crate::model::motion;
 use crate::model::random::initial_heading;
@@ -289,14 +289,18 @@ fn drive_frames(model: &Model, records: &[StepRecord], stride: usize) -> (String
         frames.push(step.iter().map(StepRecord::centre).collect());
     }
     let params = &model.params;
-    let window = ((TRAVEL_WINDOW_S / (stride as f64 * model.config.arena.dt_s)).round() as usize).max(1);
+    let window =
+        ((TRAVEL_WINDOW_S / (stride as f64 * model.config.arena.dt_s)).round() as usize).max(1);
     let travel = (0..frames.len())
         .map(|k| {
             let from = k.saturating_sub(window);
             let most = n as f64 * params.step_m as f64 * ((k - from) * stride) as f64;
-            let (dx, dy) = frames[from].iter().zip(&frames[k]).fold((0.0, 0.0), |(x, y), (a, b)| {
-                (x + (b.x - a.x) as f64, y + (b.y - a.y) as f64)
-            });
+            let (dx, dy) = frames[from]
+                .iter()
+                .zip(&frames[k])
+                .fold((0.0, 0.0), |(x, y), (a, b)| {
+                    (x + (b.x - a.x) as f64, y + (b.y - a.y) as f64)
+                });
             if most > 0.0 {
                 (dx.hypot(dy) / most).min(1.0) as f32
             } else {
@@ -305,7 +309,10 @@ fn drive_frames(model: &Model, records: &[StepRecord], stride: usize) -> (String
         })
         .collect();
     let series = DriveSeries {
-        not_alone: frames.iter().map(|f| motion::not_alone(params, f)).collect(),
+        not_alone: frames
+            .iter()
+            .map(|f| motion::not_alone(params, f))
+            .collect(),
         cluster: frames.iter().map(|f| largest_cluster(params, f)).collect(),
         travel,
         travel_window_s: window as f64 * stride as f64 * model.config.arena.dt_s,

@@ -258,3 +258,83 @@ fn replay_writes_the_player_as_a_page() {
     assert_eq!(data["kind"], "trial");
     assert_eq!(sections(&data, "player")[0]["robots"], 3);
 }
+
+/// Under drive (SPEC §10) the player carries each frame's centres, the
+/// recorded ones, and K, C and Φ per frame; the SVG replay draws each
+/// robot's path through the same centres.
+#[test]
+fn robots_that_drive_move_in_the_player_and_the_replay() {
+    use gpu_align::config::{FitnessMeasure, Motion};
+    let mut config = gpu_align::Config::default();
+    config.arena.layout = Layout::Grid;
+    config.arena.robots = 9;
+    config.arena.steps = 200;
+    config.arena.motion = Motion::Drive;
+    config.arena.forward_speed = 0.5;
+    config.fitness.measure = FitnessMeasure::Flock;
+    let m = gpu_align::Model::new(config).unwrap();
+    let genotype = talkative(5);
+    let key = TrialKey { seed: 2, trial: 0 };
+    let mut cpu = CpuEvaluator::new(m.clone(), Some(1)).unwrap();
+    let records = cpu.record(&genotype, key).unwrap();
+    let p = player("t", &m, &mut cpu, &genotype, key).unwrap();
+    assert_eq!(p.stride, 1);
+    let tracks: Vec<f32> =
+        bytemuck::pod_collect_to_vec(&STANDARD.decode(p.tracks.unwrap()).unwrap());
+    assert_eq!(tracks.len(), 2 * 9 * 201);
+    // Frame k + 1 holds p(k + 1), what step k recorded.
+    for (j, r) in records.iter().enumerate() {
+        assert_eq!(
+            (tracks[2 * (9 + j)], tracks[2 * (9 + j) + 1]),
+            (r.x, r.y),
+            "record {j}"
+        );
+    }
+    assert_ne!(tracks[..18], tracks[tracks.len() - 18..], "nobody moved");
+    let drive = p.drive.unwrap();
+    for series in [&drive.not_alone, &drive.cluster, &drive.travel] {
+        assert_eq!(series.len(), 201);
+        assert!(series.iter().all(|v| (0.0..=1.0).contains(v)));
+    }
+    // A grid 10 cm apart starts as one cluster, nobody alone.
+    assert_eq!((drive.not_alone[0], drive.cluster[0]), (1.0, 1.0));
+    assert!(drive.travel[1..].iter().any(|&v| v > 0.0));
+
+    let svg = fresh("report", "drive.svg");
+    succeeds(&[
+        "replay",
+        "--genotype",
+        "examples/talking.json",
+        "--robots",
+        "6",
+        "--steps",
+        "100",
+        "--motion",
+        "drive",
+        "--every",
+        "10",
+        "--backend",
+        "cpu",
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let paths: Vec<&str> = text
+        .match_indices("class=\"trajectory\"")
+        .map(|(i, _)| &text[i..])
+        .collect();
+    assert_eq!(paths.len(), 6);
+    for path in paths {
+        let points = path
+            .split("points=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
+        let points: Vec<&str> = points.split(' ').collect();
+        // One point per frame (0, 10, …, 100), and the robot moved.
+        assert_eq!(points.len(), 11);
+        assert_ne!(points[0], points[10]);
+    }
+}
