@@ -248,6 +248,9 @@ pub fn settle(robot: &mut RobotLanes, px: F32s, py: F32s, blocked: Mask) {
 pub fn not_alone(params: &Params, robots: U32s, x: F32s, y: F32s, near: &impl Near) -> Mask {
     let mut found = Mask::splat(false);
     for e in 0..near.entries() {
+        if found.all() {
+            break;
+        }
         let j = near.entry(e);
         let other = !j.index.eq(robots);
         found = found

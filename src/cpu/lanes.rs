@@ -203,6 +203,10 @@ impl Mask {
         self.0.iter().any(|&b| b)
     }
     #[inline(always)]
+    pub fn all(self) -> bool {
+        self.0.iter().all(|&b| b)
+    }
+    #[inline(always)]
     pub fn select(self, yes: F32s, no: F32s) -> F32s {
         F32s(each(|l| if self.0[l] { yes.0[l] } else { no.0[l] }))
     }

@@ -133,6 +133,15 @@ pub fn blocks(params: &Params, mine: Point, other: Point, theirs: Point) -> bool
     distance2(mine, other) < params.contact2_m2 || distance2(mine, theirs) < params.contact2_m2
 }
 
+/// The squared distance within which a robot can block another's move
+/// (SPEC §10 "Collisions": 2R + 2V, 1 mm wider against f32 rounding).
+pub fn blocker_reach2(params: &Params) -> f32 {
+    let reach = (params.contact2_m2 as f64).sqrt()
+        + 2.0 * params.step_m as f64
+        + super::params::CUTOFF_MARGIN_M;
+    (reach * reach) as f32
+}
+
 /// Travel Φ of SPEC §10 from the centres at T/2 and at T, in robot order.
 pub fn travel(params: &Params, steps: u32, half: &[Point], end: &[Point]) -> f32 {
     let moves = half.iter().zip(end).map(|(h, e)| (e.x - h.x, e.y - h.y));
@@ -294,12 +303,15 @@ impl Cells {
     /// Every robot of the 3 × 3 cells around `p` (and of any cell sharing
     /// their buckets), each once: a superset of those within `cell_m`.
     pub fn around(&self, p: Point) -> impl Iterator<Item = u32> + '_ {
+        self.around_buckets(p).flatten().copied()
+    }
+
+    /// `around`, a bucket's robots at a time.
+    pub fn around_buckets(&self, p: Point) -> impl Iterator<Item = &[u32]> + '_ {
         let (found, count) = self.buckets_around(p);
-        (0..count).flat_map(move |k| {
+        (0..count).map(move |k| {
             let b = found[k] as usize;
-            self.members[self.starts[b] as usize..self.starts[b + 1] as usize]
-                .iter()
-                .copied()
+            &self.members[self.starts[b] as usize..self.starts[b + 1] as usize]
         })
     }
 

@@ -50,36 +50,68 @@ pub struct DriveSwarm<'m> {
 }
 
 /// Each lane's robots of the 3 × 3 cells around its centre at the step's
-/// start (none for a lane past the last robot).
+/// start (none for a lane past the last robot), and of those the ones
+/// close enough to block its move (`motion::blocker_reach2`).
 #[derive(Clone, Default)]
 struct Lists {
     lanes: [Vec<u32>; LANES],
     longest: usize,
+    blockers: [Vec<u32>; LANES],
+    longest_blockers: usize,
 }
 
 impl Lists {
-    fn fill(&mut self, cells: &Cells, centres: &[Point], block: usize) {
-        for (l, list) in self.lanes.iter_mut().enumerate() {
+    fn fill(&mut self, cells: &Cells, centres: &[Point], block: usize, reach2: f32) {
+        for (l, (list, blockers)) in self.lanes.iter_mut().zip(&mut self.blockers).enumerate() {
             list.clear();
+            blockers.clear();
             if let Some(&at) = centres.get(block * LANES + l) {
-                list.extend(cells.around(at));
+                for bucket in cells.around_buckets(at) {
+                    list.extend_from_slice(bucket);
+                }
+                blockers.extend(
+                    list.iter()
+                        .filter(|&&j| motion::distance2(at, centres[j as usize]) < reach2),
+                );
             }
         }
         self.longest = self.lanes.iter().map(Vec::len).max().unwrap_or(0);
+        self.longest_blockers = self.blockers.iter().map(Vec::len).max().unwrap_or(0);
     }
 }
 
-/// A block's lists as `Near` entries, the robots standing at `centres`:
-/// the step's start, or (for K) the centres after it.
+/// A block's lists (or its blockers) as `Near` entries, the robots
+/// standing at `centres`: the step's start, or (for K) the centres after it.
 struct CellLanes<'a> {
-    lists: &'a Lists,
+    lanes: &'a [Vec<u32>; LANES],
+    longest: usize,
     snapshot: &'a Snapshot,
     centres: &'a [Point],
 }
 
+impl<'a> CellLanes<'a> {
+    fn lists(lists: &'a Lists, snapshot: &'a Snapshot, centres: &'a [Point]) -> Self {
+        CellLanes {
+            lanes: &lists.lanes,
+            longest: lists.longest,
+            snapshot,
+            centres,
+        }
+    }
+
+    fn blockers(lists: &'a Lists, snapshot: &'a Snapshot) -> Self {
+        CellLanes {
+            lanes: &lists.blockers,
+            longest: lists.longest_blockers,
+            snapshot,
+            centres: &snapshot.centres,
+        }
+    }
+}
+
 impl Near for CellLanes<'_> {
     fn entries(&self) -> usize {
-        self.lists.longest
+        self.longest
     }
 
     #[inline(always)]
@@ -87,7 +119,7 @@ impl Near for CellLanes<'_> {
         let mut entry = Entry::far();
         let s = self.snapshot;
         for l in 0..LANES {
-            let Some(&j) = self.lists.lanes[l].get(e) else {
+            let Some(&j) = self.lanes[l].get(e) else {
                 continue;
             };
             let j_ = j as usize;
@@ -104,6 +136,21 @@ impl Near for CellLanes<'_> {
             }
         }
         entry
+    }
+}
+
+/// A block's entries gathered once, for a stage that visits them many
+/// times (the channel's occlusion test walks the list per candidate).
+struct Gathered<'a>(&'a [Entry]);
+
+impl Near for Gathered<'_> {
+    fn entries(&self) -> usize {
+        self.0.len()
+    }
+
+    #[inline(always)]
+    fn entry(&self, e: usize) -> Entry {
+        self.0[e]
     }
 }
 
@@ -217,10 +264,11 @@ impl<'m> DriveSwarm<'m> {
         }
         s.centres = centres;
         let cells = &self.cells;
+        let reach2 = motion::blocker_reach2(params);
         self.lists
             .par_iter_mut()
             .enumerate()
-            .for_each(|(b, lists)| lists.fill(cells, &s.centres, b));
+            .for_each(|(b, lists)| lists.fill(cells, &s.centres, b, reach2));
         let (keys, net, lists) = (&self.keys, &self.network, &self.lists);
         // Channel, network, proposals.
         let snapshot = &s;
@@ -233,15 +281,15 @@ impl<'m> DriveSwarm<'m> {
             .flat_map_iter(|(k, ((blocks, draws), lists))| {
                 let longest = lists.iter().map(|l| l.longest).max().unwrap_or(0);
                 let mut scratch = vec![Seen::default(); longest];
+                let mut gathered = Vec::with_capacity(longest);
                 let mut out = Vec::with_capacity(blocks.len());
                 for (i, ((block, &x), lists)) in blocks.iter_mut().zip(draws).zip(lists).enumerate()
                 {
                     let b = k * TASK_BLOCKS + i;
-                    let near = CellLanes {
-                        lists,
-                        snapshot,
-                        centres: &snapshot.centres,
-                    };
+                    let cells = CellLanes::lists(lists, snapshot, &snapshot.centres);
+                    gathered.clear();
+                    gathered.extend((0..cells.entries()).map(|e| cells.entry(e)));
+                    let near = Gathered(&gathered);
                     let my_slot = U32s(each(|l| snapshot.slots[b * LANES + l]));
                     drive::receive_any(
                         params,
@@ -269,7 +317,8 @@ impl<'m> DriveSwarm<'m> {
             })
             .take(n)
             .collect();
-        // Collisions against the centres and proposals of the step's start.
+        // Collisions against the centres and proposals of the step's start,
+        // of the robots close enough to block.
         let snapshot = &s;
         self.blocks
             .par_iter_mut()
@@ -277,11 +326,7 @@ impl<'m> DriveSwarm<'m> {
             .zip(lists.par_iter())
             .enumerate()
             .for_each(|(b, ((block, &(px, py)), lists))| {
-                let near = CellLanes {
-                    lists,
-                    snapshot,
-                    centres: &snapshot.centres,
-                };
+                let near = CellLanes::blockers(lists, snapshot);
                 let blocked = drive::blocked(params, Self::robots(b), px, py, &near);
                 let real = Mask(each(|l| b * LANES + l < n));
                 drive::settle(block, px, py, blocked & real);
@@ -300,11 +345,7 @@ impl<'m> DriveSwarm<'m> {
             .zip(self.lists.par_iter())
             .enumerate()
             .map(|(b, (block, lists))| {
-                let near = CellLanes {
-                    lists,
-                    snapshot,
-                    centres: &centres,
-                };
+                let near = CellLanes::lists(lists, snapshot, &centres);
                 let found = drive::not_alone(params, Self::robots(b), block.x, block.y, &near);
                 (0..LANES)
                     .filter(|&l| found.0[l] && b * LANES + l < n)
