@@ -101,8 +101,12 @@ fn emit(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec
         return;
     }
     let spec = groups[g];
-    let robot = robot_at_dispatch(spec.key, g, r);
-    let s = signal_of(robot, robot_draw(spec.key, chunk.first_step, r).y);
+    publish_signal(spec.key, g, r, robot_at_dispatch(spec.key, g, r));
+}
+
+// What robot r of group g sends at this step, into `signals`.
+fn publish_signal(key: TrialKey, g: u32, r: u32, robot: Robot) {
+    let s = signal_of(robot, robot_draw(key, chunk.first_step, r).y);
     signals[2u * g * ROBOTS + r] = s.emitting | (s.message << 1u) | (s.slot << 4u);
     signals[(2u * g + 1u) * ROBOTS + r] = bitcast<u32>(s.heading);
 }

@@ -91,9 +91,7 @@ fn emit_drive(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) w
     }
     let spec = groups[g];
     let robot = robot_at_dispatch(spec.key, g, r);
-    let s = signal_of(robot, robot_draw(spec.key, chunk.first_step, r).y);
-    signals[2u * g * ROBOTS + r] = s.emitting | (s.message << 1u) | (s.slot << 4u);
-    signals[(2u * g + 1u) * ROBOTS + r] = bitcast<u32>(s.heading);
+    publish_signal(spec.key, g, r, robot);
     let at = vec2<f32>(robot.x, robot.y);
     places[2u * g * ROBOTS + r] = at;
     atomicAdd(&cell_counts[g * BUCKETS + bucket_at(at)], 1u);

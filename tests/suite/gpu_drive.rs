@@ -6,7 +6,7 @@ use gpu_align::config::{FitnessMeasure, Layout, Medium, Message};
 use gpu_align::cpu::kinematics::noisy_command;
 use gpu_align::cpu::lanes::{F32s, U32s};
 use gpu_align::cpu::CpuEvaluator;
-use gpu_align::evaluator::{groups_on_trials, Evaluator, StepRecord};
+use gpu_align::evaluator::{groups_on_trials, Evaluator};
 use gpu_align::gpu::stages::StageHarness;
 use gpu_align::gpu::{GpuEvaluator, GpuOptions, ThreadLayout};
 use gpu_align::model::metrics::sin_cos;
@@ -258,15 +258,7 @@ fn drive_records_agree_with_the_cpu() {
     config.arena.spacing_m = 0.075;
     let model = Model::new(config).unwrap();
     let key = TrialKey { seed: 2, trial: 3 };
-    let record = |e: &mut dyn Evaluator| {
-        let mut all: Vec<StepRecord> = vec![];
-        e.record_each(&talkative(5), key, &mut |_, step| {
-            all.extend_from_slice(step);
-            Ok(())
-        })
-        .unwrap();
-        all
-    };
+    let record = |e: &mut dyn Evaluator| e.record(&talkative(5), key).unwrap();
     let cpu = record(&mut CpuEvaluator::new(model.clone(), Some(2)).unwrap());
     for layout in [ThreadLayout::Groups, ThreadLayout::Swarm] {
         let options = GpuOptions {
@@ -292,15 +284,7 @@ fn swarm_drive_records_agree_with_the_cpu() {
     config.arena.spacing_m = 0.075;
     let model = Model::new(config).unwrap();
     let key = TrialKey { seed: 4, trial: 1 };
-    let record = |e: &mut dyn Evaluator| {
-        let mut all: Vec<StepRecord> = vec![];
-        e.record_each(&talkative(9), key, &mut |_, step| {
-            all.extend_from_slice(step);
-            Ok(())
-        })
-        .unwrap();
-        all
-    };
+    let record = |e: &mut dyn Evaluator| e.record(&talkative(9), key).unwrap();
     let cpu = record(&mut CpuEvaluator::new(model.clone(), Some(2)).unwrap());
     let mut gpu = GpuEvaluator::new(context(), model).unwrap();
     assert_eq!(gpu.thread_layout(), ThreadLayout::Swarm);
