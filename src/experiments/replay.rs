@@ -157,7 +157,7 @@ pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) 
                 .set("font-size", 12),
         );
     }
-    for frame in 0..frames {
+    for (frame, here) in centres.iter().enumerate() {
         // θ(0) for frame 0, else the rows of step frame·every − 1 (θ after it).
         let (headings, rows): (Vec<f64>, Option<&[TraceRow]>) = if frame == 0 {
             (
@@ -195,7 +195,6 @@ pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) 
                     .set("font-family", "sans-serif")
                     .set("font-size", 16),
             );
-        let here = &centres[frame];
         for line in rows
             .into_iter()
             .flat_map(|rows| signals(&screen, here, rows))
