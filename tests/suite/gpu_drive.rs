@@ -152,19 +152,36 @@ fn whole_drive_trials_agree_with_the_cpu() {
         config.arena.steps = 120;
         config.channel.medium = medium;
         config.channel.message = message;
-        let model = Model::new(config).unwrap();
-        let cpu = fitness(
-            &mut CpuEvaluator::new(model.clone(), Some(2)).unwrap(),
-            &keys,
-        );
-        let mut gpu = GpuEvaluator::new(context(), model).unwrap();
-        assert_eq!(gpu.thread_layout(), ThreadLayout::Groups);
-        let got = fitness(&mut gpu, &keys);
-        if gpu.exact() {
-            assert_eq!(got, cpu, "{layout:?} N = {n} {measure:?}");
-        }
-        assert!(cpu.iter().any(|&f| f32::from_bits(f) > 0.0));
+        let what = format!("{layout:?} N = {n} {measure:?}");
+        trials_agree(config, None, ThreadLayout::Groups, &keys, &what);
     }
+}
+
+/// F_e of two genotypes on `keys`, the CPU path against the GPU on
+/// `layout` (None: the program's pick, which must be `expected`).
+fn trials_agree(
+    config: gpu_align::Config,
+    layout: Option<ThreadLayout>,
+    expected: ThreadLayout,
+    keys: &[TrialKey],
+    what: &str,
+) {
+    let model = Model::new(config).unwrap();
+    let cpu = fitness(
+        &mut CpuEvaluator::new(model.clone(), Some(2)).unwrap(),
+        keys,
+    );
+    let options = GpuOptions {
+        layout,
+        ..Default::default()
+    };
+    let mut gpu = GpuEvaluator::with_options(context(), model, options).unwrap();
+    assert_eq!(gpu.thread_layout(), expected);
+    let got = fitness(&mut gpu, keys);
+    if gpu.exact() {
+        assert_eq!(got, cpu, "{what}");
+    }
+    assert!(cpu.iter().any(|&f| f32::from_bits(f) > 0.0), "{what}");
 }
 
 /// The swarm layout under drive: the cells binned on the device, from
@@ -210,22 +227,9 @@ fn whole_swarm_drive_trials_agree_with_the_cpu() {
         config.arena.steps = steps;
         config.channel.medium = medium;
         config.channel.message = message;
-        let model = Model::new(config).unwrap();
-        let cpu = fitness(
-            &mut CpuEvaluator::new(model.clone(), Some(2)).unwrap(),
-            &keys,
-        );
-        let options = GpuOptions {
-            layout: (n <= 32).then_some(ThreadLayout::Swarm),
-            ..Default::default()
-        };
-        let mut gpu = GpuEvaluator::with_options(context(), model, options).unwrap();
-        assert_eq!(gpu.thread_layout(), ThreadLayout::Swarm);
-        let got = fitness(&mut gpu, &keys);
-        if gpu.exact() {
-            assert_eq!(got, cpu, "{layout:?} N = {n} {measure:?}");
-        }
-        assert!(cpu.iter().any(|&f| f32::from_bits(f) > 0.0));
+        let forced = (n <= 32).then_some(ThreadLayout::Swarm);
+        let what = format!("{layout:?} N = {n} {measure:?}");
+        trials_agree(config, forced, ThreadLayout::Swarm, &keys, &what);
     }
 }
 
