@@ -166,9 +166,9 @@ impl Samples {
 pub fn check_samples(model: &crate::model::Model, every: u32) -> Result<()> {
     let (steps, robots) = (model.steps() as u64, model.params.robots as u64);
     let samples = steps / every.max(1) as u64 + 2;
-    // Under drive also p(T/2), p(T) and K and C per sample.
+    // Under drive also p(T/2), p(T), and K, C and the centroid per sample.
     let travel = if model.drives() {
-        16 * robots + 8 * samples
+        16 * robots + 24 * samples
     } else {
         0
     };

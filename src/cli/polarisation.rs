@@ -72,6 +72,12 @@ fn simulate(
     Ok(results)
 }
 
+/// Whether the simulated robots drive (SPEC §10).
+fn drives(args: &Args) -> gpu_align::Result<bool> {
+    let config = args.arena.config_with(args.robots.first().copied())?;
+    Ok(config.arena.motion == gpu_align::config::Motion::Drive)
+}
+
 fn print(what: &str, summary: &[SummaryRow], threshold: f64) {
     println!(
         "{what}\nrobots  trials  mean F ± s.e.      negotiation (P < {threshold:.3})  final P"
@@ -106,7 +112,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let genotype = args.genotype.as_deref().map(load_one).transpose()?;
     let Some(tracking) = &args.tracking else {
         let genotype = genotype.expect("clap requires --genotype without --tracking");
-        refuse_existing(&output_paths(&out, &args.robots), args.run.force)?;
+        refuse_existing(&output_paths(&out, &args.robots, drives(&args)?), args.run.force)?;
         let results = simulate(&args, &genotype, &args.robots, threshold)?;
         print(
             "simulated",
@@ -122,9 +128,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let robots: Vec<u32> = tracked.iter().map(|r| r.robots).collect();
     let simulated_dir = out.join("simulated");
     let comparison = out.join("tracked-vs-simulated.svg");
-    let mut paths = output_paths(&out, &robots);
+    let mut paths = output_paths(&out, &robots, false);
     if genotype.is_some() {
-        paths.extend(output_paths(&simulated_dir, &robots));
+        paths.extend(output_paths(&simulated_dir, &robots, drives(&args)?));
         paths.push(comparison.clone());
     }
     refuse_existing(&paths, args.run.force)?;

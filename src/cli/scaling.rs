@@ -4,7 +4,7 @@
 use super::args::{refuse_existing, ArenaArgs, CurveArgs, ExperimentArgs, GenotypeArgs};
 use gpu_align::config::Layout;
 use gpu_align::experiments::polarisation::polarisation_of;
-use gpu_align::experiments::scaling::{output_paths, write_results, ScalingRow};
+use gpu_align::experiments::scaling::{order_exponent, output_paths, write_results, ScalingRow};
 use gpu_align::{Error, Model};
 
 #[derive(clap::Args)]
@@ -19,6 +19,12 @@ pub struct Args {
     #[arg(long, value_enum, value_delimiter = ',', num_args = 1..,
           default_values_t = [Layout::Ring, Layout::Grid, Layout::Line])]
     layouts: Vec<Layout>,
+    /// Also when each trial is first ordered: R ≥ 0.9, and under drive C ≥
+    /// 0.9 with Φ over the next 100 s ≥ 0.9 (columns hops, ordered_trials,
+    /// ordered_s), and per layout the fit t ∝ D^z, D the swarm's diameter
+    /// in communication hops.
+    #[arg(long)]
+    time_to_order: bool,
     #[command(flatten)]
     curve: CurveArgs,
     #[command(flatten)]
@@ -75,7 +81,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             threshold,
             0.0,
         )?;
-        let row = ScalingRow::new(layout, &model, &result, threshold);
+        let mut row = ScalingRow::new(layout, &model, &result, threshold);
+        if args.time_to_order {
+            row = row.with_time_to_order(&model, &result);
+        }
         let drive = result.drive.map_or(String::new(), |d| {
             format!(
                 "  {:>7.3}  {:>7.3}  {:.3}  {:>15.3}  {:>12.4}",
@@ -99,7 +108,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             100.0 * row.reception_rate,
             row.neighbours_in_range
         );
+        if let (Some(hops), Some(ordered)) = (row.hops, row.ordered_trials) {
+            println!(
+                "        {hops} hops across, {ordered} of {} trials ordered{}",
+                row.trials,
+                row.ordered_s
+                    .flatten()
+                    .map_or(String::new(), |s| format!(", first at {s:.0} s on average"))
+            );
+        }
         rows.push(row);
+    }
+    if args.time_to_order {
+        for layout in &args.layouts {
+            let name = format!("{layout:?}").to_lowercase();
+            match order_exponent(&rows, &name) {
+                Some((z, sizes)) => println!("{name}: t ∝ D^z with z = {z:.2} over {sizes} sizes"),
+                None => println!("{name}: fewer than two sizes with every trial ordered, no fit"),
+            }
+        }
     }
     write_results(&out, &rows)?;
     eprintln!("wrote {}", out.display());

@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 use crate::evaluator::{Evaluator, SAMPLE_STEPS};
 use crate::experiments::post_evaluation::mean_and_sem;
 use crate::files::write_atomic;
+use crate::model::flocking::first_ordered;
 use crate::model::metrics::{order_parameter, polarisation, tracked};
 use crate::model::Group;
 use crate::model::{Genotype, Model, TrialKey};
@@ -37,6 +38,22 @@ pub struct SizeResult {
     pub final_order: f64,
     /// Under drive, SPEC §10's metrics, means over the trials.
     pub drive: Option<DriveResult>,
+    /// Under drive, R, K and C at every heading sample, mean ± s.e. over
+    /// the trials.
+    pub flock_series: Option<FlockSeries>,
+    /// Each trial's first ordered second (`flocking::first_ordered`), in
+    /// trial order; `None` where it never was.
+    pub ordered_s: Vec<Option<f64>>,
+}
+
+/// A drive trial's order over time, mean ± s.e. over trials, at the
+/// heading samples' seconds.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FlockSeries {
+    /// R, the order parameter.
+    pub order: Vec<(f64, f64, f64)>,
+    pub not_alone: Vec<(f64, f64, f64)>,
+    pub cluster: Vec<(f64, f64, f64)>,
 }
 
 /// What robots that drive did, mean over trials (SPEC §10 "Metrics").
@@ -98,7 +115,10 @@ pub fn polarisation_of(
             trial: first_trial + k,
         })
         .collect();
+    let seconds_per_sample = SAMPLE_STEPS as f64 * model.config.arena.dt_s;
     let mut series: Vec<Vec<f32>> = vec![];
+    let (mut orders, mut not_alone, mut clusters) = (vec![], vec![], vec![]);
+    let mut ordered_s = vec![];
     let (mut heard, mut robot_steps, mut order) = (0u64, 0u64, 0.0);
     let mut drive = model.drives().then(DriveResult::default);
     for &key in &keys {
@@ -114,6 +134,19 @@ pub fn polarisation_of(
             sum.blocked_per_robot_s += travel.blocked_per_robot_s(model.steps()) * share;
             sum.centroid_speed_m_s += travel.centroid_speed_m_s() * share;
         }
+        let trial_order: Vec<f64> = samples.headings.iter().map(|h| order_parameter(h)).collect();
+        ordered_s.push(
+            first_ordered(&trial_order, samples.travel.as_ref(), seconds_per_sample)
+                .map(|i| i as f64 * seconds_per_sample),
+        );
+        if let Some(travel) = &samples.travel {
+            // K and C are also sampled at p(T) when T is not a multiple of
+            // the stride: the series keeps the heading samples' instants.
+            let at = trial_order.len();
+            orders.push(trial_order.iter().map(|&r| r as f32).collect());
+            not_alone.push(travel.not_alone[..at].to_vec());
+            clusters.push(travel.cluster[..at].to_vec());
+        }
         series.push(
             samples
                 .headings
@@ -124,7 +157,12 @@ pub fn polarisation_of(
     }
     let groups: Vec<Group> = keys.iter().map(|&key| Group { genotype: 0, key }).collect();
     let fitness = evaluator.evaluate(std::slice::from_ref(genotype), &groups)?;
-    let points = mean_series(&series, 5.0 * model.config.arena.dt_s);
+    let points = mean_series(&series, seconds_per_sample);
+    let flock_series = drive.is_some().then(|| FlockSeries {
+        order: mean_series(&orders, seconds_per_sample),
+        not_alone: mean_series(&not_alone, seconds_per_sample),
+        cluster: mean_series(&clusters, seconds_per_sample),
+    });
     Ok(SizeResult {
         robots: model.params.robots,
         trials,
@@ -134,6 +172,8 @@ pub fn polarisation_of(
         reception_rate: heard as f64 / robot_steps as f64,
         final_order: order,
         drive,
+        flock_series,
+        ordered_s,
     })
 }
 
@@ -158,8 +198,14 @@ pub fn mean_series(series: &[Vec<f32>], seconds_per_sample: f64) -> Vec<(f64, f6
 }
 
 /// The files `write_results` writes into `dir` for sizes `robots`:
-/// polarisation.csv, summary.csv, polarisation.svg, then polarisation-nN.svg per size.
-pub fn output_paths(dir: &Path, robots: &[u32]) -> Vec<PathBuf> {
+/// polarisation.csv, summary.csv, polarisation.svg, then polarisation-nN.svg
+/// per size; robots that drive add flocking.csv and flocking.svg.
+pub fn output_paths(dir: &Path, robots: &[u32], drives: bool) -> Vec<PathBuf> {
+    let flocking: &[&str] = if drives {
+        &["flocking.csv", "flocking.svg"]
+    } else {
+        &[]
+    };
     ["polarisation.csv", "summary.csv", "polarisation.svg"]
         .iter()
         .map(|f| dir.join(f))
@@ -168,7 +214,60 @@ pub fn output_paths(dir: &Path, robots: &[u32]) -> Vec<PathBuf> {
                 .iter()
                 .map(|n| dir.join(format!("polarisation-n{n}.svg"))),
         )
+        .chain(flocking.iter().map(|f| dir.join(f)))
         .collect()
+}
+
+/// One row of flocking.csv: R, K and C of a size at one second, mean and
+/// standard error over the trials.
+#[derive(Serialize)]
+pub struct FlockRow {
+    pub robots: u32,
+    pub second: f64,
+    pub order: f64,
+    pub order_sem: f64,
+    pub not_alone: f64,
+    pub not_alone_sem: f64,
+    pub cluster: f64,
+    pub cluster_sem: f64,
+    pub trials: u32,
+}
+
+/// flocking.csv and flocking.svg (R and C against time, a pair of lines
+/// per size) from the sizes that drove.
+fn write_flocking(csv_path: &Path, svg_path: &Path, results: &[SizeResult]) -> Result<()> {
+    let mut rows = vec![];
+    let mut series = vec![];
+    for r in results {
+        let Some(f) = &r.flock_series else { continue };
+        for ((o, k), c) in f.order.iter().zip(&f.not_alone).zip(&f.cluster) {
+            rows.push(FlockRow {
+                robots: r.robots,
+                second: o.0,
+                order: o.1,
+                order_sem: o.2,
+                not_alone: k.1,
+                not_alone_sem: k.2,
+                cluster: c.1,
+                cluster_sem: c.2,
+                trials: r.trials,
+            });
+        }
+        let mean = |s: &[(f64, f64, f64)]| s.iter().map(|&(t, m, _)| (t, m)).collect();
+        series.push(Series::line(format!("R, N = {}", r.robots), mean(&f.order)));
+        series.push(Series::line(format!("C, N = {}", r.robots), mean(&f.cluster)));
+    }
+    crate::files::write_csv(csv_path, &rows)?;
+    let trials = results.first().map_or(0, |r| r.trials);
+    Chart {
+        title: &format!("Order R and largest cluster C, mean over {trials} trials"),
+        x_label: "time (s)",
+        y_label: "R, C",
+        y_range: Some((0.0, 1.0)),
+        legend_top: false,
+        series,
+    }
+    .write_svg(svg_path)
 }
 
 /// Writes the series and summary as CSV and the plots (one per size and
@@ -180,7 +279,8 @@ pub fn write_results(
 ) -> Result<Vec<SummaryRow>> {
     std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
     let robots: Vec<u32> = results.iter().map(|r| r.robots).collect();
-    let paths = output_paths(dir, &robots);
+    let drives = results.iter().any(|r| r.flock_series.is_some());
+    let paths = output_paths(dir, &robots, drives);
     let mut series_csv = csv::Writer::from_writer(vec![]);
     let mut summary_csv = csv::Writer::from_writer(vec![]);
     let mut summary = vec![];
@@ -240,6 +340,10 @@ pub fn write_results(
         series: results.iter().map(line).collect(),
     }
     .write_svg(&paths[2])?;
+    if drives {
+        let n = paths.len();
+        write_flocking(&paths[n - 2], &paths[n - 1], results)?;
+    }
     Ok(summary)
 }
 

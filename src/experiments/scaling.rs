@@ -10,6 +10,7 @@ use crate::config::Layout;
 use crate::error::{Error, Result};
 use crate::experiments::polarisation::SizeResult;
 use crate::files::write_csv;
+use crate::model::flocking::hop_diameter;
 use crate::model::Model;
 use crate::plots::{Chart, Series};
 
@@ -48,6 +49,16 @@ pub struct ScalingRow {
     pub blocked_per_robot_s: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub centroid_speed_m_s: Option<f64>,
+    /// With `--time-to-order` only (no columns otherwise): the swarm's
+    /// diameter in communication hops at p(0) (`flocking::hop_diameter`),
+    /// how many trials were ordered (`flocking::first_ordered`), and the
+    /// mean of their first ordered seconds (an empty field when none was).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hops: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ordered_trials: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ordered_s: Option<Option<f64>>,
 }
 
 impl ScalingRow {
@@ -76,8 +87,43 @@ impl ScalingRow {
             travel: result.drive.map(|d| d.travel),
             blocked_per_robot_s: result.drive.map(|d| d.blocked_per_robot_s),
             centroid_speed_m_s: result.drive.map(|d| d.centroid_speed_m_s),
+            hops: None,
+            ordered_trials: None,
+            ordered_s: None,
         }
     }
+
+    /// The row with the time-to-order columns of `result`, for the swarm
+    /// of `model`.
+    pub fn with_time_to_order(mut self, model: &Model, result: &SizeResult) -> ScalingRow {
+        let ordered: Vec<f64> = result.ordered_s.iter().flatten().copied().collect();
+        self.hops = Some(hop_diameter(&model.params, &model.start_centres()));
+        self.ordered_trials = Some(ordered.len() as u32);
+        self.ordered_s = Some((!ordered.is_empty()).then(|| ordered.iter().sum::<f64>() / ordered.len() as f64));
+        self
+    }
+}
+
+/// The exponent z of t ∝ D^z for one layout's rows: the least-squares
+/// slope of ln(ordered_s) against ln(hops) over the sizes at which every
+/// trial was ordered (and D ≥ 1), with how many sizes that was; `None`
+/// with fewer than two such sizes or none with distinct D.
+pub fn order_exponent(rows: &[ScalingRow], layout: &str) -> Option<(f64, usize)> {
+    let points: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.layout == layout && r.ordered_trials == Some(r.trials))
+        .filter_map(|r| {
+            let (hops, seconds) = (r.hops?, r.ordered_s??);
+            (hops >= 1 && seconds > 0.0).then(|| ((hops as f64).ln(), seconds.ln()))
+        })
+        .collect();
+    let n = points.len() as f64;
+    let (mx, my) = points
+        .iter()
+        .fold((0.0, 0.0), |(x, y), p| (x + p.0 / n, y + p.1 / n));
+    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    (points.len() >= 2 && sxx > 0.0).then(|| (sxy / sxx, points.len()))
 }
 
 /// The files `write_results` writes into `dir`.
@@ -157,4 +203,51 @@ pub fn write_results(dir: &Path, rows: &[ScalingRow]) -> Result<()> {
         .write_svg(path)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(layout: &str, hops: u32, ordered: u32, seconds: Option<f64>) -> ScalingRow {
+        ScalingRow {
+            layout: layout.into(),
+            robots: hops * hops,
+            trials: 2,
+            mean_f: 0.0,
+            sem_f: 0.0,
+            final_polarisation: 0.0,
+            final_order: 0.0,
+            threshold: 0.0,
+            negotiation_s: None,
+            reception_rate: 0.0,
+            neighbours_in_range: 0.0,
+            diameter_m: 0.0,
+            final_not_alone: None,
+            final_cluster: None,
+            travel: None,
+            blocked_per_robot_s: None,
+            centroid_speed_m_s: None,
+            hops: Some(hops),
+            ordered_trials: Some(ordered),
+            ordered_s: Some(seconds),
+        }
+    }
+
+    #[test]
+    fn the_exponent_is_the_slope_over_sizes_where_every_trial_ordered() {
+        // t = 3 D²: z = 2; the size where one trial of two ordered is left out.
+        let rows = [
+            row("grid", 2, 2, Some(12.0)),
+            row("grid", 4, 2, Some(48.0)),
+            row("grid", 8, 1, Some(1.0)),
+            row("grid", 16, 2, Some(768.0)),
+            row("disc", 4, 2, Some(10.0)),
+            row("disc", 8, 0, None),
+        ];
+        let (z, sizes) = order_exponent(&rows, "grid").unwrap();
+        assert!((z - 2.0).abs() < 1e-12, "{z}");
+        assert_eq!(sizes, 3);
+        assert_eq!(order_exponent(&rows, "disc"), None);
+    }
 }

@@ -235,6 +235,8 @@ fn size_results(
             reception_rate: f64::NAN,
             final_order: f64::NAN,
             drive: None,
+            flock_series: None,
+            ordered_s: vec![],
         });
     }
     Ok(results)

@@ -1,7 +1,8 @@
 //! SPEC §10 "Metrics under drive", for analysis: what a trial of robots
 //! that drive leaves besides its fitness. K and the largest cluster C at
 //! every sample, the travel Φ and the centroid's speed over the second
-//! half, and the blocked moves per robot-second.
+//! half, and the blocked moves per robot-second; when a trial first
+//! flocks, and a swarm's diameter in communication hops.
 
 use super::motion::{self, Cells, Point};
 use super::{Model, Params};
@@ -18,6 +19,8 @@ pub struct Travel {
     pub not_alone: Vec<f32>,
     /// C at the same instants.
     pub cluster: Vec<f32>,
+    /// The centroid (mean centre, in f64) at the same instants.
+    pub centroid: Vec<[f64; 2]>,
     /// p(T/2) and the latest centres, p(T) at the end.
     pub half: Vec<Point>,
     pub last: Vec<Point>,
@@ -35,6 +38,7 @@ impl Travel {
             every,
             not_alone: vec![],
             cluster: vec![],
+            centroid: vec![],
             half: vec![],
             last: model.start_centres(),
             blocked: 0,
@@ -47,6 +51,31 @@ impl Travel {
         self.not_alone
             .push(motion::not_alone(&self.params, &self.last));
         self.cluster.push(largest_cluster(&self.params, &self.last));
+        let (x, y) = self
+            .last
+            .iter()
+            .fold((0.0, 0.0), |(x, y), p| (x + p.x as f64, y + p.y as f64));
+        let n = self.last.len() as f64;
+        self.centroid.push([x / n, y / n]);
+    }
+
+    /// The step at which sample `i` was taken: i · every, and T for the
+    /// last sample when T is not a multiple of `every`.
+    pub fn sample_step(&self, i: usize) -> u32 {
+        (i as u32 * self.every).min(self.steps)
+    }
+
+    /// Φ between samples `from` and `to` (`to` > `from`): the centroid's
+    /// displacement over the most a robot could drive in those steps, in
+    /// f64 (SPEC §10's Φ over any window; 0 when V = 0).
+    pub fn travel_between(&self, from: usize, to: usize) -> f64 {
+        let steps = (self.sample_step(to) - self.sample_step(from)) as f64;
+        let most = self.params.step_m as f64 * steps;
+        if most == 0.0 {
+            return 0.0;
+        }
+        let ([x0, y0], [x1, y1]) = (self.centroid[from], self.centroid[to]);
+        ((x1 - x0).hypot(y1 - y0) / most).min(1.0)
     }
 
     /// Step t's records (p(t + 1) and whether each move was blocked).
@@ -122,6 +151,67 @@ pub fn largest_cluster(params: &Params, centres: &[Point]) -> f32 {
     *sizes.iter().max().expect("n > 0") as f32 / n as f32
 }
 
+/// When a trial is ordered (issue 39, "time to order"): R ≥ this, and
+/// under drive C ≥ this and Φ over the next [`ORDER_WINDOW_S`] ≥ this.
+pub const ORDERED: f64 = 0.9;
+/// The window after an ordered sample over which a flock must travel.
+pub const ORDER_WINDOW_S: f64 = 100.0;
+
+/// The first sample index at which a trial is ordered: R ≥ [`ORDERED`]
+/// (`order`, one per heading sample), and under drive (`travel`) also
+/// C ≥ [`ORDERED`] there and Φ from it to the sample `ORDER_WINDOW_S`
+/// later ≥ [`ORDERED`], that sample within the trial. `None` if never.
+pub fn first_ordered(
+    order: &[f64],
+    travel: Option<&Travel>,
+    seconds_per_sample: f64,
+) -> Option<usize> {
+    let window = (ORDER_WINDOW_S / seconds_per_sample).round() as usize;
+    (0..order.len()).find(|&i| {
+        order[i] >= ORDERED
+            && travel.is_none_or(|t| {
+                i + window < t.centroid.len()
+                    && t.cluster[i] as f64 >= ORDERED
+                    && t.travel_between(i, i + window) >= ORDERED
+            })
+    })
+}
+
+/// The swarm's diameter in communication hops: the longest shortest path
+/// of the graph "centres within range_m" (the Rg2 test of K), by a double
+/// sweep (a breadth-first search from robot 0, then one from the robot
+/// farthest from it), which is exact on trees and a lower bound within a
+/// hop or two on the layouts' convex swarms. Robots out of reach of robot
+/// 0 are left out.
+pub fn hop_diameter(params: &Params, centres: &[Point]) -> u32 {
+    if centres.is_empty() {
+        return 0;
+    }
+    let mut cells = Cells::new(params);
+    cells.fill(centres);
+    let sweep = |from: usize| -> (usize, u32) {
+        let mut hops = vec![u32::MAX; centres.len()];
+        let mut queue = std::collections::VecDeque::from([from]);
+        hops[from] = 0;
+        let mut last = (from, 0);
+        while let Some(i) = queue.pop_front() {
+            last = (i, hops[i]);
+            for j in cells.around(centres[i]) {
+                let j = j as usize;
+                if hops[j] == u32::MAX
+                    && motion::distance2(centres[i], centres[j]) < params.range2_m2
+                {
+                    hops[j] = hops[i] + 1;
+                    queue.push_back(j);
+                }
+            }
+        }
+        last
+    };
+    let (far, _) = sweep(0);
+    sweep(far).1
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -141,5 +231,52 @@ mod tests {
         assert_eq!(largest_cluster(&p, &centres), 0.5);
         assert_eq!(largest_cluster(&p, &centres[3..5]), 1.0);
         assert_eq!(largest_cluster(&p, &[at(0.0), at(0.3)]), 0.5);
+    }
+
+    #[test]
+    fn a_line_20_cm_apart_is_one_hop_per_robot() {
+        let p = params();
+        let line: Vec<Point> = (0..6).map(|i| Point { x: 0.2 * i as f32, y: 0.0 }).collect();
+        assert_eq!(hop_diameter(&p, &line), 5);
+        // 10 cm apart: the robot two along is in range (25 cm), so 0.5 m
+        // takes 3 hops.
+        let dense: Vec<Point> = (0..6).map(|i| Point { x: 0.1 * i as f32, y: 0.0 }).collect();
+        assert_eq!(hop_diameter(&p, &dense), 3);
+        assert_eq!(hop_diameter(&p, &dense[..1]), 0);
+    }
+
+    /// A trial of robots that drive straight east at `speed_share` of V a
+    /// step, all together: Φ over any window is that share.
+    fn straight(speed_share: f32, samples: usize) -> Travel {
+        let mut config = crate::config::Config::default();
+        config.arena.robots = 2;
+        config.arena.motion = crate::config::Motion::Drive;
+        config.arena.steps = 5 * (samples as u32 - 1);
+        let model = Model::new(config).unwrap();
+        let mut travel = Travel::start(&model, 5);
+        let step = model.params.step_m as f64 * speed_share as f64 * 5.0;
+        travel.centroid = (0..samples).map(|i| [i as f64 * step, 0.0]).collect();
+        travel.cluster = vec![1.0; samples];
+        travel
+    }
+
+    #[test]
+    fn a_trial_is_ordered_where_r_and_c_are_high_and_the_next_window_travels() {
+        // 1 s a sample: the window is 100 samples.
+        let travel = straight(0.95, 301);
+        let mut order = vec![0.5; 301];
+        order[40..].fill(0.95);
+        assert_eq!(first_ordered(&order, Some(&travel), 1.0), Some(40));
+        // Without a whole window after it, an ordered sample does not count.
+        order[..250].fill(0.5);
+        assert_eq!(first_ordered(&order, Some(&travel), 1.0), None);
+        // Under spin R alone.
+        assert_eq!(first_ordered(&order, None, 1.0), Some(250));
+        // A flock too slow, or split, is not ordered.
+        order.fill(0.95);
+        assert_eq!(first_ordered(&order, Some(&straight(0.85, 301)), 1.0), None);
+        let mut split = straight(0.95, 301);
+        split.cluster[..10].fill(0.5);
+        assert_eq!(first_ordered(&order, Some(&split), 1.0), Some(10));
     }
 }

@@ -303,6 +303,126 @@ fn scaling_under_drive_reports_travel_clusters_and_blocks() {
     }
 }
 
+/// `--time-to-order` adds the swarm's diameter in hops and when each trial
+/// was first ordered: the static aligner of docs/SCALING.md orders grids
+/// of 9 and 25 under spin (R >= 0.9) within the trial; driving at f = 0.1
+/// it keeps R but goes nowhere, so under drive it is never ordered.
+#[test]
+fn scaling_times_order_in_hops_across() {
+    let rows = |motion: &str| -> Vec<Vec<String>> {
+        let dir = fresh(&format!("scaling-order-time-{motion}"));
+        let out = succeeds(&[
+            "scaling",
+            "--genotype",
+            "docs/scaling/best-heading.json",
+            "--config",
+            "docs/scaling/best-heading.toml",
+            "--robots",
+            "9,25",
+            "--layouts",
+            "grid",
+            "--trials",
+            "2",
+            "--steps",
+            "1500",
+            "--motion",
+            motion,
+            "--forward-speed",
+            "0.1",
+            "--time-to-order",
+            "--backend",
+            "cpu",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(stdout.contains("hops across"), "{stdout}");
+        let text = std::fs::read_to_string(dir.join("scaling.csv")).unwrap();
+        let header = text.lines().next().unwrap();
+        assert!(header.ends_with("hops,ordered_trials,ordered_s"), "{header}");
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').rev().take(3).map(str::to_owned).collect())
+            .collect()
+    };
+    // Reversed: ordered_s, ordered_trials, hops. A 3 × 3 grid 10 cm apart
+    // is 2 hops across (the corners 28 cm apart, range 25 cm), 5 × 5 is 3.
+    let spin = rows("spin");
+    for (row, hops) in spin.iter().zip(["2", "3"]) {
+        assert_eq!((row[2].as_str(), row[1].as_str()), (hops, "2"), "{row:?}");
+        let seconds: f64 = row[0].parse().unwrap();
+        assert!((0.0..=300.0).contains(&seconds) && seconds.fract() == 0.0, "{row:?}");
+    }
+    for (row, hops) in rows("drive").iter().zip(["2", "3"]) {
+        assert_eq!(row, &["", "0", hops], "{row:?}");
+    }
+}
+
+/// Under drive `polarisation` also writes R, K and C against time.
+#[test]
+fn polarisation_under_drive_writes_order_and_clusters_over_time() {
+    let g = genotype_file("polarisation-drive-genotype");
+    let dir = fresh("polarisation-drive");
+    succeeds(&[
+        "polarisation",
+        "--genotype",
+        g.to_str().unwrap(),
+        "--robots",
+        "4,9",
+        "--layout",
+        "grid",
+        "--trials",
+        "2",
+        "--steps",
+        "100",
+        "--motion",
+        "drive",
+        "--backend",
+        "cpu",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(dir.join("flocking.svg").is_file());
+    let text = std::fs::read_to_string(dir.join("flocking.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "robots,second,order,order_sem,not_alone,not_alone_sem,cluster,cluster_sem,trials"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    // θ(0), θ(5), …, θ(100): 21 samples a size, 1 s apart.
+    assert_eq!(rows.len(), 2 * 21);
+    for (i, row) in rows.iter().enumerate() {
+        assert_eq!(row[0], [4.0, 9.0][i / 21]);
+        assert_eq!(row[1], (i % 21) as f64);
+        for v in [row[2], row[4], row[6]] {
+            assert!((0.0..=1.0 + 1e-12).contains(&v), "{row:?}");
+        }
+    }
+    // At p(0) the grid is one cluster, nobody alone.
+    assert_eq!((rows[0][4], rows[0][6]), (1.0, 1.0));
+    // Under spin, no such file.
+    let spin = fresh("polarisation-spin-no-flocking");
+    succeeds(&[
+        "polarisation",
+        "--genotype",
+        g.to_str().unwrap(),
+        "--robots",
+        "4",
+        "--trials",
+        "1",
+        "--steps",
+        "20",
+        "--backend",
+        "cpu",
+        "--out",
+        spin.to_str().unwrap(),
+    ]);
+    assert!(spin.join("polarisation.csv").is_file() && !spin.join("flocking.csv").exists());
+}
+
 #[test]
 fn scaling_gives_a_row_per_layout_and_size() {
     let g = genotype_file("scaling-genotype");
