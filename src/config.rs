@@ -228,6 +228,13 @@ pub struct Ga {
     /// generation runs `arena.robots`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub curriculum: Option<Curriculum>,
+    /// A JSON genotype file (one genotype or a list) that generation 0
+    /// starts from instead of random genes (not in the paper): those
+    /// genotypes in order, then mutated copies of them in turn
+    /// (`Population::started`). A relative path is read from the working
+    /// directory; the run directory keeps the genotypes as start.json.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub start: Option<std::path::PathBuf>,
 }
 
 /// A curriculum over group size: a run starts at the first size and moves
@@ -272,6 +279,7 @@ impl Default for Ga {
             mutation_probability: 0.15,
             mutation_sigma: 0.1,
             curriculum: None,
+            start: None,
         }
     }
 }

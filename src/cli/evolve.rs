@@ -17,8 +17,9 @@ use gpu_align::{Config, Error};
 /// that clap's refusal names it; a test walks `ModelArgs` and fails on a
 /// model flag missing here). `--generations` may come with `--resume`:
 /// it extends the run.
-const RUN_FLAGS: [&str; 15] = [
+const RUN_FLAGS: [&str; 16] = [
     "groups",
+    "start",
     "population",
     "trials",
     "seed",
@@ -50,6 +51,10 @@ pub struct Args {
     /// Trials per genotype E [default: the config's fitness.trials, 8].
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     trials: Option<u32>,
+    /// Generation 0 from the genotypes of this JSON file and mutated copies
+    /// of them instead of random genes (config `ga.start`).
+    #[arg(long, value_name = "FILE")]
+    start: Option<PathBuf>,
     /// Seed of the first run; run r has seed S + r.
     #[arg(long, default_value_t = 1)]
     seed: u32,
@@ -96,6 +101,9 @@ impl Args {
         }
         if let Some(generations) = self.generations {
             config.ga.generations = generations;
+        }
+        if let Some(start) = &self.start {
+            config.ga.start = Some(start.clone());
         }
         let trials = config.fitness.trials;
         if let Some(groups) = self.groups {

@@ -112,7 +112,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let genotype = args.genotype.as_deref().map(load_one).transpose()?;
     let Some(tracking) = &args.tracking else {
         let genotype = genotype.expect("clap requires --genotype without --tracking");
-        refuse_existing(&output_paths(&out, &args.robots, drives(&args)?), args.run.force)?;
+        refuse_existing(
+            &output_paths(&out, &args.robots, drives(&args)?),
+            args.run.force,
+        )?;
         let results = simulate(&args, &genotype, &args.robots, threshold)?;
         print(
             "simulated",

@@ -39,6 +39,29 @@ impl Population {
         Population { genotypes, rng }
     }
 
+    /// Generation 0 from `start` (not empty) instead of random genes:
+    /// genotype k is start[k] for k below its length, and after them a copy
+    /// of start[k mod its length] whose genes are each mutated as `breed`
+    /// mutates a child's (a `random::<f64>()` against the mutation
+    /// probability, then a standard normal), from the stream seeded by
+    /// `seed`; a longer `start` is cut to `size`.
+    pub fn started(seed: u32, size: usize, start: &[Genotype], ga: &Ga) -> Population {
+        assert!(!start.is_empty());
+        let mut rng = ChaCha8Rng::seed_from_u64(seed as u64);
+        let genotypes = (0..size)
+            .map(|k| {
+                let parent = &start[k % start.len()];
+                if k < start.len() {
+                    return parent.clone();
+                }
+                let mut genes = parent.genes().to_vec();
+                mutate(&mut genes, ga, &mut rng);
+                Genotype::new(genes).expect("genes are clamped to [0, 1]")
+            })
+            .collect();
+        Population { genotypes, rng }
+    }
+
     /// The next generation from this one's fitness FF (one per genotype):
     /// the elite in rank order, then the children in the order they were made.
     pub fn breed(&mut self, fitness: &[f64], ga: &Ga) -> Vec<Genotype> {
@@ -62,15 +85,21 @@ impl Population {
             } else {
                 self.genotypes[wheel.spin(rng)].genes().to_vec()
             };
-            for gene in &mut genes {
-                if rng.random::<f64>() < ga.mutation_probability {
-                    let offset: f64 = rng.sample(StandardNormal);
-                    *gene = (*gene as f64 + ga.mutation_sigma * offset).clamp(0.0, 1.0) as f32;
-                }
-            }
+            mutate(&mut genes, ga, rng);
             next.push(Genotype::new(genes).expect("genes are clamped to [0, 1]"));
         }
         next
+    }
+}
+
+/// SPEC §8's mutation: per gene a `random::<f64>()` against the mutation
+/// probability and, for a mutated gene, a Gaussian offset, clamped to [0, 1].
+fn mutate(genes: &mut [f32], ga: &Ga, rng: &mut ChaCha8Rng) {
+    for gene in genes {
+        if rng.random::<f64>() < ga.mutation_probability {
+            let offset: f64 = rng.sample(StandardNormal);
+            *gene = (*gene as f64 + ga.mutation_sigma * offset).clamp(0.0, 1.0) as f32;
+        }
     }
 }
 
@@ -288,6 +317,37 @@ mod tests {
             .sum();
         let share = changed as f64 / (200 * GENES) as f64;
         assert!((share - 0.15).abs() < 0.01, "{share}");
+    }
+
+    #[test]
+    fn a_started_population_is_the_start_then_mutated_copies_in_turn() {
+        let ga = Ga {
+            mutation_probability: 0.5,
+            ..Ga::default()
+        };
+        let start = Population::random(7, 2).genotypes;
+        let population = Population::started(3, 7, &start, &ga);
+        assert_eq!(population.genotypes.len(), 7);
+        assert_eq!(&population.genotypes[..2], &start[..]);
+        for (k, g) in population.genotypes.iter().enumerate().skip(2) {
+            let parent = start[k % 2].genes();
+            let changed = g.genes().iter().zip(parent).filter(|(a, b)| a != b).count();
+            // About half the genes mutated, each by a Gaussian of σ 0.1.
+            assert!((40..=140).contains(&changed), "{k}: {changed}");
+            let far = g
+                .genes()
+                .iter()
+                .zip(parent)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f32::max);
+            assert!(far < 0.7, "{k}: {far}");
+        }
+        assert_eq!(
+            Population::started(3, 7, &start, &ga).genotypes,
+            population.genotypes
+        );
+        // A start longer than the population is cut to it.
+        assert_eq!(Population::started(3, 1, &start, &ga).genotypes, start[..1]);
     }
 
     #[test]

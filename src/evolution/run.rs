@@ -13,7 +13,7 @@ use super::evaluators::Evaluators;
 use super::ga::{Population, Summary};
 use super::run_dir::{
     check_new_dir, plot_fitness, remove_partial_files, FitnessRow, RunFiles, Saved, CHECKPOINT,
-    COMMAND, CONFIG,
+    COMMAND, CONFIG, START,
 };
 use crate::config::Config;
 use crate::error::{Error, Result};
@@ -83,9 +83,21 @@ impl Evolution {
             &format!("{} runs of {} genotypes", seeds.len(), config.ga.population),
             |limit| format!("at most {} genotypes in all fit", limit / per_genotype),
         )?;
+        // ga.start's genotypes are read before anything is written.
+        let start = match &config.ga.start {
+            Some(path) => Genotype::load_all(path)?,
+            None => vec![],
+        };
         check_new_dir(dir)?;
         std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
         let lock = DirLock::acquire(dir)?;
+        if !start.is_empty() {
+            let list: Vec<String> = start.iter().map(Genotype::to_json).collect();
+            write_atomic(
+                &dir.join(START),
+                format!("[{}]\n", list.join(",\n")).as_bytes(),
+            )?;
+        }
         let config_toml = config.to_toml();
         write_atomic(&dir.join(CONFIG), config_toml.as_bytes())?;
         write_atomic(&dir.join(COMMAND), format!("{command}\n").as_bytes())?;
@@ -103,7 +115,10 @@ impl Evolution {
             dir: dir.to_owned(),
             populations: seeds
                 .iter()
-                .map(|&s| Population::random(s, population))
+                .map(|&s| match start.is_empty() {
+                    true => Population::random(s, population),
+                    false => Population::started(s, population, &start, &config.ga),
+                })
                 .collect(),
             config,
             config_toml,

@@ -24,6 +24,8 @@ use crate::plots::{Chart, Series};
 pub const CHECKPOINT: &str = "checkpoint.bin";
 pub const CONFIG: &str = "config.toml";
 pub const COMMAND: &str = "command.txt";
+/// The genotypes generation 0 started from (`ga.start`), when given.
+pub const START: &str = "start.json";
 pub const FITNESS_CSV: &str = "fitness.csv";
 pub const BESTS: &str = "best-per-generation.jsonl";
 pub const BEST: &str = "best.json";

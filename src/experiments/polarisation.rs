@@ -134,7 +134,11 @@ pub fn polarisation_of(
             sum.blocked_per_robot_s += travel.blocked_per_robot_s(model.steps()) * share;
             sum.centroid_speed_m_s += travel.centroid_speed_m_s() * share;
         }
-        let trial_order: Vec<f64> = samples.headings.iter().map(|h| order_parameter(h)).collect();
+        let trial_order: Vec<f64> = samples
+            .headings
+            .iter()
+            .map(|h| order_parameter(h))
+            .collect();
         ordered_s.push(
             first_ordered(&trial_order, samples.travel.as_ref(), seconds_per_sample)
                 .map(|i| i as f64 * seconds_per_sample),
@@ -255,7 +259,10 @@ fn write_flocking(csv_path: &Path, svg_path: &Path, results: &[SizeResult]) -> R
         }
         let mean = |s: &[(f64, f64, f64)]| s.iter().map(|&(t, m, _)| (t, m)).collect();
         series.push(Series::line(format!("R, N = {}", r.robots), mean(&f.order)));
-        series.push(Series::line(format!("C, N = {}", r.robots), mean(&f.cluster)));
+        series.push(Series::line(
+            format!("C, N = {}", r.robots),
+            mean(&f.cluster),
+        ));
     }
     crate::files::write_csv(csv_path, &rows)?;
     let trials = results.first().map_or(0, |r| r.trials);

@@ -99,7 +99,8 @@ impl ScalingRow {
         let ordered: Vec<f64> = result.ordered_s.iter().flatten().copied().collect();
         self.hops = Some(hop_diameter(&model.params, &model.start_centres()));
         self.ordered_trials = Some(ordered.len() as u32);
-        self.ordered_s = Some((!ordered.is_empty()).then(|| ordered.iter().sum::<f64>() / ordered.len() as f64));
+        self.ordered_s =
+            Some((!ordered.is_empty()).then(|| ordered.iter().sum::<f64>() / ordered.len() as f64));
         self
     }
 }

@@ -236,11 +236,21 @@ mod tests {
     #[test]
     fn a_line_20_cm_apart_is_one_hop_per_robot() {
         let p = params();
-        let line: Vec<Point> = (0..6).map(|i| Point { x: 0.2 * i as f32, y: 0.0 }).collect();
+        let line: Vec<Point> = (0..6)
+            .map(|i| Point {
+                x: 0.2 * i as f32,
+                y: 0.0,
+            })
+            .collect();
         assert_eq!(hop_diameter(&p, &line), 5);
         // 10 cm apart: the robot two along is in range (25 cm), so 0.5 m
         // takes 3 hops.
-        let dense: Vec<Point> = (0..6).map(|i| Point { x: 0.1 * i as f32, y: 0.0 }).collect();
+        let dense: Vec<Point> = (0..6)
+            .map(|i| Point {
+                x: 0.1 * i as f32,
+                y: 0.0,
+            })
+            .collect();
         assert_eq!(hop_diameter(&p, &dense), 3);
         assert_eq!(hop_diameter(&p, &dense[..1]), 0);
     }

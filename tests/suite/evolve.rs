@@ -590,3 +590,61 @@ fn a_run_never_mixes_exact_and_fused_arithmetic() {
         "--quiet",
     ]);
 }
+
+/// `--start` (config `ga.start`): generation 0 holds the file's genotype
+/// and mutated copies of it, the run directory keeps them as start.json,
+/// and a file that cannot be read is refused before anything is written.
+#[test]
+fn a_run_can_start_from_given_genotypes() {
+    let dir = fresh("start");
+    evolve(
+        &dir,
+        &["--generations", "2", "--start", "examples/talking.json"],
+    );
+    let start = gpu_align::Genotype::load_all(&dir.join("start.json")).unwrap();
+    let given = gpu_align::Genotype::load_all(Path::new("examples/talking.json")).unwrap();
+    assert_eq!(start, given);
+    let config = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(
+        config.contains("start = \"examples/talking.json\""),
+        "{config}"
+    );
+    // Not the random generation 0 of the same seed.
+    let random = fresh("start-random");
+    evolve(&random, &["--generations", "2"]);
+    let first = |d: &Path| {
+        std::fs::read_to_string(d.join("fitness.csv"))
+            .unwrap()
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .take(5)
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    assert_ne!(first(&dir), first(&random));
+
+    for (name, bad) in [("missing", "no/such/start.json"), ("empty", "empty-list")] {
+        let path = if bad == "empty-list" {
+            let p = fresh("start-empty-list").with_extension("json");
+            std::fs::write(&p, "[]").unwrap();
+            p
+        } else {
+            PathBuf::from(bad)
+        };
+        let out_dir = fresh(&format!("start-{name}"));
+        let mut args: Vec<&str> = SMALL.to_vec();
+        args.extend_from_slice(&["--backend", "cpu", "--out", out_dir.to_str().unwrap()]);
+        args.extend_from_slice(&["--start", path.to_str().unwrap()]);
+        let out = gpu_align(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+        assert!(
+            stderr.contains(path.file_name().unwrap().to_str().unwrap()),
+            "{stderr}"
+        );
+        assert!(!out_dir.exists(), "{name}");
+    }
+}

@@ -339,7 +339,10 @@ fn scaling_times_order_in_hops_across() {
         assert!(stdout.contains("hops across"), "{stdout}");
         let text = std::fs::read_to_string(dir.join("scaling.csv")).unwrap();
         let header = text.lines().next().unwrap();
-        assert!(header.ends_with("hops,ordered_trials,ordered_s"), "{header}");
+        assert!(
+            header.ends_with("hops,ordered_trials,ordered_s"),
+            "{header}"
+        );
         text.lines()
             .skip(1)
             .map(|l| l.split(',').rev().take(3).map(str::to_owned).collect())
@@ -351,7 +354,10 @@ fn scaling_times_order_in_hops_across() {
     for (row, hops) in spin.iter().zip(["2", "3"]) {
         assert_eq!((row[2].as_str(), row[1].as_str()), (hops, "2"), "{row:?}");
         let seconds: f64 = row[0].parse().unwrap();
-        assert!((0.0..=300.0).contains(&seconds) && seconds.fract() == 0.0, "{row:?}");
+        assert!(
+            (0.0..=300.0).contains(&seconds) && seconds.fract() == 0.0,
+            "{row:?}"
+        );
     }
     for (row, hops) in rows("drive").iter().zip(["2", "3"]) {
         assert_eq!(row, &["", "0", hops], "{row:?}");
