@@ -133,6 +133,16 @@ pub fn blocks(params: &Params, mine: Point, other: Point, theirs: Point) -> bool
     distance2(mine, other) < params.contact2_m2 || distance2(mine, theirs) < params.contact2_m2
 }
 
+/// The squared distance within which a robot can be heard or hide a
+/// sender (SPEC §10: a candidate within range + distance noise, an
+/// occluder of it within that plus R; 1 mm wider against f32 rounding).
+pub fn hearing_reach2(params: &Params) -> f32 {
+    let reach = (params.hear2_m2 as f64).sqrt()
+        + (params.body_radius2_m2 as f64).sqrt()
+        + super::params::CUTOFF_MARGIN_M;
+    (reach * reach) as f32
+}
+
 /// The squared distance within which a robot can block another's move
 /// (SPEC §10 "Collisions": 2R + 2V, 1 mm wider against f32 rounding).
 pub fn blocker_reach2(params: &Params) -> f32 {

@@ -51,32 +51,48 @@ pub struct DriveSwarm<'m> {
 
 /// Each lane's robots of the 3 × 3 cells around its centre at the step's
 /// start (none for a lane past the last robot), and of those the ones
-/// close enough to block its move (`motion::blocker_reach2`).
+/// close enough to be heard or to hide a sender (`motion::hearing_reach2`:
+/// a third of the 3 × 3 cells' robots, and the channel's cost goes as its
+/// square) and the ones close enough to block its move
+/// (`motion::blocker_reach2`).
 #[derive(Clone, Default)]
 struct Lists {
     lanes: [Vec<u32>; LANES],
     longest: usize,
+    hearing: [Vec<u32>; LANES],
+    longest_hearing: usize,
     blockers: [Vec<u32>; LANES],
     longest_blockers: usize,
 }
 
+/// The squared reaches of `Lists`' shorter lists: hearing, blockers.
+struct Reaches(f32, f32);
+
 impl Lists {
-    fn fill(&mut self, cells: &Cells, centres: &[Point], block: usize, reach2: f32) {
-        for (l, (list, blockers)) in self.lanes.iter_mut().zip(&mut self.blockers).enumerate() {
+    fn fill(&mut self, cells: &Cells, centres: &[Point], block: usize, reach2: &Reaches) {
+        for l in 0..LANES {
+            let (list, hearing, blockers) =
+                (&mut self.lanes[l], &mut self.hearing[l], &mut self.blockers[l]);
             list.clear();
+            hearing.clear();
             blockers.clear();
             if let Some(&at) = centres.get(block * LANES + l) {
                 for bucket in cells.around_buckets(at) {
                     list.extend_from_slice(bucket);
                 }
-                blockers.extend(
+                let within = |reach2: f32| {
                     list.iter()
-                        .filter(|&&j| motion::distance2(at, centres[j as usize]) < reach2),
-                );
+                        .copied()
+                        .filter(move |&j| motion::distance2(at, centres[j as usize]) < reach2)
+                };
+                hearing.extend(within(reach2.0));
+                blockers.extend(within(reach2.1));
             }
         }
-        self.longest = self.lanes.iter().map(Vec::len).max().unwrap_or(0);
-        self.longest_blockers = self.blockers.iter().map(Vec::len).max().unwrap_or(0);
+        let longest = |lists: &[Vec<u32>; LANES]| lists.iter().map(Vec::len).max().unwrap_or(0);
+        self.longest = longest(&self.lanes);
+        self.longest_hearing = longest(&self.hearing);
+        self.longest_blockers = longest(&self.blockers);
     }
 }
 
@@ -96,6 +112,15 @@ impl<'a> CellLanes<'a> {
             longest: lists.longest,
             snapshot,
             centres,
+        }
+    }
+
+    fn hearing(lists: &'a Lists, snapshot: &'a Snapshot) -> Self {
+        CellLanes {
+            lanes: &lists.hearing,
+            longest: lists.longest_hearing,
+            snapshot,
+            centres: &snapshot.centres,
         }
     }
 
@@ -264,11 +289,11 @@ impl<'m> DriveSwarm<'m> {
         }
         s.centres = centres;
         let cells = &self.cells;
-        let reach2 = motion::blocker_reach2(params);
+        let reach2 = Reaches(motion::hearing_reach2(params), motion::blocker_reach2(params));
         self.lists
             .par_iter_mut()
             .enumerate()
-            .for_each(|(b, lists)| lists.fill(cells, &s.centres, b, reach2));
+            .for_each(|(b, lists)| lists.fill(cells, &s.centres, b, &reach2));
         let (keys, net, lists) = (&self.keys, &self.network, &self.lists);
         // Channel, network, proposals.
         let snapshot = &s;
@@ -279,14 +304,14 @@ impl<'m> DriveSwarm<'m> {
             .zip(lists.par_chunks(TASK_BLOCKS))
             .enumerate()
             .flat_map_iter(|(k, ((blocks, draws), lists))| {
-                let longest = lists.iter().map(|l| l.longest).max().unwrap_or(0);
+                let longest = lists.iter().map(|l| l.longest_hearing).max().unwrap_or(0);
                 let mut scratch = vec![Seen::default(); longest];
                 let mut gathered = Vec::with_capacity(longest);
                 let mut out = Vec::with_capacity(blocks.len());
                 for (i, ((block, &x), lists)) in blocks.iter_mut().zip(draws).zip(lists).enumerate()
                 {
                     let b = k * TASK_BLOCKS + i;
-                    let cells = CellLanes::lists(lists, snapshot, &snapshot.centres);
+                    let cells = CellLanes::hearing(lists, snapshot);
                     gathered.clear();
                     gathered.extend((0..cells.entries()).map(|e| cells.entry(e)));
                     let near = Gathered(&gathered);
