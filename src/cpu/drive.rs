@@ -122,16 +122,20 @@ pub fn receive<const HEADING: bool>(
         let [x, y, z, w] = pair_draws(keys, t, receivers, s.index);
         let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
         let mut mask = close & (d + noise).lt(range);
-        // Occlusion, only where s is still a candidate.
+        // Occlusion, only where s is still a candidate: `Offset::hidden_by`
+        // lane by lane, the same operations in the same order.
+        let (dx, dy) = (F32s(each(|l| offsets[l].dx)), F32s(each(|l| offsets[l].dy)));
+        let shadow = d2 * params.body_radius2_m2;
         for k in 0..entries {
             if !mask.any() {
                 break;
             }
             let other = near.entry(k);
             let third = !other.index.eq(receivers) & !other.index.eq(s.index);
-            let hidden = Mask(each(|l| {
-                third.0[l] && offsets[l].hidden_by(params, centre(me, l), other.at(l))
-            }));
+            let (ex, ey) = (other.x - me.x, other.y - me.y);
+            let p = ex * dx + ey * dy;
+            let q = ex * dy - ey * dx;
+            let hidden = third & p.gt(F32s::splat(0.0)) & p.lt(d2) & (q * q).lt(shadow);
             mask = mask & !hidden;
         }
         let bit = s.slot.map(|k| 1 << k);
@@ -144,8 +148,8 @@ pub fn receive<const HEADING: bool>(
                 loss_draw: z,
                 heading_draw: if HEADING { w } else { U32s::splat(0) },
             },
-            dx: F32s(each(|l| offsets[l].dx)),
-            dy: F32s(each(|l| offsets[l].dy)),
+            dx,
+            dy,
             d2,
             d,
         };
