@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use crate::config::Layout;
 use crate::error::{Error, Result};
-use crate::experiments::polarisation::SizeResult;
+use crate::experiments::polarisation::{FlockSeries, SizeResult};
 use crate::files::write_csv;
 use crate::model::flocking::hop_diameter;
 use crate::model::Model;
@@ -49,6 +49,14 @@ pub struct ScalingRow {
     pub blocked_per_robot_s: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub centroid_speed_m_s: Option<f64>,
+    /// Under drive: R, K and C over the second half (the mean of the
+    /// trials' mean at the samples from T/2 on).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub half_order: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub half_not_alone: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub half_cluster: Option<f64>,
     /// With `--time-to-order` only (no columns otherwise): the swarm's
     /// diameter in communication hops at p(0) (`flocking::hop_diameter`),
     /// how many trials were ordered (`flocking::first_ordered`), and the
@@ -69,6 +77,16 @@ impl ScalingRow {
         // In earshot and in range without noise.
         let audible = g.pairs.iter().filter(|p| p.distance_m < range).count();
         let diameter = g.diameter_m();
+        let half_s = (model.steps() / 2) as f64 * model.config.arena.dt_s;
+        let half = |series: fn(&FlockSeries) -> &Vec<(f64, f64, f64)>| {
+            let f = result.flock_series.as_ref()?;
+            let late: Vec<f64> = series(f)
+                .iter()
+                .filter(|p| p.0 >= half_s)
+                .map(|p| p.1)
+                .collect();
+            Some(late.iter().sum::<f64>() / late.len().max(1) as f64)
+        };
         ScalingRow {
             layout: format!("{layout:?}").to_lowercase(),
             robots: result.robots,
@@ -87,6 +105,9 @@ impl ScalingRow {
             travel: result.drive.map(|d| d.travel),
             blocked_per_robot_s: result.drive.map(|d| d.blocked_per_robot_s),
             centroid_speed_m_s: result.drive.map(|d| d.centroid_speed_m_s),
+            half_order: half(|f| &f.order),
+            half_not_alone: half(|f| &f.not_alone),
+            half_cluster: half(|f| &f.cluster),
             hops: None,
             ordered_trials: None,
             ordered_s: None,
@@ -229,6 +250,9 @@ mod tests {
             travel: None,
             blocked_per_robot_s: None,
             centroid_speed_m_s: None,
+            half_order: None,
+            half_not_alone: None,
+            half_cluster: None,
             hops: Some(hops),
             ordered_trials: Some(ordered),
             ordered_s: Some(seconds),

@@ -275,7 +275,8 @@ fn scaling_under_drive_reports_travel_clusters_and_blocks() {
         let header = text.lines().next().unwrap();
         assert!(
             header.ends_with(
-                "diameter_m,final_not_alone,final_cluster,travel,blocked_per_robot_s,centroid_speed_m_s"
+                "diameter_m,final_not_alone,final_cluster,travel,blocked_per_robot_s,\
+                 centroid_speed_m_s,half_order,half_not_alone,half_cluster"
             ),
             "{header}"
         );
@@ -285,13 +286,16 @@ fn scaling_under_drive_reports_travel_clusters_and_blocks() {
             .collect()
     };
     for row in columns("0") {
-        // A grid 10 cm apart: everyone within range of someone, one cluster.
-        assert_eq!(row, [1.0, 1.0, 0.0, 0.0, 0.0]);
+        // A grid 10 cm apart: everyone within range of someone, one cluster,
+        // at the end and over the second half.
+        assert_eq!(row[..5], [1.0, 1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(row[6..], [1.0, 1.0]);
+        assert!((0.0..=1.0).contains(&row[5]), "{row:?}");
     }
     let config = gpu_align::config::Config::default();
     let most = 0.5 * config.arena.max_wheel_speed_m_s;
     for row in columns("0.5") {
-        let [k, c, travel, blocked, speed] = row[..] else {
+        let [k, c, travel, blocked, speed, r, half_k, half_c] = row[..] else {
             panic!("{row:?}")
         };
         assert!(
@@ -300,6 +304,9 @@ fn scaling_under_drive_reports_travel_clusters_and_blocks() {
         );
         assert!(travel > 0.0 && travel <= 1.0 && blocked >= 0.0, "{row:?}");
         assert!((speed - travel * most).abs() < 1e-4 * most, "{row:?}");
+        for v in [r, half_k, half_c] {
+            assert!((0.0..=1.0 + 1e-12).contains(&v), "{row:?}");
+        }
     }
 }
 

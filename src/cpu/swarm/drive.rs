@@ -71,8 +71,11 @@ struct Reaches(f32, f32);
 impl Lists {
     fn fill(&mut self, cells: &Cells, centres: &[Point], block: usize, reach2: &Reaches) {
         for l in 0..LANES {
-            let (list, hearing, blockers) =
-                (&mut self.lanes[l], &mut self.hearing[l], &mut self.blockers[l]);
+            let (list, hearing, blockers) = (
+                &mut self.lanes[l],
+                &mut self.hearing[l],
+                &mut self.blockers[l],
+            );
             list.clear();
             hearing.clear();
             blockers.clear();
@@ -289,7 +292,10 @@ impl<'m> DriveSwarm<'m> {
         }
         s.centres = centres;
         let cells = &self.cells;
-        let reach2 = Reaches(motion::hearing_reach2(params), motion::blocker_reach2(params));
+        let reach2 = Reaches(
+            motion::hearing_reach2(params),
+            motion::blocker_reach2(params),
+        );
         self.lists
             .par_iter_mut()
             .enumerate()
