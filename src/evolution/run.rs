@@ -92,11 +92,8 @@ impl Evolution {
         std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
         let lock = DirLock::acquire(dir)?;
         if !start.is_empty() {
-            let list: Vec<String> = start.iter().map(Genotype::to_json).collect();
-            write_atomic(
-                &dir.join(START),
-                format!("[{}]\n", list.join(",\n")).as_bytes(),
-            )?;
+            let list = serde_json::to_string(&start).expect("genotypes always serialise");
+            write_atomic(&dir.join(START), format!("{list}\n").as_bytes())?;
         }
         let config_toml = config.to_toml();
         write_atomic(&dir.join(CONFIG), config_toml.as_bytes())?;
@@ -115,9 +112,12 @@ impl Evolution {
             dir: dir.to_owned(),
             populations: seeds
                 .iter()
-                .map(|&s| match start.is_empty() {
-                    true => Population::random(s, population),
-                    false => Population::started(s, population, &start, &config.ga),
+                .map(|&s| {
+                    if start.is_empty() {
+                        Population::random(s, population)
+                    } else {
+                        Population::started(s, population, &start, &config.ga)
+                    }
                 })
                 .collect(),
             config,

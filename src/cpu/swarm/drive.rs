@@ -65,8 +65,11 @@ struct Lists {
     longest_blockers: usize,
 }
 
-/// The squared reaches of `Lists`' shorter lists: hearing, blockers.
-struct Reaches(f32, f32);
+/// The squared reaches of `Lists`' shorter lists.
+struct Reaches {
+    hearing2: f32,
+    blocker2: f32,
+}
 
 impl Lists {
     fn fill(&mut self, cells: &Cells, centres: &[Point], block: usize, reach2: &Reaches) {
@@ -88,8 +91,8 @@ impl Lists {
                         .copied()
                         .filter(move |&j| motion::distance2(at, centres[j as usize]) < reach2)
                 };
-                hearing.extend(within(reach2.0));
-                blockers.extend(within(reach2.1));
+                hearing.extend(within(reach2.hearing2));
+                blockers.extend(within(reach2.blocker2));
             }
         }
         let longest = |lists: &[Vec<u32>; LANES]| lists.iter().map(Vec::len).max().unwrap_or(0);
@@ -292,10 +295,10 @@ impl<'m> DriveSwarm<'m> {
         }
         s.centres = centres;
         let cells = &self.cells;
-        let reach2 = Reaches(
-            motion::hearing_reach2(params),
-            motion::blocker_reach2(params),
-        );
+        let reach2 = Reaches {
+            hearing2: motion::hearing_reach2(params),
+            blocker2: motion::blocker_reach2(params),
+        };
         self.lists
             .par_iter_mut()
             .enumerate()
