@@ -13,6 +13,86 @@ use crate::error::{Error, Result};
 /// pcg4d counter (SPEC §6), and 0xFFFF marks a robot draw.
 pub const MAX_ROBOTS: u32 = 65534;
 
+/// One value set on top of a config file: by a command's flag, a study
+/// condition's override or a keyword of the Python module. A refusal
+/// names the flag where one set it, else the key.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Setting {
+    /// The dotted config key (`arena.steps`).
+    pub key: String,
+    pub value: toml::Value,
+    /// The flag that set it, without its dashes (`steps`).
+    pub flag: Option<&'static str>,
+}
+
+impl Setting {
+    /// An override of the dotted `key`.
+    pub fn new(key: &str, value: impl Into<toml::Value>) -> Setting {
+        Setting {
+            key: key.to_owned(),
+            value: value.into(),
+            flag: None,
+        }
+    }
+
+    /// `key` set by `--flag`.
+    pub fn flag(flag: &'static str, key: &str, value: impl Into<toml::Value>) -> Setting {
+        Setting {
+            flag: Some(flag),
+            ..Setting::new(key, value)
+        }
+    }
+
+    /// An error naming the key (and the flag that set it).
+    fn refusal(&self, message: &str) -> Error {
+        let message = match self.flag {
+            Some(flag) => format!("{message} (set by --{flag})"),
+            None => message.to_owned(),
+        };
+        Error::config(&self.key, message)
+    }
+
+    /// Writes the value into a config's table; the key must name a value
+    /// (or an option left out of the config, such as
+    /// `controller.input_tau_s`; if it is no key at all, deserialising says so).
+    fn apply(&self, table: &mut toml::Table) -> Result<()> {
+        let mut parts = self.key.split('.').peekable();
+        let mut at = table;
+        loop {
+            let part = parts.next().expect("split yields at least one part");
+            if parts.peek().is_none() && !at.contains_key(part) {
+                at.insert(part.to_owned(), self.value.clone());
+                return Ok(());
+            }
+            let Some(slot) = at.get_mut(part) else {
+                return Err(self.refusal("names no config key"));
+            };
+            if parts.peek().is_none() {
+                if slot.is_table() {
+                    return Err(self.refusal("names a section, not a value"));
+                }
+                *slot = self.value.clone();
+                return Ok(());
+            }
+            match slot {
+                toml::Value::Table(t) => at = t,
+                _ => return Err(self.refusal("names no config key")),
+            }
+        }
+    }
+}
+
+/// The value at a dotted key of a config's table.
+fn lookup<'t>(table: &'t toml::Table, key: &str) -> Option<&'t toml::Value> {
+    let (section, rest) = key.split_once('.').unwrap_or((key, ""));
+    let value = table.get(section)?;
+    match (rest, value) {
+        ("", v) => Some(v),
+        (rest, toml::Value::Table(t)) => lookup(t, rest),
+        _ => None,
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
@@ -69,6 +149,26 @@ pub enum Layout {
     /// A swarm spread over a disc of radius s·√N, placed at random from
     /// `arena.layout_seed` (SPEC §1).
     Disc,
+}
+
+/// The name a config file and the flags give a value (`drive`, `grid`).
+pub fn value_name(value: &impl clap::ValueEnum) -> String {
+    value
+        .to_possible_value()
+        .map(|v| v.get_name().to_owned())
+        .unwrap_or_default()
+}
+
+impl Motion {
+    pub fn name(&self) -> String {
+        value_name(self)
+    }
+}
+
+impl Layout {
+    pub fn name(&self) -> String {
+        value_name(self)
+    }
 }
 
 /// SPEC §2–3: sensors and the infrared channel.
@@ -351,8 +451,22 @@ impl Default for Fitness {
 impl Config {
     /// Reads and validates a TOML config file.
     pub fn load(path: &Path) -> Result<Config> {
+        let config = Config::read(path)?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    pub fn from_toml(text: &str) -> Result<Config> {
+        let config = Config::parse_toml(text)?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Reads a TOML config file without validating it: the base that a
+    /// command's flags then change (`Config::resolve` validates the result).
+    pub fn read(path: &Path) -> Result<Config> {
         let text = std::fs::read_to_string(path).map_err(Error::io(path))?;
-        Config::from_toml(&text).map_err(|e| match e {
+        Config::parse_toml(&text).map_err(|e| match e {
             Error::ConfigFile { message, .. } => Error::ConfigFile {
                 path: path.to_owned(),
                 message,
@@ -361,230 +475,106 @@ impl Config {
         })
     }
 
-    pub fn from_toml(text: &str) -> Result<Config> {
-        let config: Config = toml::from_str(text).map_err(|e| Error::ConfigFile {
+    fn parse_toml(text: &str) -> Result<Config> {
+        toml::from_str(text).map_err(|e| Error::ConfigFile {
             path: "<text>".into(),
             message: one_line(text, &e),
-        })?;
-        config.validate()?;
-        Ok(config)
+        })
     }
 
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a Config always serialises")
     }
 
-    /// Checks every value against its range; the error names the key.
     /// This config with each dotted key of `overrides` (`"channel.medium"`)
-    /// replaced; the key must name a config value, and the result must be a
-    /// valid config. Study files and the Python module use it.
+    /// replaced, as `resolve` does; study files and the Python module use it.
     pub fn with_overrides(&self, overrides: &toml::Table) -> std::result::Result<Config, String> {
-        let mut table = toml::Table::try_from(self).expect("a Config serialises to a table");
-        for (key, value) in overrides {
-            let mut parts = key.split('.').peekable();
-            let mut at = &mut table;
-            loop {
-                let part = parts.next().expect("split yields at least one part");
-                if parts.peek().is_none() && !at.contains_key(part) {
-                    // A value left out of the config (an absent option such
-                    // as `controller.input_tau_s`); if it is no key at all,
-                    // deserialising says so.
-                    at.insert(part.to_owned(), value.clone());
-                    break;
-                }
-                let Some(slot) = at.get_mut(part) else {
-                    return Err(format!("override `{key}` names no config key"));
-                };
-                if parts.peek().is_none() {
-                    if slot.is_table() {
-                        return Err(format!("override `{key}` names a section, not a value"));
-                    }
-                    *slot = value.clone();
-                    break;
-                }
-                match slot {
-                    toml::Value::Table(t) => at = t,
-                    _ => return Err(format!("override `{key}` names no config key")),
-                }
-            }
-        }
-        let config: Config = match toml::Value::Table(table).try_into() {
-            Ok(config) => config,
-            // Name the override whose value was refused: the one, or the
-            // first that fails alone.
-            Err(e) => {
-                let e: toml::de::Error = e;
-                let key = if overrides.len() == 1 {
-                    overrides.keys().next()
-                } else {
-                    overrides.iter().find_map(|(key, value)| {
-                        let alone = toml::Table::from_iter([(key.clone(), value.clone())]);
-                        self.with_overrides(&alone).is_err().then_some(key)
-                    })
-                };
-                return Err(match key {
-                    Some(key) if e.message().contains("unknown field") => {
-                        format!("override `{key}` names no config key")
-                    }
-                    Some(key) => format!("override `{key}`: {}", e.message().trim()),
-                    None => format!("overrides: {}", e.message().trim()),
-                });
-            }
-        };
-        config.validate().map_err(|e| e.to_string())?;
-        Ok(config)
+        let settings: Vec<Setting> = overrides
+            .iter()
+            .map(|(key, value)| Setting::new(key, value.clone()))
+            .collect();
+        self.resolve(&settings).map_err(|e| e.to_string())
     }
 
+    /// Checks every value against its range and the sections against each
+    /// other; the error names the key. Every config a command, a study or
+    /// the Python module runs passes here once, after its file, flags and
+    /// overrides are merged (`Config::resolve`).
     pub fn validate(&self) -> Result<()> {
-        let a = &self.arena;
-        if !(2..=MAX_ROBOTS).contains(&a.robots) {
-            return Err(Error::config(
-                "arena.robots",
-                format!("must be in 2..={MAX_ROBOTS}, got {}", a.robots),
-            ));
-        }
-        if a.steps < 2 || !a.steps.is_multiple_of(2) {
-            return Err(Error::config(
-                "arena.steps",
-                format!("must be even and at least 2, got {}", a.steps),
-            ));
-        }
-        positive("arena.body_radius_m", a.body_radius_m)?;
-        positive("arena.spacing_m", a.spacing_m)?;
-        positive("arena.axle_m", a.axle_m)?;
-        non_negative("arena.max_wheel_speed_m_s", a.max_wheel_speed_m_s)?;
-        positive("arena.dt_s", a.dt_s)?;
-        finite("arena.forward_speed", a.forward_speed)?;
-        if !(0.0..1.0).contains(&a.forward_speed) {
-            return Err(Error::config(
-                "arena.forward_speed",
-                format!("must be in [0, 1), got {}", a.forward_speed),
-            ));
-        }
-        let drives = a.motion == Motion::Drive;
-        if self.fitness.measure == FitnessMeasure::Flock && !(drives && a.forward_speed > 0.0) {
-            return Err(Error::config(
-                "fitness.measure",
-                "flock needs arena.motion = drive and arena.forward_speed > 0",
-            ));
-        }
-        if drives
-            && self.fitness.pairs == FitnessPairs::Earshot
-            && self.fitness.measure == FitnessMeasure::Spread
-        {
-            return Err(Error::config(
-                "fitness.pairs",
-                "earshot is a static notion: under arena.motion = drive use max or mean, or another fitness.measure",
-            ));
-        }
-        // SPEC §10: f32 positions would round away a visible share of each step.
-        let travel_m = a.steps as f64 * a.forward_speed * a.max_wheel_speed_m_s * a.dt_s;
-        if drives && travel_m > 1000.0 {
-            return Err(Error::config(
-                "arena.steps",
-                format!(
-                    "{} steps at forward_speed {} drive {travel_m:.0} m, over the 1 km that f32 positions hold",
-                    a.steps, a.forward_speed
-                ),
-            ));
-        }
+        self.arena.validate(&self.fitness)?;
+        self.channel.validate()?;
+        self.controller.validate(self.arena.dt_s)?;
+        self.fitness.validate(&self.arena)?;
+        self.ga.validate(&self.arena, &self.fitness)
+    }
 
-        let c = &self.channel;
-        non_negative("channel.range_m", c.range_m)?;
-        within("channel.bearing_noise_deg", c.bearing_noise_deg, 0.0, 180.0)?;
-        non_negative("channel.distance_noise_m", c.distance_noise_m)?;
-        within("channel.loss_near", c.loss_near, 0.0, 1.0)?;
-        within("channel.loss_far", c.loss_far, 0.0, 1.0)?;
-        non_negative("channel.loss_near_m", c.loss_near_m)?;
-        finite("channel.loss_far_m", c.loss_far_m)?;
-        if c.loss_far_m <= c.loss_near_m {
-            return Err(Error::config(
-                "channel.loss_far_m",
-                format!("must exceed channel.loss_near_m, got {}", c.loss_far_m),
-            ));
+    /// Why setting `key` changes nothing under this config, if it does not:
+    /// such a setting, given by a flag or an override, is refused rather
+    /// than silently ignored.
+    pub fn inert(&self, key: &str) -> Option<&'static str> {
+        match key {
+            "arena.forward_speed" if self.arena.motion == Motion::Spin => {
+                Some("applies only under arena.motion = drive (SPEC §10)")
+            }
+            _ => None,
         }
-        for (i, &b) in c.sensor_bearings_deg.iter().enumerate() {
-            if !(b > -180.0 && b <= 180.0) {
-                return Err(Error::config(
-                    "channel.sensor_bearings_deg",
-                    format!("sensor {} must lie in (-180, 180], got {b}", i + 1),
-                ));
+    }
+
+    /// This config with `settings` applied in order, then validated once:
+    /// what every command runs (the config file, then its flags) and what
+    /// a study condition or the Python module runs (its overrides). A
+    /// refusal names the key, and the flag where one set it; a setting
+    /// that would change nothing (`Config::inert`) is refused too.
+    pub fn resolve(&self, settings: &[Setting]) -> Result<Config> {
+        let mut table = toml::Table::try_from(self).expect("a Config serialises to a table");
+        for setting in settings {
+            setting.apply(&mut table)?;
+        }
+        let config: Config =
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(|e: toml::de::Error| {
+                    // Name the setting whose value was refused: the one, or the
+                    // first that fails alone.
+                    let culprit = if settings.len() == 1 {
+                        settings.first()
+                    } else {
+                        settings
+                            .iter()
+                            .find(|s| self.resolve(std::slice::from_ref(*s)).is_err())
+                    };
+                    match culprit {
+                        Some(s) if e.message().contains("unknown field") => {
+                            s.refusal("names no config key")
+                        }
+                        Some(s) => s.refusal(e.message().trim()),
+                        None => Error::config("overrides", e.message().trim()),
+                    }
+                })?;
+        config.validate().map_err(|e| match e {
+            Error::Config { key, message } => {
+                let from = settings.iter().rev().find(|s| s.key == key);
+                let message = match from.and_then(|s| s.flag) {
+                    Some(flag) => format!("{message} (set by --{flag})"),
+                    None => message,
+                };
+                Error::Config { key, message }
+            }
+            other => other,
+        })?;
+        for s in settings {
+            if let Some(why) = config.inert(&s.key) {
+                let unchanged = s.flag.is_none()
+                    && toml::Table::try_from(self)
+                        .ok()
+                        .and_then(|t| lookup(&t, &s.key).cloned())
+                        .is_some_and(|v| v == s.value);
+                if !unchanged {
+                    return Err(s.refusal(&format!("has no effect: {}", why)));
+                }
             }
         }
-
-        if let Some(m) = c.received_message.filter(|&m| m > 7) {
-            return Err(Error::config(
-                "channel.received_message",
-                format!("must be 3 bits, 0..=7, got {m}"),
-            ));
-        }
-
-        within("channel.heading_noise", c.heading_noise, 0.0, 180.0)?;
-
-        let k = &self.controller;
-        range("controller.weight_range", k.weight_range)?;
-        range("controller.tau_log10_range", k.tau_log10_range)?;
-        range("controller.bias_range", k.bias_range)?;
-        range("controller.output_bias_range", k.output_bias_range)?;
-        range("controller.gain_range", k.gain_range)?;
-        within("controller.motor_noise", k.motor_noise, 0.0, 2.0)?;
-        if let Some(tau) = k.input_tau_s {
-            finite("controller.input_tau_s", tau)?;
-            if tau < a.dt_s {
-                return Err(Error::config(
-                    "controller.input_tau_s",
-                    format!("must be at least arena.dt_s ({}), got {tau}", a.dt_s),
-                ));
-            }
-        }
-
-        if self.fitness.trials == 0 {
-            return Err(Error::config("fitness.trials", "must be at least 1, got 0"));
-        }
-
-        let ga = &self.ga;
-        if ga.population <= ga.elite {
-            return Err(Error::config(
-                "ga.population",
-                format!("must exceed ga.elite ({}), got {}", ga.elite, ga.population),
-            ));
-        }
-        if ga.generations == 0 {
-            return Err(Error::config("ga.generations", "must be at least 1, got 0"));
-        }
-        within(
-            "ga.crossover_probability",
-            ga.crossover_probability,
-            0.0,
-            1.0,
-        )?;
-        within("ga.mutation_probability", ga.mutation_probability, 0.0, 1.0)?;
-        non_negative("ga.mutation_sigma", ga.mutation_sigma)?;
-        if let Some(c) = &ga.curriculum {
-            sizes("ga.curriculum.robots", &c.robots, a.robots)?;
-            if !(c.threshold > 0.0 && c.threshold <= 1.0) {
-                return Err(Error::config(
-                    "ga.curriculum.threshold",
-                    format!("must be in (0, 1], got {}", c.threshold),
-                ));
-            }
-            if c.generations == 0 {
-                return Err(Error::config(
-                    "ga.curriculum.generations",
-                    "must be at least 1, got 0",
-                ));
-            }
-            if !self.fitness.robots.is_empty() {
-                return Err(Error::config(
-                    "fitness.robots",
-                    "cannot be combined with ga.curriculum: give one of them",
-                ));
-            }
-        }
-        if !self.fitness.robots.is_empty() {
-            sizes("fitness.robots", &self.fitness.robots, a.robots)?;
-        }
-        Ok(())
+        Ok(config)
     }
 
     /// The group sizes evolution runs: the curriculum's stages, the sizes
@@ -605,6 +595,259 @@ impl Config {
         config.ga.curriculum = None;
         config.fitness.robots.clear();
         config
+    }
+}
+
+/// The most a coordinate may reach under drive, in metres (SPEC §10): at
+/// 1 km one f32 step of a position is 61 µm, 1 % of the default move.
+pub const MAX_REACH_M: f64 = 1000.0;
+
+impl Arena {
+    /// How far from the origin the layout's centres lie at most, in
+    /// metres, in closed form (src/model/geometry.rs places them; its test
+    /// checks this bound against the centres).
+    pub fn reach_m(&self) -> f64 {
+        let n = self.robots as f64;
+        let s = self.spacing_m;
+        match self.layout {
+            Layout::Ring => s / (2.0 * (std::f64::consts::PI / n).sin()),
+            Layout::Grid => {
+                let columns = n.sqrt().ceil();
+                let rows = (n / columns).ceil();
+                s * (columns - 1.0).hypot(rows - 1.0)
+            }
+            Layout::Line => s * (n - 1.0),
+            Layout::Disc => s * n.sqrt(),
+        }
+    }
+
+    /// The most a robot drives in one trial, T · f · v_max · dt, in metres.
+    pub fn travel_m(&self) -> f64 {
+        self.steps as f64 * self.forward_speed * self.max_wheel_speed_m_s * self.dt_s
+    }
+
+    fn validate(&self, fitness: &Fitness) -> Result<()> {
+        if !(2..=MAX_ROBOTS).contains(&self.robots) {
+            return Err(Error::config(
+                "arena.robots",
+                format!("must be in 2..={MAX_ROBOTS}, got {}", self.robots),
+            ));
+        }
+        if self.steps < 2 || !self.steps.is_multiple_of(2) {
+            return Err(Error::config(
+                "arena.steps",
+                format!("must be even and at least 2, got {}", self.steps),
+            ));
+        }
+        positive("arena.body_radius_m", self.body_radius_m)?;
+        positive("arena.spacing_m", self.spacing_m)?;
+        positive("arena.axle_m", self.axle_m)?;
+        non_negative("arena.max_wheel_speed_m_s", self.max_wheel_speed_m_s)?;
+        positive("arena.dt_s", self.dt_s)?;
+        finite("arena.forward_speed", self.forward_speed)?;
+        // The model uses f32(f) (the wheels' v_max·(f ± a), the export's f).
+        if !(0.0..1.0).contains(&self.forward_speed) || self.forward_speed as f32 >= 1.0 {
+            return Err(Error::config(
+                "arena.forward_speed",
+                format!(
+                    "must be in [0, 1) as an f32 (the model's precision), got {}",
+                    self.forward_speed
+                ),
+            ));
+        }
+        let drives = self.motion == Motion::Drive;
+        // V = f32(f · v_max · dt), a step's forward move (SPEC §10).
+        let moves = (self.forward_speed * self.max_wheel_speed_m_s * self.dt_s) as f32 > 0.0;
+        if fitness.measure == FitnessMeasure::Flock && !(drives && moves) {
+            return Err(Error::config(
+                "fitness.measure",
+                format!(
+                    "flock needs robots that move: arena.motion = drive and a forward move \
+                     V = f32(arena.forward_speed · arena.max_wheel_speed_m_s · arena.dt_s) > 0, \
+                     got motion {} and V = {}",
+                    self.motion.name(),
+                    (self.forward_speed * self.max_wheel_speed_m_s * self.dt_s) as f32
+                ),
+            ));
+        }
+        if !drives {
+            return Ok(());
+        }
+        // SPEC §10: robots are discs that never overlap. The nearest two
+        // centres of a ring, a grid or a line are spacing_m apart; the disc
+        // keeps 2R + 1 cm between them by construction.
+        if self.layout != Layout::Disc && self.spacing_m < 2.0 * self.body_radius_m {
+            return Err(Error::config(
+                "arena.spacing_m",
+                format!(
+                    "{} puts neighbours closer than 2 · arena.body_radius_m ({}), and under \
+                     arena.motion = drive the bodies must not overlap",
+                    self.spacing_m,
+                    2.0 * self.body_radius_m
+                ),
+            ));
+        }
+        // SPEC §10: f32 positions would round away a visible share of each
+        // step; where the layout puts the robots counts as well as how far
+        // they drive.
+        let (reach_m, travel_m) = (self.reach_m(), self.travel_m());
+        if reach_m > MAX_REACH_M {
+            return Err(Error::config(
+                "arena.spacing_m",
+                format!(
+                    "{}: the {} of {} robots reaches {reach_m:.0} m from the origin, and under \
+                     arena.motion = drive f32 positions hold {MAX_REACH_M} m",
+                    self.spacing_m,
+                    self.layout.name(),
+                    self.robots
+                ),
+            ));
+        }
+        if reach_m + travel_m > MAX_REACH_M {
+            return Err(Error::config(
+                "arena.steps",
+                format!(
+                    "{} steps of arena.dt_s {} s at arena.forward_speed {} of {} m/s drive \
+                     {travel_m:.0} m, and the layout reaches {reach_m:.0} m: over the \
+                     {MAX_REACH_M} m that f32 positions hold",
+                    self.steps, self.dt_s, self.forward_speed, self.max_wheel_speed_m_s
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl Channel {
+    fn validate(&self) -> Result<()> {
+        non_negative("channel.range_m", self.range_m)?;
+        within(
+            "channel.bearing_noise_deg",
+            self.bearing_noise_deg,
+            0.0,
+            180.0,
+        )?;
+        non_negative("channel.distance_noise_m", self.distance_noise_m)?;
+        within("channel.loss_near", self.loss_near, 0.0, 1.0)?;
+        within("channel.loss_far", self.loss_far, 0.0, 1.0)?;
+        non_negative("channel.loss_near_m", self.loss_near_m)?;
+        finite("channel.loss_far_m", self.loss_far_m)?;
+        if self.loss_far_m <= self.loss_near_m {
+            return Err(Error::config(
+                "channel.loss_far_m",
+                format!("must exceed channel.loss_near_m, got {}", self.loss_far_m),
+            ));
+        }
+        for (i, &b) in self.sensor_bearings_deg.iter().enumerate() {
+            if !(b > -180.0 && b <= 180.0) {
+                return Err(Error::config(
+                    "channel.sensor_bearings_deg",
+                    format!("sensor {} must lie in (-180, 180], got {b}", i + 1),
+                ));
+            }
+        }
+        if let Some(m) = self.received_message.filter(|&m| m > 7) {
+            return Err(Error::config(
+                "channel.received_message",
+                format!("must be 3 bits, 0..=7, got {m}"),
+            ));
+        }
+        within("channel.heading_noise", self.heading_noise, 0.0, 180.0)
+    }
+}
+
+impl Controller {
+    fn validate(&self, dt_s: f64) -> Result<()> {
+        range("controller.weight_range", self.weight_range)?;
+        range("controller.tau_log10_range", self.tau_log10_range)?;
+        range("controller.bias_range", self.bias_range)?;
+        range("controller.output_bias_range", self.output_bias_range)?;
+        range("controller.gain_range", self.gain_range)?;
+        within("controller.motor_noise", self.motor_noise, 0.0, 2.0)?;
+        if let Some(tau) = self.input_tau_s {
+            finite("controller.input_tau_s", tau)?;
+            if tau < dt_s {
+                return Err(Error::config(
+                    "controller.input_tau_s",
+                    format!("must be at least arena.dt_s ({dt_s}), got {tau}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Fitness {
+    fn validate(&self, arena: &Arena) -> Result<()> {
+        if arena.motion == Motion::Drive
+            && self.pairs == FitnessPairs::Earshot
+            && self.measure == FitnessMeasure::Spread
+        {
+            return Err(Error::config(
+                "fitness.pairs",
+                "earshot is a static notion: under arena.motion = drive use max or mean, or another fitness.measure",
+            ));
+        }
+        if self.trials == 0 {
+            return Err(Error::config("fitness.trials", "must be at least 1, got 0"));
+        }
+        if !self.robots.is_empty() {
+            sizes("fitness.robots", &self.robots, arena.robots)?;
+        }
+        Ok(())
+    }
+}
+
+impl Ga {
+    fn validate(&self, arena: &Arena, fitness: &Fitness) -> Result<()> {
+        if self.population <= self.elite {
+            return Err(Error::config(
+                "ga.population",
+                format!(
+                    "must exceed ga.elite ({}), got {}",
+                    self.elite, self.population
+                ),
+            ));
+        }
+        if self.generations == 0 {
+            return Err(Error::config("ga.generations", "must be at least 1, got 0"));
+        }
+        within(
+            "ga.crossover_probability",
+            self.crossover_probability,
+            0.0,
+            1.0,
+        )?;
+        within(
+            "ga.mutation_probability",
+            self.mutation_probability,
+            0.0,
+            1.0,
+        )?;
+        non_negative("ga.mutation_sigma", self.mutation_sigma)?;
+        let Some(c) = &self.curriculum else {
+            return Ok(());
+        };
+        sizes("ga.curriculum.robots", &c.robots, arena.robots)?;
+        if !(c.threshold > 0.0 && c.threshold <= 1.0) {
+            return Err(Error::config(
+                "ga.curriculum.threshold",
+                format!("must be in (0, 1], got {}", c.threshold),
+            ));
+        }
+        if c.generations == 0 {
+            return Err(Error::config(
+                "ga.curriculum.generations",
+                "must be at least 1, got 0",
+            ));
+        }
+        if !fitness.robots.is_empty() {
+            return Err(Error::config(
+                "fitness.robots",
+                "cannot be combined with ga.curriculum: give one of them",
+            ));
+        }
+        Ok(())
     }
 }
 

@@ -87,6 +87,114 @@ fn sync_dir(path: &Path) -> Result<()> {
         .map_err(Error::io(dir))
 }
 
+/// A file streamed to a temporary beside it and renamed over `path` by
+/// `commit`, so that an interrupted write (an error, a kill) leaves any
+/// earlier file at `path` as it was. Dropped uncommitted, the temporary
+/// is removed.
+pub struct StreamedFile {
+    path: PathBuf,
+    temporary: PathBuf,
+    file: Option<std::io::BufWriter<File>>,
+}
+
+impl StreamedFile {
+    /// Starts the file at `path`, which must not exist unless `replace`.
+    pub fn create(path: &Path, replace: bool) -> Result<StreamedFile> {
+        if !replace && path.exists() {
+            return Err(Error::Io {
+                path: path.to_owned(),
+                error: std::io::Error::new(
+                    std::io::ErrorKind::AlreadyExists,
+                    "already exists (pass --force to replace it)",
+                ),
+            });
+        }
+        let temporary = temporary_path(path);
+        let file = File::create(&temporary).map_err(Error::io(&temporary))?;
+        Ok(StreamedFile {
+            path: path.to_owned(),
+            temporary,
+            file: Some(std::io::BufWriter::new(file)),
+        })
+    }
+
+    /// Syncs the whole file and renames it over `path`.
+    pub fn commit(mut self) -> Result<()> {
+        let file = self.file.take().expect("committed once");
+        let synced = file
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .and_then(|f| f.sync_all())
+            .and_then(|()| std::fs::rename(&self.temporary, &self.path));
+        if let Err(error) = synced {
+            let _ = std::fs::remove_file(&self.temporary);
+            return Err(Error::Io {
+                path: self.path.clone(),
+                error,
+            });
+        }
+        sync_dir(&self.path)
+    }
+}
+
+impl Write for StreamedFile {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        self.file.as_mut().expect("not yet committed").write(bytes)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.as_mut().expect("not yet committed").flush()
+    }
+}
+
+impl Drop for StreamedFile {
+    fn drop(&mut self) {
+        if self.file.take().is_some() {
+            let _ = std::fs::remove_file(&self.temporary);
+        }
+    }
+}
+
+/// Bytes free to an unprivileged writer on the file system of `path`'s
+/// folder, where the platform says.
+pub fn free_bytes(path: &Path) -> Option<u64> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let name = std::ffi::CString::new(dir.as_os_str().as_bytes()).ok()?;
+        // SAFETY: `name` is a NUL-terminated path and `stat` a plain
+        // struct that statvfs fills in.
+        let mut stat: libc::statvfs = unsafe { std::mem::zeroed() };
+        if unsafe { libc::statvfs(name.as_ptr(), &mut stat) } != 0 {
+            return None;
+        }
+        Some(stat.f_bavail as u64 * stat.f_frsize as u64)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
+    }
+}
+
+/// An error unless `bytes` (at most what `what` writes) fit in the space
+/// free where `path` goes.
+pub fn check_space(path: &Path, bytes: u64, what: &str) -> Result<()> {
+    match free_bytes(path) {
+        Some(free) if bytes > free => Err(Error::TooLarge(format!(
+            "{what} would take up to {}, and the file system of {} has {} free",
+            crate::memory::show(bytes),
+            path.display(),
+            crate::memory::show(free)
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// A file written only by appending whole records, each synced before the
 /// checkpoint that counts it. A resume cuts it back to the length that
 /// checkpoint recorded, which drops a half-written record.

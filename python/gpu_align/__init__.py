@@ -172,8 +172,9 @@ class Model:
     ):
         """One trial of one genotype, a row per robot and step: the columns
         of ``gpu-align trace`` (step, robot, heading, emitted, m1..m3,
-        s1..s8, in1..in3, senders, command, spread, polarisation, and
-        under ``channel.message = "heading"`` the latched sector 0–7) as
+        s1..s8, in1..in3, senders, command, spread, polarisation, under
+        ``channel.message = "heading"`` the latched sector 0–7, and under
+        ``arena.motion = "drive"`` the centre x, y and blocked) as
         NumPy arrays. A pandas DataFrame when pandas is installed (or
         ``frame=True``); ``frame=False`` gives the dict of arrays."""
         array, _ = _genes(genes)

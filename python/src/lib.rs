@@ -243,7 +243,7 @@ impl Model {
                 }
                 Config::default()
             }
-            Some(path) => Config::load(&path.extract::<std::path::PathBuf>()?).map_err(py_error)?,
+            Some(path) => Config::read(&path.extract::<std::path::PathBuf>()?).map_err(py_error)?,
             None => Config::default(),
         };
         for (key, value) in overrides.into_iter().flat_map(|o| o.iter()) {
@@ -341,6 +341,15 @@ impl Model {
         if self.model.params.message == gpu_align::model::params::MESSAGE_HEADING {
             let sector = rows.iter().map(|r| r.sector.unwrap_or_default());
             out.set_item("sector", sector.collect::<Vec<_>>().into_pyarray(py))?;
+        }
+        if self.model.drives() {
+            // SPEC §10: the centre p(t + 1) and whether the move was blocked.
+            let x = rows.iter().map(|r| r.x.unwrap_or_default());
+            let y = rows.iter().map(|r| r.y.unwrap_or_default());
+            let blocked = rows.iter().map(|r| r.blocked.unwrap_or_default());
+            out.set_item("x", x.collect::<Vec<_>>().into_pyarray(py))?;
+            out.set_item("y", y.collect::<Vec<_>>().into_pyarray(py))?;
+            out.set_item("blocked", blocked.collect::<Vec<_>>().into_pyarray(py))?;
         }
         Ok(out)
     }

@@ -284,3 +284,28 @@ def test_cma_es_example_runs(tmp_path):
     assert lines[0].startswith("generation,best")
     assert len(lines) == 4
     assert "generation 2" in out
+
+
+def test_trace_under_drive_has_the_cli_columns(tmp_path):
+    """Under drive the trace carries the centre x, y and blocked, as the
+    CLI's does, row for row; a key that changes nothing is refused."""
+    model = gpu_align.Model(arena_motion="drive", arena_steps=40)
+    g = genes(1)[0]
+    trace = model.trace(g, seed=3, trial=1, backend="cpu", frame=False)
+    for column in ("x", "y", "blocked"):
+        assert len(trace[column]) == model.robots * model.steps, column
+    genotype = tmp_path / "g.json"
+    genotype.write_text(json.dumps({"genes": [float(x) for x in g]}))
+    csv = tmp_path / "trace.csv"
+    subprocess.run(
+        [CLI, "trace", "--genotype", genotype, "--motion", "drive", "--steps", "40",
+         "--seed", "3", "--trial", "1", "--backend", "cpu", "-o", csv],
+        check=True, capture_output=True,
+    )
+    header, *rows = csv.read_text().splitlines()
+    names = header.split(",")
+    for column in ("x", "y", "blocked"):
+        cli = np.array([float(r.split(",")[names.index(column)]) for r in rows], dtype=np.float32)
+        np.testing.assert_array_equal(cli, trace[column].astype(np.float32), err_msg=column)
+    with pytest.raises(ValueError, match="arena.forward_speed.*no effect"):
+        gpu_align.Model(arena_forward_speed=0.5)

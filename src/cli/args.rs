@@ -1,10 +1,11 @@
 //! Arguments that several commands share: the model and where output goes.
 
-use std::fs::File;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
+use gpu_align::config::{value_name, Setting};
 use gpu_align::config::{Layout, Medium, Message, Motion};
+use gpu_align::files::{check_space, StreamedFile};
 use gpu_align::gpu::{GpuOptions, ThreadLayout};
 pub use gpu_align::Backend;
 use gpu_align::{BackendChoice, Config, Error, Evaluator, Genotype, Model};
@@ -48,40 +49,76 @@ pub struct ArenaArgs {
 }
 
 impl ArenaArgs {
+    /// The flags given, each as the config key it sets.
+    pub fn settings(&self) -> Vec<Setting> {
+        let named = |flag, key, value: Option<String>| value.map(|v| Setting::flag(flag, key, v));
+        [
+            named(
+                "layout",
+                "arena.layout",
+                self.layout.map(|v| value_name(&v)),
+            ),
+            named(
+                "medium",
+                "channel.medium",
+                self.medium.map(|v| value_name(&v)),
+            ),
+            named(
+                "message",
+                "channel.message",
+                self.message.map(|v| value_name(&v)),
+            ),
+            self.heading_noise
+                .map(|v| Setting::flag("heading-noise", "channel.heading_noise", v)),
+            self.steps
+                .map(|v| Setting::flag("steps", "arena.steps", i64::from(v))),
+            named(
+                "motion",
+                "arena.motion",
+                self.motion.map(|v| value_name(&v)),
+            ),
+            self.forward_speed
+                .map(|v| Setting::flag("forward-speed", "arena.forward_speed", v)),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
+    }
+
     /// The config file (or the defaults) with these flags and N applied,
-    /// validated. N runs that one size: an evolution's other sizes (a
+    /// validated once. N runs that one size: an evolution's other sizes (a
     /// curriculum, `fitness.robots`) are dropped (`Config::with_robots`).
     pub fn config_with(&self, robots: Option<u32>) -> gpu_align::Result<Config> {
-        let mut config = match &self.config {
-            Some(path) => Config::load(path)?,
-            None => Config::default(),
+        self.config_with_settings(robots, &[])
+    }
+
+    /// `config_with`, and then `more` (a command's own flags) on top.
+    pub fn config_with_settings(
+        &self,
+        robots: Option<u32>,
+        more: &[Setting],
+    ) -> gpu_align::Result<Config> {
+        self.config_over(Config::default(), robots, more)
+    }
+
+    /// `config_with_settings` on `base` where no --config file is given
+    /// (a run directory's own config, say).
+    pub fn config_over(
+        &self,
+        base: Config,
+        robots: Option<u32>,
+        more: &[Setting],
+    ) -> gpu_align::Result<Config> {
+        let mut base = match &self.config {
+            Some(path) => Config::read(path)?,
+            None => base,
         };
         if let Some(n) = robots {
-            config = config.with_robots(n);
+            base = base.with_robots(n);
         }
-        if let Some(layout) = self.layout {
-            config.arena.layout = layout;
-        }
-        if let Some(medium) = self.medium {
-            config.channel.medium = medium;
-        }
-        if let Some(message) = self.message {
-            config.channel.message = message;
-        }
-        if let Some(noise) = self.heading_noise {
-            config.channel.heading_noise = noise;
-        }
-        if let Some(steps) = self.steps {
-            config.arena.steps = steps;
-        }
-        if let Some(motion) = self.motion {
-            config.arena.motion = motion;
-        }
-        if let Some(f) = self.forward_speed {
-            config.arena.forward_speed = f;
-        }
-        config.validate()?;
-        Ok(config)
+        let mut settings = self.settings();
+        settings.extend_from_slice(more);
+        base.resolve(&settings)
     }
 }
 
@@ -173,27 +210,57 @@ pub struct OutputArgs {
 }
 
 impl OutputArgs {
-    /// The output, refusing to overwrite an existing file without --force.
-    pub fn open(&self) -> gpu_align::Result<Box<dyn Write>> {
+    /// The output, refusing to overwrite an existing file without --force
+    /// or to start one that `most_bytes` (an upper bound of what it will
+    /// hold, where known) would not fit. A file is written beside its path
+    /// and takes its place at `Output::finish`: a command stopped half-way
+    /// leaves an earlier file as it was.
+    pub fn open(&self, most_bytes: Option<u64>, what: &str) -> gpu_align::Result<Output> {
         let Some(path) = &self.output else {
-            return Ok(Box::new(io::stdout().lock()));
+            return Ok(Output::Stdout(io::stdout().lock()));
         };
-        let io_error = |error| Error::Io {
-            path: path.clone(),
-            error,
-        };
-        let file = if self.force {
-            File::create(path)
-        } else {
-            File::create_new(path)
-        };
-        match file {
-            Ok(f) => Ok(Box::new(io::BufWriter::new(f))),
-            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => Err(io_error(io::Error::new(
-                e.kind(),
-                "already exists (pass --force to replace it)",
-            ))),
-            Err(e) => Err(io_error(e)),
+        if let Some(bytes) = most_bytes {
+            check_space(path, bytes, what)?;
+        }
+        Ok(Output::File(StreamedFile::create(path, self.force)?))
+    }
+
+    /// Where the output goes, for messages.
+    pub fn name(&self) -> PathBuf {
+        self.output
+            .clone()
+            .unwrap_or_else(|| "standard output".into())
+    }
+}
+
+/// A command's output: standard output, or a file that is whole or not there.
+pub enum Output {
+    Stdout(io::StdoutLock<'static>),
+    File(StreamedFile),
+}
+
+impl Output {
+    /// Flushes, and puts a file in its place.
+    pub fn finish(self) -> gpu_align::Result<()> {
+        match self {
+            Output::Stdout(mut out) => out.flush().map_err(Error::io(Path::new("standard output"))),
+            Output::File(file) => file.commit(),
+        }
+    }
+}
+
+impl Write for Output {
+    fn write(&mut self, bytes: &[u8]) -> io::Result<usize> {
+        match self {
+            Output::Stdout(out) => out.write(bytes),
+            Output::File(file) => file.write(bytes),
+        }
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        match self {
+            Output::Stdout(out) => out.flush(),
+            Output::File(file) => file.flush(),
         }
     }
 }
@@ -251,8 +318,9 @@ pub struct GpuArgs {
     /// float operation NoContraction, on Vulkan). `off`: the driver may
     /// fuse multiply-adds, faster on a GPU, equal to the CPU path to
     /// rounding only (a run records which; docs/EXACTNESS.md).
-    #[arg(long, value_enum, default_value_t = Switch::On)]
-    pub gpu_exact: Switch,
+    /// [default: on]
+    #[arg(long, value_enum)]
+    pub gpu_exact: Option<Switch>,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -263,6 +331,25 @@ pub enum Switch {
 }
 
 impl GpuArgs {
+    /// The first GPU flag given, for a refusal where no GPU runs.
+    fn first_given(&self) -> Option<&'static str> {
+        [
+            (self.gpu_layout.is_some(), "--gpu-layout"),
+            (self.gpu_checks, "--gpu-checks"),
+            (
+                self.gpu_steps_per_dispatch.is_some(),
+                "--gpu-steps-per-dispatch",
+            ),
+            (self.gpu_exact.is_some(), "--gpu-exact"),
+        ]
+        .into_iter()
+        .find_map(|(given, flag)| given.then_some(flag))
+    }
+
+    pub fn exact(&self) -> bool {
+        self.gpu_exact.unwrap_or_default() == Switch::On
+    }
+
     pub fn options(&self) -> GpuOptions {
         GpuOptions {
             layout: self.gpu_layout,
@@ -273,17 +360,25 @@ impl GpuArgs {
 }
 
 impl BackendArgs {
-    pub fn choice(&self) -> BackendChoice {
-        BackendChoice {
+    /// The backend asked for; a GPU flag beside `--backend cpu`, which
+    /// would ignore it, is refused.
+    pub fn choice(&self) -> gpu_align::Result<BackendChoice> {
+        if let (Backend::Cpu, Some(flag)) = (self.backend, self.gpu.first_given()) {
+            return Err(Error::Config {
+                key: flag.into(),
+                message: "sets up the GPU kernel, and --backend cpu runs none: drop it, or use --backend gpu or auto".into(),
+            });
+        }
+        Ok(BackendChoice {
             backend: self.backend,
             threads: self.threads,
-            gpu_exact: self.gpu.gpu_exact == Switch::On,
+            gpu_exact: self.gpu.exact(),
             gpu: self.gpu.options(),
-        }
+        })
     }
 
     pub fn evaluator(&self, model: Model) -> gpu_align::Result<Box<dyn Evaluator>> {
-        self.choice().evaluator(model)
+        self.choice()?.evaluator(model)
     }
 }
 

@@ -2,7 +2,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use super::args::{refuse_existing, ArenaArgs, Backend, BackendArgs, GpuArgs, OutputArgs, Switch};
-use gpu_align::config::Motion;
+use gpu_align::config::{value_name, Motion, Setting};
 use gpu_align::experiments::bench::{
     drive_over_spin, fused_over_exact, gpu_over_cpu, measure, Measurement,
 };
@@ -23,7 +23,7 @@ pub struct Args {
     robots_per_batch: Option<u64>,
     /// How robots move, in turn (`spin,drive`) [default: the config's
     /// arena.motion]; drive rows give their rate over the spin row's.
-    #[arg(long, value_enum, value_delimiter = ',', num_args = 1..)]
+    #[arg(long, value_enum, value_delimiter = ',', num_args = 1.., conflicts_with = "motion")]
     motions: Vec<Motion>,
     /// Robots per group N to measure, in turn [default: the config's].
     #[arg(long, value_delimiter = ',', num_args = 1..)]
@@ -101,24 +101,27 @@ fn evaluators(args: &Args, robots: u32, motion: Motion) -> Vec<BackendArgs> {
     };
     let mut out: Vec<BackendArgs> = vec![];
     for &backend in &args.backends {
-        let layouts: Vec<(Option<ThreadLayout>, Switch)> = match backend {
-            Backend::Cpu => vec![(None, Switch::On)],
-            _ => gpu_layouts
-                .iter()
-                .flat_map(|&l| args.gpu_exact.iter().map(move |&e| (Some(l), e)))
-                .collect(),
-        };
-        for (gpu_layout, gpu_exact) in layouts {
+        if backend == Backend::Cpu {
             out.push(BackendArgs {
                 backend,
                 threads: args.threads,
-                gpu: GpuArgs {
-                    gpu_layout,
-                    gpu_checks: args.gpu_checks,
-                    gpu_steps_per_dispatch: args.gpu_steps_per_dispatch,
-                    gpu_exact,
-                },
+                gpu: GpuArgs::default(),
             });
+            continue;
+        }
+        for &gpu_layout in &gpu_layouts {
+            for &gpu_exact in &args.gpu_exact {
+                out.push(BackendArgs {
+                    backend,
+                    threads: args.threads,
+                    gpu: GpuArgs {
+                        gpu_layout: Some(gpu_layout),
+                        gpu_checks: args.gpu_checks,
+                        gpu_steps_per_dispatch: args.gpu_steps_per_dispatch,
+                        gpu_exact: Some(gpu_exact),
+                    },
+                });
+            }
         }
     }
     out.sort_by_key(|b| b.backend != Backend::Cpu);
@@ -223,13 +226,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(path) = &args.plot {
         refuse_existing(std::slice::from_ref(path), args.output.force)?;
     }
-    let base = args.arena.config_with(None)?;
+    // The base under the first of --motions, which each row then sets.
+    let first_motion: Vec<Setting> = args
+        .motions
+        .first()
+        .map(|m| Setting::flag("motions", "arena.motion", value_name(m)))
+        .into_iter()
+        .collect();
+    let base = args.arena.config_with_settings(None, &first_motion)?;
     let sizes = if args.robots.is_empty() {
         vec![base.arena.robots]
     } else {
         args.robots.clone()
     };
-    let mut out = args.output.open()?;
+    let mut out = args.output.open(None, "the measurements")?;
     let mut rows = vec![];
     let motions = if args.motions.is_empty() {
         vec![base.arena.motion]
@@ -241,9 +251,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .flat_map(|n| motions.iter().map(move |m| (n, m)))
     {
         let start = std::time::Instant::now();
-        let mut config = args.arena.config_with(Some(robots))?;
-        config.arena.motion = motion;
-        config.validate()?;
+        let motion_flag = Setting::flag("motions", "arena.motion", value_name(&motion));
+        let config = args
+            .arena
+            .config_with_settings(Some(robots), &[motion_flag])?;
         let model = Model::new(config)?;
         let tables_seconds = start.elapsed().as_secs_f64();
         let groups = match args.robots_per_batch {
@@ -251,7 +262,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             None => args.groups.clone(),
         };
         for backend in evaluators(&args, robots, motion) {
-            let wants_exact = backend.gpu.gpu_exact == Switch::On;
+            let wants_exact = backend.gpu.exact();
             let mut evaluator = match backend.evaluator(model.clone()) {
                 // Past the adapter's workgroup, the workgroup layout cannot go.
                 Err(e @ gpu_align::Error::DoesNotFit(_)) if backend.backend != Backend::Cpu => {
@@ -290,7 +301,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         serde_json::to_writer_pretty(&mut out, &rows)?;
         writeln!(out)?;
     }
-    out.flush()?;
+    out.finish()?;
     if let Some(path) = &args.plot {
         plot(&rows, path)?;
     }

@@ -19,8 +19,8 @@ pub struct Args {
     #[arg(long, default_value_t = 0.5)]
     success: f64,
     /// Instead of each run's own post-evaluation, evaluate its best evolved
-    /// genotype anew under the model flags (the defaults unless given) on
-    /// this many post-evaluation trials of its seed.
+    /// genotype anew on this many post-evaluation trials of its seed, under
+    /// the base run's config (or --config) with the model flags on top.
     #[arg(long, value_name = "TRIALS", value_parser = clap::value_parser!(u32).range(1..))]
     reevaluate: Option<u32>,
     /// Also write the rows as CSV.
@@ -55,7 +55,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .map(|c| c.runs.iter().map(|r| r.post_mean).collect())
             .collect(),
         Some(trials) => {
-            let model = args.model.model()?;
+            let model = reevaluation_model(&args, &conditions)?;
             let mut evaluator = args.backend.evaluator(model)?;
             let mut all = vec![];
             for c in &conditions {
@@ -98,4 +98,35 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         write_csv(path, &rows)?;
     }
     Ok(())
+}
+
+/// The model `--reevaluate` runs: the base condition's config (or
+/// --config), at its own N unless --robots, with the model flags on top.
+/// A condition that evolved under another motion, fitness or N is named.
+fn reevaluation_model(
+    args: &Args,
+    conditions: &[Condition],
+) -> gpu_align::Result<gpu_align::Model> {
+    let base = conditions[0].config.clone();
+    let robots = args.model.robots.or(Some(base.arena.robots));
+    let config = args.model.arena.config_over(base, robots, &[])?;
+    let what = |c: &gpu_align::Config| {
+        format!(
+            "motion {}, fitness.measure {}, N = {}",
+            c.arena.motion.name(),
+            gpu_align::config::value_name(&c.fitness.measure),
+            c.arena.robots
+        )
+    };
+    eprintln!("re-evaluating under {}", what(&config));
+    for c in conditions {
+        if what(&c.config) != what(&config) {
+            eprintln!(
+                "gpu-align: note: {} evolved under {}, and is re-evaluated under the model above",
+                c.label,
+                what(&c.config)
+            );
+        }
+    }
+    gpu_align::Model::new(config)
 }

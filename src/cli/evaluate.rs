@@ -53,7 +53,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         })
         .collect();
     let groups = groups_on_trials(genotypes.len(), &keys);
-    let mut out = args.output.open()?;
+    let mut out = args.output.open(None, "the fitness table")?;
     let mut evaluator = args.backend.evaluator(model)?;
     let fitness = evaluator.evaluate(&genotypes, &groups)?;
 
@@ -100,6 +100,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             )?;
         }
     }
-    out.flush()?;
+    out.finish()?;
     Ok(())
 }

@@ -9,6 +9,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::args::{BackendArgs, ModelArgs};
+use gpu_align::config::Setting;
 use gpu_align::evolution::{Evaluators, Evolution, Report};
 use gpu_align::{Config, Error};
 
@@ -87,7 +88,7 @@ pub struct Args {
 impl Args {
     fn config(&self) -> gpu_align::Result<Config> {
         if let (Some(_), Some(path)) = (self.model.robots, &self.model.arena.config) {
-            let file = Config::load(path)?;
+            let file = Config::read(path)?;
             if file.ga.curriculum.is_some() || !file.fitness.robots.is_empty() {
                 return Err(gpu_align::Error::Config {
                     key: "robots".into(),
@@ -95,19 +96,39 @@ impl Args {
                 });
             }
         }
-        let mut config = self.model.config()?;
+        let mut settings = vec![];
         if let Some(trials) = self.trials {
-            config.fitness.trials = trials;
+            settings.push(Setting::flag("trials", "fitness.trials", i64::from(trials)));
         }
         if let Some(generations) = self.generations {
-            config.ga.generations = generations;
+            settings.push(Setting::flag(
+                "generations",
+                "ga.generations",
+                i64::from(generations),
+            ));
         }
         if let Some(start) = &self.start {
-            config.ga.start = Some(start.clone());
+            settings.push(Setting::flag(
+                "start",
+                "ga.start",
+                start.display().to_string(),
+            ));
         }
-        let trials = config.fitness.trials;
+        if let Some(population) = self.population {
+            settings.push(Setting::flag(
+                "population",
+                "ga.population",
+                i64::from(population),
+            ));
+        }
         if let Some(groups) = self.groups {
-            if groups % trials != 0 {
+            // G = population × trials, with the trials of the flag or the file.
+            let trials = match (self.trials, &self.model.arena.config) {
+                (Some(trials), _) => trials,
+                (None, Some(path)) => Config::read(path)?.fitness.trials,
+                (None, None) => Config::default().fitness.trials,
+            };
+            if trials == 0 || groups % trials != 0 {
                 return Err(gpu_align::Error::Config {
                     key: "groups".into(),
                     message: format!(
@@ -115,22 +136,15 @@ impl Args {
                     ),
                 });
             }
-            config.ga.population = groups / trials;
-            if config.ga.population <= config.ga.elite {
-                return Err(gpu_align::Error::Config {
-                    key: "groups".into(),
-                    message: format!(
-                        "gives a population of {groups} / {trials} = {}, which must exceed the elite ({})",
-                        config.ga.population, config.ga.elite
-                    ),
-                });
-            }
+            settings.push(Setting::flag(
+                "groups",
+                "ga.population",
+                i64::from(groups / trials),
+            ));
         }
-        if let Some(population) = self.population {
-            config.ga.population = population;
-        }
-        config.validate()?;
-        Ok(config)
+        self.model
+            .arena
+            .config_with_settings(self.model.robots, &settings)
     }
 
     fn seeds(&self) -> gpu_align::Result<Vec<u32>> {
@@ -148,9 +162,9 @@ impl Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let interrupted = super::signals::catch();
+    let interrupted = super::signals::catch("the generation in flight");
     let command = gpu_align::escape::command_line(std::env::args());
-    let backend = args.backend.choice();
+    let backend = args.backend.choice()?;
     let evolution = match &args.resume {
         Some(dir) => {
             let mut evolution = Evolution::resume(dir)?;

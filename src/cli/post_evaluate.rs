@@ -35,7 +35,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let interrupted = super::signals::catch();
+    let interrupted = super::signals::catch("the batch of genotypes in flight");
     let mut post = PostEvaluation::open(&args.run_dir, args.trials, args.every, args.force)?;
     let config = post.config().clone();
     let per_batch = (args.batch_groups / args.trials).max(1) as usize;

@@ -2,7 +2,7 @@
 //! time against group size N, per layout.
 
 use super::args::{refuse_existing, ArenaArgs, CurveArgs, ExperimentArgs, GenotypeArgs};
-use gpu_align::config::Layout;
+use gpu_align::config::{value_name, Layout, Setting};
 use gpu_align::experiments::polarisation::polarisation_of;
 use gpu_align::experiments::scaling::{order_exponent, output_paths, write_results, ScalingRow};
 use gpu_align::{Error, Model};
@@ -49,9 +49,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut configs = vec![];
     for &layout in &args.layouts {
         for &n in &args.robots {
-            let mut config = args.arena.config_with(Some(n))?;
-            config.arena.layout = layout;
-            config.validate()?;
+            let layout_flag = Setting::flag("layouts", "arena.layout", value_name(&layout));
+            let config = args.arena.config_with_settings(Some(n), &[layout_flag])?;
             configs.push((layout, config));
         }
     }

@@ -114,7 +114,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         } => {
             let study = Study::load(&file)?;
             study.open_dir(&out, tasks.get())?;
-            let interrupted = super::signals::catch();
+            let interrupted =
+                super::signals::catch("the generation or batch of genotypes in flight");
             let all = study.tasks(tasks.get());
             for (i, task) in all.iter().enumerate() {
                 eprintln!(
@@ -144,7 +145,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 key: "index".into(),
                 message: format!("the study has tasks 0..{}, got {index}", all.len()),
             })?;
-            run_one(&study, &out, task, &backend, &super::signals::catch())
+            run_one(
+                &study,
+                &out,
+                task,
+                &backend,
+                &super::signals::catch("the generation or batch of genotypes in flight"),
+            )
         }
         StudyCommand::Slurm {
             file,
@@ -234,7 +241,7 @@ fn run_one(
         study,
         out,
         task,
-        &backend.choice(),
+        &backend.choice()?,
         interrupted,
         &log,
     )?)

@@ -1,5 +1,5 @@
 use super::args::{BackendArgs, GenotypeArgs, ModelArgs, OutputArgs};
-use gpu_align::experiments::trace::{check_rows, trace_chart, trace_each, Trace};
+use gpu_align::experiments::trace::{check_rows, most_csv_bytes, trace_chart, trace_each, Trace};
 use gpu_align::{Error, TrialKey};
 
 #[derive(clap::Args)]
@@ -34,17 +34,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // Before any file is made.
         check_rows(&model)?;
     }
+    // Refused before anything runs where the disk cannot hold it.
+    let output = args
+        .output
+        .open(Some(most_csv_bytes(&model)), "the trace")?;
     let mut evaluator = args.backend.evaluator(model.clone())?;
-    let mut csv = csv::Writer::from_writer(args.output.open()?);
+    let mut csv = csv::Writer::from_writer(output);
     // Each row goes to the CSV as it is made; only the plot keeps them.
     let mut kept = vec![];
     let summary = trace_each(&model, evaluator.as_mut(), genotype, key, &mut |row| {
         csv.serialize(&row).map_err(|e| Error::Io {
-            path: args
-                .output
-                .output
-                .clone()
-                .unwrap_or_else(|| "standard output".into()),
+            path: args.output.name(),
             error: std::io::Error::other(e),
         })?;
         if args.plot.is_some() {
@@ -59,7 +59,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         };
         trace_chart(&model, &trace, plot)?;
     }
-    csv.flush()?;
+    csv.into_inner()
+        .map_err(|e| Error::io(&args.output.name())(e.into_error()))?
+        .finish()?;
     eprintln!(
         "F_e = {:.6} over {} steps, {} robots ({})",
         summary.fitness,

@@ -12,8 +12,8 @@ use super::curriculum::Position;
 use super::evaluators::Evaluators;
 use super::ga::{Population, Summary};
 use super::run_dir::{
-    check_new_dir, plot_fitness, remove_partial_files, FitnessRow, RunFiles, Saved, CHECKPOINT,
-    COMMAND, CONFIG, START,
+    check_new_dir, plot_fitness, remove_partial_files, unstarted_files, FitnessRow, RunFiles,
+    Saved, CHECKPOINT, COMMAND, CONFIG, START,
 };
 use crate::config::Config;
 use crate::error::{Error, Result};
@@ -91,13 +91,25 @@ impl Evolution {
         check_new_dir(dir)?;
         std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
         let lock = DirLock::acquire(dir)?;
+        // A run stopped while starting: its files go, and it starts again.
+        if let Some(files) = unstarted_files(dir)? {
+            for path in files {
+                if path.is_dir() {
+                    std::fs::remove_dir(&path).map_err(Error::io(&path))?;
+                } else {
+                    std::fs::remove_file(&path).map_err(Error::io(&path))?;
+                }
+            }
+        }
+        // config.toml first: a folder with it and no checkpoint is a run
+        // stopped while starting (`run_dir::unstarted_files`).
+        let config_toml = config.to_toml();
+        write_atomic(&dir.join(CONFIG), config_toml.as_bytes())?;
+        write_atomic(&dir.join(COMMAND), format!("{command}\n").as_bytes())?;
         if !start.is_empty() {
             let list = serde_json::to_string(&start).expect("genotypes always serialise");
             write_atomic(&dir.join(START), format!("{list}\n").as_bytes())?;
         }
-        let config_toml = config.to_toml();
-        write_atomic(&dir.join(CONFIG), config_toml.as_bytes())?;
-        write_atomic(&dir.join(COMMAND), format!("{command}\n").as_bytes())?;
         let population = config.ga.population as usize;
         let runs = seeds
             .iter()

@@ -155,7 +155,14 @@ impl Saved {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                 return Err(Error::RunDir {
                     path: dir.to_owned(),
-                    message: format!("has no {CHECKPOINT}: it is not a run directory of `gpu-align evolve`, or its run never started"),
+                    message: if unstarted_files(dir).ok().flatten().is_some() {
+                        format!(
+                            "has no {CHECKPOINT}: its run was stopped while starting, before it saved a generation; \
+                             start it again with the command in its {COMMAND} (`--out` takes the folder back)"
+                        )
+                    } else {
+                        format!("has no {CHECKPOINT}: it is not a run directory of `gpu-align evolve`, or its run never started")
+                    },
                 })
             }
             Err(e) => return Err(Error::io(&path)(e)),
@@ -288,20 +295,71 @@ pub fn progress(dir: &Path) -> Result<Progress> {
     })
 }
 
-/// A new run may go in `dir` if it does not exist or is empty.
+/// A new run may go in `dir` if it does not exist, is empty, or holds
+/// only what a run stopped while starting wrote before its first
+/// checkpoint (`Evolution::create` clears that and starts again: no
+/// generation was saved, so nothing is lost).
 pub fn check_new_dir(dir: &Path) -> Result<()> {
-    let used = |mut entries: std::fs::ReadDir| {
-        entries.any(|e| e.map_or(true, |e| e.file_name() != LOCK_FILE))
+    let entries = match std::fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(Error::io(dir)(e)),
     };
-    match std::fs::read_dir(dir).map(used) {
-        Ok(false) => Ok(()),
-        Ok(true) => Err(Error::RunDir {
-            path: dir.to_owned(),
-            message: "is not empty: resume it with `gpu-align evolve --resume DIR`, or pass another --out".into(),
-        }),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(Error::io(dir)(e)),
+    let mut used = false;
+    for entry in entries {
+        used |= entry.map_or(true, |e| e.file_name() != LOCK_FILE);
     }
+    if !used || unstarted_files(dir)?.is_some() {
+        return Ok(());
+    }
+    let message = if dir.join(CHECKPOINT).exists() {
+        "is not empty: resume it with `gpu-align evolve --resume DIR`, or pass another --out"
+    } else {
+        "is not empty and holds no run of `gpu-align evolve`: pass another --out"
+    };
+    Err(Error::RunDir {
+        path: dir.to_owned(),
+        message: message.into(),
+    })
+}
+
+/// The files of a run in `dir` that was stopped while starting, before
+/// its first checkpoint: None unless `dir` holds a config.toml (whole or
+/// half-written, the first file `Evolution::create` writes), no
+/// checkpoint, and nothing but what `Evolution::create` writes.
+pub fn unstarted_files(dir: &Path) -> Result<Option<Vec<PathBuf>>> {
+    let config_written = [CONFIG, "config.toml.partial"]
+        .iter()
+        .any(|name| dir.join(name).exists());
+    if dir.join(CHECKPOINT).exists() || !config_written {
+        return Ok(None);
+    }
+    let run_file =
+        |name: &str| [FITNESS_CSV, BESTS, BEST].contains(&name) || name.ends_with(".partial");
+    let mut files = vec![];
+    for entry in std::fs::read_dir(dir).map_err(Error::io(dir))? {
+        let entry = entry.map_err(Error::io(dir))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let path = entry.path();
+        if name == LOCK_FILE {
+            continue;
+        }
+        if path.is_dir() && name.starts_with("seed-") {
+            for inner in std::fs::read_dir(&path).map_err(Error::io(&path))? {
+                let inner = inner.map_err(Error::io(&path))?;
+                if !run_file(&inner.file_name().to_string_lossy()) {
+                    return Ok(None);
+                }
+                files.push(inner.path());
+            }
+            files.push(path);
+        } else if [CONFIG, COMMAND, START].contains(&name.as_str()) || run_file(&name) {
+            files.push(path);
+        } else {
+            return Ok(None);
+        }
+    }
+    Ok(Some(files))
 }
 
 /// Drops what a write cut short by a crash left beside its file (the

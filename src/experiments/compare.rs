@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::escape::markdown_cell;
 use crate::evolution::run_dir::{run_dir, Saved};
@@ -33,6 +34,8 @@ impl BestEvolved {
 pub struct Condition {
     pub label: String,
     pub dir: PathBuf,
+    /// The config the runs evolved under.
+    pub config: Config,
     pub runs: Vec<BestEvolved>,
 }
 
@@ -69,6 +72,7 @@ impl Condition {
         Ok(Condition {
             label,
             dir: dir.to_owned(),
+            config: saved.config,
             runs,
         })
     }

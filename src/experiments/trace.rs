@@ -163,6 +163,17 @@ pub fn trace_each(
     })
 }
 
+/// The most bytes the CSV of one trial of `model` takes: its header and
+/// a row per robot and step, each at its widest (u32 and f32 columns at
+/// their longest spelling, 10 and 15 characters).
+pub fn most_csv_bytes(model: &Model) -> u64 {
+    const HEADER: u64 = 256;
+    // step, senders; robot; heading, command, spread, polarisation, x, y;
+    // 16 one-digit columns (emitted … in3, sector, blocked); 25 separators.
+    const ROW: u64 = 2 * 10 + 5 + 6 * 15 + 16 + 25;
+    HEADER + model.steps() as u64 * model.params.robots as u64 * ROW
+}
+
 /// An error (exit 2) unless every row of one trial of `model` fits in
 /// memory, for a caller that keeps them all (`trace`).
 pub fn check_rows(model: &Model) -> Result<()> {

@@ -27,6 +27,13 @@ pub const ROBOT_STEPS_PER_DISPATCH: u64 = 1 << 24;
 pub const LOOPS_PER_DISPATCH: u64 = 1 << 15;
 
 /// Which invocation runs what (shaders/trial.wgsl).
+/// On lavapipe the groups layout's drive kernel runs 55 to 60 times the
+/// swarm layout's robot-steps/s (640 groups of 4 and 8 robots), but
+/// compiling it takes 5 s at N = 4, 11 s at 8, 22 s at 12, 42 s at 16
+/// and over 2 minutes at 32 (the swarm layout's: 2.3 s at any N); past
+/// this N a CPU adapter runs drive on the swarm layout unless told.
+pub const CPU_DRIVE_GROUPS_ROBOTS: u32 = 8;
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum ThreadLayout {
@@ -50,12 +57,19 @@ impl ThreadLayout {
     /// robot-steps/s there at N = 64 to 1024, docs/PERFORMANCE.md); the
     /// workgroup layout past 32 robots elsewhere; below, per group on a CPU
     /// adapter and per robot anywhere else.
-    /// Under drive (SPEC §10), per group up to 32 robots and the swarm
-    /// layout past them, on any adapter: the others do not run it.
+    /// Under drive (SPEC §10) only the groups and swarm layouts run: per
+    /// group up to 32 robots and the swarm layout past them, except that a
+    /// CPU adapter takes per group only up to `CPU_DRIVE_GROUPS_ROBOTS`,
+    /// where compiling its kernel stops paying (docs/PERFORMANCE.md).
     pub fn for_adapter(ctx: &GpuContext, robots: u32, drives: bool) -> ThreadLayout {
         let cpu_like = ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
         if drives {
-            return if robots > MAX_NARROW_ROBOTS {
+            let most = if cpu_like {
+                CPU_DRIVE_GROUPS_ROBOTS
+            } else {
+                MAX_NARROW_ROBOTS
+            };
+            return if robots > most {
                 ThreadLayout::Swarm
             } else {
                 ThreadLayout::Groups
@@ -260,6 +274,18 @@ impl GpuEvaluator {
         let layout = options
             .layout
             .unwrap_or_else(|| ThreadLayout::for_adapter(&ctx, model.params.robots, drives));
+        let cpu_like = ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        if drives
+            && cpu_like
+            && layout == ThreadLayout::Groups
+            && model.params.robots > CPU_DRIVE_GROUPS_ROBOTS
+        {
+            eprintln!(
+                "gpu-align: warning: compiling the groups layout's drive kernel for N = {} on this CPU adapter takes long \
+                 (on lavapipe 42 s at N = 16, over 2 minutes at 32); --gpu-layout swarm compiles in seconds",
+                model.params.robots
+            );
+        }
         if drives && !matches!(layout, ThreadLayout::Groups | ThreadLayout::Swarm) {
             return Err(Error::DoesNotFit(format!(
                 "the {} layout does not run arena.motion = drive (use --gpu-layout groups, up to {MAX_NARROW_ROBOTS} robots, or swarm)",
@@ -270,7 +296,7 @@ impl GpuEvaluator {
             || model.config.fitness.measure == crate::config::FitnessMeasure::Order;
         if layout == ThreadLayout::Swarm
             && folds
-            && ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu
+            && cpu_like
             && model.params.robots as u64 > LOOPS_PER_DISPATCH
         {
             return Err(Error::DoesNotFit(format!(

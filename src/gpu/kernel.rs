@@ -86,8 +86,10 @@ impl Kernel {
             )));
         }
         if !thread_layout.takes(n) {
+            // Under drive only the swarm layout takes large groups.
+            let wide = if model.drives() { "swarm" } else { "workgroup" };
             return Err(Error::DoesNotFit(format!(
-                "{n} robots per group; the {} layout takes at most {MAX_NARROW_ROBOTS} (use --gpu-layout workgroup)",
+                "{n} robots per group; the {} layout takes at most {MAX_NARROW_ROBOTS} (use --gpu-layout {wide})",
                 thread_layout.name()
             )));
         }

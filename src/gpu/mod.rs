@@ -13,7 +13,7 @@ pub mod spirv;
 pub mod stages;
 
 pub use context::GpuContext;
-pub use evaluator::{GpuEvaluator, GpuOptions, ThreadLayout};
+pub use evaluator::{GpuEvaluator, GpuOptions, ThreadLayout, CPU_DRIVE_GROUPS_ROBOTS};
 
 /// Invocations per workgroup; src/gpu/shaders.rs writes it into the WGSL.
 pub const WORKGROUP: u32 = 64;

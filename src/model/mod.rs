@@ -72,19 +72,6 @@ impl Model {
                     )
                 },
             )?;
-            // SPEC §10: robots are discs that never overlap.
-            let centres = model.start_centres();
-            let mut cells = motion::Cells::new(&model.params);
-            cells.fill(&centres);
-            if let Some((i, j)) = cells.any_closer(&centres, model.params.contact2_m2) {
-                return Err(Error::config(
-                    "arena.spacing_m",
-                    format!(
-                        "robots {i} and {j} of this layout overlap (closer than 2 · arena.body_radius_m); \
-                         under arena.motion = drive the bodies must not"
-                    ),
-                ));
-            }
         }
         Ok(model)
     }

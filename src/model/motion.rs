@@ -324,16 +324,6 @@ impl Cells {
             &self.members[self.starts[b] as usize..self.starts[b + 1] as usize]
         })
     }
-
-    /// Whether some robot has another within `cell_m` whose squared
-    /// distance is below `limit2`.
-    pub fn any_closer(&self, positions: &[Point], limit2: f32) -> Option<(u32, u32)> {
-        positions.iter().enumerate().find_map(|(i, &p)| {
-            self.around(p)
-                .find(|&j| j as usize != i && distance2(p, positions[j as usize]) < limit2)
-                .map(|j| (i as u32, j))
-        })
-    }
 }
 
 #[cfg(test)]

@@ -282,6 +282,12 @@ fn resumes_exactly_after_sigkill_and_sigint() {
         std::fs::remove_dir_all(&interrupted).unwrap();
     };
     assert!(stderr.contains("--resume"), "{stderr}");
+    // The first signal says at once what it waits for and how to stop now.
+    assert!(
+        stderr.contains("stopping after the generation in flight")
+            && stderr.contains("interrupt again"),
+        "{stderr}"
+    );
     resume(&interrupted);
     assert_eq!(files(&interrupted), expected);
 }
@@ -321,7 +327,10 @@ fn bad_input_is_refused_and_changes_nothing() {
         "--message",
     );
     refused(&["evolve", "--groups", "641"], "multiple of the trials");
-    refused(&["evolve", "--groups", "40"], "must exceed the elite");
+    refused(
+        &["evolve", "--groups", "40"],
+        "must exceed ga.elite (5), got 5 (set by --groups)",
+    );
     refused(
         &["evolve", "--groups", "640", "--population", "80"],
         "--population",
@@ -548,28 +557,26 @@ fn a_run_never_mixes_exact_and_fused_arithmetic() {
     evolve_on("gpu", &fused, &["--generations", "2", "--gpu-exact", "off"]);
     let exact = fresh("exact");
     evolve(&exact, &["--generations", "2"]);
+    // (The CPU path takes no --gpu-exact: it is exact.)
     for (dir, backend, flag, says) in [
-        (&fused, "gpu", "on", "--gpu-exact off"),
-        (&fused, "cpu", "on", "--gpu-exact off"),
-        (&exact, "gpu", "off", "--gpu-exact on"),
+        (&fused, "gpu", &["--gpu-exact", "on"][..], "--gpu-exact off"),
+        (&fused, "cpu", &[][..], "--gpu-exact off"),
+        (&exact, "gpu", &["--gpu-exact", "off"][..], "--gpu-exact on"),
     ] {
         let before = files(dir);
         let checkpoint = std::fs::read(dir.join("checkpoint.bin")).unwrap();
         let d = dir.to_str().unwrap();
-        refused(
-            &[
-                "evolve",
-                "--resume",
-                d,
-                "--generations",
-                "3",
-                "--backend",
-                backend,
-                "--gpu-exact",
-                flag,
-            ],
-            says,
-        );
+        let mut args = vec![
+            "evolve",
+            "--resume",
+            d,
+            "--generations",
+            "3",
+            "--backend",
+            backend,
+        ];
+        args.extend_from_slice(flag);
+        refused(&args, says);
         assert_eq!(files(dir), before);
         assert_eq!(
             std::fs::read(dir.join("checkpoint.bin")).unwrap(),
@@ -647,4 +654,114 @@ fn a_run_can_start_from_given_genotypes() {
         );
         assert!(!out_dir.exists(), "{name}");
     }
+}
+
+/// A drive config (SPEC §10): four robots on the ring that drive at
+/// f = 0.25 and score `flock`.
+fn drive_config(name: &str) -> PathBuf {
+    let path = fresh(name).with_extension("toml");
+    std::fs::write(
+        &path,
+        "[arena]\nmotion = \"drive\"\n\n[fitness]\nmeasure = \"flock\"\n",
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn a_drive_run_killed_at_marks_resumes_to_the_files_of_one_never_killed() {
+    let config = drive_config("drive-kills");
+    let whole = fresh("drive-whole");
+    let mut child = spawn_long(&whole, Some(&config));
+    assert!(child.wait().unwrap().success());
+    let expected = files(&whole);
+    assert!(
+        std::fs::read_to_string(whole.join("config.toml"))
+            .unwrap()
+            .contains("motion = \"drive\""),
+        "the run drove"
+    );
+
+    let killed = fresh("drive-killed");
+    let (seed_11, seed_12) = (
+        killed.join("seed-11/fitness.csv"),
+        killed.join("seed-12/fitness.csv"),
+    );
+    let clean = kill_at_marks(
+        || spawn_long(&killed, Some(&config)),
+        || resume_process(&killed),
+        &[
+            ("generation 2", &|| rows(&seed_12) >= 2),
+            ("generation 9", &|| rows(&seed_11) >= 9),
+            ("generation 17", &|| rows(&seed_11) >= 17),
+        ],
+        || drop(std::fs::remove_dir_all(&killed)),
+    );
+    eprintln!("drive, SIGKILL: 3 kills mid-work after {clean} clean runs");
+    assert_eq!(files(&killed), expected);
+}
+
+/// Killed while starting (at its first and second writes: config.toml,
+/// command.txt), before any checkpoint: `--resume` says what happened and
+/// how to go on, and the same command takes the folder back and ends with
+/// the files of a run never killed.
+#[test]
+fn a_run_killed_before_its_first_checkpoint_starts_again_in_its_folder() {
+    let args = |out: &Path| -> Vec<String> {
+        [
+            "evolve",
+            "--population",
+            "8",
+            "--trials",
+            "2",
+            "--steps",
+            "20",
+            "--generations",
+            "3",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.to_str().unwrap().to_owned()])
+        .collect()
+    };
+    let whole = fresh("start-whole");
+    let whole_args = args(&whole);
+    succeeds(&whole_args.iter().map(String::as_str).collect::<Vec<_>>());
+    let expected = files(&whole);
+    for write in [1, 2] {
+        let dir = fresh(&format!("start-killed-{write}"));
+        let dir_args = args(&dir);
+        let dir_args: Vec<&str> = dir_args.iter().map(String::as_str).collect();
+        let out = Command::new(env!("CARGO_BIN_EXE_gpu-align"))
+            .args(&dir_args)
+            .env("GPU_ALIGN_CRASH_AT_WRITE", write.to_string())
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "write {write}: aborted");
+        assert!(!dir.join("checkpoint.bin").exists());
+        let resumed = gpu_align(&resume_args(&dir));
+        let stderr = String::from_utf8_lossy(&resumed.stderr);
+        assert_eq!(resumed.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains("stopped while starting") && stderr.contains("command.txt"),
+            "write {write}: {stderr}"
+        );
+        succeeds(&dir_args);
+        assert_eq!(files(&dir), expected, "write {write}");
+    }
+    // A folder of other files is still refused, and left as it was.
+    let other = fresh("start-other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("config.toml"), "").unwrap();
+    std::fs::write(other.join("notes.txt"), "mine").unwrap();
+    let other_args = args(&other);
+    refused(
+        &other_args.iter().map(String::as_str).collect::<Vec<_>>(),
+        "holds no run of `gpu-align evolve`",
+    );
+    assert_eq!(std::fs::read(other.join("notes.txt")).unwrap(), b"mine");
 }

@@ -318,7 +318,7 @@ fn scaling_under_drive_reports_travel_clusters_and_blocks() {
 fn scaling_times_order_in_hops_across() {
     let rows = |motion: &str| -> Vec<Vec<String>> {
         let dir = fresh(&format!("scaling-order-time-{motion}"));
-        let out = succeeds(&[
+        let mut args = vec![
             "scaling",
             "--genotype",
             "docs/scaling/best-heading.json",
@@ -334,14 +334,17 @@ fn scaling_times_order_in_hops_across() {
             "1500",
             "--motion",
             motion,
-            "--forward-speed",
-            "0.1",
             "--time-to-order",
             "--backend",
             "cpu",
             "--out",
             dir.to_str().unwrap(),
-        ]);
+        ];
+        // A forward speed is refused under spin, where it changes nothing.
+        if motion == "drive" {
+            args.extend_from_slice(&["--forward-speed", "0.1"]);
+        }
+        let out = succeeds(&args);
         let stdout = String::from_utf8_lossy(&out.stdout);
         assert!(stdout.contains("hops across"), "{stdout}");
         let text = std::fs::read_to_string(dir.join("scaling.csv")).unwrap();

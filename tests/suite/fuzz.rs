@@ -9,6 +9,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+use gpu_align::config::Setting;
 use gpu_align::evolution::checkpoint;
 use gpu_align::study::Study;
 use gpu_align::{Config, Genotype, Model};
@@ -299,4 +300,158 @@ fn checkpoint_bytes() -> Vec<u8> {
             std::fs::read(dir.join("checkpoint.bin")).unwrap()
         })
         .clone()
+}
+
+/// Drive's keys (SPEC §10), fuzzed in a config file, with the model flags
+/// on top.
+const DRIVE_KEYS: &[&str] = &[
+    "arena.motion",
+    "arena.forward_speed",
+    "arena.spacing_m",
+    "arena.body_radius_m",
+    "arena.max_wheel_speed_m_s",
+    "arena.dt_s",
+    "arena.steps",
+    "arena.robots",
+    "arena.layout",
+    "fitness.measure",
+    "fitness.pairs",
+    "channel.range_m",
+    "channel.loss_far_m",
+];
+
+/// Values for them: every name they take, then the breaking tokens.
+fn drive_value(pick: usize, number: f64) -> String {
+    const NAMES: &[&str] = &[
+        "\"drive\"",
+        "\"spin\"",
+        "\"ring\"",
+        "\"grid\"",
+        "\"line\"",
+        "\"disc\"",
+        "\"flock\"",
+        "\"order\"",
+        "\"spread\"",
+        "\"earshot\"",
+        "\"max\"",
+        "0.07",
+        "0.99999999",
+        "1e-50",
+    ];
+    match pick % 3 {
+        0 => NAMES[pick / 3 % NAMES.len()].to_owned(),
+        1 => TOKENS[pick / 3 % TOKENS.len()].to_owned(),
+        _ => format!("{number:?}").replace("NaN", "nan"),
+    }
+}
+
+/// The model flags a command takes, each with a fuzzed value.
+fn drive_flag(pick: usize, value: usize) -> [String; 2] {
+    let names = ["drive", "spin", "ring", "grid", "line", "disc"];
+    match pick % 5 {
+        0 => ["--motion".into(), names[value % 2].into()],
+        1 => ["--layout".into(), names[2 + value % 4].into()],
+        2 => [
+            "--forward-speed".into(),
+            ["0", "0.5", "0.9999", "1", "-0.1", "1e-50"][value % 6].into(),
+        ],
+        3 => [
+            "--steps".into(),
+            ["2", "3", "1500", "200000", "0"][value % 5].into(),
+        ],
+        _ => [
+            "--robots".into(),
+            ["2", "9", "64", "65534", "1"][value % 5].into(),
+        ],
+    }
+}
+
+proptest! {
+    #![proptest_config(cases(48))]
+
+    /// A drive config file with fuzzed values and fuzzed flags on top: the
+    /// library's one place (`Config::resolve`) either gives a config that
+    /// builds its model or refuses with a key, and `gpu-align config` with
+    /// the same file and flags agrees (exit 0 or 2 alike).
+    #[test]
+    fn drive_configs_with_flags(
+        edits in prop::collection::vec((0usize..64, 0usize..256, any::<f64>()), 1..4),
+        flags in prop::collection::vec((0usize..64, 0usize..64), 0..3),
+    ) {
+        let mut table = toml::Table::try_from(Config::default()).unwrap();
+        table["arena"].as_table_mut().unwrap().insert("motion".into(), "drive".into());
+        let mut text = toml::to_string(&table).unwrap();
+        for &(key, pick, number) in &edits {
+            let key = DRIVE_KEYS[key % DRIVE_KEYS.len()];
+            let (section, field) = key.split_once('.').unwrap();
+            let mut at = String::new();
+            text = text
+                .lines()
+                .map(|line| {
+                    if let Some(s) = line.strip_prefix('[') {
+                        at = s.trim_end_matches(']').to_owned();
+                    }
+                    if at == section && line.starts_with(&format!("{field} = ")) {
+                        format!("{field} = {}", drive_value(pick, number))
+                    } else {
+                        line.to_owned()
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join("\n");
+        }
+        let path = fresh("drive-fuzz.toml");
+        std::fs::write(&path, &text).unwrap();
+        let flags: Vec<[String; 2]> = flags.iter().map(|&(p, v)| drive_flag(p, v)).collect();
+        // The library, as the CLI's flags give it.
+        let resolved = Config::read(&path).and_then(|base| {
+            let mut base = base;
+            let mut settings = vec![];
+            for [flag, value] in &flags {
+                let flag = flag.trim_start_matches("--");
+                match flag {
+                    "robots" => match value.parse::<u32>() {
+                        Ok(n) => base = base.with_robots(n),
+                        Err(_) => unreachable!(),
+                    },
+                    "forward-speed" => settings.push(Setting::flag("forward-speed", "arena.forward_speed", value.parse::<f64>().unwrap())),
+                    "steps" => settings.push(Setting::flag("steps", "arena.steps", value.parse::<i64>().unwrap())),
+                    "motion" => settings.push(Setting::flag("motion", "arena.motion", value.clone())),
+                    _ => settings.push(Setting::flag("layout", "arena.layout", value.clone())),
+                }
+            }
+            base.resolve(&settings)
+        });
+        match &resolved {
+            Ok(config) => {
+                prop_assert!(config.validate().is_ok());
+                if config.arena.robots <= 64 {
+                    if let Err(e) = Model::new(config.clone()) {
+                        // Only the layout's own geometry may refuse past validation:
+                        // a disc with no room, or no earshot for an earshot fitness.
+                        let text = e.to_string();
+                        prop_assert!(text.contains("arena.layout") || text.contains("fitness.pairs"), "{text}\n{config:?}");
+                    }
+                }
+            }
+            Err(e) => prop_assert!(
+                matches!(e, gpu_align::Error::Config { .. } | gpu_align::Error::ConfigFile { .. }),
+                "{e}"
+            ),
+        }
+        let mut args: Vec<String> = vec!["config".into(), "--config".into(), path.to_string_lossy().into_owned()];
+        // The CLI applies --robots first, as `with_robots` above, whatever its place.
+        args.extend(flags.iter().map(|[flag, value]| format!("{flag}={value}")));
+        let out = Command::new(env!("CARGO_BIN_EXE_gpu-align")).args(&args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        // clap keeps the last of a repeated flag; the library above applies each in turn.
+        let repeated = flags.iter().enumerate().any(|(i, f)| flags[..i].iter().any(|g| g[0] == f[0]));
+        if !repeated {
+            prop_assert_eq!(out.status.code(), Some(if resolved.is_ok() { 0 } else { 2 }), "{:?}: {} / {:?}", args, stderr, resolved.err().map(|e| e.to_string()));
+            if let Err(e) = &resolved {
+                let first = stderr.lines().next().unwrap_or_default();
+                prop_assert!(first.contains(&e.to_string()), "{first} / {e}");
+            }
+        }
+    }
 }

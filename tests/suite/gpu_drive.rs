@@ -153,7 +153,9 @@ fn whole_drive_trials_agree_with_the_cpu() {
         config.channel.medium = medium;
         config.channel.message = message;
         let what = format!("{layout:?} N = {n} {measure:?}");
-        trials_agree(config, None, ThreadLayout::Groups, &keys, &what);
+        // Named: on lavapipe the default past N = 8 is the swarm layout.
+        let groups = Some(ThreadLayout::Groups);
+        trials_agree(config, groups, ThreadLayout::Groups, &keys, &what);
     }
 }
 
@@ -318,4 +320,44 @@ fn layouts_that_cannot_drive_refuse_it() {
             "{e}"
         );
     }
+}
+
+/// Under drive a CPU adapter takes the groups layout only while compiling
+/// its kernel pays (`CPU_DRIVE_GROUPS_ROBOTS`), a real GPU up to 32
+/// robots; a group too large for the groups layout is pointed to the
+/// swarm layout, the one that drives it.
+#[test]
+fn drive_picks_and_points_to_layouts_that_drive() {
+    use gpu_align::gpu::{CPU_DRIVE_GROUPS_ROBOTS, MAX_NARROW_ROBOTS};
+    let ctx = context();
+    let cpu_like = ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+    let most = if cpu_like {
+        CPU_DRIVE_GROUPS_ROBOTS
+    } else {
+        MAX_NARROW_ROBOTS
+    };
+    assert_eq!(
+        ThreadLayout::for_adapter(&ctx, most, true),
+        ThreadLayout::Groups
+    );
+    assert_eq!(
+        ThreadLayout::for_adapter(&ctx, most + 1, true),
+        ThreadLayout::Swarm
+    );
+    // Spin keeps its own choice on a CPU adapter: per group up to 32.
+    if cpu_like {
+        assert_eq!(
+            ThreadLayout::for_adapter(&ctx, 32, false),
+            ThreadLayout::Groups
+        );
+    }
+    let model = Model::new(drive_config(Layout::Disc, 40, FitnessMeasure::Flock)).unwrap();
+    let options = GpuOptions {
+        layout: Some(ThreadLayout::Groups),
+        ..Default::default()
+    };
+    let Err(e) = GpuEvaluator::with_options(ctx, model, options) else {
+        panic!("the groups layout took 40 robots");
+    };
+    assert!(e.to_string().contains("use --gpu-layout swarm"), "{e}");
 }

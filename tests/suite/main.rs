@@ -1,5 +1,6 @@
 //! gpu-align's integration tests; each module names what it checks.
 
+mod careless;
 mod channel;
 mod cli;
 mod ctrnn;
