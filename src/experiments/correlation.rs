@@ -34,29 +34,104 @@ pub struct CorrelationRow {
     pub order: f64,
 }
 
-/// The pairs i < j of each bin `[b·bin_m, (b + 1)·bin_m)` below `max_m`.
-fn binned_pairs(model: &Model, bin_m: f64, max_m: f64) -> Vec<Vec<(u32, u32)>> {
-    let p = &model.geometry.positions;
-    let bins = (max_m / bin_m).ceil() as usize;
-    let mut pairs = vec![vec![]; bins];
-    for i in 0..p.len() {
-        for j in i + 1..p.len() {
-            let d = p[i].distance(p[j]);
-            if d < max_m {
-                pairs[((d / bin_m) as usize).min(bins - 1)].push((i as u32, j as u32));
+/// The pairs i < j of a layout closer than `max_m`, in bins `[b·bin_m,
+/// (b + 1)·bin_m)`, found through square cells of side `max_m` (a robot's
+/// partners lie in its own and the 8 neighbouring cells): memory O(N),
+/// time O(N · robots within `max_m`) a visit. The pairs are visited anew
+/// at each sample rather than kept.
+struct PairBins {
+    positions: Vec<glam::DVec2>,
+    cells: std::collections::HashMap<(i64, i64), Vec<u32>>,
+    bin_m: f64,
+    max_m: f64,
+    /// Pairs of each bin.
+    counts: Vec<u64>,
+}
+
+impl PairBins {
+    fn new(model: &Model, bin_m: f64, max_m: f64) -> PairBins {
+        let positions = model.geometry.positions.clone();
+        let mut cells: std::collections::HashMap<(i64, i64), Vec<u32>> = Default::default();
+        for (i, &p) in positions.iter().enumerate() {
+            cells.entry(cell(p, max_m)).or_default().push(i as u32);
+        }
+        let mut bins = PairBins {
+            positions,
+            cells,
+            bin_m,
+            max_m,
+            counts: vec![0; (max_m / bin_m).ceil() as usize],
+        };
+        // Counted in parallel over the robots: integers add in any order.
+        let width = bins.counts.len();
+        bins.counts = (0..bins.positions.len())
+            .into_par_iter()
+            .fold(
+                || (vec![0u64; width], vec![]),
+                |(mut counts, mut partners), i| {
+                    bins.each_partner(i, &mut partners, |b, _| counts[b] += 1);
+                    (counts, partners)
+                },
+            )
+            .map(|(counts, _)| counts)
+            .reduce(
+                || vec![0u64; width],
+                |a, b| a.iter().zip(&b).map(|(x, y)| x + y).collect(),
+            );
+        bins
+    }
+
+    /// `visit(bin, i, j)` for every pair i < j closer than `max_m`, in the
+    /// order i ascending, then j ascending (the order the sums were always
+    /// taken in, so that every result file stays bit for bit).
+    fn each_pair(&self, partners: &mut Vec<u32>, mut visit: impl FnMut(usize, usize, usize)) {
+        for i in 0..self.positions.len() {
+            self.each_partner(i, partners, |b, j| visit(b, i, j));
+        }
+    }
+
+    /// `visit(bin, j)` for every j > i closer than `max_m` to robot i, j ascending.
+    fn each_partner(&self, i: usize, partners: &mut Vec<u32>, mut visit: impl FnMut(usize, usize)) {
+        let last = self.counts.len() - 1;
+        let p = self.positions[i];
+        let (cx, cy) = cell(p, self.max_m);
+        partners.clear();
+        for x in cx - 1..=cx + 1 {
+            for y in cy - 1..=cy + 1 {
+                if let Some(members) = self.cells.get(&(x, y)) {
+                    partners.extend(members.iter().filter(|&&j| j as usize > i));
+                }
+            }
+        }
+        partners.sort_unstable();
+        for &j in partners.iter() {
+            let d = p.distance(self.positions[j as usize]);
+            if d < self.max_m {
+                visit(((d / self.bin_m) as usize).min(last), j as usize);
             }
         }
     }
-    pairs
+
+    /// Σ cos(θ_i − θ_j) over each bin's pairs, for one sample.
+    fn sums(&self, headings: &[f32], partners: &mut Vec<u32>) -> Vec<f64> {
+        let (sin, cos): (Vec<f64>, Vec<f64>) =
+            headings.iter().map(|&h| (h as f64).sin_cos()).unzip();
+        let mut sums = vec![0.0f64; self.counts.len()];
+        self.each_pair(partners, |b, i, j| {
+            sums[b] += cos[i] * cos[j] + sin[i] * sin[j]
+        });
+        sums
+    }
 }
 
-/// Bytes `correlation` holds for the pairs of N robots.
-pub fn pair_bytes(robots: u64) -> u64 {
-    robots * robots.saturating_sub(1) / 2 * 8
+fn cell(p: glam::DVec2, side: f64) -> (i64, i64) {
+    ((p.x / side).floor() as i64, (p.y / side).floor() as i64)
 }
 
 /// C(d, t) of `genotype` on trials (seed, first_trial + k), k < trials,
-/// sampled every `every_steps` steps.
+/// sampled every `every_steps` steps. It keeps one trial's samples and
+/// visits the pairs within `max_m` anew at each (in parallel over the
+/// samples); stderr says how many pair visits that is.
 #[allow(clippy::too_many_arguments)]
 pub fn correlation(
     model: &Model,
@@ -70,30 +145,33 @@ pub fn correlation(
     every_steps: u32,
 ) -> Result<Vec<CorrelationRow>> {
     let n = model.params.robots as u64;
-    // The pairs, and one trial's samples: N headings every `every_steps`.
+    // One trial's samples: N headings every `every_steps`; the cells O(N).
     let times = model.steps() as u64 / every_steps as u64 + 1;
     let sample_bytes = (times + 1) * n * 4;
     crate::memory::check(
-        pair_bytes(n) + sample_bytes,
-        &format!("the pairs of {n} robots and {times} samples of their headings"),
+        sample_bytes + n * 32,
+        &format!("{times} samples of their headings ({n} robots)"),
         |limit| {
-            if sample_bytes > limit / 2 {
-                format!(
-                    "samples every {} steps or more fit",
-                    (model.steps() as u64 * n * 8).div_ceil(limit.max(1))
-                )
-            } else {
-                format!(
-                    "about {} robots fit",
-                    ((2 * limit / 8) as f64).sqrt() as u64
-                )
-            }
+            format!(
+                "samples every {} steps or more fit",
+                (model.steps() as u64 * n * 4).div_ceil(limit.max(1))
+            )
         },
     )?;
-    let pairs = binned_pairs(model, bin_m, max_m);
+    let pairs = PairBins::new(model, bin_m, max_m);
+    let visits = pairs.counts.iter().sum::<u64>() * times * trials as u64;
+    eprintln!(
+        "correlation: {} pairs within {max_m:.3} m, visited at {times} samples × {trials} trials: {visits:.1e} pair visits{}",
+        pairs.counts.iter().sum::<u64>(),
+        if visits > 100_000_000_000 {
+            " (hours on a few cores: a smaller --max-m visits fewer)"
+        } else {
+            ""
+        }
+    );
     let times = times as usize;
     // Sums over trials, per time and bin.
-    let mut sums = vec![vec![0.0f64; pairs.len()]; times];
+    let mut sums = vec![vec![0.0f64; pairs.counts.len()]; times];
     let mut order = vec![0.0f64; times];
     for k in 0..trials {
         let key = TrialKey {
@@ -101,31 +179,25 @@ pub fn correlation(
             trial: first_trial + k,
         };
         let samples = evaluator.sample(genotype, key, every_steps)?;
-        for (t, headings) in samples.headings.iter().take(times).enumerate() {
-            let (sin, cos): (Vec<f64>, Vec<f64>) =
-                headings.iter().map(|&h| (h as f64).sin_cos()).unzip();
-            let by_bin: Vec<f64> = pairs
-                .par_iter()
-                .map(|bin| {
-                    bin.iter()
-                        .map(|&(i, j)| {
-                            let (i, j) = (i as usize, j as usize);
-                            cos[i] * cos[j] + sin[i] * sin[j]
-                        })
-                        .sum()
-                })
-                .collect();
+        let by_time: Vec<Vec<f64>> = samples.headings[..times.min(samples.headings.len())]
+            .par_iter()
+            .map_init(Vec::new, |partners, headings| {
+                pairs.sums(headings, partners)
+            })
+            .collect();
+        for (t, by_bin) in by_time.into_iter().enumerate() {
             for (s, c) in sums[t].iter_mut().zip(by_bin) {
                 *s += c;
             }
-            order[t] += crate::model::metrics::order_parameter(headings);
+            order[t] += crate::model::metrics::order_parameter(&samples.headings[t]);
         }
     }
     let dt = model.config.arena.dt_s;
     let mut rows = vec![];
     for (t, bins) in sums.iter().enumerate() {
         for (b, &sum) in bins.iter().enumerate() {
-            if pairs[b].is_empty() {
+            let count = pairs.counts[b];
+            if count == 0 {
                 continue;
             }
             // Edges to the nanometre: 0.3, not 0.30000000000000004.
@@ -134,8 +206,8 @@ pub fn correlation(
                 time_s: edge((t * every_steps as usize) as f64 * dt),
                 from_m: edge(b as f64 * bin_m),
                 to_m: edge(((b + 1) as f64 * bin_m).min(max_m)),
-                pairs: pairs[b].len() as u64,
-                correlation: sum / (pairs[b].len() as f64 * trials as f64),
+                pairs: count,
+                correlation: sum / (count as f64 * trials as f64),
                 order: order[t] / trials as f64,
             });
         }

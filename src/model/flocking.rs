@@ -5,8 +5,8 @@
 //! flocks, and a swarm's diameter in communication hops.
 
 use super::motion::{self, Cells, Point};
+use super::record::{StepRecord, BLOCKED};
 use super::{Model, Params};
-use crate::evaluator::{StepRecord, BLOCKED};
 
 /// A drive trial's positions as an experiment reads them, step by step.
 #[derive(Clone, Debug, PartialEq)]

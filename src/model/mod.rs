@@ -8,6 +8,7 @@ pub mod metrics;
 pub mod motion;
 pub mod params;
 pub mod random;
+pub mod record;
 pub mod sigmoid;
 
 pub use genotype::{Genotype, Network};

@@ -525,8 +525,8 @@ fn vector_level_and_dispatch_size_overrides_are_checked() {
     assert_eq!(short.stdout, usual.stdout);
 }
 
-/// `correlation` keeps one trial's samples every `--every-s` and the
-/// pairs; `trace` streams its rows unless `--plot` needs them all. What
+/// `correlation` keeps one trial's samples every `--every-s` (the pairs
+/// are visited anew at each, not kept); `trace` streams its rows unless `--plot` needs them all. What
 /// must stay in memory is counted up front, refused with one line, and
 /// nothing is written.
 #[test]
