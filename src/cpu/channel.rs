@@ -43,7 +43,7 @@ pub fn nearest_sensor(phi: f32, bearings: &[f32; 8]) -> u32 {
 }
 
 /// 4/π as an f32 constant (SPEC §3 "Heading messages").
-const FOUR_OVER_PI: f32 = (4.0 / std::f64::consts::PI) as f32;
+pub const FOUR_OVER_PI: f32 = (4.0 / std::f64::consts::PI) as f32;
 
 /// SPEC §3 "Heading messages": the message inputs a signal of a sender
 /// heading `sender` gives a receiver heading `receiver`, with compass

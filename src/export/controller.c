@@ -79,3 +79,4 @@ gpu_align_output gpu_align_step(gpu_align_state *state, uint8_t sensors, uint8_t
     out.message = (uint8_t)((emit_on[2] > 0.5f) | ((emit_on[3] > 0.5f) << 1) | ((emit_on[4] > 0.5f) << 2));
     return out;
 }
+@HEADING_MESSAGE@

@@ -45,5 +45,5 @@ void gpu_align_init(gpu_align_state *state);
  * bit 0 = M1; when nothing was received, the bits held from the last step
  * that received one (all 0 until the first signal). */
 gpu_align_output gpu_align_step(gpu_align_state *state, uint8_t sensors, uint8_t message);
-
+@HEADING_MESSAGE@
 #endif

@@ -72,6 +72,8 @@ struct Baked {
     /// Under drive (SPEC §10): the forward speed f and the steering share
     /// A = 1 − f, as f32.
     drive: Option<(f32, f32)>,
+    /// Messages carry the sender's heading (SPEC §3), not the network's bits.
+    heading_messages: bool,
 }
 
 /// An error for the config options the export cannot honour on an
@@ -82,12 +84,6 @@ fn refuse_unsupported(config: &Config) -> Result<()> {
         return refuse(
             "channel.received_message",
             "is an ablation of what messages say; a controller on real robots hears what they send, so the export cannot honour it",
-        );
-    }
-    if config.channel.message == Message::Heading {
-        return refuse(
-            "channel.message",
-            "is heading: its messages are compass readings the e-puck has no sensor for, so the export cannot honour it",
         );
     }
     if config.channel.sensor_bearings_deg != Channel::default().sensor_bearings_deg {
@@ -116,6 +112,7 @@ pub fn write(dir: &Path, genotype: &Genotype, config: &Config, origin: &str) -> 
             let params = crate::model::Params::new(config);
             (config.arena.forward_speed as f32, params.steer_share)
         }),
+        heading_messages: config.channel.message == Message::Heading,
     };
     std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
     let files = [
@@ -173,7 +170,50 @@ fn header(origin: &str, config: &Config) -> String {
             ("INTER_NEURONS", INTER_NEURONS.to_string()),
             ("OUTPUT_NEURONS", OUTPUT_NEURONS.to_string()),
             ("INPUT_NEURONS", INPUT_NEURONS.to_string()),
+            (
+                "HEADING_MESSAGE",
+                if config.channel.message == Message::Heading {
+                    HEADING_MESSAGE_DECLARATION.into()
+                } else {
+                    String::new()
+                },
+            ),
         ],
+    )
+}
+
+/// Under heading messages (SPEC §3), the function a receiver computes its
+/// message input with.
+const HEADING_MESSAGE_DECLARATION: &str = "
+/* Under heading messages (SPEC section 3): the message input a signal
+ * gives, from the heading its sender sent and this robot's own, both in
+ * radians in [0, 2*pi), counter-clockwise, in one frame for every robot
+ * (a compass): the relative heading's sector 0-7, 0 within +-22.5 degrees
+ * and counting counter-clockwise, as its Gray code (bit 0 = M1). Pass it
+ * as gpu_align_step's message. */
+uint8_t gpu_align_heading_message(float sender_heading, float own_heading);
+";
+
+/// Its definition: SPEC §3's f32 operations in their order, without the
+/// simulated compass noise (a real compass brings its own).
+fn heading_message_definition() -> String {
+    let e = |x: f32| c_float(x);
+    format!(
+        "
+uint8_t gpu_align_heading_message(float sender_heading, float own_heading) {{
+    /* SPEC adds the compass noise n_h before pi/8: 0 here. */
+    float delta = (sender_heading - own_heading) + {pi_8}; /* pi/8 */
+    uint32_t k;
+    while (delta < 0.0f) delta += {tau}; /* 2 pi */
+    while (delta >= {tau}) delta -= {tau};
+    k = (uint32_t)(delta * {four_over_pi}); /* 4/pi; delta >= 0, so truncation is floor */
+    if (k > 7u) k = 7u;
+    return (uint8_t)(k ^ (k >> 1));
+}}
+",
+        pi_8 = e(std::f32::consts::FRAC_PI_8),
+        tau = e(std::f32::consts::TAU),
+        four_over_pi = e(crate::cpu::channel::FOUR_OVER_PI),
     )
 }
 
@@ -262,6 +302,14 @@ fn source(net: &Network, baked: &Baked, origin: &str) -> String {
             ("INPUT_STEP", input_step.into()),
             ("EMIT_ON", emit_on.into()),
             ("WHEELS", wheels(baked)),
+            (
+                "HEADING_MESSAGE",
+                if baked.heading_messages {
+                    heading_message_definition()
+                } else {
+                    String::new()
+                },
+            ),
         ],
     )
 }
@@ -367,7 +415,22 @@ fn readme(baked: &Baked, config: &Config, origin: &str) -> String {
                     ),
                 },
             ),
-            ("MAX_STEPS_S", format!("{:.1}", baked.max_steps_s)),
+            (
+                "MAX_STEPS_S",
+                format!("{} (`{}`)", baked.max_steps_s, c_float(baked.max_steps_s)),
+            ),
+            (
+                "WHEEL_SHARES",
+                match baked.drive {
+                    None => "right c, left −c".into(),
+                    Some((forward, steer_share)) => format!(
+                        "right f + a, left f − a with f = {forward} (`{}`) and a = A·c, A = {steer_share} (`{}`), each product and sum in f32",
+                        c_float(forward),
+                        c_float(steer_share)
+                    ),
+                },
+            ),
+            ("MESSAGES", messages_readme(config)),
             ("MAX_SPEED", config.arena.max_wheel_speed_m_s.to_string()),
             (
                 "EMISSION",
@@ -385,6 +448,50 @@ fn readme(baked: &Baked, config: &Config, origin: &str) -> String {
                 },
             ),
         ],
+    )
+}
+
+/// The README's paragraph on what a signal carries: nothing to add under
+/// the network's messages; under heading messages (SPEC §3) how a robot
+/// makes its message input from a compass.
+fn messages_readme(config: &Config) -> String {
+    if config.channel.message == Message::Network {
+        return String::new();
+    }
+    let sectors: Vec<String> = (0..8u32)
+        .map(|k| {
+            let g = k ^ (k >> 1);
+            format!(
+                "| {k} | {}° | {} {} {} |",
+                45 * k,
+                g & 1,
+                (g >> 1) & 1,
+                (g >> 2) & 1
+            )
+        })
+        .collect();
+    format!(
+        "**Heading messages.** This network was evolved with signals that carry
+the sender's heading (`channel.message = \"heading\"`, SPEC §3), not the
+3 bits it chose: its `message` output is unused. Each robot needs a
+compass giving its heading θ in radians in [0, 2π), counter-clockwise,
+in one frame for every robot (on the e-puck2, the IMU's magnetometer,
+calibrated on the arena floor). An emitting robot sends its own heading
+(with libIrcom, quantised to its payload: 256 steps of 1.4° fit
+one byte, and a sector edge then moves by up to 0.7°). A receiver passes `gpu_align_heading_message(sender_heading,
+own_heading)` as `gpu_align_step`'s `message` (held while nothing is
+received, as above): the relative heading's sector k, 0 within ±22.5°
+and counting counter-clockwise, as its Gray code g = k ^ (k >> 1), bit
+0 = M1, so that neighbouring sectors differ in one input. The
+simulation added compass noise of ±{noise}° (`channel.heading_noise`);
+on a robot the compass brings its own.
+
+| sector k | relative heading (centre) | M1 M2 M3 |
+|---|---|---|
+{table}
+",
+        noise = config.channel.heading_noise,
+        table = sectors.join("\n")
     )
 }
 

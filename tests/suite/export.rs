@@ -462,3 +462,163 @@ fn the_readme_says_what_the_config_gives() {
     }
     assert!(!fast.contains("5 Hz") && !fast.contains("25 ms"), "{fast}");
 }
+
+/// Under heading messages (SPEC §3) the controller is exported too: driven
+/// with the message inputs a trace recorded it gives the CPU path's bits,
+/// and its `gpu_align_heading_message` computes SPEC §3's message input
+/// from two compass headings exactly as the CPU path does (without the
+/// simulated compass noise), on x86-64 and 32-bit ARM.
+#[test]
+fn heading_messages_are_exported_bit_for_bit() {
+    use gpu_align::config::Message;
+    use gpu_align::cpu::channel::heading_message;
+    let root = fresh("heading");
+    let (name, genotype) = genotypes().remove(1);
+    let mut config = Config::default();
+    config.channel.message = Message::Heading;
+    config.channel.heading_noise = 20.0;
+    let dir = root.join("controller");
+    gpu_align::export::write(&dir, &genotype, &config, &name).unwrap();
+    let readme = std::fs::read_to_string(dir.join("README.md")).unwrap();
+    assert!(
+        readme.contains("gpu_align_heading_message(sender_heading")
+            && readme.contains("| 3 | 135° | 0 1 0 |"),
+        "{readme}"
+    );
+    let exe = |tag: &str| dir.join(format!("driver-{tag}"));
+    build("gcc", &["-O2"], &dir, &exe("o2"));
+    build(
+        "arm-linux-gnueabihf-gcc",
+        &["-O2", "-static"],
+        &dir,
+        &exe("armhf"),
+    );
+    let runs: [Vec<String>; 2] = [
+        vec![exe("o2").to_string_lossy().into_owned()],
+        vec![
+            "qemu-arm".into(),
+            exe("armhf").to_string_lossy().into_owned(),
+        ],
+    ];
+    let mut emitted = 0;
+    for robots in [4, 6] {
+        let mut config = config.clone();
+        config.arena.robots = robots;
+        let model = Model::new(config.clone()).unwrap();
+        let mut cpu = CpuEvaluator::new(model.clone(), Some(1)).unwrap();
+        let rows = trace(
+            &model,
+            &mut cpu,
+            &genotype,
+            TrialKey {
+                seed: 4,
+                trial: robots,
+            },
+        )
+        .unwrap()
+        .rows;
+        emitted += rows.iter().filter(|r| r.emitted == 1).count();
+        for run in &runs {
+            let run: Vec<&str> = run.iter().map(String::as_str).collect();
+            compare(
+                &format!("heading, N = {robots}, {}", run.join(" ")),
+                &config,
+                &rows,
+                &drive(&run, robots, &rows),
+            );
+        }
+    }
+    assert!(emitted > 1000, "only {emitted} emissions");
+
+    // The message input from two headings: the C against the CPU path's
+    // function, over a grid of headings and the sectors' edges.
+    let main = root.join("headings.c");
+    std::fs::write(
+        &main,
+        "#include <inttypes.h>\n#include <stdio.h>\n#include <string.h>\n#include \"gpu_align_controller.h\"\n\
+         int main(void) {\n    uint32_t a, b;\n    while (scanf(\"%\" SCNx32 \" %\" SCNx32, &a, &b) == 2) {\n\
+         float s, r;\n        memcpy(&s, &a, 4);\n        memcpy(&r, &b, 4);\n\
+         printf(\"%u\\n\", (unsigned)gpu_align_heading_message(s, r));\n    }\n    return 0;\n}\n",
+    )
+    .unwrap();
+    let mut pairs: Vec<(f32, f32)> = vec![];
+    let tau = std::f32::consts::TAU;
+    for i in 0..97 {
+        for j in 0..53 {
+            pairs.push((tau * i as f32 / 97.0, tau * j as f32 / 53.0));
+        }
+    }
+    for k in 0..16 {
+        let edge = std::f32::consts::FRAC_PI_8 * (2 * k + 1) as f32;
+        for x in [
+            edge,
+            f32::from_bits(edge.to_bits() + 1),
+            f32::from_bits(edge.to_bits() - 1),
+        ] {
+            pairs.extend([(x % tau, 0.0), (0.0, x % tau), (tau - 1e-6, x % tau)]);
+        }
+    }
+    let input: String = pairs
+        .iter()
+        .map(|(s, r)| format!("{:08x} {:08x}\n", s.to_bits(), r.to_bits()))
+        .collect();
+    let expected: Vec<String> = pairs
+        .iter()
+        .map(|&(s, r)| heading_message(s, r, 0.0).to_string())
+        .collect();
+    for (cc, extra, run) in [
+        ("gcc", vec!["-O2"], vec![]),
+        (
+            "arm-linux-gnueabihf-gcc",
+            vec!["-O2", "-static"],
+            vec!["qemu-arm"],
+        ),
+    ] {
+        let exe = root.join(format!("headings-{cc}"));
+        let out = Command::new(cc)
+            .args(FLAGS)
+            .args(&extra)
+            .arg("-I")
+            .arg(&dir)
+            .arg(dir.join(SOURCE))
+            .arg(&main)
+            .arg("-o")
+            .arg(&exe)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{cc}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let mut command = match run.first() {
+            Some(emulator) => {
+                let mut c = Command::new(emulator);
+                c.arg(&exe);
+                c
+            }
+            None => Command::new(&exe),
+        };
+        let mut child = command
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .unwrap();
+        child
+            .stdin
+            .take()
+            .unwrap()
+            .write_all(input.as_bytes())
+            .unwrap();
+        let out = child.wait_with_output().unwrap();
+        let got: Vec<String> = String::from_utf8(out.stdout)
+            .unwrap()
+            .lines()
+            .map(str::to_owned)
+            .collect();
+        assert_eq!(got.len(), expected.len(), "{cc}");
+        for (k, (g, e)) in got.iter().zip(&expected).enumerate() {
+            assert_eq!(g, e, "{cc}: headings {:?}", pairs[k]);
+        }
+    }
+}
