@@ -61,6 +61,11 @@ pub struct Args {
     /// CPU threads [default: all cores].
     #[arg(long)]
     threads: Option<usize>,
+    /// Measure copies of this genotype (a file holding one) instead of
+    /// random genotypes: a real controller, such as a flock that stays
+    /// together where random genotypes scatter (pass its --config too).
+    #[arg(long, value_name = "FILE")]
+    genotype: Option<PathBuf>,
     #[command(flatten)]
     arena: ArenaArgs,
     #[command(flatten)]
@@ -137,6 +142,9 @@ fn row(m: &Measurement) -> String {
     }
     if let Some(r) = m.drive_over_spin {
         ratio += &format!("  {r:.2}× spin");
+    }
+    if m.genotypes != "random" {
+        ratio += &format!("  genotype {}", m.genotypes);
     }
     format!(
         "{:<9} {:<5} {:<64} {:>6} groups  N = {:<4}  T = {}  {:>8.3} s [{:.3}, {:.3}]  {:>8.2} M robot-steps/s  tables {:.2} s  peak {}{ratio}",
@@ -239,6 +247,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         args.robots.clone()
     };
+    let genotype = args
+        .genotype
+        .as_deref()
+        .map(super::args::load_one)
+        .transpose()?;
     let mut out = args.output.open(None, "the measurements")?;
     let mut rows = vec![];
     let motions = if args.motions.is_empty() {
@@ -283,7 +296,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 continue;
             }
             for &groups in &groups {
-                let mut m = measure(&model, evaluator.as_mut(), groups as usize, args.repeats)?;
+                let mut m = measure(
+                    &model,
+                    evaluator.as_mut(),
+                    groups as usize,
+                    args.repeats,
+                    genotype.as_ref(),
+                )?;
+                if let Some(path) = &args.genotype {
+                    m.genotypes = path.display().to_string();
+                }
                 m.layout = backend.gpu.gpu_layout.map(ThreadLayout::name);
                 m.gpu_over_cpu = gpu_over_cpu(&rows, &m);
                 m.fused_over_exact = fused_over_exact(&rows, &m);

@@ -319,7 +319,7 @@ fn plan(study: &Study, seeds_per_task: Option<usize>, backend: &BackendArgs) -> 
     config.arena.steps = config.arena.steps.min(300);
     let model = Model::new(config)?;
     let mut evaluator = backend.evaluator(model.clone())?;
-    let m = measure(&model, evaluator.as_mut(), 640, 1)?;
+    let m = measure(&model, evaluator.as_mut(), 640, 1, None)?;
     let rate = m.robot_steps_per_second;
     println!(
         "study {}: {} tasks; {:.1} M robot-steps/s measured on {}",

@@ -36,6 +36,9 @@ pub struct Measurement {
     pub steps: u32,
     /// `arena.motion`: "spin" or "drive" (SPEC §10).
     pub motion: &'static str,
+    /// What the groups ran: "random" genotypes, or copies of the one in
+    /// this file (`bench --genotype`), set by the caller.
+    pub genotypes: String,
     /// Wall time of each timed repeat, in seconds.
     pub seconds: Vec<f64>,
     pub median_seconds: f64,
@@ -114,15 +117,23 @@ pub fn drive_over_spin(rows: &[Measurement], m: &Measurement) -> Option<f64> {
 }
 
 /// One untimed warm-up (pipelines, buffers), then `repeats` timed
-/// evaluations of `groups` groups: E trials of ⌈groups / E⌉ genotypes.
+/// evaluations of `groups` groups: E trials of ⌈groups / E⌉ genotypes,
+/// random or copies of `genotype`.
 pub fn measure(
     model: &Model,
     evaluator: &mut dyn Evaluator,
     groups: usize,
     repeats: usize,
+    genotype: Option<&Genotype>,
 ) -> Result<Measurement> {
     let trials = model.config.fitness.trials;
-    let genotypes = random_genotypes(groups.div_ceil(trials as usize), 1);
+    let count = groups.div_ceil(trials as usize);
+    // A generation of random genotypes, or of copies of one (a real
+    // controller: an evolved flock stays together, where random ones scatter).
+    let genotypes = match genotype {
+        Some(g) => vec![g.clone(); count],
+        None => random_genotypes(count, 1),
+    };
     let keys: Vec<TrialKey> = (0..trials)
         .map(|e| TrialKey::evolution(1, 0, trials, e))
         .collect();
@@ -146,6 +157,7 @@ pub fn measure(
         robots,
         steps,
         motion: if model.drives() { "drive" } else { "spin" },
+        genotypes: "random".into(),
         median_seconds: median,
         min_seconds: sorted[0],
         max_seconds: sorted[sorted.len() - 1],

@@ -345,6 +345,73 @@ fn bench_reports_robot_steps_per_second() {
     assert!((rate * median - 16.0 * 4.0 * 10.0).abs() < 1e-6 * rate * median);
 }
 
+/// `bench --genotype FILE` measures copies of one real controller, and
+/// says so in its rows; a file of several genotypes is refused.
+#[test]
+fn bench_measures_a_given_genotype() {
+    let genotype = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/docs/flocking/best-flock-heading.json"
+    );
+    let config = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/docs/flocking/best-flock-heading.toml"
+    );
+    let args = |genotype: &str| -> Vec<String> {
+        [
+            "bench",
+            "--backends",
+            "cpu",
+            "--genotype",
+            genotype,
+            "--config",
+            config,
+            "--robots",
+            "16",
+            "--groups",
+            "4",
+            "--steps",
+            "20",
+            "--repeats",
+            "1",
+            "--json",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let given = args(genotype);
+    let v = gpu_align_json(&given.iter().map(String::as_str).collect::<Vec<_>>());
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0]["genotypes"], genotype);
+    assert_eq!(rows[0]["motion"], "drive");
+    let random = gpu_align_json(&[
+        "bench",
+        "--backends",
+        "cpu",
+        "--groups",
+        "4",
+        "--steps",
+        "4",
+        "--json",
+    ]);
+    assert_eq!(random[0]["genotypes"], "random");
+    let two = write_genotype_list("bench-two.json", 2);
+    let many = args(&two);
+    let out = gpu_align(&many.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("holds 2 genotypes"));
+}
+
+/// A genotype file of `count` genotypes.
+fn write_genotype_list(name: &str, count: usize) -> String {
+    let path = super::util::fresh("cli", name);
+    let one = format!("{{\"genes\": [{}]}}", vec!["0.5"; 182].join(", "));
+    std::fs::write(&path, format!("[{}]", vec![one; count].join(", "))).unwrap();
+    path.to_str().unwrap().to_owned()
+}
+
 #[test]
 fn gpu_backend_errors_are_exit_2_and_auto_falls_back() {
     let g = write_genotype("backend.json", &[0.4; 182]);
