@@ -15,7 +15,7 @@ pub mod trial;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::evaluator::{check_fitness, Evaluator, RecordSink, StepRecord, BLOCKED};
+use crate::evaluator::{check_fitness, Evaluator, RecordSink, StepRecord};
 use crate::model::{Genotype, Group, Model, Network, TrialKey};
 use lanes::{with_simd, F32s, Simd, LANES};
 use trial::TrialLanes;
@@ -118,21 +118,22 @@ impl Evaluator for CpuEvaluator {
     fn evaluate(&mut self, genotypes: &[Genotype], groups: &[Group]) -> Result<Vec<f32>> {
         let networks = self.model.decode_all(genotypes, groups)?;
         let (model, simd) = (&self.model, self.simd);
-        if self.mapping(groups.len()) == Mapping::Robots && model.drives() {
-            let fitness = self.pool.install(|| {
-                groups
-                    .par_iter()
-                    .map(|g| swarm::drive::run_drive(model, &networks[g.genotype as usize], g.key))
-                    .collect()
-            });
-            return check_fitness(fitness, &self.describe());
-        }
         if self.mapping(groups.len()) == Mapping::Robots {
+            // Drive's groups on every thread at once, spin's one by one
+            // with the threads inside each (`SwarmTrial` shares its steps).
+            let fitness = |g: &Group| {
+                let mut trial = self.group_trial(&networks[g.genotype as usize], g.key);
+                for t in 0..model.steps() {
+                    trial.step(t);
+                }
+                trial.fitness()
+            };
             let fitness = self.pool.install(|| {
-                groups
-                    .iter()
-                    .map(|g| swarm::run_swarm(simd, model, &networks[g.genotype as usize], g.key))
-                    .collect()
+                if model.drives() {
+                    groups.par_iter().map(fitness).collect()
+                } else {
+                    groups.iter().map(fitness).collect()
+                }
             });
             return check_fitness(fitness, &self.describe());
         }
@@ -160,20 +161,16 @@ impl Evaluator for CpuEvaluator {
         key: TrialKey,
         each: &mut RecordSink,
     ) -> Result<()> {
-        if self.mapping(1) == Mapping::Groups {
-            return record_lanes(&self.model, genotype, key, each);
-        }
         let network = self.model.decode(genotype);
-        if self.model.drives() {
-            let mut trial = swarm::drive::DriveSwarm::new(&self.model, &network, key);
-            for t in 0..self.model.steps() {
-                let sent = trial.sending();
-                self.pool.install(|| trial.step_robots(t));
-                each(t, &trial.records(&sent))?;
-            }
-            return Ok(());
-        }
-        let mut trial = swarm::SwarmTrial::new(self.simd, &self.model, &network, key);
+        let mut trial: Box<dyn GroupTrial> = if self.mapping(1) == Mapping::Groups {
+            Box::new(OnLanes(TrialLanes::new(
+                &self.model,
+                &[&network; LANES],
+                &[key; LANES],
+            )))
+        } else {
+            self.group_trial(&network, key)
+        };
         for t in 0..self.model.steps() {
             let sent = trial.sending();
             // The fitness term is the caller's, from the records.
@@ -184,9 +181,71 @@ impl Evaluator for CpuEvaluator {
     }
 }
 
+/// One group's trial stepped on the CPU path, whatever the mapping: what
+/// an evaluation and a trace drive. The swarm mapping implements it under
+/// spin (`SwarmTrial`) and drive (`DriveSwarm`), lanes over groups for a
+/// trial run on every lane (`OnLanes`).
+pub trait GroupTrial: Send {
+    /// What each robot sends at the coming step, as `StepRecord::flags`
+    /// holds it (bit 0 emits, bits 1–3 its message), in the mapping's order.
+    fn sending(&self) -> Vec<u32>;
+    /// Step `t` with the fitness term.
+    fn step(&mut self, t: u32);
+    /// Step `t` without it, for a caller that records the trial and
+    /// computes its own metrics from the records.
+    fn step_robots(&mut self, t: u32);
+    /// The last step's records in robot order; `sent` as `sending` gave
+    /// it before the step.
+    fn records(&self, sent: &[u32]) -> Vec<StepRecord>;
+    /// F_e of the trial.
+    fn fitness(&self) -> f32;
+}
+
+impl CpuEvaluator {
+    /// The swarm mapping's trial of one group: per step neighbour cells
+    /// under drive, the static earshot under spin.
+    fn group_trial<'m>(&'m self, network: &Network, key: TrialKey) -> Box<dyn GroupTrial + 'm> {
+        if self.model.drives() {
+            Box::new(swarm::drive::DriveSwarm::new(&self.model, network, key))
+        } else {
+            Box::new(swarm::SwarmTrial::new(self.simd, &self.model, network, key))
+        }
+    }
+}
+
+/// One trial run on every lane of lanes over groups, read from lane 0:
+/// the paper's mapping as a `GroupTrial`, against whose records the swarm
+/// mapping's are tested (tests/suite/swarm.rs).
+struct OnLanes<'m>(TrialLanes<'m>);
+
+impl GroupTrial for OnLanes<'_> {
+    fn sending(&self) -> Vec<u32> {
+        self.0.robots().iter().map(|r| r.sending(0)).collect()
+    }
+
+    fn step(&mut self, t: u32) {
+        self.0.step(t);
+    }
+
+    fn step_robots(&mut self, t: u32) {
+        self.0.step(t);
+    }
+
+    fn records(&self, sent: &[u32]) -> Vec<StepRecord> {
+        let robots = self.0.robots().iter();
+        robots
+            .zip(sent)
+            .map(|(r, &sent)| r.record(0, sent))
+            .collect()
+    }
+
+    fn fitness(&self) -> f32 {
+        self.0.fitness().0[0]
+    }
+}
+
 /// One trial recorded step by step on lanes over groups, each lane the
-/// same trial: the records of the paper's mapping, against which the
-/// swarm mapping's are tested (tests/suite/swarm.rs).
+/// same trial: the records of the paper's mapping.
 pub fn record_lanes(
     model: &Model,
     genotype: &Genotype,
@@ -194,26 +253,11 @@ pub fn record_lanes(
     each: &mut RecordSink,
 ) -> Result<()> {
     let network = model.decode(genotype);
-    let mut trial = TrialLanes::new(model, &[&network; LANES], &[key; LANES]);
-    let mut records = Vec::with_capacity(model.params.robots as usize);
+    let mut trial = OnLanes(TrialLanes::new(model, &[&network; LANES], &[key; LANES]));
     for t in 0..model.steps() {
-        let sent: Vec<u32> = trial
-            .robots()
-            .iter()
-            .map(|r| r.emitting.0[0] as u32 | r.message_out.0[0] << 1)
-            .collect();
-        trial.step(t);
-        records.clear();
-        records.extend(trial.robots().iter().zip(sent).map(|(r, sent)| StepRecord {
-            heading: r.heading.0[0],
-            command: r.command.0[0],
-            sensors: r.sensors.0[0],
-            senders: r.senders.0[0],
-            flags: sent | r.message_in.0[0] << 4 | if r.blocked.0[0] { BLOCKED } else { 0 },
-            x: r.x.0[0],
-            y: r.y.0[0],
-        }));
-        each(t, &records)?;
+        let sent = trial.sending();
+        trial.step_robots(t);
+        each(t, &trial.records(&sent))?;
     }
     Ok(())
 }

@@ -3,6 +3,7 @@
 
 use super::lanes::{F32s, Mask, U32s};
 use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS};
+use crate::model::record::{StepRecord, BLOCKED};
 
 /// One robot in each of the LANES groups. Mirrors `RobotState` in
 /// shaders/trial.wgsl, plus what a trace reads of the last step.
@@ -34,6 +35,27 @@ pub struct RobotLanes {
 }
 
 impl RobotLanes {
+    /// What lane `l` sends at the coming step, as `StepRecord::flags`
+    /// holds it: bit 0 emits, bits 1–3 its message.
+    pub fn sending(&self, l: usize) -> u32 {
+        self.emitting.0[l] as u32 | self.message_out.0[l] << 1
+    }
+
+    /// Lane `l`'s record of the step just taken; `sent` is what it sent at
+    /// that step (`sending`, before the step). Every CPU mapping's records
+    /// are made here.
+    pub fn record(&self, l: usize, sent: u32) -> StepRecord {
+        StepRecord {
+            heading: self.heading.0[l],
+            command: self.command.0[l],
+            sensors: self.sensors.0[l],
+            senders: self.senders.0[l],
+            flags: sent | self.message_in.0[l] << 4 | if self.blocked.0[l] { BLOCKED } else { 0 },
+            x: self.x.0[l],
+            y: self.y.0[l],
+        }
+    }
+
     /// SPEC §5 step 1: at `heading` and the centre (`x`, `y`), every
     /// potential 0, silent.
     pub fn at_start(heading: F32s, x: F32s, y: F32s) -> RobotLanes {

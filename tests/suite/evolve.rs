@@ -237,21 +237,7 @@ fn resumes_exactly_after_sigkill_and_sigint() {
     // SIGKILL at generations 3, 8 and 15 of 30 (the moments come from the
     // run's own rows), resuming each time.
     let killed = fresh("killed");
-    let (seed_11, seed_12) = (
-        killed.join("seed-11/fitness.csv"),
-        killed.join("seed-12/fitness.csv"),
-    );
-    let clean = kill_at_marks(
-        || spawn_long(&killed, None),
-        || resume_process(&killed),
-        &[
-            ("generation 3", &|| rows(&seed_12) >= 3),
-            ("generation 8", &|| rows(&seed_11) >= 8),
-            ("generation 15", &|| rows(&seed_11) >= 15),
-        ],
-        || drop(std::fs::remove_dir_all(&killed)),
-    );
-    eprintln!("SIGKILL: 3 kills mid-work after {clean} clean runs");
+    killed_at_generations(&killed, None, [3, 8, 15]);
     assert_eq!(files(&killed), expected);
 
     // SIGINT: the generation in flight finishes, is saved, exit 130 with how to resume.
@@ -683,22 +669,30 @@ fn a_drive_run_killed_at_marks_resumes_to_the_files_of_one_never_killed() {
     );
 
     let killed = fresh("drive-killed");
-    let (seed_11, seed_12) = (
-        killed.join("seed-11/fitness.csv"),
-        killed.join("seed-12/fitness.csv"),
-    );
-    let clean = kill_at_marks(
-        || spawn_long(&killed, Some(&config)),
-        || resume_process(&killed),
-        &[
-            ("generation 2", &|| rows(&seed_12) >= 2),
-            ("generation 9", &|| rows(&seed_11) >= 9),
-            ("generation 17", &|| rows(&seed_11) >= 17),
-        ],
-        || drop(std::fs::remove_dir_all(&killed)),
-    );
-    eprintln!("drive, SIGKILL: 3 kills mid-work after {clean} clean runs");
+    killed_at_generations(&killed, Some(&config), [2, 9, 17]);
     assert_eq!(files(&killed), expected);
+}
+
+/// `spawn_long` into `dir` SIGKILLed at each of `marks` (generations of
+/// its run of seed 12, then of seed 11: the moments come from the run's
+/// own rows), resumed after each, and resumed to its end.
+fn killed_at_generations(dir: &Path, config: Option<&Path>, marks: [usize; 3]) {
+    let (seed_11, seed_12) = (
+        dir.join("seed-11/fitness.csv"),
+        dir.join("seed-12/fitness.csv"),
+    );
+    let names = marks.map(|g| format!("generation {g}"));
+    let clean = kill_at_marks(
+        || spawn_long(dir, config),
+        || resume_process(dir),
+        &[
+            (&names[0], &|| rows(&seed_12) >= marks[0]),
+            (&names[1], &|| rows(&seed_11) >= marks[1]),
+            (&names[2], &|| rows(&seed_11) >= marks[2]),
+        ],
+        || drop(std::fs::remove_dir_all(dir)),
+    );
+    eprintln!("SIGKILL: 3 kills mid-work after {clean} clean runs");
 }
 
 /// Killed while starting (at its first and second writes: config.toml,

@@ -15,10 +15,11 @@ use crate::cpu::drive::{self, Entry, Near, Seen};
 use crate::cpu::lanes::{each, F32s, Mask, U32s, LANES};
 use crate::cpu::random::{robot_draws, KeyLanes};
 use crate::cpu::robot::RobotLanes;
-use crate::evaluator::{StepRecord, BLOCKED};
+use crate::cpu::GroupTrial;
 use crate::model::motion::{self, Cells, Point};
 use crate::model::params::MEASURE_FLOCK;
 use crate::model::random::{initial_heading, slot};
+use crate::model::record::StepRecord;
 use crate::model::{Model, Network, TrialKey};
 
 /// What every robot sends and where it stands at the step's start, by
@@ -222,15 +223,6 @@ impl<'m> DriveSwarm<'m> {
         U32s(each(|l| (b * LANES + l) as u32))
     }
 
-    /// What each robot sends at the coming step, as `StepRecord::flags`
-    /// holds it: bit 0 emits, bits 1–3 its message.
-    pub fn sending(&self) -> Vec<u32> {
-        let sent = |b: &RobotLanes| {
-            each::<u32, LANES>(|l| b.emitting.0[l] as u32 | b.message_out.0[l] << 1)
-        };
-        self.blocks.iter().flat_map(sent).take(self.n).collect()
-    }
-
     /// The centres, in robot order.
     pub fn centres(&self) -> Vec<Point> {
         let point = |b: &RobotLanes| {
@@ -250,29 +242,8 @@ impl<'m> DriveSwarm<'m> {
             .collect()
     }
 
-    /// The last step's records in robot order; `sent` as `sending` gave
-    /// it before the step.
-    pub fn records(&self, sent: &[u32]) -> Vec<StepRecord> {
-        (0..self.n)
-            .map(|i| {
-                let (b, l) = (&self.blocks[i / LANES], i % LANES);
-                StepRecord {
-                    heading: b.heading.0[l],
-                    command: b.command.0[l],
-                    sensors: b.sensors.0[l],
-                    senders: b.senders.0[l],
-                    flags: sent[i]
-                        | b.message_in.0[l] << 4
-                        | if b.blocked.0[l] { BLOCKED } else { 0 },
-                    x: b.x.0[l],
-                    y: b.y.0[l],
-                }
-            })
-            .collect()
-    }
-
     /// Step `t` (SPEC §10), robots only.
-    pub fn step_robots(&mut self, t: u32) {
+    fn move_robots(&mut self, t: u32) {
         let params = &self.model.params;
         let n = self.n;
         // What every robot sends and where it stands, before anyone moves.
@@ -388,10 +359,26 @@ impl<'m> DriveSwarm<'m> {
             .sum();
         motion::share_not_alone(n, count)
     }
+}
 
-    /// Step `t` and its fitness term.
-    pub fn step(&mut self, t: u32) {
-        self.step_robots(t);
+impl GroupTrial for DriveSwarm<'_> {
+    fn sending(&self) -> Vec<u32> {
+        let sent = |b: &RobotLanes| each::<u32, LANES>(|l| b.sending(l));
+        self.blocks.iter().flat_map(sent).take(self.n).collect()
+    }
+
+    fn records(&self, sent: &[u32]) -> Vec<StepRecord> {
+        (0..self.n)
+            .map(|i| self.blocks[i / LANES].record(i % LANES, sent[i]))
+            .collect()
+    }
+
+    fn step_robots(&mut self, t: u32) {
+        self.move_robots(t);
+    }
+
+    fn step(&mut self, t: u32) {
+        self.move_robots(t);
         let steps = self.model.steps();
         if t + 1 == steps / 2 {
             self.half = self.centres();
@@ -405,18 +392,8 @@ impl<'m> DriveSwarm<'m> {
         }
     }
 
-    /// F_e of the trial.
-    pub fn fitness(&self) -> f32 {
+    fn fitness(&self) -> f32 {
         self.model
             .fitness_of(self.fitness_sum, &self.half, &self.centres())
     }
-}
-
-/// A whole trial of one group under drive on the current thread pool; its F_e.
-pub fn run_drive(model: &Model, network: &Network, key: TrialKey) -> f32 {
-    let mut trial = DriveSwarm::new(model, network, key);
-    for t in 0..model.steps() {
-        trial.step(t);
-    }
-    trial.fitness()
 }

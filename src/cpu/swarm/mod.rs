@@ -20,9 +20,10 @@ use super::kinematics::turn;
 use super::lanes::{each, with_simd, Simd, U32s, LANES};
 use super::random::{robot_draws, KeyLanes};
 use super::robot::RobotLanes;
-use crate::evaluator::StepRecord;
+use super::GroupTrial;
 use crate::model::params::MESSAGE_HEADING;
 use crate::model::random::{initial_heading, slot};
+use crate::model::record::StepRecord;
 use crate::model::{Model, Network, TrialKey};
 use channel::{receive_block, signal, BlockEarshot, Broadcast};
 
@@ -122,9 +123,11 @@ impl<'m> SwarmTrial<'m> {
             fitness_sum: 0.0,
         }
     }
+}
 
+impl GroupTrial for SwarmTrial<'_> {
     /// Step `t` of SPEC §5; the headings afterwards are θ(t + 1).
-    pub fn step(&mut self, t: u32) {
+    fn step(&mut self, t: u32) {
         let (fixed, robots, pending) = (&self.fixed, &mut self.robots, self.pending.take());
         let (term, ()) = rayon::join(
             || pending.map(|headings| fixed.term(&headings)),
@@ -140,25 +143,18 @@ impl<'m> SwarmTrial<'m> {
         }
     }
 
-    /// Step `t` without the fitness term, for a caller that records the
-    /// trial and computes its own metrics from the records.
-    pub fn step_robots(&mut self, t: u32) {
+    fn step_robots(&mut self, t: u32) {
         self.robots.step(&self.fixed, t);
     }
 
-    /// What each place sends at the coming step, as `StepRecord::flags`
-    /// holds it: bit 0 emits, bits 1–3 its message.
-    pub fn sending(&self) -> Vec<u32> {
-        let sent = |b: &RobotLanes| {
-            each::<u32, LANES>(|l| b.emitting.0[l] as u32 | b.message_out.0[l] << 1)
-        };
+    /// By place (the earshot's order of the blocks' lanes).
+    fn sending(&self) -> Vec<u32> {
+        let sent = |b: &RobotLanes| each::<u32, LANES>(|l| b.sending(l));
         self.robots.blocks.iter().flat_map(sent).collect()
     }
 
-    /// The last step's records in robot order, as `TrialLanes` records
-    /// them; `sent` is what each place sent at that step (`sending`,
-    /// before the step).
-    pub fn records(&self, sent: &[u32]) -> Vec<StepRecord> {
+    /// In robot order, as `TrialLanes` records them; `sent` by place.
+    fn records(&self, sent: &[u32]) -> Vec<StepRecord> {
         let n = self.robots.headings.len();
         let mut records = vec![StepRecord::default(); n];
         let blocks = self.robots.blocks.iter().zip(&self.fixed.earshot.robots);
@@ -169,22 +165,14 @@ impl<'m> SwarmTrial<'m> {
                 .enumerate()
                 .filter(|&(_, &r)| (r as usize) < n)
             {
-                records[r as usize] = StepRecord {
-                    heading: block.heading.0[l],
-                    command: block.command.0[l],
-                    sensors: block.sensors.0[l],
-                    senders: block.senders.0[l],
-                    flags: sent[b * LANES + l] | block.message_in.0[l] << 4,
-                    x: block.x.0[l],
-                    y: block.y.0[l],
-                };
+                records[r as usize] = block.record(l, sent[b * LANES + l]);
             }
         }
         records
     }
 
     /// F_e: the mean of the step terms over the second half.
-    pub fn fitness(&self) -> f32 {
+    fn fitness(&self) -> f32 {
         let fixed = &self.fixed;
         let sum = match &self.pending {
             Some(headings) => self.fitness_sum + fixed.term(headings),
@@ -350,12 +338,3 @@ with_simd!(fn act = act_inline(
     blocks: &mut [RobotLanes],
     out: Published
 ));
-
-/// A whole trial of one group on the current thread pool; its F_e.
-pub fn run_swarm(simd: Simd, model: &Model, network: &Network, key: TrialKey) -> f32 {
-    let mut trial = SwarmTrial::new(simd, model, network, key);
-    for t in 0..model.steps() {
-        trial.step(t);
-    }
-    trial.fitness()
-}
