@@ -9,6 +9,7 @@
 
 use super::buffers::{Chunk, GroupSpec, RobotState, CANARY_LOOPS, CUT_SHORT};
 use super::kernel::{BatchBindings, Kernel};
+use super::layouts::{swarm_phases, Phase, ThreadLayout, CPU_DRIVE_GROUPS_ROBOTS};
 use super::shaders::trial_source;
 use super::{GpuContext, MAX_NARROW_ROBOTS, WORKGROUP};
 use crate::error::{Error, Result};
@@ -25,151 +26,6 @@ pub const ROBOT_STEPS_PER_DISPATCH: u64 = 1 << 24;
 /// against one limit of 65535 and silently ends its loops past it, so
 /// longer dispatches give wrong results there with no error. Half of it.
 pub const LOOPS_PER_DISPATCH: u64 = 1 << 15;
-
-/// Which invocation runs what (shaders/trial.wgsl).
-/// On lavapipe the groups layout's drive kernel runs 55 to 60 times the
-/// swarm layout's robot-steps/s (640 groups of 4 and 8 robots), but
-/// compiling it takes 5 s at N = 4, 11 s at 8, 22 s at 12, 42 s at 16
-/// and over 2 minutes at 32 (the swarm layout's: 2.3 s at any N); past
-/// this N a CPU adapter runs drive on the swarm layout unless told.
-pub const CPU_DRIVE_GROUPS_ROBOTS: u32 = 8;
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum ThreadLayout {
-    /// One invocation per robot: many light threads, for a real GPU.
-    Robots,
-    /// One invocation per group: no barriers, for a CPU-like adapter
-    /// (lavapipe) whose invocations are SIMD lanes of a few cores.
-    Groups,
-    /// One workgroup per group, an invocation per robot, the geometry in
-    /// device memory: for groups of more than 32 robots.
-    Workgroup,
-    /// An invocation per robot over as many workgroups as a group needs, a
-    /// dispatch per phase of each step, the earshot lists in device memory:
-    /// for groups larger than a workgroup.
-    Swarm,
-}
-
-impl ThreadLayout {
-    /// The swarm layout past the adapter's workgroup, and past 32 robots on
-    /// a CPU adapter such as lavapipe (3 to 25 times the workgroup layout's
-    /// robot-steps/s there at N = 64 to 1024, docs/PERFORMANCE.md); the
-    /// workgroup layout past 32 robots elsewhere; below, per group on a CPU
-    /// adapter and per robot anywhere else.
-    /// Under drive (SPEC §10) only the groups and swarm layouts run: per
-    /// group up to 32 robots and the swarm layout past them, except that a
-    /// CPU adapter takes per group only up to `CPU_DRIVE_GROUPS_ROBOTS`,
-    /// where compiling its kernel stops paying (docs/PERFORMANCE.md).
-    pub fn for_adapter(ctx: &GpuContext, robots: u32, drives: bool) -> ThreadLayout {
-        let cpu_like = ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
-        if drives {
-            let most = if cpu_like {
-                CPU_DRIVE_GROUPS_ROBOTS
-            } else {
-                MAX_NARROW_ROBOTS
-            };
-            return if robots > most {
-                ThreadLayout::Swarm
-            } else {
-                ThreadLayout::Groups
-            };
-        }
-        if robots > ctx.max_robots() || (cpu_like && robots > MAX_NARROW_ROBOTS) {
-            ThreadLayout::Swarm
-        } else if robots > MAX_NARROW_ROBOTS {
-            ThreadLayout::Workgroup
-        } else if cpu_like {
-            ThreadLayout::Groups
-        } else {
-            ThreadLayout::Robots
-        }
-    }
-
-    /// Whether the layout takes groups of `robots` (the workgroup layout
-    /// up to the adapter's `GpuContext::max_robots`).
-    pub fn takes(self, robots: u32) -> bool {
-        matches!(self, ThreadLayout::Workgroup | ThreadLayout::Swarm) || robots <= MAX_NARROW_ROBOTS
-    }
-
-    /// As `--gpu-layout` spells it.
-    pub fn name(self) -> &'static str {
-        match self {
-            ThreadLayout::Robots => "robots",
-            ThreadLayout::Groups => "groups",
-            ThreadLayout::Workgroup => "workgroup",
-            ThreadLayout::Swarm => "swarm",
-        }
-    }
-
-    /// The entry points the layout runs for `model` (the swarm layout's
-    /// phases of a step: shaders/swarm.wgsl and swarm_drive.wgsl).
-    fn entries(self, model: &Model) -> Vec<&'static str> {
-        let flock = model.params.fitness_measure == MEASURE_FLOCK;
-        match self {
-            ThreadLayout::Robots => vec!["run_robots"],
-            ThreadLayout::Groups if model.drives() => vec!["drive_groups"],
-            ThreadLayout::Groups => vec!["run_groups"],
-            ThreadLayout::Workgroup => vec!["run_workgroup"],
-            ThreadLayout::Swarm if model.drives() => {
-                let mut entries = vec![
-                    "emit_drive",
-                    "scan_cells",
-                    "place_cells",
-                    "order_cells",
-                    "act_drive",
-                    "settle_drive",
-                    "add_term",
-                ];
-                if flock {
-                    entries.extend(["count_not_alone", "travel_rows"]);
-                } else {
-                    entries.push("spread_rows");
-                }
-                entries
-            }
-            ThreadLayout::Swarm => vec!["emit", "act_swarm", "spread_rows", "add_term"],
-        }
-    }
-
-    /// At least the loop iterations of one invocation's step (see
-    /// `LOOPS_PER_DISPATCH`). For the checked build, as if nothing unrolled: the CTRNN's
-    /// ~200 per robot, the channel's 10 per sender, the fitness term's N²/2.
-    /// Unchecked, lavapipe (Mesa 22.3) unrolls the fixed loops, and
-    /// lengthening the dispatches until the fitness went wrong (N = 4, 6,
-    /// 16, 32) put the rest below 3·N² (groups) and 6·N (robots). The
-    /// counts here leave dispatches 2.6 to 10 times shorter than those that
-    /// failed, and still hundreds of steps long at N = 4. The workgroup
-    /// layout's loops have N iterations and do not unroll: two channel
-    /// passes, the fitness row and robot 0's sum of rows, a sensor search
-    /// of 7 per sender received, the CTRNN's ~200. The swarm layout's
-    /// dispatches are one step each; its longest loop folds N shares
-    /// (`add_term` under `mean` and `order`, checked in `with_options`).
-    fn loops_per_step(self, robots: u32, checked: bool, drives: bool) -> u64 {
-        let n = robots as u64;
-        if drives && self == ThreadLayout::Groups {
-            // Every pair, its occluders and blockers: N³ at most, as if nothing unrolled.
-            return n * (200 + 12 * n + n * n);
-        }
-        match (self, checked) {
-            (ThreadLayout::Swarm, _) => n,
-            (ThreadLayout::Workgroup, _) => 200 + 11 * n,
-            (ThreadLayout::Robots, true) => 200 + 10 * n + n * n / 2,
-            (ThreadLayout::Groups, true) => n * (200 + 10 * n + n * n / 2),
-            (ThreadLayout::Robots, false) => 16 * n + 32,
-            (ThreadLayout::Groups, false) => 8 * n * n,
-        }
-    }
-
-    /// Whole groups in a workgroup of WORKGROUP invocations.
-    fn groups_per_workgroup(self, robots: u32) -> u32 {
-        match self {
-            ThreadLayout::Robots => WORKGROUP / robots,
-            ThreadLayout::Groups => WORKGROUP,
-            ThreadLayout::Workgroup | ThreadLayout::Swarm => 1,
-        }
-    }
-}
 
 /// How the kernel is built; the default is what runs fastest.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -193,6 +49,8 @@ pub struct GpuEvaluator {
     layout: ThreadLayout,
     /// One per entry point the layout runs, by name.
     pipelines: Vec<(&'static str, wgpu::ComputePipeline)>,
+    /// The swarm layout's phases of a step (none for the others).
+    phases: Vec<Phase>,
     batch: Option<BatchBuffers>,
     pass_limit: Option<u64>,
     steps_per_dispatch: Option<u32>,
@@ -313,12 +171,18 @@ impl GpuEvaluator {
             .into_iter()
             .map(|entry| Ok((entry, kernel.pipeline(&ctx, &source, entry, &[])?)))
             .collect::<Result<Vec<_>>>()?;
+        let phases = if layout == ThreadLayout::Swarm {
+            swarm_phases(&model)
+        } else {
+            vec![]
+        };
         Ok(GpuEvaluator {
             ctx,
             model,
             kernel,
             layout,
             pipelines,
+            phases,
             batch: None,
             pass_limit: None,
             steps_per_dispatch: options.steps_per_dispatch,
@@ -742,57 +606,19 @@ impl GpuEvaluator {
 pub const RECORD_SEGMENT_BYTES: u64 = 64 << 20;
 
 impl GpuEvaluator {
-    /// The swarm layout's step `t`: emit and act (under drive: the cells
-    /// binned, act, the collisions), then in the second half each robot's
-    /// share of the term (under `max` over blocks of 4096 columns; under
-    /// flock whether it is alone) and each group's fold (shaders/swarm.wgsl,
-    /// swarm_drive.wgsl); under flock after the last step the moves for Φ.
+    /// The swarm layout's step `t`: the phases of `swarm_phases` that run then.
     fn dispatch_step(&self, pass: &mut wgpu::ComputePass, layout: &Layout, t: u32) {
-        let (x, y) = (layout.workgroups_x, layout.workgroups_y);
-        let mut run = |entry: &str, grid: (u32, u32, u32)| {
-            pass.set_pipeline(self.pipeline(entry));
-            pass.dispatch_workgroups(grid.0, grid.1, grid.2);
-        };
         let steps = self.model.steps();
-        if let Some(buckets) = self.cell_buckets() {
-            run("emit_drive", (x, y, 1));
-            run("scan_cells", (1, y, 1));
-            run("place_cells", (x, y, 1));
-            run("order_cells", ((buckets as u32).div_ceil(WORKGROUP), y, 1));
-            run("act_drive", (x, y, 1));
-            run("settle_drive", (x, y, 1));
-            if self.model.params.fitness_measure == MEASURE_FLOCK {
-                if t >= steps / 2 {
-                    run("count_not_alone", (x, y, 1));
-                    run("add_term", (y.div_ceil(WORKGROUP), 1, 1));
-                }
-                if t + 1 == steps {
-                    run("travel_rows", (x, y, 1));
-                }
-                return;
-            }
-        } else {
-            run("emit", (x, y, 1));
-            run("act_swarm", (x, y, 1));
-        }
-        if t >= steps / 2 {
-            let config = &self.model.config.fitness;
-            let blocks = if config.pairs == crate::config::FitnessPairs::Max
-                && config.measure == crate::config::FitnessMeasure::Spread
-            {
-                self.model.params.robots.div_ceil(SWARM_COLUMNS)
-            } else {
-                1
-            };
-            run("spread_rows", (x, y, blocks));
-            run("add_term", (y.div_ceil(WORKGROUP), 1, 1));
+        for phase in self.phases.iter().filter(|p| p.when.at(t, steps)) {
+            let (x, y, z) =
+                phase
+                    .grid
+                    .workgroups(&self.model, layout.workgroups_x, layout.workgroups_y);
+            pass.set_pipeline(self.pipeline(phase.entry));
+            pass.dispatch_workgroups(x, y, z);
         }
     }
 }
-
-/// Columns of one `spread_rows` invocation under `max`; shaders/swarm.wgsl
-/// says the same.
-const SWARM_COLUMNS: u32 = 4096;
 
 impl Evaluator for GpuEvaluator {
     fn describe(&self) -> String {

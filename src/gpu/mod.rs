@@ -8,12 +8,14 @@ pub mod buffers;
 pub mod context;
 pub mod evaluator;
 pub mod kernel;
+pub mod layouts;
 pub mod shaders;
 pub mod spirv;
 pub mod stages;
 
 pub use context::GpuContext;
-pub use evaluator::{GpuEvaluator, GpuOptions, ThreadLayout, CPU_DRIVE_GROUPS_ROBOTS};
+pub use evaluator::{GpuEvaluator, GpuOptions};
+pub use layouts::{ThreadLayout, CPU_DRIVE_GROUPS_ROBOTS};
 
 /// Invocations per workgroup; src/gpu/shaders.rs writes it into the WGSL.
 pub const WORKGROUP: u32 = 64;
