@@ -8,7 +8,7 @@
 //! the evaluator and grow only when a batch needs more.
 
 use super::buffers::{Chunk, GroupSpec, RobotState, CANARY_LOOPS, CUT_SHORT};
-use super::kernel::{BatchBindings, Kernel};
+use super::kernel::{BatchBindings, CellBuffers, Kernel, SwarmBuffers};
 use super::layouts::{swarm_phases, Phase, ThreadLayout, CPU_DRIVE_GROUPS_ROBOTS};
 use super::shaders::trial_source;
 use super::{GpuContext, MAX_NARROW_ROBOTS, WORKGROUP};
@@ -97,11 +97,8 @@ struct BatchBuffers {
     chunks: wgpu::Buffer,
     records: wgpu::Buffer,
     records_readback: wgpu::Buffer,
-    /// The swarm layout's signals, rows and spreads (shaders/swarm.wgsl).
-    swarm: Option<[wgpu::Buffer; 3]>,
-    /// Under drive, its places, cell counts and cell lists
-    /// (shaders/swarm_drive.wgsl).
-    cells: Option<[wgpu::Buffer; 3]>,
+    swarm: Option<SwarmBuffers>,
+    cells: Option<CellBuffers>,
     /// Under drive and flock, the swarm layout's rows (each robot's move
     /// over the second half) as the host reads them for Φ.
     moves_readback: Option<wgpu::Buffer>,
@@ -341,23 +338,19 @@ impl GpuEvaluator {
                 capacity.groups * 4,
                 U::STORAGE | U::COPY_SRC | U::COPY_DST,
             );
-            let swarm = (self.layout == ThreadLayout::Swarm).then(|| {
-                [
-                    buffer("signals", capacity.groups * n * 8, U::STORAGE),
-                    buffer("rows", capacity.groups * n * 8, U::STORAGE | U::COPY_SRC),
-                    buffer("spreads", capacity.groups * 4, U::STORAGE | U::COPY_DST),
-                ]
+            let swarm = (self.layout == ThreadLayout::Swarm).then(|| SwarmBuffers {
+                signals: buffer("signals", capacity.groups * n * 8, U::STORAGE),
+                rows: buffer("rows", capacity.groups * n * 8, U::STORAGE | U::COPY_SRC),
+                spreads: buffer("spreads", capacity.groups * 4, U::STORAGE | U::COPY_DST),
             });
-            let cells = self.cell_buckets().map(|b| {
-                [
-                    buffer("places", capacity.groups * n * 16, U::STORAGE),
-                    buffer(
-                        "cell counts",
-                        capacity.groups * b * 4,
-                        U::STORAGE | U::COPY_DST,
-                    ),
-                    buffer("cell lists", capacity.groups * (b + 1 + n) * 4, U::STORAGE),
-                ]
+            let cells = self.cell_buckets().map(|b| CellBuffers {
+                places: buffer("places", capacity.groups * n * 16, U::STORAGE),
+                counts: buffer(
+                    "cell counts",
+                    capacity.groups * b * 4,
+                    U::STORAGE | U::COPY_DST,
+                ),
+                lists: buffer("cell lists", capacity.groups * (b + 1 + n) * 4, U::STORAGE),
             });
             let moves_readback = (swarm.is_some()
                 && self.model.params.fitness_measure == MEASURE_FLOCK)
@@ -385,8 +378,8 @@ impl GpuEvaluator {
                     steps_done: &steps_done,
                     chunks: &chunks,
                     records: &records,
-                    swarm: swarm.as_ref().map(|[a, b, c]| [a, b, c]),
-                    cells: cells.as_ref().map(|[a, b, c]| [a, b, c]),
+                    swarm: swarm.as_ref(),
+                    cells: cells.as_ref(),
                 },
             );
             BatchBuffers {
@@ -491,12 +484,12 @@ impl GpuEvaluator {
                     queue.write_buffer(&batch.groups, 0, bytemuck::cast_slice(&specs));
                     queue.write_buffer(&batch.chunks, 0, &chunk_bytes);
                     encoder.clear_buffer(&batch.steps_done, 0, Some(groups * 4));
-                    if let Some([_, _, spreads]) = &batch.swarm {
+                    if let Some(swarm) = &batch.swarm {
                         encoder.clear_buffer(&batch.fitness_sums, 0, Some(groups * 4));
-                        encoder.clear_buffer(spreads, 0, Some(groups * 4));
+                        encoder.clear_buffer(&swarm.spreads, 0, Some(groups * 4));
                     }
-                    if let Some([_, counts, _]) = &batch.cells {
-                        encoder.clear_buffer(counts, 0, None);
+                    if let Some(cells) = &batch.cells {
+                        encoder.clear_buffer(&cells.counts, 0, None);
                     }
                 }
                 {
@@ -516,11 +509,11 @@ impl GpuEvaluator {
                 };
                 copy(&mut encoder, &batch.fitness_sums, 0);
                 copy(&mut encoder, &batch.steps_done, groups * 4);
-                if let (Some(moves), Some([_, rows, _]), true) =
+                if let (Some(moves), Some(swarm), true) =
                     (&batch.moves_readback, &batch.swarm, end_step == steps)
                 {
                     let bytes = step_records * 8;
-                    encoder.copy_buffer_to_buffer(rows, 0, moves, 0, bytes);
+                    encoder.copy_buffer_to_buffer(&swarm.rows, 0, moves, 0, bytes);
                 }
                 if records.is_some() {
                     let bytes = recorded * size_of::<StepRecord>() as u64;
@@ -549,15 +542,26 @@ impl GpuEvaluator {
             }
             sums = bytemuck::pod_collect_to_vec::<u8, f32>(s);
         }
-        // Under `flock` the narrow kernel leaves F_e itself (Φ is known at
-        // the end only); the swarm layout leaves the robots' moves, folded
-        // here in robot order.
-        if let Some(moves) = &batch.moves_readback {
-            let n = self.model.params.robots as usize;
-            let bytes = self.ctx.read(moves, step_records * 8)?;
-            let moves: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(&bytes);
-            let params = &self.model.params;
-            return Ok(sums
+        let moves = match &batch.moves_readback {
+            Some(buffer) => {
+                let bytes = self.ctx.read(buffer, step_records * 8)?;
+                Some(bytemuck::pod_collect_to_vec(&bytes))
+            }
+            None => None,
+        };
+        Ok(self.finish_fitness(sums, moves))
+    }
+
+    /// F_e of each group from what the pass read back: the sums of its
+    /// second-half terms, and under flock on the swarm layout each robot's
+    /// move over the second half, folded here in robot order for Φ. (Under
+    /// `flock` the narrow kernel leaves F_e itself: Φ is known at the end
+    /// only.)
+    fn finish_fitness(&self, sums: Vec<f32>, moves: Option<Vec<[f32; 2]>>) -> Vec<f32> {
+        let (params, steps) = (&self.model.params, self.model.steps());
+        if let Some(moves) = moves {
+            let n = params.robots as usize;
+            return sums
                 .iter()
                 .zip(moves.chunks(n))
                 .map(|(&k_sum, group)| {
@@ -565,13 +569,13 @@ impl GpuEvaluator {
                         motion::travel_of_moves(params, steps, group.iter().map(|m| (m[0], m[1])));
                     motion::flock(travel, k_sum, steps)
                 })
-                .collect());
+                .collect();
         }
-        if self.model.params.fitness_measure == MEASURE_FLOCK {
-            return Ok(sums);
+        if params.fitness_measure == MEASURE_FLOCK {
+            return sums;
         }
         let half = (steps / 2) as f32;
-        Ok(sums.iter().map(|s| s / half).collect())
+        sums.iter().map(|s| s / half).collect()
     }
 
     /// An error unless every group ran its steps up to `end`: a dispatch

@@ -33,11 +33,32 @@ pub struct BatchBindings<'a> {
     pub chunks: &'a wgpu::Buffer,
     pub records: &'a wgpu::Buffer,
     pub steps_done: &'a wgpu::Buffer,
-    /// The swarm layout's signals, rows and spreads (bindings 9–11).
-    pub swarm: Option<[&'a wgpu::Buffer; 3]>,
-    /// Under drive, its places, cell counts and cell lists (bindings
-    /// 13–15, shaders/swarm_drive.wgsl).
-    pub cells: Option<[&'a wgpu::Buffer; 3]>,
+    /// The swarm layout's buffers (bindings 9–11).
+    pub swarm: Option<&'a SwarmBuffers>,
+    /// Under drive, its neighbour cells (bindings 13–15).
+    pub cells: Option<&'a CellBuffers>,
+}
+
+/// The swarm layout's per-robot exchange (shaders/swarm.wgsl).
+pub struct SwarmBuffers {
+    /// What each robot sends, written by `emit` and read by `act`.
+    pub signals: wgpu::Buffer,
+    /// Each robot's row of the fitness term (under flock, its move over
+    /// the second half, which the host reads for Φ).
+    pub rows: wgpu::Buffer,
+    /// Each group's fold of its rows.
+    pub spreads: wgpu::Buffer,
+}
+
+/// The swarm layout's neighbour cells under drive, binned on the device
+/// every step (shaders/swarm_drive.wgsl).
+pub struct CellBuffers {
+    /// Each robot's centre and proposal.
+    pub places: wgpu::Buffer,
+    /// Robots per cell bucket.
+    pub counts: wgpu::Buffer,
+    /// The buckets' starts, then the robots bucket by bucket.
+    pub lists: wgpu::Buffer,
 }
 
 pub(crate) fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -253,12 +274,20 @@ impl Kernel {
         ];
         let (a, b) = &self.geometry;
         entries.extend([whole(7, a), whole(8, b)]);
-        if let Some([signals, rows, spreads]) = batch.swarm {
-            entries.extend([whole(9, signals), whole(10, rows), whole(11, spreads)]);
+        if let Some(swarm) = batch.swarm {
+            entries.extend([
+                whole(9, &swarm.signals),
+                whole(10, &swarm.rows),
+                whole(11, &swarm.spreads),
+            ]);
         }
         entries.push(whole(centres_binding(batch.swarm.is_some()), &self.centres));
-        if let Some([places, counts, lists]) = batch.cells {
-            entries.extend([whole(13, places), whole(14, counts), whole(15, lists)]);
+        if let Some(cells) = batch.cells {
+            entries.extend([
+                whole(13, &cells.places),
+                whole(14, &cells.counts),
+                whole(15, &cells.lists),
+            ]);
         }
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trial"),
