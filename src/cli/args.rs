@@ -109,6 +109,14 @@ impl ArenaArgs {
         robots: Option<u32>,
         more: &[Setting],
     ) -> gpu_align::Result<Config> {
+        let mut settings = self.settings();
+        settings.extend_from_slice(more);
+        self.base_over(base, robots)?.resolve(&settings)
+    }
+
+    /// The --config file (else `base`) at N = `robots`, not yet validated:
+    /// what the flags then change.
+    pub fn base_over(&self, base: Config, robots: Option<u32>) -> gpu_align::Result<Config> {
         let mut base = match &self.config {
             Some(path) => Config::read(path)?,
             None => base,
@@ -116,9 +124,7 @@ impl ArenaArgs {
         if let Some(n) = robots {
             base = base.with_robots(n);
         }
-        let mut settings = self.settings();
-        settings.extend_from_slice(more);
-        base.resolve(&settings)
+        Ok(base)
     }
 }
 

@@ -8,7 +8,7 @@ use gpu_align::experiments::bench::{
 };
 use gpu_align::gpu::ThreadLayout;
 use gpu_align::plots::{Chart, Series};
-use gpu_align::Model;
+use gpu_align::{Config, Model};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -234,14 +234,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(path) = &args.plot {
         refuse_existing(std::slice::from_ref(path), args.output.force)?;
     }
-    // The base under the first of --motions, which each row then sets.
-    let first_motion: Vec<Setting> = args
+    // The base under --motions (drive where it is one of them, so that a
+    // --forward-speed for the drive rows is taken); each row sets its own.
+    let base_motion: Vec<Setting> = args
         .motions
-        .first()
+        .iter()
+        .find(|&&m| m == Motion::Drive)
+        .or(args.motions.first())
         .map(|m| Setting::flag("motions", "arena.motion", value_name(m)))
         .into_iter()
         .collect();
-    let base = args.arena.config_with_settings(None, &first_motion)?;
+    let base = args.arena.config_with_settings(None, &base_motion)?;
     let sizes = if args.robots.is_empty() {
         vec![base.arena.robots]
     } else {
@@ -264,10 +267,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .flat_map(|n| motions.iter().map(move |m| (n, m)))
     {
         let start = std::time::Instant::now();
-        let motion_flag = Setting::flag("motions", "arena.motion", value_name(&motion));
+        // --forward-speed is for the drive rows: a spin row beside them
+        // runs without it.
+        let mut settings: Vec<Setting> = args
+            .arena
+            .settings()
+            .into_iter()
+            .filter(|s| {
+                !(motion == Motion::Spin
+                    && motions.contains(&Motion::Drive)
+                    && s.key == "arena.forward_speed")
+            })
+            .collect();
+        settings.push(Setting::flag(
+            "motions",
+            "arena.motion",
+            value_name(&motion),
+        ));
         let config = args
             .arena
-            .config_with_settings(Some(robots), &[motion_flag])?;
+            .base_over(Config::default(), Some(robots))?
+            .resolve(&settings)?;
         let model = Model::new(config)?;
         let tables_seconds = start.elapsed().as_secs_f64();
         let groups = match args.robots_per_batch {

@@ -229,6 +229,37 @@ fn flags_that_a_command_would_not_honour_are_refused() {
         ],
         &["--motion"],
     );
+    // A forward speed for bench's drive rows; its spin rows run without it.
+    let out = succeeds(&[
+        "bench",
+        "--motions",
+        "spin,drive",
+        "--forward-speed",
+        "0.5",
+        "--backends",
+        "cpu",
+        "--groups",
+        "4",
+        "--steps",
+        "4",
+        "--repeats",
+        "1",
+        "--json",
+    ]);
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(rows.as_array().unwrap().len(), 2, "{rows}");
+    refused(
+        &[
+            "bench",
+            "--motions",
+            "spin",
+            "--forward-speed",
+            "0.5",
+            "--backends",
+            "cpu",
+        ],
+        &["--forward-speed"],
+    );
     for flag in [
         ["--gpu-layout", "robots"],
         ["--gpu-exact", "off"],
