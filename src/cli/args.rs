@@ -19,6 +19,56 @@ pub struct ModelArgs {
     pub arena: ArenaArgs,
 }
 
+/// One model flag of `ArenaArgs`: clap's id (its field), the flag as
+/// typed, and the config key it sets.
+pub struct ModelFlag {
+    pub id: &'static str,
+    pub flag: &'static str,
+    pub key: &'static str,
+}
+
+/// Every model flag of `ArenaArgs` but `--config`, one row each:
+/// `ArenaArgs::settings` reads the flags by it, and `evolve --resume`
+/// refuses each of them (`evolve::run_flags`). A test checks that the
+/// rows and the struct's fields are the same set.
+pub const MODEL_FLAGS: [ModelFlag; 7] = [
+    ModelFlag {
+        id: "layout",
+        flag: "layout",
+        key: "arena.layout",
+    },
+    ModelFlag {
+        id: "medium",
+        flag: "medium",
+        key: "channel.medium",
+    },
+    ModelFlag {
+        id: "message",
+        flag: "message",
+        key: "channel.message",
+    },
+    ModelFlag {
+        id: "heading_noise",
+        flag: "heading-noise",
+        key: "channel.heading_noise",
+    },
+    ModelFlag {
+        id: "steps",
+        flag: "steps",
+        key: "arena.steps",
+    },
+    ModelFlag {
+        id: "motion",
+        flag: "motion",
+        key: "arena.motion",
+    },
+    ModelFlag {
+        id: "forward_speed",
+        flag: "forward-speed",
+        key: "arena.forward_speed",
+    },
+];
+
 /// The model flags apart from N, for commands that sweep N.
 #[derive(clap::Args, Debug)]
 pub struct ArenaArgs {
@@ -51,38 +101,24 @@ pub struct ArenaArgs {
 impl ArenaArgs {
     /// The flags given, each as the config key it sets.
     pub fn settings(&self) -> Vec<Setting> {
-        let named = |flag, key, value: Option<String>| value.map(|v| Setting::flag(flag, key, v));
-        [
-            named(
-                "layout",
-                "arena.layout",
-                self.layout.map(|v| value_name(&v)),
-            ),
-            named(
-                "medium",
-                "channel.medium",
-                self.medium.map(|v| value_name(&v)),
-            ),
-            named(
-                "message",
-                "channel.message",
-                self.message.map(|v| value_name(&v)),
-            ),
-            self.heading_noise
-                .map(|v| Setting::flag("heading-noise", "channel.heading_noise", v)),
-            self.steps
-                .map(|v| Setting::flag("steps", "arena.steps", i64::from(v))),
-            named(
-                "motion",
-                "arena.motion",
-                self.motion.map(|v| value_name(&v)),
-            ),
-            self.forward_speed
-                .map(|v| Setting::flag("forward-speed", "arena.forward_speed", v)),
-        ]
-        .into_iter()
-        .flatten()
-        .collect()
+        MODEL_FLAGS
+            .iter()
+            .filter_map(|f| self.value(f.id).map(|v| Setting::flag(f.flag, f.key, v)))
+            .collect()
+    }
+
+    /// The value of the flag whose clap id is `id`, where it was given.
+    fn value(&self, id: &str) -> Option<toml::Value> {
+        match id {
+            "layout" => self.layout.map(|v| value_name(&v).into()),
+            "medium" => self.medium.map(|v| value_name(&v).into()),
+            "message" => self.message.map(|v| value_name(&v).into()),
+            "heading_noise" => self.heading_noise.map(toml::Value::Float),
+            "steps" => self.steps.map(|v| toml::Value::Integer(v.into())),
+            "motion" => self.motion.map(|v| value_name(&v).into()),
+            "forward_speed" => self.forward_speed.map(toml::Value::Float),
+            _ => unreachable!("MODEL_FLAGS names no flag {id}"),
+        }
     }
 
     /// The config file (or the defaults) with these flags and N applied,
@@ -399,5 +435,51 @@ pub fn refuse_existing(paths: &[PathBuf], force: bool) -> gpu_align::Result<()> 
             ),
         }),
         _ => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::{Args as _, FromArgMatches};
+
+    /// `MODEL_FLAGS` and `ArenaArgs`' flags are the same set, each row
+    /// spelt as clap spells it, and each flag given becomes the setting of
+    /// its key, named by its flag.
+    #[test]
+    fn every_model_flag_is_one_row_of_model_flags() {
+        let command = super::ArenaArgs::augment_args(clap::Command::new("model"));
+        let mut ids: Vec<&str> = command
+            .get_arguments()
+            .map(|a| a.get_id().as_str())
+            .filter(|&id| id != "config")
+            .collect();
+        ids.sort_unstable();
+        let mut rows: Vec<&str> = super::MODEL_FLAGS.iter().map(|f| f.id).collect();
+        rows.sort_unstable();
+        assert_eq!(ids, rows);
+        for f in &super::MODEL_FLAGS {
+            let arg = command
+                .get_arguments()
+                .find(|a| a.get_id() == f.id)
+                .unwrap();
+            assert_eq!(arg.get_long(), Some(f.flag));
+            let value = arg
+                .get_possible_values()
+                .first()
+                .map_or("1".to_owned(), |v| v.get_name().to_owned());
+            let flag = format!("--{}", f.flag);
+            let matches = command
+                .clone()
+                .try_get_matches_from(["model", flag.as_str(), value.as_str()])
+                .unwrap();
+            let settings = super::ArenaArgs::from_arg_matches(&matches)
+                .unwrap()
+                .settings();
+            assert_eq!(settings.len(), 1, "{flag}");
+            assert_eq!(
+                (settings[0].key.as_str(), settings[0].flag),
+                (f.key, Some(f.flag))
+            );
+        }
     }
 }

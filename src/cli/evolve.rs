@@ -14,28 +14,26 @@ use gpu_align::evolution::{Evaluators, Evolution, Report};
 use gpu_align::{Config, Error};
 
 /// Flags that would change a run, which `--resume` takes from the run
-/// directory instead: the GA's and every model flag (each by name, so
-/// that clap's refusal names it; a test walks `ModelArgs` and fails on a
-/// model flag missing here). `--generations` may come with `--resume`:
-/// it extends the run.
-const RUN_FLAGS: [&str; 16] = [
-    "groups",
-    "start",
-    "population",
-    "trials",
-    "seed",
-    "runs",
-    "out",
-    "robots",
-    "config",
-    "layout",
-    "medium",
-    "message",
-    "heading_noise",
-    "steps",
-    "motion",
-    "forward_speed",
-];
+/// directory instead: the GA's, N, --config and every model flag of
+/// `MODEL_FLAGS` (by clap id, so that clap's refusal names it; a test
+/// walks `ModelArgs` and fails on a model flag missing here).
+/// `--generations` may come with `--resume`: it extends the run.
+fn run_flags() -> Vec<&'static str> {
+    let run = [
+        "groups",
+        "start",
+        "population",
+        "trials",
+        "seed",
+        "runs",
+        "out",
+        "robots",
+        "config",
+    ];
+    run.into_iter()
+        .chain(super::args::MODEL_FLAGS.iter().map(|f| f.id))
+        .collect()
+}
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -66,7 +64,7 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Continue the run in DIR from its last checkpoint, with its own config.
-    #[arg(long, value_name = "DIR", conflicts_with_all = RUN_FLAGS)]
+    #[arg(long, value_name = "DIR", conflicts_with_all = run_flags())]
     resume: Option<PathBuf>,
     /// No progress bar or log lines.
     #[arg(long, short)]
