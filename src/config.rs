@@ -526,7 +526,8 @@ impl Config {
     /// refusal names the key, and the flag where one set it; a setting
     /// that would change nothing (`Config::inert`) is refused too.
     pub fn resolve(&self, settings: &[Setting]) -> Result<Config> {
-        let mut table = toml::Table::try_from(self).expect("a Config serialises to a table");
+        let base = toml::Table::try_from(self).expect("a Config serialises to a table");
+        let mut table = base.clone();
         for setting in settings {
             setting.apply(&mut table)?;
         }
@@ -564,11 +565,7 @@ impl Config {
         })?;
         for s in settings {
             if let Some(why) = config.inert(&s.key) {
-                let unchanged = s.flag.is_none()
-                    && toml::Table::try_from(self)
-                        .ok()
-                        .and_then(|t| lookup(&t, &s.key).cloned())
-                        .is_some_and(|v| v == s.value);
+                let unchanged = s.flag.is_none() && lookup(&base, &s.key) == Some(&s.value);
                 if !unchanged {
                     return Err(s.refusal(&format!("has no effect: {}", why)));
                 }
@@ -657,8 +654,8 @@ impl Arena {
         }
         let drives = self.motion == Motion::Drive;
         // V = f32(f · v_max · dt), a step's forward move (SPEC §10).
-        let moves = (self.forward_speed * self.max_wheel_speed_m_s * self.dt_s) as f32 > 0.0;
-        if fitness.measure == FitnessMeasure::Flock && !(drives && moves) {
+        let step_m = (self.forward_speed * self.max_wheel_speed_m_s * self.dt_s) as f32;
+        if fitness.measure == FitnessMeasure::Flock && !(drives && step_m > 0.0) {
             return Err(Error::config(
                 "fitness.measure",
                 format!(
@@ -666,7 +663,7 @@ impl Arena {
                      V = f32(arena.forward_speed · arena.max_wheel_speed_m_s · arena.dt_s) > 0, \
                      got motion {} and V = {}",
                     self.motion.name(),
-                    (self.forward_speed * self.max_wheel_speed_m_s * self.dt_s) as f32
+                    step_m
                 ),
             ));
         }

@@ -98,17 +98,8 @@ pub struct StreamedFile {
 }
 
 impl StreamedFile {
-    /// Starts the file at `path`, which must not exist unless `replace`.
-    pub fn create(path: &Path, replace: bool) -> Result<StreamedFile> {
-        if !replace && path.exists() {
-            return Err(Error::Io {
-                path: path.to_owned(),
-                error: std::io::Error::new(
-                    std::io::ErrorKind::AlreadyExists,
-                    "already exists (pass --force to replace it)",
-                ),
-            });
-        }
+    /// Starts the file that `commit` puts at `path`.
+    pub fn create(path: &Path) -> Result<StreamedFile> {
         let temporary = temporary_path(path);
         let file = File::create(&temporary).map_err(Error::io(&temporary))?;
         Ok(StreamedFile {

@@ -264,7 +264,8 @@ impl OutputArgs {
         if let Some(bytes) = most_bytes {
             check_space(path, bytes, what)?;
         }
-        Ok(Output::File(StreamedFile::create(path, self.force)?))
+        refuse_existing(std::slice::from_ref(path), self.force)?;
+        Ok(Output::File(StreamedFile::create(path)?))
     }
 
     /// Where the output goes, for messages.

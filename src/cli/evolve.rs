@@ -85,14 +85,15 @@ pub struct Args {
 
 impl Args {
     fn config(&self) -> gpu_align::Result<Config> {
-        if let (Some(_), Some(path)) = (self.model.robots, &self.model.arena.config) {
-            let file = Config::read(path)?;
-            if file.ga.curriculum.is_some() || !file.fitness.robots.is_empty() {
-                return Err(gpu_align::Error::Config {
-                    key: "robots".into(),
-                    message: "the config evolves at several sizes (ga.curriculum or fitness.robots); set arena.robots there instead".into(),
-                });
-            }
+        // The file (or the defaults) read once: N and --groups look at it.
+        let file = self.model.arena.base_over(Config::default(), None)?;
+        if self.model.robots.is_some()
+            && (file.ga.curriculum.is_some() || !file.fitness.robots.is_empty())
+        {
+            return Err(gpu_align::Error::Config {
+                key: "robots".into(),
+                message: "the config evolves at several sizes (ga.curriculum or fitness.robots); set arena.robots there instead".into(),
+            });
         }
         let mut settings = vec![];
         if let Some(trials) = self.trials {
@@ -121,11 +122,7 @@ impl Args {
         }
         if let Some(groups) = self.groups {
             // G = population × trials, with the trials of the flag or the file.
-            let trials = match (self.trials, &self.model.arena.config) {
-                (Some(trials), _) => trials,
-                (None, Some(path)) => Config::read(path)?.fitness.trials,
-                (None, None) => Config::default().fitness.trials,
-            };
+            let trials = self.trials.unwrap_or(file.fitness.trials);
             if trials == 0 || groups % trials != 0 {
                 return Err(gpu_align::Error::Config {
                     key: "groups".into(),
@@ -140,9 +137,13 @@ impl Args {
                 i64::from(groups / trials),
             ));
         }
-        self.model
-            .arena
-            .config_with_settings(self.model.robots, &settings)
+        let base = match self.model.robots {
+            Some(n) => file.with_robots(n),
+            None => file,
+        };
+        let mut all = self.model.arena.settings();
+        all.extend(settings);
+        base.resolve(&all)
     }
 
     fn seeds(&self) -> gpu_align::Result<Vec<u32>> {

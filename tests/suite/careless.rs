@@ -23,32 +23,20 @@ fn fresh(name: &str) -> PathBuf {
 /// `gpu-align config`'s output with `edits` (`key = value` lines under
 /// their section) applied: the cfg(…) of the issue.
 fn config_file(name: &str, edits: &[(&str, &str)]) -> PathBuf {
-    let mut config = Config::default();
-    let table: toml::Table = edits
-        .iter()
-        .map(|(k, v)| {
-            (
-                k.to_string(),
-                v.parse::<toml::Value>()
-                    .unwrap_or_else(|_| toml::Value::String(v.to_string())),
-            )
-        })
-        .collect();
-    for (key, value) in &table {
+    let mut table = toml::Table::try_from(Config::default()).unwrap();
+    for (key, value) in edits {
         let (section, field) = key.split_once('.').unwrap();
-        let mut t = toml::Table::try_from(&config).unwrap();
-        t[section]
+        // A number as a number, a name as a string; valid or not, as a user edits it.
+        let value = value
+            .parse::<toml::Value>()
+            .unwrap_or_else(|_| toml::Value::String(value.to_string()));
+        table[section]
             .as_table_mut()
             .unwrap()
-            .insert(field.into(), value.clone());
-        // Written as given, valid or not: the file is what a user edits.
-        config = match toml::Value::Table(t.clone()).try_into() {
-            Ok(c) => c,
-            Err(_) => panic!("{key} = {value} does not deserialise"),
-        };
+            .insert(field.into(), value);
     }
     let path = fresh(name).with_extension("toml");
-    std::fs::write(&path, toml::to_string(&config).unwrap()).unwrap();
+    std::fs::write(&path, toml::to_string(&table).unwrap()).unwrap();
     path
 }
 
