@@ -42,6 +42,21 @@ pub fn nearest_sensor(phi: f32, bearings: &[f32; 8]) -> u32 {
     best
 }
 
+/// `nearest_sensor` lane by lane, in selects that vectorise.
+#[inline(always)]
+fn nearest_sensors(phi: F32s, bearings: &[f32; 8]) -> U32s {
+    let arc = |b: f32| phi.map(|p| crate::model::metrics::angular_distance(p, b));
+    let mut best = U32s::splat(0);
+    let mut best_d = arc(bearings[0]);
+    for (i, &b) in bearings.iter().enumerate().skip(1) {
+        let d = arc(b);
+        let closer = d.lt(best_d);
+        best = closer.select_u32(U32s::splat(i as u32), best);
+        best_d = closer.select(d, best_d);
+    }
+    best
+}
+
 /// 4/π as an f32 constant (SPEC §3 "Heading messages").
 pub const FOUR_OVER_PI: f32 = (4.0 / std::f64::consts::PI) as f32;
 
@@ -60,6 +75,24 @@ pub fn heading_message(sender: f32, receiver: f32, noise: f32) -> u32 {
     }
     let k = ((delta * FOUR_OVER_PI).floor() as u32).min(7);
     k ^ (k >> 1)
+}
+
+/// `heading_message` lane by lane: each loop runs as selects while some
+/// lane still needs it, so every lane takes the scalar function's steps.
+#[inline(always)]
+fn heading_messages(sender: F32s, receiver: F32s, noise: F32s) -> U32s {
+    let mut delta = ((sender - receiver) + noise) + F32s::splat(FRAC_PI_8);
+    let tau = F32s::splat(TAU);
+    while delta.lt(F32s::splat(0.0)).any() {
+        delta = delta.lt(F32s::splat(0.0)).select(delta + tau, delta);
+    }
+    while delta.ge(tau).any() {
+        delta = delta.ge(tau).select(delta - tau, delta);
+    }
+    U32s(each(|l| {
+        let k = ((delta.0[l] * FOUR_OVER_PI).floor() as u32).min(7);
+        k ^ (k >> 1)
+    }))
 }
 
 /// n_h of SPEC §3 from `pair_draw(key, t, r, s).w`.
@@ -105,11 +138,8 @@ pub(in crate::cpu) fn carried<const HEADING: bool>(
     if !HEADING {
         return sent;
     }
-    let sender = sender();
-    U32s(each(|l| {
-        let noise = compass_noise(params, c.heading_draw.0[l]);
-        heading_message(sender.0[l], receiver.0[l], noise)
-    }))
+    let noise = c.heading_draw.map_f32(|w| compass_noise(params, w));
+    heading_messages(sender(), receiver, noise)
 }
 
 /// Sets every robot's `sensors`, `senders` and latched `message_in` for step `t` from
@@ -274,9 +304,7 @@ impl Heard {
     /// A received signal's sensor bit and sender bit.
     #[inline(always)]
     fn light(&mut self, params: &Params, received: Mask, phi: F32s, sender_bit: U32s) {
-        let sensor = U32s(each(|l| {
-            nearest_sensor(phi.0[l], &params.sensor_bearing_rad)
-        }));
+        let sensor = nearest_sensors(phi, &params.sensor_bearing_rad);
         let none = U32s::splat(0);
         self.sensors = self.sensors | received.select_u32(sensor.map(|k| 1 << k), none);
         self.senders = self.senders | received.select_u32(sender_bit, none);

@@ -10,7 +10,7 @@
 
 use super::channel::{carried, drowned, wrap_pi, Candidate, Heard};
 use super::kinematics::noisy_command;
-use super::lanes::{each, F32s, Mask, U32s, LANES};
+use super::lanes::{each, Bits, F32s, Mask, U32s, LANES};
 use super::random::{pair_draws, KeyLanes};
 use super::robot::RobotLanes;
 use crate::model::motion::{self, Offset, Point};
@@ -62,18 +62,25 @@ impl Entry {
 
 /// The robots near each of LANES lanes, in entries side by side.
 pub trait Near {
+    /// Whether each lane's entries come nearest first (by the d2 of
+    /// `motion::distance2` from the lane's own centre, entries past its
+    /// list `far()`): the channel then stops a search at the first entry
+    /// past its reach in every lane.
+    const NEAREST_FIRST: bool = false;
     fn entries(&self) -> usize;
     fn entry(&self, e: usize) -> Entry;
 }
 
-/// A candidate of pass 1 and where its sender stands.
+/// An entry as each lane's receiver sees it, then (where it is a
+/// candidate of pass 1) what pass 2 reads of it.
 #[derive(Clone, Copy, Default)]
 pub struct Seen {
-    pub candidate: Candidate,
+    pub index: U32s,
     pub dx: F32s,
     pub dy: F32s,
     pub d2: F32s,
     pub d: F32s,
+    pub candidate: Candidate,
 }
 
 fn centre(robot: &RobotLanes, l: usize) -> Point {
@@ -83,38 +90,57 @@ fn centre(robot: &RobotLanes, l: usize) -> Point {
     }
 }
 
+/// How far past a candidate's d2 an occluder's d2 can be: a robot hiding
+/// s from r stands within √(d² + R²) of r (its projection below d, its
+/// distance from the segment below R), and the f32 rounding of p, q and
+/// d2 is some ulps of that, far below this slack.
+const OCCLUDER_SLACK: f32 = 1.001;
+
 /// Sets `me`'s `sensors`, `senders` and latched `message_in` for step `t`
 /// (SPEC §10 "Geometry, per step", then SPEC §3): `receivers` are the
 /// lanes' robots, `near` what each lane's list holds, `my_slot` each
 /// lane's own slot. `scratch` holds a `Seen` per entry.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn receive<const HEADING: bool>(
+pub fn receive<const HEADING: bool, N: Near>(
     params: &Params,
     keys: &KeyLanes,
     t: u32,
     receivers: U32s,
     my_slot: U32s,
     me: &mut RobotLanes,
-    near: &impl Near,
+    near: &N,
     scratch: &mut [Seen],
 ) {
     let range = F32s::splat(params.range_m);
+    let hear2 = F32s::splat(params.hear2_m2);
     let entries = near.entries();
+    let scratch = &mut scratch[..entries];
+    // Every entry's offset from each lane's receiver, once: as a sender
+    // and as an occluder of the others.
+    for (e, seen) in scratch.iter_mut().enumerate() {
+        let s = near.entry(e);
+        let offsets: [Offset; LANES] = each(|l| Offset::between(centre(me, l), s.at(l)));
+        *seen = Seen {
+            index: s.index,
+            dx: F32s(each(|l| offsets[l].dx)),
+            dy: F32s(each(|l| offsets[l].dy)),
+            d2: F32s(each(|l| offsets[l].d2)),
+            ..Seen::default()
+        };
+    }
     // Pass 1: candidates (emitting, in range with distance noise, in
     // sight), and per lane which slots hold one or more than one.
     let mut seen = U32s::splat(0);
     let mut collided = U32s::splat(0);
-    for (e, kept) in scratch[..entries].iter_mut().enumerate() {
-        kept.candidate.mask = Mask::splat(false);
+    for e in 0..entries {
+        let Seen { dx, dy, d2, .. } = scratch[e];
+        if N::NEAREST_FIRST && d2.ge(hear2).all() {
+            break;
+        }
         let s = near.entry(e);
         let emitting = s.emitting & !s.index.eq(receivers);
-        if !emitting.any() {
-            continue;
-        }
-        let offsets: [Offset; LANES] = each(|l| Offset::between(centre(me, l), s.at(l)));
-        let d2 = F32s(each(|l| offsets[l].d2));
-        let close = emitting & d2.lt(F32s::splat(params.hear2_m2));
+        let close = emitting & d2.lt(hear2);
         if !close.any() {
             continue;
         }
@@ -124,40 +150,37 @@ pub fn receive<const HEADING: bool>(
         let mut mask = close & (d + noise).lt(range);
         // Occlusion, only where s is still a candidate: `Offset::hidden_by`
         // lane by lane, the same operations in the same order.
-        let (dx, dy) = (F32s(each(|l| offsets[l].dx)), F32s(each(|l| offsets[l].dy)));
         let shadow = d2 * params.body_radius2_m2;
-        for k in 0..entries {
-            if !mask.any() {
+        let reach2 = (d2 + params.body_radius2_m2) * OCCLUDER_SLACK;
+        let (zero, me_, s_) = (F32s::splat(0.0), receivers, s.index);
+        let mut live = Bits::from_mask(mask);
+        for other in scratch.iter() {
+            if !live.any() || N::NEAREST_FIRST && !(Bits::le(other.d2, reach2) & live).any() {
                 break;
             }
-            let other = near.entry(k);
-            let third = !other.index.eq(receivers) & !other.index.eq(s.index);
-            let (ex, ey) = (other.x - me.x, other.y - me.y);
+            let third = Bits::ne(other.index, me_) & Bits::ne(other.index, s_);
+            let (ex, ey) = (other.dx, other.dy);
             let p = ex * dx + ey * dy;
             let q = ex * dy - ey * dx;
-            let hidden = third & p.gt(F32s::splat(0.0)) & p.lt(d2) & (q * q).lt(shadow);
-            mask = mask & !hidden;
+            let hidden = third & Bits::lt(zero, p) & Bits::lt(p, d2) & Bits::lt(q * q, shadow);
+            live = live.and_not(hidden);
         }
+        mask = live.to_mask();
         let bit = s.slot.map(|k| 1 << k);
         collided = collided | mask.select_u32(seen & bit, U32s::splat(0));
         seen = seen | mask.select_u32(bit, U32s::splat(0));
-        *kept = Seen {
-            candidate: Candidate {
-                mask,
-                bearing_draw: x,
-                loss_draw: z,
-                heading_draw: if HEADING { w } else { U32s::splat(0) },
-            },
-            dx,
-            dy,
-            d2,
-            d,
+        scratch[e].d = d;
+        scratch[e].candidate = Candidate {
+            mask,
+            bearing_draw: x,
+            loss_draw: z,
+            heading_draw: if HEADING { w } else { U32s::splat(0) },
         };
     }
 
     // Pass 2: the nearest received (smallest d2, then lower index) sets the message.
     let mut heard = Heard::new(me.message_in);
-    for (e, kept) in scratch[..entries].iter().enumerate() {
+    for (e, kept) in scratch.iter().enumerate() {
         let c = kept.candidate;
         if !c.mask.any() {
             continue;
@@ -184,20 +207,20 @@ pub fn receive<const HEADING: bool>(
 /// `receive` for the message kind of `params`, chosen once a call.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn receive_any(
+pub fn receive_any<N: Near>(
     params: &Params,
     keys: &KeyLanes,
     t: u32,
     receivers: U32s,
     my_slot: U32s,
     me: &mut RobotLanes,
-    near: &impl Near,
+    near: &N,
     scratch: &mut [Seen],
 ) {
     if params.message == MESSAGE_HEADING {
-        receive::<true>(params, keys, t, receivers, my_slot, me, near, scratch)
+        receive::<true, N>(params, keys, t, receivers, my_slot, me, near, scratch)
     } else {
-        receive::<false>(params, keys, t, receivers, my_slot, me, near, scratch)
+        receive::<false, N>(params, keys, t, receivers, my_slot, me, near, scratch)
     }
 }
 

@@ -206,7 +206,9 @@ impl CpuEvaluator {
     /// under drive, the static earshot under spin.
     fn group_trial<'m>(&'m self, network: &Network, key: TrialKey) -> Box<dyn GroupTrial + 'm> {
         if self.model.drives() {
-            Box::new(swarm::drive::DriveSwarm::new(&self.model, network, key))
+            Box::new(swarm::drive::DriveSwarm::new(
+                self.simd,
+                &self.model, network, key))
         } else {
             Box::new(swarm::SwarmTrial::new(self.simd, &self.model, network, key))
         }

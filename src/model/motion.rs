@@ -215,17 +215,33 @@ pub fn not_alone(params: &Params, centres: &[Point]) -> f32 {
 pub struct Cells {
     cell_m: f32,
     mask: u32,
-    /// Bucket b's robots are `members[starts[b]..starts[b + 1]]`.
+    /// Bucket b's robots are `members[starts[b]..starts[b + 1]]`, and
+    /// their centres `points[…]` beside them.
     starts: Vec<u32>,
     members: Vec<u32>,
+    points: Vec<Point>,
 }
 
-/// The most robots the 3 × 3 cells around a point can list: discs of
-/// radius R that never overlap fill at most the hexagonal packing's share
-/// π/√12 of the cells' area, and the buckets that other cells share add
-/// about one a bucket.
+/// The skin of the swarm mapping's neighbour lists under drive: a list
+/// holds the robots within `cell_m` + skin of a robot when it is built and
+/// serves every step until some robot has moved half the skin from where it
+/// stood then (a Verlet list). About 16 steps' travel, between 5 % and
+/// 25 % of `cell_m`.
+pub fn list_skin_m(params: &Params) -> f32 {
+    (16.0 * params.step_m).clamp(0.05 * params.cell_m, 0.25 * params.cell_m)
+}
+
+/// The cell size and reach of those lists.
+pub fn list_reach_m(params: &Params) -> f32 {
+    params.cell_m + list_skin_m(params)
+}
+
+/// The most robots the 3 × 3 cells of `list_reach_m` around a point can
+/// list: discs of radius R that never overlap fill at most the hexagonal
+/// packing's share π/√12 of the cells' area, and the buckets that other
+/// cells share add about one a bucket.
 pub fn most_around(params: &Params) -> u64 {
-    let area = 9.0 * (params.cell_m as f64).powi(2);
+    let area = 9.0 * (list_reach_m(params) as f64).powi(2);
     let packed = area / (12f64.sqrt() * params.body_radius2_m2 as f64);
     (packed.ceil() as u64 + 9).min(params.robots as u64)
 }
@@ -257,13 +273,20 @@ fn bucket_of(cx: i32, cy: i32, mask: u32) -> u32 {
 }
 
 impl Cells {
+    /// Cells of `params.cell_m`.
     pub fn new(params: &Params) -> Cells {
-        let b = buckets(params.robots);
+        Cells::sized(params.robots, params.cell_m)
+    }
+
+    /// Cells of `cell_m` for `robots`.
+    pub fn sized(robots: u32, cell_m: f32) -> Cells {
+        let b = buckets(robots);
         Cells {
-            cell_m: params.cell_m,
+            cell_m,
             mask: b - 1,
             starts: vec![0; b as usize + 1],
-            members: vec![0; params.robots as usize],
+            members: vec![0; robots as usize],
+            points: vec![Point::default(); robots as usize],
         }
     }
 
@@ -289,6 +312,7 @@ impl Cells {
         for (i, &p) in positions.iter().enumerate() {
             let b = self.bucket(p) as usize;
             self.members[next[b] as usize] = i as u32;
+            self.points[next[b] as usize] = p;
             next[b] += 1;
         }
     }
@@ -313,15 +337,16 @@ impl Cells {
     /// Every robot of the 3 × 3 cells around `p` (and of any cell sharing
     /// their buckets), each once: a superset of those within `cell_m`.
     pub fn around(&self, p: Point) -> impl Iterator<Item = u32> + '_ {
-        self.around_buckets(p).flatten().copied()
+        self.around_buckets(p).flat_map(|(robots, _)| robots).copied()
     }
 
-    /// `around`, a bucket's robots at a time.
-    pub fn around_buckets(&self, p: Point) -> impl Iterator<Item = &[u32]> + '_ {
+    /// `around`, a bucket's robots at a time, with their centres.
+    pub fn around_buckets(&self, p: Point) -> impl Iterator<Item = (&[u32], &[Point])> + '_ {
         let (found, count) = self.buckets_around(p);
         (0..count).map(move |k| {
             let b = found[k] as usize;
-            &self.members[self.starts[b] as usize..self.starts[b + 1] as usize]
+            let members = self.starts[b] as usize..self.starts[b + 1] as usize;
+            (&self.members[members.clone()], &self.points[members])
         })
     }
 }

@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use super::TASK_BLOCKS;
 use crate::cpu::ctrnn::{self, NetworkLanes};
 use crate::cpu::drive::{self, Entry, Near, Seen};
-use crate::cpu::lanes::{each, F32s, Mask, U32s, LANES};
+use crate::cpu::lanes::{each, with_simd, F32s, Mask, Simd, U32s, LANES};
 use crate::cpu::random::{robot_draws, KeyLanes};
 use crate::cpu::robot::RobotLanes;
 use crate::cpu::GroupTrial;
@@ -20,27 +20,53 @@ use crate::model::motion::{self, Cells, Point};
 use crate::model::params::MEASURE_FLOCK;
 use crate::model::random::{initial_heading, slot};
 use crate::model::record::StepRecord;
-use crate::model::{Model, Network, TrialKey};
+use crate::model::{Model, Network, Params, TrialKey};
 
 /// What every robot sends and where it stands at the step's start, by
 /// index, and (once known) its proposal.
 #[derive(Default)]
 struct Snapshot {
     centres: Vec<Point>,
-    emitting: Vec<bool>,
-    slots: Vec<u32>,
-    messages: Vec<u32>,
-    headings: Vec<f32>,
+    sent: Vec<Sent>,
     proposals: Vec<Point>,
 }
 
+/// What a robot sends at a step, in one load: its heading, and
+/// `emitting | slot << 1 | message << 8`.
+#[derive(Clone, Copy)]
+struct Sent {
+    heading: f32,
+    signal: u32,
+}
+
+impl Sent {
+    fn new(emitting: bool, slot: u32, message: u32, heading: f32) -> Sent {
+        Sent {
+            heading,
+            signal: u32::from(emitting) | slot << 1 | message << 8,
+        }
+    }
+    fn emitting(self) -> bool {
+        self.signal & 1 != 0
+    }
+    fn slot(self) -> u32 {
+        (self.signal >> 1) & 0x7f
+    }
+    fn message(self) -> u32 {
+        self.signal >> 8
+    }
+}
+
 pub struct DriveSwarm<'m> {
+    simd: Simd,
     model: &'m Model,
     network: NetworkLanes,
     keys: KeyLanes,
     n: usize,
     blocks: Vec<RobotLanes>,
     cells: Cells,
+    /// The centres when the lists were last built.
+    built_at: Vec<Point>,
     snapshot: Snapshot,
     /// Each block's lists of the robots near its lanes, built once a step
     /// and read by the channel, the collisions and K.
@@ -50,64 +76,117 @@ pub struct DriveSwarm<'m> {
     fitness_sum: f32,
 }
 
-/// Each lane's robots of the 3 × 3 cells around its centre at the step's
-/// start (none for a lane past the last robot), and of those the ones
-/// close enough to be heard or to hide a sender (`motion::hearing_reach2`:
-/// a third of the 3 × 3 cells' robots, and the channel's cost goes as its
-/// square) and the ones close enough to block its move
-/// (`motion::blocker_reach2`).
+/// Each lane's robots within `motion::list_reach_m` of its centre when the
+/// lists were built (none for a lane past the last robot), ordered nearest
+/// first at the step's start. Of the longest lane's, `longest` lie within
+/// `cell_m` (the reach of every stage: a sender and its occluders, a
+/// blocker, a neighbour after the move; `Params::new`), `hearing` within
+/// `motion::hearing_reach2` and `blockers` within `motion::blocker_reach2`:
+/// the prefixes K, the channel and the collisions read.
 #[derive(Clone, Default)]
 struct Lists {
     lanes: [Vec<u32>; LANES],
     longest: usize,
-    hearing: [Vec<u32>; LANES],
-    longest_hearing: usize,
-    blockers: [Vec<u32>; LANES],
-    longest_blockers: usize,
+    hearing: usize,
+    blockers: usize,
 }
 
-/// The squared reaches of `Lists`' shorter lists.
+/// The squared reaches of `Lists`.
 struct Reaches {
+    built2: f32,
+    cell2: f32,
     hearing2: f32,
     blocker2: f32,
 }
 
-impl Lists {
-    fn fill(&mut self, cells: &Cells, centres: &[Point], block: usize, reach2: &Reaches) {
-        for l in 0..LANES {
-            let (list, hearing, blockers) = (
-                &mut self.lanes[l],
-                &mut self.hearing[l],
-                &mut self.blockers[l],
-            );
-            list.clear();
-            hearing.clear();
-            blockers.clear();
-            if let Some(&at) = centres.get(block * LANES + l) {
-                for bucket in cells.around_buckets(at) {
-                    list.extend_from_slice(bucket);
-                }
-                let within = |reach2: f32| {
-                    list.iter()
-                        .copied()
-                        .filter(move |&j| motion::distance2(at, centres[j as usize]) < reach2)
-                };
-                hearing.extend(within(reach2.hearing2));
-                blockers.extend(within(reach2.blocker2));
-            }
+impl Reaches {
+    fn new(params: &Params) -> Reaches {
+        Reaches {
+            built2: motion::list_reach_m(params).powi(2),
+            cell2: params.cell_m * params.cell_m,
+            hearing2: motion::hearing_reach2(params),
+            blocker2: motion::blocker_reach2(params),
         }
-        let longest = |lists: &[Vec<u32>; LANES]| lists.iter().map(Vec::len).max().unwrap_or(0);
-        self.longest = longest(&self.lanes);
-        self.longest_hearing = longest(&self.hearing);
-        self.longest_blockers = longest(&self.blockers);
     }
 }
 
-/// A block's lists (or its blockers) as `Near` entries, the robots
+/// (d2's bits, robot): keys that sort as the pairs (d2 ≥ 0, index) do.
+fn key(d2: f32, j: u32) -> u64 {
+    u64::from(d2.to_bits()) << 32 | u64::from(j)
+}
+
+impl Lists {
+    /// Lists every lane's robots of the cells within the lists' reach.
+    #[inline(always)]
+    fn build(&mut self, cells: &Cells, centres: &[Point], block: usize, reach: &Reaches) {
+        for l in 0..LANES {
+            let list = &mut self.lanes[l];
+            list.clear();
+            let Some(&at) = centres.get(block * LANES + l) else {
+                continue;
+            };
+            // Every robot of the cells is written, and kept where it is
+            // within reach: no branch on the distance.
+            let mut kept = 0;
+            for (robots, points) in cells.around_buckets(at) {
+                list.resize(kept + robots.len(), 0);
+                for (&j, &p) in robots.iter().zip(points) {
+                    list[kept] = j;
+                    kept += usize::from(motion::distance2(at, p) < reach.built2);
+                }
+            }
+            list.truncate(kept);
+        }
+    }
+
+    /// Orders every lane's list by d2 from its centre at the step's start,
+    /// and counts the prefixes. `keyed` is scratch. A list is in the last
+    /// step's order, nearly this one's, so an insertion sort is brief.
+    #[inline(always)]
+    fn order(&mut self, centres: &[Point], block: usize, reach: &Reaches, keyed: &mut Vec<u64>) {
+        let (mut longest, mut hearing, mut blockers) = (0, 0, 0);
+        for l in 0..LANES {
+            let list = &mut self.lanes[l];
+            let Some(&at) = centres.get(block * LANES + l) else {
+                continue;
+            };
+            keyed.clear();
+            keyed.extend(
+                list.iter()
+                    .map(|&j| key(motion::distance2(at, centres[j as usize]), j)),
+            );
+            insertion_sort(keyed);
+            for (j, &k) in list.iter_mut().zip(keyed.iter()) {
+                *j = k as u32;
+            }
+            let within = |reach2: f32| keyed.partition_point(|&k| k < key(reach2, 0));
+            longest = longest.max(within(reach.cell2));
+            hearing = hearing.max(within(reach.hearing2));
+            blockers = blockers.max(within(reach.blocker2));
+        }
+        self.longest = longest;
+        self.hearing = hearing;
+        self.blockers = blockers;
+    }
+}
+
+fn insertion_sort(keys: &mut [u64]) {
+    for i in 1..keys.len() {
+        let k = keys[i];
+        let mut j = i;
+        while j > 0 && keys[j - 1] > k {
+            keys[j] = keys[j - 1];
+            j -= 1;
+        }
+        keys[j] = k;
+    }
+}
+
+/// A block's lists (or a prefix of them) as `Near` entries, the robots
 /// standing at `centres`: the step's start, or (for K) the centres after it.
 struct CellLanes<'a> {
     lanes: &'a [Vec<u32>; LANES],
-    longest: usize,
+    entries: usize,
     snapshot: &'a Snapshot,
     centres: &'a [Point],
 }
@@ -116,7 +195,7 @@ impl<'a> CellLanes<'a> {
     fn lists(lists: &'a Lists, snapshot: &'a Snapshot, centres: &'a [Point]) -> Self {
         CellLanes {
             lanes: &lists.lanes,
-            longest: lists.longest,
+            entries: lists.longest,
             snapshot,
             centres,
         }
@@ -124,26 +203,22 @@ impl<'a> CellLanes<'a> {
 
     fn hearing(lists: &'a Lists, snapshot: &'a Snapshot) -> Self {
         CellLanes {
-            lanes: &lists.hearing,
-            longest: lists.longest_hearing,
-            snapshot,
-            centres: &snapshot.centres,
+            entries: lists.hearing,
+            ..Self::lists(lists, snapshot, &snapshot.centres)
         }
     }
 
     fn blockers(lists: &'a Lists, snapshot: &'a Snapshot) -> Self {
         CellLanes {
-            lanes: &lists.blockers,
-            longest: lists.longest_blockers,
-            snapshot,
-            centres: &snapshot.centres,
+            entries: lists.blockers,
+            ..Self::lists(lists, snapshot, &snapshot.centres)
         }
     }
 }
 
 impl Near for CellLanes<'_> {
     fn entries(&self) -> usize {
-        self.longest
+        self.entries
     }
 
     #[inline(always)]
@@ -158,10 +233,11 @@ impl Near for CellLanes<'_> {
             entry.index.0[l] = j;
             entry.x.0[l] = self.centres[j_].x;
             entry.y.0[l] = self.centres[j_].y;
-            entry.emitting.0[l] = s.emitting[j_];
-            entry.slot.0[l] = s.slots[j_];
-            entry.message.0[l] = s.messages[j_];
-            entry.heading.0[l] = s.headings[j_];
+            let sent = s.sent[j_];
+            entry.emitting.0[l] = sent.emitting();
+            entry.slot.0[l] = sent.slot();
+            entry.message.0[l] = sent.message();
+            entry.heading.0[l] = sent.heading;
             if let Some(p) = s.proposals.get(j_) {
                 entry.proposal_x.0[l] = p.x;
                 entry.proposal_y.0[l] = p.y;
@@ -176,6 +252,7 @@ impl Near for CellLanes<'_> {
 struct Gathered<'a>(&'a [Entry]);
 
 impl Near for Gathered<'_> {
+    const NEAREST_FIRST: bool = true;
     fn entries(&self) -> usize {
         self.0.len()
     }
@@ -187,7 +264,7 @@ impl Near for Gathered<'_> {
 }
 
 impl<'m> DriveSwarm<'m> {
-    pub fn new(model: &'m Model, network: &Network, key: TrialKey) -> Self {
+    pub fn new(simd: Simd, model: &'m Model, network: &Network, key: TrialKey) -> Self {
         let n = model.params.robots as usize;
         let centres = model.start_centres();
         let blocks = (0..n.div_ceil(LANES))
@@ -202,6 +279,7 @@ impl<'m> DriveSwarm<'m> {
             })
             .collect();
         DriveSwarm {
+            simd,
             model,
             network: NetworkLanes::new(&[network; LANES]),
             keys: KeyLanes {
@@ -210,17 +288,14 @@ impl<'m> DriveSwarm<'m> {
             },
             n,
             blocks,
-            cells: Cells::new(&model.params),
+            cells: Cells::sized(n as u32, motion::list_reach_m(&model.params)),
+            built_at: vec![],
             snapshot: Snapshot::default(),
             lists: vec![Lists::default(); n.div_ceil(LANES)],
             motor_draws: vec![],
             half: vec![],
             fitness_sum: 0.0,
         }
-    }
-
-    fn robots(b: usize) -> U32s {
-        U32s(each(|l| (b * LANES + l) as u32))
     }
 
     /// The centres, in robot order.
@@ -242,74 +317,66 @@ impl<'m> DriveSwarm<'m> {
             .collect()
     }
 
+    /// Whether the lists must be built afresh before a step from
+    /// `centres`: at the start, and once a robot has moved 0.4995 of the
+    /// skin from where it stood when they were built (two robots then
+    /// closed in by under the skin, and the lists still hold every robot
+    /// within `cell_m`; the 0.1 % spare is far above f32's rounding).
+    fn lists_moved(&self, centres: &[Point]) -> bool {
+        if self.built_at.is_empty() {
+            return true;
+        }
+        let limit = 0.4995 * f64::from(motion::list_skin_m(&self.model.params));
+        let moved2 = |(a, b): (&Point, &Point)| {
+            (f64::from(a.x) - f64::from(b.x)).powi(2) + (f64::from(a.y) - f64::from(b.y)).powi(2)
+        };
+        centres.iter().zip(&self.built_at).map(moved2).fold(0.0, f64::max) >= limit * limit
+    }
+
     /// Step `t` (SPEC §10), robots only.
     fn move_robots(&mut self, t: u32) {
-        let params = &self.model.params;
-        let n = self.n;
+        let (simd, params, n) = (self.simd, &self.model.params, self.n);
         // What every robot sends and where it stands, before anyone moves.
         let centres = self.centres();
-        self.cells.fill(&centres);
+        let rebuild = self.lists_moved(&centres);
+        if rebuild {
+            self.cells.fill(&centres);
+            self.built_at.clone_from(&centres);
+        }
         let mut s = std::mem::take(&mut self.snapshot);
-        s.emitting.clear();
-        s.slots.clear();
-        s.messages.clear();
-        s.headings.clear();
+        s.sent.clear();
         s.proposals.clear();
         self.motor_draws.clear();
         for (b, block) in self.blocks.iter().enumerate() {
-            let [x, y, _, _] = robot_draws(&self.keys, t, Self::robots(b));
+            let [x, y, _, _] = robot_draws(&self.keys, t, robots(b));
             self.motor_draws.push(x);
-            s.emitting.extend(block.emitting.0);
-            s.slots.extend(y.0.map(slot));
-            s.messages.extend(block.message_out.0);
-            s.headings.extend(block.heading.0);
+            s.sent.extend((0..LANES).map(|l| {
+                let (message, heading) = (block.message_out.0[l], block.heading.0[l]);
+                Sent::new(block.emitting.0[l], slot(y.0[l]), message, heading)
+            }));
         }
         s.centres = centres;
-        let cells = &self.cells;
-        let reach2 = Reaches {
-            hearing2: motion::hearing_reach2(params),
-            blocker2: motion::blocker_reach2(params),
-        };
+        let (cells, reach) = (rebuild.then_some(&self.cells), Reaches::new(params));
         self.lists
-            .par_iter_mut()
+            .par_chunks_mut(TASK_BLOCKS)
             .enumerate()
-            .for_each(|(b, lists)| lists.fill(cells, &s.centres, b, &reach2));
-        let (keys, net, lists) = (&self.keys, &self.network, &self.lists);
+            .for_each(|(k, lists)| fill(simd, cells, &s.centres, k * TASK_BLOCKS, lists, &reach));
         // Channel, network, proposals.
-        let snapshot = &s;
+        let step = Step {
+            params,
+            keys: &self.keys,
+            network: &self.network,
+            snapshot: &s,
+            t,
+        };
         let proposals: Vec<(F32s, F32s)> = self
             .blocks
             .par_chunks_mut(TASK_BLOCKS)
             .zip(self.motor_draws.par_chunks(TASK_BLOCKS))
-            .zip(lists.par_chunks(TASK_BLOCKS))
+            .zip(self.lists.par_chunks(TASK_BLOCKS))
             .enumerate()
             .flat_map_iter(|(k, ((blocks, draws), lists))| {
-                let longest = lists.iter().map(|l| l.longest_hearing).max().unwrap_or(0);
-                let mut scratch = vec![Seen::default(); longest];
-                let mut gathered = Vec::with_capacity(longest);
-                let mut out = Vec::with_capacity(blocks.len());
-                for (i, ((block, &x), lists)) in blocks.iter_mut().zip(draws).zip(lists).enumerate()
-                {
-                    let b = k * TASK_BLOCKS + i;
-                    let cells = CellLanes::hearing(lists, snapshot);
-                    gathered.clear();
-                    gathered.extend((0..cells.entries()).map(|e| cells.entry(e)));
-                    let near = Gathered(&gathered);
-                    let my_slot = U32s(each(|l| snapshot.slots[b * LANES + l]));
-                    drive::receive_any(
-                        params,
-                        keys,
-                        t,
-                        Self::robots(b),
-                        my_slot,
-                        block,
-                        &near,
-                        &mut scratch,
-                    );
-                    ctrnn::update(params, net, block);
-                    out.push(drive::propose(params, block, x));
-                }
-                out
+                think(simd, &step, k * TASK_BLOCKS, blocks, draws, lists)
             })
             .collect();
         s.proposals = proposals
@@ -326,15 +393,13 @@ impl<'m> DriveSwarm<'m> {
         // of the robots close enough to block.
         let snapshot = &s;
         self.blocks
-            .par_iter_mut()
-            .zip(proposals.par_iter())
-            .zip(lists.par_iter())
+            .par_chunks_mut(TASK_BLOCKS)
+            .zip(proposals.par_chunks(TASK_BLOCKS))
+            .zip(self.lists.par_chunks(TASK_BLOCKS))
             .enumerate()
-            .for_each(|(b, ((block, &(px, py)), lists))| {
-                let near = CellLanes::blockers(lists, snapshot);
-                let blocked = drive::blocked(params, Self::robots(b), px, py, &near);
-                let real = Mask(each(|l| b * LANES + l < n));
-                drive::settle(block, px, py, blocked & real);
+            .for_each(|(k, ((blocks, proposals), lists))| {
+                let first = k * TASK_BLOCKS;
+                settle(simd, params, snapshot, n, first, blocks, proposals, lists)
             });
         self.snapshot = s;
     }
@@ -346,20 +411,164 @@ impl<'m> DriveSwarm<'m> {
         let (params, n, snapshot) = (&self.model.params, self.n, &self.snapshot);
         let count: usize = self
             .blocks
-            .par_iter()
-            .zip(self.lists.par_iter())
+            .par_chunks(TASK_BLOCKS)
+            .zip(self.lists.par_chunks(TASK_BLOCKS))
             .enumerate()
-            .map(|(b, (block, lists))| {
-                let near = CellLanes::lists(lists, snapshot, &centres);
-                let found = drive::not_alone(params, Self::robots(b), block.x, block.y, &near);
-                (0..LANES)
-                    .filter(|&l| found.0[l] && b * LANES + l < n)
-                    .count()
+            .map(|(k, (blocks, lists))| {
+                let near = Neighbours {
+                    snapshot,
+                    centres: &centres,
+                };
+                not_alone(self.simd, params, &near, n, k * TASK_BLOCKS, blocks, lists)
             })
             .sum();
         motion::share_not_alone(n, count)
     }
 }
+
+/// What every block reads at a step.
+struct Step<'a> {
+    params: &'a Params,
+    keys: &'a KeyLanes,
+    network: &'a NetworkLanes,
+    snapshot: &'a Snapshot,
+    t: u32,
+}
+
+/// The robots of K's lists, at the centres after the step.
+struct Neighbours<'a> {
+    snapshot: &'a Snapshot,
+    centres: &'a [Point],
+}
+
+fn robots(b: usize) -> U32s {
+    U32s(each(|l| (b * LANES + l) as u32))
+}
+
+/// Each block's lists, the blocks from `first_block` on: built afresh
+/// from `cells` where given, then ordered.
+#[inline(always)]
+fn fill_inline(
+    cells: Option<&Cells>,
+    centres: &[Point],
+    first_block: usize,
+    lists: &mut [Lists],
+    reach: &Reaches,
+) {
+    let mut keyed = Vec::new();
+    for (b, lists) in lists.iter_mut().enumerate() {
+        if let Some(cells) = cells {
+            lists.build(cells, centres, first_block + b, reach);
+        }
+        lists.order(centres, first_block + b, reach, &mut keyed);
+    }
+}
+
+/// The channel, the network and the proposals of the blocks from
+/// `first_block` on, their motor draws `draws`.
+#[inline(always)]
+fn think_inline(
+    step: &Step,
+    first_block: usize,
+    blocks: &mut [RobotLanes],
+    draws: &[U32s],
+    lists: &[Lists],
+) -> Vec<(F32s, F32s)> {
+    let (params, snapshot) = (step.params, step.snapshot);
+    let longest = lists.iter().map(|l| l.hearing).max().unwrap_or(0);
+    let mut scratch = vec![Seen::default(); longest];
+    let mut gathered = Vec::with_capacity(longest);
+    let mut out = Vec::with_capacity(blocks.len());
+    for (i, ((block, &x), lists)) in blocks.iter_mut().zip(draws).zip(lists).enumerate() {
+        let b = first_block + i;
+        let cells = CellLanes::hearing(lists, snapshot);
+        gathered.clear();
+        gathered.extend((0..cells.entries()).map(|e| cells.entry(e)));
+        let near = Gathered(&gathered);
+        let my_slot = U32s(each(|l| snapshot.sent.get(b * LANES + l).map_or(0, |s| s.slot())));
+        let (keys, t) = (step.keys, step.t);
+        drive::receive_any(params, keys, t, robots(b), my_slot, block, &near, &mut scratch);
+        ctrnn::update(params, step.network, block);
+        out.push(drive::propose(params, block, x));
+    }
+    out
+}
+
+/// Settles the blocks from `first_block` on at their `proposals` or
+/// where they stood.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn settle_inline(
+    params: &Params,
+    snapshot: &Snapshot,
+    n: usize,
+    first_block: usize,
+    blocks: &mut [RobotLanes],
+    proposals: &[(F32s, F32s)],
+    lists: &[Lists],
+) {
+    for (i, ((block, &(px, py)), lists)) in blocks.iter_mut().zip(proposals).zip(lists).enumerate() {
+        let b = first_block + i;
+        let near = CellLanes::blockers(lists, snapshot);
+        let blocked = drive::blocked(params, robots(b), px, py, &near);
+        let real = Mask(each(|l| b * LANES + l < n));
+        drive::settle(block, px, py, blocked & real);
+    }
+}
+
+/// How many robots of the blocks from `first_block` on have a neighbour.
+#[inline(always)]
+fn not_alone_inline(
+    params: &Params,
+    near: &Neighbours,
+    n: usize,
+    first_block: usize,
+    blocks: &[RobotLanes],
+    lists: &[Lists],
+) -> usize {
+    let mut count = 0;
+    for (i, (block, lists)) in blocks.iter().zip(lists).enumerate() {
+        let b = first_block + i;
+        let cells = CellLanes::lists(lists, near.snapshot, near.centres);
+        let found = drive::not_alone(params, robots(b), block.x, block.y, &cells);
+        count += (0..LANES)
+            .filter(|&l| found.0[l] && b * LANES + l < n)
+            .count();
+    }
+    count
+}
+
+with_simd!(fn fill = fill_inline(
+    cells: Option<&Cells>,
+    centres: &[Point],
+    first_block: usize,
+    lists: &mut [Lists],
+    reach: &Reaches
+));
+with_simd!(fn think = think_inline(
+    step: &Step,
+    first_block: usize,
+    blocks: &mut [RobotLanes],
+    draws: &[U32s],
+    lists: &[Lists]
+) -> Vec<(F32s, F32s)>);
+with_simd!(fn settle = settle_inline(
+    params: &Params,
+    snapshot: &Snapshot,
+    n: usize,
+    first_block: usize,
+    blocks: &mut [RobotLanes],
+    proposals: &[(F32s, F32s)],
+    lists: &[Lists]
+));
+with_simd!(fn not_alone = not_alone_inline(
+    params: &Params,
+    near: &Neighbours,
+    n: usize,
+    first_block: usize,
+    blocks: &[RobotLanes],
+    lists: &[Lists]
+) -> usize);
 
 impl GroupTrial for DriveSwarm<'_> {
     fn sending(&self) -> Vec<u32> {
