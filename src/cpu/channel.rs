@@ -293,7 +293,7 @@ impl Heard {
         let closer = received
             & Mask(each(|l| {
                 let (d, best) = (d2.0[l], self.nearest_d2.0[l]);
-                d < best || (d == best && s.0[l] < self.nearest.0[l])
+                (d < best) | ((d == best) & (s.0[l] < self.nearest.0[l]))
             }));
         self.light(params, received, phi, sender_bit);
         self.hold(params, closer, sent);

@@ -25,6 +25,9 @@ use crate::model::Params;
 pub struct Entry {
     /// The robot's index, or u32::MAX.
     pub index: U32s,
+    /// A lower bound of its d2 from the lane's robot at the step's start,
+    /// never smaller than an earlier entry's (read where `Near::NEAREST_FIRST`).
+    pub closest2: F32s,
     pub x: F32s,
     pub y: F32s,
     pub emitting: Mask,
@@ -41,6 +44,7 @@ impl Entry {
     pub fn far() -> Entry {
         Entry {
             index: U32s::splat(u32::MAX),
+            closest2: F32s::splat(f32::INFINITY),
             x: F32s::splat(f32::INFINITY),
             y: F32s::splat(f32::INFINITY),
             emitting: Mask::splat(false),
@@ -62,20 +66,24 @@ impl Entry {
 
 /// The robots near each of LANES lanes, in entries side by side.
 pub trait Near {
-    /// Whether each lane's entries come nearest first (by the d2 of
-    /// `motion::distance2` from the lane's own centre, entries past its
-    /// list `far()`): the channel then stops a search at the first entry
-    /// past its reach in every lane.
+    /// Whether each lane's entries come nearest first, by `closest2`
+    /// (entries past its list `far()`): the channel then stops a search at
+    /// the first entry past its reach in every lane.
     const NEAREST_FIRST: bool = false;
     fn entries(&self) -> usize;
     fn entry(&self, e: usize) -> Entry;
 }
 
-/// An entry as each lane's receiver sees it, then (where it is a
-/// candidate of pass 1) what pass 2 reads of it.
+/// An entry as each lane's receiver sees it, read from `Near` once, then
+/// (where it is a candidate of pass 1) what pass 2 reads of it.
 #[derive(Clone, Copy, Default)]
 pub struct Seen {
     pub index: U32s,
+    pub closest2: F32s,
+    pub emitting: Mask,
+    pub slot: U32s,
+    pub message: U32s,
+    pub heading: F32s,
     pub dx: F32s,
     pub dy: F32s,
     pub d2: F32s,
@@ -123,6 +131,11 @@ pub fn receive<const HEADING: bool, N: Near>(
         let offsets: [Offset; LANES] = each(|l| Offset::between(centre(me, l), s.at(l)));
         *seen = Seen {
             index: s.index,
+            closest2: s.closest2,
+            emitting: s.emitting,
+            slot: s.slot,
+            message: s.message,
+            heading: s.heading,
             dx: F32s(each(|l| offsets[l].dx)),
             dy: F32s(each(|l| offsets[l].dy)),
             d2: F32s(each(|l| offsets[l].d2)),
@@ -134,28 +147,36 @@ pub fn receive<const HEADING: bool, N: Near>(
     let mut seen = U32s::splat(0);
     let mut collided = U32s::splat(0);
     for e in 0..entries {
-        let Seen { dx, dy, d2, .. } = scratch[e];
-        if N::NEAREST_FIRST && d2.ge(hear2).all() {
+        let Seen {
+            index,
+            closest2,
+            emitting,
+            slot,
+            dx,
+            dy,
+            d2,
+            ..
+        } = scratch[e];
+        if N::NEAREST_FIRST && closest2.ge(hear2).all() {
             break;
         }
-        let s = near.entry(e);
-        let emitting = s.emitting & !s.index.eq(receivers);
+        let emitting = emitting & !index.eq(receivers);
         let close = emitting & d2.lt(hear2);
         if !close.any() {
             continue;
         }
         let d = d2.map(f32::sqrt);
-        let [x, y, z, w] = pair_draws(keys, t, receivers, s.index);
+        let [x, y, z, w] = pair_draws(keys, t, receivers, index);
         let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
         let mut mask = close & (d + noise).lt(range);
         // Occlusion, only where s is still a candidate: `Offset::hidden_by`
         // lane by lane, the same operations in the same order.
         let shadow = d2 * params.body_radius2_m2;
         let reach2 = (d2 + params.body_radius2_m2) * OCCLUDER_SLACK;
-        let (zero, me_, s_) = (F32s::splat(0.0), receivers, s.index);
+        let (zero, me_, s_) = (F32s::splat(0.0), receivers, index);
         let mut live = Bits::from_mask(mask);
         for other in scratch.iter() {
-            if !live.any() || N::NEAREST_FIRST && !(Bits::le(other.d2, reach2) & live).any() {
+            if !live.any() || N::NEAREST_FIRST && !(Bits::le(other.closest2, reach2) & live).any() {
                 break;
             }
             let third = Bits::ne(other.index, me_) & Bits::ne(other.index, s_);
@@ -166,7 +187,7 @@ pub fn receive<const HEADING: bool, N: Near>(
             live = live.and_not(hidden);
         }
         mask = live.to_mask();
-        let bit = s.slot.map(|k| 1 << k);
+        let bit = slot.map(|k| 1 << k);
         collided = collided | mask.select_u32(seen & bit, U32s::splat(0));
         seen = seen | mask.select_u32(bit, U32s::splat(0));
         scratch[e].d = d;
@@ -180,12 +201,12 @@ pub fn receive<const HEADING: bool, N: Near>(
 
     // Pass 2: the nearest received (smallest d2, then lower index) sets the message.
     let mut heard = Heard::new(me.message_in);
-    for (e, kept) in scratch.iter().enumerate() {
-        let c = kept.candidate;
+    for kept in scratch.iter() {
+        let c = &kept.candidate;
         if !c.mask.any() {
             continue;
         }
-        let s = near.entry(e);
+        let s = kept;
         let blocked = drowned(params, me.emitting, s.slot, my_slot, collided);
         let loss = kept.d.map(|d| motion::loss_probability(params, d));
         let received = c.mask & !blocked & c.loss_draw.map_f32(unit).ge(loss);
@@ -198,7 +219,7 @@ pub fn receive<const HEADING: bool, N: Near>(
             .map_f32(|x| (2.0 * unit(x) - 1.0) * params.bearing_noise_rad);
         let phi = wrap_pi((bearing - me.heading) + noise);
         let sender_bit = s.index.map(|s| if s < 32 { 1 << s } else { 0 });
-        let sent = carried::<HEADING>(params, &c, s.message, || s.heading, me.heading);
+        let sent = carried::<HEADING>(params, c, s.message, || s.heading, me.heading);
         heard.add_nearest(params, received, phi, sender_bit, sent, kept.d2, s.index);
     }
     heard.write(me);

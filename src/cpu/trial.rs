@@ -234,6 +234,7 @@ impl drive::Near for GroupLanes<'_> {
         let (proposal_x, proposal_y) = self.proposals[e];
         drive::Entry {
             index: U32s::splat(e as u32),
+            closest2: F32s::splat(0.0),
             x: r.x,
             y: r.y,
             emitting: r.emitting,

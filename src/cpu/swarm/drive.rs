@@ -24,9 +24,10 @@ use crate::model::{Model, Network, Params, TrialKey};
 
 /// What every robot sends and where it stands at the step's start, by
 /// index, and (once known) its proposal.
-#[derive(Default)]
 struct Snapshot {
     centres: Vec<Point>,
+    /// How far robots can have closed in since the lists were built.
+    drift: Drift,
     sent: Vec<Sent>,
     proposals: Vec<Point>,
 }
@@ -37,6 +38,17 @@ struct Snapshot {
 struct Sent {
     heading: f32,
     signal: u32,
+}
+
+impl Snapshot {
+    fn empty() -> Snapshot {
+        Snapshot {
+            centres: vec![],
+            drift: Drift { metres: 0.0 },
+            sent: vec![],
+            proposals: vec![],
+        }
+    }
 }
 
 impl Sent {
@@ -77,15 +89,19 @@ pub struct DriveSwarm<'m> {
 }
 
 /// Each lane's robots within `motion::list_reach_m` of its centre when the
-/// lists were built (none for a lane past the last robot), ordered nearest
-/// first at the step's start. Of the longest lane's, `longest` lie within
-/// `cell_m` (the reach of every stage: a sender and its occluders, a
-/// blocker, a neighbour after the move; `Params::new`), `hearing` within
-/// `motion::hearing_reach2` and `blockers` within `motion::blocker_reach2`:
-/// the prefixes K, the channel and the collisions read.
+/// lists were built (none for a lane past the last robot), nearest first
+/// then: keys (D's bits, robot), D = |c_j − c_i| in f32 (`key`). While no
+/// robot has moved more than half the skin since, a robot's distance now
+/// is at least `Drift::closest(D)`, which keeps the list's order: the
+/// channel stops at the first entry past its reach in every lane by it.
+/// Of the longest lane's, `longest` can lie within `cell_m` (the reach of
+/// every stage: a sender and its occluders, a blocker, a neighbour after
+/// the move; `Params::new`), `hearing` within `motion::hearing_reach2` and
+/// `blockers` within `motion::blocker_reach2`: the prefixes K, the channel
+/// and the collisions read.
 #[derive(Clone, Default)]
 struct Lists {
-    lanes: [Vec<u32>; LANES],
+    lanes: [Vec<u64>; LANES],
     longest: usize,
     hearing: usize,
     blockers: usize,
@@ -110,13 +126,51 @@ impl Reaches {
     }
 }
 
-/// (d2's bits, robot): keys that sort as the pairs (d2 ≥ 0, index) do.
-fn key(d2: f32, j: u32) -> u64 {
-    u64::from(d2.to_bits()) << 32 | u64::from(j)
+/// (D's bits, robot): keys that sort as the pairs (D ≥ 0, index) do.
+fn key(d: f32, j: u32) -> u64 {
+    u64::from(d.to_bits()) << 32 | u64::from(j)
+}
+
+fn key_distance(key: u64) -> f32 {
+    f32::from_bits((key >> 32) as u32)
+}
+
+/// Slack on the bounds of `Drift`, relative: far above the few ulps of
+/// f32 rounding in a distance and in the bound itself.
+const DRIFT_SLACK: f32 = 1e-4;
+
+/// How far two robots can have closed in since the lists were built:
+/// twice the farthest any one has moved, with slack.
+#[derive(Clone, Copy)]
+struct Drift {
+    metres: f32,
+}
+
+impl Drift {
+    fn new(farthest_m: f64, cell_m: f32) -> Drift {
+        let slack = f64::from(DRIFT_SLACK);
+        Drift {
+            metres: (2.0 * farthest_m * (1.0 + slack) + slack * 1e-2 * f64::from(cell_m)) as f32,
+        }
+    }
+
+    /// Lower bounds of d2s now, from the distances D at the build.
+    #[inline(always)]
+    fn closest2(self, d: F32s) -> F32s {
+        let closest = d.map(|d| (d * (1.0 - DRIFT_SLACK) - self.metres).max(0.0));
+        closest * closest
+    }
+
+    /// The key past every robot that can be within `reach2` now.
+    fn limit(self, reach2: f32) -> u64 {
+        let d = (f64::from(reach2).sqrt() + f64::from(self.metres)) / (1.0 - f64::from(DRIFT_SLACK));
+        key(d as f32, u32::MAX)
+    }
 }
 
 impl Lists {
-    /// Lists every lane's robots of the cells within the lists' reach.
+    /// Lists every lane's robots of the cells within the lists' reach,
+    /// nearest first.
     #[inline(always)]
     fn build(&mut self, cells: &Cells, centres: &[Point], block: usize, reach: &Reaches) {
         for l in 0..LANES {
@@ -131,62 +185,35 @@ impl Lists {
             for (robots, points) in cells.around_buckets(at) {
                 list.resize(kept + robots.len(), 0);
                 for (&j, &p) in robots.iter().zip(points) {
-                    list[kept] = j;
-                    kept += usize::from(motion::distance2(at, p) < reach.built2);
+                    let d2 = motion::distance2(at, p);
+                    list[kept] = key(d2.sqrt(), j);
+                    kept += usize::from(d2 < reach.built2);
                 }
             }
             list.truncate(kept);
+            list.sort_unstable();
         }
     }
 
-    /// Orders every lane's list by d2 from its centre at the step's start,
-    /// and counts the prefixes. `keyed` is scratch. A list is in the last
-    /// step's order, nearly this one's, so an insertion sort is brief.
-    #[inline(always)]
-    fn order(&mut self, centres: &[Point], block: usize, reach: &Reaches, keyed: &mut Vec<u64>) {
-        let (mut longest, mut hearing, mut blockers) = (0, 0, 0);
-        for l in 0..LANES {
-            let list = &mut self.lanes[l];
-            let Some(&at) = centres.get(block * LANES + l) else {
-                continue;
-            };
-            keyed.clear();
-            keyed.extend(
-                list.iter()
-                    .map(|&j| key(motion::distance2(at, centres[j as usize]), j)),
-            );
-            insertion_sort(keyed);
-            for (j, &k) in list.iter_mut().zip(keyed.iter()) {
-                *j = k as u32;
-            }
-            let within = |reach2: f32| keyed.partition_point(|&k| k < key(reach2, 0));
-            longest = longest.max(within(reach.cell2));
-            hearing = hearing.max(within(reach.hearing2));
-            blockers = blockers.max(within(reach.blocker2));
-        }
-        self.longest = longest;
-        self.hearing = hearing;
-        self.blockers = blockers;
-    }
-}
-
-fn insertion_sort(keys: &mut [u64]) {
-    for i in 1..keys.len() {
-        let k = keys[i];
-        let mut j = i;
-        while j > 0 && keys[j - 1] > k {
-            keys[j] = keys[j - 1];
-            j -= 1;
-        }
-        keys[j] = k;
+    /// Counts the prefixes after `drift`.
+    fn count(&mut self, reach: &Reaches, drift: Drift) {
+        let within = |reach2: f32| {
+            let limit = drift.limit(reach2);
+            let count = |list: &Vec<u64>| list.partition_point(|&k| k < limit);
+            self.lanes.iter().map(count).max().unwrap_or(0)
+        };
+        self.longest = within(reach.cell2);
+        self.hearing = within(reach.hearing2);
+        self.blockers = within(reach.blocker2);
     }
 }
 
 /// A block's lists (or a prefix of them) as `Near` entries, the robots
 /// standing at `centres`: the step's start, or (for K) the centres after it.
 struct CellLanes<'a> {
-    lanes: &'a [Vec<u32>; LANES],
+    lanes: &'a [Vec<u64>; LANES],
     entries: usize,
+    drift: Drift,
     snapshot: &'a Snapshot,
     centres: &'a [Point],
 }
@@ -196,6 +223,7 @@ impl<'a> CellLanes<'a> {
         CellLanes {
             lanes: &lists.lanes,
             entries: lists.longest,
+            drift: snapshot.drift,
             snapshot,
             centres,
         }
@@ -217,6 +245,7 @@ impl<'a> CellLanes<'a> {
 }
 
 impl Near for CellLanes<'_> {
+    const NEAREST_FIRST: bool = true;
     fn entries(&self) -> usize {
         self.entries
     }
@@ -224,13 +253,16 @@ impl Near for CellLanes<'_> {
     #[inline(always)]
     fn entry(&self, e: usize) -> Entry {
         let mut entry = Entry::far();
+        let mut built = F32s::splat(f32::INFINITY);
         let s = self.snapshot;
         for l in 0..LANES {
-            let Some(&j) = self.lanes[l].get(e) else {
+            let Some(&key) = self.lanes[l].get(e) else {
                 continue;
             };
+            let j = key as u32;
             let j_ = j as usize;
             entry.index.0[l] = j;
+            built.0[l] = key_distance(key);
             entry.x.0[l] = self.centres[j_].x;
             entry.y.0[l] = self.centres[j_].y;
             let sent = s.sent[j_];
@@ -243,23 +275,8 @@ impl Near for CellLanes<'_> {
                 entry.proposal_y.0[l] = p.y;
             }
         }
+        entry.closest2 = self.drift.closest2(built);
         entry
-    }
-}
-
-/// A block's entries gathered once, for a stage that visits them many
-/// times (the channel's occlusion test walks the list per candidate).
-struct Gathered<'a>(&'a [Entry]);
-
-impl Near for Gathered<'_> {
-    const NEAREST_FIRST: bool = true;
-    fn entries(&self) -> usize {
-        self.0.len()
-    }
-
-    #[inline(always)]
-    fn entry(&self, e: usize) -> Entry {
-        self.0[e]
     }
 }
 
@@ -290,7 +307,7 @@ impl<'m> DriveSwarm<'m> {
             blocks,
             cells: Cells::sized(n as u32, motion::list_reach_m(&model.params)),
             built_at: vec![],
-            snapshot: Snapshot::default(),
+            snapshot: Snapshot::empty(),
             lists: vec![Lists::default(); n.div_ceil(LANES)],
             motor_draws: vec![],
             half: vec![],
@@ -322,15 +339,17 @@ impl<'m> DriveSwarm<'m> {
     /// skin from where it stood when they were built (two robots then
     /// closed in by under the skin, and the lists still hold every robot
     /// within `cell_m`; the 0.1 % spare is far above f32's rounding).
-    fn lists_moved(&self, centres: &[Point]) -> bool {
+    fn lists_moved(&self, centres: &[Point]) -> Option<Drift> {
+        let params = &self.model.params;
         if self.built_at.is_empty() {
-            return true;
+            return None;
         }
-        let limit = 0.4995 * f64::from(motion::list_skin_m(&self.model.params));
         let moved2 = |(a, b): (&Point, &Point)| {
             (f64::from(a.x) - f64::from(b.x)).powi(2) + (f64::from(a.y) - f64::from(b.y)).powi(2)
         };
-        centres.iter().zip(&self.built_at).map(moved2).fold(0.0, f64::max) >= limit * limit
+        let farthest = centres.iter().zip(&self.built_at).map(moved2).fold(0.0, f64::max).sqrt();
+        (farthest < 0.4995 * f64::from(motion::list_skin_m(params)))
+            .then(|| Drift::new(farthest, params.cell_m))
     }
 
     /// Step `t` (SPEC §10), robots only.
@@ -338,12 +357,13 @@ impl<'m> DriveSwarm<'m> {
         let (simd, params, n) = (self.simd, &self.model.params, self.n);
         // What every robot sends and where it stands, before anyone moves.
         let centres = self.centres();
-        let rebuild = self.lists_moved(&centres);
+        let drift = self.lists_moved(&centres);
+        let rebuild = drift.is_none();
         if rebuild {
             self.cells.fill(&centres);
             self.built_at.clone_from(&centres);
         }
-        let mut s = std::mem::take(&mut self.snapshot);
+        let mut s = std::mem::replace(&mut self.snapshot, Snapshot::empty());
         s.sent.clear();
         s.proposals.clear();
         self.motor_draws.clear();
@@ -356,11 +376,12 @@ impl<'m> DriveSwarm<'m> {
             }));
         }
         s.centres = centres;
+        s.drift = drift.unwrap_or(Drift::new(0.0, params.cell_m));
         let (cells, reach) = (rebuild.then_some(&self.cells), Reaches::new(params));
         self.lists
             .par_chunks_mut(TASK_BLOCKS)
             .enumerate()
-            .for_each(|(k, lists)| fill(simd, cells, &s.centres, k * TASK_BLOCKS, lists, &reach));
+            .for_each(|(k, lists)| fill(simd, cells, &s.centres, k * TASK_BLOCKS, lists, &reach, s.drift));
         // Channel, network, proposals.
         let step = Step {
             params,
@@ -446,7 +467,7 @@ fn robots(b: usize) -> U32s {
 }
 
 /// Each block's lists, the blocks from `first_block` on: built afresh
-/// from `cells` where given, then ordered.
+/// from `cells` where given, and their prefixes counted after `drift`.
 #[inline(always)]
 fn fill_inline(
     cells: Option<&Cells>,
@@ -454,13 +475,13 @@ fn fill_inline(
     first_block: usize,
     lists: &mut [Lists],
     reach: &Reaches,
+    drift: Drift,
 ) {
-    let mut keyed = Vec::new();
     for (b, lists) in lists.iter_mut().enumerate() {
         if let Some(cells) = cells {
             lists.build(cells, centres, first_block + b, reach);
         }
-        lists.order(centres, first_block + b, reach, &mut keyed);
+        lists.count(reach, drift);
     }
 }
 
@@ -477,14 +498,10 @@ fn think_inline(
     let (params, snapshot) = (step.params, step.snapshot);
     let longest = lists.iter().map(|l| l.hearing).max().unwrap_or(0);
     let mut scratch = vec![Seen::default(); longest];
-    let mut gathered = Vec::with_capacity(longest);
     let mut out = Vec::with_capacity(blocks.len());
     for (i, ((block, &x), lists)) in blocks.iter_mut().zip(draws).zip(lists).enumerate() {
         let b = first_block + i;
-        let cells = CellLanes::hearing(lists, snapshot);
-        gathered.clear();
-        gathered.extend((0..cells.entries()).map(|e| cells.entry(e)));
-        let near = Gathered(&gathered);
+        let near = CellLanes::hearing(lists, snapshot);
         let my_slot = U32s(each(|l| snapshot.sent.get(b * LANES + l).map_or(0, |s| s.slot())));
         let (keys, t) = (step.keys, step.t);
         drive::receive_any(params, keys, t, robots(b), my_slot, block, &near, &mut scratch);
@@ -543,7 +560,8 @@ with_simd!(fn fill = fill_inline(
     centres: &[Point],
     first_block: usize,
     lists: &mut [Lists],
-    reach: &Reaches
+    reach: &Reaches,
+    drift: Drift
 ));
 with_simd!(fn think = think_inline(
     step: &Step,
