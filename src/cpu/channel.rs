@@ -4,10 +4,11 @@
 use std::f32::consts::{FRAC_PI_8, PI, TAU};
 
 use super::lanes::{each, F32s, Mask, U32s};
-use super::random::{pair_draw, KeyLanes};
+use super::random::{pair_draws, KeyLanes};
 use super::robot::RobotLanes;
 use crate::model::params::{AS_SENT, MEDIUM_IDEAL, MEDIUM_SLOTTED, MESSAGE_HEADING};
 use crate::model::random::unit;
+use crate::model::geometry::Pair;
 use crate::model::{Geometry, Params};
 
 /// Reduces angles above −(2k + 1)π and at most 3π into (−π, π]: 2π is
@@ -109,6 +110,10 @@ pub struct Candidate {
     pub loss_draw: U32s,
     /// pair_draw's .w, the compass noise of a heading message.
     pub heading_draw: U32s,
+    /// The sender, its slot and its message bits.
+    pub sender: U32s,
+    pub slot: U32s,
+    pub message: U32s,
 }
 
 impl Default for Candidate {
@@ -118,107 +123,227 @@ impl Default for Candidate {
             bearing_draw: U32s::splat(0),
             loss_draw: U32s::splat(0),
             heading_draw: U32s::splat(0),
+            sender: U32s::splat(0),
+            slot: U32s::splat(0),
+            message: U32s::splat(0),
         }
     }
 }
 
+/// What a receiver knows of the sender at one entry before the draws.
+#[derive(Clone, Copy)]
+pub struct Sender {
+    pub index: U32s,
+    /// Emitting, and (under drive) within the hearing cutoff, not the
+    /// receiver itself.
+    pub close: Mask,
+    /// The distance the range test adds the noise to.
+    pub d: F32s,
+    pub slot: U32s,
+    pub message: U32s,
+}
+
+/// The senders of LANES receivers, entry by entry side by side: the one
+/// channel of SPEC §3 reads them, whatever the mapping and the motion.
+/// Under spin an entry is a sender of each lane's earshot, with its
+/// geometry from tables built once (`Earshot`, `swarm::BlockSenders`);
+/// under drive one of each lane's robots near it, with the geometry of
+/// the step (`drive::Nearby`).
+pub trait Senders {
+    /// Whether the entries come in each lane's ranking (SPEC §3, spin):
+    /// the first received sets the message. Otherwise the nearest
+    /// received by (d2, index) does (SPEC §10).
+    const RANKED: bool;
+    fn entries(&self) -> usize;
+    /// Whether no lane can hear the sender of entry e or any later one.
+    fn past_reach(&self, _e: usize) -> bool {
+        false
+    }
+    /// Entry e's sender, or None where no lane's is close.
+    fn sender(&mut self, e: usize, receivers: U32s) -> Option<Sender>;
+    /// Of the candidates `mask` of entry e, those no third robot hides.
+    fn in_sight(&self, _e: usize, _receivers: U32s, _sender: U32s, mask: Mask) -> Mask {
+        mask
+    }
+    /// The loss probability of entry e's signal.
+    fn loss(&self, e: usize) -> F32s;
+    /// The world bearing of entry e's sender, read where one lane received it.
+    fn bearing(&self, e: usize) -> F32s;
+    /// Its squared distance (read where not `RANKED`).
+    fn d2(&self, e: usize) -> F32s;
+    /// The sender's heading (for heading messages).
+    fn heading(&self, e: usize) -> F32s;
+}
+
 /// What a received signal's message reads as, before the ablation of
 /// `received_message`: the sender's bits `sent`, or with `HEADING`
-/// (`message = heading`, chosen once a trial: `receive` and
-/// `receive_block` are compiled for each) the sector of its heading
-/// `sender()` relative to `receiver`.
+/// (`message = heading`, chosen once a call: `receive` is compiled for
+/// each) the sector of its heading `sender()` relative to `receiver`.
 #[inline(always)]
-pub(in crate::cpu) fn carried<const HEADING: bool>(
+fn carried<const HEADING: bool>(
     params: &Params,
     c: &Candidate,
-    sent: U32s,
     sender: impl FnOnce() -> F32s,
     receiver: F32s,
 ) -> U32s {
     if !HEADING {
-        return sent;
+        return c.message;
     }
     let noise = c.heading_draw.map_f32(|w| compass_noise(params, w));
     heading_messages(sender(), receiver, noise)
 }
 
-/// Sets every robot's `sensors`, `senders` and latched `message_in` for step `t` from
-/// who emits (`emitting`, `message_out`) and in which slot.
-/// `scratch` holds one `Candidate` per robot. `HEADING`: whether
+/// What `me` hears at step `t` (SPEC §3 "Per step"; under drive on SPEC
+/// §10's geometry), for `Heard::write` to set its `sensors`, `senders` and
+/// latched `message_in`: `receivers` are the lanes' robots, `my_slot`
+/// their slots, `senders` what each can hear. `scratch` holds a `Candidate` per entry. `HEADING`: whether
 /// `params.message` is MESSAGE_HEADING (`receive_any` picks it).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn receive<const HEADING: bool>(
+pub(in crate::cpu) fn receive<const HEADING: bool, S: Senders>(
     params: &Params,
-    geometry: &Geometry,
     keys: &KeyLanes,
     t: u32,
-    slots: &[U32s],
-    robots: &mut [RobotLanes],
+    receivers: U32s,
+    my_slot: U32s,
+    me: &RobotLanes,
+    senders: &mut S,
     scratch: &mut [Candidate],
-) {
-    let n = robots.len();
+) -> Heard {
     let range = F32s::splat(params.range_m);
-    for r in 0..n {
-        // Pass 1: candidates (emitting, in range with distance noise, in sight),
-        // and per lane which slots hold one candidate or more than one.
-        // Only r's earshot can hold a candidate (SPEC §3), so only it is
-        // visited: scratch[k] is the k-th sender of r's earshot.
-        let (earshot, pairs) = (geometry.earshot(r), geometry.earshot_pairs(r));
-        let mut seen = U32s::splat(0);
-        let mut collided = U32s::splat(0);
-        for (k, &s) in earshot.iter().enumerate() {
-            let s = s as usize;
-            scratch[k].mask = Mask::splat(false);
-            if !robots[s].emitting.any() {
-                continue;
-            }
-            let pair = pairs[k];
-            let [x, y, z, w] = pair_draw(keys, t, r as u32, s as u32);
-            let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
-            let mask = robots[s].emitting & (F32s::splat(pair.distance_m) + noise).lt(range);
-            let bit = slots[s].map(|k| 1 << k);
-            collided = collided | mask.select_u32(seen & bit, U32s::splat(0));
-            seen = seen | mask.select_u32(bit, U32s::splat(0));
-            scratch[k] = Candidate {
-                mask,
-                bearing_draw: x,
-                loss_draw: z,
-                heading_draw: if HEADING { w } else { U32s::splat(0) },
-            };
+    let scratch = &mut scratch[..senders.entries()];
+    // Pass 1: candidates (emitting, in range with distance noise, in
+    // sight), and per lane which slots hold one or more than one.
+    let mut seen = U32s::splat(0);
+    let mut collided = U32s::splat(0);
+    for e in 0..scratch.len() {
+        scratch[e].mask = Mask::splat(false);
+        if senders.past_reach(e) {
+            scratch[e + 1..].iter_mut().for_each(|c| c.mask = Mask::splat(false));
+            break;
         }
-
-        // Pass 2: in r's distance ranking, so the first received sets the message.
-        let me = robots[r];
-        let mut heard = Heard::new(me.message_in);
-        for (k, &s) in earshot.iter().enumerate() {
-            let s = s as usize;
-            let c = scratch[k];
-            if !c.mask.any() {
-                continue;
-            }
-            let pair = pairs[k];
-            let blocked = drowned(params, me.emitting, slots[s], slots[r], collided);
-            let kept = c
-                .loss_draw
-                .map_f32(unit)
-                .ge(F32s::splat(pair.loss_probability));
-            let received = c.mask & !blocked & kept;
-            if !received.any() {
-                continue;
-            }
-            let phi = relative_bearing(params, &c, F32s::splat(pair.bearing_rad), me.heading);
-            let sender_bit = U32s::splat(if s < 32 { 1 << s } else { 0 });
-            let sender = robots[s].heading;
-            let sent = carried::<HEADING>(params, &c, robots[s].message_out, || sender, me.heading);
-            heard.add(params, received, phi, sender_bit, sent);
-        }
-        heard.write(&mut robots[r]);
+        let Some(s) = senders.sender(e, receivers) else {
+            continue;
+        };
+        let [x, y, z, w] = pair_draws(keys, t, receivers, s.index);
+        let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
+        let mask = s.close & (s.d + noise).lt(range);
+        let mask = senders.in_sight(e, receivers, s.index, mask);
+        let bit = s.slot.map(|k| 1 << k);
+        collided = collided | mask.select_u32(seen & bit, U32s::splat(0));
+        seen = seen | mask.select_u32(bit, U32s::splat(0));
+        scratch[e] = Candidate {
+            mask,
+            bearing_draw: x,
+            loss_draw: z,
+            heading_draw: if HEADING { w } else { U32s::splat(0) },
+            sender: s.index,
+            slot: s.slot,
+            message: s.message,
+        };
     }
+
+    // Pass 2: the first received in each lane's ranking, or the nearest
+    // received, sets the message.
+    let mut heard = Heard::new(me.message_in);
+    for (e, c) in scratch.iter().enumerate() {
+        if !c.mask.any() {
+            continue;
+        }
+        let blocked = drowned(params, me.emitting, c.slot, my_slot, collided);
+        let kept = c.loss_draw.map_f32(unit).ge(senders.loss(e));
+        let received = c.mask & !blocked & kept;
+        if !received.any() {
+            continue;
+        }
+        let phi = relative_bearing(params, c, senders.bearing(e), me.heading);
+        let sender_bit = c.sender.map(|s| if s < 32 { 1 << s } else { 0 });
+        let sent = carried::<HEADING>(params, c, || senders.heading(e), me.heading);
+        if S::RANKED {
+            heard.add(params, received, phi, sender_bit, sent);
+        } else {
+            let d2 = senders.d2(e);
+            heard.add_nearest(params, received, phi, sender_bit, sent, d2, c.sender);
+        }
+    }
+    heard
 }
 
 /// `receive` for the message kind of `params`, chosen once a call.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn receive_any(
+pub(in crate::cpu) fn receive_any<S: Senders>(
+    params: &Params,
+    keys: &KeyLanes,
+    t: u32,
+    receivers: U32s,
+    my_slot: U32s,
+    me: &RobotLanes,
+    senders: &mut S,
+    scratch: &mut [Candidate],
+) -> Heard {
+    if params.message == MESSAGE_HEADING {
+        receive::<true, S>(params, keys, t, receivers, my_slot, me, senders, scratch)
+    } else {
+        receive::<false, S>(params, keys, t, receivers, my_slot, me, senders, scratch)
+    }
+}
+
+/// Lanes over groups under spin: robot r of every lane's group hears its
+/// earshot (`Geometry::earshot`, in r's ranking), each sender's state
+/// lane by lane, the geometry the same in every lane.
+struct Earshot<'a> {
+    earshot: &'a [u32],
+    pairs: &'a [Pair],
+    robots: &'a [RobotLanes],
+    slots: &'a [U32s],
+}
+
+impl Senders for Earshot<'_> {
+    const RANKED: bool = true;
+
+    fn entries(&self) -> usize {
+        self.earshot.len()
+    }
+
+    #[inline(always)]
+    fn sender(&mut self, e: usize, _: U32s) -> Option<Sender> {
+        let s = self.earshot[e] as usize;
+        let robot = &self.robots[s];
+        robot.emitting.any().then(|| Sender {
+            index: U32s::splat(s as u32),
+            close: robot.emitting,
+            d: F32s::splat(self.pairs[e].distance_m),
+            slot: self.slots[s],
+            message: robot.message_out,
+        })
+    }
+
+    #[inline(always)]
+    fn loss(&self, e: usize) -> F32s {
+        F32s::splat(self.pairs[e].loss_probability)
+    }
+
+    #[inline(always)]
+    fn bearing(&self, e: usize) -> F32s {
+        F32s::splat(self.pairs[e].bearing_rad)
+    }
+
+    fn d2(&self, _: usize) -> F32s {
+        unreachable!("a ranked earshot's first received sets the message")
+    }
+
+    #[inline(always)]
+    fn heading(&self, e: usize) -> F32s {
+        self.robots[self.earshot[e] as usize].heading
+    }
+}
+
+/// Every robot of lanes over groups hears the signals of step `t`, from
+/// who emits (`emitting`, `message_out`) and in which slot. `scratch`
+/// holds a `Candidate` per robot.
+#[inline(always)]
+pub fn receive_each(
     params: &Params,
     geometry: &Geometry,
     keys: &KeyLanes,
@@ -227,10 +352,16 @@ pub fn receive_any(
     robots: &mut [RobotLanes],
     scratch: &mut [Candidate],
 ) {
-    if params.message == MESSAGE_HEADING {
-        receive::<true>(params, geometry, keys, t, slots, robots, scratch)
-    } else {
-        receive::<false>(params, geometry, keys, t, slots, robots, scratch)
+    for r in 0..robots.len() {
+        let mut earshot = Earshot {
+            earshot: geometry.earshot(r),
+            pairs: geometry.earshot_pairs(r),
+            robots,
+            slots,
+        };
+        let (me, receivers) = (&robots[r], U32s::splat(r as u32));
+        let heard = receive_any(params, keys, t, receivers, slots[r], me, &mut earshot, scratch);
+        heard.write(&mut robots[r]);
     }
 }
 

@@ -8,14 +8,13 @@
 //! by (d2, index)), so the two give the same bits; the arithmetic per pair
 //! is `model::motion`'s, as in shaders/motion.wgsl.
 
-use super::channel::{carried, drowned, wrap_pi, Candidate, Heard};
+use std::marker::PhantomData;
+
+use super::channel::{Sender, Senders};
 use super::kinematics::noisy_command;
 use super::lanes::{each, Bits, F32s, Mask, U32s, LANES};
-use super::random::{pair_draws, KeyLanes};
 use super::robot::RobotLanes;
 use crate::model::motion::{self, Offset, Point};
-use crate::model::params::MESSAGE_HEADING;
-use crate::model::random::unit;
 use crate::model::Params;
 
 /// What a lane's neighbour list holds at entry e. A lane whose list is
@@ -74,8 +73,8 @@ pub trait Near {
     fn entry(&self, e: usize) -> Entry;
 }
 
-/// An entry as each lane's receiver sees it, read from `Near` once, then
-/// (where it is a candidate of pass 1) what pass 2 reads of it.
+/// An entry as each lane's receiver sees it at the step, read from `Near`
+/// once: as a sender, and as an occluder of the others.
 #[derive(Clone, Copy, Default)]
 pub struct Seen {
     pub index: U32s,
@@ -87,8 +86,8 @@ pub struct Seen {
     pub dx: F32s,
     pub dy: F32s,
     pub d2: F32s,
+    /// √d2, where pass 1 found a lane close.
     pub d: F32s,
-    pub candidate: Candidate,
 }
 
 fn centre(robot: &RobotLanes, l: usize) -> Point {
@@ -104,144 +103,114 @@ fn centre(robot: &RobotLanes, l: usize) -> Point {
 /// d2 is some ulps of that, far below this slack.
 const OCCLUDER_SLACK: f32 = 1.001;
 
-/// Sets `me`'s `sensors`, `senders` and latched `message_in` for step `t`
-/// (SPEC §10 "Geometry, per step", then SPEC §3): `receivers` are the
-/// lanes' robots, `near` what each lane's list holds, `my_slot` each
-/// lane's own slot. `scratch` holds a `Seen` per entry.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-pub fn receive<const HEADING: bool, N: Near>(
-    params: &Params,
-    keys: &KeyLanes,
-    t: u32,
-    receivers: U32s,
-    my_slot: U32s,
-    me: &mut RobotLanes,
-    near: &N,
-    scratch: &mut [Seen],
-) {
-    let range = F32s::splat(params.range_m);
-    let hear2 = F32s::splat(params.hear2_m2);
-    let entries = near.entries();
-    let scratch = &mut scratch[..entries];
-    // Every entry's offset from each lane's receiver, once: as a sender
-    // and as an occluder of the others.
-    for (e, seen) in scratch.iter_mut().enumerate() {
-        let s = near.entry(e);
-        let offsets: [Offset; LANES] = each(|l| Offset::between(centre(me, l), s.at(l)));
-        *seen = Seen {
+/// The channel's senders under drive (SPEC §10 "Geometry, per step"):
+/// each lane's robots of `Near` as its receiver sees them at the step's
+/// start, the offsets computed once into `seen`.
+pub struct Nearby<'a, N> {
+    params: &'a Params,
+    seen: &'a mut [Seen],
+    near: PhantomData<N>,
+}
+
+impl<'a, N: Near> Nearby<'a, N> {
+    #[inline(always)]
+    pub fn new(params: &'a Params, me: &RobotLanes, near: &N, seen: &'a mut [Seen]) -> Self {
+        let seen = &mut seen[..near.entries()];
+        for (e, seen) in seen.iter_mut().enumerate() {
+            let s = near.entry(e);
+            let offsets: [Offset; LANES] = each(|l| Offset::between(centre(me, l), s.at(l)));
+            seen.index = s.index;
+            seen.closest2 = s.closest2;
+            seen.emitting = s.emitting;
+            seen.slot = s.slot;
+            seen.message = s.message;
+            seen.heading = s.heading;
+            seen.dx = F32s(each(|l| offsets[l].dx));
+            seen.dy = F32s(each(|l| offsets[l].dy));
+            seen.d2 = F32s(each(|l| offsets[l].d2));
+        }
+        Nearby {
+            params,
+            seen,
+            near: PhantomData,
+        }
+    }
+}
+
+impl<N: Near> Senders for Nearby<'_, N> {
+    const RANKED: bool = false;
+
+    fn entries(&self) -> usize {
+        self.seen.len()
+    }
+
+    #[inline(always)]
+    fn past_reach(&self, e: usize) -> bool {
+        N::NEAREST_FIRST && self.seen[e].closest2.ge(F32s::splat(self.params.hear2_m2)).all()
+    }
+
+    #[inline(always)]
+    fn sender(&mut self, e: usize, receivers: U32s) -> Option<Sender> {
+        let s = &mut self.seen[e];
+        let emitting = s.emitting & !s.index.eq(receivers);
+        let close = emitting & s.d2.lt(F32s::splat(self.params.hear2_m2));
+        if !close.any() {
+            return None;
+        }
+        s.d = s.d2.map(f32::sqrt);
+        Some(Sender {
             index: s.index,
-            closest2: s.closest2,
-            emitting: s.emitting,
+            close,
+            d: s.d,
             slot: s.slot,
             message: s.message,
-            heading: s.heading,
-            dx: F32s(each(|l| offsets[l].dx)),
-            dy: F32s(each(|l| offsets[l].dy)),
-            d2: F32s(each(|l| offsets[l].d2)),
-            ..Seen::default()
-        };
+        })
     }
-    // Pass 1: candidates (emitting, in range with distance noise, in
-    // sight), and per lane which slots hold one or more than one.
-    let mut seen = U32s::splat(0);
-    let mut collided = U32s::splat(0);
-    for e in 0..entries {
-        let Seen {
-            index,
-            closest2,
-            emitting,
-            slot,
-            dx,
-            dy,
-            d2,
-            ..
-        } = scratch[e];
-        if N::NEAREST_FIRST && closest2.ge(hear2).all() {
-            break;
-        }
-        let emitting = emitting & !index.eq(receivers);
-        let close = emitting & d2.lt(hear2);
-        if !close.any() {
-            continue;
-        }
-        let d = d2.map(f32::sqrt);
-        let [x, y, z, w] = pair_draws(keys, t, receivers, index);
-        let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
-        let mut mask = close & (d + noise).lt(range);
-        // Occlusion, only where s is still a candidate: `Offset::hidden_by`
-        // lane by lane, the same operations in the same order.
-        let shadow = d2 * params.body_radius2_m2;
-        let reach2 = (d2 + params.body_radius2_m2) * OCCLUDER_SLACK;
-        let (zero, me_, s_) = (F32s::splat(0.0), receivers, index);
+
+    /// `Offset::hidden_by` lane by lane, the same operations in the same
+    /// order, over the robots that can stand between (nearest first: up to
+    /// the first past √(d² + R²) in every lane).
+    #[inline(always)]
+    fn in_sight(&self, e: usize, receivers: U32s, sender: U32s, mask: Mask) -> Mask {
+        let Seen { dx, dy, d2, .. } = self.seen[e];
+        let r2 = self.params.body_radius2_m2;
+        let shadow = d2 * r2;
+        let reach2 = (d2 + r2) * OCCLUDER_SLACK;
+        let zero = F32s::splat(0.0);
         let mut live = Bits::from_mask(mask);
-        for other in scratch.iter() {
+        for other in self.seen.iter() {
             if !live.any() || N::NEAREST_FIRST && !(Bits::le(other.closest2, reach2) & live).any() {
                 break;
             }
-            let third = Bits::ne(other.index, me_) & Bits::ne(other.index, s_);
+            let third = Bits::ne(other.index, receivers) & Bits::ne(other.index, sender);
             let (ex, ey) = (other.dx, other.dy);
             let p = ex * dx + ey * dy;
             let q = ex * dy - ey * dx;
             let hidden = third & Bits::lt(zero, p) & Bits::lt(p, d2) & Bits::lt(q * q, shadow);
             live = live.and_not(hidden);
         }
-        mask = live.to_mask();
-        let bit = slot.map(|k| 1 << k);
-        collided = collided | mask.select_u32(seen & bit, U32s::splat(0));
-        seen = seen | mask.select_u32(bit, U32s::splat(0));
-        scratch[e].d = d;
-        scratch[e].candidate = Candidate {
-            mask,
-            bearing_draw: x,
-            loss_draw: z,
-            heading_draw: if HEADING { w } else { U32s::splat(0) },
-        };
+        live.to_mask()
     }
 
-    // Pass 2: the nearest received (smallest d2, then lower index) sets the message.
-    let mut heard = Heard::new(me.message_in);
-    for kept in scratch.iter() {
-        let c = &kept.candidate;
-        if !c.mask.any() {
-            continue;
-        }
-        let s = kept;
-        let blocked = drowned(params, me.emitting, s.slot, my_slot, collided);
-        let loss = kept.d.map(|d| motion::loss_probability(params, d));
-        let received = c.mask & !blocked & c.loss_draw.map_f32(unit).ge(loss);
-        if !received.any() {
-            continue;
-        }
-        let bearing = kept.dy.zip(kept.dx, motion::atan2);
-        let noise = c
-            .bearing_draw
-            .map_f32(|x| (2.0 * unit(x) - 1.0) * params.bearing_noise_rad);
-        let phi = wrap_pi((bearing - me.heading) + noise);
-        let sender_bit = s.index.map(|s| if s < 32 { 1 << s } else { 0 });
-        let sent = carried::<HEADING>(params, c, s.message, || s.heading, me.heading);
-        heard.add_nearest(params, received, phi, sender_bit, sent, kept.d2, s.index);
+    #[inline(always)]
+    fn loss(&self, e: usize) -> F32s {
+        self.seen[e].d.map(|d| motion::loss_probability(self.params, d))
     }
-    heard.write(me);
-}
 
-/// `receive` for the message kind of `params`, chosen once a call.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-pub fn receive_any<N: Near>(
-    params: &Params,
-    keys: &KeyLanes,
-    t: u32,
-    receivers: U32s,
-    my_slot: U32s,
-    me: &mut RobotLanes,
-    near: &N,
-    scratch: &mut [Seen],
-) {
-    if params.message == MESSAGE_HEADING {
-        receive::<true, N>(params, keys, t, receivers, my_slot, me, near, scratch)
-    } else {
-        receive::<false, N>(params, keys, t, receivers, my_slot, me, near, scratch)
+    #[inline(always)]
+    fn bearing(&self, e: usize) -> F32s {
+        let s = &self.seen[e];
+        s.dy.zip(s.dx, motion::atan2)
+    }
+
+    #[inline(always)]
+    fn d2(&self, e: usize) -> F32s {
+        self.seen[e].d2
+    }
+
+    #[inline(always)]
+    fn heading(&self, e: usize) -> F32s {
+        self.seen[e].heading
     }
 }
 

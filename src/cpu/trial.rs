@@ -25,7 +25,7 @@ pub struct TrialLanes<'m> {
     motor_draws: Vec<U32s>,
     candidates: Vec<Candidate>,
     fitness_sum: F32s,
-    /// Under drive: pass 1's candidates, the proposals, and the centres
+    /// Under drive: each robot as a receiver sees the others, the proposals, and the centres
     /// at T/2 (for Φ).
     seen: Vec<drive::Seen>,
     proposals: Vec<(F32s, F32s)>,
@@ -81,7 +81,7 @@ impl<'m> TrialLanes<'m> {
             self.slots[i] = y.map(slot);
         }
         // 2. The channel sets each robot's sensor bits and message.
-        channel::receive_any(
+        channel::receive_each(
             self.params,
             self.geometry,
             &self.keys,
@@ -114,25 +114,17 @@ impl<'m> TrialLanes<'m> {
             self.slots[i] = y.map(slot);
         }
         for r in 0..n {
-            let mut me = self.robots[r];
             let near = GroupLanes {
                 robots: &self.robots,
                 slots: &self.slots,
                 proposals: &self.proposals,
             };
-            let receivers = U32s::splat(r as u32);
+            let (me, receivers) = (&self.robots[r], U32s::splat(r as u32));
             let (params, keys, slot) = (self.params, &self.keys, self.slots[r]);
-            drive::receive_any(
-                params,
-                keys,
-                t,
-                receivers,
-                slot,
-                &mut me,
-                &near,
-                &mut self.seen,
-            );
-            self.robots[r] = me;
+            let mut nearby = drive::Nearby::new(params, me, &near, &mut self.seen);
+            let scratch = &mut self.candidates;
+            let heard = channel::receive_any(params, keys, t, receivers, slot, me, &mut nearby, scratch);
+            heard.write(&mut self.robots[r]);
         }
         for (robot, (x, proposal)) in self
             .robots

@@ -225,7 +225,7 @@ impl Grid {
             Grid::Robots => (workgroups_x, groups, 1),
             Grid::Groups => (1, groups, 1),
             Grid::Buckets => {
-                let buckets = crate::model::motion::buckets(model.params.robots) as u32;
+                let buckets = crate::model::motion::buckets(model.params.robots);
                 (buckets.div_ceil(WORKGROUP), groups, 1)
             }
             Grid::SpreadBlocks => {

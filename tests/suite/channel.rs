@@ -6,7 +6,7 @@ use std::f32::consts::{FRAC_PI_2, PI};
 
 use gpu_align::config::{Layout, Medium, Message};
 use gpu_align::cpu::channel::{
-    compass_noise, heading_message, nearest_sensor, receive_any, wrap_pi, Candidate,
+    compass_noise, heading_message, nearest_sensor, receive_each, wrap_pi, Candidate,
 };
 use gpu_align::cpu::lanes::{F32s, U32s, LANES};
 use gpu_align::cpu::random::KeyLanes;
@@ -26,7 +26,7 @@ fn keys() -> KeyLanes {
 fn channel(model: &Model, robots: &mut [RobotLanes], slots: &[u32]) {
     let slots: Vec<U32s> = slots.iter().map(|&k| U32s::splat(k)).collect();
     let mut scratch = vec![Candidate::default(); robots.len()];
-    receive_any(
+    receive_each(
         &model.params,
         &model.geometry,
         &keys(),
@@ -221,7 +221,7 @@ fn heard_fraction(model: &Model, steps: u32) -> f64 {
         let mut robots = [robot(0.0), emitting(0.0, 0)];
         let slots = [U32s::splat(0), U32s::splat(1)];
         let mut scratch = vec![Candidate::default(); 2];
-        receive_any(
+        receive_each(
             &model.params,
             &model.geometry,
             &keys(),

@@ -11,7 +11,7 @@
 //! keeps the fallback from ever applying to lavapipe.
 
 use gpu_align::config::{FitnessPairs, Layout, Medium};
-use gpu_align::cpu::channel::{receive_any, Candidate};
+use gpu_align::cpu::channel::{receive_each, Candidate};
 use gpu_align::cpu::ctrnn::{update, NetworkLanes};
 use gpu_align::cpu::kinematics::turn;
 use gpu_align::cpu::lanes::{F32s, Mask, U32s, LANES};
@@ -272,7 +272,7 @@ fn channel_stage_matches() {
                 trial: U32s::splat(trial),
             };
             let mut scratch = vec![Candidate::default(); n as usize];
-            receive_any(
+            receive_each(
                 &m.params,
                 &m.geometry,
                 &keys,

@@ -11,7 +11,8 @@ use rayon::prelude::*;
 
 use super::TASK_BLOCKS;
 use crate::cpu::ctrnn::{self, NetworkLanes};
-use crate::cpu::drive::{self, Entry, Near, Seen};
+use crate::cpu::channel::{self, Candidate};
+use crate::cpu::drive::{self, Entry, Near, Nearby, Seen};
 use crate::cpu::lanes::{each, with_simd, F32s, Mask, Simd, U32s, LANES};
 use crate::cpu::random::{robot_draws, KeyLanes};
 use crate::cpu::robot::RobotLanes;
@@ -420,7 +421,7 @@ impl<'m> DriveSwarm<'m> {
             .enumerate()
             .for_each(|(k, ((blocks, proposals), lists))| {
                 let first = k * TASK_BLOCKS;
-                settle(simd, params, snapshot, n, first, blocks, proposals, lists)
+                settle(simd, params, snapshot, first, blocks, proposals, lists)
             });
         self.snapshot = s;
     }
@@ -497,14 +498,17 @@ fn think_inline(
 ) -> Vec<(F32s, F32s)> {
     let (params, snapshot) = (step.params, step.snapshot);
     let longest = lists.iter().map(|l| l.hearing).max().unwrap_or(0);
-    let mut scratch = vec![Seen::default(); longest];
+    let mut seen = vec![Seen::default(); longest];
+    let mut scratch = vec![Candidate::default(); longest];
     let mut out = Vec::with_capacity(blocks.len());
     for (i, ((block, &x), lists)) in blocks.iter_mut().zip(draws).zip(lists).enumerate() {
         let b = first_block + i;
         let near = CellLanes::hearing(lists, snapshot);
         let my_slot = U32s(each(|l| snapshot.sent.get(b * LANES + l).map_or(0, |s| s.slot())));
+        let mut nearby = Nearby::new(params, block, &near, &mut seen);
         let (keys, t) = (step.keys, step.t);
-        drive::receive_any(params, keys, t, robots(b), my_slot, block, &near, &mut scratch);
+        let heard = channel::receive_any(params, keys, t, robots(b), my_slot, block, &mut nearby, &mut scratch);
+        heard.write(block);
         ctrnn::update(params, step.network, block);
         out.push(drive::propose(params, block, x));
     }
@@ -513,12 +517,10 @@ fn think_inline(
 
 /// Settles the blocks from `first_block` on at their `proposals` or
 /// where they stood.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn settle_inline(
     params: &Params,
     snapshot: &Snapshot,
-    n: usize,
     first_block: usize,
     blocks: &mut [RobotLanes],
     proposals: &[(F32s, F32s)],
@@ -528,7 +530,7 @@ fn settle_inline(
         let b = first_block + i;
         let near = CellLanes::blockers(lists, snapshot);
         let blocked = drive::blocked(params, robots(b), px, py, &near);
-        let real = Mask(each(|l| b * LANES + l < n));
+        let real = Mask(each(|l| b * LANES + l < snapshot.centres.len()));
         drive::settle(block, px, py, blocked & real);
     }
 }
@@ -573,7 +575,6 @@ with_simd!(fn think = think_inline(
 with_simd!(fn settle = settle_inline(
     params: &Params,
     snapshot: &Snapshot,
-    n: usize,
     first_block: usize,
     blocks: &mut [RobotLanes],
     proposals: &[(F32s, F32s)],

@@ -9,23 +9,22 @@
 //! of `TrialLanes` (lanes over groups) in the same order, so the two
 //! mappings give the same bits (tests/suite/swarm.rs).
 
-mod channel;
 pub mod drive;
+mod earshot;
 
 use rayon::prelude::*;
 
-use super::channel::Candidate;
+use super::channel::{self, Candidate};
 use super::ctrnn::{self, NetworkLanes};
 use super::kinematics::turn;
 use super::lanes::{each, with_simd, Simd, U32s, LANES};
 use super::random::{robot_draws, KeyLanes};
 use super::robot::RobotLanes;
 use super::GroupTrial;
-use crate::model::params::MESSAGE_HEADING;
 use crate::model::random::{initial_heading, slot};
 use crate::model::record::StepRecord;
 use crate::model::{Model, Network, TrialKey};
-use channel::{receive_block, signal, BlockEarshot, Broadcast};
+use earshot::{signal, BlockEarshot, BlockSenders, Broadcast};
 
 /// Blocks of LANES robots per parallel task: enough work to outweigh a
 /// task's cost at every N the mapping is used for.
@@ -283,36 +282,19 @@ fn emit_inline(
 #[inline(always)]
 fn act_inline(shared: &Shared, first_block: usize, blocks: &mut [RobotLanes], mut out: Published) {
     let (fixed, params, t) = (shared.fixed, &shared.fixed.model.params, shared.t);
-    let mut scratch = vec![(Candidate::default(), U32s::splat(0)); fixed.earshot.longest];
+    let mut scratch = vec![Candidate::default(); fixed.earshot.longest];
     for (b, block) in blocks.iter_mut().enumerate() {
         let places = b * LANES..(b + 1) * LANES;
         let block_index = first_block + b;
-        // Direct calls, not a function pointer: each inlines into this
-        // function's vector build.
-        let (earshot, keys, sent) = (&fixed.earshot, &fixed.keys, shared.sent);
-        if params.message == MESSAGE_HEADING {
-            receive_block::<true>(
-                params,
-                earshot,
-                keys,
-                t,
-                block_index,
-                sent,
-                block,
-                &mut scratch,
-            );
-        } else {
-            receive_block::<false>(
-                params,
-                earshot,
-                keys,
-                t,
-                block_index,
-                sent,
-                block,
-                &mut scratch,
-            );
-        }
+        let mut senders = BlockSenders {
+            earshot: &fixed.earshot,
+            block: block_index,
+            sent: shared.sent,
+        };
+        let (receivers, my_slot) = (fixed.earshot.robots[block_index], senders.my_slot());
+        let keys = &fixed.keys;
+        let heard = channel::receive_any(params, keys, t, receivers, my_slot, block, &mut senders, &mut scratch);
+        heard.write(block);
         ctrnn::update(params, &fixed.network, block);
         // A last block short of LANES robots runs its empty lanes too
         // (nobody hears them, and their headings are not kept).

@@ -1,14 +1,11 @@
 //! SPEC §3 for the swarm mapping: each block of LANES receivers walks its
-//! earshots side by side. The arithmetic per lane and its order are
-//! `cpu::channel::receive`'s, so the same bits.
+//! earshots side by side, through the one channel (`cpu::channel::receive`),
+//! so the same bits as lanes over groups.
 
-use crate::cpu::channel::{carried, drowned, relative_bearing, Candidate, Heard};
-use crate::cpu::lanes::{each, F32s, Mask, U32s, LANES};
-use crate::cpu::random::{pair_draws, KeyLanes};
-use crate::cpu::robot::RobotLanes;
+use crate::cpu::channel::{Sender, Senders};
+use crate::cpu::lanes::{each, F32s, U32s, LANES};
 use crate::model::geometry::Pair;
-use crate::model::random::unit;
-use crate::model::{Geometry, Params};
+use crate::model::Geometry;
 
 /// The earshots of each block of LANES receivers side by side, for the
 /// swarm mapping (src/cpu/swarm/mod.rs): entry k of block b holds the k-th
@@ -31,7 +28,7 @@ pub struct BlockEarshot {
     distance: Vec<F32s>,
     bearing: Vec<F32s>,
     loss: Vec<F32s>,
-    /// The most entries of any block: the scratch `receive_block` needs.
+    /// The most entries of any block: the scratch a block's channel needs.
     pub longest: usize,
 }
 
@@ -127,82 +124,71 @@ pub struct Broadcast<'a> {
     pub headings: &'a [f32],
 }
 
-/// `receive` for the swarm mapping: the lanes are the receivers of block
-/// `block` of `earshot`, and `sent` what each place sends. The lanes walk their own earshots side by
-/// side, the k-th sender of each at once; per lane the arithmetic and its
-/// order are `receive`'s, so the same bits. `scratch` holds a candidate
-/// and its senders' signals for each entry of a block.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-pub fn receive_block<const HEADING: bool>(
-    params: &Params,
-    earshot: &BlockEarshot,
-    keys: &KeyLanes,
-    t: u32,
-    block: usize,
-    sent: Broadcast,
-    me: &mut RobotLanes,
-    scratch: &mut [(Candidate, U32s)],
-) {
-    let range = F32s::splat(params.range_m);
-    let entries = earshot.starts[block]..earshot.starts[block + 1];
-    let receivers = earshot.robots[block];
-    let mine = U32s(each(|l| sent.signals[block * LANES + l]));
-    let my_slot = mine.map(|x| x >> 4);
-    let signal_of = |e: usize| U32s(each(|l| sent.signals[earshot.places[e].0[l] as usize]));
+/// The channel's senders of block `block` in the swarm mapping: the lanes
+/// are its receivers, and each walks its own earshot (in its ranking), the
+/// k-th sender of each at once, from what each place sends.
+pub struct BlockSenders<'a> {
+    pub earshot: &'a BlockEarshot,
+    pub block: usize,
+    pub sent: Broadcast<'a>,
+}
 
-    // Pass 1: candidates, and per lane which slots hold one or more than one.
-    let mut seen = U32s::splat(0);
-    let mut collided = U32s::splat(0);
-    for (e, candidate) in entries.clone().zip(scratch.iter_mut()) {
-        let s = earshot.senders[e];
-        let signal = signal_of(e);
+impl BlockSenders<'_> {
+    fn entry(&self, e: usize) -> usize {
+        self.earshot.starts[self.block] + e
+    }
+
+    /// The packed signals of entry e's senders.
+    #[inline(always)]
+    fn signal(&self, e: usize) -> U32s {
+        let places = self.earshot.places[self.entry(e)];
+        U32s(each(|l| self.sent.signals[places.0[l] as usize]))
+    }
+
+    /// The receivers' own slots.
+    pub fn my_slot(&self) -> U32s {
+        U32s(each(|l| self.sent.signals[self.block * LANES + l] >> 4))
+    }
+}
+
+impl Senders for BlockSenders<'_> {
+    const RANKED: bool = true;
+
+    fn entries(&self) -> usize {
+        self.earshot.starts[self.block + 1] - self.earshot.starts[self.block]
+    }
+
+    #[inline(always)]
+    fn sender(&mut self, e: usize, _: U32s) -> Option<Sender> {
+        let signal = self.signal(e);
         let emitting = signal.bit(0);
-        candidate.0.mask = Mask::splat(false);
-        if !emitting.any() {
-            continue;
-        }
-        let [x, y, z, w] = pair_draws(keys, t, receivers, s);
-        let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
-        let mask = emitting & (earshot.distance[e] + noise).lt(range);
-        let bit = signal.map(|x| 1 << (x >> 4));
-        collided = collided | mask.select_u32(seen & bit, U32s::splat(0));
-        seen = seen | mask.select_u32(bit, U32s::splat(0));
-        *candidate = (
-            Candidate {
-                mask,
-                bearing_draw: x,
-                loss_draw: z,
-                heading_draw: if HEADING { w } else { U32s::splat(0) },
-            },
-            signal,
-        );
+        let k = self.entry(e);
+        emitting.any().then(|| Sender {
+            index: self.earshot.senders[k],
+            close: emitting,
+            d: self.earshot.distance[k],
+            slot: signal.map(|x| x >> 4),
+            message: signal.map(|x| (x >> 1) & 7),
+        })
     }
 
-    // Pass 2: in each receiver's ranking, so the first received sets the message.
-    let mut heard = Heard::new(me.message_in);
-    for (e, (c, signal)) in entries.zip(scratch.iter()) {
-        if !c.mask.any() {
-            continue;
-        }
-        let s = earshot.senders[e];
-        let blocked = drowned(
-            params,
-            me.emitting,
-            signal.map(|x| x >> 4),
-            my_slot,
-            collided,
-        );
-        let kept = c.loss_draw.map_f32(unit).ge(earshot.loss[e]);
-        let received = c.mask & !blocked & kept;
-        if !received.any() {
-            continue;
-        }
-        let phi = relative_bearing(params, c, earshot.bearing[e], me.heading);
-        let sender_bit = s.map(|s| if s < 32 { 1 << s } else { 0 });
-        let heading = || F32s(each(|l| sent.headings[earshot.places[e].0[l] as usize]));
-        let bits = carried::<HEADING>(params, c, signal.map(|x| (x >> 1) & 7), heading, me.heading);
-        heard.add(params, received, phi, sender_bit, bits);
+    #[inline(always)]
+    fn loss(&self, e: usize) -> F32s {
+        self.earshot.loss[self.entry(e)]
     }
-    heard.write(me);
+
+    #[inline(always)]
+    fn bearing(&self, e: usize) -> F32s {
+        self.earshot.bearing[self.entry(e)]
+    }
+
+    fn d2(&self, _: usize) -> F32s {
+        unreachable!("a ranked earshot's first received sets the message")
+    }
+
+    #[inline(always)]
+    fn heading(&self, e: usize) -> F32s {
+        let places = self.earshot.places[self.entry(e)];
+        F32s(each(|l| self.sent.headings[places.0[l] as usize]))
+    }
 }
