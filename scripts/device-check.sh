@@ -78,6 +78,21 @@ PY
         --robots 64,1024,4096,16384,65534 --steps 100 --repeats 3 --json -o "$out/bench-swarm.json" --force
     "$G" bench --config "$out/earshot.toml" --layout disc --groups 1 --robots 65534 \
         --gpu-layouts swarm --steps 300 --repeats 3 --json -o "$out/bench-swarm-one.json" --force
+    # Robots that drive (SPEC §10) against spin, both backends: N = 4 on the
+    # groups layout, 1024 and 65534 on the swarm layout, random genotypes
+    # on the disc, then the dense flock of docs/flocking (1024 on the grid,
+    # 65534 on the disc).
+    "$G" bench --motions spin,drive --robots 4 --groups 8192 --gpu-layouts groups \
+        --steps 300 --repeats 3 --json -o "$out/bench-drive-groups.json" --force
+    "$G" bench --motions spin,drive --layout disc --robots 1024,65534 --robots-per-batch 65534 \
+        --gpu-layouts swarm --steps 100 --repeats 3 --json -o "$out/bench-drive-swarm.json" --force
+    f=docs/flocking/best-flock-heading
+    for n in "1024 grid" "65534 disc"; do
+        set -- $n
+        "$G" bench --genotype "$f.json" --config "$f.toml" --robots "$1" --layout "$2" \
+            --robots-per-batch "$1" --gpu-layouts swarm --steps 300 --repeats 3 \
+            --json -o "$out/bench-drive-flock-$1.json" --force
+    done
     # The swarm layout against the CPU path, trial by trial, past a workgroup.
     e=(evaluate --genotype examples/evolved.json --robots 4096 --layout disc --trials 16 --seed 13 --json)
     "$G" "${e[@]}" --backend cpu > "$out/cpu-swarm.json"

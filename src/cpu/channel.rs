@@ -6,9 +6,9 @@ use std::f32::consts::{FRAC_PI_8, PI, TAU};
 use super::lanes::{each, F32s, Mask, U32s};
 use super::random::{pair_draws, KeyLanes};
 use super::robot::RobotLanes;
+use crate::model::geometry::Pair;
 use crate::model::params::{AS_SENT, MEDIUM_IDEAL, MEDIUM_SLOTTED, MESSAGE_HEADING};
 use crate::model::random::unit;
-use crate::model::geometry::Pair;
 use crate::model::{Geometry, Params};
 
 /// Reduces angles above −(2k + 1)π and at most 3π into (−π, π]: 2π is
@@ -219,7 +219,9 @@ pub(in crate::cpu) fn receive<const HEADING: bool, S: Senders>(
     for e in 0..scratch.len() {
         scratch[e].mask = Mask::splat(false);
         if senders.past_reach(e) {
-            scratch[e + 1..].iter_mut().for_each(|c| c.mask = Mask::splat(false));
+            scratch[e + 1..]
+                .iter_mut()
+                .for_each(|c| c.mask = Mask::splat(false));
             break;
         }
         let Some(s) = senders.sender(e, receivers) else {
@@ -360,7 +362,16 @@ pub fn receive_each(
             slots,
         };
         let (me, receivers) = (&robots[r], U32s::splat(r as u32));
-        let heard = receive_any(params, keys, t, receivers, slots[r], me, &mut earshot, scratch);
+        let heard = receive_any(
+            params,
+            keys,
+            t,
+            receivers,
+            slots[r],
+            me,
+            &mut earshot,
+            scratch,
+        );
         heard.write(&mut robots[r]);
     }
 }

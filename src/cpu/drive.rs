@@ -146,7 +146,11 @@ impl<N: Near> Senders for Nearby<'_, N> {
 
     #[inline(always)]
     fn past_reach(&self, e: usize) -> bool {
-        N::NEAREST_FIRST && self.seen[e].closest2.ge(F32s::splat(self.params.hear2_m2)).all()
+        N::NEAREST_FIRST
+            && self.seen[e]
+                .closest2
+                .ge(F32s::splat(self.params.hear2_m2))
+                .all()
     }
 
     #[inline(always)]
@@ -194,7 +198,9 @@ impl<N: Near> Senders for Nearby<'_, N> {
 
     #[inline(always)]
     fn loss(&self, e: usize) -> F32s {
-        self.seen[e].d.map(|d| motion::loss_probability(self.params, d))
+        self.seen[e]
+            .d
+            .map(|d| motion::loss_probability(self.params, d))
     }
 
     #[inline(always)]

@@ -208,7 +208,10 @@ impl CpuEvaluator {
         if self.model.drives() {
             Box::new(swarm::drive::DriveSwarm::new(
                 self.simd,
-                &self.model, network, key))
+                &self.model,
+                network,
+                key,
+            ))
         } else {
             Box::new(swarm::SwarmTrial::new(self.simd, &self.model, network, key))
         }

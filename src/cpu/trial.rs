@@ -123,7 +123,8 @@ impl<'m> TrialLanes<'m> {
             let (params, keys, slot) = (self.params, &self.keys, self.slots[r]);
             let mut nearby = drive::Nearby::new(params, me, &near, &mut self.seen);
             let scratch = &mut self.candidates;
-            let heard = channel::receive_any(params, keys, t, receivers, slot, me, &mut nearby, scratch);
+            let heard =
+                channel::receive_any(params, keys, t, receivers, slot, me, &mut nearby, scratch);
             heard.write(&mut self.robots[r]);
         }
         for (robot, (x, proposal)) in self

@@ -7,8 +7,9 @@
 //! One submit and one wait per pass. Buffers and pipelines live as long as
 //! the evaluator and grow only when a batch needs more.
 
+use super::batch::{BatchBuffers, BatchShape, Capacity};
 use super::buffers::{Chunk, GroupSpec, RobotState, CANARY_LOOPS, CUT_SHORT};
-use super::kernel::{BatchBindings, CellBuffers, Kernel, SwarmBuffers};
+use super::kernel::Kernel;
 use super::layouts::{swarm_phases, Phase, ThreadLayout, CPU_DRIVE_GROUPS_ROBOTS};
 use super::shaders::trial_source;
 use super::{GpuContext, MAX_NARROW_ROBOTS, WORKGROUP};
@@ -59,50 +60,39 @@ pub struct GpuEvaluator {
     record_segment_bytes: u64,
 }
 
-/// How many of each thing the batch buffers hold.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Capacity {
-    groups: u64,
-    networks: u64,
-    chunks: u64,
-    records: u64,
+/// The chunks a segment of a pass runs, and the steps they cover.
+struct Segment {
+    chunks: u32,
+    steps: u32,
 }
 
-impl Capacity {
-    fn holds(&self, other: &Capacity) -> bool {
-        self.groups >= other.groups
-            && self.networks >= other.networks
-            && self.chunks >= other.chunks
-            && self.records >= other.records
-    }
+/// What a segment copies back: the fitness sums and steps done of
+/// `groups`, after the last segment the robots' moves (bytes, where the
+/// batch keeps them), and the segment's records (how many) when recording.
+struct Readback {
+    groups: u64,
+    moves: Option<u64>,
+    records: Option<u64>,
+}
 
-    fn max(&self, other: &Capacity) -> Capacity {
-        Capacity {
-            groups: self.groups.max(other.groups),
-            networks: self.networks.max(other.networks),
-            chunks: self.chunks.max(other.chunks),
-            records: self.records.max(other.records),
+impl Readback {
+    fn encode(&self, encoder: &mut wgpu::CommandEncoder, batch: &BatchBuffers) {
+        let groups = self.groups;
+        let copy = |encoder: &mut wgpu::CommandEncoder, from, to| {
+            encoder.copy_buffer_to_buffer(from, 0, &batch.fitness_readback, to, groups * 4)
+        };
+        copy(encoder, &batch.fitness_sums, 0);
+        copy(encoder, &batch.steps_done, groups * 4);
+        if let (Some(to), Some(swarm), Some(bytes)) =
+            (&batch.moves_readback, &batch.swarm, self.moves)
+        {
+            encoder.copy_buffer_to_buffer(&swarm.rows, 0, to, 0, bytes);
+        }
+        if let Some(records) = self.records {
+            let bytes = records * size_of::<StepRecord>() as u64;
+            encoder.copy_buffer_to_buffer(&batch.records, 0, &batch.records_readback, 0, bytes);
         }
     }
-}
-
-struct BatchBuffers {
-    capacity: Capacity,
-    networks: wgpu::Buffer,
-    groups: wgpu::Buffer,
-    fitness_sums: wgpu::Buffer,
-    steps_done: wgpu::Buffer,
-    /// The fitness sums, then the steps done, of every group.
-    fitness_readback: wgpu::Buffer,
-    chunks: wgpu::Buffer,
-    records: wgpu::Buffer,
-    records_readback: wgpu::Buffer,
-    swarm: Option<SwarmBuffers>,
-    cells: Option<CellBuffers>,
-    /// Under drive and flock, the swarm layout's rows (each robot's move
-    /// over the second half) as the host reads them for Φ.
-    moves_readback: Option<wgpu::Buffer>,
-    bind_group: wgpu::BindGroup,
 }
 
 /// How one pass lays its groups out on the device.
@@ -301,112 +291,17 @@ impl GpuEvaluator {
         if old.is_some_and(|c| c.holds(&needed)) {
             return Ok(());
         }
-        let capacity = old.map_or(needed, |c| c.max(&needed));
-        let n = self.model.params.robots as u64;
-        let stride = self.chunk_stride();
-        let device = &self.ctx.device;
-        use wgpu::BufferUsages as U;
-        let buffer = |label, size: u64, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation: false,
-            })
+        let shape = BatchShape {
+            capacity: old.map_or(needed, |c| c.max(&needed)),
+            robots: self.model.params.robots as u64,
+            chunk_stride: self.chunk_stride(),
+            swarm: self.layout == ThreadLayout::Swarm,
+            cell_buckets: self.cell_buckets(),
+            flock: self.model.params.fitness_measure == MEASURE_FLOCK,
         };
-        let record_bytes = capacity.records * size_of::<StepRecord>() as u64;
+        // The old buffers go before the new ones are allocated.
         self.batch = None;
-        let batch = self.ctx.checked("allocating the batch buffers", || {
-            let networks = buffer(
-                "networks",
-                capacity.networks * size_of::<Network>() as u64,
-                U::STORAGE | U::COPY_DST,
-            );
-            let groups = buffer(
-                "groups",
-                capacity.groups * size_of::<GroupSpec>() as u64,
-                U::STORAGE | U::COPY_DST,
-            );
-            // Only the kernel touches the robots' state; the bind group keeps it alive.
-            let robots = buffer(
-                "robots",
-                capacity.groups * n * size_of::<RobotState>() as u64,
-                U::STORAGE,
-            );
-            let fitness_sums = buffer(
-                "fitness sums",
-                capacity.groups * 4,
-                U::STORAGE | U::COPY_SRC | U::COPY_DST,
-            );
-            let swarm = (self.layout == ThreadLayout::Swarm).then(|| SwarmBuffers {
-                signals: buffer("signals", capacity.groups * n * 8, U::STORAGE),
-                rows: buffer("rows", capacity.groups * n * 8, U::STORAGE | U::COPY_SRC),
-                spreads: buffer("spreads", capacity.groups * 4, U::STORAGE | U::COPY_DST),
-            });
-            let cells = self.cell_buckets().map(|b| CellBuffers {
-                places: buffer("places", capacity.groups * n * 16, U::STORAGE),
-                counts: buffer(
-                    "cell counts",
-                    capacity.groups * b * 4,
-                    U::STORAGE | U::COPY_DST,
-                ),
-                lists: buffer("cell lists", capacity.groups * (b + 1 + n) * 4, U::STORAGE),
-            });
-            let moves_readback = (swarm.is_some()
-                && self.model.params.fitness_measure == MEASURE_FLOCK)
-                .then(|| {
-                    buffer(
-                        "moves readback",
-                        capacity.groups * n * 8,
-                        U::MAP_READ | U::COPY_DST,
-                    )
-                });
-            let steps_done = buffer(
-                "steps done",
-                capacity.groups * 4,
-                U::STORAGE | U::COPY_SRC | U::COPY_DST,
-            );
-            let chunks = buffer("chunks", capacity.chunks * stride, U::UNIFORM | U::COPY_DST);
-            let records = buffer("records", record_bytes, U::STORAGE | U::COPY_SRC);
-            let bind_group = self.kernel.bind_group(
-                &self.ctx,
-                BatchBindings {
-                    networks: &networks,
-                    groups: &groups,
-                    robots: &robots,
-                    fitness_sums: &fitness_sums,
-                    steps_done: &steps_done,
-                    chunks: &chunks,
-                    records: &records,
-                    swarm: swarm.as_ref(),
-                    cells: cells.as_ref(),
-                },
-            );
-            BatchBuffers {
-                capacity,
-                networks,
-                groups,
-                fitness_readback: buffer(
-                    "fitness readback",
-                    capacity.groups * 8,
-                    U::MAP_READ | U::COPY_DST,
-                ),
-                fitness_sums,
-                steps_done,
-                chunks,
-                records_readback: buffer(
-                    "records readback",
-                    record_bytes,
-                    U::MAP_READ | U::COPY_DST,
-                ),
-                records,
-                swarm,
-                cells,
-                moves_readback,
-                bind_group,
-            }
-        })?;
-        self.batch = Some(batch);
+        self.batch = Some(BatchBuffers::allocate(&self.ctx, &self.kernel, &shape)?);
         Ok(())
     }
 
@@ -424,25 +319,17 @@ impl GpuEvaluator {
         let layout = self.layout(groups);
         let steps = self.model.steps();
         let step_records = groups * self.model.params.robots as u64;
-        let chunk_bytes_recorded =
-            layout.steps_per_chunk as u64 * step_records * size_of::<StepRecord>() as u64;
-        let per_segment = match records {
-            Some(_) => (self.record_segment_bytes / chunk_bytes_recorded)
-                .clamp(1, layout.chunks as u64) as u32,
-            None => layout.chunks,
-        };
-        let segment_steps = (per_segment * layout.steps_per_chunk).min(steps);
+        let segment = self.segment(&layout, step_records, records.is_some());
         self.ensure_buffers(Capacity {
             groups,
             networks: networks.len() as u64,
             chunks: layout.chunks as u64,
             records: if records.is_some() {
-                segment_steps as u64 * step_records
+                segment.steps as u64 * step_records
             } else {
                 1
             },
         })?;
-        let stride = self.chunk_stride();
         let specs: Vec<GroupSpec> = part
             .iter()
             .map(|g| GroupSpec {
@@ -450,92 +337,36 @@ impl GpuEvaluator {
                 key: g.key,
             })
             .collect();
-        let mut chunk_bytes = vec![0u8; (layout.chunks as u64 * stride) as usize];
-        for c in 0..layout.chunks {
-            let first = c * layout.steps_per_chunk;
-            let chunk = Chunk {
-                first_step: first,
-                step_count: layout.steps_per_chunk.min(steps - first),
-                groups: groups as u32,
-                groups_per_workgroup: layout.groups_per_workgroup,
-                workgroups_x: layout.workgroups_x,
-                record: records.is_some() as u32,
-                record_first: c / per_segment * segment_steps,
-                canary: CANARY_LOOPS,
-                steps,
-            };
-            let at = (c as u64 * stride) as usize;
-            chunk_bytes[at..at + size_of::<Chunk>()].copy_from_slice(bytemuck::bytes_of(&chunk));
-        }
-
+        let chunk_bytes = self.chunk_bytes(&layout, groups, &segment, records.is_some());
         let batch = self.batch.as_ref().expect("ensured above");
-        let queue = &self.ctx.queue;
-        let segments: Vec<u32> = (0..layout.chunks).step_by(per_segment as usize).collect();
         let mut sums = vec![];
-        for (k, &first_chunk) in segments.iter().enumerate() {
-            let end_chunk = (first_chunk + per_segment).min(layout.chunks);
+        for first_chunk in (0..layout.chunks).step_by(segment.chunks as usize) {
+            let end_chunk = (first_chunk + segment.chunks).min(layout.chunks);
             let first_step = first_chunk * layout.steps_per_chunk;
             let end_step = (end_chunk * layout.steps_per_chunk).min(steps);
             let recorded = (end_step - first_step) as u64 * step_records;
             self.ctx.checked("running the trial kernel", || {
                 let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
-                if k == 0 {
-                    queue.write_buffer(&batch.networks, 0, bytemuck::cast_slice(networks));
-                    queue.write_buffer(&batch.groups, 0, bytemuck::cast_slice(&specs));
-                    queue.write_buffer(&batch.chunks, 0, &chunk_bytes);
-                    encoder.clear_buffer(&batch.steps_done, 0, Some(groups * 4));
-                    if let Some(swarm) = &batch.swarm {
-                        encoder.clear_buffer(&batch.fitness_sums, 0, Some(groups * 4));
-                        encoder.clear_buffer(&swarm.spreads, 0, Some(groups * 4));
-                    }
-                    if let Some(cells) = &batch.cells {
-                        encoder.clear_buffer(&cells.counts, 0, None);
-                    }
+                if first_chunk == 0 {
+                    self.upload(&mut encoder, batch, networks, &specs, &chunk_bytes, groups);
                 }
-                {
-                    let mut pass = encoder.begin_compute_pass(&Default::default());
-                    for c in first_chunk..end_chunk {
-                        pass.set_bind_group(0, &batch.bind_group, &[(c as u64 * stride) as u32]);
-                        if self.layout == ThreadLayout::Swarm {
-                            self.dispatch_step(&mut pass, &layout, c);
-                        } else {
-                            pass.set_pipeline(&self.pipelines[0].1);
-                            pass.dispatch_workgroups(layout.workgroups_x, layout.workgroups_y, 1);
-                        }
-                    }
-                }
-                let copy = |encoder: &mut wgpu::CommandEncoder, from, to| {
-                    encoder.copy_buffer_to_buffer(from, 0, &batch.fitness_readback, to, groups * 4)
+                self.encode_chunks(&mut encoder, batch, &layout, first_chunk..end_chunk);
+                let last = end_step == steps;
+                let readback = Readback {
+                    groups,
+                    moves: last.then_some(step_records * 8),
+                    records: records.is_some().then_some(recorded),
                 };
-                copy(&mut encoder, &batch.fitness_sums, 0);
-                copy(&mut encoder, &batch.steps_done, groups * 4);
-                if let (Some(moves), Some(swarm), true) =
-                    (&batch.moves_readback, &batch.swarm, end_step == steps)
-                {
-                    let bytes = step_records * 8;
-                    encoder.copy_buffer_to_buffer(&swarm.rows, 0, moves, 0, bytes);
-                }
-                if records.is_some() {
-                    let bytes = recorded * size_of::<StepRecord>() as u64;
-                    encoder.copy_buffer_to_buffer(
-                        &batch.records,
-                        0,
-                        &batch.records_readback,
-                        0,
-                        bytes,
-                    );
-                }
-                queue.submit([encoder.finish()]);
+                readback.encode(&mut encoder, batch);
+                self.ctx.queue.submit([encoder.finish()]);
             })?;
             let bytes = self.ctx.read(&batch.fitness_readback, groups * 8)?;
             let (s, done) = bytes.split_at(groups as usize * 4);
             self.check_steps_done(&bytemuck::pod_collect_to_vec(done), end_step, &layout)?;
             if let Some(sink) = records.as_mut() {
-                let bytes = self.ctx.read(
-                    &batch.records_readback,
-                    recorded * size_of::<StepRecord>() as u64,
-                )?;
-                let got: Vec<StepRecord> = bytemuck::pod_collect_to_vec(&bytes);
+                let bytes = recorded * size_of::<StepRecord>() as u64;
+                let got: Vec<StepRecord> =
+                    bytemuck::pod_collect_to_vec(&self.ctx.read(&batch.records_readback, bytes)?);
                 for (i, step) in got.chunks(step_records as usize).enumerate() {
                     sink(first_step + i as u32, step)?;
                 }
@@ -550,6 +381,96 @@ impl GpuEvaluator {
             None => None,
         };
         Ok(self.finish_fitness(sums, moves))
+    }
+
+    /// How many chunks a segment of a pass runs: all of them, or (when
+    /// recording) as many as `record_segment_bytes` holds the records of.
+    fn segment(&self, layout: &Layout, step_records: u64, recording: bool) -> Segment {
+        let steps = self.model.steps();
+        let chunk_bytes =
+            layout.steps_per_chunk as u64 * step_records * size_of::<StepRecord>() as u64;
+        let chunks = match recording {
+            true => (self.record_segment_bytes / chunk_bytes).clamp(1, layout.chunks as u64) as u32,
+            false => layout.chunks,
+        };
+        Segment {
+            chunks,
+            steps: (chunks * layout.steps_per_chunk).min(steps),
+        }
+    }
+
+    /// Every chunk of a pass, each at its aligned offset of the uniform buffer.
+    fn chunk_bytes(
+        &self,
+        layout: &Layout,
+        groups: u64,
+        segment: &Segment,
+        recording: bool,
+    ) -> Vec<u8> {
+        let (stride, steps) = (self.chunk_stride(), self.model.steps());
+        let mut bytes = vec![0u8; (layout.chunks as u64 * stride) as usize];
+        for c in 0..layout.chunks {
+            let first = c * layout.steps_per_chunk;
+            let chunk = Chunk {
+                first_step: first,
+                step_count: layout.steps_per_chunk.min(steps - first),
+                groups: groups as u32,
+                groups_per_workgroup: layout.groups_per_workgroup,
+                workgroups_x: layout.workgroups_x,
+                record: recording as u32,
+                record_first: c / segment.chunks * segment.steps,
+                canary: CANARY_LOOPS,
+                steps,
+            };
+            let at = (c as u64 * stride) as usize;
+            bytes[at..at + size_of::<Chunk>()].copy_from_slice(bytemuck::bytes_of(&chunk));
+        }
+        bytes
+    }
+
+    /// A pass's inputs, and its counters cleared, before its first segment.
+    fn upload(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        batch: &BatchBuffers,
+        networks: &[Network],
+        specs: &[GroupSpec],
+        chunk_bytes: &[u8],
+        groups: u64,
+    ) {
+        let queue = &self.ctx.queue;
+        queue.write_buffer(&batch.networks, 0, bytemuck::cast_slice(networks));
+        queue.write_buffer(&batch.groups, 0, bytemuck::cast_slice(specs));
+        queue.write_buffer(&batch.chunks, 0, chunk_bytes);
+        encoder.clear_buffer(&batch.steps_done, 0, Some(groups * 4));
+        if let Some(swarm) = &batch.swarm {
+            encoder.clear_buffer(&batch.fitness_sums, 0, Some(groups * 4));
+            encoder.clear_buffer(&swarm.spreads, 0, Some(groups * 4));
+        }
+        if let Some(cells) = &batch.cells {
+            encoder.clear_buffer(&cells.counts, 0, None);
+        }
+    }
+
+    /// The dispatches of `chunks`, each with its chunk's uniform offset.
+    fn encode_chunks(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        batch: &BatchBuffers,
+        layout: &Layout,
+        chunks: std::ops::Range<u32>,
+    ) {
+        let stride = self.chunk_stride();
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        for c in chunks {
+            pass.set_bind_group(0, &batch.bind_group, &[(c as u64 * stride) as u32]);
+            if self.layout == ThreadLayout::Swarm {
+                self.dispatch_step(&mut pass, layout, c);
+            } else {
+                pass.set_pipeline(&self.pipelines[0].1);
+                pass.dispatch_workgroups(layout.workgroups_x, layout.workgroups_y, 1);
+            }
+        }
     }
 
     /// F_e of each group from what the pass read back: the sums of its

@@ -4,6 +4,7 @@
 //! the state kept on the device for the whole trial and only the fitness
 //! read back.
 
+mod batch;
 pub mod buffers;
 pub mod context;
 pub mod evaluator;

@@ -337,7 +337,9 @@ impl Cells {
     /// Every robot of the 3 × 3 cells around `p` (and of any cell sharing
     /// their buckets), each once: a superset of those within `cell_m`.
     pub fn around(&self, p: Point) -> impl Iterator<Item = u32> + '_ {
-        self.around_buckets(p).flat_map(|(robots, _)| robots).copied()
+        self.around_buckets(p)
+            .flat_map(|(robots, _)| robots)
+            .copied()
     }
 
     /// `around`, a bucket's robots at a time, with their centres.

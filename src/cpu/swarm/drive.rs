@@ -10,8 +10,8 @@
 use rayon::prelude::*;
 
 use super::TASK_BLOCKS;
-use crate::cpu::ctrnn::{self, NetworkLanes};
 use crate::cpu::channel::{self, Candidate};
+use crate::cpu::ctrnn::{self, NetworkLanes};
 use crate::cpu::drive::{self, Entry, Near, Nearby, Seen};
 use crate::cpu::lanes::{each, with_simd, F32s, Mask, Simd, U32s, LANES};
 use crate::cpu::random::{robot_draws, KeyLanes};
@@ -164,7 +164,8 @@ impl Drift {
 
     /// The key past every robot that can be within `reach2` now.
     fn limit(self, reach2: f32) -> u64 {
-        let d = (f64::from(reach2).sqrt() + f64::from(self.metres)) / (1.0 - f64::from(DRIFT_SLACK));
+        let d =
+            (f64::from(reach2).sqrt() + f64::from(self.metres)) / (1.0 - f64::from(DRIFT_SLACK));
         key(d as f32, u32::MAX)
     }
 }
@@ -348,7 +349,12 @@ impl<'m> DriveSwarm<'m> {
         let moved2 = |(a, b): (&Point, &Point)| {
             (f64::from(a.x) - f64::from(b.x)).powi(2) + (f64::from(a.y) - f64::from(b.y)).powi(2)
         };
-        let farthest = centres.iter().zip(&self.built_at).map(moved2).fold(0.0, f64::max).sqrt();
+        let farthest = centres
+            .iter()
+            .zip(&self.built_at)
+            .map(moved2)
+            .fold(0.0, f64::max)
+            .sqrt();
         (farthest < 0.4995 * f64::from(motion::list_skin_m(params)))
             .then(|| Drift::new(farthest, params.cell_m))
     }
@@ -382,7 +388,17 @@ impl<'m> DriveSwarm<'m> {
         self.lists
             .par_chunks_mut(TASK_BLOCKS)
             .enumerate()
-            .for_each(|(k, lists)| fill(simd, cells, &s.centres, k * TASK_BLOCKS, lists, &reach, s.drift));
+            .for_each(|(k, lists)| {
+                fill(
+                    simd,
+                    cells,
+                    &s.centres,
+                    k * TASK_BLOCKS,
+                    lists,
+                    &reach,
+                    s.drift,
+                )
+            });
         // Channel, network, proposals.
         let step = Step {
             params,
@@ -504,10 +520,21 @@ fn think_inline(
     for (i, ((block, &x), lists)) in blocks.iter_mut().zip(draws).zip(lists).enumerate() {
         let b = first_block + i;
         let near = CellLanes::hearing(lists, snapshot);
-        let my_slot = U32s(each(|l| snapshot.sent.get(b * LANES + l).map_or(0, |s| s.slot())));
+        let my_slot = U32s(each(|l| {
+            snapshot.sent.get(b * LANES + l).map_or(0, |s| s.slot())
+        }));
         let mut nearby = Nearby::new(params, block, &near, &mut seen);
         let (keys, t) = (step.keys, step.t);
-        let heard = channel::receive_any(params, keys, t, robots(b), my_slot, block, &mut nearby, &mut scratch);
+        let heard = channel::receive_any(
+            params,
+            keys,
+            t,
+            robots(b),
+            my_slot,
+            block,
+            &mut nearby,
+            &mut scratch,
+        );
         heard.write(block);
         ctrnn::update(params, step.network, block);
         out.push(drive::propose(params, block, x));
@@ -526,7 +553,8 @@ fn settle_inline(
     proposals: &[(F32s, F32s)],
     lists: &[Lists],
 ) {
-    for (i, ((block, &(px, py)), lists)) in blocks.iter_mut().zip(proposals).zip(lists).enumerate() {
+    for (i, ((block, &(px, py)), lists)) in blocks.iter_mut().zip(proposals).zip(lists).enumerate()
+    {
         let b = first_block + i;
         let near = CellLanes::blockers(lists, snapshot);
         let blocked = drive::blocked(params, robots(b), px, py, &near);

@@ -293,7 +293,16 @@ fn act_inline(shared: &Shared, first_block: usize, blocks: &mut [RobotLanes], mu
         };
         let (receivers, my_slot) = (fixed.earshot.robots[block_index], senders.my_slot());
         let keys = &fixed.keys;
-        let heard = channel::receive_any(params, keys, t, receivers, my_slot, block, &mut senders, &mut scratch);
+        let heard = channel::receive_any(
+            params,
+            keys,
+            t,
+            receivers,
+            my_slot,
+            block,
+            &mut senders,
+            &mut scratch,
+        );
         heard.write(block);
         ctrnn::update(params, &fixed.network, block);
         // A last block short of LANES robots runs its empty lanes too
