@@ -252,7 +252,7 @@ pub fn blocked(params: &Params, movers: U32s, px: F32s, py: F32s, near: &impl Ne
                     x: j.proposal_x.0[l],
                     y: j.proposal_y.0[l],
                 };
-                other.0[l] && motion::blocks(params, mine, j.at(l), theirs)
+                other.0[l] & motion::blocks(params, mine, j.at(l), theirs)
             }));
     }
     blocked
@@ -282,7 +282,7 @@ pub fn not_alone(params: &Params, robots: U32s, x: F32s, y: F32s, near: &impl Ne
                     x: x.0[l],
                     y: y.0[l],
                 };
-                other.0[l] && motion::distance2(me, j.at(l)) < params.range2_m2
+                other.0[l] & (motion::distance2(me, j.at(l)) < params.range2_m2)
             }));
     }
     found

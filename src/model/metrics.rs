@@ -73,12 +73,14 @@ pub fn sin_cos(x: f32) -> (f32, f32) {
     let s = ((-1.951_529_6e-4 * zz + 8.332_161e-3) * zz - 1.666_665_5e-1) * zz * z + z;
     let c =
         ((2.443_315_7e-5 * zz - 1.388_731_6e-3) * zz + 4.166_664_6e-2) * zz * zz - 0.5 * zz + 1.0;
-    match (j & 7) / 2 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    // The octant pair q = (j mod 8) / 2 picks (s, c), (c, −s), (−s, −c)
+    // or (−c, s): a swap for odd q, then signs, as selects (negation is
+    // exact, so the bits of a match on q), which vectorise across lanes.
+    let q = (j >> 1) & 3;
+    let (a, b) = if q & 1 != 0 { (c, s) } else { (s, c) };
+    let sin = if q & 2 != 0 { -a } else { a };
+    let cos = if (q ^ (q >> 1)) & 1 != 0 { -b } else { b };
+    (sin, cos)
 }
 
 /// SPEC §7's order parameter R in f32, as the fitness measures it: the

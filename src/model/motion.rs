@@ -130,7 +130,8 @@ pub fn distance2(a: Point, b: Point) -> f32 {
 /// at `other` proposing `theirs`.
 #[inline(always)]
 pub fn blocks(params: &Params, mine: Point, other: Point, theirs: Point) -> bool {
-    distance2(mine, other) < params.contact2_m2 || distance2(mine, theirs) < params.contact2_m2
+    // `|`, not `||`: both tests, no branch, so that lanes vectorise.
+    (distance2(mine, other) < params.contact2_m2) | (distance2(mine, theirs) < params.contact2_m2)
 }
 
 /// The squared distance within which a robot can be heard or hide a
