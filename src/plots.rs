@@ -38,7 +38,7 @@ impl Series {
 }
 
 /// A chart of lines against a shared x axis.
-pub struct Chart<'a> {
+pub struct SvgChart<'a> {
     pub title: &'a str,
     pub x_label: &'a str,
     pub y_label: &'a str,
@@ -49,7 +49,7 @@ pub struct Chart<'a> {
     pub series: Vec<Series>,
 }
 
-impl Chart<'_> {
+impl SvgChart<'_> {
     /// Draws the chart and replaces `path` with it.
     pub fn write_svg(&self, path: &Path) -> Result<()> {
         save(path, |svg| self.draw(svg).map_err(|e| e.to_string()))
@@ -238,7 +238,7 @@ mod tests {
     #[test]
     fn text_in_a_plot_is_escaped() {
         let path = std::env::temp_dir().join(format!("gpu-align-plot-{}.svg", std::process::id()));
-        Chart {
+        SvgChart {
             title: "<script>alert(1)</script> & \"q\"",
             x_label: "x",
             y_label: "y",
@@ -283,7 +283,7 @@ mod tick_tests {
     fn generations_are_integers_and_no_label_passes_the_edge() {
         let path = std::env::temp_dir().join(format!("gpu-align-ticks-{}.svg", std::process::id()));
         let points = (0..=300).map(|g| (g as f64, g as f64 / 300.0)).collect();
-        Chart {
+        SvgChart {
             title: "t",
             x_label: "generation",
             y_label: "FF",

@@ -7,7 +7,7 @@ use gpu_align::experiments::bench::{
     drive_over_spin, fused_over_exact, gpu_over_cpu, measure, Measurement,
 };
 use gpu_align::gpu::ThreadLayout;
-use gpu_align::plots::{Chart, Series};
+use gpu_align::plots::{Series, SvgChart};
 use gpu_align::{Config, Model};
 
 #[derive(clap::Args)]
@@ -207,7 +207,7 @@ fn plot(rows: &[Measurement], path: &std::path::Path) -> gpu_align::Result<()> {
     } else {
         "Throughput".to_owned()
     };
-    Chart {
+    SvgChart {
         title: &title,
         x_label: if one_size && log_n {
             "log2 robots per group N"

@@ -19,7 +19,7 @@ use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::files::{write_atomic, AppendFile, LOCK_FILE};
 use crate::model::Genotype;
-use crate::plots::{Chart, Series};
+use crate::plots::{Series, SvgChart};
 
 pub const CHECKPOINT: &str = "checkpoint.bin";
 pub const CONFIG: &str = "config.toml";
@@ -436,7 +436,7 @@ pub fn plot_fitness(dir: &Path, seeds: &[u32]) -> Result<()> {
             Some(n) => format!("Fitness, seed {} (curriculum from N = {n})", seed),
             None => format!("Fitness, seed {}", seed),
         };
-        Chart {
+        SvgChart {
             title: &title,
             x_label: "generation",
             y_label: "FF",
@@ -453,7 +453,7 @@ pub fn plot_fitness(dir: &Path, seeds: &[u32]) -> Result<()> {
         bests.push(line(&label, |r| r.best));
     }
     if seeds.len() > 1 {
-        Chart {
+        SvgChart {
             title: "Best fitness of each run",
             x_label: "generation",
             y_label: "best FF",

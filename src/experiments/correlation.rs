@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 use crate::evaluator::Evaluator;
 use crate::files::write_csv;
 use crate::model::{Genotype, Model, TrialKey};
-use crate::plots::{Chart, Series};
+use crate::plots::{Series, SvgChart};
 
 /// C at least this is "aligned" for the reach.
 pub const REACH_CORRELATION: f64 = 0.5;
@@ -266,7 +266,7 @@ pub fn write_results(dir: &Path, rows: &[CorrelationRow], title: &str) -> Result
             )
         })
         .collect();
-    Chart {
+    SvgChart {
         title: &format!("Heading correlation against distance, {title}"),
         x_label: "distance (m)",
         y_label: "mean cos(θi − θj)",
@@ -275,7 +275,7 @@ pub fn write_results(dir: &Path, rows: &[CorrelationRow], title: &str) -> Result
         series,
     }
     .write_svg(&paths[1])?;
-    Chart {
+    SvgChart {
         title: &format!("Reach of alignment (C ≥ {REACH_CORRELATION}) against time, {title}"),
         x_label: "time (s)",
         y_label: "reach (m)",

@@ -15,7 +15,7 @@ use crate::model::flocking::first_ordered;
 use crate::model::metrics::{order_parameter, polarisation, tracked};
 use crate::model::Group;
 use crate::model::{Genotype, Model, TrialKey};
-use crate::plots::{Chart, Series};
+use crate::plots::{Series, SvgChart};
 
 /// The default negotiation threshold, π/4 rad (see `gpu-align polarisation --help`).
 pub const DEFAULT_THRESHOLD_RAD: f64 = std::f64::consts::FRAC_PI_4;
@@ -266,7 +266,7 @@ fn write_flocking(csv_path: &Path, svg_path: &Path, results: &[SizeResult]) -> R
     }
     crate::files::write_csv(csv_path, &rows)?;
     let trials = results.first().map_or(0, |r| r.trials);
-    Chart {
+    SvgChart {
         title: &format!("Order R and largest cluster C, mean over {trials} trials"),
         x_label: "time (s)",
         y_label: "R, C",
@@ -324,7 +324,7 @@ pub fn write_results(
     let line = |r: &SizeResult| curve(r, format!("N = {}", r.robots));
     let y_max = top(results);
     for (r, path) in results.iter().zip(&paths[3..]) {
-        Chart {
+        SvgChart {
             title: &format!(
                 "Polarisation, {} robots, mean ± s.e. over {} trials",
                 r.robots, r.trials
@@ -338,7 +338,7 @@ pub fn write_results(
         .write_svg(path)?;
     }
     let trials = results.first().map_or(0, |r| r.trials);
-    Chart {
+    SvgChart {
         title: &format!("Polarisation, mean ± s.e. over {trials} trials"),
         x_label: "time (s)",
         y_label: "polarisation (rad)",
@@ -391,7 +391,7 @@ pub fn write_comparison(
         .flat_map(|(t, s)| [line(t, "robots"), line(s, "simulated")])
         .collect();
     let y_max = top(tracked).max(top(simulated));
-    Chart {
+    SvgChart {
         title: "Polarisation of tracked robots and of simulated ones, mean ± s.e.",
         x_label: "time (s)",
         y_label: "polarisation (rad)",

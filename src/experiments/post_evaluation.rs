@@ -19,7 +19,7 @@ use crate::evolution::run_dir::{read_fitness_csv, BestOfGeneration, Saved, FITNE
 use crate::files::{write_atomic, AppendFile, DirLock};
 use crate::model::Group;
 use crate::model::{Genotype, TrialKey};
-use crate::plots::{Chart, Series};
+use crate::plots::{Series, SvgChart};
 
 pub const POST_CSV: &str = "post.csv";
 pub const PROGRESS: &str = "post-progress.json";
@@ -295,7 +295,7 @@ impl PostEvaluation {
                 format!("post-evaluated best ({} trials)", self.trials),
                 rows.iter().map(|r| (r.generation as f64, r.mean)).collect(),
             );
-            Chart {
+            SvgChart {
                 title: &format!("Best of each generation, seed {seed}"),
                 x_label: "generation",
                 y_label: "fitness",
@@ -321,7 +321,7 @@ impl PostEvaluation {
         let (seed, row, genotype) = overall.expect("at least one run");
         if self.run_dirs.len() > 1 {
             write_best_evolved(&self.dir.join(BEST_EVOLVED), genotype, seed, &row)?;
-            Chart {
+            SvgChart {
                 title: &format!(
                     "Post-evaluated best of each generation ({} trials)",
                     self.trials

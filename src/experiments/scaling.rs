@@ -12,7 +12,7 @@ use crate::experiments::polarisation::{FlockSeries, SizeResult};
 use crate::files::write_csv;
 use crate::model::flocking::hop_diameter;
 use crate::model::Model;
-use crate::plots::{Chart, Series};
+use crate::plots::{Series, SvgChart};
 
 /// One row of scaling.csv: a layout and group size.
 #[derive(Clone, Debug, Serialize)]
@@ -214,7 +214,7 @@ pub fn write_results(dir: &Path, rows: &[ScalingRow]) -> Result<()> {
         ),
     ];
     for ((y_label, title, legend_top, series), path) in charts.into_iter().zip(&paths[1..]) {
-        Chart {
+        SvgChart {
             title: &format!("{title}, {trials} trials each"),
             x_label: "log2 N",
             y_label,

@@ -97,7 +97,7 @@ impl Readback {
 
 /// How one pass lays its groups out on the device.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Layout {
+pub struct DispatchPlan {
     pub groups_per_workgroup: u32,
     pub workgroups_x: u32,
     pub workgroups_y: u32,
@@ -245,12 +245,12 @@ impl GpuEvaluator {
     }
 
     /// The dispatch grid and step chunks for `groups` groups.
-    pub fn layout(&self, groups: u64) -> Layout {
+    pub fn dispatch_plan(&self, groups: u64) -> DispatchPlan {
         let n = self.model.params.robots;
         let steps = self.model.steps();
         if self.layout == ThreadLayout::Swarm {
             // Robots along x, groups along y, a chunk per step.
-            return Layout {
+            return DispatchPlan {
                 groups_per_workgroup: 1,
                 workgroups_x: n.div_ceil(WORKGROUP),
                 workgroups_y: groups as u32,
@@ -272,7 +272,7 @@ impl GpuEvaluator {
             .steps_per_dispatch
             .map_or(budget, u64::from)
             .clamp(1, steps as u64) as u32;
-        Layout {
+        DispatchPlan {
             groups_per_workgroup: per_workgroup,
             workgroups_x: x as u32,
             workgroups_y: workgroups.div_ceil(x) as u32,
@@ -316,7 +316,7 @@ impl GpuEvaluator {
         mut records: Option<&mut RecordSink>,
     ) -> Result<Vec<f32>> {
         let groups = part.len() as u64;
-        let layout = self.layout(groups);
+        let layout = self.dispatch_plan(groups);
         let steps = self.model.steps();
         let step_records = groups * self.model.params.robots as u64;
         let segment = self.segment(&layout, step_records, records.is_some());
@@ -385,7 +385,7 @@ impl GpuEvaluator {
 
     /// How many chunks a segment of a pass runs: all of them, or (when
     /// recording) as many as `record_segment_bytes` holds the records of.
-    fn segment(&self, layout: &Layout, step_records: u64, recording: bool) -> Segment {
+    fn segment(&self, layout: &DispatchPlan, step_records: u64, recording: bool) -> Segment {
         let steps = self.model.steps();
         let chunk_bytes =
             layout.steps_per_chunk as u64 * step_records * size_of::<StepRecord>() as u64;
@@ -402,7 +402,7 @@ impl GpuEvaluator {
     /// Every chunk of a pass, each at its aligned offset of the uniform buffer.
     fn chunk_bytes(
         &self,
-        layout: &Layout,
+        layout: &DispatchPlan,
         groups: u64,
         segment: &Segment,
         recording: bool,
@@ -457,7 +457,7 @@ impl GpuEvaluator {
         &self,
         encoder: &mut wgpu::CommandEncoder,
         batch: &BatchBuffers,
-        layout: &Layout,
+        layout: &DispatchPlan,
         chunks: std::ops::Range<u32>,
     ) {
         let stride = self.chunk_stride();
@@ -501,7 +501,7 @@ impl GpuEvaluator {
 
     /// An error unless every group ran its steps up to `end`: a dispatch
     /// the driver cut short gives no fitness and no records.
-    fn check_steps_done(&self, done: &[u32], end: u32, layout: &Layout) -> Result<()> {
+    fn check_steps_done(&self, done: &[u32], end: u32, layout: &DispatchPlan) -> Result<()> {
         let Some(g) = done.iter().position(|&d| d != end) else {
             return Ok(());
         };
@@ -532,7 +532,7 @@ pub const RECORD_SEGMENT_BYTES: u64 = 64 << 20;
 
 impl GpuEvaluator {
     /// The swarm layout's step `t`: the phases of `swarm_phases` that run then.
-    fn dispatch_step(&self, pass: &mut wgpu::ComputePass, layout: &Layout, t: u32) {
+    fn dispatch_step(&self, pass: &mut wgpu::ComputePass, layout: &DispatchPlan, t: u32) {
         let steps = self.model.steps();
         for phase in self.phases.iter().filter(|p| p.when.at(t, steps)) {
             let (x, y, z) =

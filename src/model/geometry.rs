@@ -47,14 +47,14 @@ pub fn positions(arena: &Arena) -> Result<Vec<DVec2>> {
 /// Robots binned in square cells of one side, so that every robot within
 /// that side of a point lies in the point's own cell or one of its 8
 /// neighbours.
-struct Cells {
+struct PlacementCells {
     side: f64,
     members: HashMap<(i64, i64), Vec<u32>>,
 }
 
-impl Cells {
-    fn new(side: f64) -> Cells {
-        Cells {
+impl PlacementCells {
+    fn new(side: f64) -> PlacementCells {
+        PlacementCells {
             side,
             members: HashMap::new(),
         }
@@ -96,7 +96,7 @@ fn disc(arena: &Arena) -> Result<Vec<DVec2>> {
     let rho = arena.spacing_m * (n as f64).sqrt();
     let gap = 2.0 * arena.body_radius_m + 0.01;
     let unit = |x: u32| (x >> 8) as f64 * (-24f64).exp2();
-    let mut cells = Cells::new(gap);
+    let mut cells = PlacementCells::new(gap);
     let mut placed: Vec<DVec2> = Vec::with_capacity(n);
     for i in 0..n as u32 {
         let found = (0..DISC_ATTEMPTS).find_map(|a| {
@@ -189,7 +189,7 @@ impl Geometry {
         let p = positions(a)?;
         let earshot_m = c.range_m + c.distance_noise_m + EARSHOT_MARGIN_M;
         let reach_m = earshot_m + a.body_radius_m + BLOCKER_MARGIN_M;
-        let mut cells = Cells::new(reach_m);
+        let mut cells = PlacementCells::new(reach_m);
         for (i, &q) in p.iter().enumerate() {
             cells.insert(i as u32, q);
         }

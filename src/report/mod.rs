@@ -177,7 +177,7 @@ pub fn read(dir: &Path, choice: &PlayerChoice) -> Result<(Report, Option<Trial>)
 
 /// A genotype the directory offers for the player: post-evaluated ones
 /// first, then by score (post-evaluated mean, or training FF).
-struct Candidate {
+struct OfferedGenotype {
     label: String,
     path: PathBuf,
     post_evaluated: bool,
@@ -187,7 +187,7 @@ struct Candidate {
 
 fn choose_trial(
     choice: &PlayerChoice,
-    mut candidates: Vec<Candidate>,
+    mut candidates: Vec<OfferedGenotype>,
     sections: &mut Vec<Section>,
 ) -> Result<Option<Trial>> {
     candidates.sort_by(|a, b| {
@@ -371,7 +371,7 @@ fn read_text(path: &Path) -> Option<String> {
 fn read_run(
     dir: &Path,
     sections: &mut Vec<Section>,
-    candidates: &mut Vec<Candidate>,
+    candidates: &mut Vec<OfferedGenotype>,
     player_at: &mut Option<usize>,
 ) {
     let mut items = vec![];
@@ -429,7 +429,7 @@ fn read_run(
             None => missing_post.push(name(*seed)),
         }
         if let Some(best) = read_best(&run.join(BEST)) {
-            candidates.push(Candidate {
+            candidates.push(OfferedGenotype {
                 label: format!("{} best.json (training FF {:.4})", name(*seed), best),
                 path: run.join(BEST),
                 post_evaluated: false,
@@ -441,7 +441,7 @@ fn read_run(
     for (seed, run) in std::iter::once(&(None, dir.to_owned())).chain(&runs) {
         let evolved = run.join(crate::experiments::post_evaluation::BEST_EVOLVED);
         if let Some(mean) = read_post_mean(&evolved) {
-            candidates.push(Candidate {
+            candidates.push(OfferedGenotype {
                 label: format!(
                     "{} best-evolved.json (post-evaluated {mean:.4})",
                     name(*seed)
@@ -538,7 +538,7 @@ fn read_polarisation(dir: &Path, label: &str, sections: &mut Vec<Section>) {
     }
 }
 
-fn read_study(dir: &Path, sections: &mut Vec<Section>, candidates: &mut Vec<Candidate>) {
+fn read_study(dir: &Path, sections: &mut Vec<Section>, candidates: &mut Vec<OfferedGenotype>) {
     let study = read_text(&dir.join(STUDY_FILE));
     sections.push(Section::Meta {
         items: vec![("study directory".into(), dir.display().to_string())],
@@ -583,7 +583,7 @@ fn read_study(dir: &Path, sections: &mut Vec<Section>, candidates: &mut Vec<Cand
                     post_curves.push(t.points("generation", "mean"));
                 }
                 if let Some(best) = read_best(&run.join(BEST)) {
-                    candidates.push(Candidate {
+                    candidates.push(OfferedGenotype {
                         label: format!("{label}{seed} best.json (training FF {best:.4})"),
                         path: run.join(BEST),
                         post_evaluated: false,
@@ -593,7 +593,7 @@ fn read_study(dir: &Path, sections: &mut Vec<Section>, candidates: &mut Vec<Cand
                 }
                 let evolved = run.join(crate::experiments::post_evaluation::BEST_EVOLVED);
                 if let Some(mean) = read_post_mean(&evolved) {
-                    candidates.push(Candidate {
+                    candidates.push(OfferedGenotype {
                         label: format!(
                             "{label}{seed} best-evolved.json (post-evaluated {mean:.4})"
                         ),

@@ -11,7 +11,7 @@ use crate::experiments::compare::{compare, table_cells, table_header, BestEvolve
 use crate::experiments::polarisation::SummaryRow;
 use crate::experiments::post_evaluation::{read_post_csv, BEST_EVOLVED, POST_CSV};
 use crate::files::write_atomic;
-use crate::plots::{Chart, Series};
+use crate::plots::{Series, SvgChart};
 
 pub const RESULTS_CSV: &str = "results.csv";
 pub const RESULTS_MD: &str = "results.md";
@@ -72,7 +72,7 @@ pub fn collect(
     }
     write_atomic(&dir.join(RESULTS_CSV), &csv)?;
     write_atomic(&dir.join(RESULTS_MD), md.as_bytes())?;
-    Chart {
+    SvgChart {
         title: &format!("Study {}: post-evaluated best, mean over seeds", study.name),
         x_label: "generation",
         y_label: "mean F",
