@@ -1,11 +1,13 @@
 //! SPEC §10 for one large group (the swarm mapping under drive): lane l of
-//! block b is robot LANES·b + l, threads take runs of blocks. Each step
-//! bins the centres into neighbour cells (`model::motion::Cells`, a
-//! counting sort), and each robot reads only the robots of its 3 × 3
-//! cells: the channel, then (once every proposal is known) the
-//! collisions, then K on the new centres. A robot-step costs O(its
-//! neighbours). The per-lane arithmetic is src/cpu/drive.rs's, as in lanes
-//! over groups, so the same bits (tests/suite/drive.rs).
+//! block b is robot LANES·b + l, threads take runs of blocks. Each robot
+//! keeps a list of the robots near it (`Lists`), built from neighbour
+//! cells (`model::motion::Cells`, a counting sort) with a skin and reused
+//! until some robot has moved half of it, nearest first; each step reads
+//! the channel, then (once every proposal is known) the collisions, then
+//! K on the new centres from these lists. A robot-step costs O(its
+//! neighbours). The per-lane arithmetic is src/cpu/drive.rs's and the one
+//! channel's, as in lanes over groups, so the same bits
+//! (tests/suite/drive.rs).
 
 use rayon::prelude::*;
 
@@ -81,7 +83,7 @@ pub struct DriveSwarm<'m> {
     /// The centres when the lists were last built.
     built_at: Vec<Point>,
     snapshot: Snapshot,
-    /// Each block's lists of the robots near its lanes, built once a step
+    /// Each block's lists of the robots near its lanes, built every few steps
     /// and read by the channel, the collisions and K.
     lists: Vec<Lists>,
     motor_draws: Vec<U32s>,
