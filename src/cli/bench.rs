@@ -3,6 +3,7 @@ use std::path::PathBuf;
 
 use super::args::{refuse_existing, ArenaArgs, Backend, BackendArgs, GpuArgs, OutputArgs, Switch};
 use gpu_align::config::{value_name, Motion, Setting};
+use gpu_align::evaluator::Evaluator;
 use gpu_align::experiments::bench::{
     drive_over_spin, fused_over_exact, gpu_over_cpu, measure, Measurement,
 };
@@ -267,54 +268,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .flat_map(|n| motions.iter().map(move |m| (n, m)))
     {
         let start = std::time::Instant::now();
-        // --forward-speed is for the drive rows: a spin row beside them
-        // runs without it.
-        let mut settings: Vec<Setting> = args
-            .arena
-            .settings()
-            .into_iter()
-            .filter(|s| {
-                !(motion == Motion::Spin
-                    && motions.contains(&Motion::Drive)
-                    && s.key == "arena.forward_speed")
-            })
-            .collect();
-        settings.push(Setting::flag(
-            "motions",
-            "arena.motion",
-            value_name(&motion),
-        ));
-        let config = args
-            .arena
-            .base_over(Config::default(), Some(robots))?
-            .resolve(&settings)?;
-        let model = Model::new(config)?;
+        let model = Model::new(row_config(&args, robots, motion, &motions)?)?;
         let tables_seconds = start.elapsed().as_secs_f64();
         let groups = match args.robots_per_batch {
             Some(m) => vec![m.div_ceil(robots as u64)],
             None => args.groups.clone(),
         };
         for backend in evaluators(&args, robots, motion) {
-            let wants_exact = backend.gpu.exact();
-            let mut evaluator = match backend.evaluator(model.clone()) {
-                // Past the adapter's workgroup, the workgroup layout cannot go.
-                Err(e @ gpu_align::Error::DoesNotFit(_)) if backend.backend != Backend::Cpu => {
-                    eprintln!("gpu-align: note: {e}; skipped");
-                    continue;
-                }
-                evaluator => evaluator?,
-            };
-            if backend.backend != Backend::Cpu
-                && wants_exact
-                && !evaluator.exact()
-                && args.gpu_exact.contains(&Switch::Off)
-            {
-                eprintln!(
-                    "gpu-align: note: {} has no exact shaders (not Vulkan); measured once, as gpu-fused",
-                    evaluator.describe()
-                );
+            let Some(mut evaluator) = open(&args, &backend, &model)? else {
                 continue;
-            }
+            };
             for &groups in &groups {
                 let mut m = measure(
                     &model,
@@ -348,4 +311,64 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         plot(&rows, path)?;
     }
     Ok(())
+}
+
+/// The config of one row: the flags at `robots` and `motion`. A
+/// --forward-speed is for the drive rows: a spin row beside them runs
+/// without it.
+fn row_config(
+    args: &Args,
+    robots: u32,
+    motion: Motion,
+    motions: &[Motion],
+) -> anyhow::Result<Config> {
+    let mut settings: Vec<Setting> = args
+        .arena
+        .settings()
+        .into_iter()
+        .filter(|s| {
+            !(motion == Motion::Spin
+                && motions.contains(&Motion::Drive)
+                && s.key == "arena.forward_speed")
+        })
+        .collect();
+    settings.push(Setting::flag(
+        "motions",
+        "arena.motion",
+        value_name(&motion),
+    ));
+    Ok(args
+        .arena
+        .base_over(Config::default(), Some(robots))?
+        .resolve(&settings)?)
+}
+
+/// The evaluator of one backend's rows, or None (with a note) where it
+/// cannot measure them: a layout past the adapter's workgroup, or exact
+/// shaders an adapter does not have while the fused ones are measured too.
+fn open(
+    args: &Args,
+    backend: &BackendArgs,
+    model: &Model,
+) -> anyhow::Result<Option<Box<dyn Evaluator>>> {
+    let wants_exact = backend.gpu.exact();
+    let evaluator = match backend.evaluator(model.clone()) {
+        Err(e @ gpu_align::Error::DoesNotFit(_)) if backend.backend != Backend::Cpu => {
+            eprintln!("gpu-align: note: {e}; skipped");
+            return Ok(None);
+        }
+        evaluator => evaluator?,
+    };
+    if backend.backend != Backend::Cpu
+        && wants_exact
+        && !evaluator.exact()
+        && args.gpu_exact.contains(&Switch::Off)
+    {
+        eprintln!(
+            "gpu-align: note: {} has no exact shaders (not Vulkan); measured once, as gpu-fused",
+            evaluator.describe()
+        );
+        return Ok(None);
+    }
+    Ok(Some(evaluator))
 }

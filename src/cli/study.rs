@@ -111,26 +111,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             out,
             tasks,
             backend,
-        } => {
-            let study = Study::load(&file)?;
-            study.open_dir(&out, tasks.get())?;
-            let interrupted =
-                super::signals::catch("the generation or batch of genotypes in flight");
-            let all = study.tasks(tasks.get());
-            for (i, task) in all.iter().enumerate() {
-                eprintln!(
-                    "task {}/{}: {} seeds {:?}",
-                    i + 1,
-                    all.len(),
-                    study.conditions[task.condition].label,
-                    task.seeds
-                );
-                run_one(&study, &out, task, &backend, &interrupted)?;
-            }
-            let collected = collect(&study, &out, tasks.get(), 0.5)?;
-            print!("{}", collected.markdown);
-            Ok(())
-        }
+        } => run_all(&file, &out, tasks.get(), &backend),
         StudyCommand::Task {
             file,
             out,
@@ -164,55 +145,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             partition,
             dry_run,
         } => {
-            let study = Study::load(&file)?;
-            let absolute = |p: &Path| std::path::absolute(p).map_err(Error::io(p));
-            let (binary, dir) = (
-                std::env::current_exe().map_err(Error::io(Path::new("gpu-align")))?,
-                absolute(&out)?,
-            );
-            let study_file = dir.join(gpu_align::study::STUDY_FILE);
             let resources = Resources {
                 cpus,
                 gpus,
                 time,
                 partition,
             };
-            let n = study.tasks(tasks.get()).len();
-            let job = Job {
-                name: &study.name,
-                binary: &binary,
-                study_file: &study_file,
-                dir: &dir,
-                tasks: n,
-                seeds_per_task: tasks.get(),
-                backend: if gpus > 0 { "gpu" } else { "cpu" },
-                gpu_exact: gpu_exact == Switch::On,
-                resources: &resources,
-            };
-            // Checked before the study directory is made: a value that
-            // cannot be written safely leaves nothing behind.
-            let scripts = job.scripts()?;
-            study.open_dir(&out, tasks.get())?;
-            let slurm = dir.join("slurm");
-            std::fs::create_dir_all(&slurm).map_err(Error::io(&slurm))?;
-            let array = slurm.join("array.sbatch");
-            let collector = slurm.join("collect.sbatch");
-            gpu_align::files::write_atomic(&array, scripts.array.as_bytes())?;
-            gpu_align::files::write_atomic(&collector, scripts.collect.as_bytes())?;
-            eprintln!(
-                "wrote {} ({n} array tasks) and {}",
-                array.display(),
-                collector.display()
-            );
-            if dry_run {
-                return Ok(());
-            }
-            let id = sbatch(&[array.as_os_str()])?;
-            let dependency = format!("--dependency=afterok:{id}");
-            let collect_id = sbatch(&[std::ffi::OsStr::new(&dependency), collector.as_os_str()])?;
-            println!("{id} {collect_id}");
-            eprintln!("submitted job array {id} and collection job {collect_id} (after the array succeeds)");
-            Ok(())
+            submit(&file, &out, tasks.get(), &resources, gpu_exact, dry_run)
         }
         StudyCommand::Collect { dir, success } => {
             let (study, per) = open_existing(&dir)?;
@@ -222,6 +161,88 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Ok(())
         }
     }
+}
+
+/// `study run`: every task in turn, then the collection.
+fn run_all(
+    file: &Path,
+    out: &Path,
+    per_task: Option<usize>,
+    backend: &BackendArgs,
+) -> anyhow::Result<()> {
+    let study = Study::load(file)?;
+    study.open_dir(out, per_task)?;
+    let interrupted = super::signals::catch("the generation or batch of genotypes in flight");
+    let all = study.tasks(per_task);
+    for (i, task) in all.iter().enumerate() {
+        eprintln!(
+            "task {}/{}: {} seeds {:?}",
+            i + 1,
+            all.len(),
+            study.conditions[task.condition].label,
+            task.seeds
+        );
+        run_one(&study, out, task, backend, &interrupted)?;
+    }
+    let collected = collect(&study, out, per_task, 0.5)?;
+    print!("{}", collected.markdown);
+    Ok(())
+}
+
+/// `study slurm`: the array and collection scripts, written (checked
+/// before the study directory is made: a value that cannot be written
+/// safely leaves nothing behind), then submitted unless `dry_run`.
+fn submit(
+    file: &Path,
+    out: &Path,
+    per_task: Option<usize>,
+    resources: &Resources,
+    gpu_exact: Switch,
+    dry_run: bool,
+) -> anyhow::Result<()> {
+    let study = Study::load(file)?;
+    let absolute = |p: &Path| std::path::absolute(p).map_err(Error::io(p));
+    let (binary, dir) = (
+        std::env::current_exe().map_err(Error::io(Path::new("gpu-align")))?,
+        absolute(out)?,
+    );
+    let study_file = dir.join(gpu_align::study::STUDY_FILE);
+    let n = study.tasks(per_task).len();
+    let job = Job {
+        name: &study.name,
+        binary: &binary,
+        study_file: &study_file,
+        dir: &dir,
+        tasks: n,
+        seeds_per_task: per_task,
+        backend: if resources.gpus > 0 { "gpu" } else { "cpu" },
+        gpu_exact: gpu_exact == Switch::On,
+        resources,
+    };
+    let scripts = job.scripts()?;
+    study.open_dir(out, per_task)?;
+    let slurm = dir.join("slurm");
+    std::fs::create_dir_all(&slurm).map_err(Error::io(&slurm))?;
+    let array = slurm.join("array.sbatch");
+    let collector = slurm.join("collect.sbatch");
+    gpu_align::files::write_atomic(&array, scripts.array.as_bytes())?;
+    gpu_align::files::write_atomic(&collector, scripts.collect.as_bytes())?;
+    eprintln!(
+        "wrote {} ({n} array tasks) and {}",
+        array.display(),
+        collector.display()
+    );
+    if dry_run {
+        return Ok(());
+    }
+    let id = sbatch(&[array.as_os_str()])?;
+    let dependency = format!("--dependency=afterok:{id}");
+    let collect_id = sbatch(&[std::ffi::OsStr::new(&dependency), collector.as_os_str()])?;
+    println!("{id} {collect_id}");
+    eprintln!(
+        "submitted job array {id} and collection job {collect_id} (after the array succeeds)"
+    );
+    Ok(())
 }
 
 fn run_one(
