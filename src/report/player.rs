@@ -152,23 +152,9 @@ pub fn player(
     let stride = (1..=steps)
         .find(|s| (steps / s + 1) * n * frame_bytes <= FRAME_BYTES)
         .unwrap_or(steps);
-    // Frame headings θ(k·stride): from the records, or sampled every `stride` steps.
-    let (records, frames_heading) = if recorded {
-        let records = evaluator.record(genotype, key)?;
-        let mut frames = vec![(0..n as u32).map(|i| initial_heading(key, i)).collect()];
-        for k in 1..=steps / stride {
-            let step = &records[(k * stride - 1) * n..k * stride * n];
-            frames.push(step.iter().map(|r| r.heading).collect::<Vec<f32>>());
-        }
-        (Some(records), frames)
-    } else {
-        let samples = evaluator.sample(genotype, key, stride as u32)?;
-        notes.push(format!(
-            "{n} robots × {steps} steps is too large to record every step: the player shows headings only, every {stride} steps (no emitters or signals{})",
-            if model.drives() { ", and the robots where the layout put them" } else { "" }
-        ));
-        (None, samples.headings)
-    };
+    let (records, frames_heading) = heading_frames(
+        model, evaluator, genotype, key, stride, recorded, &mut notes,
+    )?;
     if stride > 1 && recorded {
         notes.push(format!(
             "{n} robots: the player shows one frame every {stride} steps ({} frames) to stay near {} MB",
@@ -186,48 +172,9 @@ pub fn player(
     let polarisation_series = frames_heading.iter().map(|h| polarisation(h)).collect();
     let order_series = frames_heading.iter().map(|h| order(h)).collect();
 
-    let (mut flags, mut senders, mut earshot, mut detail) = (None, None, None, vec![]);
-    let mut fitness = f32::NAN;
+    let (mut signals, mut detail, mut fitness) = (Signals::default(), vec![], f32::NAN);
     if let Some(records) = &records {
-        // Frame 0 is before any step: nobody has emitted or heard.
-        let at = |k: usize, i: usize| (k > 0).then(|| &records[(k * stride - 1) * n + i]);
-        let mut f = vec![0u8; frames * n];
-        for k in 0..frames {
-            for i in 0..n {
-                if let Some(r) = at(k, i) {
-                    let emitted = r.flags & 1;
-                    let message = if emitted == 1 { (r.flags >> 1) & 7 } else { 0 };
-                    f[k * n + i] = (emitted | u32::from(r.sensors != 0) << 1 | message << 2) as u8;
-                }
-            }
-        }
-        flags = Some(b64(&f));
-        if n <= 32 {
-            let s: Vec<u32> = (0..frames * n)
-                .map(|j| at(j / n, j % n).map_or(0, |r| r.senders))
-                .collect();
-            senders = Some(b64(&s));
-        } else if drives {
-            notes.push(format!(
-                "{n} robots driving: signals are not drawn (the records name the senders only below 33 robots, and the earshot moves)"
-            ));
-        } else {
-            let g = &model.geometry;
-            let entries = g.starts[n] as usize;
-            if entries <= EARSHOT_ENTRIES {
-                earshot = Some(Earshot {
-                    starts: b64(&g.starts),
-                    senders: b64(&g.senders),
-                });
-                notes.push(format!(
-                    "{n} robots: a robot that sensed a signal is joined to the emitters in its earshot (the records name the senders only below 33 robots)"
-                ));
-            } else {
-                notes.push(format!(
-                    "{n} robots: signals are not drawn ({entries} earshot pairs)"
-                ));
-            }
-        }
+        signals = signal_frames(model, records, stride, frames, drives, &mut notes);
         detail = robot_details(model, genotype, records);
         if n > DETAIL_ALL {
             notes.push(format!(
@@ -267,15 +214,112 @@ pub fn player(
         tracks,
         drive,
         heading: b64(&heading),
-        flags,
-        senders,
-        earshot,
+        flags: signals.flags,
+        senders: signals.senders,
+        earshot: signals.earshot,
         spread,
         polarisation: polarisation_series,
         order: order_series,
         detail,
         notes,
     })
+}
+
+/// Each frame's headings, in robot order.
+type HeadingFrames = Vec<Vec<f32>>;
+
+/// The trial's records where they fit in `RECORD_BYTES` (`recorded`), and
+/// the frames' headings θ(k·stride): from the records, or sampled every
+/// `stride` steps (with a note saying what the player then lacks).
+fn heading_frames(
+    model: &Model,
+    evaluator: &mut dyn Evaluator,
+    genotype: &Genotype,
+    key: TrialKey,
+    stride: usize,
+    recorded: bool,
+    notes: &mut Vec<String>,
+) -> Result<(Option<Vec<StepRecord>>, HeadingFrames)> {
+    let (n, steps) = (model.params.robots as usize, model.steps() as usize);
+    if recorded {
+        let records = evaluator.record(genotype, key)?;
+        let mut frames = vec![(0..n as u32).map(|i| initial_heading(key, i)).collect()];
+        for k in 1..=steps / stride {
+            let step = &records[(k * stride - 1) * n..k * stride * n];
+            frames.push(step.iter().map(|r| r.heading).collect::<Vec<f32>>());
+        }
+        return Ok((Some(records), frames));
+    }
+    let samples = evaluator.sample(genotype, key, stride as u32)?;
+    notes.push(format!(
+        "{n} robots × {steps} steps is too large to record every step: the player shows headings only, every {stride} steps (no emitters or signals{})",
+        if model.drives() { ", and the robots where the layout put them" } else { "" }
+    ));
+    Ok((None, samples.headings))
+}
+
+/// Who emitted, sensed and what, at each frame (base64), and who heard
+/// whom: the senders where the records name them (below 33 robots), else
+/// under spin the earshot lists where they fit.
+#[derive(Default)]
+struct Signals {
+    flags: Option<String>,
+    senders: Option<String>,
+    earshot: Option<Earshot>,
+}
+
+fn signal_frames(
+    model: &Model,
+    records: &[StepRecord],
+    stride: usize,
+    frames: usize,
+    drives: bool,
+    notes: &mut Vec<String>,
+) -> Signals {
+    let n = model.params.robots as usize;
+    // Frame 0 is before any step: nobody has emitted or heard.
+    let at = |k: usize, i: usize| (k > 0).then(|| &records[(k * stride - 1) * n + i]);
+    let mut f = vec![0u8; frames * n];
+    for k in 0..frames {
+        for i in 0..n {
+            if let Some(r) = at(k, i) {
+                let emitted = r.flags & 1;
+                let message = if emitted == 1 { (r.flags >> 1) & 7 } else { 0 };
+                f[k * n + i] = (emitted | u32::from(r.sensors != 0) << 1 | message << 2) as u8;
+            }
+        }
+    }
+    let mut signals = Signals {
+        flags: Some(b64(&f)),
+        ..Signals::default()
+    };
+    if n <= 32 {
+        let s: Vec<u32> = (0..frames * n)
+            .map(|j| at(j / n, j % n).map_or(0, |r| r.senders))
+            .collect();
+        signals.senders = Some(b64(&s));
+    } else if drives {
+        notes.push(format!(
+            "{n} robots driving: signals are not drawn (the records name the senders only below 33 robots, and the earshot moves)"
+        ));
+    } else {
+        let g = &model.geometry;
+        let entries = g.starts[n] as usize;
+        if entries <= EARSHOT_ENTRIES {
+            signals.earshot = Some(Earshot {
+                starts: b64(&g.starts),
+                senders: b64(&g.senders),
+            });
+            notes.push(format!(
+                "{n} robots: a robot that sensed a signal is joined to the emitters in its earshot (the records name the senders only below 33 robots)"
+            ));
+        } else {
+            notes.push(format!(
+                "{n} robots: signals are not drawn ({entries} earshot pairs)"
+            ));
+        }
+    }
+    signals
 }
 
 /// Under drive, the frames' centres (base64 f32 pairs, frame-major) and
