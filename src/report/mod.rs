@@ -374,31 +374,7 @@ fn read_run(
     candidates: &mut Vec<OfferedGenotype>,
     player_at: &mut Option<usize>,
 ) {
-    let mut items = vec![];
-    if let Some(command) = read_text(&dir.join(crate::evolution::run_dir::COMMAND)) {
-        items.push(("command".into(), command.trim().to_owned()));
-    }
-    let config = read_text(&dir.join(CONFIG));
-    let planned = config
-        .as_deref()
-        .and_then(|c| Config::from_toml(c).ok())
-        .map(|c| c.ga.generations);
-    match crate::evolution::run_dir::progress(dir) {
-        Ok(progress) => {
-            items.push(("backend".into(), progress.backend));
-            items.push((
-                "generations done".into(),
-                match planned {
-                    Some(p) => format!("{} of {p}", progress.generations_done),
-                    None => progress.generations_done.to_string(),
-                },
-            ));
-        }
-        Err(e) => sections.push(Section::Note {
-            text: format!("no checkpoint read: {e}"),
-        }),
-    }
-    sections.push(Section::Meta { items, config });
+    run_meta(dir, sections);
 
     let runs = run_dirs(dir);
     if runs.is_empty() {
@@ -407,52 +383,28 @@ fn read_run(
         });
         return;
     }
-    let name = |seed: Option<u32>| seed.map_or("run".to_owned(), |s| format!("seed {s}"));
     let mut training = vec![];
     let mut post = vec![];
     let mut missing_post = vec![];
     for (seed, run) in &runs {
         if let Some(t) = read_table(&run.join(FITNESS_CSV)) {
             training.push((
-                format!("{} best", name(*seed)),
+                format!("{} best", run_name(*seed)),
                 t.points("generation", "best"),
                 false,
             ));
             training.push((
-                format!("{} mean", name(*seed)),
+                format!("{} mean", run_name(*seed)),
                 t.points("generation", "mean"),
                 true,
             ));
         }
         match read_table(&run.join(crate::experiments::post_evaluation::POST_CSV)) {
-            Some(t) => post.push((name(*seed), t.points("generation", "mean"), false)),
-            None => missing_post.push(name(*seed)),
-        }
-        if let Some(best) = read_best(&run.join(BEST)) {
-            candidates.push(OfferedGenotype {
-                label: format!("{} best.json (training FF {:.4})", name(*seed), best),
-                path: run.join(BEST),
-                post_evaluated: false,
-                score: best,
-                config: dir.join(CONFIG),
-            });
+            Some(t) => post.push((run_name(*seed), t.points("generation", "mean"), false)),
+            None => missing_post.push(run_name(*seed)),
         }
     }
-    for (seed, run) in std::iter::once(&(None, dir.to_owned())).chain(&runs) {
-        let evolved = run.join(crate::experiments::post_evaluation::BEST_EVOLVED);
-        if let Some(mean) = read_post_mean(&evolved) {
-            candidates.push(OfferedGenotype {
-                label: format!(
-                    "{} best-evolved.json (post-evaluated {mean:.4})",
-                    name(*seed)
-                ),
-                path: evolved,
-                post_evaluated: true,
-                score: mean,
-                config: dir.join(CONFIG),
-            });
-        }
-    }
+    candidates.extend(offered_genotypes(dir, &runs));
     push_chart(
         sections,
         chart(
@@ -489,9 +441,77 @@ fn read_run(
     for (seed, run) in std::iter::once(&(None, dir.to_owned())).chain(&runs) {
         let polarisation = run.join("polarisation");
         if polarisation.join("polarisation.csv").is_file() {
-            read_polarisation(&polarisation, &name(*seed), sections);
+            read_polarisation(&polarisation, &run_name(*seed), sections);
         }
     }
+}
+
+/// The run's command, backend and generations done (or why no
+/// checkpoint was read), and its config.
+fn run_meta(dir: &Path, sections: &mut Vec<Section>) {
+    let mut items = vec![];
+    if let Some(command) = read_text(&dir.join(crate::evolution::run_dir::COMMAND)) {
+        items.push(("command".into(), command.trim().to_owned()));
+    }
+    let config = read_text(&dir.join(CONFIG));
+    let planned = config
+        .as_deref()
+        .and_then(|c| Config::from_toml(c).ok())
+        .map(|c| c.ga.generations);
+    match crate::evolution::run_dir::progress(dir) {
+        Ok(progress) => {
+            items.push(("backend".into(), progress.backend));
+            items.push((
+                "generations done".into(),
+                match planned {
+                    Some(p) => format!("{} of {p}", progress.generations_done),
+                    None => progress.generations_done.to_string(),
+                },
+            ));
+        }
+        Err(e) => sections.push(Section::Note {
+            text: format!("no checkpoint read: {e}"),
+        }),
+    }
+    sections.push(Section::Meta { items, config });
+}
+
+/// "seed 3", or "run" for a run of one seed.
+fn run_name(seed: Option<u32>) -> String {
+    seed.map_or("run".to_owned(), |s| format!("seed {s}"))
+}
+
+/// The genotypes a run directory offers the player: each seed's best.json
+/// (training FF), and each best-evolved.json (post-evaluated).
+fn offered_genotypes(dir: &Path, runs: &[(Option<u32>, PathBuf)]) -> Vec<OfferedGenotype> {
+    let mut offered = vec![];
+    for (seed, run) in runs {
+        if let Some(best) = read_best(&run.join(BEST)) {
+            offered.push(OfferedGenotype {
+                label: format!("{} best.json (training FF {:.4})", run_name(*seed), best),
+                path: run.join(BEST),
+                post_evaluated: false,
+                score: best,
+                config: dir.join(CONFIG),
+            });
+        }
+    }
+    for (seed, run) in std::iter::once(&(None, dir.to_owned())).chain(runs) {
+        let evolved = run.join(crate::experiments::post_evaluation::BEST_EVOLVED);
+        if let Some(mean) = read_post_mean(&evolved) {
+            offered.push(OfferedGenotype {
+                label: format!(
+                    "{} best-evolved.json (post-evaluated {mean:.4})",
+                    run_name(*seed)
+                ),
+                path: evolved,
+                post_evaluated: true,
+                score: mean,
+                config: dir.join(CONFIG),
+            });
+        }
+    }
+    offered
 }
 
 fn read_best(path: &Path) -> Option<f64> {
