@@ -484,34 +484,40 @@ fn run_name(seed: Option<u32>) -> String {
 /// The genotypes a run directory offers the player: each seed's best.json
 /// (training FF), and each best-evolved.json (post-evaluated).
 fn offered_genotypes(dir: &Path, runs: &[(Option<u32>, PathBuf)]) -> Vec<OfferedGenotype> {
-    let mut offered = vec![];
-    for (seed, run) in runs {
-        if let Some(best) = read_best(&run.join(BEST)) {
-            offered.push(OfferedGenotype {
-                label: format!("{} best.json (training FF {:.4})", run_name(*seed), best),
-                path: run.join(BEST),
-                post_evaluated: false,
-                score: best,
-                config: dir.join(CONFIG),
-            });
-        }
-    }
-    for (seed, run) in std::iter::once(&(None, dir.to_owned())).chain(runs) {
-        let evolved = run.join(crate::experiments::post_evaluation::BEST_EVOLVED);
-        if let Some(mean) = read_post_mean(&evolved) {
-            offered.push(OfferedGenotype {
-                label: format!(
-                    "{} best-evolved.json (post-evaluated {mean:.4})",
-                    run_name(*seed)
-                ),
-                path: evolved,
-                post_evaluated: true,
-                score: mean,
-                config: dir.join(CONFIG),
-            });
-        }
-    }
-    offered
+    let config = dir.join(CONFIG);
+    let bests = runs
+        .iter()
+        .filter_map(|(seed, run)| best_json(run, &run_name(*seed), &config));
+    let top = (None, dir.to_owned());
+    let evolved = std::iter::once(&top)
+        .chain(runs)
+        .filter_map(|(seed, run)| best_evolved(run, &run_name(*seed), &config));
+    bests.chain(evolved).collect()
+}
+
+/// A run's best.json, offered under `label` with its training FF.
+fn best_json(run: &Path, label: &str, config: &Path) -> Option<OfferedGenotype> {
+    let best = read_best(&run.join(BEST))?;
+    Some(OfferedGenotype {
+        label: format!("{label} best.json (training FF {best:.4})"),
+        path: run.join(BEST),
+        post_evaluated: false,
+        score: best,
+        config: config.to_owned(),
+    })
+}
+
+/// A run's best-evolved.json, offered under `label` with its post-evaluated mean.
+fn best_evolved(run: &Path, label: &str, config: &Path) -> Option<OfferedGenotype> {
+    let evolved = run.join(crate::experiments::post_evaluation::BEST_EVOLVED);
+    let mean = read_post_mean(&evolved)?;
+    Some(OfferedGenotype {
+        label: format!("{label} best-evolved.json (post-evaluated {mean:.4})"),
+        path: evolved,
+        post_evaluated: true,
+        score: mean,
+        config: config.to_owned(),
+    })
 }
 
 fn read_best(path: &Path) -> Option<f64> {
@@ -586,45 +592,7 @@ fn read_study(dir: &Path, sections: &mut Vec<Section>, candidates: &mut Vec<Offe
         .collect();
     let (mut training, mut post, mut pending) = (vec![], vec![], vec![]);
     for label in &labels {
-        let mut best_curves = vec![];
-        let mut post_curves = vec![];
-        let tasks = std::fs::read_dir(dir.join(label)).into_iter().flatten();
-        let mut task_dirs: Vec<PathBuf> = tasks.filter_map(|e| Some(e.ok()?.path())).collect();
-        task_dirs.sort();
-        for task in task_dirs.iter().filter(|p| p.is_dir()) {
-            for (seed, run) in run_dirs(task) {
-                let seed = seed.map_or(String::new(), |s| format!(" seed {s}"));
-                if let Some(t) = read_table(&run.join(FITNESS_CSV)) {
-                    best_curves.push(t.points("generation", "best"));
-                }
-                if let Some(t) =
-                    read_table(&run.join(crate::experiments::post_evaluation::POST_CSV))
-                {
-                    post_curves.push(t.points("generation", "mean"));
-                }
-                if let Some(best) = read_best(&run.join(BEST)) {
-                    candidates.push(OfferedGenotype {
-                        label: format!("{label}{seed} best.json (training FF {best:.4})"),
-                        path: run.join(BEST),
-                        post_evaluated: false,
-                        score: best,
-                        config: task.join(CONFIG),
-                    });
-                }
-                let evolved = run.join(crate::experiments::post_evaluation::BEST_EVOLVED);
-                if let Some(mean) = read_post_mean(&evolved) {
-                    candidates.push(OfferedGenotype {
-                        label: format!(
-                            "{label}{seed} best-evolved.json (post-evaluated {mean:.4})"
-                        ),
-                        path: evolved,
-                        post_evaluated: true,
-                        score: mean,
-                        config: task.join(CONFIG),
-                    });
-                }
-            }
-        }
+        let (best_curves, post_curves) = condition_curves(dir, label, candidates);
         if best_curves.is_empty() {
             pending.push(label.clone());
         }
@@ -668,6 +636,40 @@ fn read_study(dir: &Path, sections: &mut Vec<Section>, candidates: &mut Vec<Offe
             text: format!("not started yet: {}", pending.join(", ")),
         });
     }
+}
+
+/// (generation, value) points of one run.
+type Curve = Vec<(f64, f64)>;
+
+/// A condition's training-best and post-evaluation curves, one per run
+/// of its task folders (seed-S runs), and the genotypes its runs offer.
+fn condition_curves(
+    dir: &Path,
+    label: &str,
+    candidates: &mut Vec<OfferedGenotype>,
+) -> (Vec<Curve>, Vec<Curve>) {
+    let (mut best_curves, mut post_curves) = (vec![], vec![]);
+    let tasks = std::fs::read_dir(dir.join(label)).into_iter().flatten();
+    let mut task_dirs: Vec<PathBuf> = tasks.filter_map(|e| Some(e.ok()?.path())).collect();
+    task_dirs.sort();
+    for task in task_dirs.iter().filter(|p| p.is_dir()) {
+        for (seed, run) in run_dirs(task) {
+            let name = format!(
+                "{label}{}",
+                seed.map_or(String::new(), |s| format!(" seed {s}"))
+            );
+            if let Some(t) = read_table(&run.join(FITNESS_CSV)) {
+                best_curves.push(t.points("generation", "best"));
+            }
+            if let Some(t) = read_table(&run.join(crate::experiments::post_evaluation::POST_CSV)) {
+                post_curves.push(t.points("generation", "mean"));
+            }
+            let config = task.join(CONFIG);
+            candidates.extend(best_json(&run, &name, &config));
+            candidates.extend(best_evolved(&run, &name, &config));
+        }
+    }
+    (best_curves, post_curves)
 }
 
 fn read_scaling(dir: &Path, sections: &mut Vec<Section>) {
