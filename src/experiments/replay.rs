@@ -128,22 +128,7 @@ pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) 
     // Under drive each robot's whole path, under the frames.
     if model.drives() {
         for i in 0..n {
-            let points: Vec<String> = centres
-                .iter()
-                .map(|frame| {
-                    let (x, y) = screen.at(frame[i]);
-                    format!("{x:.1},{y:.1}")
-                })
-                .collect();
-            doc = doc.add(
-                svg::node::element::Polyline::new()
-                    .set("class", "trajectory")
-                    .set("data-robot", i)
-                    .set("points", points.join(" "))
-                    .set("fill", "none")
-                    .set("stroke", "#9ab")
-                    .set("stroke-width", 1.5),
-            );
+            doc = doc.add(trajectory(&screen, &centres, i));
         }
     }
     for (i, &p) in positions.iter().enumerate() {
@@ -157,20 +142,53 @@ pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) 
                 .set("font-size", 12),
         );
     }
+    let shown = Frames {
+        screen: &screen,
+        key,
+        trace,
+        every,
+        frame_s,
+        frames,
+        radius,
+    };
     for (frame, here) in centres.iter().enumerate() {
+        doc = doc.add(shown.frame(model, frame, here));
+    }
+    doc.to_string()
+}
+
+/// What every frame of a replay reads.
+struct Frames<'a> {
+    screen: &'a Screen,
+    key: TrialKey,
+    trace: &'a Trace,
+    /// Steps a frame.
+    every: usize,
+    /// Seconds a frame shows.
+    frame_s: f64,
+    frames: usize,
+    /// A robot's radius on the screen.
+    radius: f64,
+}
+
+impl Frames<'_> {
+    /// Frame `frame`, the robots at `here`: hidden but while its time
+    /// shows, with its clock and polarisation, the signals, the robots.
+    fn frame(&self, model: &Model, frame: usize, here: &[glam::DVec2]) -> Group {
+        let n = model.params.robots as usize;
         // θ(0) for frame 0, else the rows of step frame·every − 1 (θ after it).
         let (headings, rows): (Vec<f64>, Option<&[TraceRow]>) = if frame == 0 {
             (
                 (0..n as u32)
-                    .map(|i| initial_heading(key, i) as f64)
+                    .map(|i| initial_heading(self.key, i) as f64)
                     .collect(),
                 None,
             )
         } else {
-            let step = &trace.rows[(frame * every - 1) * n..][..n];
+            let step = &self.trace.rows[(frame * self.every - 1) * n..][..n];
             (step.iter().map(|r| r.heading as f64).collect(), Some(step))
         };
-        let time_s = (frame * every) as f64 * model.config.arena.dt_s;
+        let time_s = (frame * self.every) as f64 * model.config.arena.dt_s;
         let polarisation = crate::model::metrics::polarisation(
             &headings.iter().map(|&h| h as f32).collect::<Vec<_>>(),
         );
@@ -178,14 +196,14 @@ pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) 
         let mut show = Animate::new()
             .set("attributeName", "visibility")
             .set("values", "visible")
-            .set("begin", format!("{:.3}s", frame as f64 * frame_s))
-            .set("dur", format!("{frame_s:.3}s"));
-        if frame + 1 == frames {
+            .set("begin", format!("{:.3}s", frame as f64 * self.frame_s))
+            .set("dur", format!("{:.3}s", self.frame_s));
+        if frame + 1 == self.frames {
             show = show.set("fill", "freeze");
         }
         let mut group = Group::new()
             .set("class", "frame")
-            .set("data-step", frame * every)
+            .set("data-step", frame * self.every)
             .set("visibility", "hidden")
             .add(show)
             .add(
@@ -197,17 +215,44 @@ pub fn replay_svg(model: &Model, key: TrialKey, trace: &Trace, replay: &Replay) 
             );
         for line in rows
             .into_iter()
-            .flat_map(|rows| signals(&screen, here, rows))
+            .flat_map(|rows| signals(self.screen, here, rows))
         {
             group = group.add(line);
         }
         for (i, &heading) in headings.iter().enumerate() {
             let emitting = rows.is_some_and(|rows| rows[i].emitted == 1);
-            group = group.add(robot(screen.at(here[i]), radius, i, heading, emitting));
+            group = group.add(robot(
+                self.screen.at(here[i]),
+                self.radius,
+                i,
+                heading,
+                emitting,
+            ));
         }
-        doc = doc.add(group);
+        group
     }
-    doc.to_string()
+}
+
+/// Robot `i`'s path over every frame's centre.
+fn trajectory(
+    screen: &Screen,
+    centres: &[Vec<glam::DVec2>],
+    i: usize,
+) -> svg::node::element::Polyline {
+    let points: Vec<String> = centres
+        .iter()
+        .map(|frame| {
+            let (x, y) = screen.at(frame[i]);
+            format!("{x:.1},{y:.1}")
+        })
+        .collect();
+    svg::node::element::Polyline::new()
+        .set("class", "trajectory")
+        .set("data-robot", i)
+        .set("points", points.join(" "))
+        .set("fill", "none")
+        .set("stroke", "#9ab")
+        .set("stroke-width", 1.5)
 }
 
 /// One line from sender to receiver per signal received at a step

@@ -97,34 +97,7 @@ fn read_trials(path: &Path) -> Result<BTreeMap<u32, Trial>> {
             index(second_at, "second")?,
             index(robot_at, "robot")?,
         );
-        let text = field(heading_at, "heading_deg")?;
-        let degrees: f64 = text
-            .parse()
-            .ok()
-            .filter(|d: &f64| d.is_finite())
-            .ok_or_else(|| {
-                bad(
-                    path,
-                    line,
-                    "heading_deg",
-                    format!("{text:?} is not a number"),
-                )
-            })?;
-        if !(-180.0..=360.0).contains(&degrees) {
-            return Err(bad(
-                path,
-                line,
-                "heading_deg",
-                format!("{degrees} is outside [-180, 360] degrees"),
-            ));
-        }
-        let radians = (degrees.rem_euclid(360.0) * std::f64::consts::PI / 180.0) as f32;
-        // 359.9999999° can round up to 2π in f32.
-        let radians = if radians >= std::f32::consts::TAU {
-            0.0
-        } else {
-            radians
-        };
+        let radians = heading_radians(path, line, field(heading_at, "heading_deg")?)?;
         let at = trials
             .entry(trial)
             .or_insert_with(|| Trial {
@@ -145,6 +118,37 @@ fn read_trials(path: &Path) -> Result<BTreeMap<u32, Trial>> {
         }
     }
     Ok(trials)
+}
+
+/// A tracked heading in degrees, in [−180, 360], as radians in [0, 2π).
+fn heading_radians(path: &Path, line: u64, text: &str) -> Result<f32> {
+    let degrees: f64 = text
+        .parse()
+        .ok()
+        .filter(|d: &f64| d.is_finite())
+        .ok_or_else(|| {
+            bad(
+                path,
+                line,
+                "heading_deg",
+                format!("{text:?} is not a number"),
+            )
+        })?;
+    if !(-180.0..=360.0).contains(&degrees) {
+        return Err(bad(
+            path,
+            line,
+            "heading_deg",
+            format!("{degrees} is outside [-180, 360] degrees"),
+        ));
+    }
+    let radians = (degrees.rem_euclid(360.0) * std::f64::consts::PI / 180.0) as f32;
+    // 359.9999999° can round up to 2π in f32.
+    Ok(if radians >= std::f32::consts::TAU {
+        0.0
+    } else {
+        radians
+    })
 }
 
 /// Each trial checked whole (every second from 0, every robot at each,
