@@ -196,8 +196,9 @@ fn carried<const HEADING: bool>(
 /// What `me` hears at step `t` (SPEC §3 "Per step"; under drive on SPEC
 /// §10's geometry), for `Heard::write` to set its `sensors`, `senders` and
 /// latched `message_in`: `receivers` are the lanes' robots, `my_slot`
-/// their slots, `senders` what each can hear. `scratch` holds a `Candidate` per entry. `HEADING`: whether
-/// `params.message` is MESSAGE_HEADING (`receive_any` picks it).
+/// their slots, `senders` what each can hear. `scratch` holds a
+/// `Candidate` per entry. `HEADING`: whether `params.message` is
+/// MESSAGE_HEADING (`receive_any` picks it).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(in crate::cpu) fn receive<const HEADING: bool, S: Senders>(
