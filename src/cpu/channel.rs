@@ -28,19 +28,10 @@ pub fn wrap_pi(mut phi: F32s) -> F32s {
 }
 
 /// SPEC §2: the sensor with the smallest angular distance to relative
-/// bearing φ, scanning S1..S8 and keeping the first minimum.
-#[inline(always)]
+/// bearing φ, scanning S1..S8 and keeping the first minimum. One lane of
+/// `nearest_sensors`, which the channel runs.
 pub fn nearest_sensor(phi: f32, bearings: &[f32; 8]) -> u32 {
-    let mut best = 0;
-    let mut best_d = crate::model::metrics::angular_distance(phi, bearings[0]);
-    for (i, &b) in bearings.iter().enumerate().skip(1) {
-        let d = crate::model::metrics::angular_distance(phi, b);
-        if d < best_d {
-            best = i as u32;
-            best_d = d;
-        }
-    }
-    best
+    nearest_sensors(F32s::splat(phi), bearings).0[0]
 }
 
 /// `nearest_sensor` lane by lane, in selects that vectorise.
@@ -64,22 +55,21 @@ pub const FOUR_OVER_PI: f32 = (4.0 / std::f64::consts::PI) as f32;
 /// SPEC §3 "Heading messages": the message inputs a signal of a sender
 /// heading `sender` gives a receiver heading `receiver`, with compass
 /// noise `noise` (n_h, radians): the sector of the relative heading, 0
-/// within ±22.5° and counting counter-clockwise, as its Gray code.
-#[inline(always)]
+/// within ±22.5° and counting counter-clockwise, as its Gray code. One
+/// lane of `heading_messages`, which the channel runs.
 pub fn heading_message(sender: f32, receiver: f32, noise: f32) -> u32 {
-    let mut delta = ((sender - receiver) + noise) + FRAC_PI_8;
-    while delta < 0.0 {
-        delta += TAU;
-    }
-    while delta >= TAU {
-        delta -= TAU;
-    }
-    let k = ((delta * FOUR_OVER_PI).floor() as u32).min(7);
-    k ^ (k >> 1)
+    heading_messages(
+        F32s::splat(sender),
+        F32s::splat(receiver),
+        F32s::splat(noise),
+    )
+    .0[0]
 }
 
-/// `heading_message` lane by lane: each loop runs as selects while some
-/// lane still needs it, so every lane takes the scalar function's steps.
+/// `heading_message` lane by lane: ((s − r) + n_h) + π/8, 2π added while
+/// below 0 and subtracted while at 2π or above (selects, looping while
+/// some lane still needs one), then the sector ⌊δ·4/π⌋ (at most 7) as
+/// its Gray code.
 #[inline(always)]
 fn heading_messages(sender: F32s, receiver: F32s, noise: F32s) -> U32s {
     let mut delta = ((sender - receiver) + noise) + F32s::splat(FRAC_PI_8);
@@ -169,8 +159,10 @@ pub trait Senders {
     fn loss(&self, e: usize) -> F32s;
     /// The world bearing of entry e's sender, read where one lane received it.
     fn bearing(&self, e: usize) -> F32s;
-    /// Its squared distance (read where not `RANKED`).
-    fn d2(&self, e: usize) -> F32s;
+    /// Its squared distance, read only where not `RANKED`.
+    fn d2(&self, _e: usize) -> F32s {
+        unreachable!("a ranked source's first received sets the message")
+    }
     /// The sender's heading (for heading messages).
     fn heading(&self, e: usize) -> F32s;
 }
@@ -193,24 +185,35 @@ fn carried<const HEADING: bool>(
     heading_messages(sender(), receiver, noise)
 }
 
-/// What `me` hears at step `t` (SPEC §3 "Per step"; under drive on SPEC
-/// §10's geometry), for `Heard::write` to set its `sensors`, `senders` and
-/// latched `message_in`: `receivers` are the lanes' robots, `my_slot`
-/// their slots, `senders` what each can hear. `scratch` holds a
-/// `Candidate` per entry. `HEADING`: whether `params.message` is
+/// The LANES receivers of one call at step `t`: their robots, their own
+/// slots, and their state.
+pub(in crate::cpu) struct Receivers<'a> {
+    pub keys: &'a KeyLanes,
+    pub t: u32,
+    pub robots: U32s,
+    pub slots: U32s,
+    pub me: &'a RobotLanes,
+}
+
+/// What `at`'s receivers hear (SPEC §3 "Per step"; under drive on SPEC
+/// §10's geometry), for `Heard::write` to set their `sensors`, `senders`
+/// and latched `message_in`; `senders` is what each can hear. `scratch`
+/// holds a `Candidate` per entry. `HEADING`: whether `params.message` is
 /// MESSAGE_HEADING (`receive_any` picks it).
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(in crate::cpu) fn receive<const HEADING: bool, S: Senders>(
+fn receive<const HEADING: bool, S: Senders>(
     params: &Params,
-    keys: &KeyLanes,
-    t: u32,
-    receivers: U32s,
-    my_slot: U32s,
-    me: &RobotLanes,
+    at: &Receivers,
     senders: &mut S,
     scratch: &mut [Candidate],
 ) -> Heard {
+    let Receivers {
+        keys,
+        t,
+        robots: receivers,
+        slots: my_slot,
+        me,
+    } = *at;
     let range = F32s::splat(params.range_m);
     let scratch = &mut scratch[..senders.entries()];
     // Pass 1: candidates (emitting, in range with distance noise, in
@@ -273,22 +276,17 @@ pub(in crate::cpu) fn receive<const HEADING: bool, S: Senders>(
 }
 
 /// `receive` for the message kind of `params`, chosen once a call.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(in crate::cpu) fn receive_any<S: Senders>(
     params: &Params,
-    keys: &KeyLanes,
-    t: u32,
-    receivers: U32s,
-    my_slot: U32s,
-    me: &RobotLanes,
+    at: &Receivers,
     senders: &mut S,
     scratch: &mut [Candidate],
 ) -> Heard {
     if params.message == MESSAGE_HEADING {
-        receive::<true, S>(params, keys, t, receivers, my_slot, me, senders, scratch)
+        receive::<true, S>(params, at, senders, scratch)
     } else {
-        receive::<false, S>(params, keys, t, receivers, my_slot, me, senders, scratch)
+        receive::<false, S>(params, at, senders, scratch)
     }
 }
 
@@ -332,10 +330,6 @@ impl Senders for Earshot<'_> {
         F32s::splat(self.pairs[e].bearing_rad)
     }
 
-    fn d2(&self, _: usize) -> F32s {
-        unreachable!("a ranked earshot's first received sets the message")
-    }
-
     #[inline(always)]
     fn heading(&self, e: usize) -> F32s {
         self.robots[self.earshot[e] as usize].heading
@@ -362,17 +356,14 @@ pub fn receive_each(
             robots,
             slots,
         };
-        let (me, receivers) = (&robots[r], U32s::splat(r as u32));
-        let heard = receive_any(
-            params,
+        let at = Receivers {
             keys,
             t,
-            receivers,
-            slots[r],
-            me,
-            &mut earshot,
-            scratch,
-        );
+            robots: U32s::splat(r as u32),
+            slots: slots[r],
+            me: &robots[r],
+        };
+        let heard = receive_any(params, &at, &mut earshot, scratch);
         heard.write(&mut robots[r]);
     }
 }

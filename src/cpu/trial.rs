@@ -119,12 +119,15 @@ impl<'m> TrialLanes<'m> {
                 slots: &self.slots,
                 proposals: &self.proposals,
             };
-            let (me, receivers) = (&self.robots[r], U32s::splat(r as u32));
-            let (params, keys, slot) = (self.params, &self.keys, self.slots[r]);
-            let mut nearby = drive::Nearby::new(params, me, &near, &mut self.seen);
-            let scratch = &mut self.candidates;
-            let heard =
-                channel::receive_any(params, keys, t, receivers, slot, me, &mut nearby, scratch);
+            let at = channel::Receivers {
+                keys: &self.keys,
+                t,
+                robots: U32s::splat(r as u32),
+                slots: self.slots[r],
+                me: &self.robots[r],
+            };
+            let mut nearby = drive::Nearby::new(self.params, at.me, &near, &mut self.seen);
+            let heard = channel::receive_any(self.params, &at, &mut nearby, &mut self.candidates);
             heard.write(&mut self.robots[r]);
         }
         for (robot, (x, proposal)) in self

@@ -338,12 +338,13 @@ impl<'m> DriveSwarm<'m> {
             .collect()
     }
 
-    /// Whether the lists must be built afresh before a step from
-    /// `centres`: at the start, and once a robot has moved 0.4995 of the
-    /// skin from where it stood when they were built (two robots then
-    /// closed in by under the skin, and the lists still hold every robot
-    /// within `cell_m`; the 0.1 % spare is far above f32's rounding).
-    fn lists_moved(&self, centres: &[Point]) -> Option<Drift> {
+    /// How far robots at `centres` can have closed in since the lists
+    /// were built, or None where the lists must be built afresh: at the
+    /// start, and once a robot has moved 0.4995 of the skin from where it
+    /// stood then (below that, two robots closed in by under the skin and
+    /// the lists still hold every robot within `cell_m`; the 0.1 % spare
+    /// is far above f32's rounding).
+    fn drift_since_built(&self, centres: &[Point]) -> Option<Drift> {
         let params = &self.model.params;
         if self.built_at.is_empty() {
             return None;
@@ -366,7 +367,7 @@ impl<'m> DriveSwarm<'m> {
         let (simd, params, n) = (self.simd, &self.model.params, self.n);
         // What every robot sends and where it stands, before anyone moves.
         let centres = self.centres();
-        let drift = self.lists_moved(&centres);
+        let drift = self.drift_since_built(&centres);
         let rebuild = drift.is_none();
         if rebuild {
             self.cells.fill(&centres);
@@ -526,17 +527,14 @@ fn think_inline(
             snapshot.sent.get(b * LANES + l).map_or(0, |s| s.slot())
         }));
         let mut nearby = Nearby::new(params, block, &near, &mut seen);
-        let (keys, t) = (step.keys, step.t);
-        let heard = channel::receive_any(
-            params,
-            keys,
-            t,
-            robots(b),
-            my_slot,
-            block,
-            &mut nearby,
-            &mut scratch,
-        );
+        let at = channel::Receivers {
+            keys: step.keys,
+            t: step.t,
+            robots: robots(b),
+            slots: my_slot,
+            me: block,
+        };
+        let heard = channel::receive_any(params, &at, &mut nearby, &mut scratch);
         heard.write(block);
         ctrnn::update(params, step.network, block);
         out.push(drive::propose(params, block, x));

@@ -182,10 +182,6 @@ impl Senders for BlockSenders<'_> {
         self.earshot.bearing[self.entry(e)]
     }
 
-    fn d2(&self, _: usize) -> F32s {
-        unreachable!("a ranked earshot's first received sets the message")
-    }
-
     #[inline(always)]
     fn heading(&self, e: usize) -> F32s {
         let places = self.earshot.places[self.entry(e)];

@@ -291,18 +291,14 @@ fn act_inline(shared: &Shared, first_block: usize, blocks: &mut [RobotLanes], mu
             block: block_index,
             sent: shared.sent,
         };
-        let (receivers, my_slot) = (fixed.earshot.robots[block_index], senders.my_slot());
-        let keys = &fixed.keys;
-        let heard = channel::receive_any(
-            params,
-            keys,
+        let at = channel::Receivers {
+            keys: &fixed.keys,
             t,
-            receivers,
-            my_slot,
-            block,
-            &mut senders,
-            &mut scratch,
-        );
+            robots: fixed.earshot.robots[block_index],
+            slots: senders.my_slot(),
+            me: block,
+        };
+        let heard = channel::receive_any(params, &at, &mut senders, &mut scratch);
         heard.write(block);
         ctrnn::update(params, &fixed.network, block);
         // A last block short of LANES robots runs its empty lanes too
