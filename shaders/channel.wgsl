@@ -51,15 +51,33 @@ fn nearest_sensor(phi: f32) -> u32 {
 
 // Pass 1's test: sender s is a candidate of receiver r, in range after the
 // distance noise and in sight (only a pair in earshot can be, SPEC §3).
-// `draw` is pair_draw(key, t, r, s).
+// `draw` is pair_draw(key, t, r, s). Under drive a layout tests the
+// occlusion of SPEC §10 after this, where this holds.
 fn in_reach(pair: Pair, draw: vec4<u32>) -> bool {
     let noise = (2.0 * unit(draw.y) - 1.0) * PARAMS.distance_noise_m;
     return pair.distance_m + noise < PARAMS.range_m && (pair.flags & EARSHOT) != 0u;
 }
 
+// Pass 1's running result for one receiver: the slots that hold a
+// candidate, and those (bit k for slot k) that hold more than one.
+struct Slots {
+    seen: u32,
+    collided: u32,
+}
+
+fn no_slots() -> Slots {
+    return Slots(0u, 0u);
+}
+
+// Candidate `sender` takes its slot.
+fn contend(slots: ptr<function, Slots>, sender: Signal) {
+    let bit = 1u << sender.slot;
+    (*slots).collided |= (*slots).seen & bit;
+    (*slots).seen |= bit;
+}
+
 // The medium drops a candidate: the receiver emits in its slot
-// (half-duplex), or another candidate shares it (slotted; `collided` has
-// bit k set when slot k holds more than one candidate).
+// (half-duplex), or another candidate shares it (slotted).
 fn drowned(me: Signal, sender: Signal, collided: u32) -> bool {
     var blocked = false;
     if (PARAMS.medium != MEDIUM_IDEAL) {
@@ -74,6 +92,29 @@ fn drowned(me: Signal, sender: Signal, collided: u32) -> bool {
 // The loss draw keeps the signal.
 fn survives(pair: Pair, draw: vec4<u32>) -> bool {
     return unit(draw.z) >= pair.loss_probability;
+}
+
+// A candidate of pass 2 as a layout's neighbour access yields it: robot s,
+// what it sends, the pair's geometry, and its rank for the latched message,
+// smaller first and compared as (x, y): under spin (its place in the
+// receiver's fixed ranking, 0), the first received in SPEC §3's walk;
+// under drive (the bits of d2, s), the nearest received, ties to the lower
+// index (SPEC §10; for d2 ≥ 0 the bits order as the values).
+struct Candidate {
+    s: u32,
+    sender: Signal,
+    pair: Pair,
+    rank: vec2<u32>,
+}
+
+// A candidate of a fixed geometry, at `place` in the receiver's ranking.
+fn ranked(s: u32, sender: Signal, pair: Pair, place: u32) -> Candidate {
+    return Candidate(s, sender, pair, vec2<u32>(place, 0u));
+}
+
+// Pass 2's first test: neither the medium nor the loss draw drops c.
+fn received(me: Signal, c: Candidate, draw: vec4<u32>, collided: u32) -> bool {
+    return !drowned(me, c.sender, collided) && survives(c.pair, draw);
 }
 
 // The sensor a received signal lands on, by its noisy relative bearing.
@@ -110,34 +151,32 @@ fn message_of(sender: Signal, draw: vec4<u32>, heading: f32) -> u32 {
     return select(PARAMS.received_message, carried, PARAMS.received_message == AS_SENT);
 }
 
-// Pass 2's running result for one receiver: its sensor bits, whom it
-// received from (bit s for s < 32, as src/cpu/channel.rs records it), the
-// latched message and where its sender stands in the receiver's ranking.
+// Pass 2's running result for one receiver, what its network then reads:
+// its sensor bits, whom it received from (bit s for s < 32, as
+// src/cpu/channel.rs records it), the latched message and the rank of
+// the sender that set it.
 struct Heard {
     sensors: u32,
     senders: u32,
     message: u32,
-    nearest: u32,
+    nearest: vec2<u32>,
 }
 
 // Before pass 2: nothing received, the message held from the last step.
 fn nothing_heard(message_in: u32) -> Heard {
-    return Heard(0u, 0u, message_in, 0xFFFFFFFFu);
+    return Heard(0u, 0u, message_in, vec2<u32>(0xFFFFFFFFu));
 }
 
-// Pass 2 for candidate s, at `place` in the receiver's ranking (0 =
-// nearest): unless the medium drowns it or the loss draw drops it, it
-// lights its sensor, and the best-ranked sender received sets the message.
-fn hear(heard: ptr<function, Heard>, me: Signal, sender: Signal, s: u32, place: u32, pair: Pair, draw: vec4<u32>, collided: u32, heading: f32) {
-    if (drowned(me, sender, collided) || !survives(pair, draw)) {
-        return;
+// Pass 2 for candidate c, received: it lights its sensor, and the
+// best-ranked sets the message.
+fn hear(heard: ptr<function, Heard>, c: Candidate, draw: vec4<u32>, heading: f32) {
+    (*heard).sensors |= 1u << sensor_of(c.pair, draw, heading);
+    if (c.s < 32u) {
+        (*heard).senders |= 1u << c.s;
     }
-    (*heard).sensors |= 1u << sensor_of(pair, draw, heading);
-    if (s < 32u) {
-        (*heard).senders |= 1u << s;
-    }
-    if (place < (*heard).nearest) {
-        (*heard).nearest = place;
-        (*heard).message = message_of(sender, draw, heading);
+    let best = (*heard).nearest;
+    if (c.rank.x < best.x || (c.rank.x == best.x && c.rank.y < best.y)) {
+        (*heard).nearest = c.rank;
+        (*heard).message = message_of(c.sender, draw, heading);
     }
 }

@@ -94,25 +94,10 @@ fn blocks(mine: vec2<f32>, other: vec2<f32>, theirs: vec2<f32>) -> bool {
     return distance2(mine, other) < PARAMS.contact2_m2 || distance2(mine, theirs) < PARAMS.contact2_m2;
 }
 
-// Above every finite squared distance: nobody's message is held yet.
-const FAR_D2: f32 = 3.0e38;
-
-// Pass 2 of the channel under drive for candidate s at squared distance
-// d2: as `hear`, but the message is that of the received sender with the
-// smallest d2, ties to the lower index, in whatever order they come.
-fn hear_drive(heard: ptr<function, Heard>, nearest_d2: ptr<function, f32>, me: Signal, sender: Signal, s: u32, d2: f32, pair: Pair, draw: vec4<u32>, collided: u32, heading: f32) {
-    if (drowned(me, sender, collided) || !survives(pair, draw)) {
-        return;
-    }
-    (*heard).sensors |= 1u << sensor_of(pair, draw, heading);
-    if (s < 32u) {
-        (*heard).senders |= 1u << s;
-    }
-    if (d2 < *nearest_d2 || (d2 == *nearest_d2 && s < (*heard).nearest)) {
-        *nearest_d2 = d2;
-        (*heard).nearest = s;
-        (*heard).message = message_of(sender, draw, heading);
-    }
+// Sender s at offset o as a candidate of this step's geometry, ranked by
+// distance (SPEC §10).
+fn nearby(s: u32, sender: Signal, o: Offset) -> Candidate {
+    return Candidate(s, sender, drive_pair(o), vec2<u32>(bitcast<u32>(o.d2), s));
 }
 
 // Φ of SPEC §10 from the sums of the moves over the second half.

@@ -15,30 +15,25 @@ fn in_earshot(r: u32, c: u32) -> bool {
     return (pairs[r * ROBOTS + c].flags & EARSHOT) != 0u;
 }
 
-// SPEC §3 for receiver r of a group whose robots send `signals`: returns
-// (sensor bits, latched message, senders received from). Both passes run
-// over senders in index order, with constant bounds, so that they unroll
-// and `signals` never needs a runtime index.
-fn receive(signals: ptr<function, array<Signal, ROBOTS>>, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3<u32> {
+// SPEC §3 for receiver r of a group whose robots send `signals`. Both
+// passes run over senders in index order, with constant bounds, so that
+// they unroll and `signals` never needs a runtime index.
+fn receive(signals: ptr<function, array<Signal, ROBOTS>>, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> Heard {
     // Pass 1: candidates, and which slots hold one or more than one.
     var candidates = 0u;
-    var seen = 0u;
-    var collided = 0u;
+    var slots = no_slots();
     for (var s = 0u; s < ROBOTS; s++) {
         if (s == r || (*signals)[s].emitting == 0u) {
             continue;
         }
         if (in_reach(pairs[r * ROBOTS + s], pair_draw(key, t, r, s))) {
             candidates |= 1u << s;
-            let bit = 1u << (*signals)[s].slot;
-            collided |= seen & bit;
-            seen |= bit;
+            contend(&slots, (*signals)[s]);
         }
     }
 
-    // Pass 2: the message is the one of the nearest sender received (the
-    // first in r's ranking, as SPEC §3 walks it). The draw is made again
-    // rather than kept: registers are scarcer than ALU.
+    // Pass 2. The draw is made again rather than kept: registers are
+    // scarcer than ALU.
     let me = (*signals)[r];
     var heard = nothing_heard(message_in);
     for (var s = 0u; s < ROBOTS; s++) {
@@ -46,9 +41,13 @@ fn receive(signals: ptr<function, array<Signal, ROBOTS>>, r: u32, key: TrialKey,
             continue;
         }
         let i = r * ROBOTS + s;
-        hear(&heard, me, (*signals)[s], s, rank_of[i], pairs[i], pair_draw(key, t, r, s), collided, heading);
+        let c = ranked(s, (*signals)[s], pairs[i], rank_of[i]);
+        let draw = pair_draw(key, t, r, s);
+        if (received(me, c, draw, slots.collided)) {
+            hear(&heard, c, draw, heading);
+        }
     }
-    return vec3<u32>(heard.sensors, heard.message, heard.senders);
+    return heard;
 }
 
 // SPEC §5 steps 2–4 of robot r: channel, network, wheels.
@@ -198,12 +197,12 @@ fn drive_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id)
             var robot = group[r];
             let heard = receive_drive(&signals, &centres, r, spec.key, t, robot.heading, (robot.flags >> 4u) & 7u);
             sent[r] = robot.flags & 15u;
-            senders[r] = heard.z;
-            sensors[r] = heard.x;
-            let d = ctrnn_update(&net, &robot, heard.x, heard.y);
+            senders[r] = heard.senders;
+            sensors[r] = heard.sensors;
+            let d = ctrnn_update(&net, &robot, heard.sensors, heard.message);
             commands[r] = d.command;
             proposals[r] = drive_robot(&robot, d.command, motor_draws[r]);
-            robot.flags = d.emitting | (d.message << 1u) | (heard.y << 4u);
+            robot.flags = flags_after(d, heard);
             group[r] = robot;
         }
         var headings: array<f32, ROBOTS>;
@@ -263,21 +262,18 @@ fn drive_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id)
 }
 
 // SPEC §10's channel for receiver r of a group whose robots send
-// `signals` from `centres`: (sensor bits, latched message, senders).
-fn receive_drive(signals: ptr<function, array<Signal, ROBOTS>>, centres: ptr<function, array<vec2<f32>, ROBOTS>>, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3<u32> {
+// `signals` from `centres`: every other robot is a neighbour, and every
+// robot but the two may hide one from the other.
+fn receive_drive(signals: ptr<function, array<Signal, ROBOTS>>, centres: ptr<function, array<vec2<f32>, ROBOTS>>, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> Heard {
     let me_at = (*centres)[r];
     var candidates = 0u;
-    var seen = 0u;
-    var collided = 0u;
+    var slots = no_slots();
     for (var s = 0u; s < ROBOTS; s++) {
         if (s == r || (*signals)[s].emitting == 0u) {
             continue;
         }
         let o = offset_between(me_at, (*centres)[s]);
-        if (o.d2 >= PARAMS.hear2_m2) {
-            continue;
-        }
-        if (!in_reach(drive_pair(o), pair_draw(key, t, r, s))) {
+        if (o.d2 >= PARAMS.hear2_m2 || !in_reach(drive_pair(o), pair_draw(key, t, r, s))) {
             continue;
         }
         var hidden = false;
@@ -288,20 +284,20 @@ fn receive_drive(signals: ptr<function, array<Signal, ROBOTS>>, centres: ptr<fun
         }
         if (!hidden) {
             candidates |= 1u << s;
-            let bit = 1u << (*signals)[s].slot;
-            collided |= seen & bit;
-            seen |= bit;
+            contend(&slots, (*signals)[s]);
         }
     }
     let me = (*signals)[r];
     var heard = nothing_heard(message_in);
-    var nearest_d2 = FAR_D2;
     for (var s = 0u; s < ROBOTS; s++) {
         if ((candidates & (1u << s)) == 0u) {
             continue;
         }
-        let o = offset_between(me_at, (*centres)[s]);
-        hear_drive(&heard, &nearest_d2, me, (*signals)[s], s, o.d2, drive_pair(o), pair_draw(key, t, r, s), collided, heading);
+        let c = nearby(s, (*signals)[s], offset_between(me_at, (*centres)[s]));
+        let draw = pair_draw(key, t, r, s);
+        if (received(me, c, draw, slots.collided)) {
+            hear(&heard, c, draw, heading);
+        }
     }
-    return vec3<u32>(heard.sensors, heard.message, heard.senders);
+    return heard;
 }

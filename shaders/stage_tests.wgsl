@@ -78,9 +78,9 @@ fn test_channel(@builtin(local_invocation_index) r: u32, @builtin(workgroup_id) 
     }
     if (r < n) {
         let heard = receive(&signals, r, key, t, bitcast<f32>(test_in[me + 3u]), test_in[me + 4u]);
-        test_out[3u * (wg.x * n + r)] = heard.x;
-        test_out[3u * (wg.x * n + r) + 1u] = heard.y;
-        test_out[3u * (wg.x * n + r) + 2u] = heard.z;
+        test_out[3u * (wg.x * n + r)] = heard.sensors;
+        test_out[3u * (wg.x * n + r) + 1u] = heard.message;
+        test_out[3u * (wg.x * n + r) + 2u] = heard.senders;
     }
 }
 

@@ -47,25 +47,21 @@ fn signal_at(g: u32, r: u32) -> Signal {
     return Signal(bits & 1u, (bits >> 1u) & 7u, bits >> 4u, heading);
 }
 
-// SPEC §3 for receiver r of group g: (sensor bits, latched message,
-// senders received from: bit s for s < 32). Both passes walk r's earshot
-// nearest first, so the first received sets the message; pass 2 tests
-// each sender's reach again rather than keeping one bit per sender.
-fn receive_earshot(g: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3<u32> {
-    let me = signal_at(g, r);
+// SPEC §3 for receiver r of group g: both passes walk r's earshot nearest
+// first; pass 2 tests each sender's reach again rather than keeping one
+// bit per sender.
+fn receive_earshot(g: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> Heard {
     let first = earshot[r];
     let end = earshot[r + 1u];
-    var seen = 0u;
-    var collided = 0u;
+    var slots = no_slots();
     for (var k = first; k < end; k++) {
         let s = earshot[ROBOTS + 1u + k];
         let sender = signal_at(g, s);
         if (sender.emitting != 0u && in_reach(earshot_pairs[k], pair_draw(key, t, r, s))) {
-            let bit = 1u << sender.slot;
-            collided |= seen & bit;
-            seen |= bit;
+            contend(&slots, sender);
         }
     }
+    let me = signal_at(g, r);
     var heard = nothing_heard(message_in);
     for (var k = first; k < end; k++) {
         let s = earshot[ROBOTS + 1u + k];
@@ -73,13 +69,13 @@ fn receive_earshot(g: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_
         if (sender.emitting == 0u) {
             continue;
         }
-        let pair = earshot_pairs[k];
+        let c = ranked(s, sender, earshot_pairs[k], k);
         let draw = pair_draw(key, t, r, s);
-        if (in_reach(pair, draw)) {
-            hear(&heard, me, sender, s, k, pair, draw, collided, heading);
+        if (in_reach(c.pair, draw) && received(me, c, draw, slots.collided)) {
+            hear(&heard, c, draw, heading);
         }
     }
-    return vec3<u32>(heard.sensors, heard.message, heard.senders);
+    return heard;
 }
 
 // SPEC §3: r and c can ever hear each other.

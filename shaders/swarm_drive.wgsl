@@ -190,14 +190,12 @@ fn hidden_near(g: u32, a: Around, me_at: vec2<f32>, o: Offset, r: u32, s: u32) -
 }
 
 // SPEC §10's channel for receiver r of group g from the robots of its
-// cells: (sensor bits, latched message, senders received from: bit s for
-// s < 32). Pass 2 tests a sender's occlusion again, only where it would
+// cells. Pass 2 tests a sender's occlusion again, only where it would
 // otherwise be heard.
-fn receive_cells(g: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3<u32> {
+fn receive_cells(g: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> Heard {
     let me_at = centre_at(g, r);
     let a = around(me_at);
-    var seen = 0u;
-    var collided = 0u;
+    var slots = no_slots();
     for (var i = 0u; i < a.count; i++) {
         let end = bucket_start(g, a.buckets[i] + 1u);
         for (var k = bucket_start(g, a.buckets[i]); k < end; k++) {
@@ -211,15 +209,12 @@ fn receive_cells(g: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_in
                 continue;
             }
             if (!hidden_near(g, a, me_at, o, r, s)) {
-                let bit = 1u << sender.slot;
-                collided |= seen & bit;
-                seen |= bit;
+                contend(&slots, sender);
             }
         }
     }
     let me = signal_at(g, r);
     var heard = nothing_heard(message_in);
-    var nearest_d2 = FAR_D2;
     for (var i = 0u; i < a.count; i++) {
         let end = bucket_start(g, a.buckets[i] + 1u);
         for (var k = bucket_start(g, a.buckets[i]); k < end; k++) {
@@ -232,17 +227,14 @@ fn receive_cells(g: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_in
             if (o.d2 >= PARAMS.hear2_m2) {
                 continue;
             }
-            let pair = drive_pair(o);
+            let c = nearby(s, sender, o);
             let draw = pair_draw(key, t, r, s);
-            if (!in_reach(pair, draw) || drowned(me, sender, collided) || !survives(pair, draw)) {
-                continue;
-            }
-            if (!hidden_near(g, a, me_at, o, r, s)) {
-                hear_drive(&heard, &nearest_d2, me, sender, s, o.d2, pair, draw, collided, heading);
+            if (in_reach(c.pair, draw) && received(me, c, draw, slots.collided) && !hidden_near(g, a, me_at, o, r, s)) {
+                hear(&heard, c, draw, heading);
             }
         }
     }
-    return vec3<u32>(heard.sensors, heard.message, heard.senders);
+    return heard;
 }
 
 // SPEC §5 steps 2–3 and §10's kinematics at t: channel, network, proposal.
@@ -259,12 +251,12 @@ fn act_drive(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg
     let t = chunk.first_step;
     let heard = receive_cells(g, r, spec.key, t, robot.heading, (robot.flags >> 4u) & 7u);
     let sent = robot.flags & 15u;
-    let d = ctrnn_update(&net, &robot, heard.x, heard.y);
+    let d = ctrnn_update(&net, &robot, heard.sensors, heard.message);
     places[(2u * g + 1u) * ROBOTS + r] = drive_robot(&robot, d.command, robot_draw(spec.key, t, r).x);
-    robot.flags = d.emitting | (d.message << 1u) | (heard.y << 4u);
+    robot.flags = flags_after(d, heard);
     if (chunk.record != 0u) {
         // `settle_drive` writes where the robot ends and whether it was blocked.
-        record_step(t, g, r, StepRecord(robot.heading, d.command, heard.x, sent | (heard.y << 4u), heard.z, robot.x, robot.y));
+        record_step(t, g, r, StepRecord(robot.heading, d.command, heard.sensors, sent | (heard.message << 4u), heard.senders, robot.x, robot.y));
     }
     leave_robot(g, r, robot);
     report_steps(g, 1u, r == 0u);

@@ -120,15 +120,20 @@ fn signal_of(robot: Robot, slot_draw: u32) -> Signal {
     return Signal(robot.flags & 1u, (robot.flags >> 1u) & 7u, slot(slot_draw), robot.heading);
 }
 
-// SPEC §5 steps 3–4 of a robot that heard `heard` (sensor bits, latched
-// message, senders) from the channel: network, wheels. Returns the step's
-// record (written only for traces).
-fn act(net: ptr<function, Network>, robot: ptr<function, Robot>, heard: vec3<u32>, motor_draw: u32) -> StepRecord {
+// A robot's flags after its network decided `d` on what it heard: what it
+// sends next (bit 0, bits 1–3) and the message it holds (bits 4–6).
+fn flags_after(d: Decision, heard: Heard) -> u32 {
+    return d.emitting | (d.message << 1u) | (heard.message << 4u);
+}
+
+// SPEC §5 steps 3–4 of a robot that heard `heard` from the channel:
+// network, wheels. Returns the step's record (written only for traces).
+fn act(net: ptr<function, Network>, robot: ptr<function, Robot>, heard: Heard, motor_draw: u32) -> StepRecord {
     let sent = (*robot).flags & 15u;
-    let d = ctrnn_update(net, robot, heard.x, heard.y);
+    let d = ctrnn_update(net, robot, heard.sensors, heard.message);
     (*robot).heading = turn((*robot).heading, d.command, motor_draw);
-    (*robot).flags = d.emitting | (d.message << 1u) | (heard.y << 4u);
-    return StepRecord((*robot).heading, d.command, heard.x, sent | (heard.y << 4u), heard.z, (*robot).x, (*robot).y);
+    (*robot).flags = flags_after(d, heard);
+    return StepRecord((*robot).heading, d.command, heard.sensors, sent | (heard.message << 4u), heard.senders, (*robot).x, (*robot).y);
 }
 
 // After a dispatch's steps: `done` steps ran of chunk.step_count. A

@@ -13,26 +13,16 @@ var<workgroup> group_signals: array<Signal, ROBOTS>;
 var<workgroup> group_headings: array<f32, ROBOTS>;
 var<workgroup> group_rows: array<f32, ROBOTS>;
 
-// SPEC §3 for receiver r, the group's signals in `group_signals`: returns
-// (sensor bits, latched message, senders received from).
-// Pass 2 tests each sender's reach again rather than keeping N bits.
-fn receive(r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3<u32> {
-    // Pass 1: which slots hold one candidate or more than one.
-    var seen = 0u;
-    var collided = 0u;
+// SPEC §3 for receiver r, the group's signals in `group_signals`. Pass 2
+// tests each sender's reach again rather than keeping N bits.
+fn receive(r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> Heard {
+    var slots = no_slots();
     for (var s = 0u; s < ROBOTS; s++) {
         let sender = group_signals[s];
-        if (s == r || sender.emitting == 0u) {
-            continue;
-        }
-        if (in_reach(pairs_by_sender[s * ROBOTS + r], pair_draw(key, t, r, s))) {
-            let bit = 1u << sender.slot;
-            collided |= seen & bit;
-            seen |= bit;
+        if (s != r && sender.emitting != 0u && in_reach(pairs_by_sender[s * ROBOTS + r], pair_draw(key, t, r, s))) {
+            contend(&slots, sender);
         }
     }
-
-    // Pass 2: the message is the one of the best-ranked sender received.
     let me = group_signals[r];
     var heard = nothing_heard(message_in);
     for (var s = 0u; s < ROBOTS; s++) {
@@ -40,13 +30,13 @@ fn receive(r: u32, key: TrialKey, t: u32, heading: f32, message_in: u32) -> vec3
         if (s == r || sender.emitting == 0u) {
             continue;
         }
-        let pair = pairs_by_sender[s * ROBOTS + r];
+        let c = ranked(s, sender, pairs_by_sender[s * ROBOTS + r], rank_by_sender[s * ROBOTS + r]);
         let draw = pair_draw(key, t, r, s);
-        if (in_reach(pair, draw)) {
-            hear(&heard, me, sender, s, rank_by_sender[s * ROBOTS + r], pair, draw, collided, heading);
+        if (in_reach(c.pair, draw) && received(me, c, draw, slots.collided)) {
+            hear(&heard, c, draw, heading);
         }
     }
-    return vec3<u32>(heard.sensors, heard.message, heard.senders);
+    return heard;
 }
 
 // SPEC §3: r and c can ever hear each other (for `fitness.pairs = earshot`).
