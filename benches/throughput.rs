@@ -64,7 +64,11 @@ fn throughput(c: &mut Criterion) {
     }
     eprintln!("cpu: {}", cpu.describe());
     for groups in sizes() {
-        let genotypes = random_genotypes(groups / TRIALS as usize, 1);
+        let genotypes = random_genotypes(
+            groups / TRIALS as usize,
+            1,
+            gpu_align::model::genotype::GENES,
+        );
         let keys: Vec<TrialKey> = (0..TRIALS)
             .map(|e| TrialKey::evolution(1, 0, TRIALS, e))
             .collect();

@@ -160,17 +160,31 @@ struct Heard {
     senders: u32,
     message: u32,
     nearest: vec2<u32>,
+    // Under range sensing, I_S1..I_S8: each sensor's largest q (SPEC §11).
+    strength: array<f32, 8>,
 }
 
 // Before pass 2: nothing received, the message held from the last step.
 fn nothing_heard(message_in: u32) -> Heard {
-    return Heard(0u, 0u, message_in, vec2<u32>(0xFFFFFFFFu));
+    return Heard(0u, 0u, message_in, vec2<u32>(0xFFFFFFFFu), array<f32, 8>());
+}
+
+// SPEC §11: how near a received signal's sender sounded, from d' = d + n_d
+// as `in_reach` forms it: q = 1 − 0.5·min(max(d'·k, 0), 1).
+fn nearness(pair: Pair, draw: vec4<u32>) -> f32 {
+    let noise = (2.0 * unit(draw.y) - 1.0) * PARAMS.distance_noise_m;
+    let d = pair.distance_m + noise;
+    return 1.0 - 0.5 * min(max(d * PARAMS.range_scale, 0.0), 1.0);
 }
 
 // Pass 2 for candidate c, received: it lights its sensor, and the
 // best-ranked sets the message.
 fn hear(heard: ptr<function, Heard>, c: Candidate, draw: vec4<u32>, heading: f32) {
-    (*heard).sensors |= 1u << sensor_of(c.pair, draw, heading);
+    let sensor = sensor_of(c.pair, draw, heading);
+    (*heard).sensors |= 1u << sensor;
+    if (PARAMS.sensing == SENSING_RANGE) {
+        (*heard).strength[sensor] = max((*heard).strength[sensor], nearness(c.pair, draw));
+    }
     if (c.s < 32u) {
         (*heard).senders |= 1u << c.s;
     }

@@ -73,14 +73,20 @@ fn wrap_tau(theta: f32) -> f32 {
     return h;
 }
 
-// SPEC §10 "Kinematics": the robot's heading after the step; returns its proposal.
-fn drive_robot(robot: ptr<function, Robot>, command: f32, x: u32) -> vec2<f32> {
+// SPEC §11: the forward step V_t of a robot whose speed output reads `speed`.
+fn forward_step(speed: f32) -> f32 {
+    return select(PARAMS.step_m, PARAMS.step_m * speed, PARAMS.speed_output != 0u);
+}
+
+// SPEC §10 "Kinematics": the robot's heading after the step; returns its
+// proposal, `v` (`forward_step`) ahead.
+fn drive_robot(robot: ptr<function, Robot>, command: f32, x: u32, v: f32) -> vec2<f32> {
     let c = noisy_command(command, x);
     let a = PARAMS.steer_share * c;
     let turn = (((2.0 * a) * PARAMS.max_wheel_speed_m_s) / PARAMS.axle_m) * PARAMS.dt_s;
     let sc = sin_cos_twin(wrap_tau((*robot).heading + 0.5 * turn));
     (*robot).heading = wrap_tau((*robot).heading + turn);
-    return vec2<f32>((*robot).x + PARAMS.step_m * sc.y, (*robot).y + PARAMS.step_m * sc.x);
+    return vec2<f32>((*robot).x + v * sc.y, (*robot).y + v * sc.x);
 }
 
 fn distance2(a: vec2<f32>, b: vec2<f32>) -> f32 {

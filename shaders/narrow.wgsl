@@ -199,9 +199,9 @@ fn drive_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id)
             sent[r] = robot.flags & 15u;
             senders[r] = heard.senders;
             sensors[r] = heard.sensors;
-            let d = ctrnn_update(&net, &robot, heard.sensors, heard.message);
+            let d = ctrnn_update(&net, &robot, heard, array<f32, 8>());
             commands[r] = d.command;
-            proposals[r] = drive_robot(&robot, d.command, motor_draws[r]);
+            proposals[r] = drive_robot(&robot, d.command, motor_draws[r], forward_step(d.speed));
             robot.flags = flags_after(d, heard);
             group[r] = robot;
         }

@@ -39,7 +39,9 @@ fn test_ctrnn(@builtin(global_invocation_id) id: vec3<u32>) {
         robot.output[k] = bitcast<f32>(test_in[at + 10u + k]);
     }
     var net = networks[test_in[at]];
-    let d = ctrnn_update(&net, &robot, test_in[at + 1u], test_in[at + 2u]);
+    var heard = nothing_heard(test_in[at + 2u]);
+    heard.sensors = test_in[at + 1u];
+    let d = ctrnn_update(&net, &robot, heard, array<f32, 8>());
     let out = CTRNN_OUT * i;
     for (var k = 0u; k < 7u; k++) {
         test_out[out + k] = bitcast<u32>(robot.inter[k]);
@@ -134,7 +136,7 @@ fn test_motion(@builtin(global_invocation_id) id: vec3<u32>) {
     robot.heading = test_f32(at + 6u);
     robot.x = r.x;
     robot.y = r.y;
-    let p = drive_robot(&robot, test_f32(at + 7u), test_in[at + 8u]);
+    let p = drive_robot(&robot, test_f32(at + 7u), test_in[at + 8u], PARAMS.step_m);
     test_out[out + 7u] = bitcast<u32>(robot.heading);
     test_out[out + 8u] = bitcast<u32>(p.x);
     test_out[out + 9u] = bitcast<u32>(p.y);

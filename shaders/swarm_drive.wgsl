@@ -251,8 +251,8 @@ fn act_drive(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg
     let t = chunk.first_step;
     let heard = receive_cells(g, r, spec.key, t, robot.heading, (robot.flags >> 4u) & 7u);
     let sent = robot.flags & 15u;
-    let d = ctrnn_update(&net, &robot, heard.sensors, heard.message);
-    places[(2u * g + 1u) * ROBOTS + r] = drive_robot(&robot, d.command, robot_draw(spec.key, t, r).x);
+    let d = ctrnn_update(&net, &robot, heard, array<f32, 8>());
+    places[(2u * g + 1u) * ROBOTS + r] = drive_robot(&robot, d.command, robot_draw(spec.key, t, r).x, forward_step(d.speed));
     robot.flags = flags_after(d, heard);
     if (chunk.record != 0u) {
         // `settle_drive` writes where the robot ends and whether it was blocked.

@@ -5,11 +5,12 @@
 // `start_centre(r)`, robot r's centre in the layout. Twin: src/cpu/trial.rs.
 
 // Mirrors `gpu_align::gpu::buffers::RobotState`.
+// Mirrors `gpu_align::gpu::buffers::robot_state_bytes`.
 struct Robot {
-    // y_1..y_11, where the input neurons have a time constant (unused otherwise).
-    input: array<f32, 11>,
-    inter: array<f32, 7>,
-    output: array<f32, 5>,
+    // The I input potentials, where the input neurons have a time constant (unused otherwise).
+    input: array<f32, INPUTS>,
+    inter: array<f32, INTERS>,
+    output: array<f32, OUTPUTS>,
     heading: f32,
     // Bit 0: emits at the next step; bits 1–3 its message; bits 4–6 the latched message input.
     flags: u32,
@@ -130,7 +131,7 @@ fn flags_after(d: Decision, heard: Heard) -> u32 {
 // network, wheels. Returns the step's record (written only for traces).
 fn act(net: ptr<function, Network>, robot: ptr<function, Robot>, heard: Heard, motor_draw: u32) -> StepRecord {
     let sent = (*robot).flags & 15u;
-    let d = ctrnn_update(net, robot, heard.sensors, heard.message);
+    let d = ctrnn_update(net, robot, heard, array<f32, 8>());
     (*robot).heading = turn((*robot).heading, d.command, motor_draw);
     (*robot).flags = flags_after(d, heard);
     return StepRecord((*robot).heading, d.command, heard.sensors, sent | (heard.message << 4u), heard.senders, (*robot).x, (*robot).y);

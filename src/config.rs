@@ -98,6 +98,7 @@ fn lookup<'t>(table: &'t toml::Table, key: &str) -> Option<&'t toml::Value> {
 pub struct Config {
     pub arena: Arena,
     pub channel: Channel,
+    pub sensors: Sensors,
     pub controller: Controller,
     pub fitness: Fitness,
     pub ga: Ga,
@@ -202,6 +203,31 @@ pub struct Channel {
     /// Compass noise of heading messages, uniform in ±this, in [0, 180]
     /// (at 180 a message says nothing of the sender's heading).
     pub heading_noise: f64,
+    /// What a sensor input says of a received signal (SPEC §11): that one
+    /// impinged (`binary`), or how near its sender sounded (`range`).
+    pub sensing: Sensing,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Sensing {
+    /// The paper's: 1 if a received signal impinged the sensor, else 0.
+    Binary,
+    /// The largest q = 1 − d'/(2·range_m) among the signals on the sensor.
+    Range,
+}
+
+/// SPEC §11: the e-puck's proximity sensors (reflected IR), under drive.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Sensors {
+    /// P: how far beyond the body's surface a proximity sensor sees; 0
+    /// turns the eight proximity inputs off (a real e-puck: about 0.03).
+    pub proximity_m: f64,
+    /// The reading's noise on the gap, uniform ±this, in metres.
+    pub proximity_noise_m: f64,
+    /// How far from its bearing each proximity sensor sees, ±degrees.
+    pub proximity_aperture_deg: f64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -251,6 +277,10 @@ pub struct Controller {
     /// (y ← y + (dt/τ)·(g·input − y), firing rate σ(y)).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub input_tau_s: Option<f64>,
+    /// H, the inter-neurons, 1..=16 (SPEC §11; the paper's 7).
+    pub inter_neurons: u32,
+    /// A sixth output neuron sets the forward speed (SPEC §11, drive only).
+    pub speed_output: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -417,6 +447,17 @@ impl Default for Channel {
             received_message: None,
             message: Message::Network,
             heading_noise: 0.0,
+            sensing: Sensing::Binary,
+        }
+    }
+}
+
+impl Default for Sensors {
+    fn default() -> Self {
+        Sensors {
+            proximity_m: 0.0,
+            proximity_noise_m: 0.005,
+            proximity_aperture_deg: 40.0,
         }
     }
 }
@@ -433,6 +474,8 @@ impl Default for Controller {
             motor_noise_kind: MotorNoise::Additive,
             emission: Emission::Rate,
             input_tau_s: None,
+            inter_neurons: 7,
+            speed_output: false,
         }
     }
 }
@@ -503,7 +546,8 @@ impl Config {
     pub fn validate(&self) -> Result<()> {
         self.arena.validate(&self.fitness)?;
         self.channel.validate()?;
-        self.controller.validate(self.arena.dt_s)?;
+        self.sensors.validate(&self.arena)?;
+        self.controller.validate(&self.arena)?;
         self.fitness.validate(&self.arena)?;
         self.ga.validate(&self.arena, &self.fitness)
     }
@@ -515,6 +559,11 @@ impl Config {
         match key {
             "arena.forward_speed" if self.arena.motion == Motion::Spin => {
                 Some("applies only under arena.motion = drive (SPEC §10)")
+            }
+            "sensors.proximity_noise_m" | "sensors.proximity_aperture_deg"
+                if !self.sensors.proximity() =>
+            {
+                Some("applies only with sensors.proximity_m > 0 (SPEC §11)")
             }
             _ => None,
         }
@@ -753,8 +802,97 @@ impl Channel {
     }
 }
 
+/// SPEC §11: an option for moving bodies, refused unless they move.
+fn needs_motion(key: &str, arena: &Arena, what: &str) -> Result<()> {
+    if arena.motion == Motion::Drive && arena.forward_speed > 0.0 {
+        return Ok(());
+    }
+    Err(Error::config(
+        key,
+        format!(
+            "needs robots that move (arena.motion = drive and arena.forward_speed > 0, got {} and {}): {what}",
+            arena.motion.name(),
+            arena.forward_speed
+        ),
+    ))
+}
+
+/// SPEC §11's limit on T where a step index meets bit 31 in a draw.
+pub const MAX_PROXIMITY_STEPS: u32 = 1 << 31;
+
+impl Sensors {
+    /// Whether the proximity inputs P1..P8 are on.
+    pub fn proximity(&self) -> bool {
+        self.proximity_m > 0.0
+    }
+
+    fn validate(&self, arena: &Arena) -> Result<()> {
+        let p = self.proximity_m;
+        within("sensors.proximity_m", p, 0.0, arena.body_radius_m).map_err(|_| {
+            Error::config(
+                "sensors.proximity_m",
+                format!(
+                    "must be in [0, arena.body_radius_m = {}] (beyond it one body can hide behind another), got {p}",
+                    arena.body_radius_m
+                ),
+            )
+        })?;
+        if !self.proximity() {
+            return Ok(());
+        }
+        needs_motion(
+            "sensors.proximity_m",
+            arena,
+            "bodies that never move read constants",
+        )?;
+        finite("sensors.proximity_noise_m", self.proximity_noise_m)?;
+        if !(0.0..p).contains(&self.proximity_noise_m) {
+            return Err(Error::config(
+                "sensors.proximity_noise_m",
+                format!(
+                    "must be in [0, sensors.proximity_m = {p}), got {}",
+                    self.proximity_noise_m
+                ),
+            ));
+        }
+        let a = self.proximity_aperture_deg;
+        if !(a.is_finite() && a > 0.0 && a <= 90.0) {
+            return Err(Error::config(
+                "sensors.proximity_aperture_deg",
+                format!("must be in (0, 90], got {a}"),
+            ));
+        }
+        if arena.steps >= MAX_PROXIMITY_STEPS {
+            return Err(Error::config(
+                "arena.steps",
+                format!("must be below 2^31 with proximity sensors (their draws use bit 31 of the step), got {}", arena.steps),
+            ));
+        }
+        Err(Error::config(
+            "sensors.proximity_m",
+            "> 0: SPEC §11's proximity sensors are not built yet on either backend (issue 47 is open); 0 runs without them",
+        ))
+    }
+}
+
+/// The most inter-neurons a network may have (SPEC §11).
+pub const MAX_INTER_NEURONS: u32 = 16;
+
 impl Controller {
-    fn validate(&self, dt_s: f64) -> Result<()> {
+    fn validate(&self, arena: &Arena) -> Result<()> {
+        let dt_s = arena.dt_s;
+        if !(1..=MAX_INTER_NEURONS).contains(&self.inter_neurons) {
+            return Err(Error::config(
+                "controller.inter_neurons",
+                format!(
+                    "must be in 1..={MAX_INTER_NEURONS}, got {}",
+                    self.inter_neurons
+                ),
+            ));
+        }
+        if self.speed_output {
+            needs_motion("controller.speed_output", arena, "there is no speed to set")?;
+        }
         range("controller.weight_range", self.weight_range)?;
         range("controller.tau_log10_range", self.tau_log10_range)?;
         range("controller.bias_range", self.bias_range)?;

@@ -25,11 +25,12 @@ from . import _native
 
 __all__ = ["GENES", "Model", "SECTIONS"]
 
-#: Genes per genotype, each in [0, 1].
+#: Genes per genotype of the paper's network, each in [0, 1]; a model's
+#: own length L (SPEC §11: it follows the config's network) is ``Model.genes``.
 GENES: int = _native.GENES
 
 #: The config's sections, as in ``gpu-align config``.
-SECTIONS = ("arena", "channel", "controller", "fitness", "ga")
+SECTIONS = ("arena", "channel", "sensors", "controller", "fitness", "ga")
 
 # Keyword shorthands, as the command line's model flags.
 _SHORTHANDS = {
@@ -37,6 +38,9 @@ _SHORTHANDS = {
     "steps": "arena.steps",
     "layout": "arena.layout",
     "medium": "channel.medium",
+    "sensing": "channel.sensing",
+    "inter_neurons": "controller.inter_neurons",
+    "speed_output": "controller.speed_output",
 }
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -57,9 +61,9 @@ def _dotted(name: str) -> str:
     )
 
 
-def _genes(genes: Any) -> "tuple[np.ndarray, bool]":
-    """A 2-D float array of genes (no copy if it already is one), and
-    whether the caller gave one genotype as a 1-D array."""
+def _genes(genes: Any, length: int) -> "tuple[np.ndarray, bool]":
+    """A 2-D float array of genotypes of ``length`` genes (no copy if it
+    already is one), and whether the caller gave one as a 1-D array."""
     array = np.asarray(genes)
     if array.dtype not in (np.float32, np.float64):
         if not np.issubdtype(array.dtype, np.number) or np.iscomplexobj(array):
@@ -68,8 +72,8 @@ def _genes(genes: Any) -> "tuple[np.ndarray, bool]":
     single = array.ndim == 1
     if single:
         array = array.reshape(1, -1)
-    if array.ndim != 2 or array.shape[1] != GENES:
-        raise ValueError(f"genes must have shape (P, {GENES}) or ({GENES},), not {np.shape(genes)}")
+    if array.ndim != 2 or array.shape[1] != length:
+        raise ValueError(f"genes must have shape (P, {length}) or ({length},), not {np.shape(genes)}")
     return array, single
 
 
@@ -127,6 +131,11 @@ class Model:
         return self._native.robots
 
     @property
+    def genes(self) -> int:
+        """L, the genes of this model's genotypes (SPEC §11)."""
+        return self._native.genes
+
+    @property
     def steps(self) -> int:
         """Trial length T in steps."""
         return self._native.steps
@@ -158,7 +167,7 @@ class Model:
         threads (default all cores). Bad shapes, NaN and values outside
         [0, 1] raise ValueError.
         """
-        array, single = _genes(genes)
+        array, single = _genes(genes, self.genes)
         fitness = self._native.evaluate(array, seed, first_trial, trials, backend, threads)
         return fitness[0] if single else fitness
 
@@ -177,7 +186,7 @@ class Model:
         ``arena.motion = "drive"`` the centre x, y and blocked) as
         NumPy arrays. A pandas DataFrame when pandas is installed (or
         ``frame=True``); ``frame=False`` gives the dict of arrays."""
-        array, _ = _genes(genes)
+        array, _ = _genes(genes, self.genes)
         return _frame(self._native.trace(array, seed, trial, backend), frame)
 
     def polarisation(
@@ -201,7 +210,7 @@ class Model:
         and "fitness_sem" (mean F_e over the same trials), and
         "negotiation_s" (the first second after which the mean stays below
         ``threshold`` radians, default π/4; None if it never does)."""
-        array, _ = _genes(genes)
+        array, _ = _genes(genes, self.genes)
         kwargs = {} if threshold is None else {"threshold": threshold}
         result = self._native.polarisation(
             array, seed, first_trial, trials, backend=backend, tracking_deg=tracking_deg, **kwargs

@@ -13,7 +13,7 @@ use pyo3::types::{PyDict, PyList};
 use gpu_align::evaluator::groups_on_trials;
 use gpu_align::experiments::polarisation::{polarisation_of, DEFAULT_THRESHOLD_RAD};
 use gpu_align::experiments::trace::trace;
-use gpu_align::model::genotype::GENES;
+use gpu_align::model::genotype::{Shape, GENES};
 use gpu_align::{Backend, BackendChoice, Config, Error, Evaluator, Genotype, Group, TrialKey};
 
 /// Model errors are the caller's (ValueError), files the system's
@@ -112,17 +112,19 @@ fn toml_value(key: &str, value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     )))
 }
 
-/// (P, 182) genes in [0, 1] from a float32 or float64 array: the one
-/// conversion to f32 happens here, straight into the genotypes.
-fn genotypes(genes: &Bound<'_, PyAny>) -> PyResult<Vec<Genotype>> {
+/// (P, L) genes in [0, 1] from a float32 or float64 array, L the genes of
+/// a network of `shape`: the one conversion to f32 happens here, straight
+/// into the genotypes.
+fn genotypes(genes: &Bound<'_, PyAny>, shape: Shape) -> PyResult<Vec<Genotype>> {
     fn rows<T: numpy::Element + Copy>(
         array: PyReadonlyArray2<'_, T>,
+        length: usize,
         to_f32: impl Fn(T) -> f32,
     ) -> PyResult<Vec<Vec<f32>>> {
         let view = array.as_array();
-        if view.ncols() != GENES {
+        if view.ncols() != length {
             return Err(PyValueError::new_err(format!(
-                "genes must have shape (P, {GENES}) or ({GENES},), not {:?}",
+                "genes must have shape (P, {length}) or ({length},), not {:?}",
                 array.shape()
             )));
         }
@@ -132,10 +134,11 @@ fn genotypes(genes: &Bound<'_, PyAny>) -> PyResult<Vec<Genotype>> {
             .map(|row| row.iter().map(|&g| to_f32(g)).collect())
             .collect())
     }
+    let length = shape.genes();
     let rows = if let Ok(a) = genes.extract::<PyReadonlyArray2<'_, f32>>() {
-        rows(a, |g| g)?
+        rows(a, length, |g| g)?
     } else if let Ok(a) = genes.extract::<PyReadonlyArray2<'_, f64>>() {
-        rows(a, |g| g as f32)?
+        rows(a, length, |g| g as f32)?
     } else {
         return Err(PyValueError::new_err(
             "genes must be a 2-D float32 or float64 array (the Python wrapper converts array-likes)",
@@ -144,7 +147,8 @@ fn genotypes(genes: &Bound<'_, PyAny>) -> PyResult<Vec<Genotype>> {
     rows.into_iter()
         .enumerate()
         .map(|(p, genes)| {
-            Genotype::new(genes).map_err(|e| PyValueError::new_err(format!("genotype {p}: {e}")))
+            Genotype::shaped(shape, genes)
+                .map_err(|e| PyValueError::new_err(format!("genotype {p}: {e}")))
         })
         .collect()
 }
@@ -271,6 +275,12 @@ impl Model {
         self.model.params.robots
     }
 
+    /// L, the genes of this model's genotypes (SPEC §11).
+    #[getter]
+    fn genes(&self) -> usize {
+        self.model.shape.genes()
+    }
+
     #[getter]
     fn steps(&self) -> u32 {
         self.model.steps()
@@ -298,7 +308,7 @@ impl Model {
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let backend = parse_backend(backend)?;
-        let genotypes = genotypes(genes)?;
+        let genotypes = genotypes(genes, self.model.shape)?;
         let keys = keys(seed, first_trial, trials)?;
         let groups = groups_on_trials(genotypes.len(), &keys);
         let count = genotypes.len();
@@ -322,7 +332,7 @@ impl Model {
         backend: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
         let backend = parse_backend(backend)?;
-        let genotype = one(genotypes(genes)?)?;
+        let genotype = one(genotypes(genes, self.model.shape)?)?;
         let t = self.with_evaluator(py, backend, None, |e| {
             trace(&self.model, e, &genotype, TrialKey { seed, trial }).map_err(py_error)
         })?;
@@ -372,7 +382,7 @@ impl Model {
         tracking_deg: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
         let backend = parse_backend(backend)?;
-        let genotype = one(genotypes(genes)?)?;
+        let genotype = one(genotypes(genes, self.model.shape)?)?;
         keys(seed, first_trial, trials)?;
         if !(threshold.is_finite() && threshold > 0.0) {
             return Err(PyValueError::new_err(format!(

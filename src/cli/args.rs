@@ -4,7 +4,7 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use gpu_align::config::{value_name, Setting};
-use gpu_align::config::{Layout, Medium, Message, Motion};
+use gpu_align::config::{Layout, Medium, Message, Motion, Sensing};
 use gpu_align::files::{check_space, StreamedFile};
 use gpu_align::gpu::{GpuOptions, ThreadLayout};
 pub use gpu_align::Backend;
@@ -31,7 +31,7 @@ pub struct ModelFlag {
 /// `ArenaArgs::settings` reads the flags by it, and `evolve --resume`
 /// refuses each of them (`evolve::run_flags`). A test checks that the
 /// rows and the struct's fields are the same set.
-pub const MODEL_FLAGS: [ModelFlag; 7] = [
+pub const MODEL_FLAGS: [ModelFlag; 13] = [
     ModelFlag {
         id: "layout",
         flag: "layout",
@@ -67,6 +67,36 @@ pub const MODEL_FLAGS: [ModelFlag; 7] = [
         flag: "forward-speed",
         key: "arena.forward_speed",
     },
+    ModelFlag {
+        id: "sensing",
+        flag: "sensing",
+        key: "channel.sensing",
+    },
+    ModelFlag {
+        id: "proximity_m",
+        flag: "proximity-m",
+        key: "sensors.proximity_m",
+    },
+    ModelFlag {
+        id: "proximity_noise_m",
+        flag: "proximity-noise-m",
+        key: "sensors.proximity_noise_m",
+    },
+    ModelFlag {
+        id: "proximity_aperture_deg",
+        flag: "proximity-aperture-deg",
+        key: "sensors.proximity_aperture_deg",
+    },
+    ModelFlag {
+        id: "inter_neurons",
+        flag: "inter-neurons",
+        key: "controller.inter_neurons",
+    },
+    ModelFlag {
+        id: "speed_output",
+        flag: "speed-output",
+        key: "controller.speed_output",
+    },
 ];
 
 /// The model flags apart from N, for commands that sweep N.
@@ -96,6 +126,28 @@ pub struct ArenaArgs {
     /// speed, in [0, 1) (config `arena.forward_speed`).
     #[arg(long, value_name = "F")]
     pub forward_speed: Option<f64>,
+    /// What a sensor input says of a received signal: that one impinged,
+    /// or how near its sender sounded (config `channel.sensing`; SPEC §11).
+    #[arg(long, value_enum)]
+    pub sensing: Option<Sensing>,
+    /// How far beyond the body the proximity sensors see, metres; 0 = none
+    /// (config `sensors.proximity_m`; SPEC §11, drive only).
+    #[arg(long, value_name = "M")]
+    pub proximity_m: Option<f64>,
+    /// The proximity reading's noise, ±metres (config `sensors.proximity_noise_m`).
+    #[arg(long, value_name = "M")]
+    pub proximity_noise_m: Option<f64>,
+    /// Each proximity sensor's half aperture, degrees in (0, 90] (config
+    /// `sensors.proximity_aperture_deg`).
+    #[arg(long, value_name = "DEG")]
+    pub proximity_aperture_deg: Option<f64>,
+    /// H, the network's inter-neurons, 1..=16 (config `controller.inter_neurons`).
+    #[arg(long, value_name = "H")]
+    pub inter_neurons: Option<u32>,
+    /// A sixth output neuron sets the forward speed (config
+    /// `controller.speed_output`; drive only).
+    #[arg(long, value_name = "BOOL", num_args = 0..=1, default_missing_value = "true")]
+    pub speed_output: Option<bool>,
 }
 
 impl ArenaArgs {
@@ -117,6 +169,12 @@ impl ArenaArgs {
             "steps" => self.steps.map(|v| toml::Value::Integer(v.into())),
             "motion" => self.motion.map(|v| value_name(&v).into()),
             "forward_speed" => self.forward_speed.map(toml::Value::Float),
+            "sensing" => self.sensing.map(|v| value_name(&v).into()),
+            "proximity_m" => self.proximity_m.map(toml::Value::Float),
+            "proximity_noise_m" => self.proximity_noise_m.map(toml::Value::Float),
+            "proximity_aperture_deg" => self.proximity_aperture_deg.map(toml::Value::Float),
+            "inter_neurons" => self.inter_neurons.map(|v| toml::Value::Integer(v.into())),
+            "speed_output" => self.speed_output.map(toml::Value::Boolean),
             _ => unreachable!("MODEL_FLAGS names no flag {id}"),
         }
     }

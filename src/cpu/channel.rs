@@ -3,11 +3,11 @@
 
 use std::f32::consts::{FRAC_PI_8, PI, TAU};
 
-use super::lanes::{each, F32s, Mask, U32s};
+use super::lanes::{each, F32s, Mask, U32s, LANES};
 use super::random::{pair_draws, KeyLanes};
 use super::robot::RobotLanes;
 use crate::model::geometry::Pair;
-use crate::model::params::{AS_SENT, MEDIUM_IDEAL, MEDIUM_SLOTTED, MESSAGE_HEADING};
+use crate::model::params::{AS_SENT, MEDIUM_IDEAL, MEDIUM_SLOTTED, MESSAGE_HEADING, SENSING_RANGE};
 use crate::model::random::unit;
 use crate::model::{Geometry, Params};
 
@@ -100,6 +100,8 @@ pub struct Candidate {
     pub loss_draw: U32s,
     /// pair_draw's .w, the compass noise of a heading message.
     pub heading_draw: U32s,
+    /// Under range sensing, d' = d + n_d as pass 1 tested it (SPEC §11).
+    pub heard_at: F32s,
     /// The sender, its slot and its message bits.
     pub sender: U32s,
     pub slot: U32s,
@@ -113,6 +115,7 @@ impl Default for Candidate {
             bearing_draw: U32s::splat(0),
             loss_draw: U32s::splat(0),
             heading_draw: U32s::splat(0),
+            heard_at: F32s::splat(0.0),
             sender: U32s::splat(0),
             slot: U32s::splat(0),
             message: U32s::splat(0),
@@ -199,9 +202,10 @@ pub(in crate::cpu) struct Receivers<'a> {
 /// §10's geometry), for `Heard::write` to set their `sensors`, `senders`
 /// and latched `message_in`; `senders` is what each can hear. `scratch`
 /// holds a `Candidate` per entry. `HEADING`: whether `params.message` is
-/// MESSAGE_HEADING (`receive_any` picks it).
+/// MESSAGE_HEADING; `RANGE`: whether `params.sensing` is SENSING_RANGE
+/// (`receive_any` picks both).
 #[inline(always)]
-fn receive<const HEADING: bool, S: Senders>(
+fn receive<const HEADING: bool, const RANGE: bool, S: Senders>(
     params: &Params,
     at: &Receivers,
     senders: &mut S,
@@ -233,7 +237,8 @@ fn receive<const HEADING: bool, S: Senders>(
         };
         let [x, y, z, w] = pair_draws(keys, t, receivers, s.index);
         let noise = y.map_f32(|y| (2.0 * unit(y) - 1.0) * params.distance_noise_m);
-        let mask = s.close & (s.d + noise).lt(range);
+        let heard_at = s.d + noise;
+        let mask = s.close & heard_at.lt(range);
         let mask = senders.in_sight(e, receivers, s.index, mask);
         let bit = s.slot.map(|k| 1 << k);
         collided = collided | mask.select_u32(seen & bit, U32s::splat(0));
@@ -243,6 +248,7 @@ fn receive<const HEADING: bool, S: Senders>(
             bearing_draw: x,
             loss_draw: z,
             heading_draw: if HEADING { w } else { U32s::splat(0) },
+            heard_at: if RANGE { heard_at } else { F32s::splat(0.0) },
             sender: s.index,
             slot: s.slot,
             message: s.message,
@@ -265,6 +271,9 @@ fn receive<const HEADING: bool, S: Senders>(
         let phi = relative_bearing(params, c, senders.bearing(e), me.heading);
         let sender_bit = c.sender.map(|s| if s < 32 { 1 << s } else { 0 });
         let sent = carried::<HEADING>(params, c, || senders.heading(e), me.heading);
+        if RANGE {
+            heard.sound(params, received, phi, c.heard_at);
+        }
         if S::RANKED {
             heard.add(params, received, phi, sender_bit, sent);
         } else {
@@ -283,10 +292,12 @@ pub(in crate::cpu) fn receive_any<S: Senders>(
     senders: &mut S,
     scratch: &mut [Candidate],
 ) -> Heard {
-    if params.message == MESSAGE_HEADING {
-        receive::<true, S>(params, at, senders, scratch)
-    } else {
-        receive::<false, S>(params, at, senders, scratch)
+    let range = params.sensing == SENSING_RANGE;
+    match (params.message == MESSAGE_HEADING, range) {
+        (false, false) => receive::<false, false, S>(params, at, senders, scratch),
+        (true, false) => receive::<true, false, S>(params, at, senders, scratch),
+        (false, true) => receive::<false, true, S>(params, at, senders, scratch),
+        (true, true) => receive::<true, true, S>(params, at, senders, scratch),
     }
 }
 
@@ -364,7 +375,7 @@ pub fn receive_each(
             me: &robots[r],
         };
         let heard = receive_any(params, &at, &mut earshot, scratch);
-        heard.write(&mut robots[r]);
+        heard.write(params, &mut robots[r]);
     }
 }
 
@@ -373,6 +384,8 @@ pub(in crate::cpu) struct Heard {
     sensors: U32s,
     senders: U32s,
     message: U32s,
+    /// Under range sensing, I_S1..I_S8 (SPEC §11).
+    strength: [F32s; 8],
     got: Mask,
     /// Under drive: the d2 and index of the sender whose message is held.
     nearest_d2: F32s,
@@ -386,6 +399,7 @@ impl Heard {
             sensors: U32s::splat(0),
             senders: U32s::splat(0),
             message: message_in,
+            strength: [F32s::splat(0.0); 8],
             got: Mask::splat(false),
             nearest_d2: F32s::splat(f32::INFINITY),
             nearest: U32s::splat(u32::MAX),
@@ -444,6 +458,23 @@ impl Heard {
         self.senders = self.senders | received.select_u32(sender_bit, none);
     }
 
+    /// SPEC §11: a signal `received` at relative bearing `phi` from d' =
+    /// `heard_at` raises its sensor's I_S to q = 1 − 0.5·min(max(d'·k, 0), 1).
+    #[inline(always)]
+    fn sound(&mut self, params: &Params, received: Mask, phi: F32s, heard_at: F32s) {
+        let sensor = nearest_sensors(phi, &params.sensor_bearing_rad);
+        for l in 0..LANES {
+            if received.0[l] {
+                // As SPEC §11 and shaders/channel.wgsl spell it.
+                #[allow(clippy::manual_clamp)]
+                let t = (heard_at.0[l] * params.range_scale).max(0.0).min(1.0);
+                let q = 1.0 - 0.5 * t;
+                let level = &mut self.strength[sensor.0[l] as usize].0[l];
+                *level = level.max(q);
+            }
+        }
+    }
+
     /// Holds message `sent` (or the ablation's fixed one) where `take`.
     #[inline(always)]
     fn hold(&mut self, params: &Params, take: Mask, sent: U32s) {
@@ -456,8 +487,11 @@ impl Heard {
     }
 
     #[inline(always)]
-    pub(in crate::cpu) fn write(self, me: &mut RobotLanes) {
+    pub(in crate::cpu) fn write(self, params: &Params, me: &mut RobotLanes) {
         me.sensors = self.sensors;
+        if params.sensing == SENSING_RANGE {
+            me.strength = self.strength;
+        }
         me.senders = self.senders;
         me.message_in = self.message;
     }

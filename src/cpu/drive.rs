@@ -227,7 +227,8 @@ pub fn propose(params: &Params, robot: &mut RobotLanes, x: U32s) -> (F32s, F32s)
     let (mut px, mut py) = (F32s::splat(0.0), F32s::splat(0.0));
     let c = noisy_command(params, robot.command, x);
     for l in 0..LANES {
-        let (heading, p) = motion::drive(params, robot.heading.0[l], centre(robot, l), c.0[l]);
+        let v = motion::forward_step(params, robot.speed.0[l]);
+        let (heading, p) = motion::drive(params, robot.heading.0[l], centre(robot, l), c.0[l], v);
         robot.heading.0[l] = heading;
         (px.0[l], py.0[l]) = (p.x, p.y);
     }

@@ -161,7 +161,7 @@ impl Evaluator for CpuEvaluator {
         key: TrialKey,
         each: &mut RecordSink,
     ) -> Result<()> {
-        let network = self.model.decode(genotype);
+        let network = self.model.decode(genotype)?;
         let mut trial: Box<dyn GroupTrial> = if self.mapping(1) == Mapping::Groups {
             Box::new(OnLanes(TrialLanes::new(
                 &self.model,
@@ -257,7 +257,7 @@ pub fn record_lanes(
     key: TrialKey,
     each: &mut RecordSink,
 ) -> Result<()> {
-    let network = model.decode(genotype);
+    let network = model.decode(genotype)?;
     let mut trial = OnLanes(TrialLanes::new(model, &[&network; LANES], &[key; LANES]));
     for t in 0..model.steps() {
         let sent = trial.sending();

@@ -2,7 +2,7 @@
 //! reads and writes (SPEC §4–5). A leaf: it imports no stage.
 
 use super::lanes::{F32s, Mask, U32s};
-use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS};
+use crate::model::genotype::{Shape, PROXIMITY_NEURONS, SENSOR_NEURONS};
 use crate::model::record::{StepRecord, BLOCKED};
 
 /// One robot in each of the LANES groups. Mirrors `RobotState` in
@@ -10,12 +10,14 @@ use crate::model::record::{StepRecord, BLOCKED};
 #[derive(Clone, Copy, Debug)]
 pub struct RobotLanes {
     pub heading: F32s,
-    /// Potentials y_1..y_11 where the input neurons have a time constant
-    /// (config `controller.input_tau_s`; unused otherwise).
-    pub input: [F32s; INPUT_NEURONS],
-    /// Potentials y_12..y_18 and y_19..y_23; all 0 at the start.
-    pub inter: [F32s; INTER_NEURONS],
-    pub output: [F32s; OUTPUT_NEURONS],
+    /// Potentials of the I input neurons where they have a time constant
+    /// (config `controller.input_tau_s`; unused otherwise). Each array
+    /// holds room for the largest shape; the network's own shape says how
+    /// much of it is used (SPEC §11).
+    pub input: [F32s; Shape::LARGEST.inputs],
+    /// Potentials of the H inters and the O outputs; all 0 at the start.
+    pub inter: [F32s; Shape::LARGEST.inters],
+    pub output: [F32s; Shape::LARGEST.outputs],
     /// Whether the robot emits at the next step, and its 3 message bits.
     pub emitting: Mask,
     pub message_out: U32s,
@@ -23,10 +25,17 @@ pub struct RobotLanes {
     pub message_in: U32s,
     /// This step's sensor bits (bit i is S_{i+1}).
     pub sensors: U32s,
+    /// Under `channel.sensing = range`, this step's I_S1..I_S8 (SPEC §11).
+    pub strength: [F32s; SENSOR_NEURONS],
+    /// With proximity sensors, this step's readings x_1..x_8 (SPEC §11).
+    pub proximity: [F32s; PROXIMITY_NEURONS],
     /// Whom it received from this step: bit s for sender s < 32 (for traces).
     pub senders: U32s,
     /// This step's wheel command c ∈ [−1, 1] before motor noise.
     pub command: F32s,
+    /// This step's speed output o_s as the step reads it (1 without one;
+    /// SPEC §11).
+    pub speed: F32s,
     /// The centre (SPEC §10: it changes under drive only).
     pub x: F32s,
     pub y: F32s,
@@ -61,15 +70,18 @@ impl RobotLanes {
     pub fn at_start(heading: F32s, x: F32s, y: F32s) -> RobotLanes {
         RobotLanes {
             heading,
-            input: [F32s::splat(0.0); INPUT_NEURONS],
-            inter: [F32s::splat(0.0); INTER_NEURONS],
-            output: [F32s::splat(0.0); OUTPUT_NEURONS],
+            input: [F32s::splat(0.0); Shape::LARGEST.inputs],
+            inter: [F32s::splat(0.0); Shape::LARGEST.inters],
+            output: [F32s::splat(0.0); Shape::LARGEST.outputs],
             emitting: Mask::splat(false),
             message_out: U32s::splat(0),
             message_in: U32s::splat(0),
             sensors: U32s::splat(0),
+            strength: [F32s::splat(0.0); SENSOR_NEURONS],
+            proximity: [F32s::splat(0.0); PROXIMITY_NEURONS],
             senders: U32s::splat(0),
             command: F32s::splat(0.0),
+            speed: F32s::splat(1.0),
             x,
             y,
             blocked: Mask::splat(false),

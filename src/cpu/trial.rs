@@ -128,7 +128,7 @@ impl<'m> TrialLanes<'m> {
             };
             let mut nearby = drive::Nearby::new(self.params, at.me, &near, &mut self.seen);
             let heard = channel::receive_any(self.params, &at, &mut nearby, &mut self.candidates);
-            heard.write(&mut self.robots[r]);
+            heard.write(self.params, &mut self.robots[r]);
         }
         for (robot, (x, proposal)) in self
             .robots

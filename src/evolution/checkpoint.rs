@@ -14,8 +14,8 @@ use serde::{Deserialize, Serialize};
 
 use super::ga::Population;
 use crate::error::{Error, Result};
-use crate::model::genotype::GENES;
 use crate::model::Genotype;
+use crate::model::Shape;
 
 const MAGIC: &[u8; 8] = b"GPUALCKP";
 /// Bumped whenever the layout or the header's meaning changes.
@@ -34,7 +34,15 @@ pub struct Header {
     /// Generations done; the populations are those of this generation.
     pub next_generation: u32,
     pub population: u32,
+    /// The network's shape, and so L, the genes of each genotype (SPEC
+    /// §11; a checkpoint from before version 7 holds the paper's).
+    #[serde(default = "paper_shape")]
+    pub shape: Shape,
     pub runs: Vec<RunState>,
+}
+
+fn paper_shape() -> Shape {
+    Shape::PAPER
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -72,8 +80,12 @@ impl Best {
         }
     }
 
-    pub fn genotype(&self) -> Result<Genotype> {
-        Genotype::new(self.gene_bits.iter().map(|&b| f32::from_bits(b)).collect())
+    /// The genotype, of the run's network `shape`.
+    pub fn genotype(&self, shape: Shape) -> Result<Genotype> {
+        Genotype::shaped(
+            shape,
+            self.gene_bits.iter().map(|&b| f32::from_bits(b)).collect(),
+        )
     }
 }
 
@@ -106,7 +118,10 @@ impl RngState {
 
 pub fn encode(header: &Header, populations: &[Population]) -> Vec<u8> {
     let json = serde_json::to_vec(header).expect("a Header always serialises");
-    let genes: usize = populations.iter().map(|p| p.genotypes.len() * GENES).sum();
+    let genes: usize = populations
+        .iter()
+        .map(|p| p.genotypes.len() * header.shape.genes())
+        .sum();
     let mut body = Vec::with_capacity(8 + json.len() + 4 * genes);
     body.extend_from_slice(&(json.len() as u64).to_le_bytes());
     body.extend_from_slice(&json);
@@ -154,7 +169,7 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<(Header, Vec<Population>)> {
         .ok_or_else(|| bad("has a header longer than the file".into()))?;
     let header: Header = serde_json::from_slice(json).map_err(|e| bad(format!("header: {e}")))?;
     let genes: &[u8] = &body[8 + json.len()..];
-    let per_run = header.population as usize * GENES * 4;
+    let per_run = header.population as usize * header.shape.genes() * 4;
     if genes.len() != per_run * header.runs.len() {
         return Err(bad(format!(
             "holds {} bytes of genes, expected {} runs × {} genotypes",
@@ -173,13 +188,13 @@ pub fn decode(path: &Path, bytes: &[u8]) -> Result<(Header, Vec<Population>)> {
                 .restore()
                 .ok_or_else(|| bad(format!("run of seed {}: bad RNG state", run.seed)))?;
             let genotypes = bytes
-                .chunks_exact(GENES * 4)
+                .chunks_exact(header.shape.genes() * 4)
                 .map(|g| {
                     let genes: Vec<f32> = g
                         .chunks_exact(4)
                         .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
                         .collect();
-                    Genotype::new(genes).map_err(|e| bad(e.to_string()))
+                    Genotype::shaped(header.shape, genes).map_err(|e| bad(e.to_string()))
                 })
                 .collect::<Result<Vec<_>>>()?;
             Ok(Population { genotypes, rng })
@@ -194,7 +209,10 @@ mod tests {
     use rand::Rng;
 
     fn sample() -> (Header, Vec<Population>) {
-        let mut populations = vec![Population::random(3, 6), Population::random(4, 6)];
+        let mut populations = vec![
+            Population::random(3, 6, Shape::PAPER),
+            Population::random(4, 6, Shape::PAPER),
+        ];
         // Move one stream along, so the word position is not 0.
         let _: u64 = populations[1].rng.random();
         let runs = populations
@@ -216,6 +234,7 @@ mod tests {
             backend: "cpu".into(),
             next_generation: 3,
             population: 6,
+            shape: Shape::PAPER,
             runs,
         };
         (header, populations)

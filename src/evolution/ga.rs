@@ -16,8 +16,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 use crate::config::Ga;
-use crate::model::genotype::GENES;
 use crate::model::Genotype;
+use crate::model::Shape;
 
 /// One run's population and the state of its random stream.
 #[derive(Clone, Debug)]
@@ -27,13 +27,14 @@ pub struct Population {
 }
 
 impl Population {
-    /// Generation 0: genes uniform in [0, 1), from the stream seeded by `seed`.
-    pub fn random(seed: u32, size: usize) -> Population {
+    /// Generation 0: `genes` genes each (L, SPEC §11) uniform in [0, 1),
+    /// from the stream seeded by `seed`.
+    pub fn random(seed: u32, size: usize, shape: Shape) -> Population {
         let mut rng = ChaCha8Rng::seed_from_u64(seed as u64);
         let genotypes = (0..size)
             .map(|_| {
-                let genes = (0..GENES).map(|_| rng.random::<f32>()).collect();
-                Genotype::new(genes).expect("random::<f32>() is in [0, 1)")
+                let genes = (0..shape.genes()).map(|_| rng.random::<f32>()).collect();
+                Genotype::shaped(shape, genes).expect("random::<f32>() is in [0, 1)")
             })
             .collect();
         Population { genotypes, rng }
@@ -56,7 +57,7 @@ impl Population {
                 }
                 let mut genes = parent.genes().to_vec();
                 mutate(&mut genes, ga, &mut rng);
-                Genotype::new(genes).expect("genes are clamped to [0, 1]")
+                parent.child(genes).expect("genes are clamped to [0, 1]")
             })
             .collect();
         Population { genotypes, rng }
@@ -78,7 +79,8 @@ impl Population {
             let mut genes = if rng.random::<f64>() < ga.crossover_probability {
                 let a = wheel.spin(rng);
                 let b = wheel.spin(rng);
-                let cut = rng.random_range(1..GENES);
+                // SPEC §11: the cut lies in 1..L.
+                let cut = rng.random_range(1..self.genotypes[a].genes().len());
                 let mut child = self.genotypes[a].genes()[..cut].to_vec();
                 child.extend_from_slice(&self.genotypes[b].genes()[cut..]);
                 child
@@ -86,7 +88,8 @@ impl Population {
                 self.genotypes[wheel.spin(rng)].genes().to_vec()
             };
             mutate(&mut genes, ga, rng);
-            next.push(Genotype::new(genes).expect("genes are clamped to [0, 1]"));
+            let child = self.genotypes[0].child(genes);
+            next.push(child.expect("genes are clamped to [0, 1]"));
         }
         next
     }
@@ -187,6 +190,7 @@ impl Summary {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::genotype::GENES;
 
     #[test]
     fn the_elite_mean_is_the_mean_of_the_best() {
@@ -234,7 +238,7 @@ mod tests {
             elite: 3,
             ..Ga::default()
         };
-        let mut population = Population::random(1, 10);
+        let mut population = Population::random(1, 10, Shape::PAPER);
         let fitness: Vec<f64> = (0..10).map(|i| [0.2, 0.9, 0.4, 0.9, 0.0][i % 5]).collect();
         let old = population.genotypes.clone();
         let next = population.breed(&fitness, &ga);
@@ -258,7 +262,7 @@ mod tests {
             mutation_probability: 0.0,
             ..Ga::default()
         };
-        let mut population = Population::random(2, 8);
+        let mut population = Population::random(2, 8, Shape::PAPER);
         let mut fitness = vec![0.0; 8];
         fitness[5] = 0.4;
         fitness[6] = 0.6;
@@ -277,7 +281,7 @@ mod tests {
             mutation_probability: 0.0,
             ..Ga::default()
         };
-        let mut population = Population::random(4, 6);
+        let mut population = Population::random(4, 6, Shape::PAPER);
         let old = population.genotypes.clone();
         let next = population.breed(&[0.1, 0.2, 0.3, 0.4, 0.5, 0.6], &ga);
         for child in &next[1..] {
@@ -299,7 +303,7 @@ mod tests {
             crossover_probability: 0.0,
             ..Ga::default()
         };
-        let mut population = Population::random(5, 201);
+        let mut population = Population::random(5, 201, Shape::PAPER);
         // Only genotype 0 can be picked, so every child is a mutant of it.
         let mut fitness = vec![0.0; 201];
         fitness[0] = 1.0;
@@ -325,7 +329,7 @@ mod tests {
             mutation_probability: 0.5,
             ..Ga::default()
         };
-        let start = Population::random(7, 2).genotypes;
+        let start = Population::random(7, 2, Shape::PAPER).genotypes;
         let population = Population::started(3, 7, &start, &ga);
         assert_eq!(population.genotypes.len(), 7);
         assert_eq!(&population.genotypes[..2], &start[..]);
@@ -353,12 +357,12 @@ mod tests {
     #[test]
     fn same_seed_same_population() {
         assert_eq!(
-            Population::random(9, 4).genotypes,
-            Population::random(9, 4).genotypes
+            Population::random(9, 4, Shape::PAPER).genotypes,
+            Population::random(9, 4, Shape::PAPER).genotypes
         );
         assert_ne!(
-            Population::random(9, 4).genotypes,
-            Population::random(10, 4).genotypes
+            Population::random(9, 4, Shape::PAPER).genotypes,
+            Population::random(10, 4, Shape::PAPER).genotypes
         );
     }
 }

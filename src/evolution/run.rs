@@ -76,7 +76,8 @@ impl Evolution {
         }
         // Two generations of genes per run, and each generation's groups.
         let genotypes = seeds.len() as u64 * config.ga.population as u64;
-        let per_genotype = 2 * crate::model::genotype::GENES as u64 * 4
+        let shape = crate::model::Shape::of(&config);
+        let per_genotype = 2 * shape.genes() as u64 * 4
             + config.fitness.trials as u64 * crate::evaluator::BYTES_PER_GROUP;
         crate::memory::check(
             genotypes.saturating_mul(per_genotype),
@@ -85,7 +86,19 @@ impl Evolution {
         )?;
         // ga.start's genotypes are read before anything is written.
         let start = match &config.ga.start {
-            Some(path) => Genotype::load_all(path)?,
+            Some(path) => {
+                let start = Genotype::load_all(path)?;
+                for g in &start {
+                    g.check(shape).map_err(|e| Error::GenotypeFile {
+                        path: path.clone(),
+                        message: format!(
+                            "ga.start: {}",
+                            e.to_string().trim_start_matches("genotype: ")
+                        ),
+                    })?;
+                }
+                start
+            }
             None => vec![],
         };
         check_new_dir(dir)?;
@@ -126,7 +139,7 @@ impl Evolution {
                 .iter()
                 .map(|&s| {
                     if start.is_empty() {
-                        Population::random(s, population)
+                        Population::random(s, population, shape)
                     } else {
                         Population::started(s, population, &start, &config.ga)
                     }
@@ -418,6 +431,7 @@ impl Evolution {
             backend: self.backend.clone(),
             next_generation: self.next_generation,
             population: self.config.ga.population,
+            shape: crate::model::Shape::of(&self.config),
             runs: self
                 .runs
                 .iter()

@@ -8,15 +8,14 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::evaluator::{groups_on_trials, Evaluator};
-use crate::model::genotype::GENES;
 use crate::model::random::{pcg4d, unit};
 use crate::model::{Genotype, Model, TrialKey};
 
 /// `count` genotypes with genes uniform in [0, 1), a pure function of `seed`.
-pub fn random_genotypes(count: usize, seed: u32) -> Vec<Genotype> {
+pub fn random_genotypes(count: usize, seed: u32, genes: usize) -> Vec<Genotype> {
     (0..count as u32)
         .map(|g| {
-            let genes = (0..GENES as u32)
+            let genes = (0..genes as u32)
                 .map(|i| unit(pcg4d([seed, g, i, 0xB3AC])[0]))
                 .collect();
             Genotype::new(genes).expect("unit() is in [0, 1)")
@@ -132,7 +131,7 @@ pub fn measure(
     // controller: an evolved flock stays together, where random ones scatter).
     let genotypes = match genotype {
         Some(g) => vec![g.clone(); count],
-        None => random_genotypes(count, 1),
+        None => random_genotypes(count, 1, model.shape.genes()),
     };
     let keys: Vec<TrialKey> = (0..trials)
         .map(|e| TrialKey::evolution(1, 0, trials, e))

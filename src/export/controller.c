@@ -2,8 +2,8 @@
  * gpu-align CPU path computes it (src/cpu/ctrnn.rs). Exported from @ORIGIN@. */
 #include "@HEADER@"
 
-/* Weights: input j to inter i at [j * 7 + i], inter j to inter i at
- * [j * 7 + i], inter j to output i at [j * 5 + i]. */
+/* Weights: input j to inter i at [j * @INTER_NEURONS@ + i], inter j to inter i at
+ * [j * @INTER_NEURONS@ + i], inter j to output i at [j * @OUTPUT_NEURONS@ + i]. */
 @INPUT_WEIGHT@@INTER_WEIGHT@@OUTPUT_WEIGHT@/* k = dt / tau. */
 @INTER_RATE@@OUTPUT_RATE@@INTER_BIAS@static const float OUTPUT_BIAS = @OUTPUT_BIAS@;
 @INPUT_CONSTANTS@/* e-puck motor steps per second at |c| = 1. */
@@ -54,23 +54,23 @@ gpu_align_output gpu_align_step(gpu_align_state *state, uint8_t sensors, uint8_t
     gpu_align_output out;
     int i, j;
 @INPUT_STEP@    /* Synchronous: every right-hand side sees the potentials from before the update. */
-    for (j = 0; j < 7; j++) inter_rate[j] = sigmoid(state->inter[j] + INTER_BIAS[j]);
-    for (i = 0; i < 7; i++) {
+    for (j = 0; j < @INTER_NEURONS@; j++) inter_rate[j] = sigmoid(state->inter[j] + INTER_BIAS[j]);
+    for (i = 0; i < @INTER_NEURONS@; i++) {
         float rhs = INPUT_WEIGHT[i] * input_rate[0];
         float y;
-        for (j = 1; j < 11; j++) rhs = rhs + INPUT_WEIGHT[j * 7 + i] * input_rate[j];
-        for (j = 0; j < 7; j++) rhs = rhs + INTER_WEIGHT[j * 7 + i] * inter_rate[j];
+        for (j = 1; j < @INPUT_NEURONS@; j++) rhs = rhs + INPUT_WEIGHT[j * @INTER_NEURONS@ + i] * input_rate[j];
+        for (j = 0; j < @INTER_NEURONS@; j++) rhs = rhs + INTER_WEIGHT[j * @INTER_NEURONS@ + i] * inter_rate[j];
         y = state->inter[i];
         state->inter[i] = y + INTER_RATE[i] * (rhs - y);
     }
-    for (i = 0; i < 5; i++) {
+    for (i = 0; i < @OUTPUT_NEURONS@; i++) {
         float rhs = OUTPUT_WEIGHT[i] * inter_rate[0];
         float y;
-        for (j = 1; j < 7; j++) rhs = rhs + OUTPUT_WEIGHT[j * 5 + i] * inter_rate[j];
+        for (j = 1; j < @INTER_NEURONS@; j++) rhs = rhs + OUTPUT_WEIGHT[j * @OUTPUT_NEURONS@ + i] * inter_rate[j];
         y = state->output[i];
         state->output[i] = y + OUTPUT_RATE[i] * (rhs - y);
     }
-    for (i = 0; i < 5; i++) o[i] = sigmoid(state->output[i] + OUTPUT_BIAS);
+    for (i = 0; i < @OUTPUT_NEURONS@; i++) o[i] = sigmoid(state->output[i] + OUTPUT_BIAS);
 
     out.command = o[0] * 2.0f - 1.0f;
 @WHEELS@

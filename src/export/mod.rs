@@ -17,7 +17,7 @@ use std::path::Path;
 use crate::config::{Channel, Config, Emission, Medium, Message, Motion};
 use crate::error::{Error, Result};
 use crate::files::write_atomic;
-use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS};
+use crate::model::genotype::Shape;
 use crate::model::sigmoid::exp_constants;
 use crate::model::{Genotype, Network};
 
@@ -86,6 +86,24 @@ fn refuse_unsupported(config: &Config) -> Result<()> {
             "is an ablation of what messages say; a controller on real robots hears what they send, so the export cannot honour it",
         );
     }
+    if config.channel.sensing != crate::config::Sensing::Binary {
+        return refuse(
+            "channel.sensing",
+            "range: the exported controller takes sensor bits, not yet graded inputs",
+        );
+    }
+    if config.sensors.proximity() {
+        return refuse(
+            "sensors.proximity_m",
+            "the exported controller does not yet take proximity inputs",
+        );
+    }
+    if config.controller.speed_output {
+        return refuse(
+            "controller.speed_output",
+            "the exported controller does not yet drive the wheels from a speed output",
+        );
+    }
     if config.channel.sensor_bearings_deg != Channel::default().sensor_bearings_deg {
         return refuse(
             "channel.sensor_bearings_deg",
@@ -100,7 +118,9 @@ fn refuse_unsupported(config: &Config) -> Result<()> {
 pub fn write(dir: &Path, genotype: &Genotype, config: &Config, origin: &str) -> Result<()> {
     config.validate()?;
     refuse_unsupported(config)?;
-    let network = Network::decode(genotype, &config.controller, config.arena.dt_s);
+    let shape = Shape::of(config);
+    genotype.check(shape)?;
+    let network = Network::decode(genotype, shape, &config.controller, config.arena.dt_s);
     let baked = Baked {
         input_rate: config
             .controller
@@ -167,9 +187,9 @@ fn header(origin: &str, config: &Config) -> String {
                 }
                 .into(),
             ),
-            ("INTER_NEURONS", INTER_NEURONS.to_string()),
-            ("OUTPUT_NEURONS", OUTPUT_NEURONS.to_string()),
-            ("INPUT_NEURONS", INPUT_NEURONS.to_string()),
+            ("INTER_NEURONS", Shape::of(config).inters.to_string()),
+            ("OUTPUT_NEURONS", Shape::of(config).outputs.to_string()),
+            ("INPUT_NEURONS", Shape::of(config).inputs.to_string()),
             (
                 "HEADING_MESSAGE",
                 if config.channel.message == Message::Heading {
@@ -295,10 +315,10 @@ fn source(net: &Network, baked: &Baked, origin: &str) -> String {
             ("C3", c[3].clone()),
             ("C4", c[4].clone()),
             ("C5", c[5].clone()),
-            ("ZEROS", zeros()),
-            ("INPUT_NEURONS", INPUT_NEURONS.to_string()),
-            ("INTER_NEURONS", INTER_NEURONS.to_string()),
-            ("OUTPUT_NEURONS", OUTPUT_NEURONS.to_string()),
+            ("ZEROS", zeros(net.shape)),
+            ("INPUT_NEURONS", net.shape.inputs.to_string()),
+            ("INTER_NEURONS", net.shape.inters.to_string()),
+            ("OUTPUT_NEURONS", net.shape.outputs.to_string()),
             ("INPUT_STEP", input_step.into()),
             ("EMIT_ON", emit_on.into()),
             ("WHEELS", wheels(baked)),
@@ -336,12 +356,12 @@ fn wheels(baked: &Baked) -> String {
 /// The body of `gpu_align_init`: every potential set to 0 one by one, as
 /// a loop would be compiled into a call of memset, which is not there on
 /// a bare e-puck.
-fn zeros() -> String {
+fn zeros(shape: Shape) -> String {
     let mut s = String::new();
     for (array, len) in [
-        ("inter", INTER_NEURONS),
-        ("output", OUTPUT_NEURONS),
-        ("input", INPUT_NEURONS),
+        ("inter", shape.inters),
+        ("output", shape.outputs),
+        ("input", shape.inputs),
     ] {
         for i in 0..len {
             let _ = writeln!(s, "    state->{array}[{i}] = 0.0f;");
@@ -356,13 +376,20 @@ pub fn flops_per_step(config: &Config) -> (u32, u32) {
     // exp: 2 compares, 2 for t, 1 for n, 4 for r, 10 for the polynomial,
     // 4 for y, 1 for the power of two; sigmoid: negate, add, divide.
     let sigmoid = 24 + 3;
+    let Shape {
+        inputs: i,
+        inters: h,
+        outputs: o,
+    } = Shape::of(config);
+    let (i, h, o) = (i as u32, h as u32, o as u32);
     let inputs = if config.controller.input_tau_s.is_some() {
-        11 * (3 + sigmoid)
+        i * (3 + sigmoid)
     } else {
         0
     };
-    let inter = 7 * (1 + sigmoid) + 7 * (18 + 17) + 7 * 3;
-    let output = 5 * (7 + 6) + 5 * 3 + 5 * (1 + sigmoid);
+    // An inter: its rate, I + H products and I + H − 1 sums, the Euler step.
+    let inter = h * (1 + sigmoid) + h * ((i + h) + (i + h - 1)) + h * 3;
+    let output = o * (h + (h - 1)) + o * 3 + o * (1 + sigmoid);
     // Command, wheel steps (multiply, compare, add, convert: under drive
     // also A·c and f ± a, for both wheels), 4 thresholds.
     let wheels = match config.arena.motion {
@@ -370,7 +397,7 @@ pub fn flops_per_step(config: &Config) -> (u32, u32) {
         Motion::Drive => 1 + 2 * (1 + 4),
     };
     let tail = 2 + wheels + 4;
-    let sigmoids = 12 + if inputs > 0 { 11 } else { 0 };
+    let sigmoids = h + o + if inputs > 0 { i } else { 0 };
     (inputs + inter + output + tail, sigmoids)
 }
 
@@ -398,7 +425,7 @@ fn readme(baked: &Baked, config: &Config, origin: &str) -> String {
             ("DIVISIONS", divisions.to_string()),
             (
                 "STATE_BYTES",
-                (4 * (INTER_NEURONS + OUTPUT_NEURONS + INPUT_NEURONS)).to_string(),
+                (4 * Shape::of(config).neurons()).to_string(),
             ),
             ("PERIOD_MS", short(period_ms(config))),
             ("RATE_HZ", short(1.0 / config.arena.dt_s)),

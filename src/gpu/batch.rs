@@ -3,12 +3,11 @@
 
 use std::mem::size_of;
 
-use super::buffers::{GroupSpec, RobotState};
+use super::buffers::GroupSpec;
 use super::kernel::{BatchBindings, CellBuffers, Kernel, SwarmBuffers};
 use super::GpuContext;
 use crate::error::Result;
 use crate::model::record::StepRecord;
-use crate::model::Network;
 
 /// How many of each thing the batch buffers hold.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,6 +60,9 @@ pub(super) struct BatchShape {
     pub capacity: Capacity,
     /// N.
     pub robots: u64,
+    /// One network's bytes, and one robot's state's (src/gpu/buffers.rs).
+    pub network_bytes: u64,
+    pub robot_bytes: u64,
     /// A chunk's size in the uniform buffer, aligned as the device needs.
     pub chunk_stride: u64,
     /// The swarm layout's signals and rows.
@@ -127,7 +129,7 @@ impl BatchBuffers {
             let networks = buffer(
                 device,
                 "networks",
-                capacity.networks * size_of::<Network>() as u64,
+                capacity.networks * shape.network_bytes,
                 U::STORAGE | U::COPY_DST,
             );
             let specs = per_group(
@@ -136,7 +138,7 @@ impl BatchBuffers {
                 U::STORAGE | U::COPY_DST,
             );
             // Only the kernel touches the robots' state; the bind group keeps it alive.
-            let robots = per_group("robots", n * size_of::<RobotState>() as u64, U::STORAGE);
+            let robots = per_group("robots", n * shape.robot_bytes, U::STORAGE);
             let fitness_sums = per_group("fitness sums", 4, U::STORAGE | U::COPY_SRC | U::COPY_DST);
             let steps_done = per_group("steps done", 4, U::STORAGE | U::COPY_SRC | U::COPY_DST);
             let swarm = shape.swarm.then(|| SwarmBuffers::new(device, groups, n));

@@ -1,24 +1,18 @@
 //! Types that cross to the GPU and exist only there (the model's own,
 //! `Params`, `Network`, `Pair`, `TrialKey`, are in `model`).
 
-use crate::model::TrialKey;
+use crate::model::{Network, Shape, TrialKey};
 
-/// One robot's state between dispatches. Mirrors `Robot` in shaders/trial.wgsl.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct RobotState {
-    /// y_1..y_11, where the input neurons have a time constant (unused otherwise).
-    pub input: [f32; 11],
-    pub inter: [f32; 7],
-    pub output: [f32; 5],
-    pub heading: f32,
-    /// Bit 0: emits at the next step; bits 1–3 its message; bits 4–6 the latched message input.
-    pub flags: u32,
-    /// The centre (SPEC §10), and where it stood at T/2.
-    pub x: f32,
-    pub y: f32,
-    pub half_x: f32,
-    pub half_y: f32,
+/// The bytes of one robot's state between dispatches, `Robot` in
+/// shaders/trial.wgsl: the I + H + O potentials, then the heading, the
+/// flags, the centre and where it stood at T/2, one word each.
+pub fn robot_state_bytes(shape: Shape) -> u64 {
+    4 * (shape.neurons() as u64 + 6)
+}
+
+/// The bytes of one network in the shaders' `Network` (`Network::words`).
+pub fn network_bytes(shape: Shape) -> u64 {
+    4 * Network::words_of(shape) as u64
 }
 
 /// A group as the kernel reads it. Mirrors `Group` in shaders/trial.wgsl.

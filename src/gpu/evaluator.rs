@@ -8,7 +8,7 @@
 //! the evaluator and grow only when a batch needs more.
 
 use super::batch::{BatchBuffers, BatchShape, Capacity};
-use super::buffers::{Chunk, GroupSpec, RobotState, CANARY_LOOPS, CUT_SHORT};
+use super::buffers::{network_bytes, robot_state_bytes, Chunk, GroupSpec, CANARY_LOOPS, CUT_SHORT};
 use super::kernel::Kernel;
 use super::layouts::{swarm_phases, Phase, ThreadLayout, CPU_DRIVE_GROUPS_ROBOTS};
 use super::shaders::trial_source;
@@ -219,7 +219,7 @@ impl GpuEvaluator {
             None => (0, 0),
         };
         [
-            binding / (n * size_of::<RobotState>() as u64),
+            binding / (n * robot_state_bytes(self.model.shape)),
             binding / size_of::<GroupSpec>() as u64,
             binding / (n * row_bytes).max(1),
             binding / place_bytes.max(1),
@@ -294,6 +294,8 @@ impl GpuEvaluator {
         let shape = BatchShape {
             capacity: old.map_or(needed, |c| c.max(&needed)),
             robots: self.model.params.robots as u64,
+            network_bytes: network_bytes(self.model.shape),
+            robot_bytes: robot_state_bytes(self.model.shape),
             chunk_stride: self.chunk_stride(),
             swarm: self.layout == ThreadLayout::Swarm,
             cell_buckets: self.cell_buckets(),
@@ -439,7 +441,8 @@ impl GpuEvaluator {
         groups: u64,
     ) {
         let queue = &self.ctx.queue;
-        queue.write_buffer(&batch.networks, 0, bytemuck::cast_slice(networks));
+        let words: Vec<f32> = networks.iter().flat_map(Network::words).collect();
+        queue.write_buffer(&batch.networks, 0, bytemuck::cast_slice(&words));
         queue.write_buffer(&batch.groups, 0, bytemuck::cast_slice(specs));
         queue.write_buffer(&batch.chunks, 0, chunk_bytes);
         encoder.clear_buffer(&batch.steps_done, 0, Some(groups * 4));
@@ -584,7 +587,7 @@ impl Evaluator for GpuEvaluator {
             return Ok(Vec::new());
         }
         let limits = self.ctx.limits();
-        let bytes = (networks.len() * size_of::<Network>()) as u64;
+        let bytes = networks.len() as u64 * network_bytes(self.model.shape);
         if bytes
             > limits
                 .max_storage_buffer_binding_size
@@ -610,7 +613,7 @@ impl Evaluator for GpuEvaluator {
         key: TrialKey,
         each: &mut RecordSink,
     ) -> Result<()> {
-        let network = self.model.decode(genotype);
+        let network = self.model.decode(genotype)?;
         let group = Group { genotype: 0, key };
         self.run_pass(&[network], &[group], Some(each)).map(drop)
     }

@@ -45,7 +45,8 @@ const STAGE_TESTS: (&str, &str) = (
 const FOLDED_GEOMETRY_ROBOTS: u32 = 8;
 
 /// The model as WGSL, ahead of the stage files: `Params` and its
-/// selectors from src/model/params.rs, and this model's values. N fixes
+/// selectors from src/model/params.rs, this model's values, and its
+/// network's shape (INPUTS, INTERS, OUTPUTS: SPEC §11). N fixes
 /// every loop over a group's robots to a constant bound, so it unrolls and
 /// the per-robot arrays stay in registers; the parameters fold into the
 /// code instead of being loaded at every step. WORKGROUP is the
@@ -54,12 +55,16 @@ const FOLDED_GEOMETRY_ROBOTS: u32 = 8;
 pub fn model_constants(model: &Model) -> String {
     let p = &model.params;
     format!(
-        "// The model, written by src/gpu/shaders.rs.\n{}{}const PARAMS = {};\nconst ROBOTS: u32 = {}u;\nconst WORKGROUP: u32 = {}u;\n",
+        "// The model, written by src/gpu/shaders.rs.\n{}{}const PARAMS = {};\nconst ROBOTS: u32 = {}u;\nconst WORKGROUP: u32 = {}u;\n\
+         const INPUTS: u32 = {}u;\nconst INTERS: u32 = {}u;\nconst OUTPUTS: u32 = {}u;\n",
         Params::wgsl_struct(),
         wgsl_constants(),
         p.wgsl_value(),
         p.robots,
-        super::WORKGROUP
+        super::WORKGROUP,
+        model.shape.inputs,
+        model.shape.inters,
+        model.shape.outputs,
     )
 }
 

@@ -17,6 +17,7 @@ pub struct StageHarness {
     io_layout: wgpu::BindGroupLayout,
     pipelines: HashMap<String, wgpu::ComputePipeline>,
     source: String,
+    shape: crate::model::Shape,
 }
 
 impl StageHarness {
@@ -40,6 +41,7 @@ impl StageHarness {
             io_layout,
             pipelines: HashMap::new(),
             source: stage_test_source(model),
+            shape: model.shape,
         })
     }
 
@@ -70,12 +72,10 @@ impl StageHarness {
             })
         };
         let empty = |label| init(label, &[0u8; 256], U::STORAGE | U::UNIFORM);
-        let placeholder = [bytemuck::Zeroable::zeroed()];
-        let networks = if networks.is_empty() {
-            &placeholder[..]
-        } else {
-            networks
-        };
+        let mut words: Vec<f32> = networks.iter().flat_map(Network::words).collect();
+        if words.is_empty() {
+            words = vec![0.0; Network::words_of(self.shape)];
+        }
         let out_bytes = (output_words.max(1) * 4) as u64;
         let (groups, robots, sums, chunks, records, steps_done) = (
             empty("groups"),
@@ -85,7 +85,7 @@ impl StageHarness {
             empty("records"),
             empty("steps done"),
         );
-        let networks = init("networks", bytemuck::cast_slice(networks), U::STORAGE);
+        let networks = init("networks", bytemuck::cast_slice(&words), U::STORAGE);
         let test_in = init("test in", bytemuck::cast_slice(input), U::STORAGE);
         let test_out = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("test out"),

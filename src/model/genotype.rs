@@ -1,46 +1,115 @@
-//! SPEC §4 "Genotype": 182 genes in [0, 1] and their decoding into a network.
+//! SPEC §4 "Genotype" and §11 "The network's shape": L genes in [0, 1]
+//! and their decoding into a network of I inputs, H inters and O outputs.
 
 use std::path::Path;
 
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize};
 
-use crate::config::Controller;
+use crate::config::{Config, Controller};
 use crate::error::{Error, Result};
 use crate::model::sigmoid::sigmoid;
 
 pub const SENSOR_NEURONS: usize = 8;
 pub const MESSAGE_NEURONS: usize = 3;
-pub const INPUT_NEURONS: usize = SENSOR_NEURONS + MESSAGE_NEURONS;
-pub const INTER_NEURONS: usize = 7;
-pub const OUTPUT_NEURONS: usize = 5;
+/// The proximity inputs P1..P8 (SPEC §11).
+pub const PROXIMITY_NEURONS: usize = 8;
+/// The paper's genotype length, L of `Shape::PAPER`.
 pub const GENES: usize = 182;
 
-const INPUT_WEIGHTS: usize = INPUT_NEURONS * INTER_NEURONS; // 77
-const INTER_WEIGHTS: usize = INTER_NEURONS * INTER_NEURONS; // 49
-const OUTPUT_WEIGHTS: usize = INTER_NEURONS * OUTPUT_NEURONS; // 35
-const TAU_GENES: usize = INTER_WEIGHTS + INPUT_WEIGHTS + OUTPUT_WEIGHTS; // 161
-const BIAS_GENES: usize = TAU_GENES + INTER_NEURONS + OUTPUT_NEURONS; // 173
-const OUTPUT_BIAS_GENE: usize = BIAS_GENES + INTER_NEURONS; // 180
-const GAIN_GENE: usize = OUTPUT_BIAS_GENE + 1; // 181
+/// SPEC §11 "The network's shape": I inputs (S1..S8, M1..M3, then
+/// P1..P8 with proximity), H inter-neurons, O outputs (motor, emit, three
+/// message bits, then the speed output where there is one).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shape {
+    pub inputs: usize,
+    pub inters: usize,
+    pub outputs: usize,
+}
 
-/// 182 genes, each a finite f32 in [0, 1].
+impl Shape {
+    /// The paper's 23-neuron network (SPEC §4): L = 182.
+    pub const PAPER: Shape = Shape {
+        inputs: SENSOR_NEURONS + MESSAGE_NEURONS,
+        inters: 7,
+        outputs: 5,
+    };
+    /// The most of each a config may ask for.
+    pub const LARGEST: Shape = Shape {
+        inputs: SENSOR_NEURONS + MESSAGE_NEURONS + PROXIMITY_NEURONS,
+        inters: crate::config::MAX_INTER_NEURONS as usize,
+        outputs: 6,
+    };
+
+    /// The shape a config's network has.
+    pub fn of(config: &Config) -> Shape {
+        let proximity = config.sensors.proximity();
+        Shape {
+            inputs: Shape::PAPER.inputs + if proximity { PROXIMITY_NEURONS } else { 0 },
+            inters: config.controller.inter_neurons as usize,
+            outputs: Shape::PAPER.outputs + usize::from(config.controller.speed_output),
+        }
+    }
+
+    /// L = I·H + H·H + H·O + (H + O) + H + 1 + 1.
+    pub fn genes(&self) -> usize {
+        let Shape {
+            inputs: i,
+            inters: h,
+            outputs: o,
+        } = *self;
+        i * h + h * h + h * o + (h + o) + h + 2
+    }
+
+    pub fn neurons(&self) -> usize {
+        self.inputs + self.inters + self.outputs
+    }
+
+    /// "(I, H, O) = (11, 7, 5)".
+    pub fn describe(&self) -> String {
+        format!(
+            "(I, H, O) = ({}, {}, {}), L = {}",
+            self.inputs,
+            self.inters,
+            self.outputs,
+            self.genes()
+        )
+    }
+}
+
+/// L genes, each a finite f32 in [0, 1], and the shape of the network
+/// they encode where a file said it (SPEC §11).
 ///
-/// File format: `{"genes": [182 numbers]}`. Numbers are parsed to the nearest
-/// f32 (not through f64) and written in the shortest form that parses back
-/// to the same f32.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// File format: `{"inputs": I, "inters": H, "outputs": O, "genes": [L
+/// numbers]}`; a file with genes alone is read as the config's shape when
+/// its length fits (`Model::check_genotype`). Numbers are parsed to the
+/// nearest f32 (not through f64) and written in the shortest form that
+/// parses back to the same f32.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Genotype {
+    shape: Option<Shape>,
     genes: Vec<f32>,
 }
 
+impl Serialize for Genotype {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut out = s.serialize_struct("Genotype", 4)?;
+        if let Some(shape) = self.shape {
+            out.serialize_field("inputs", &shape.inputs)?;
+            out.serialize_field("inters", &shape.inters)?;
+            out.serialize_field("outputs", &shape.outputs)?;
+        }
+        out.serialize_field("genes", &self.genes)?;
+        out.end()
+    }
+}
+
 impl Genotype {
+    /// Genes of no recorded shape (the config's, where the length fits).
     pub fn new(genes: Vec<f32>) -> Result<Genotype> {
-        if genes.len() != GENES {
-            return Err(Error::Genotype(format!(
-                "has {} genes, expected {GENES}",
-                genes.len()
-            )));
+        if genes.is_empty() {
+            return Err(Error::Genotype("has no genes".into()));
         }
         if let Some((i, g)) = genes
             .iter()
@@ -49,7 +118,49 @@ impl Genotype {
         {
             return Err(Error::Genotype(format!("gene {i} is {g}, outside [0, 1]")));
         }
-        Ok(Genotype { genes })
+        Ok(Genotype { shape: None, genes })
+    }
+
+    /// Genes of a network of `shape`, whose length they must have.
+    pub fn shaped(shape: Shape, genes: Vec<f32>) -> Result<Genotype> {
+        let genotype = Genotype::new(genes)?.with_shape(shape);
+        genotype.check(shape)?;
+        Ok(genotype)
+    }
+
+    /// The same genes, recorded as of `shape`.
+    pub fn with_shape(mut self, shape: Shape) -> Genotype {
+        self.shape = Some(shape);
+        self
+    }
+
+    /// Other genes for a network of this one's shape (a child of the GA).
+    pub fn child(&self, genes: Vec<f32>) -> Result<Genotype> {
+        Ok(Genotype {
+            shape: self.shape,
+            ..Genotype::new(genes)?
+        })
+    }
+
+    /// The shape a file recorded, if it did.
+    pub fn shape(&self) -> Option<Shape> {
+        self.shape
+    }
+
+    /// SPEC §11: refused unless these genes fit a network of `shape`.
+    pub fn check(&self, shape: Shape) -> Result<()> {
+        let fits = self.shape.is_none_or(|s| s == shape) && self.genes.len() == shape.genes();
+        if fits {
+            return Ok(());
+        }
+        let own = match self.shape {
+            Some(s) => s.describe(),
+            None => format!("{} genes", self.genes.len()),
+        };
+        Err(Error::Genotype(format!(
+            "is a network of {own}, and the config's is {}",
+            shape.describe()
+        )))
     }
 
     pub fn genes(&self) -> &[f32] {
@@ -87,6 +198,9 @@ impl<'de> Deserialize<'de> for Genotype {
         // writes) are allowed and ignored.
         #[derive(Deserialize)]
         struct Raw {
+            inputs: Option<usize>,
+            inters: Option<usize>,
+            outputs: Option<usize>,
             genes: Vec<Box<serde_json::value::RawValue>>,
         }
         let raw = Raw::deserialize(d)?;
@@ -100,29 +214,40 @@ impl<'de> Deserialize<'de> for Genotype {
                     .map_err(|_| D::Error::custom(format!("gene {i} is not a number: {}", g.get())))
             })
             .collect::<Result<Vec<f32>, D::Error>>()?;
-        Genotype::new(genes).map_err(|e| D::Error::custom(e.to_string()))
+        let genotype = Genotype::new(genes).map_err(|e| D::Error::custom(e.to_string()))?;
+        Ok(match (raw.inputs, raw.inters, raw.outputs) {
+            (Some(inputs), Some(inters), Some(outputs)) => genotype.with_shape(Shape {
+                inputs,
+                inters,
+                outputs,
+            }),
+            (None, None, None) => genotype,
+            _ => {
+                return Err(D::Error::custom(
+                    "gives part of a shape: a genotype names all of inputs, inters and outputs, or none",
+                ))
+            }
+        })
     }
 }
 
 /// A decoded genotype: the CTRNN's parameters, each rounded once to f32.
 ///
-/// Mirrors `Network` in shaders/ctrnn.wgsl. Weight `w_ji` (from neuron j to
-/// neuron i, 1-based as in the spec) sits at:
-/// - `input_weight[(j-1)*7 + (i-12)]` for an input j ∈ 1..=11, inter i;
-/// - `inter_weight[(j-12)*7 + (i-12)]` for inters j and i;
-/// - `output_weight[(j-12)*5 + (i-19)]` for an inter j, output i ∈ 19..=23;
-///
-/// which is also the order of the genes.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+/// Mirrors `Network` in shaders/ctrnn.wgsl, whose arrays src/gpu/shaders.rs
+/// sizes by the shape. With 0-based neurons of each kind, the weight from
+/// input j to inter i is `input_weight[j·H + i]`, from inter j to inter i
+/// `inter_weight[j·H + i]`, from inter j to output i `output_weight[j·O +
+/// i]`: the order of the genes (SPEC §4, §11).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Network {
-    pub input_weight: [f32; INPUT_WEIGHTS],
-    pub inter_weight: [f32; INTER_WEIGHTS],
-    pub output_weight: [f32; OUTPUT_WEIGHTS],
+    pub shape: Shape,
+    pub input_weight: Vec<f32>,
+    pub inter_weight: Vec<f32>,
+    pub output_weight: Vec<f32>,
     /// k = dt/τ of the inters, then of the outputs.
-    pub inter_rate: [f32; INTER_NEURONS],
-    pub output_rate: [f32; OUTPUT_NEURONS],
-    pub inter_bias: [f32; INTER_NEURONS],
+    pub inter_rate: Vec<f32>,
+    pub output_rate: Vec<f32>,
+    pub inter_bias: Vec<f32>,
     pub output_bias: f32,
     /// The gain g itself; only `input_on` enters the dynamics.
     pub gain: f32,
@@ -131,37 +256,88 @@ pub struct Network {
 }
 
 impl Network {
-    /// SPEC §4: each gene is taken exactly into f64, mapped there, rounded once.
-    pub fn decode(genotype: &Genotype, controller: &Controller, dt_s: f64) -> Network {
-        let x = |i: usize| genotype.genes[i] as f64;
-        let lerp = |[lo, hi]: [f64; 2], i: usize| (lo + (hi - lo) * x(i)) as f32;
-        let weight = |i: usize| lerp(controller.weight_range, i);
+    /// SPEC §4: each gene is taken exactly into f64, mapped there, rounded
+    /// once. The genes must fit `shape` (`Genotype::check`).
+    pub fn decode(
+        genotype: &Genotype,
+        shape: Shape,
+        controller: &Controller,
+        dt_s: f64,
+    ) -> Network {
+        assert_eq!(
+            genotype.genes.len(),
+            shape.genes(),
+            "a genotype checked against its model"
+        );
+        let Shape {
+            inputs: i,
+            inters: h,
+            outputs: o,
+        } = shape;
+        let x = |k: usize| genotype.genes[k] as f64;
+        let lerp = |[lo, hi]: [f64; 2], k: usize| (lo + (hi - lo) * x(k)) as f32;
+        let weight = |k: usize| lerp(controller.weight_range, k);
         let [e0, e1] = controller.tau_log10_range;
-        let rate = |i: usize| (dt_s / 10f64.powf(e0 + (e1 - e0) * x(i))) as f32;
-
-        let gain = lerp(controller.gain_range, GAIN_GENE);
+        let rate = |k: usize| (dt_s / 10f64.powf(e0 + (e1 - e0) * x(k))) as f32;
+        let genes = |from: usize, count: usize, f: &dyn Fn(usize) -> f32| -> Vec<f32> {
+            (from..from + count).map(f).collect()
+        };
+        let inter_weights = i * h;
+        let output_weights = inter_weights + h * h;
+        let taus = output_weights + h * o;
+        let biases = taus + h + o;
+        let output_bias = biases + h;
+        let gain = lerp(controller.gain_range, output_bias + 1);
         Network {
-            input_weight: std::array::from_fn(weight),
-            inter_weight: std::array::from_fn(|i| weight(INPUT_WEIGHTS + i)),
-            output_weight: std::array::from_fn(|i| weight(INPUT_WEIGHTS + INTER_WEIGHTS + i)),
-            inter_rate: std::array::from_fn(|i| rate(TAU_GENES + i)),
-            output_rate: std::array::from_fn(|i| rate(TAU_GENES + INTER_NEURONS + i)),
-            inter_bias: std::array::from_fn(|i| lerp(controller.bias_range, BIAS_GENES + i)),
-            output_bias: lerp(controller.output_bias_range, OUTPUT_BIAS_GENE),
+            shape,
+            input_weight: genes(0, i * h, &weight),
+            inter_weight: genes(inter_weights, h * h, &weight),
+            output_weight: genes(output_weights, h * o, &weight),
+            inter_rate: genes(taus, h, &rate),
+            output_rate: genes(taus + h, o, &rate),
+            inter_bias: genes(biases, h, &|k| lerp(controller.bias_range, k)),
+            output_bias: lerp(controller.output_bias_range, output_bias),
             gain,
             input_on: sigmoid(gain),
         }
     }
 
-    /// w_ji for input j ∈ 1..=11 and inter i ∈ 12..=18 (the spec's 1-based numbering).
+    /// The words of the shaders' `Network`, field by field: what the GPU
+    /// path uploads.
+    pub fn words(&self) -> Vec<f32> {
+        let mut words = Vec::with_capacity(Network::words_of(self.shape));
+        for part in [
+            &self.input_weight,
+            &self.inter_weight,
+            &self.output_weight,
+            &self.inter_rate,
+            &self.output_rate,
+            &self.inter_bias,
+        ] {
+            words.extend_from_slice(part);
+        }
+        words.extend_from_slice(&[self.output_bias, self.gain, self.input_on]);
+        words
+    }
+
+    /// How many f32 words `words` yields for a network of `shape`: L + 1.
+    pub fn words_of(shape: Shape) -> usize {
+        shape.genes() + 1
+    }
+
+    /// w_ji for input j ∈ 1..=I and inter i ∈ I+1..=I+H (the spec's
+    /// 1-based numbering; 12..=18 for the paper's network).
     pub fn w_input(&self, j: usize, i: usize) -> f32 {
-        self.input_weight[(j - 1) * INTER_NEURONS + (i - 12)]
+        let s = self.shape;
+        self.input_weight[(j - 1) * s.inters + (i - 1 - s.inputs)]
     }
     pub fn w_inter(&self, j: usize, i: usize) -> f32 {
-        self.inter_weight[(j - 12) * INTER_NEURONS + (i - 12)]
+        let s = self.shape;
+        self.inter_weight[(j - 1 - s.inputs) * s.inters + (i - 1 - s.inputs)]
     }
     pub fn w_output(&self, j: usize, i: usize) -> f32 {
-        self.output_weight[(j - 12) * OUTPUT_NEURONS + (i - 19)]
+        let s = self.shape;
+        self.output_weight[(j - 1 - s.inputs) * s.outputs + (i - 1 - s.inputs - s.inters)]
     }
 }
 
@@ -175,16 +351,55 @@ mod tests {
 
     #[test]
     fn gene_counts_add_up() {
-        assert_eq!(GAIN_GENE + 1, GENES);
-        assert_eq!(TAU_GENES, 161);
+        assert_eq!(Shape::PAPER.genes(), GENES);
+        let shape = |inputs, inters, outputs| Shape {
+            inputs,
+            inters,
+            outputs,
+        };
+        // SPEC §11's examples, two shapes of one L included.
+        assert_eq!(shape(19, 7, 6).genes(), 246);
+        assert_eq!(shape(11, 12, 5).genes(), 367);
+        assert_eq!(shape(19, 10, 5).genes(), 367);
+    }
+
+    #[test]
+    fn a_genotype_of_another_shape_or_length_is_refused_naming_both() {
+        let paper = Shape::PAPER;
+        let other = Shape {
+            inputs: 19,
+            inters: 10,
+            outputs: 5,
+        };
+        let g = Genotype::new(vec![0.5; 367]).unwrap();
+        assert!(g
+            .check(paper)
+            .unwrap_err()
+            .to_string()
+            .contains("367 genes"));
+        let g = g.with_shape(other);
+        let e = g
+            .check(Shape {
+                inters: 12,
+                ..paper
+            })
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("(19, 10, 5)") && e.contains("(11, 12, 5)"),
+            "{e}"
+        );
+        let back: Genotype = serde_json::from_str(&g.to_json()).unwrap();
+        assert_eq!(back.shape(), Some(other));
+        assert!(uniform(0.5).check(paper).is_ok());
     }
 
     #[test]
     fn mapping_reaches_the_ends_of_each_range() {
         let c = Controller::default();
         let dt = 0.2;
-        let lo = Network::decode(&uniform(0.0), &c, dt);
-        let hi = Network::decode(&uniform(1.0), &c, dt);
+        let lo = Network::decode(&uniform(0.0), Shape::PAPER, &c, dt);
+        let hi = Network::decode(&uniform(1.0), Shape::PAPER, &c, dt);
         for w in lo
             .input_weight
             .iter()
@@ -225,7 +440,7 @@ mod tests {
         genes[126 + (17 - 12) * 5 + (22 - 19)] = 1.0;
         genes[161 + 7 + 2] = 1.0; // τ of output 21
         genes[173 + 4] = 1.0; // β of inter 16
-        let n = Network::decode(&Genotype::new(genes).unwrap(), &c, 0.2);
+        let n = Network::decode(&Genotype::new(genes).unwrap(), Shape::PAPER, &c, 0.2);
         assert_eq!(n.w_input(3, 15), 6.0);
         assert_eq!(n.w_input(3, 14), 0.0);
         assert_eq!(n.w_inter(13, 18), -6.0);
@@ -237,7 +452,11 @@ mod tests {
 
     #[test]
     fn rejects_bad_genotypes() {
-        assert!(Genotype::new(vec![0.5; 181]).is_err());
+        assert!(Genotype::new(vec![]).is_err());
+        assert!(Genotype::new(vec![0.5; 181])
+            .unwrap()
+            .check(Shape::PAPER)
+            .is_err());
         let mut g = vec![0.5; GENES];
         g[7] = 1.5;
         assert!(Genotype::new(g.clone())

@@ -11,7 +11,7 @@ pub mod random;
 pub mod record;
 pub mod sigmoid;
 
-pub use genotype::{Genotype, Network};
+pub use genotype::{Genotype, Network, Shape};
 pub use geometry::Geometry;
 pub use motion::Point;
 pub use params::Params;
@@ -34,6 +34,8 @@ pub struct Model {
     pub config: Config,
     pub params: Params,
     pub geometry: Geometry,
+    /// The network's (I, H, O) (SPEC §11).
+    pub shape: Shape,
 }
 
 impl Model {
@@ -58,6 +60,7 @@ impl Model {
         let model = Model {
             params: Params::new(&config),
             geometry,
+            shape: Shape::of(&config),
             config,
         };
         if model.drives() {
@@ -131,8 +134,16 @@ impl Model {
             .collect()
     }
 
-    pub fn decode(&self, genotype: &Genotype) -> Network {
-        Network::decode(genotype, &self.config.controller, self.config.arena.dt_s)
+    /// The network of `genotype`, refused unless its genes fit this
+    /// model's shape (SPEC §11).
+    pub fn decode(&self, genotype: &Genotype) -> Result<Network> {
+        genotype.check(self.shape)?;
+        Ok(Network::decode(
+            genotype,
+            self.shape,
+            &self.config.controller,
+            self.config.arena.dt_s,
+        ))
     }
 
     /// Decodes every genotype once, after checking that each group names one.
@@ -147,6 +158,6 @@ impl Model {
                 genotypes.len()
             )));
         }
-        Ok(genotypes.iter().map(|g| self.decode(g)).collect())
+        genotypes.iter().map(|g| self.decode(g)).collect()
     }
 }

@@ -105,16 +105,39 @@ pub fn wrap_tau(theta: f32) -> f32 {
     }
 }
 
-/// SPEC §10 "Kinematics": the heading after the step and the proposed
-/// centre, from the noisy command c' (`cpu::kinematics::noisy_command`).
+/// SPEC §11 "The speed output": o_s as the forward step reads it, 0 below
+/// 2⁻²⁴ so that no subnormal reaches a position.
 #[inline(always)]
-pub fn drive(params: &Params, heading: f32, at: Point, c: f32) -> (f32, Point) {
+pub fn speed_share(o_s: f32) -> f32 {
+    if o_s < f32::powi(2.0, -24) {
+        0.0
+    } else {
+        o_s
+    }
+}
+
+/// The forward step V_t of a robot whose speed output reads `speed`
+/// (`speed_share`): V · o_s under `controller.speed_output`, else V.
+#[inline(always)]
+pub fn forward_step(params: &Params, speed: f32) -> f32 {
+    if params.speed_output != 0 {
+        params.step_m * speed
+    } else {
+        params.step_m
+    }
+}
+
+/// SPEC §10 "Kinematics": the heading after the step and the proposed
+/// centre, from the noisy command c' (`cpu::kinematics::noisy_command`)
+/// and the forward step `v` (`forward_step`).
+#[inline(always)]
+pub fn drive(params: &Params, heading: f32, at: Point, c: f32, v: f32) -> (f32, Point) {
     let a = params.steer_share * c;
     let turn = (((2.0 * a) * params.max_wheel_speed_m_s) / params.axle_m) * params.dt_s;
     let (sn, cs) = sin_cos(wrap_tau(heading + 0.5 * turn));
     let proposal = Point {
-        x: at.x + params.step_m * cs,
-        y: at.y + params.step_m * sn,
+        x: at.x + v * cs,
+        y: at.y + v * sn,
     };
     (wrap_tau(heading + turn), proposal)
 }

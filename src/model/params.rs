@@ -1,7 +1,7 @@
 //! The per-step constants of SPEC §2–5, rounded once to f32 for both backends.
 
 use crate::config::{
-    Config, Emission, FitnessMeasure, FitnessPairs, Medium, Message, Motion, MotorNoise,
+    Config, Emission, FitnessMeasure, FitnessPairs, Medium, Message, Motion, MotorNoise, Sensing,
 };
 
 /// A field's WGSL type and how a value of it is written as a WGSL literal.
@@ -150,9 +150,27 @@ params! {
         /// (range_m + distance_noise_m + 1 mm)².
         pub hear2_m2: f32,
         /// The side of the neighbour cells: every robot a robot-step reads
-        /// (sender, occluder, blocker, neighbour for K) lies in its own
-        /// cell or one of the 8 around it.
+        /// (sender, occluder, blocker, neighbour for K, a body the
+        /// proximity sensors see) lies in its own cell or one of the 8
+        /// around it.
         pub cell_m: f32,
+        /// SENSING_BINARY or SENSING_RANGE (SPEC §11) ...
+        pub sensing: u32,
+        /// ... whose q reads d' through k = f32(1 / range_m).
+        pub range_scale: f32,
+        /// P = f32(proximity_m), 0 without proximity sensors (SPEC §11) ...
+        pub proximity_m: f32,
+        /// ... σ_p ...
+        pub proximity_noise_m: f32,
+        /// ... A, each sensor's half aperture ...
+        pub proximity_aperture_rad: f32,
+        /// ... D2R = f32(2R), a gap's zero ...
+        pub contact_m: f32,
+        /// ... and who can be seen: closer than this (squared),
+        /// (P + σ_p + 2R + 1 mm)².
+        pub see2_m2: f32,
+        /// 1: a sixth output sets the forward step (SPEC §11).
+        pub speed_output: u32,
     }
 }
 
@@ -176,6 +194,8 @@ selectors! {
     pub const MEASURE_FLOCK: u32 = 2;
     pub const MOTION_SPIN: u32 = 0;
     pub const MOTION_DRIVE: u32 = 1;
+    pub const SENSING_BINARY: u32 = 0;
+    pub const SENSING_RANGE: u32 = 1;
 }
 
 /// SPEC §10: each cutoff of the neighbour search is this much wider
@@ -192,9 +212,17 @@ impl Params {
         // SPEC §10's cutoffs, each 1 mm wider against f32 rounding: a
         // sender, its occluders, a blocker, a neighbour after the move.
         let hear_m = c.range_m + c.distance_noise_m + CUTOFF_MARGIN_M;
+        // SPEC §11: only a body this near can be seen (none without proximity).
+        let s = &config.sensors;
+        let see_m = if s.proximity() {
+            s.proximity_m + s.proximity_noise_m + 2.0 * a.body_radius_m + CUTOFF_MARGIN_M
+        } else {
+            0.0
+        };
         let cell_m = (hear_m + a.body_radius_m)
             .max(2.0 * a.body_radius_m + 2.0 * step_m)
             .max(c.range_m + 2.0 * step_m)
+            .max(see_m)
             + 2.0 * CUTOFF_MARGIN_M;
         Params {
             robots: a.robots,
@@ -254,6 +282,21 @@ impl Params {
             loss_slope: (1.0 / (c.loss_far_m - c.loss_near_m)) as f32,
             hear2_m2: hear_m.powi(2) as f32,
             cell_m: cell_m as f32,
+            sensing: match c.sensing {
+                Sensing::Binary => SENSING_BINARY,
+                Sensing::Range => SENSING_RANGE,
+            },
+            range_scale: (1.0 / c.range_m) as f32,
+            proximity_m: if s.proximity() {
+                s.proximity_m as f32
+            } else {
+                0.0
+            },
+            proximity_noise_m: s.proximity_noise_m as f32,
+            proximity_aperture_rad: radians(s.proximity_aperture_deg),
+            contact_m: (2.0 * a.body_radius_m) as f32,
+            see2_m2: see_m.powi(2) as f32,
+            speed_output: config.controller.speed_output.into(),
         }
     }
 }

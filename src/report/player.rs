@@ -18,9 +18,10 @@ use crate::cpu::robot::RobotLanes;
 use crate::error::Result;
 use crate::evaluator::{Evaluator, StepRecord};
 use crate::model::flocking::largest_cluster;
-use crate::model::genotype::{INPUT_NEURONS, INTER_NEURONS, OUTPUT_NEURONS};
+use crate::model::genotype::Shape;
 use crate::model::metrics::{order, polarisation};
 use crate::model::motion;
+use crate::model::params::SENSING_RANGE;
 use crate::model::random::initial_heading;
 use crate::model::sigmoid::sigmoid;
 use crate::model::{Genotype, Model, TrialKey};
@@ -40,12 +41,13 @@ pub const DETAIL_SPREAD: usize = 16;
 const RECORD_BYTES: usize = 512 << 20;
 /// The most earshot entries sent for drawing signals past 32 robots.
 const EARSHOT_ENTRIES: usize = 1 << 20;
-const NEURONS: usize = INPUT_NEURONS + INTER_NEURONS + OUTPUT_NEURONS;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Player {
     pub title: String,
     pub robots: u32,
+    /// The network's neurons, inputs first, as the detail's rows name them.
+    pub neurons: Vec<String>,
     pub layout: String,
     /// What a signal carries: "network" (the paper's) or "heading" (SPEC §3, v5).
     pub message: String,
@@ -122,7 +124,7 @@ pub struct RobotDetail {
     pub sent: String,
     /// f32: the wheel command c of step t, before motor noise.
     pub command: String,
-    /// u8, 23 per step: the firing rates of neurons 1..=23 after step t,
+    /// u8, I + H + O per step: the firing rates of the neurons after step t,
     /// ·255 (inputs σ(y_j), inters σ(y + β), outputs σ(y + β_o)).
     pub rates: String,
 }
@@ -175,7 +177,12 @@ pub fn player(
     let (mut signals, mut detail, mut fitness) = (Signals::default(), vec![], f32::NAN);
     if let Some(records) = &records {
         signals = signal_frames(model, records, stride, frames, drives, &mut notes);
-        detail = robot_details(model, genotype, records);
+        detail = robot_details(model, genotype, records)?;
+        if detail.is_empty() {
+            notes.push(
+                "the network's step-by-step detail is left out: this model's network reads levels (range sensing or proximity, SPEC §11) that the records do not hold".into(),
+            );
+        }
         if n > DETAIL_ALL {
             notes.push(format!(
                 "step-by-step detail is kept for {DETAIL_SPREAD} robots spread over the swarm's area (outlined by a dashed ring)"
@@ -199,6 +206,7 @@ pub fn player(
     Ok(Player {
         title: title.to_owned(),
         robots: n as u32,
+        neurons: neuron_names(model.shape),
         layout: format!("{:?}", model.config.arena.layout).to_lowercase(),
         message: format!("{:?}", model.config.channel.message).to_lowercase(),
         model: model_in_words(&model.config),
@@ -450,19 +458,44 @@ pub fn detail_robots(positions: &[glam::DVec2]) -> Vec<usize> {
     robots
 }
 
+/// The names of a network's neurons, 1-based as SPEC §4 numbers them:
+/// S1..S8, M1..M3, P1..P8, the inters, then the outputs by role.
+fn neuron_names(shape: Shape) -> Vec<String> {
+    let mut names: Vec<String> = (1..=8).map(|j| format!("S{j}")).collect();
+    names.extend((1..=3).map(|j| format!("M{j}")));
+    names.extend((1..=shape.inputs - 11).map(|j| format!("P{j}")));
+    let first = shape.inputs + 1;
+    names.extend((first..first + shape.inters).map(|i| format!("I{i}")));
+    let roles = ["motor", "emit", "m1", "m2", "m3", "speed"];
+    let first = first + shape.inters;
+    names.extend((0..shape.outputs).map(|k| format!("O{} {}", first + k, roles[k])));
+    names
+}
+
 /// Each detail robot's network run again on its recorded inputs (SPEC §4:
 /// a robot's network sees only its sensor bits and latched message), LANES
-/// robots at a time; its wheel command is the one recorded.
-fn robot_details(model: &Model, genotype: &Genotype, records: &[StepRecord]) -> Vec<RobotDetail> {
+/// robots at a time; its wheel command is the one recorded. A model whose
+/// network reads levels (range sensing, proximity: SPEC §11), which the
+/// records do not hold, gets none.
+fn robot_details(
+    model: &Model,
+    genotype: &Genotype,
+    records: &[StepRecord],
+) -> Result<Vec<RobotDetail>> {
     let n = model.params.robots as usize;
     let steps = model.steps() as usize;
-    let net = model.decode(genotype);
+    let shape = model.shape;
+    if model.params.sensing == SENSING_RANGE || shape.inputs > Shape::PAPER.inputs {
+        return Ok(vec![]);
+    }
+    let neurons = shape.neurons();
+    let net = model.decode(genotype)?;
     let lanes = NetworkLanes::new(&[&net; LANES]);
     let robots = detail_robots(&model.geometry.positions);
     let mut details = vec![];
     for chunk in robots.chunks(LANES) {
         let mut state = RobotLanes::at_start(F32s::splat(0.0), F32s::splat(0.0), F32s::splat(0.0));
-        let mut rates = vec![vec![0u8; steps * NEURONS]; chunk.len()];
+        let mut rates = vec![vec![0u8; steps * neurons]; chunk.len()];
         let mut commands = vec![vec![0f32; steps]; chunk.len()];
         for t in 0..steps {
             let rec = |l: usize| &records[t * n + chunk[l.min(chunk.len() - 1)]];
@@ -470,9 +503,9 @@ fn robot_details(model: &Model, genotype: &Genotype, records: &[StepRecord]) -> 
             state.message_in = U32s(std::array::from_fn(|l| (rec(l).flags >> 4) & 7));
             update(&model.params, &lanes, &mut state);
             for (l, out) in rates.iter_mut().enumerate() {
-                let row = &mut out[t * NEURONS..(t + 1) * NEURONS];
+                let row = &mut out[t * neurons..(t + 1) * neurons];
                 let sensed = rec(l).sensors | ((rec(l).flags >> 4) & 7) << 8;
-                for (j, r) in row.iter_mut().take(INPUT_NEURONS).enumerate() {
+                for (j, r) in row.iter_mut().take(shape.inputs).enumerate() {
                     *r = quantised_rate(if model.params.input_rate == 0.0 {
                         if (sensed >> j) & 1 == 1 {
                             net.input_on
@@ -483,12 +516,12 @@ fn robot_details(model: &Model, genotype: &Genotype, records: &[StepRecord]) -> 
                         sigmoid(state.input[j].0[l])
                     });
                 }
-                for i in 0..INTER_NEURONS {
-                    row[INPUT_NEURONS + i] =
+                for i in 0..shape.inters {
+                    row[shape.inputs + i] =
                         quantised_rate(sigmoid(state.inter[i].0[l] + net.inter_bias[i]));
                 }
-                for i in 0..OUTPUT_NEURONS {
-                    row[INPUT_NEURONS + INTER_NEURONS + i] =
+                for i in 0..shape.outputs {
+                    row[shape.inputs + shape.inters + i] =
                         quantised_rate(sigmoid(state.output[i].0[l] + net.output_bias));
                 }
                 commands[l][t] = state.command.0[l];
@@ -508,7 +541,7 @@ fn robot_details(model: &Model, genotype: &Genotype, records: &[StepRecord]) -> 
             });
         }
     }
-    details
+    Ok(details)
 }
 
 fn quantised_rate(rate: f32) -> u8 {

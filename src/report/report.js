@@ -417,8 +417,7 @@
     });
 
     // The picked robot, step by step.
-    const ROWS = ["S1", "S2", "S3", "S4", "S5", "S6", "S7", "S8", "M1", "M2", "M3",
-      "I12", "I13", "I14", "I15", "I16", "I17", "I18", "O19 motor", "O20 emit", "O21 m1", "O22 m2", "O23 m3"];
+    const ROWS = p.neurons;
     let robotPlot = null, heat = null;
     function showRobot() {
       panel.replaceChildren();
@@ -488,7 +487,7 @@
       heat.overview = overview;
       heat.command = command;
       const hc = el("canvas", { class: "heat", width: String(robotPlot.width), height: String(ROWS.length * 11 + 44) });
-      panel.append(el("p", { class: "hint", text: `Above: the whole trial, the heading relative to the group's mean (−180° to 180°, 0 in the middle) and the command's range (the box is the window; click to move there). Below: the firing rates of the 23 neurons in the same ${WINDOW_S} s, step by step, on the key at its foot (white 0, black 1; an input neuron with nothing sensed fires σ(0) = 0.5, mid grey): inputs S1–S8 and M1–M3, inter-neurons, outputs; red line: this frame. Click "heading (°, 0–360)" in the legend for the absolute heading.` }));
+      panel.append(el("p", { class: "hint", text: `Above: the whole trial, the heading relative to the group's mean (−180° to 180°, 0 in the middle) and the command's range (the box is the window; click to move there). Below: the firing rates of the ${ROWS.length} neurons in the same ${WINDOW_S} s, step by step, on the key at its foot (white 0, black 1; an input neuron with nothing sensed fires σ(0) = 0.5, mid grey): inputs S1–S8 and M1–M3, inter-neurons, outputs; red line: this frame. Click "heading (°, 0–360)" in the legend for the absolute heading.` }));
       panel.append(hc);
       heat.canvas = hc;
       followFrame();
@@ -556,7 +555,7 @@
         c.fillStyle = "#222";
         c.fillText(ROWS[row], 2, row * rowH + rowH / 2);
         for (let t = first; t < last; t++) {
-          const v = 255 - heat.rates[t * 23 + row];
+          const v = 255 - heat.rates[t * ROWS.length + row];
           c.fillStyle = `rgb(${v}, ${v}, ${v})`;
           c.fillRect(left + (t - first) * cw, row * rowH, Math.ceil(cw), rowH - 1);
         }

@@ -101,7 +101,7 @@ fn lanes_match_the_equations_bit_for_bit() {
 
 fn lanes_match_the_equations(m: &gpu_align::model::Model) {
     let nets: Vec<Network> = (0..LANES as u32)
-        .map(|l| m.decode(&random_genotype(100 + l)))
+        .map(|l| m.decode(&random_genotype(100 + l)).unwrap())
         .collect();
     let refs: [&Network; LANES] = std::array::from_fn(|l| &nets[l]);
     let lanes = NetworkLanes::new(&refs);
@@ -171,7 +171,7 @@ fn a_sensor_input_reaches_emission_two_steps_later() {
         4,
         gpu_align::config::Medium::Slotted,
     );
-    let net = m.decode(&gpu_align::Genotype::new(genes).unwrap());
+    let net = m.decode(&gpu_align::Genotype::new(genes).unwrap()).unwrap();
     let lanes = NetworkLanes::new(&[&net; LANES]);
     let mut state = robot(0.0);
     let mut emits = vec![];

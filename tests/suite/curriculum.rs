@@ -234,7 +234,8 @@ fn several_sizes_score_each_genotype_by_the_mean_of_their_fitness() {
     let backend = gpu_align::BackendChoice::cpu(Some(1));
     let mut evaluators = Evaluators::new(&config, &backend).unwrap();
     let mut evolution = Evolution::create(&dir, config.clone(), &[7], "cpu", "test").unwrap();
-    let population: Vec<Genotype> = gpu_align::evolution::Population::random(7, 8).genotypes;
+    let population: Vec<Genotype> =
+        gpu_align::evolution::Population::random(7, 8, gpu_align::model::Shape::PAPER).genotypes;
     let report = evolution.step(&mut evaluators).unwrap();
 
     // By hand: generation 0 has E·S = 4 trials, size j taking j·E + e.

@@ -62,7 +62,7 @@ fn every_vector_level_equals_the_portable_build() {
     for medium in [Medium::Ideal, Medium::HalfDuplex, Medium::Slotted] {
         let m = model(Layout::Ring, 6, medium);
         let genotypes = random_genotypes(LANES as u32, 8);
-        let nets: Vec<_> = genotypes.iter().map(|g| m.decode(g)).collect();
+        let nets: Vec<_> = genotypes.iter().map(|g| m.decode(g).unwrap()).collect();
         let refs = std::array::from_fn(|l| &nets[l]);
         let keys = std::array::from_fn(|l| TrialKey {
             seed: 9,

@@ -105,7 +105,7 @@ fn ctrnn_stage_matches() {
     let m = model(Layout::Ring, 4, Medium::Slotted);
     let items = 1003;
     let nets: Vec<Network> = (0..items)
-        .map(|i| m.decode(&random_genotype(500 + i)))
+        .map(|i| m.decode(&random_genotype(500 + i)).unwrap())
         .collect();
     let mut input = vec![];
     let mut states = vec![];

@@ -67,7 +67,7 @@ fn motion_stages_match() {
         let d = o.d2.sqrt();
         let (sn, cs) = sin_cos(f(6));
         let c = noisy_command(p, F32s::splat(f(7)), U32s::splat(v[8])).0[0];
-        let (heading, proposal) = motion::drive(p, f(6), r, c);
+        let (heading, proposal) = motion::drive(p, f(6), r, c, p.step_m);
         let cpu = [
             o.d2.to_bits(),
             d.to_bits(),

@@ -16,6 +16,7 @@ mod fuzz;
 mod geometry;
 mod gpu;
 mod gpu_drive;
+mod options;
 mod report;
 mod shaders;
 mod study;

@@ -1,11 +1,11 @@
 //! The WGSL parses and validates with naga, and every struct that crosses
 //! to the GPU has the size of its Rust twin.
 
-use gpu_align::gpu::buffers::{Chunk, GroupSpec, RobotState};
+use gpu_align::gpu::buffers::{network_bytes, robot_state_bytes, Chunk, GroupSpec};
 use gpu_align::gpu::shaders::{stage_test_source, trial_source};
 use gpu_align::gpu::ThreadLayout;
 use gpu_align::model::geometry::Pair;
-use gpu_align::{model::Params, Network, TrialKey};
+use gpu_align::{model::Params, TrialKey};
 
 fn module(source: &str) -> naga::Module {
     let module = naga::front::wgsl::parse_str(source)
@@ -28,13 +28,14 @@ fn shaders_validate_and_structs_match_their_rust_twins() {
     );
     let _ = module(&stage_test_source(&m));
     let _ = module(&trial_source(&m, ThreadLayout::Workgroup));
+    let shape = m.shape;
     let m = module(&trial_source(&m, ThreadLayout::Robots));
     let twins = [
         ("Params", size_of::<Params>()),
-        ("Network", size_of::<Network>()),
+        ("Network", network_bytes(shape) as usize),
         ("Pair", size_of::<Pair>()),
         ("TrialKey", size_of::<TrialKey>()),
-        ("Robot", size_of::<RobotState>()),
+        ("Robot", robot_state_bytes(shape) as usize),
         ("Group", size_of::<GroupSpec>()),
         ("Chunk", size_of::<Chunk>()),
     ];

@@ -535,7 +535,7 @@ fn think_inline(
             me: block,
         };
         let heard = channel::receive_any(params, &at, &mut nearby, &mut scratch);
-        heard.write(block);
+        heard.write(params, block);
         ctrnn::update(params, step.network, block);
         out.push(drive::propose(params, block, x));
     }

@@ -299,7 +299,7 @@ fn act_inline(shared: &Shared, first_block: usize, blocks: &mut [RobotLanes], mu
             me: block,
         };
         let heard = channel::receive_any(params, &at, &mut senders, &mut scratch);
-        heard.write(block);
+        heard.write(params, block);
         ctrnn::update(params, &fixed.network, block);
         // A last block short of LANES robots runs its empty lanes too
         // (nobody hears them, and their headings are not kept).

@@ -1,0 +1,192 @@
+//! SPEC §11's options on both backends: range on the IR channel, a
+//! network of H inter-neurons, and the speed output, each a whole trial's
+//! F_e and records bit for bit, CPU path against every GPU layout that
+//! takes the model (lavapipe in CI); and each option changes what robots do.
+
+use gpu_align::config::{Config, FitnessMeasure, Layout, Message, Sensing};
+use gpu_align::cpu::CpuEvaluator;
+use gpu_align::evaluator::{groups_on_trials, Evaluator};
+use gpu_align::gpu::{GpuEvaluator, GpuOptions, ThreadLayout};
+use gpu_align::model::random::{pcg4d, unit};
+use gpu_align::{Genotype, Model, TrialKey};
+
+use crate::drive::drive_config;
+use crate::gpu::context;
+
+/// Two genotypes of the model's shape: one at random, one whose inters
+/// all drive the emission output hard (it talks most steps).
+fn genotypes(model: &Model, seed: u32) -> Vec<Genotype> {
+    let s = model.shape;
+    let random = |k: u32| -> Vec<f32> {
+        (0..s.genes() as u32)
+            .map(|i| unit(pcg4d([seed, i, k, 0x0B75])[0]))
+            .collect()
+    };
+    let mut talkative = random(1);
+    let to_outputs = s.inputs * s.inters + s.inters * s.inters;
+    for j in 0..s.inters {
+        talkative[to_outputs + j * s.outputs + 1] = 1.0;
+    }
+    talkative[s.genes() - 2] = 1.0; // β_o = −2
+    [random(0), talkative]
+        .into_iter()
+        .map(|g| Genotype::shaped(s, g).unwrap())
+        .collect()
+}
+
+fn fitness(evaluator: &mut dyn Evaluator, genotypes: &[Genotype], keys: &[TrialKey]) -> Vec<u32> {
+    evaluator
+        .evaluate(genotypes, &groups_on_trials(genotypes.len(), keys))
+        .unwrap()
+        .iter()
+        .map(|f| f.to_bits())
+        .collect()
+}
+
+fn keys() -> Vec<TrialKey> {
+    (0..3).map(|trial| TrialKey { seed: 47, trial }).collect()
+}
+
+/// F_e of the CPU path, after checking that every layout of `layouts`
+/// computes the same bits, and one trial's records with them.
+fn agree(config: Config, layouts: &[ThreadLayout], what: &str) -> Vec<u32> {
+    let model = Model::new(config).unwrap();
+    let genotypes = genotypes(&model, 5);
+    let mut cpu = CpuEvaluator::new(model.clone(), Some(2)).unwrap();
+    let expected = fitness(&mut cpu, &genotypes, &keys());
+    let key = keys()[1];
+    let records = cpu.record(&genotypes[1], key).unwrap();
+    assert!(expected.iter().any(|&f| f32::from_bits(f) > 0.0), "{what}");
+    for &layout in layouts {
+        let options = GpuOptions {
+            layout: Some(layout),
+            ..Default::default()
+        };
+        let mut gpu = GpuEvaluator::with_options(context(), model.clone(), options).unwrap();
+        assert!(gpu.exact(), "the exact path on lavapipe");
+        assert_eq!(
+            fitness(&mut gpu, &genotypes, &keys()),
+            expected,
+            "{what} on {layout:?}"
+        );
+        let got = gpu.record(&genotypes[1], key).unwrap();
+        assert!(got == records, "{what} on {layout:?}: the records differ");
+    }
+    expected
+}
+
+fn spin(layout: Layout, robots: u32) -> Config {
+    let mut config = Config::default();
+    config.arena.layout = layout;
+    config.arena.robots = robots;
+    config.arena.steps = 80;
+    config.fitness.trials = 3;
+    config
+}
+
+const SPIN_LAYOUTS: [ThreadLayout; 4] = [
+    ThreadLayout::Robots,
+    ThreadLayout::Groups,
+    ThreadLayout::Workgroup,
+    ThreadLayout::Swarm,
+];
+
+#[test]
+fn range_sensing_under_spin_agrees_and_changes_the_trial() {
+    let binary = spin(Layout::Ring, 6);
+    let mut range = binary.clone();
+    range.channel.sensing = Sensing::Range;
+    let with = agree(range.clone(), &SPIN_LAYOUTS, "range, ring of 6");
+    let without = agree(binary, &[], "binary, ring of 6");
+    assert_ne!(
+        with, without,
+        "range sensing changes what the networks read"
+    );
+    range.channel.message = Message::Heading;
+    agree(
+        range,
+        &[ThreadLayout::Groups, ThreadLayout::Swarm],
+        "range, heading messages",
+    );
+}
+
+#[test]
+fn networks_of_3_to_16_inter_neurons_agree() {
+    for h in [3, 12, 16] {
+        let mut config = spin(Layout::Ring, 4);
+        config.controller.inter_neurons = h;
+        agree(config, &SPIN_LAYOUTS, &format!("H = {h}"));
+    }
+    let mut config = spin(Layout::Grid, 9);
+    config.controller.inter_neurons = 12;
+    config.controller.input_tau_s = Some(0.6);
+    agree(config, &[ThreadLayout::Groups], "H = 12, integrated inputs");
+}
+
+fn drive(layout: Layout, robots: u32, steps: u32) -> Config {
+    let mut config = drive_config(layout, robots, FitnessMeasure::Flock);
+    config.arena.steps = steps;
+    config.fitness.trials = 3;
+    config
+}
+
+#[test]
+fn range_and_the_speed_output_under_drive_agree() {
+    let mut config = drive(Layout::Ring, 6, 100);
+    config.channel.sensing = Sensing::Range;
+    agree(
+        config.clone(),
+        &[ThreadLayout::Groups, ThreadLayout::Swarm],
+        "range, drive",
+    );
+    let plain = agree(drive(Layout::Ring, 6, 100), &[], "drive");
+    config.controller.speed_output = true;
+    config.controller.inter_neurons = 12;
+    let fast = agree(
+        config.clone(),
+        &[ThreadLayout::Groups, ThreadLayout::Swarm],
+        "range, H = 12, speed output",
+    );
+    assert_ne!(fast, plain);
+    config.channel.message = Message::Heading;
+    agree(
+        config,
+        &[ThreadLayout::Groups],
+        "range, H = 12, speed output, heading messages",
+    );
+}
+
+#[test]
+fn the_options_together_agree_on_swarms() {
+    for (layout, robots, steps, message) in [
+        (Layout::Disc, 64, 100, Message::Network),
+        (Layout::Grid, 1024, 40, Message::Heading),
+    ] {
+        let mut config = drive(layout, robots, steps);
+        config.channel.sensing = Sensing::Range;
+        config.channel.message = message;
+        config.controller.speed_output = true;
+        config.controller.inter_neurons = 12;
+        agree(
+            config,
+            &[ThreadLayout::Swarm],
+            &format!("{layout:?} of {robots}, every option"),
+        );
+    }
+}
+
+/// A genotype of another shape, or of the right length but another
+/// recorded shape, is refused by the evaluator with both shapes named.
+#[test]
+fn a_genotype_of_another_shape_is_refused() {
+    let mut config = spin(Layout::Ring, 4);
+    config.controller.inter_neurons = 12;
+    let model = Model::new(config).unwrap();
+    let paper = Model::new(spin(Layout::Ring, 4)).unwrap();
+    let mut cpu = CpuEvaluator::new(model, Some(1)).unwrap();
+    let e = cpu
+        .evaluate(&genotypes(&paper, 1), &groups_on_trials(2, &keys()))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("L = 182") && e.contains("(11, 12, 5)"), "{e}");
+}
