@@ -73,6 +73,52 @@ fn wrap_tau(theta: f32) -> f32 {
     return h;
 }
 
+// SPEC §11 "Proximity sensors". A gap of NO_BODY: no body seen (the CPU
+// path's infinity; every real gap is below P + σ_p).
+const NO_BODY: f32 = 3.0e38;
+
+fn no_bodies() -> array<f32, 8> {
+    return array<f32, 8>(NO_BODY, NO_BODY, NO_BODY, NO_BODY, NO_BODY, NO_BODY, NO_BODY, NO_BODY);
+}
+
+// The robot at `me` heading `heading` sees the body at `other`: where its
+// gap is under P + σ_p, it lowers the nearest gap of each sensor whose
+// aperture holds its bearing.
+fn see_body(gaps: ptr<function, array<f32, 8>>, me: vec2<f32>, heading: f32, other: vec2<f32>) {
+    let o = offset_between(me, other);
+    let gap = sqrt(o.d2) - PARAMS.contact_m;
+    if (!(gap < PARAMS.proximity_reach_m)) {
+        return;
+    }
+    let phi = wrap_pi(atan2_twin(o.dy, o.dx) - heading);
+    for (var j = 0u; j < 8u; j++) {
+        if (angular_distance(phi, sensor_bearing_rad[j]) < PARAMS.proximity_aperture_rad) {
+            (*gaps)[j] = min((*gaps)[j], gap);
+        }
+    }
+}
+
+fn proximity_reading(gap: f32, u: u32) -> f32 {
+    if (gap >= NO_BODY) {
+        return 0.0;
+    }
+    let n = (2.0 * unit(u) - 1.0) * PARAMS.proximity_noise_m;
+    return min(max(1.0 - (gap + n) / PARAMS.proximity_m, 0.0), 1.0);
+}
+
+// Robot r's readings x_1..x_8 at step t from the nearest gaps.
+fn proximity_readings(gaps: array<f32, 8>, key: TrialKey, t: u32, r: u32) -> array<f32, 8> {
+    var x: array<f32, 8>;
+    for (var h = 0u; h < 2u; h++) {
+        let d = prox_draw(key, t, r, h);
+        x[4u * h] = proximity_reading(gaps[4u * h], d.x);
+        x[4u * h + 1u] = proximity_reading(gaps[4u * h + 1u], d.y);
+        x[4u * h + 2u] = proximity_reading(gaps[4u * h + 2u], d.z);
+        x[4u * h + 3u] = proximity_reading(gaps[4u * h + 3u], d.w);
+    }
+    return x;
+}
+
 // SPEC §11: the forward step V_t of a robot whose speed output reads `speed`.
 fn forward_step(speed: f32) -> f32 {
     return select(PARAMS.step_m, PARAMS.step_m * speed, PARAMS.speed_output != 0u);

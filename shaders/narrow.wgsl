@@ -199,7 +199,17 @@ fn drive_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id)
             sent[r] = robot.flags & 15u;
             senders[r] = heard.senders;
             sensors[r] = heard.sensors;
-            let d = ctrnn_update(&net, &robot, heard, array<f32, 8>());
+            var seen = array<f32, 8>();
+            if (PARAMS.proximity_m > 0.0) {
+                var gaps = no_bodies();
+                for (var k = 0u; k < ROBOTS; k++) {
+                    if (k != r) {
+                        see_body(&gaps, centres[r], robot.heading, centres[k]);
+                    }
+                }
+                seen = proximity_readings(gaps, spec.key, t, r);
+            }
+            let d = ctrnn_update(&net, &robot, heard, seen);
             commands[r] = d.command;
             proposals[r] = drive_robot(&robot, d.command, motor_draws[r], forward_step(d.speed));
             robot.flags = flags_after(d, heard);

@@ -33,6 +33,11 @@ fn pair_draw(key: TrialKey, t: u32, r: u32, s: u32) -> vec4<u32> {
     return pcg4d(vec4<u32>(key.seed, key.trial, t, (r << 16u) | s));
 }
 
+// SPEC §11: robot r's proximity draw h, the noise of its sensors 4h..4h + 3.
+fn prox_draw(key: TrialKey, t: u32, r: u32, h: u32) -> vec4<u32> {
+    return pcg4d(vec4<u32>(key.seed, key.trial, t ^ 0x80000000u, (r << 16u) | h));
+}
+
 // Uniform in [0, 1) from the top 24 bits.
 fn unit(x: u32) -> f32 {
     return f32(x >> 8u) * (1.0 / 16777216.0);

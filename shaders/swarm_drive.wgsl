@@ -237,6 +237,26 @@ fn receive_cells(g: u32, r: u32, key: TrialKey, t: u32, heading: f32, message_in
     return heard;
 }
 
+// SPEC §11: robot r's proximity readings at t from the robots of its cells.
+fn seen_near(g: u32, r: u32, key: TrialKey, t: u32, heading: f32) -> array<f32, 8> {
+    if (PARAMS.proximity_m <= 0.0) {
+        return array<f32, 8>();
+    }
+    let me_at = centre_at(g, r);
+    let a = around(me_at);
+    var gaps = no_bodies();
+    for (var i = 0u; i < a.count; i++) {
+        let end = bucket_start(g, a.buckets[i] + 1u);
+        for (var k = bucket_start(g, a.buckets[i]); k < end; k++) {
+            let j = member(g, k);
+            if (j != r) {
+                see_body(&gaps, me_at, heading, centre_at(g, j));
+            }
+        }
+    }
+    return proximity_readings(gaps, key, t, r);
+}
+
 // SPEC §5 steps 2–3 and §10's kinematics at t: channel, network, proposal.
 @compute @workgroup_size(WORKGROUP)
 fn act_drive(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec3<u32>) {
@@ -251,7 +271,7 @@ fn act_drive(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg
     let t = chunk.first_step;
     let heard = receive_cells(g, r, spec.key, t, robot.heading, (robot.flags >> 4u) & 7u);
     let sent = robot.flags & 15u;
-    let d = ctrnn_update(&net, &robot, heard, array<f32, 8>());
+    let d = ctrnn_update(&net, &robot, heard, seen_near(g, r, spec.key, t, robot.heading));
     places[(2u * g + 1u) * ROBOTS + r] = drive_robot(&robot, d.command, robot_draw(spec.key, t, r).x, forward_step(d.speed));
     robot.flags = flags_after(d, heard);
     if (chunk.record != 0u) {

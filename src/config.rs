@@ -868,10 +868,7 @@ impl Sensors {
                 format!("must be below 2^31 with proximity sensors (their draws use bit 31 of the step), got {}", arena.steps),
             ));
         }
-        Err(Error::config(
-            "sensors.proximity_m",
-            "> 0: SPEC §11's proximity sensors are not built yet on either backend (issue 47 is open); 0 runs without them",
-        ))
+        Ok(())
     }
 }
 

@@ -13,6 +13,7 @@ use std::marker::PhantomData;
 use super::channel::{Sender, Senders};
 use super::kinematics::noisy_command;
 use super::lanes::{each, Bits, F32s, Mask, U32s, LANES};
+use super::random::{prox_draws, KeyLanes};
 use super::robot::RobotLanes;
 use crate::model::motion::{self, Offset, Point};
 use crate::model::Params;
@@ -265,6 +266,43 @@ pub fn settle(robot: &mut RobotLanes, px: F32s, py: F32s, blocked: Mask) {
     robot.x = blocked.select(robot.x, px);
     robot.y = blocked.select(robot.y, py);
     robot.blocked = blocked;
+}
+
+/// SPEC §11: each lane's proximity readings x_1..x_8 at step `t`, from the
+/// robots of its list (every other, silent or hidden alike) at the step's
+/// start, and its heading then (`me`, before the turn).
+#[inline(always)]
+pub fn proximity<N: Near>(
+    params: &Params,
+    keys: &KeyLanes,
+    t: u32,
+    robots: U32s,
+    me: &RobotLanes,
+    near: &N,
+) -> [F32s; 8] {
+    let mut gaps = [[f32::INFINITY; 8]; LANES];
+    for e in 0..near.entries() {
+        let j = near.entry(e);
+        if N::NEAREST_FIRST && j.closest2.ge(F32s::splat(params.see2_m2)).all() {
+            break;
+        }
+        for (l, gaps) in gaps.iter_mut().enumerate() {
+            if j.index.0[l] != robots.0[l] {
+                motion::see_body(params, centre(me, l), me.heading.0[l], j.at(l), gaps);
+            }
+        }
+    }
+    let mut readings = [F32s::splat(0.0); 8];
+    for h in 0..2 {
+        let draws = prox_draws(keys, t, robots, h as u32);
+        for (k, u) in draws.iter().enumerate() {
+            let sensor = 4 * h + k;
+            readings[sensor] = F32s(each(|l| {
+                motion::proximity_reading(params, gaps[l][sensor], u.0[l])
+            }));
+        }
+    }
+    readings
 }
 
 /// Whether each lane's robot has another of its list within range_m (K).

@@ -35,6 +35,13 @@ pub fn pair_draw(keys: &KeyLanes, t: u32, r: u32, s: u32) -> [U32s; 4] {
     draw(keys, t, U32s::splat(pair_counter(r, s)))
 }
 
+/// SPEC §11's proximity draw h of each lane's robot `robots`.
+#[inline(always)]
+pub fn prox_draws(keys: &KeyLanes, t: u32, robots: U32s, h: u32) -> [U32s; 4] {
+    use crate::model::random::{prox_counter, PROXIMITY_STEP};
+    draw(keys, t ^ PROXIMITY_STEP, robots.map(|r| prox_counter(r, h)))
+}
+
 /// The same draws with a robot per lane (src/cpu/swarm/mod.rs).
 #[inline(always)]
 pub fn robot_draws(keys: &KeyLanes, t: u32, i: U32s) -> [U32s; 4] {

@@ -128,6 +128,10 @@ impl<'m> TrialLanes<'m> {
             };
             let mut nearby = drive::Nearby::new(self.params, at.me, &near, &mut self.seen);
             let heard = channel::receive_any(self.params, &at, &mut nearby, &mut self.candidates);
+            if self.params.proximity_m > 0.0 {
+                let seen = drive::proximity(self.params, &self.keys, t, at.robots, at.me, &near);
+                self.robots[r].proximity = seen;
+            }
             heard.write(self.params, &mut self.robots[r]);
         }
         for (robot, (x, proposal)) in self

@@ -105,6 +105,54 @@ pub fn wrap_tau(theta: f32) -> f32 {
     }
 }
 
+/// Into (−π, π], as SPEC §3 reduces a relative bearing (twin of
+/// `wrap_pi` in shaders/channel.wgsl; the channel runs the lanes' version).
+#[inline(always)]
+pub fn wrap_pi(angle: f32) -> f32 {
+    use std::f32::consts::{PI, TAU};
+    let mut phi = angle;
+    while phi <= -PI {
+        phi += TAU;
+    }
+    if phi > PI {
+        phi -= TAU;
+    }
+    phi
+}
+
+/// SPEC §11 "Proximity sensors": robot `other` as the robot at `me`
+/// heading `heading` sees it by reflected light: where its gap (centre
+/// distance less 2R) is under P + σ_p, it lowers `gaps[j]`, the nearest
+/// gap of each sensor j whose aperture holds its bearing.
+#[inline(always)]
+pub fn see_body(params: &Params, me: Point, heading: f32, other: Point, gaps: &mut [f32; 8]) {
+    let o = Offset::between(me, other);
+    let gap = o.d2.sqrt() - params.contact_m;
+    if !(gap < params.proximity_reach_m) {
+        return;
+    }
+    let phi = wrap_pi(atan2(o.dy, o.dx) - heading);
+    for (j, g) in gaps.iter_mut().enumerate() {
+        let off = super::metrics::angular_distance(phi, params.sensor_bearing_rad[j]);
+        if off < params.proximity_aperture_rad {
+            *g = g.min(gap);
+        }
+    }
+}
+
+/// SPEC §11: the reading x_j of a sensor whose nearest body is `gap`
+/// away (infinite: none), its draw word `u`.
+#[inline(always)]
+pub fn proximity_reading(params: &Params, gap: f32, u: u32) -> f32 {
+    if gap == f32::INFINITY {
+        return 0.0;
+    }
+    let n = (2.0 * super::random::unit(u) - 1.0) * params.proximity_noise_m;
+    // As SPEC §11 and shaders/motion.wgsl spell it.
+    #[allow(clippy::manual_clamp)]
+    (1.0 - (gap + n) / params.proximity_m).max(0.0).min(1.0)
+}
+
 /// SPEC §11 "The speed output": o_s as the forward step reads it, 0 below
 /// 2⁻²⁴ so that no subnormal reaches a position.
 #[inline(always)]

@@ -166,6 +166,8 @@ params! {
         pub proximity_aperture_rad: f32,
         /// ... D2R = f32(2R), a gap's zero ...
         pub contact_m: f32,
+        /// ... P + σ_p, one f32 sum: a body nearer lights a sensor ...
+        pub proximity_reach_m: f32,
         /// ... and who can be seen: closer than this (squared),
         /// (P + σ_p + 2R + 1 mm)².
         pub see2_m2: f32,
@@ -295,6 +297,11 @@ impl Params {
             proximity_noise_m: s.proximity_noise_m as f32,
             proximity_aperture_rad: radians(s.proximity_aperture_deg),
             contact_m: (2.0 * a.body_radius_m) as f32,
+            proximity_reach_m: if s.proximity() {
+                s.proximity_m as f32
+            } else {
+                0.0
+            } + s.proximity_noise_m as f32,
             see2_m2: see_m.powi(2) as f32,
             speed_output: config.controller.speed_output.into(),
         }

@@ -79,6 +79,22 @@ pub fn pair_draw(key: TrialKey, t: u32, r: u32, s: u32) -> [u32; 4] {
     pcg4d([key.seed, key.trial, t, pair_counter(r, s)])
 }
 
+/// SPEC §11: robot r's proximity draw h ∈ {0, 1}, whose words are the
+/// noise of its sensors 4h..4h + 3. Bit 31 of the step keeps it apart
+/// from every other draw (T < 2³¹ with proximity).
+#[inline(always)]
+pub fn prox_draw(key: TrialKey, t: u32, r: u32, h: u32) -> [u32; 4] {
+    pcg4d([key.seed, key.trial, t ^ PROXIMITY_STEP, prox_counter(r, h)])
+}
+
+/// `prox_draw`'s step bit, and its counter word.
+pub const PROXIMITY_STEP: u32 = 0x8000_0000;
+
+#[inline(always)]
+pub fn prox_counter(r: u32, h: u32) -> u32 {
+    (r << 16) | h
+}
+
 /// SPEC §1: θ_i(0) = 2π·u.
 #[inline(always)]
 pub fn initial_heading(key: TrialKey, i: u32) -> f32 {

@@ -1,5 +1,6 @@
 //! SPEC §11's options on both backends: range on the IR channel, a
-//! network of H inter-neurons, and the speed output, each a whole trial's
+//! network of H inter-neurons, the proximity sensors and the speed
+//! output, each a whole trial's
 //! F_e and records bit for bit, CPU path against every GPU layout that
 //! takes the model (lavapipe in CI); and each option changes what robots do.
 
@@ -156,22 +157,50 @@ fn range_and_the_speed_output_under_drive_agree() {
     );
 }
 
+/// Every option of SPEC §11 on: range, proximity (P = 3 cm), H = 12 and
+/// the speed output.
+fn every_option(layout: Layout, robots: u32, steps: u32, message: Message) -> Config {
+    let mut config = drive(layout, robots, steps);
+    config.channel.sensing = Sensing::Range;
+    config.channel.message = message;
+    config.sensors.proximity_m = 0.03;
+    config.controller.speed_output = true;
+    config.controller.inter_neurons = 12;
+    config
+}
+
+#[test]
+fn proximity_agrees_and_changes_the_trial() {
+    let mut config = drive(Layout::Disc, 9, 100);
+    let without = agree(config.clone(), &[], "disc of 9");
+    config.sensors.proximity_m = 0.03;
+    let layouts = [ThreadLayout::Groups, ThreadLayout::Swarm];
+    let with = agree(config, &layouts, "proximity, disc of 9");
+    assert_ne!(
+        with, without,
+        "proximity inputs change what the networks do"
+    );
+    for message in [Message::Network, Message::Heading] {
+        let config = every_option(Layout::Ring, 6, 100, message);
+        agree(
+            config,
+            &layouts,
+            &format!("ring of 6, every option, {message:?}"),
+        );
+    }
+}
+
 #[test]
 fn the_options_together_agree_on_swarms() {
     for (layout, robots, steps, message) in [
         (Layout::Disc, 64, 100, Message::Network),
+        (Layout::Disc, 64, 100, Message::Heading),
         (Layout::Grid, 1024, 40, Message::Heading),
+        (Layout::Grid, 1024, 40, Message::Network),
     ] {
-        let mut config = drive(layout, robots, steps);
-        config.channel.sensing = Sensing::Range;
-        config.channel.message = message;
-        config.controller.speed_output = true;
-        config.controller.inter_neurons = 12;
-        agree(
-            config,
-            &[ThreadLayout::Swarm],
-            &format!("{layout:?} of {robots}, every option"),
-        );
+        let config = every_option(layout, robots, steps, message);
+        let what = format!("{layout:?} of {robots}, every option, {message:?}");
+        agree(config, &[ThreadLayout::Swarm], &what);
     }
 }
 

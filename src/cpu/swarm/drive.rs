@@ -535,6 +535,10 @@ fn think_inline(
             me: block,
         };
         let heard = channel::receive_any(params, &at, &mut nearby, &mut scratch);
+        if params.proximity_m > 0.0 {
+            let all = CellLanes::lists(lists, snapshot, &snapshot.centres);
+            block.proximity = drive::proximity(params, step.keys, step.t, robots(b), block, &all);
+        }
         heard.write(params, block);
         ctrnn::update(params, step.network, block);
         out.push(drive::propose(params, block, x));
