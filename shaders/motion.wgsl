@@ -87,7 +87,7 @@ fn no_bodies() -> array<f32, 8> {
 fn see_body(gaps: ptr<function, array<f32, 8>>, me: vec2<f32>, heading: f32, other: vec2<f32>) {
     let o = offset_between(me, other);
     let gap = sqrt(o.d2) - PARAMS.contact_m;
-    if (!(gap < PARAMS.proximity_reach_m)) {
+    if (gap >= PARAMS.proximity_reach_m) {
         return;
     }
     let phi = wrap_pi(atan2_twin(o.dy, o.dx) - heading);

@@ -189,16 +189,11 @@ fn drive_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id)
             centres[r] = vec2<f32>(group[r].x, group[r].y);
         }
         var proposals: array<vec2<f32>, ROBOTS>;
-        var commands: array<f32, ROBOTS>;
         var sent: array<u32, ROBOTS>;
-        var senders: array<u32, ROBOTS>;
-        var sensors: array<u32, ROBOTS>;
         for (var r = 0u; r < ROBOTS; r++) {
             var robot = group[r];
             let heard = receive_drive(&signals, &centres, r, spec.key, t, robot.heading, (robot.flags >> 4u) & 7u);
             sent[r] = robot.flags & 15u;
-            senders[r] = heard.senders;
-            sensors[r] = heard.sensors;
             var seen = array<f32, 8>();
             if (PARAMS.proximity_m > 0.0) {
                 var gaps = no_bodies();
@@ -210,7 +205,10 @@ fn drive_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id)
                 seen = proximity_readings(gaps, spec.key, t, r);
             }
             let d = ctrnn_update(&net, &robot, heard, seen);
-            commands[r] = d.command;
+            if (chunk.record != 0u) {
+                // Where it ends and whether it was blocked follow below.
+                record_step(t, g, r, record_of(robot, d, heard, sent[r], seen));
+            }
             proposals[r] = drive_robot(&robot, d.command, motor_draws[r], forward_step(d.speed));
             robot.flags = flags_after(d, heard);
             group[r] = robot;
@@ -233,8 +231,11 @@ fn drive_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id)
             }
             headings[i] = group[i].heading;
             if (chunk.record != 0u) {
-                let flags = sent[i] | (group[i].flags & 0x70u) | select(0u, BLOCKED, blocked);
-                record_step(t, g, i, StepRecord(group[i].heading, commands[i], sensors[i], flags, senders[i], group[i].x, group[i].y));
+                let at = record_index(t, g, i);
+                records[at].heading = group[i].heading;
+                records[at].flags = sent[i] | (group[i].flags & 0x70u) | select(0u, BLOCKED, blocked);
+                records[at].x = group[i].x;
+                records[at].y = group[i].y;
             }
         }
         if (t >= half) {

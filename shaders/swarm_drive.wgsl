@@ -271,12 +271,13 @@ fn act_drive(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg
     let t = chunk.first_step;
     let heard = receive_cells(g, r, spec.key, t, robot.heading, (robot.flags >> 4u) & 7u);
     let sent = robot.flags & 15u;
-    let d = ctrnn_update(&net, &robot, heard, seen_near(g, r, spec.key, t, robot.heading));
+    let seen = seen_near(g, r, spec.key, t, robot.heading);
+    let d = ctrnn_update(&net, &robot, heard, seen);
     places[(2u * g + 1u) * ROBOTS + r] = drive_robot(&robot, d.command, robot_draw(spec.key, t, r).x, forward_step(d.speed));
     robot.flags = flags_after(d, heard);
     if (chunk.record != 0u) {
         // `settle_drive` writes where the robot ends and whether it was blocked.
-        record_step(t, g, r, StepRecord(robot.heading, d.command, heard.sensors, sent | (heard.message << 4u), heard.senders, robot.x, robot.y));
+        record_step(t, g, r, record_of(robot, d, heard, sent, seen));
     }
     leave_robot(g, r, robot);
     report_steps(g, 1u, r == 0u);

@@ -53,6 +53,9 @@ struct StepRecord {
     senders: u32,
     x: f32,
     y: f32,
+    strength: array<f32, 8>,
+    proximity: array<f32, 8>,
+    speed: f32,
 }
 
 @group(0) @binding(1) var<storage, read> groups: array<Group>;
@@ -121,6 +124,12 @@ fn signal_of(robot: Robot, slot_draw: u32) -> Signal {
     return Signal(robot.flags & 1u, (robot.flags >> 1u) & 7u, slot(slot_draw), robot.heading);
 }
 
+// The record of a robot that sent `sent`, heard `heard`, saw `seen` and
+// decided `d` at step t, as it stands after the step.
+fn record_of(robot: Robot, d: Decision, heard: Heard, sent: u32, seen: array<f32, 8>) -> StepRecord {
+    return StepRecord(robot.heading, d.command, heard.sensors, sent | (heard.message << 4u), heard.senders, robot.x, robot.y, heard.strength, seen, d.speed);
+}
+
 // A robot's flags after its network decided `d` on what it heard: what it
 // sends next (bit 0, bits 1–3) and the message it holds (bits 4–6).
 fn flags_after(d: Decision, heard: Heard) -> u32 {
@@ -134,7 +143,7 @@ fn act(net: ptr<function, Network>, robot: ptr<function, Robot>, heard: Heard, m
     let d = ctrnn_update(net, robot, heard, array<f32, 8>());
     (*robot).heading = turn((*robot).heading, d.command, motor_draw);
     (*robot).flags = flags_after(d, heard);
-    return StepRecord((*robot).heading, d.command, heard.sensors, sent | (heard.message << 4u), heard.senders, (*robot).x, (*robot).y);
+    return record_of(*robot, d, heard, sent, array<f32, 8>());
 }
 
 // After a dispatch's steps: `done` steps ran of chunk.step_count. A

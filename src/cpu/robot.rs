@@ -62,6 +62,9 @@ impl RobotLanes {
             flags: sent | self.message_in.0[l] << 4 | if self.blocked.0[l] { BLOCKED } else { 0 },
             x: self.x.0[l],
             y: self.y.0[l],
+            strength: self.strength.map(|s| s.0[l]),
+            proximity: self.proximity.map(|p| p.0[l]),
+            speed: self.speed.0[l],
         }
     }
 

@@ -66,6 +66,9 @@ pub struct DriveResult {
     /// Φ over the second half.
     pub travel: f64,
     pub blocked_per_robot_s: f64,
+    /// With proximity sensors, (robot, sensor, step) with x_j > 0.5 per
+    /// robot-second (SPEC §11; 0 without).
+    pub contacts_per_robot_s: f64,
     /// The centroid's mean speed over the second half.
     pub centroid_speed_m_s: f64,
 }
@@ -132,6 +135,7 @@ pub fn polarisation_of(
             sum.final_cluster += *travel.cluster.last().expect("p(T)") as f64 * share;
             sum.travel += travel.travel() as f64 * share;
             sum.blocked_per_robot_s += travel.blocked_per_robot_s(model.steps()) * share;
+            sum.contacts_per_robot_s += travel.contacts_per_robot_s(model.steps()) * share;
             sum.centroid_speed_m_s += travel.centroid_speed_m_s() * share;
         }
         let trial_order: Vec<f64> = samples

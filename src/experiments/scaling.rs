@@ -47,6 +47,9 @@ pub struct ScalingRow {
     pub travel: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub blocked_per_robot_s: Option<f64>,
+    /// With proximity sensors (SPEC §11): contacts per robot-second.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contacts_per_robot_s: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub centroid_speed_m_s: Option<f64>,
     /// Under drive: R, K and C over the second half (the mean of the
@@ -104,6 +107,10 @@ impl ScalingRow {
             final_cluster: result.drive.map(|d| d.final_cluster),
             travel: result.drive.map(|d| d.travel),
             blocked_per_robot_s: result.drive.map(|d| d.blocked_per_robot_s),
+            contacts_per_robot_s: result
+                .drive
+                .filter(|_| model.params.proximity_m > 0.0)
+                .map(|d| d.contacts_per_robot_s),
             centroid_speed_m_s: result.drive.map(|d| d.centroid_speed_m_s),
             half_order: half(|f| &f.order),
             half_not_alone: half(|f| &f.not_alone),
@@ -249,6 +256,7 @@ mod tests {
             final_cluster: None,
             travel: None,
             blocked_per_robot_s: None,
+            contacts_per_robot_s: None,
             centroid_speed_m_s: None,
             half_order: None,
             half_not_alone: None,

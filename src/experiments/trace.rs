@@ -7,7 +7,7 @@ use serde::Serialize;
 use crate::error::Result;
 use crate::evaluator::{Evaluator, Samples, StepRecord, BLOCKED, SAMPLE_STEPS};
 use crate::model::metrics::polarisation;
-use crate::model::params::MESSAGE_HEADING;
+use crate::model::params::{MESSAGE_HEADING, SENSING_RANGE};
 use crate::model::{Genotype, Model, TrialKey};
 
 /// One robot at one step; the CSV row of `gpu-align trace`.
@@ -54,6 +54,43 @@ pub struct TraceRow {
     pub y: Option<f32>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub blocked: Option<u8>,
+    /// Under `channel.sensing = range` (SPEC §11): I_S1..I_S8 of step t.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub i_s1: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub i_s2: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub i_s3: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub i_s4: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub i_s5: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub i_s6: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub i_s7: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub i_s8: Option<f32>,
+    /// With proximity sensors: the readings x_1..x_8 of step t.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p1: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p2: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p3: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p4: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p5: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p6: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p7: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p8: Option<f32>,
+    /// Under `controller.speed_output`: o_s as step t's move read it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f32>,
 }
 
 pub struct Trace {
@@ -103,6 +140,9 @@ pub fn trace_each(
     let bit = |x: u32, i: u32| ((x >> i) & 1) as u8;
     let headings_sent = model.params.message == MESSAGE_HEADING;
     let drives = model.drives();
+    let graded = model.params.sensing == SENSING_RANGE;
+    let sees = model.params.proximity_m > 0.0;
+    let paced = model.params.speed_output != 0;
     let mut fitness_sum = 0.0f32;
     let mut messages = MessageSummary::default();
     let mut headings = Vec::with_capacity(model.params.robots as usize);
@@ -151,6 +191,23 @@ pub fn trace_each(
                 x: drives.then_some(r.x),
                 y: drives.then_some(r.y),
                 blocked: drives.then_some((r.flags & BLOCKED != 0) as u8),
+                i_s1: graded.then_some(r.strength[0]),
+                i_s2: graded.then_some(r.strength[1]),
+                i_s3: graded.then_some(r.strength[2]),
+                i_s4: graded.then_some(r.strength[3]),
+                i_s5: graded.then_some(r.strength[4]),
+                i_s6: graded.then_some(r.strength[5]),
+                i_s7: graded.then_some(r.strength[6]),
+                i_s8: graded.then_some(r.strength[7]),
+                p1: sees.then_some(r.proximity[0]),
+                p2: sees.then_some(r.proximity[1]),
+                p3: sees.then_some(r.proximity[2]),
+                p4: sees.then_some(r.proximity[3]),
+                p5: sees.then_some(r.proximity[4]),
+                p6: sees.then_some(r.proximity[5]),
+                p7: sees.then_some(r.proximity[6]),
+                p8: sees.then_some(r.proximity[7]),
+                speed: paced.then_some(r.speed),
             };
             messages.add(&row);
             each(row)?;

@@ -26,6 +26,8 @@ pub struct Travel {
     pub last: Vec<Point>,
     /// Blocked moves over the trial so far.
     pub blocked: u64,
+    /// Contacts so far (SPEC §11): (robot, sensor, step) with x_j > 0.5.
+    pub contacts: u64,
 }
 
 impl Travel {
@@ -42,6 +44,7 @@ impl Travel {
             half: vec![],
             last: model.start_centres(),
             blocked: 0,
+            contacts: 0,
         };
         travel.sample();
         travel
@@ -83,6 +86,10 @@ impl Travel {
         self.last.clear();
         self.last.extend(step.iter().map(StepRecord::centre));
         self.blocked += step.iter().filter(|r| r.flags & BLOCKED != 0).count() as u64;
+        self.contacts += step
+            .iter()
+            .map(|r| r.proximity.iter().filter(|&&x| x > 0.5).count() as u64)
+            .sum::<u64>();
         if t + 1 == self.steps / 2 {
             self.half = self.last.clone();
         }
@@ -112,8 +119,16 @@ impl Travel {
 
     /// Blocked moves per robot-second over the steps so far.
     pub fn blocked_per_robot_s(&self, steps_run: u32) -> f64 {
-        let robot_s = self.last.len() as f64 * steps_run as f64 * self.dt_s;
-        self.blocked as f64 / robot_s
+        self.blocked as f64 / self.robot_s(steps_run)
+    }
+
+    /// Proximity contacts per robot-second over the steps so far (SPEC §11).
+    pub fn contacts_per_robot_s(&self, steps_run: u32) -> f64 {
+        self.contacts as f64 / self.robot_s(steps_run)
+    }
+
+    fn robot_s(&self, steps_run: u32) -> f64 {
+        self.last.len() as f64 * steps_run as f64 * self.dt_s
     }
 }
 

@@ -128,7 +128,7 @@ pub fn wrap_pi(angle: f32) -> f32 {
 pub fn see_body(params: &Params, me: Point, heading: f32, other: Point, gaps: &mut [f32; 8]) {
     let o = Offset::between(me, other);
     let gap = o.d2.sqrt() - params.contact_m;
-    if !(gap < params.proximity_reach_m) {
+    if gap >= params.proximity_reach_m {
         return;
     }
     let phi = wrap_pi(atan2(o.dy, o.dx) - heading);

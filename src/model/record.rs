@@ -21,6 +21,13 @@ pub struct StepRecord {
     /// The centre p(t + 1) (SPEC §10; the layout's under spin).
     pub x: f32,
     pub y: f32,
+    /// Under `channel.sensing = range`, I_S1..I_S8 of step t (0 otherwise).
+    pub strength: [f32; 8],
+    /// With proximity sensors, the readings x_1..x_8 of step t (0 otherwise).
+    pub proximity: [f32; 8],
+    /// Under `controller.speed_output`, o_s as step t's move read it (1
+    /// otherwise; SPEC §11).
+    pub speed: f32,
 }
 
 /// `StepRecord::flags`: the robot's move of step t was blocked (SPEC §10).

@@ -178,11 +178,6 @@ pub fn player(
     if let Some(records) = &records {
         signals = signal_frames(model, records, stride, frames, drives, &mut notes);
         detail = robot_details(model, genotype, records)?;
-        if detail.is_empty() {
-            notes.push(
-                "the network's step-by-step detail is left out: this model's network reads levels (range sensing or proximity, SPEC §11) that the records do not hold".into(),
-            );
-        }
         if n > DETAIL_ALL {
             notes.push(format!(
                 "step-by-step detail is kept for {DETAIL_SPREAD} robots spread over the swarm's area (outlined by a dashed ring)"
@@ -472,11 +467,10 @@ fn neuron_names(shape: Shape) -> Vec<String> {
     names
 }
 
-/// Each detail robot's network run again on its recorded inputs (SPEC §4:
-/// a robot's network sees only its sensor bits and latched message), LANES
-/// robots at a time; its wheel command is the one recorded. A model whose
-/// network reads levels (range sensing, proximity: SPEC §11), which the
-/// records do not hold, gets none.
+/// Each detail robot's network run again on its recorded inputs (SPEC §4,
+/// §11: a robot's network sees only its sensor bits or levels, its latched
+/// message and its proximity readings), LANES robots at a time; its wheel
+/// command is the one recorded.
 fn robot_details(
     model: &Model,
     genotype: &Genotype,
@@ -485,9 +479,7 @@ fn robot_details(
     let n = model.params.robots as usize;
     let steps = model.steps() as usize;
     let shape = model.shape;
-    if model.params.sensing == SENSING_RANGE || shape.inputs > Shape::PAPER.inputs {
-        return Ok(vec![]);
-    }
+    let graded = model.params.sensing == SENSING_RANGE;
     let neurons = shape.neurons();
     let net = model.decode(genotype)?;
     let lanes = NetworkLanes::new(&[&net; LANES]);
@@ -501,19 +493,30 @@ fn robot_details(
             let rec = |l: usize| &records[t * n + chunk[l.min(chunk.len() - 1)]];
             state.sensors = U32s(std::array::from_fn(|l| rec(l).sensors));
             state.message_in = U32s(std::array::from_fn(|l| (rec(l).flags >> 4) & 7));
+            state.strength =
+                std::array::from_fn(|j| F32s(std::array::from_fn(|l| rec(l).strength[j])));
+            state.proximity =
+                std::array::from_fn(|j| F32s(std::array::from_fn(|l| rec(l).proximity[j])));
             update(&model.params, &lanes, &mut state);
             for (l, out) in rates.iter_mut().enumerate() {
                 let row = &mut out[t * neurons..(t + 1) * neurons];
                 let sensed = rec(l).sensors | ((rec(l).flags >> 4) & 7) << 8;
                 for (j, r) in row.iter_mut().take(shape.inputs).enumerate() {
-                    *r = quantised_rate(if model.params.input_rate == 0.0 {
-                        if (sensed >> j) & 1 == 1 {
-                            net.input_on
-                        } else {
-                            0.5
-                        }
-                    } else {
+                    // A level (I_S under range, P1..P8) fires at σ(g·x), a bit
+                    // at σ(g) or σ(0) (SPEC §4, §11).
+                    let level = match j {
+                        0..8 if graded => Some(rec(l).strength[j]),
+                        0..11 => None,
+                        _ => Some(rec(l).proximity[j - 11]),
+                    };
+                    *r = quantised_rate(if model.params.input_rate != 0.0 {
                         sigmoid(state.input[j].0[l])
+                    } else if let Some(x) = level {
+                        sigmoid(net.gain * x)
+                    } else if (sensed >> j) & 1 == 1 {
+                        net.input_on
+                    } else {
+                        0.5
                     });
                 }
                 for i in 0..shape.inters {

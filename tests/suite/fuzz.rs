@@ -302,8 +302,8 @@ fn checkpoint_bytes() -> Vec<u8> {
         .clone()
 }
 
-/// Drive's keys (SPEC §10), fuzzed in a config file, with the model flags
-/// on top.
+/// Drive's keys (SPEC §10) and those of SPEC §11, fuzzed in a config
+/// file, with the model flags on top.
 const DRIVE_KEYS: &[&str] = &[
     "arena.motion",
     "arena.forward_speed",
@@ -318,6 +318,12 @@ const DRIVE_KEYS: &[&str] = &[
     "fitness.pairs",
     "channel.range_m",
     "channel.loss_far_m",
+    "channel.sensing",
+    "sensors.proximity_m",
+    "sensors.proximity_noise_m",
+    "sensors.proximity_aperture_deg",
+    "controller.inter_neurons",
+    "controller.speed_output",
 ];
 
 /// Values for them: every name they take, then the breaking tokens.
@@ -337,6 +343,14 @@ fn drive_value(pick: usize, number: f64) -> String {
         "0.07",
         "0.99999999",
         "1e-50",
+        "\"range\"",
+        "\"binary\"",
+        "true",
+        "0.03",
+        "0.036",
+        "16",
+        "17",
+        "90",
     ];
     match pick % 3 {
         0 => NAMES[pick / 3 % NAMES.len()].to_owned(),
