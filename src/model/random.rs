@@ -79,15 +79,11 @@ pub fn pair_draw(key: TrialKey, t: u32, r: u32, s: u32) -> [u32; 4] {
     pcg4d([key.seed, key.trial, t, pair_counter(r, s)])
 }
 
-/// SPEC §11: robot r's proximity draw h ∈ {0, 1}, whose words are the
-/// noise of its sensors 4h..4h + 3. Bit 31 of the step keeps it apart
-/// from every other draw (T < 2³¹ with proximity).
-#[inline(always)]
-pub fn prox_draw(key: TrialKey, t: u32, r: u32, h: u32) -> [u32; 4] {
-    pcg4d([key.seed, key.trial, t ^ PROXIMITY_STEP, prox_counter(r, h)])
-}
-
-/// `prox_draw`'s step bit, and its counter word.
+/// SPEC §11's `prox_draw(key, t, r, h)` = pcg4d([seed, trial, t ^
+/// PROXIMITY_STEP, prox_counter(r, h)]): robot r's draw h ∈ {0, 1}, whose
+/// words are the noise of its sensors 4h..4h + 3 (`cpu::random::prox_draws`,
+/// shaders/random.wgsl). Bit 31 of the step keeps it apart from every
+/// other draw (T < 2³¹ with proximity).
 pub const PROXIMITY_STEP: u32 = 0x8000_0000;
 
 #[inline(always)]
