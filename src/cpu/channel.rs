@@ -7,6 +7,7 @@ use super::lanes::{each, F32s, Mask, U32s, LANES};
 use super::random::{pair_draws, KeyLanes};
 use super::robot::RobotLanes;
 use crate::model::geometry::Pair;
+use crate::model::motion::range_level;
 use crate::model::params::{AS_SENT, MEDIUM_IDEAL, MEDIUM_SLOTTED, MESSAGE_HEADING, SENSING_RANGE};
 use crate::model::random::unit;
 use crate::model::{Geometry, Params};
@@ -465,10 +466,7 @@ impl Heard {
         let sensor = nearest_sensors(phi, &params.sensor_bearing_rad);
         for l in 0..LANES {
             if received.0[l] {
-                // As SPEC §11 and shaders/channel.wgsl spell it.
-                #[allow(clippy::manual_clamp)]
-                let t = (heard_at.0[l] * params.range_scale).max(0.0).min(1.0);
-                let q = 1.0 - 0.5 * t;
+                let q = range_level(params, heard_at.0[l]);
                 let level = &mut self.strength[sensor.0[l] as usize].0[l];
                 *level = level.max(q);
             }

@@ -47,10 +47,9 @@ static int16_t wheel_steps(float v) {
 void gpu_align_init(gpu_align_state *state) {
 @ZEROS@}
 
-gpu_align_output gpu_align_step(gpu_align_state *state, uint8_t sensors, uint8_t message) {
+@INTEGRATE@gpu_align_output gpu_align_step(@STEP_PARAMETERS@) {
     float input_rate[@INPUT_NEURONS@], inter_rate[@INTER_NEURONS@], o[@OUTPUT_NEURONS@];
     const float *emit_on;
-    const uint32_t inputs = (uint32_t)sensors | ((uint32_t)(message & 7u) << 8);
     gpu_align_output out;
     int i, j;
 @INPUT_STEP@    /* Synchronous: every right-hand side sees the potentials from before the update. */
@@ -79,4 +78,4 @@ gpu_align_output gpu_align_step(gpu_align_state *state, uint8_t sensors, uint8_t
     out.message = (uint8_t)((emit_on[2] > 0.5f) | ((emit_on[3] > 0.5f) << 1) | ((emit_on[4] > 0.5f) << 2));
     return out;
 }
-@HEADING_MESSAGE@
+@HELPERS@

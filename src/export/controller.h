@@ -13,6 +13,13 @@
  * every period. */
 #define GPU_ALIGN_PERIOD_MS @PERIOD_MS@
 
+/* What the network takes and gives beyond the paper's (SPEC section 11),
+ * 1 where this network has it: graded sensor inputs (channel.sensing =
+ * range), the proximity inputs P1..P8, the speed output. */
+#define GPU_ALIGN_RANGE @RANGE@
+#define GPU_ALIGN_PROXIMITY @PROXIMITY@
+#define GPU_ALIGN_SPEED_OUTPUT @SPEED_OUTPUT@
+
 /* The network's state: the cell potentials. */
 typedef struct {
     float inter[@INTER_NEURONS@];
@@ -25,7 +32,7 @@ typedef struct {
 typedef struct {
     /* The network's command c in [-1, 1]: @COMMAND@ */
     float command;
-    /* The wheels' speeds as e-puck motor speeds, in steps per second. */
+@SPEED_FIELD@    /* The wheels' speeds as e-puck motor speeds, in steps per second. */
     int16_t right_steps_s;
     int16_t left_steps_s;
     /* 1: emit a signal during the next step (the one after this call). */
@@ -37,13 +44,13 @@ typedef struct {
 /* Every potential 0: the state at the start of a trial. */
 void gpu_align_init(gpu_align_state *state);
 
-/* One control step. sensors: bit i set when infrared sensor S(i+1), the
- * e-puck's IR(i), picked up a signal this step. Bearings are counter-
- * clockwise from the heading, seen from above: bit 0 = S1 = IR0 at -17
- * degrees (front right), ... bit 7 = S8 = IR7 at +17 (front left).
- * message: the 3 bits of the nearest sender's signal received this step,
- * bit 0 = M1; when nothing was received, the bits held from the last step
- * that received one (all 0 until the first signal). */
-gpu_align_output gpu_align_step(gpu_align_state *state, uint8_t sensors, uint8_t message);
-@HEADING_MESSAGE@
+/* The sensors, bit i or entry i for infrared sensor S(i+1), the e-puck's
+ * IR(i). Bearings are counter-clockwise from the heading, seen from
+ * above: S1 = IR0 at -17 degrees (front right), ... S8 = IR7 at +17
+ * (front left). message: the 3 bits of the nearest sender's signal
+ * received this step, bit 0 = M1; when nothing was received, the bits
+ * held from the last step that received one (all 0 until the first
+ * signal). */
+@STEP_DECLARATION@
+@HELPERS@
 #endif

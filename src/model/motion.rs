@@ -148,9 +148,27 @@ pub fn proximity_reading(params: &Params, gap: f32, u: u32) -> f32 {
         return 0.0;
     }
     let n = (2.0 * super::random::unit(u) - 1.0) * params.proximity_noise_m;
-    // As SPEC §11 and shaders/motion.wgsl spell it.
+    proximity_level(params, gap + n)
+}
+
+/// SPEC §11: the proximity input x = min(max(1 − g'/P, 0), 1) of a sensor
+/// that senses its nearest body at gap g' (the simulator's g_j + n_j; on
+/// a robot, the gap its calibrated reading gives).
+#[inline(always)]
+pub fn proximity_level(params: &Params, sensed_gap: f32) -> f32 {
+    // As SPEC §11, shaders/motion.wgsl and the C export spell it.
     #[allow(clippy::manual_clamp)]
-    (1.0 - (gap + n) / params.proximity_m).max(0.0).min(1.0)
+    (1.0 - sensed_gap / params.proximity_m).max(0.0).min(1.0)
+}
+
+/// SPEC §11 "Range on the IR channel": the sensor input q = 1 −
+/// 0.5·min(max(d'·k, 0), 1) of a signal whose sender sounded d' away.
+#[inline(always)]
+pub fn range_level(params: &Params, heard_at: f32) -> f32 {
+    // As SPEC §11, shaders/channel.wgsl and the C export spell it.
+    #[allow(clippy::manual_clamp)]
+    let t = (heard_at * params.range_scale).max(0.0).min(1.0);
+    1.0 - 0.5 * t
 }
 
 /// SPEC §11 "The speed output": o_s as the forward step reads it, 0 below

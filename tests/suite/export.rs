@@ -22,7 +22,7 @@ use gpu_align::export::{
 use gpu_align::model::Params;
 use gpu_align::{Config, Genotype, Model, TrialKey};
 
-use super::util::{gpu_align, random_genotype, succeeds};
+use super::util::{gpu_align, random_genotype, shaped_genotypes, succeeds};
 
 fn fresh(name: &str) -> PathBuf {
     super::util::fresh("export", name)
@@ -68,18 +68,42 @@ struct Step {
     left: i16,
     emit: u8,
     message: u8,
+    /// Under the speed output (SPEC §11): o_s's bits.
+    speed_bits: Option<u32>,
 }
 
-fn drive(run: &[&str], robots: u32, rows: &[TraceRow]) -> Vec<Step> {
-    let mut input = String::with_capacity(rows.len() * 8);
-    for r in rows {
-        let sensors = [r.s1, r.s2, r.s3, r.s4, r.s5, r.s6, r.s7, r.s8]
+/// A trace row as the driver reads it: the sensors (bits, or under range
+/// sensing I_S1..I_S8's f32 bits), the message bits, and with proximity
+/// P1..P8's f32 bits.
+fn driver_line(r: &TraceRow) -> String {
+    let hex = |levels: [Option<f32>; 8]| -> String {
+        levels
+            .iter()
+            .map(|x| format!("{:08x}", x.expect("a level the trace records").to_bits()))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let sensors = match r.i_s1 {
+        Some(_) => hex([
+            r.i_s1, r.i_s2, r.i_s3, r.i_s4, r.i_s5, r.i_s6, r.i_s7, r.i_s8,
+        ]),
+        None => [r.s1, r.s2, r.s3, r.s4, r.s5, r.s6, r.s7, r.s8]
             .iter()
             .enumerate()
-            .fold(0u32, |acc, (i, &b)| acc | (b as u32) << i);
-        let message = r.in1 as u32 | (r.in2 as u32) << 1 | (r.in3 as u32) << 2;
-        input += &format!("{sensors} {message}\n");
+            .fold(0u32, |acc, (i, &b)| acc | (b as u32) << i)
+            .to_string(),
+    };
+    let message = r.in1 as u32 | (r.in2 as u32) << 1 | (r.in3 as u32) << 2;
+    let mut line = format!("{sensors} {message}");
+    if r.p1.is_some() {
+        line += " ";
+        line += &hex([r.p1, r.p2, r.p3, r.p4, r.p5, r.p6, r.p7, r.p8]);
     }
+    line + "\n"
+}
+
+fn run_driver(run: &[&str], robots: u32, rows: &[TraceRow]) -> Vec<Step> {
+    let input: String = rows.iter().map(driver_line).collect();
     let mut child = Command::new(run[0])
         .args(&run[1..])
         .arg(robots.to_string())
@@ -103,13 +127,15 @@ fn drive(run: &[&str], robots: u32, rows: &[TraceRow]) -> Vec<Step> {
                 left: f[2].parse().unwrap(),
                 emit: f[3].parse().unwrap(),
                 message: f[4].parse().unwrap(),
+                speed_bits: f.get(5).map(|x| u32::from_str_radix(x, 16).unwrap()),
             }
         })
         .collect()
 }
 
 /// Every step of the trace against the controller's: the command of step
-/// t, and the emission and message that step t + 1 sent.
+/// t (and under the speed output o_s), and the emission and message that
+/// step t + 1 sent.
 fn compare(what: &str, config: &Config, rows: &[TraceRow], steps: &[Step]) {
     let n = config.arena.robots as usize;
     let max = (config.arena.max_wheel_speed_m_s * EPUCK_STEPS_PER_M) as f32;
@@ -117,6 +143,11 @@ fn compare(what: &str, config: &Config, rows: &[TraceRow], steps: &[Step]) {
     for (k, (row, step)) in rows.iter().zip(steps).enumerate() {
         let at = format!("{what}: step {} robot {}", row.step, row.robot);
         assert_eq!(step.command_bits, row.command.to_bits(), "{at}: command");
+        assert_eq!(
+            step.speed_bits,
+            row.speed.map(f32::to_bits),
+            "{at}: speed output"
+        );
         let wheels = match config.arena.motion {
             Motion::Spin => {
                 let right = wheel_steps(row.command, max);
@@ -125,7 +156,7 @@ fn compare(what: &str, config: &Config, rows: &[TraceRow], steps: &[Step]) {
             Motion::Drive => {
                 let p = Params::new(config);
                 let f = config.arena.forward_speed as f32;
-                drive_wheel_steps(row.command, f, p.steer_share, max)
+                drive_wheel_steps(row.command, f, p.steer_share, row.speed, max)
             }
         };
         assert_eq!((step.right, step.left), wheels, "{at}: wheels");
@@ -217,7 +248,7 @@ fn the_exported_controller_computes_the_cpu_paths_bits() {
                             "{name}, {emission:?}, input τ {input_tau_s:?}, N = {robots}, {medium:?}, {}",
                             run.join(" ")
                         );
-                        compare(&what, &config, &rows, &drive(&run, robots, &rows));
+                        compare(&what, &config, &rows, &run_driver(&run, robots, &rows));
                         compared += rows.len();
                     }
                 }
@@ -266,7 +297,7 @@ fn the_exported_controller_drives_both_wheels() {
                 };
                 let rows = trace(&model, &mut cpu, genotype, key).unwrap().rows;
                 for run in [vec![exe.as_str()], vec!["qemu-arm", arm.as_str()]] {
-                    let steps = drive(&run, robots, &rows);
+                    let steps = run_driver(&run, robots, &rows);
                     compare(
                         &format!("{name}, f = {forward_speed}, {layout:?}"),
                         &config,
@@ -280,6 +311,250 @@ fn the_exported_controller_drives_both_wheels() {
     }
     // Left is no longer minus right.
     assert!(asymmetric > 1000, "{asymmetric}");
+}
+
+/// SPEC §11's options (range sensing, the proximity sensors, H inter-
+/// neurons, the speed output), alone and together under both message
+/// kinds: the C takes the graded inputs as floats and drives both wheels
+/// from the speed output, and gives the CPU path's bits on x86-64 and
+/// 32-bit ARM.
+#[test]
+fn graded_inputs_and_the_speed_output_are_exported_bit_for_bit() {
+    use gpu_align::config::{Message, Sensing};
+    let root = fresh("graded");
+    let drive = |layout: Layout, robots: u32| {
+        let mut config = Config::default();
+        config.arena.motion = Motion::Drive;
+        config.arena.forward_speed = 0.5;
+        config.arena.layout = layout;
+        config.arena.robots = robots;
+        config.arena.steps = 600;
+        config
+    };
+    let mut range_spin = Config::default();
+    range_spin.channel.sensing = Sensing::Range;
+    let mut range = drive(Layout::Ring, 6);
+    range.channel.sensing = Sensing::Range;
+    let mut proximity = drive(Layout::Disc, 9);
+    proximity.sensors.proximity_m = 0.03;
+    let mut paced = drive(Layout::Ring, 4);
+    paced.controller.speed_output = true;
+    paced.controller.inter_neurons = 3;
+    let every = |message: Message, input_tau_s: Option<f64>| {
+        let mut config = drive(Layout::Disc, 9);
+        config.channel.sensing = Sensing::Range;
+        config.channel.message = message;
+        config.sensors.proximity_m = 0.03;
+        config.controller.speed_output = true;
+        config.controller.inter_neurons = 12;
+        config.controller.input_tau_s = input_tau_s;
+        config
+    };
+    let cases = [
+        ("range, spin", range_spin),
+        ("range, drive", range),
+        ("proximity", proximity),
+        ("speed output, H = 3", paced),
+        ("every option", every(Message::Network, None)),
+        (
+            "every option, heading messages",
+            every(Message::Heading, None),
+        ),
+        (
+            "every option, integrating inputs",
+            every(Message::Network, Some(0.6)),
+        ),
+    ];
+    let (mut lit, mut graded, mut slow, mut compared) = (0, 0, 0, 0);
+    for (c, (what, config)) in cases.iter().enumerate() {
+        let model = Model::new(config.clone()).unwrap();
+        for (g, genotype) in shaped_genotypes(model.shape, 40 + c as u32)
+            .iter()
+            .enumerate()
+        {
+            let dir = root.join(format!("{c}-{g}"));
+            gpu_align::export::write(&dir, genotype, config, what).unwrap();
+            let exe = dir.join("driver").to_str().unwrap().to_owned();
+            let arm = dir.join("driver-armhf").to_str().unwrap().to_owned();
+            build("gcc", &["-O2"], &dir, Path::new(&exe));
+            build(
+                "arm-linux-gnueabihf-gcc",
+                &["-O2", "-static"],
+                &dir,
+                Path::new(&arm),
+            );
+            let mut cpu = CpuEvaluator::new(model.clone(), Some(1)).unwrap();
+            let key = TrialKey {
+                seed: 12,
+                trial: g as u32,
+            };
+            let rows = trace(&model, &mut cpu, genotype, key).unwrap().rows;
+            lit += rows
+                .iter()
+                .filter(|r| r.p1.is_some_and(|_| proximity_of(r) > 0.0))
+                .count();
+            graded += rows
+                .iter()
+                .filter(|r| r.i_s1.is_some_and(|_| strength_of(r) > 0.5))
+                .count();
+            slow += rows
+                .iter()
+                .filter(|r| r.speed.is_some_and(|v| v < 0.9))
+                .count();
+            for run in [vec![exe.as_str()], vec!["qemu-arm", arm.as_str()]] {
+                let steps = run_driver(&run, config.arena.robots, &rows);
+                compare(
+                    &format!("{what}, genotype {g}, {}", run.join(" ")),
+                    config,
+                    &rows,
+                    &steps,
+                );
+                compared += rows.len();
+            }
+        }
+    }
+    // The cases exercise the new inputs and output: bodies seen, signals
+    // heard at a range, robots slower than the most.
+    assert!(
+        lit > 1000 && graded > 1000 && slow > 1000,
+        "{lit} {graded} {slow}"
+    );
+    eprintln!("export: {compared} robot-steps of SPEC §11's options compared bit for bit");
+}
+
+/// The largest proximity input of a row.
+fn proximity_of(r: &TraceRow) -> f32 {
+    [r.p1, r.p2, r.p3, r.p4, r.p5, r.p6, r.p7, r.p8]
+        .iter()
+        .map(|x| x.unwrap())
+        .fold(0.0, f32::max)
+}
+
+/// The largest sensor level of a row.
+fn strength_of(r: &TraceRow) -> f32 {
+    [
+        r.i_s1, r.i_s2, r.i_s3, r.i_s4, r.i_s5, r.i_s6, r.i_s7, r.i_s8,
+    ]
+    .iter()
+    .map(|x| x.unwrap())
+    .fold(0.0, f32::max)
+}
+
+/// The maps a firmware makes the graded inputs with,
+/// `gpu_align_range_input` and `gpu_align_proximity_input`, against SPEC
+/// §11's as the CPU path computes them, over the range, its edges and
+/// beyond, on x86-64 and 32-bit ARM.
+#[test]
+fn the_graded_inputs_maps_are_the_cpu_paths() {
+    use gpu_align::config::Sensing;
+    use gpu_align::model::motion::{proximity_level, range_level};
+    let dir = fresh("maps");
+    let mut config = Config::default();
+    config.arena.motion = Motion::Drive;
+    config.channel.sensing = Sensing::Range;
+    config.channel.range_m = 0.3;
+    config.sensors.proximity_m = 0.027;
+    let model = Model::new(config.clone()).unwrap();
+    let genotype = shaped_genotypes(model.shape, 3).remove(0);
+    gpu_align::export::write(&dir, &genotype, &config, "maps").unwrap();
+    let main = dir.join("maps.c");
+    std::fs::write(
+        &main,
+        "#include <inttypes.h>\n#include <stdio.h>\n#include <string.h>\n#include \"gpu_align_controller.h\"\n\
+         int main(void) {\n    uint32_t a, r, p;\n    float x, q, g;\n\
+         while (scanf(\"%\" SCNx32, &a) == 1) {\n        memcpy(&x, &a, 4);\n\
+         q = gpu_align_range_input(x);\n        g = gpu_align_proximity_input(x);\n\
+         memcpy(&r, &q, 4);\n        memcpy(&p, &g, 4);\n\
+         printf(\"%08\" PRIx32 \" %08\" PRIx32 \"\\n\", r, p);\n    }\n    return 0;\n}\n",
+    )
+    .unwrap();
+    let p = &model.params;
+    let mut xs: Vec<f32> = (-20..400).map(|k| k as f32 * 0.001).collect();
+    for edge in [0.0f32, 0.3, 0.027, 1.0 / p.range_scale, p.proximity_m] {
+        let b = edge.to_bits();
+        xs.extend([
+            edge,
+            f32::from_bits(b + 1),
+            f32::from_bits(b.saturating_sub(1)),
+            -edge,
+        ]);
+    }
+    xs.extend([f32::MAX, -f32::MAX, 1e-30, -1e-30]);
+    let input: String = xs
+        .iter()
+        .map(|x| format!("{:08x}\n", x.to_bits()))
+        .collect();
+    let expected: Vec<String> = xs
+        .iter()
+        .map(|&x| {
+            format!(
+                "{:08x} {:08x}",
+                range_level(p, x).to_bits(),
+                proximity_level(p, x).to_bits()
+            )
+        })
+        .collect();
+    for (cc, extra, run) in [
+        ("gcc", vec!["-O2"], None),
+        (
+            "arm-linux-gnueabihf-gcc",
+            vec!["-O2", "-static"],
+            Some("qemu-arm"),
+        ),
+    ] {
+        let exe = dir.join(format!("maps-{cc}"));
+        let out = Command::new(cc)
+            .args(FLAGS)
+            .args(&extra)
+            .arg("-I")
+            .arg(&dir)
+            .arg(dir.join(SOURCE))
+            .arg(&main)
+            .arg("-o")
+            .arg(&exe)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{cc}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let got = run_with_input(run, &exe, &input);
+        assert_eq!(got.len(), expected.len(), "{cc}");
+        for (k, (g, e)) in got.iter().zip(&expected).enumerate() {
+            assert_eq!(g, e, "{cc}: x = {:e}", xs[k]);
+        }
+    }
+}
+
+/// The lines `exe` (under `emulator`, where given) prints for `input`.
+fn run_with_input(emulator: Option<&str>, exe: &Path, input: &str) -> Vec<String> {
+    let mut command = match emulator {
+        Some(emulator) => {
+            let mut c = Command::new(emulator);
+            c.arg(exe);
+            c
+        }
+        None => Command::new(exe),
+    };
+    let mut child = command
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{exe:?}: {}", out.status);
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(str::to_owned)
+        .collect()
 }
 
 #[test]
@@ -524,7 +799,7 @@ fn heading_messages_are_exported_bit_for_bit() {
                 &format!("heading, N = {robots}, {}", run.join(" ")),
                 &config,
                 &rows,
-                &drive(&run, robots, &rows),
+                &run_driver(&run, robots, &rows),
             );
         }
     }

@@ -8,32 +8,11 @@ use gpu_align::config::{Config, FitnessMeasure, Layout, Message, Sensing};
 use gpu_align::cpu::CpuEvaluator;
 use gpu_align::evaluator::{groups_on_trials, Evaluator};
 use gpu_align::gpu::{GpuEvaluator, GpuOptions, ThreadLayout};
-use gpu_align::model::random::{pcg4d, unit};
 use gpu_align::{Genotype, Model, TrialKey};
 
 use crate::drive::drive_config;
 use crate::gpu::context;
-
-/// Two genotypes of the model's shape: one at random, one whose inters
-/// all drive the emission output hard (it talks most steps).
-fn genotypes(model: &Model, seed: u32) -> Vec<Genotype> {
-    let s = model.shape;
-    let random = |k: u32| -> Vec<f32> {
-        (0..s.genes() as u32)
-            .map(|i| unit(pcg4d([seed, i, k, 0x0B75])[0]))
-            .collect()
-    };
-    let mut talkative = random(1);
-    let to_outputs = s.inputs * s.inters + s.inters * s.inters;
-    for j in 0..s.inters {
-        talkative[to_outputs + j * s.outputs + 1] = 1.0;
-    }
-    talkative[s.genes() - 2] = 1.0; // β_o = −2
-    [random(0), talkative]
-        .into_iter()
-        .map(|g| Genotype::shaped(s, g).unwrap())
-        .collect()
-}
+use crate::util::shaped_genotypes;
 
 fn fitness(evaluator: &mut dyn Evaluator, genotypes: &[Genotype], keys: &[TrialKey]) -> Vec<u32> {
     evaluator
@@ -52,7 +31,7 @@ fn keys() -> Vec<TrialKey> {
 /// computes the same bits, and one trial's records with them.
 fn agree(config: Config, layouts: &[ThreadLayout], what: &str) -> Vec<u32> {
     let model = Model::new(config).unwrap();
-    let genotypes = genotypes(&model, 5);
+    let genotypes = shaped_genotypes(model.shape, 5);
     let mut cpu = CpuEvaluator::new(model.clone(), Some(2)).unwrap();
     let expected = fitness(&mut cpu, &genotypes, &keys());
     let key = keys()[1];
@@ -214,7 +193,10 @@ fn a_genotype_of_another_shape_is_refused() {
     let paper = Model::new(spin(Layout::Ring, 4)).unwrap();
     let mut cpu = CpuEvaluator::new(model, Some(1)).unwrap();
     let e = cpu
-        .evaluate(&genotypes(&paper, 1), &groups_on_trials(2, &keys()))
+        .evaluate(
+            &shaped_genotypes(paper.shape, 1),
+            &groups_on_trials(2, &keys()),
+        )
         .unwrap_err()
         .to_string();
     assert!(e.contains("L = 182") && e.contains("(11, 12, 5)"), "{e}");

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use gpu_align::config::{Layout, Medium};
 use gpu_align::cpu::lanes::{F32s, Mask, U32s};
 use gpu_align::cpu::robot::RobotLanes;
-use gpu_align::model::genotype::GENES;
+use gpu_align::model::genotype::{Shape, GENES};
 use gpu_align::model::random::{pcg4d, unit};
 use gpu_align::{Config, Genotype, Model};
 
@@ -50,6 +50,27 @@ pub fn talkative(seed: u32) -> Genotype {
     }
     genes[180] = 1.0; // β_o = −2
     Genotype::new(genes).unwrap()
+}
+
+/// Two genotypes of `shape` (SPEC §11): one at random, one whose inters
+/// all drive the emission output hard (it talks most steps).
+pub fn shaped_genotypes(shape: Shape, seed: u32) -> Vec<Genotype> {
+    let s = shape;
+    let random = |k: u32| -> Vec<f32> {
+        (0..s.genes() as u32)
+            .map(|i| unit(pcg4d([seed, i, k, 0x0B75])[0]))
+            .collect()
+    };
+    let mut talkative = random(1);
+    let to_outputs = s.inputs * s.inters + s.inters * s.inters;
+    for j in 0..s.inters {
+        talkative[to_outputs + j * s.outputs + 1] = 1.0;
+    }
+    talkative[s.genes() - 2] = 1.0; // β_o = −2
+    [random(0), talkative]
+        .into_iter()
+        .map(|g| Genotype::shaped(s, g).unwrap())
+        .collect()
 }
 
 pub fn random_genotypes(count: u32, seed: u32) -> Vec<Genotype> {
