@@ -80,6 +80,12 @@ pub struct Player {
     /// Per robot and frame, u32: bit s for each sender s it received from
     /// (N ≤ 32, as the records keep them).
     pub senders: Option<String>,
+    /// With proximity sensors (SPEC §11), per robot and frame, u8: bit j
+    /// where sensor S(j+1) read a contact (x_j > 0.5) at the frame's step.
+    pub contacts: Option<String>,
+    /// The sensors' bearings α_1..α_8 from the heading, radians, where the
+    /// contacts are drawn.
+    pub sensor_bearings_rad: Vec<f32>,
     /// Past 32 robots: each receiver's senders in earshot (u32 offsets,
     /// N + 1 of them, into u32 sender indices), to draw a sensed signal
     /// from the emitters that may have sent it.
@@ -150,7 +156,10 @@ pub fn player(
     let mut notes = vec![];
     let recorded = n * steps * std::mem::size_of::<StepRecord>() <= RECORD_BYTES;
     let drives = model.drives() && recorded;
-    let frame_bytes = if drives { 11 } else { 3 };
+    // A frame's bytes a robot: heading 2, flags 1; under drive its centre
+    // 8; with proximity its contacts 1.
+    let sees = model.params.proximity_m > 0.0 && drives;
+    let frame_bytes = 3 + if drives { 8 } else { 0 } + usize::from(sees);
     let stride = (1..=steps)
         .find(|s| (steps / s + 1) * n * frame_bytes <= FRAME_BYTES)
         .unwrap_or(steps);
@@ -218,6 +227,11 @@ pub fn player(
         drive,
         heading: b64(&heading),
         flags: signals.flags,
+        contacts: records
+            .as_ref()
+            .filter(|_| sees)
+            .map(|r| contact_frames(n, r, stride, frames)),
+        sensor_bearings_rad: model.params.sensor_bearing_rad.to_vec(),
         senders: signals.senders,
         earshot: signals.earshot,
         spread,
@@ -325,6 +339,20 @@ fn signal_frames(
     signals
 }
 
+/// With proximity sensors, each frame's contacts (SPEC §11: x_j > 0.5,
+/// as `contacts_per_robot_s` counts them), a byte of sensor bits per
+/// robot, base64; frame 0, before any step, has none.
+fn contact_frames(n: usize, records: &[StepRecord], stride: usize, frames: usize) -> String {
+    let mut c = vec![0u8; frames * n];
+    for k in 1..frames {
+        for i in 0..n {
+            let r = &records[(k * stride - 1) * n + i];
+            c[k * n + i] = (0..8).fold(0, |bits, j| bits | u8::from(r.proximity[j] > 0.5) << j);
+        }
+    }
+    b64(&c)
+}
+
 /// Under drive, the frames' centres (base64 f32 pairs, frame-major) and
 /// K, C and the windowed Φ at each frame.
 fn drive_frames(model: &Model, records: &[StepRecord], stride: usize) -> (String, DriveSeries) {
@@ -416,7 +444,22 @@ fn model_in_words(config: &crate::Config) -> String {
             format!(", driving at {} of full speed", config.arena.forward_speed)
         }
     };
-    format!("{medium} medium, {message}, F_e from {measure}{motion}")
+    // SPEC §11's options, where set.
+    let mut senses = String::new();
+    if c.sensing == crate::config::Sensing::Range {
+        senses += ", range sensing";
+    }
+    if config.sensors.proximity() {
+        senses += &format!(", proximity sensors to {} m", config.sensors.proximity_m);
+    }
+    let shape = crate::model::genotype::Shape::of(config);
+    if shape.inters != crate::model::genotype::Shape::PAPER.inters {
+        senses += &format!(", {} inter-neurons", shape.inters);
+    }
+    if config.controller.speed_output {
+        senses += ", a speed output";
+    }
+    format!("{medium} medium, {message}{senses}, F_e from {measure}{motion}")
 }
 
 /// The detail robots, ascending: all up to `DETAIL_ALL`, else up to

@@ -186,6 +186,8 @@
     const heading = u16(p.heading);
     const flags = p.flags ? bytes(p.flags) : null;
     const senders = p.senders ? u32(p.senders) : null;
+    // With proximity sensors (SPEC §11): per robot and frame, the sensors that read a contact.
+    const contacts = p.contacts ? bytes(p.contacts) : null;
     const earshot = p.earshot ? { starts: u32(p.earshot.starts), senders: u32(p.earshot.senders) } : null;
     const pos = f32(p.positions);
     // Under drive each frame's centres (SPEC §10), else the layout's.
@@ -241,7 +243,7 @@
     const clock = el("span", { class: "clock" });
     controls.append(first, back, play, fwd, scrub, speed, clock);
     stage.append(controls);
-    stage.append(el("p", { class: "legend", text: "Disc colour: heading (hue wheel, red = 0°); black mark: heading; orange ring: emitting at this step; blue line: a signal received, sender → receiver" + (tracks ? `; grey: each robot's path over the last ${TRAIL_S} s, the view following the swarm's centroid` : "") + ". Scroll to zoom, drag to pan, click a robot to pick it." }));
+    stage.append(el("p", { class: "legend", text: "Disc colour: heading (hue wheel, red = 0°); black mark: heading; orange ring: emitting at this step; blue line: a signal received, sender → receiver" + (contacts ? "; red dot on the rim: a proximity sensor that reads a body within half its reach (x > 0.5)" : "") + (tracks ? `; grey: each robot's path over the last ${TRAIL_S} s, the view following the swarm's centroid` : "") + ". Scroll to zoom, drag to pan, click a robot to pick it." }));
     grid.append(stage);
     const panel = el("div", { class: "robot-panel" });
     grid.append(panel);
@@ -370,6 +372,18 @@
         ctx.lineWidth = Math.max(1.5, r / 8);
         ctx.strokeStyle = "#111";
         ctx.stroke();
+        if (contacts && k > 0 && contacts[k * n + i]) {
+          // A red dot on the rim at each sensor that reads a body at arm's length.
+          ctx.fillStyle = "#d62728";
+          const bits = contacts[k * n + i];
+          for (let j = 0; j < 8; j++) {
+            if (!((bits >> j) & 1)) continue;
+            const a = t + p.sensor_bearings_rad[j];
+            ctx.beginPath();
+            ctx.arc(x + r * Math.cos(a), y - r * Math.sin(a), Math.max(1.5, r / 4), 0, TAU);
+            ctx.fill();
+          }
+        }
         if (n > 32 && details.has(i)) {
           ctx.setLineDash([3, 3]); ctx.lineWidth = 1; ctx.strokeStyle = "#000";
           ctx.beginPath(); ctx.arc(x, y, r + 2, 0, TAU); ctx.stroke(); ctx.setLineDash([]);

@@ -291,6 +291,7 @@ fn robots_that_drive_move_in_the_player_and_the_replay() {
         );
     }
     assert_ne!(tracks[..18], tracks[tracks.len() - 18..], "nobody moved");
+    assert!(p.contacts.is_none(), "contacts without proximity sensors");
     let drive = p.drive.unwrap();
     for series in [&drive.not_alone, &drive.cluster, &drive.travel] {
         assert_eq!(series.len(), 201);
@@ -299,6 +300,32 @@ fn robots_that_drive_move_in_the_player_and_the_replay() {
     // A grid 10 cm apart starts as one cluster, nobody alone.
     assert_eq!((drive.not_alone[0], drive.cluster[0]), (1.0, 1.0));
     assert!(drive.travel[1..].iter().any(|&v| v > 0.0));
+
+    // With proximity sensors (SPEC §11) the player carries each frame's
+    // contacts, the records' x_j > 0.5.
+    let mut config = m.config.clone();
+    config.sensors.proximity_m = 0.03;
+    config.arena.spacing_m = 0.08;
+    let m = gpu_align::Model::new(config).unwrap();
+    let genotype = crate::util::shaped_genotypes(m.shape, 2).remove(1);
+    let mut cpu = CpuEvaluator::new(m.clone(), Some(1)).unwrap();
+    let records = cpu.record(&genotype, key).unwrap();
+    let p = player("t", &m, &mut cpu, &genotype, key).unwrap();
+    let contacts = STANDARD.decode(p.contacts.unwrap()).unwrap();
+    assert_eq!(contacts.len(), 9 * 201);
+    assert!(
+        contacts[..9].iter().all(|&c| c == 0),
+        "frame 0 is before any step"
+    );
+    for (j, r) in records.iter().enumerate() {
+        let lit = (0..8).fold(0u8, |b, s| b | u8::from(r.proximity[s] > 0.5) << s);
+        assert_eq!(contacts[9 + j], lit, "record {j}");
+    }
+    assert!(
+        contacts.iter().filter(|&&c| c != 0).count() > 50,
+        "few contacts"
+    );
+    assert_eq!(p.sensor_bearings_rad, m.params.sensor_bearing_rad);
 
     let svg = fresh("report", "drive.svg");
     succeeds(&[
