@@ -88,8 +88,11 @@ fn input(params: &Params, robot: &RobotLanes, j: usize) -> Input {
 #[inline(always)]
 pub fn update(params: &Params, net: &NetworkLanes, robot: &mut RobotLanes) {
     const P: Shape = Shape::PAPER;
+    const X: Shape = Shape::PROXIMITY;
     if net.shape == P {
         step::<{ P.inputs }, { P.inters }, { P.outputs }>(params, net, robot, P);
+    } else if net.shape == X {
+        step::<{ X.inputs }, { X.inters }, { X.outputs }>(params, net, robot, X);
     } else {
         step::<0, 0, 0>(params, net, robot, net.shape);
     }

@@ -10,7 +10,7 @@
 
 use std::marker::PhantomData;
 
-use super::channel::{Sender, Senders};
+use super::channel::{wrap_pi, Sender, Senders};
 use super::kinematics::noisy_command;
 use super::lanes::{each, Bits, F32s, Mask, U32s, LANES};
 use super::random::{prox_draws, KeyLanes};
@@ -280,16 +280,35 @@ pub fn proximity<N: Near>(
     me: &RobotLanes,
     near: &N,
 ) -> [F32s; 8] {
-    let mut gaps = [[f32::INFINITY; 8]; LANES];
+    // g_j, each sensor's nearest gap, lane by lane: every step below is a
+    // lane-wise select or operation, so that it vectorises.
+    let mut gaps = [F32s::splat(f32::INFINITY); 8];
+    let reach = F32s::splat(params.proximity_reach_m);
     for e in 0..near.entries() {
         let j = near.entry(e);
         if N::NEAREST_FIRST && j.closest2.ge(F32s::splat(params.see2_m2)).all() {
             break;
         }
-        for (l, gaps) in gaps.iter_mut().enumerate() {
-            if j.index.0[l] != robots.0[l] {
-                motion::see_body(params, centre(me, l), me.heading.0[l], j.at(l), gaps);
-            }
+        let o: [Offset; LANES] = each(|l| Offset::between(centre(me, l), j.at(l)));
+        let gap = F32s(each(|l| motion::body_gap(params, &o[l])));
+        let seen = Bits::lt(gap, reach) & Bits::ne(j.index, robots);
+        if !seen.any() {
+            continue;
+        }
+        // φ_k = atan2(dy, dx) − θ_r, reduced into (−π, π] as SPEC §3 reduces φ.
+        let phi = wrap_pi(F32s(each(|l| motion::atan2(o[l].dy, o[l].dx))) - me.heading);
+        for (s, g) in gaps.iter_mut().enumerate() {
+            *g = F32s(each(|l| {
+                // (`&`, not `&&`: no branch.) Gaps are never NaN, so this is min.
+                let lower = (seen.0[l] != 0)
+                    & motion::in_aperture(params, phi.0[l], s)
+                    & (gap.0[l] < g.0[l]);
+                if lower {
+                    gap.0[l]
+                } else {
+                    g.0[l]
+                }
+            }));
         }
     }
     let mut readings = [F32s::splat(0.0); 8];
@@ -298,7 +317,7 @@ pub fn proximity<N: Near>(
         for (k, u) in draws.iter().enumerate() {
             let sensor = 4 * h + k;
             readings[sensor] = F32s(each(|l| {
-                motion::proximity_reading(params, gaps[l][sensor], u.0[l])
+                motion::proximity_reading(params, gaps[sensor].0[l], u.0[l])
             }));
         }
     }

@@ -34,6 +34,12 @@ impl Shape {
         inters: 7,
         outputs: 5,
     };
+    /// The paper's network with the proximity inputs (SPEC §11): L = 238.
+    pub const PROXIMITY: Shape = Shape {
+        inputs: SENSOR_NEURONS + MESSAGE_NEURONS + PROXIMITY_NEURONS,
+        inters: 7,
+        outputs: 5,
+    };
     /// The most of each a config may ask for.
     pub const LARGEST: Shape = Shape {
         inputs: SENSOR_NEURONS + MESSAGE_NEURONS + PROXIMITY_NEURONS,

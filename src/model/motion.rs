@@ -14,33 +14,36 @@ use super::Params;
 /// smaller to the larger magnitude, one division a call.
 #[inline(always)]
 pub fn atan2(y: f32, x: f32) -> f32 {
+    // Written as selects, every operation of both sides computed, so that
+    // lanes of it vectorise: the values are those of the branches.
     let (ax, ay) = (x.abs(), y.abs());
-    if ax == 0.0 && ay == 0.0 {
-        return 0.0;
-    }
     let swap = ay > ax;
     let (n, m) = if swap { (ax, ay) } else { (ay, ax) };
-    let (b, t) = if n > 0.414_213_57 * m {
-        (std::f32::consts::FRAC_PI_4, (n - m) / (n + m))
+    let big = n > 0.414_213_57 * m;
+    let (b, top, bottom) = if big {
+        (std::f32::consts::FRAC_PI_4, n - m, n + m)
     } else {
-        (0.0, n / m)
+        (0.0, n, m)
     };
+    let t = top / bottom;
     let w = t * t;
-    let mut a = b
+    let a = b
         + ((((8.053_744_6e-2 * w - 1.387_768_5e-1) * w + 1.997_771_1e-1) * w - 3.333_295e-1)
             * w
             * t
             + t);
-    if swap {
-        a = std::f32::consts::FRAC_PI_2 - a;
+    let a = if swap {
+        std::f32::consts::FRAC_PI_2 - a
+    } else {
+        a
+    };
+    let a = if x < 0.0 { std::f32::consts::PI - a } else { a };
+    let a = if y < 0.0 { -a } else { a };
+    if ax == 0.0 && ay == 0.0 {
+        0.0
+    } else {
+        a
     }
-    if x < 0.0 {
-        a = std::f32::consts::PI - a;
-    }
-    if y < 0.0 {
-        a = -a;
-    }
-    a
 }
 
 /// A position in the plane, f32 state under drive.
@@ -105,50 +108,33 @@ pub fn wrap_tau(theta: f32) -> f32 {
     }
 }
 
-/// Into (−π, π], as SPEC §3 reduces a relative bearing (twin of
-/// `wrap_pi` in shaders/channel.wgsl; the channel runs the lanes' version).
+/// SPEC §11 "Proximity sensors": the gap between two bodies whose centres
+/// are `o` apart, d − 2R; a body is seen where it is under P + σ_p
+/// (`Params::proximity_reach_m`).
 #[inline(always)]
-pub fn wrap_pi(angle: f32) -> f32 {
-    use std::f32::consts::{PI, TAU};
-    let mut phi = angle;
-    while phi <= -PI {
-        phi += TAU;
-    }
-    if phi > PI {
-        phi -= TAU;
-    }
-    phi
+pub fn body_gap(params: &Params, o: &Offset) -> f32 {
+    o.d2.sqrt() - params.contact_m
 }
 
-/// SPEC §11 "Proximity sensors": robot `other` as the robot at `me`
-/// heading `heading` sees it by reflected light: where its gap (centre
-/// distance less 2R) is under P + σ_p, it lowers `gaps[j]`, the nearest
-/// gap of each sensor j whose aperture holds its bearing.
+/// SPEC §11: whether proximity sensor `j`'s aperture holds bearing `phi`.
 #[inline(always)]
-pub fn see_body(params: &Params, me: Point, heading: f32, other: Point, gaps: &mut [f32; 8]) {
-    let o = Offset::between(me, other);
-    let gap = o.d2.sqrt() - params.contact_m;
-    if gap >= params.proximity_reach_m {
-        return;
-    }
-    let phi = wrap_pi(atan2(o.dy, o.dx) - heading);
-    for (j, g) in gaps.iter_mut().enumerate() {
-        let off = super::metrics::angular_distance(phi, params.sensor_bearing_rad[j]);
-        if off < params.proximity_aperture_rad {
-            *g = g.min(gap);
-        }
-    }
+pub fn in_aperture(params: &Params, phi: f32, j: usize) -> bool {
+    super::metrics::angular_distance(phi, params.sensor_bearing_rad[j])
+        < params.proximity_aperture_rad
 }
 
 /// SPEC §11: the reading x_j of a sensor whose nearest body is `gap`
 /// away (infinite: none), its draw word `u`.
 #[inline(always)]
 pub fn proximity_reading(params: &Params, gap: f32, u: u32) -> f32 {
-    if gap == f32::INFINITY {
-        return 0.0;
-    }
     let n = (2.0 * super::random::unit(u) - 1.0) * params.proximity_noise_m;
-    proximity_level(params, gap + n)
+    let x = proximity_level(params, gap + n);
+    // (A select, so that lanes of it vectorise; x is 0 there anyway.)
+    if gap == f32::INFINITY {
+        0.0
+    } else {
+        x
+    }
 }
 
 /// SPEC §11: the proximity input x = min(max(1 − g'/P, 0), 1) of a sensor
