@@ -14,36 +14,33 @@ use super::Params;
 /// smaller to the larger magnitude, one division a call.
 #[inline(always)]
 pub fn atan2(y: f32, x: f32) -> f32 {
-    // Written as selects, every operation of both sides computed, so that
-    // lanes of it vectorise: the values are those of the branches.
     let (ax, ay) = (x.abs(), y.abs());
+    if ax == 0.0 && ay == 0.0 {
+        return 0.0;
+    }
     let swap = ay > ax;
     let (n, m) = if swap { (ax, ay) } else { (ay, ax) };
-    let big = n > 0.414_213_57 * m;
-    let (b, top, bottom) = if big {
-        (std::f32::consts::FRAC_PI_4, n - m, n + m)
+    let (b, t) = if n > 0.414_213_57 * m {
+        (std::f32::consts::FRAC_PI_4, (n - m) / (n + m))
     } else {
-        (0.0, n, m)
+        (0.0, n / m)
     };
-    let t = top / bottom;
     let w = t * t;
-    let a = b
+    let mut a = b
         + ((((8.053_744_6e-2 * w - 1.387_768_5e-1) * w + 1.997_771_1e-1) * w - 3.333_295e-1)
             * w
             * t
             + t);
-    let a = if swap {
-        std::f32::consts::FRAC_PI_2 - a
-    } else {
-        a
-    };
-    let a = if x < 0.0 { std::f32::consts::PI - a } else { a };
-    let a = if y < 0.0 { -a } else { a };
-    if ax == 0.0 && ay == 0.0 {
-        0.0
-    } else {
-        a
+    if swap {
+        a = std::f32::consts::FRAC_PI_2 - a;
     }
+    if x < 0.0 {
+        a = std::f32::consts::PI - a;
+    }
+    if y < 0.0 {
+        a = -a;
+    }
+    a
 }
 
 /// A position in the plane, f32 state under drive.
