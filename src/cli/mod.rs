@@ -9,6 +9,7 @@ mod devices;
 mod evaluate;
 mod evolve;
 mod export;
+mod lift;
 mod polarisation;
 mod post_evaluate;
 mod replay;
@@ -62,6 +63,8 @@ enum Command {
     Trace(trace::Args),
     /// Write a genotype's network as a C99 controller for the e-puck.
     Export(export::Args),
+    /// Write genotypes of a smaller network as networks of the config's shape that behave as they did (SPEC §11), for `ga.start`.
+    Lift(lift::Args),
     /// Measure robot-steps per second of each backend on random generations.
     Bench(bench::Args),
     /// List the GPU adapters wgpu finds, with the limits that size a batch.
@@ -81,6 +84,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Correlation(args) => correlation::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Export(args) => export::run(args),
+        Command::Lift(args) => lift::run(args),
         Command::Report(args) => report::run(args),
         Command::Compare(args) => compare::run(args),
         Command::Study(args) => study::run(args),

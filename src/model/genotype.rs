@@ -173,6 +173,51 @@ impl Genotype {
         &self.genes
     }
 
+    /// These genes (of the paper's shape where the file recorded none) as
+    /// a network of the larger shape `to`, with the same H, that behaves
+    /// as this one: every new weight (from a new input, to a new output)
+    /// is `zero`, the gene that decodes to weight 0; a new output's τ gene
+    /// is 0.5. So a v6 network can seed a run with SPEC §11's proximity
+    /// inputs or speed output (`gpu-align lift`, then `ga.start`). A new
+    /// output still fires, at σ(β_o): the speed output of a lifted network
+    /// starts at that share of f.
+    pub fn lifted(&self, to: Shape, zero: f32) -> Result<Genotype> {
+        let from = self.shape.unwrap_or(Shape::PAPER);
+        self.check(from)?;
+        if to.inters != from.inters || to.inputs < from.inputs || to.outputs < from.outputs {
+            return Err(Error::Genotype(format!(
+                "is a network of {}, which cannot be lifted into {}: lifting adds inputs or outputs, keeping H",
+                from.describe(),
+                to.describe()
+            )));
+        }
+        let (i0, h, o0) = (from.inputs, from.inters, from.outputs);
+        let g = &self.genes;
+        let mut out = Vec::with_capacity(to.genes());
+        // Input j to inter i, then inter to inter.
+        for j in 0..to.inputs {
+            out.extend((0..h).map(|i| if j < i0 { g[j * h + i] } else { zero }));
+        }
+        out.extend_from_slice(&g[i0 * h..i0 * h + h * h]);
+        // Inter j to output i.
+        let outputs = i0 * h + h * h;
+        for j in 0..h {
+            out.extend((0..to.outputs).map(|i| {
+                if i < o0 {
+                    g[outputs + j * o0 + i]
+                } else {
+                    zero
+                }
+            }));
+        }
+        // τ of the inters, then of the outputs; the inter biases, β_o, the gain.
+        let taus = outputs + h * o0;
+        out.extend_from_slice(&g[taus..taus + h]);
+        out.extend((0..to.outputs).map(|i| if i < o0 { g[taus + h + i] } else { 0.5 }));
+        out.extend_from_slice(&g[taus + h + o0..]);
+        Genotype::shaped(to, out)
+    }
+
     /// Reads a file holding one genotype object or a JSON list of them.
     pub fn load_all(path: &Path) -> Result<Vec<Genotype>> {
         let text = std::fs::read_to_string(path).map_err(Error::io(path))?;
@@ -353,6 +398,62 @@ mod tests {
 
     fn uniform(x: f32) -> Genotype {
         Genotype::new(vec![x; GENES]).unwrap()
+    }
+
+    #[test]
+    fn a_lifted_network_is_the_same_network_with_silent_new_neurons() {
+        let genes: Vec<f32> = (0..182).map(|k| (k % 97) as f32 / 97.0).collect();
+        let paper = Genotype::new(genes).unwrap();
+        let to = Shape {
+            inputs: 19,
+            inters: 7,
+            outputs: 6,
+        };
+        let lifted = paper.lifted(to, 0.5).unwrap();
+        assert_eq!(lifted.shape(), Some(to));
+        let c = crate::config::Controller::default();
+        let (a, b) = (
+            Network::decode(&paper, Shape::PAPER, &c, 0.2),
+            Network::decode(&lifted, to, &c, 0.2),
+        );
+        for j in 0..19 {
+            for i in 0..7 {
+                let w = b.input_weight[j * 7 + i];
+                assert_eq!(
+                    w,
+                    if j < 11 {
+                        a.input_weight[j * 7 + i]
+                    } else {
+                        0.0
+                    }
+                );
+            }
+        }
+        assert_eq!(a.inter_weight, b.inter_weight);
+        for j in 0..7 {
+            for i in 0..6 {
+                let w = b.output_weight[j * 6 + i];
+                assert_eq!(
+                    w,
+                    if i < 5 {
+                        a.output_weight[j * 5 + i]
+                    } else {
+                        0.0
+                    }
+                );
+            }
+        }
+        assert_eq!(a.inter_rate, b.inter_rate);
+        assert_eq!(a.output_rate[..], b.output_rate[..5]);
+        assert_eq!(a.inter_bias, b.inter_bias);
+        assert_eq!((a.output_bias, a.gain), (b.output_bias, b.gain));
+        // Another H, or fewer inputs, is refused naming both shapes.
+        let e = paper
+            .lifted(Shape { inters: 8, ..to }, 0.5)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("(11, 7, 5)") && e.contains("(19, 8, 6)"), "{e}");
+        assert!(lifted.lifted(Shape::PAPER, 0.5).is_err());
     }
 
     #[test]

@@ -201,3 +201,63 @@ fn a_genotype_of_another_shape_is_refused() {
         .to_string();
     assert!(e.contains("L = 182") && e.contains("(11, 12, 5)"), "{e}");
 }
+
+/// `gpu-align lift`: a v6 network lifted into the proximity shape weighs
+/// its new inputs 0, and the proximity draws are their own, so its trials
+/// are the v6 network's bit for bit; the command refuses a shape it
+/// cannot lift into, naming both, and writes nothing.
+#[test]
+fn a_lifted_network_flocks_as_it_did() {
+    use crate::util::{fresh, gpu_align, succeeds};
+    let dir = fresh("options", "lift");
+    std::fs::create_dir_all(&dir).unwrap();
+    let plain = drive(Layout::Grid, 9, 300);
+    let mut seeing = plain.clone();
+    seeing.sensors.proximity_m = 0.03;
+    let config = dir.join("proximity.toml");
+    std::fs::write(
+        &config,
+        "[arena]\nmotion = \"drive\"\nforward_speed = 0.5\n\n[sensors]\nproximity_m = 0.03\n",
+    )
+    .unwrap();
+    let lifted = dir.join("lifted.json");
+    let genotype = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/talking.json");
+    succeeds(&[
+        "lift",
+        "--genotype",
+        genotype,
+        "--config",
+        config.to_str().unwrap(),
+        "-o",
+        lifted.to_str().unwrap(),
+    ]);
+    let original = Genotype::load_all(std::path::Path::new(genotype)).unwrap();
+    let lifted_genotypes = Genotype::load_all(&lifted).unwrap();
+    let score = |config: Config, genotypes: &[Genotype]| {
+        let mut cpu = CpuEvaluator::new(Model::new(config).unwrap(), Some(1)).unwrap();
+        fitness(&mut cpu, genotypes, &keys())
+    };
+    let before = score(plain, &original);
+    assert!(before.iter().any(|&f| f != 0), "{before:?}");
+    assert_eq!(score(seeing, &lifted_genotypes), before);
+    // Into another H: refused, naming both shapes; nothing written.
+    let other = dir.join("h12.toml");
+    std::fs::write(&other, "[controller]\ninter_neurons = 12\n").unwrap();
+    let refused = dir.join("refused.json");
+    let out = gpu_align(&[
+        "lift",
+        "--genotype",
+        genotype,
+        "--config",
+        other.to_str().unwrap(),
+        "-o",
+        refused.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("(11, 7, 5)") && stderr.contains("(11, 12, 5)"),
+        "{stderr}"
+    );
+    assert!(!refused.exists());
+}
