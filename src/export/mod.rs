@@ -125,6 +125,7 @@ pub fn write(dir: &Path, genotype: &Genotype, config: &Config, origin: &str) -> 
     let shape = Shape::of(config);
     genotype.check(shape)?;
     let network = Network::decode(genotype, shape, &config.controller, config.arena.dt_s);
+    let params = crate::model::Params::new(config);
     let baked = Baked {
         input_rate: config
             .controller
@@ -132,17 +133,11 @@ pub fn write(dir: &Path, genotype: &Genotype, config: &Config, origin: &str) -> 
             .map(|tau| (config.arena.dt_s / tau) as f32),
         emission: config.controller.emission,
         max_steps_s: (config.arena.max_wheel_speed_m_s * EPUCK_STEPS_PER_M) as f32,
-        drive: (config.arena.motion == Motion::Drive).then(|| {
-            let params = crate::model::Params::new(config);
-            (config.arena.forward_speed as f32, params.steer_share)
-        }),
+        drive: (config.arena.motion == Motion::Drive)
+            .then_some((config.arena.forward_speed as f32, params.steer_share)),
         heading_messages: config.channel.message == Message::Heading,
-        range_scale: (config.channel.sensing == Sensing::Range)
-            .then(|| crate::model::Params::new(config).range_scale),
-        proximity_m: config
-            .sensors
-            .proximity()
-            .then_some(config.sensors.proximity_m as f32),
+        range_scale: (config.channel.sensing == Sensing::Range).then_some(params.range_scale),
+        proximity_m: config.sensors.proximity().then_some(params.proximity_m),
         speed_output: config.controller.speed_output,
     };
     std::fs::create_dir_all(dir).map_err(Error::io(dir))?;

@@ -42,13 +42,18 @@ const FLAGS: [&str; 6] = [
 
 /// Compiles the controller in `dir` with the driver into `exe`.
 fn build(cc: &str, extra: &[&str], dir: &Path, exe: &Path) {
+    build_with(cc, extra, dir, Path::new(DRIVER), exe);
+}
+
+/// Compiles the controller in `dir` with the program `main` into `exe`.
+fn build_with(cc: &str, extra: &[&str], dir: &Path, main: &Path, exe: &Path) {
     let out = Command::new(cc)
         .args(FLAGS)
         .args(extra)
         .arg("-I")
         .arg(dir)
         .arg(dir.join(SOURCE))
-        .arg(DRIVER)
+        .arg(main)
         .arg("-o")
         .arg(exe)
         .output()
@@ -494,37 +499,39 @@ fn the_graded_inputs_maps_are_the_cpu_paths() {
             )
         })
         .collect();
-    for (cc, extra, run) in [
+    let got = on_both_targets(&dir, &main, "maps", &input);
+    for (cc, lines) in got {
+        assert_eq!(lines.len(), expected.len(), "{cc}");
+        for (k, (g, e)) in lines.iter().zip(&expected).enumerate() {
+            assert_eq!(g, e, "{cc}: x = {:e}", xs[k]);
+        }
+    }
+}
+
+/// The lines the program `main`, built with the controller in `dir` for
+/// x86-64 and for 32-bit ARM (run under qemu-arm), prints for `input`:
+/// (compiler, lines) for each.
+fn on_both_targets(
+    dir: &Path,
+    main: &Path,
+    tag: &str,
+    input: &str,
+) -> Vec<(&'static str, Vec<String>)> {
+    [
         ("gcc", vec!["-O2"], None),
         (
             "arm-linux-gnueabihf-gcc",
             vec!["-O2", "-static"],
             Some("qemu-arm"),
         ),
-    ] {
-        let exe = dir.join(format!("maps-{cc}"));
-        let out = Command::new(cc)
-            .args(FLAGS)
-            .args(&extra)
-            .arg("-I")
-            .arg(&dir)
-            .arg(dir.join(SOURCE))
-            .arg(&main)
-            .arg("-o")
-            .arg(&exe)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{cc}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let got = run_with_input(run, &exe, &input);
-        assert_eq!(got.len(), expected.len(), "{cc}");
-        for (k, (g, e)) in got.iter().zip(&expected).enumerate() {
-            assert_eq!(g, e, "{cc}: x = {:e}", xs[k]);
-        }
-    }
+    ]
+    .into_iter()
+    .map(|(cc, extra, emulator)| {
+        let exe = dir.join(format!("{tag}-{cc}"));
+        build_with(cc, &extra, dir, main, &exe);
+        (cc, run_with_input(emulator, &exe, input))
+    })
+    .collect()
 }
 
 /// The lines `exe` (under `emulator`, where given) prints for `input`.
@@ -841,56 +848,7 @@ fn heading_messages_are_exported_bit_for_bit() {
         .iter()
         .map(|&(s, r)| heading_message(s, r, 0.0).to_string())
         .collect();
-    for (cc, extra, run) in [
-        ("gcc", vec!["-O2"], vec![]),
-        (
-            "arm-linux-gnueabihf-gcc",
-            vec!["-O2", "-static"],
-            vec!["qemu-arm"],
-        ),
-    ] {
-        let exe = root.join(format!("headings-{cc}"));
-        let out = Command::new(cc)
-            .args(FLAGS)
-            .args(&extra)
-            .arg("-I")
-            .arg(&dir)
-            .arg(dir.join(SOURCE))
-            .arg(&main)
-            .arg("-o")
-            .arg(&exe)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{cc}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let mut command = match run.first() {
-            Some(emulator) => {
-                let mut c = Command::new(emulator);
-                c.arg(&exe);
-                c
-            }
-            None => Command::new(&exe),
-        };
-        let mut child = command
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .spawn()
-            .unwrap();
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(input.as_bytes())
-            .unwrap();
-        let out = child.wait_with_output().unwrap();
-        let got: Vec<String> = String::from_utf8(out.stdout)
-            .unwrap()
-            .lines()
-            .map(str::to_owned)
-            .collect();
+    for (cc, got) in on_both_targets(&dir, &main, "headings", &input) {
         assert_eq!(got.len(), expected.len(), "{cc}");
         for (k, (g, e)) in got.iter().zip(&expected).enumerate() {
             assert_eq!(g, e, "{cc}: headings {:?}", pairs[k]);
