@@ -5,7 +5,7 @@
 // The loops index several arrays by the spec's neuron numbers, as the shader does.
 #![allow(clippy::needless_range_loop)]
 
-use super::lanes::{F32s, Mask};
+use super::lanes::{each, F32s, Mask};
 use super::robot::RobotLanes;
 use crate::model::genotype::{Shape, MESSAGE_NEURONS, SENSOR_NEURONS};
 use crate::model::params::{EMIT_ON_POTENTIAL, SENSING_RANGE};
@@ -57,51 +57,109 @@ fn sigmoids(x: F32s) -> F32s {
     x.map(sigmoid)
 }
 
-/// What input neuron j reads this step: a bit, or a level in [0, 1]
-/// (under range sensing a sensor's I_S, and the proximity readings P1..P8;
-/// SPEC §11).
+/// What an input neuron reads this step: a bit, or a level in [0, 1]
+/// (under range sensing a sensor's I_S, and the proximity readings
+/// P1..P8; SPEC §11).
 #[derive(Clone, Copy)]
 enum Input {
     Bit(Mask),
     Level(F32s),
 }
 
+/// Input neuron j's rate this step, reading `x`: σ(g·x) where the input
+/// neurons follow their input within the step (a bit's σ(g·1) is
+/// `input_on`, σ(0) = 0.5); with config `controller.input_tau_s`
+/// (`INTEGRATE`), σ(y_j) after y_j ← y_j + k·(g·x − y_j), `y` being y_j.
 #[inline(always)]
-fn input(params: &Params, robot: &RobotLanes, j: usize) -> Input {
-    if j < SENSOR_NEURONS {
-        if params.sensing == SENSING_RANGE {
-            return Input::Level(robot.strength[j]);
-        }
-        return Input::Bit(robot.sensors.bit(j as u32));
+fn input_rate<const INTEGRATE: bool>(
+    params: &Params,
+    net: &NetworkLanes,
+    y: &mut F32s,
+    x: Input,
+) -> F32s {
+    if !INTEGRATE {
+        return match x {
+            Input::Bit(on) => on.select(net.input_on, F32s::splat(0.5)),
+            Input::Level(x) => sigmoids(net.gain * x),
+        };
     }
-    if j < SENSOR_NEURONS + MESSAGE_NEURONS {
-        return Input::Bit(robot.message_in.bit((j - SENSOR_NEURONS) as u32));
+    let drive = match x {
+        Input::Bit(on) => on.select(net.gain, F32s::splat(0.0)),
+        Input::Level(x) => net.gain * x,
+    };
+    *y = *y + F32s::splat(params.input_rate) * (drive - *y);
+    sigmoids(*y)
+}
+
+/// The rates of the first `n_in` input neurons (of `I`), in three loops,
+/// one per kind of input, so that each unrolls with its kind known (SPEC
+/// §4, §11: S1..S8, M1..M3, P1..P8).
+#[inline(always)]
+fn input_rates<const I: usize, const RANGE: bool, const INTEGRATE: bool>(
+    params: &Params,
+    net: &NetworkLanes,
+    robot: &mut RobotLanes,
+    n_in: usize,
+) -> [F32s; I] {
+    const S: usize = SENSOR_NEURONS;
+    const M: usize = MESSAGE_NEURONS;
+    let mut rate = [F32s::splat(0.5); I];
+    for j in 0..S {
+        let x = if RANGE {
+            Input::Level(robot.strength[j])
+        } else {
+            Input::Bit(robot.sensors.bit(j as u32))
+        };
+        rate[j] = input_rate::<INTEGRATE>(params, net, &mut robot.input[j], x);
     }
-    Input::Level(robot.proximity[j - SENSOR_NEURONS - MESSAGE_NEURONS])
+    for j in 0..M {
+        let x = Input::Bit(robot.message_in.bit(j as u32));
+        rate[S + j] = input_rate::<INTEGRATE>(params, net, &mut robot.input[S + j], x);
+    }
+    for j in S + M..n_in {
+        let x = Input::Level(robot.proximity[j - S - M]);
+        rate[j] = input_rate::<INTEGRATE>(params, net, &mut robot.input[j], x);
+    }
+    rate
 }
 
 /// Reads the robot's inputs of this step, updates its potentials, and
-/// sets its wheel command and what it emits next step. The paper's shape
-/// runs with its counts as constants, so that every loop unrolls as it did
-/// before the shape was a config's (SPEC §11); any other with them read at
-/// run time.
+/// sets its wheel command and what it emits next step.
+///
+/// The paper's shape and its proximity twin run with their neuron counts
+/// and the sensing kind as constants, so that every loop unrolls over
+/// arrays of its exact length, as before the shape was a config's (SPEC
+/// §11); any other shape runs with its counts read at run time, in arrays
+/// of the largest.
 #[inline(always)]
 pub fn update(params: &Params, net: &NetworkLanes, robot: &mut RobotLanes) {
     const P: Shape = Shape::PAPER;
     const X: Shape = Shape::PROXIMITY;
-    if net.shape == P {
-        step::<{ P.inputs }, { P.inters }, { P.outputs }>(params, net, robot, P);
-    } else if net.shape == X {
-        step::<{ X.inputs }, { X.inters }, { X.outputs }>(params, net, robot, X);
-    } else {
-        step::<0, 0, 0>(params, net, robot, net.shape);
+    const L: Shape = Shape::LARGEST;
+    let range = params.sensing == SENSING_RANGE;
+    match (net.shape, range) {
+        (P, false) => {
+            step::<{ P.inputs }, { P.inters }, { P.outputs }, false>(params, net, robot, P)
+        }
+        (P, true) => step::<{ P.inputs }, { P.inters }, { P.outputs }, true>(params, net, robot, P),
+        (X, false) => {
+            step::<{ X.inputs }, { X.inters }, { X.outputs }, false>(params, net, robot, X)
+        }
+        (X, true) => step::<{ X.inputs }, { X.inters }, { X.outputs }, true>(params, net, robot, X),
+        (shape, false) => {
+            step::<{ L.inputs }, { L.inters }, { L.outputs }, false>(params, net, robot, shape)
+        }
+        (shape, true) => {
+            step::<{ L.inputs }, { L.inters }, { L.outputs }, true>(params, net, robot, shape)
+        }
     }
 }
 
-/// `update` for a network of `I`, `H` and `O` neurons, or where they are
-/// 0, of `shape`'s.
+/// `update` for a network of `shape`, held in arrays of `I`, `H` and `O`
+/// neurons (`shape`'s own counts, or more); `RANGE`: whether
+/// `params.sensing` is SENSING_RANGE.
 #[inline(always)]
-fn step<const I: usize, const H: usize, const O: usize>(
+fn step<const I: usize, const H: usize, const O: usize, const RANGE: bool>(
     params: &Params,
     net: &NetworkLanes,
     robot: &mut RobotLanes,
@@ -109,12 +167,12 @@ fn step<const I: usize, const H: usize, const O: usize>(
 ) {
     // (Loops rather than closures: a closure may be compiled out of line,
     // without the caller's AVX2.)
-    let pick = |fixed: usize, given: usize| if fixed > 0 { fixed } else { given };
-    let n_in = pick(I, shape.inputs);
-    let h = pick(H, shape.inters);
-    let n_out = pick(O, shape.outputs);
+    let (n_in, h, n_out) = (shape.inputs, shape.inters, shape.outputs);
     assert!(
-        net.input_weight.len() >= n_in * h
+        n_in <= I
+            && h <= H
+            && n_out <= O
+            && net.input_weight.len() >= n_in * h
             && net.inter_weight.len() >= h * h
             && net.output_weight.len() >= h * n_out
             && net.inter_rate.len() >= h
@@ -122,40 +180,21 @@ fn step<const I: usize, const H: usize, const O: usize>(
             && net.output_rate.len() >= n_out
     );
     let half = F32s::splat(0.5);
-    let zero = F32s::splat(0.0);
-    let mut input_rate = [half; Shape::LARGEST.inputs];
-    if params.input_rate == 0.0 {
-        // Input neurons follow their input within the step: σ(g·x), where
-        // a bit's σ(g·1) is `input_on` and σ(0) = 0.5.
-        for j in 0..n_in {
-            input_rate[j] = match input(params, robot, j) {
-                Input::Bit(on) => on.select(net.input_on, half),
-                Input::Level(x) => sigmoids(net.gain * x),
-            };
-        }
+    let rate = if params.input_rate == 0.0 {
+        input_rates::<I, RANGE, false>(params, net, robot, n_in)
     } else {
-        // Config `controller.input_tau_s`: y_j ← y_j + k·(g·input_j − y_j), rate σ(y_j).
-        let k = F32s::splat(params.input_rate);
-        for j in 0..n_in {
-            let drive = match input(params, robot, j) {
-                Input::Bit(on) => on.select(net.gain, zero),
-                Input::Level(x) => net.gain * x,
-            };
-            let y = robot.input[j];
-            robot.input[j] = y + k * (drive - y);
-            input_rate[j] = sigmoids(robot.input[j]);
-        }
-    }
+        input_rates::<I, RANGE, true>(params, net, robot, n_in)
+    };
     // Synchronous: every right-hand side sees the inter potentials from before the update.
-    let mut inter_rate = [half; Shape::LARGEST.inters];
+    let mut inter_rate = [half; H];
     for j in 0..h {
         inter_rate[j] = sigmoids(robot.inter[j] + net.inter_bias[j]);
     }
 
     for i in 0..h {
-        let mut rhs = net.input_weight[i] * input_rate[0];
+        let mut rhs = net.input_weight[i] * rate[0];
         for j in 1..n_in {
-            rhs = rhs + net.input_weight[j * h + i] * input_rate[j];
+            rhs = rhs + net.input_weight[j * h + i] * rate[j];
         }
         for j in 0..h {
             rhs = rhs + net.inter_weight[j * h + i] * inter_rate[j];
@@ -172,7 +211,7 @@ fn step<const I: usize, const H: usize, const O: usize>(
         robot.output[i] = y + net.output_rate[i] * (rhs - y);
     }
 
-    let mut o = [half; Shape::LARGEST.outputs];
+    let mut o = [half; O];
     for i in 0..n_out {
         o[i] = sigmoids(robot.output[i] + net.output_bias);
     }
@@ -181,10 +220,10 @@ fn step<const I: usize, const H: usize, const O: usize>(
         robot.speed = o[Shape::PAPER.outputs].map(crate::model::motion::speed_share);
     }
     // Emission and message bits: o_i > 0.5, or y_i > 0.5 (config `controller.emission`).
-    let emit = if params.emission == EMIT_ON_POTENTIAL {
-        robot.output
+    let emit: [F32s; 5] = if params.emission == EMIT_ON_POTENTIAL {
+        each(|i| robot.output[i])
     } else {
-        o
+        each(|i| o[i])
     };
     robot.emitting = emit[1].gt(half);
     robot.message_out = emit[2].gt(half).to_u32()
