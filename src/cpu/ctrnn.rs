@@ -123,6 +123,17 @@ fn input_rates<const I: usize, const RANGE: bool, const INTEGRATE: bool>(
     rate
 }
 
+/// `table[k]` unchecked.
+///
+/// # Safety
+/// `k` is below `table.len()`.
+#[inline(always)]
+unsafe fn weight(table: &[F32s], k: usize) -> F32s {
+    debug_assert!(k < table.len());
+    // SAFETY: the caller's.
+    unsafe { *table.get_unchecked(k) }
+}
+
 /// Reads the robot's inputs of this step, updates its potentials, and
 /// sets its wheel command and what it emits next step.
 ///
@@ -191,21 +202,26 @@ fn step<const I: usize, const H: usize, const O: usize, const RANGE: bool>(
         inter_rate[j] = sigmoids(robot.inter[j] + net.inter_bias[j]);
     }
 
+    // SAFETY (every `weight` below): the index is j·h + i (or j·O + i)
+    // with j below n_in (or h) and i below h (or n_out), so below the
+    // table's length, which the assert above checked. The compiler cannot
+    // prove that product bound itself, and at run-time counts (H = 12)
+    // its checks cost a fifth of the robot-step.
     for i in 0..h {
-        let mut rhs = net.input_weight[i] * rate[0];
+        let mut rhs = unsafe { weight(&net.input_weight, i) } * rate[0];
         for j in 1..n_in {
-            rhs = rhs + net.input_weight[j * h + i] * rate[j];
+            rhs = rhs + unsafe { weight(&net.input_weight, j * h + i) } * rate[j];
         }
         for j in 0..h {
-            rhs = rhs + net.inter_weight[j * h + i] * inter_rate[j];
+            rhs = rhs + unsafe { weight(&net.inter_weight, j * h + i) } * inter_rate[j];
         }
         let y = robot.inter[i];
         robot.inter[i] = y + net.inter_rate[i] * (rhs - y);
     }
     for i in 0..n_out {
-        let mut rhs = net.output_weight[i] * inter_rate[0];
+        let mut rhs = unsafe { weight(&net.output_weight, i) } * inter_rate[0];
         for j in 1..h {
-            rhs = rhs + net.output_weight[j * n_out + i] * inter_rate[j];
+            rhs = rhs + unsafe { weight(&net.output_weight, j * n_out + i) } * inter_rate[j];
         }
         let y = robot.output[i];
         robot.output[i] = y + net.output_rate[i] * (rhs - y);
