@@ -202,11 +202,11 @@ fn step<const I: usize, const H: usize, const O: usize, const RANGE: bool>(
         inter_rate[j] = sigmoids(robot.inter[j] + net.inter_bias[j]);
     }
 
-    // SAFETY (every `weight` below): the index is j·h + i (or j·O + i)
+    // SAFETY (every `weight` below): the index is j·h + i (or j·n_out + i)
     // with j below n_in (or h) and i below h (or n_out), so below the
     // table's length, which the assert above checked. The compiler cannot
     // prove that product bound itself, and at run-time counts (H = 12)
-    // its checks cost a fifth of the robot-step.
+    // its checks cost a sixth of the robot-step.
     for i in 0..h {
         let mut rhs = unsafe { weight(&net.input_weight, i) } * rate[0];
         for j in 1..n_in {
