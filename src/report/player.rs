@@ -5,8 +5,10 @@
 //! Frame k is the group after step k·stride (frame 0: θ(0), before any
 //! step). The bulky arrays travel as base64 of little-endian typed arrays,
 //! which the page reads as `Uint16Array` and the like. A group too large
-//! for every step within `FRAME_BYTES` is sampled every `stride` steps,
-//! and the page says so.
+//! for every step within `FRAME_BYTES` is shown every `stride` steps, and
+//! the page says so. The trial streams through the evaluator's
+//! `record_each`, which keeps only the frames' steps and the detail
+//! robots' records (`Kept`), so that a group of any size plays.
 
 use base64::engine::general_purpose::STANDARD;
 use base64::Engine;
@@ -24,6 +26,7 @@ use crate::model::motion;
 use crate::model::params::SENSING_RANGE;
 use crate::model::random::initial_heading;
 use crate::model::sigmoid::sigmoid;
+use crate::model::Group;
 use crate::model::{Genotype, Model, TrialKey};
 
 /// About the most bytes of frames (3 per robot and frame, 11 under drive)
@@ -36,9 +39,6 @@ pub const TRAVEL_WINDOW_S: f64 = 10.0;
 pub const DETAIL_ALL: usize = 32;
 /// ... larger ones this many robots' spread over the indices.
 pub const DETAIL_SPREAD: usize = 16;
-/// Past this many bytes of step records (20 per robot-step) the trial is
-/// sampled every 5 steps instead, headings only.
-const RECORD_BYTES: usize = 512 << 20;
 /// The most earshot entries sent for drawing signals past 32 robots.
 const EARSHOT_ENTRIES: usize = 1 << 20;
 
@@ -67,16 +67,15 @@ pub struct Player {
     /// x, y of each robot in metres: f32 pairs (the layout's).
     pub positions: String,
     /// Under drive, the centres at each frame, frame-major: f32 pairs
-    /// (SPEC §10). Absent when sampled without records.
+    /// (SPEC §10).
     pub tracks: Option<String>,
     /// Under drive, K, C and Φ at each frame.
     pub drive: Option<DriveSeries>,
     /// θ of each robot at each frame, frame-major: u16, θ·65536/2π.
     pub heading: String,
     /// Per robot and frame, u8: bit 0 emitted at the frame's step, bit 1
-    /// sensed a signal, bits 2–4 the message it sent. Absent when sampled
-    /// without records.
-    pub flags: Option<String>,
+    /// sensed a signal, bits 2–4 the message it sent.
+    pub flags: String,
     /// Per robot and frame, u32: bit s for each sender s it received from
     /// (N ≤ 32, as the records keep them).
     pub senders: Option<String>,
@@ -154,8 +153,7 @@ pub fn player(
     let n = model.params.robots as usize;
     let steps = model.steps() as usize;
     let mut notes = vec![];
-    let recorded = n * steps * std::mem::size_of::<StepRecord>() <= RECORD_BYTES;
-    let drives = model.drives() && recorded;
+    let drives = model.drives();
     // A frame's bytes a robot: heading 2, flags 1; under drive its centre
     // 8; with proximity its contacts 1.
     let sees = model.params.proximity_m > 0.0 && drives;
@@ -163,17 +161,16 @@ pub fn player(
     let stride = (1..=steps)
         .find(|s| (steps / s + 1) * n * frame_bytes <= FRAME_BYTES)
         .unwrap_or(steps);
-    let (records, frames_heading) = heading_frames(
-        model, evaluator, genotype, key, stride, recorded, &mut notes,
-    )?;
-    if stride > 1 && recorded {
+    let detail_robots = detail_robots(&model.geometry.positions);
+    let kept = Kept::record(model, evaluator, genotype, key, stride, &detail_robots)?;
+    let frames = kept.frames();
+    if stride > 1 {
         notes.push(format!(
-            "{n} robots: the player shows one frame every {stride} steps ({} frames) to stay near {} MB",
-            frames_heading.len(),
+            "{n} robots: the player shows one frame every {stride} steps ({frames} frames) to stay near {} MB",
             FRAME_BYTES >> 20
         ));
     }
-    let frames = frames_heading.len();
+    let frames_heading = kept.headings(key);
     let heading: Vec<u16> = frames_heading
         .iter()
         .flatten()
@@ -183,29 +180,27 @@ pub fn player(
     let polarisation_series = frames_heading.iter().map(|h| polarisation(h)).collect();
     let order_series = frames_heading.iter().map(|h| order(h)).collect();
 
-    let (mut signals, mut detail, mut fitness) = (Signals::default(), vec![], f32::NAN);
-    if let Some(records) = &records {
-        signals = signal_frames(model, records, stride, frames, drives, &mut notes);
-        detail = robot_details(model, genotype, records)?;
-        if n > DETAIL_ALL {
-            notes.push(format!(
-                "step-by-step detail is kept for {DETAIL_SPREAD} robots spread over the swarm's area (outlined by a dashed ring)"
-            ));
-        }
-        fitness = trial_fitness(model, records);
+    let signals = signal_frames(model, &kept, drives, &mut notes);
+    let detail = robot_details(model, genotype, &kept, &detail_robots)?;
+    if n > DETAIL_ALL {
+        notes.push(format!(
+            "step-by-step detail is kept for {DETAIL_SPREAD} robots spread over the swarm's area (outlined by a dashed ring)"
+        ));
     }
+    // The evaluator's own F_e of this trial.
+    let group = Group { genotype: 0, key };
+    let fitness = evaluator.evaluate(std::slice::from_ref(genotype), &[group])?[0];
     let positions: Vec<f32> = model
         .geometry
         .positions
         .iter()
         .flat_map(|p| [p.x as f32, p.y as f32])
         .collect();
-    let (tracks, drive) = match (&records, drives) {
-        (Some(records), true) => {
-            let (tracks, series) = drive_frames(model, records, stride);
-            (Some(tracks), Some(series))
-        }
-        _ => (None, None),
+    let (tracks, drive) = if drives {
+        let (tracks, series) = drive_frames(model, &kept);
+        (Some(tracks), Some(series))
+    } else {
+        (None, None)
     };
     Ok(Player {
         title: title.to_owned(),
@@ -227,10 +222,7 @@ pub fn player(
         drive,
         heading: b64(&heading),
         flags: signals.flags,
-        contacts: records
-            .as_ref()
-            .filter(|_| sees)
-            .map(|r| contact_frames(n, r, stride, frames)),
+        contacts: sees.then(|| contact_frames(&kept)),
         sensor_bearings_rad: model.params.sensor_bearing_rad.to_vec(),
         senders: signals.senders,
         earshot: signals.earshot,
@@ -242,60 +234,94 @@ pub fn player(
     })
 }
 
-/// Each frame's headings, in robot order.
-type HeadingFrames = Vec<Vec<f32>>;
-
-/// The trial's records where they fit in `RECORD_BYTES` (`recorded`), and
-/// the frames' headings θ(k·stride): from the records, or sampled every
-/// `stride` steps (with a note saying what the player then lacks).
-fn heading_frames(
-    model: &Model,
-    evaluator: &mut dyn Evaluator,
-    genotype: &Genotype,
-    key: TrialKey,
+/// What the player keeps of a trial as the evaluator streams it
+/// (`record_each`): all robots' records at each frame's step, and the
+/// detail robots' records at every step.
+struct Kept {
+    n: usize,
     stride: usize,
-    recorded: bool,
-    notes: &mut Vec<String>,
-) -> Result<(Option<Vec<StepRecord>>, HeadingFrames)> {
-    let (n, steps) = (model.params.robots as usize, model.steps() as usize);
-    if recorded {
-        let records = evaluator.record(genotype, key)?;
-        let mut frames = vec![(0..n as u32).map(|i| initial_heading(key, i)).collect()];
-        for k in 1..=steps / stride {
-            let step = &records[(k * stride - 1) * n..k * stride * n];
-            frames.push(step.iter().map(|r| r.heading).collect::<Vec<f32>>());
-        }
-        return Ok((Some(records), frames));
+    /// Frame k ≥ 1's records (of step k·stride − 1), frame-major.
+    at_frames: Vec<StepRecord>,
+    /// Step t's records of the detail robots, step-major.
+    detail: Vec<StepRecord>,
+}
+
+impl Kept {
+    /// Counts what it will hold (`memory::check`), then runs the trial.
+    fn record(
+        model: &Model,
+        evaluator: &mut dyn Evaluator,
+        genotype: &Genotype,
+        key: TrialKey,
+        stride: usize,
+        detail_robots: &[usize],
+    ) -> Result<Kept> {
+        let (n, steps) = (model.params.robots as usize, model.steps() as usize);
+        let kept = (steps / stride * n + steps * detail_robots.len()) as u64;
+        crate::memory::check(
+            kept * std::mem::size_of::<StepRecord>() as u64,
+            &format!(
+                "the player's records ({} frames of {n} robots, {steps} steps of {})",
+                steps / stride,
+                detail_robots.len()
+            ),
+            |limit| {
+                let per_step =
+                    (n / stride + detail_robots.len()) * std::mem::size_of::<StepRecord>();
+                format!("about {} steps fit", limit / per_step.max(1) as u64)
+            },
+        )?;
+        let mut at_frames = Vec::with_capacity(steps / stride * n);
+        let mut detail = Vec::with_capacity(steps * detail_robots.len());
+        evaluator.record_each(genotype, key, &mut |t, step| {
+            if (t as usize + 1).is_multiple_of(stride) {
+                at_frames.extend_from_slice(step);
+            }
+            detail.extend(detail_robots.iter().map(|&r| step[r]));
+            Ok(())
+        })?;
+        Ok(Kept {
+            n,
+            stride,
+            at_frames,
+            detail,
+        })
     }
-    let samples = evaluator.sample(genotype, key, stride as u32)?;
-    notes.push(format!(
-        "{n} robots × {steps} steps is too large to record every step: the player shows headings only, every {stride} steps (no emitters or signals{})",
-        if model.drives() { ", and the robots where the layout put them" } else { "" }
-    ));
-    Ok((None, samples.headings))
+
+    /// Frame 0 (before any step) and one a stride.
+    fn frames(&self) -> usize {
+        self.at_frames.len() / self.n + 1
+    }
+
+    /// Frame k ≥ 1's records.
+    fn at(&self, k: usize) -> &[StepRecord] {
+        &self.at_frames[(k - 1) * self.n..k * self.n]
+    }
+
+    /// θ at each frame: θ(0), then each frame's step's.
+    fn headings(&self, key: TrialKey) -> Vec<Vec<f32>> {
+        let start = (0..self.n as u32)
+            .map(|i| initial_heading(key, i))
+            .collect();
+        let later = (1..self.frames()).map(|k| self.at(k).iter().map(|r| r.heading).collect());
+        std::iter::once(start).chain(later).collect()
+    }
 }
 
 /// Who emitted, sensed and what, at each frame (base64), and who heard
 /// whom: the senders where the records name them (below 33 robots), else
 /// under spin the earshot lists where they fit.
-#[derive(Default)]
 struct Signals {
-    flags: Option<String>,
+    flags: String,
     senders: Option<String>,
     earshot: Option<Earshot>,
 }
 
-fn signal_frames(
-    model: &Model,
-    records: &[StepRecord],
-    stride: usize,
-    frames: usize,
-    drives: bool,
-    notes: &mut Vec<String>,
-) -> Signals {
+fn signal_frames(model: &Model, kept: &Kept, drives: bool, notes: &mut Vec<String>) -> Signals {
     let n = model.params.robots as usize;
+    let frames = kept.frames();
     // Frame 0 is before any step: nobody has emitted or heard.
-    let at = |k: usize, i: usize| (k > 0).then(|| &records[(k * stride - 1) * n + i]);
+    let at = |k: usize, i: usize| (k > 0).then(|| &kept.at(k)[i]);
     let mut f = vec![0u8; frames * n];
     for k in 0..frames {
         for i in 0..n {
@@ -307,8 +333,9 @@ fn signal_frames(
         }
     }
     let mut signals = Signals {
-        flags: Some(b64(&f)),
-        ..Signals::default()
+        flags: b64(&f),
+        senders: None,
+        earshot: None,
     };
     if n <= 32 {
         let s: Vec<u32> = (0..frames * n)
@@ -342,11 +369,11 @@ fn signal_frames(
 /// With proximity sensors, each frame's contacts (SPEC §11: x_j > 0.5,
 /// as `contacts_per_robot_s` counts them), a byte of sensor bits per
 /// robot, base64; frame 0, before any step, has none.
-fn contact_frames(n: usize, records: &[StepRecord], stride: usize, frames: usize) -> String {
-    let mut c = vec![0u8; frames * n];
-    for k in 1..frames {
-        for i in 0..n {
-            let r = &records[(k * stride - 1) * n + i];
+fn contact_frames(kept: &Kept) -> String {
+    let n = kept.n;
+    let mut c = vec![0u8; kept.frames() * n];
+    for k in 1..kept.frames() {
+        for (i, r) in kept.at(k).iter().enumerate() {
             c[k * n + i] = (0..8).fold(0, |bits, j| bits | u8::from(r.proximity[j] > 0.5) << j);
         }
     }
@@ -355,13 +382,11 @@ fn contact_frames(n: usize, records: &[StepRecord], stride: usize, frames: usize
 
 /// Under drive, the frames' centres (base64 f32 pairs, frame-major) and
 /// K, C and the windowed Φ at each frame.
-fn drive_frames(model: &Model, records: &[StepRecord], stride: usize) -> (String, DriveSeries) {
-    let n = model.params.robots as usize;
-    let steps = model.steps() as usize;
+fn drive_frames(model: &Model, kept: &Kept) -> (String, DriveSeries) {
+    let (n, stride) = (kept.n, kept.stride);
     let mut frames = vec![model.start_centres()];
-    for k in 1..=steps / stride {
-        let step = &records[(k * stride - 1) * n..k * stride * n];
-        frames.push(step.iter().map(StepRecord::centre).collect());
+    for k in 1..kept.frames() {
+        frames.push(kept.at(k).iter().map(StepRecord::centre).collect());
     }
     let params = &model.params;
     let window =
@@ -394,23 +419,6 @@ fn drive_frames(model: &Model, records: &[StepRecord], stride: usize) -> (String
     };
     let flat: Vec<f32> = frames.iter().flatten().flat_map(|p| [p.x, p.y]).collect();
     (b64(&flat), series)
-}
-
-/// F_e from the records, as the evaluator scores it (SPEC §7).
-fn trial_fitness(model: &Model, records: &[StepRecord]) -> f32 {
-    let n = model.params.robots as usize;
-    let steps = model.steps() as usize;
-    let centres = |step: &[StepRecord]| step.iter().map(StepRecord::centre).collect::<Vec<_>>();
-    let sum: f32 = records
-        .chunks(n)
-        .skip(steps / 2)
-        .map(|step| {
-            let headings: Vec<f32> = step.iter().map(|r| r.heading).collect();
-            model.fitness_term(&headings, &centres(step))
-        })
-        .sum();
-    let at = |t: usize| centres(&records[(t - 1) * n..t * n]);
-    model.fitness_of(sum, &at(steps / 2), &at(steps))
 }
 
 /// "slotted medium, network messages, F_e from 1 − H_t/π (max over pairs)".
@@ -517,23 +525,23 @@ fn neuron_names(shape: Shape) -> Vec<String> {
 fn robot_details(
     model: &Model,
     genotype: &Genotype,
-    records: &[StepRecord],
+    kept: &Kept,
+    robots: &[usize],
 ) -> Result<Vec<RobotDetail>> {
-    let n = model.params.robots as usize;
+    let d = robots.len();
     let steps = model.steps() as usize;
     let shape = model.shape;
     let graded = model.params.sensing == SENSING_RANGE;
     let neurons = shape.neurons();
     let net = model.decode(genotype)?;
     let lanes = NetworkLanes::new(&[&net; LANES]);
-    let robots = detail_robots(&model.geometry.positions);
     let mut details = vec![];
-    for chunk in robots.chunks(LANES) {
+    for (c, chunk) in robots.chunks(LANES).enumerate() {
         let mut state = RobotLanes::at_start(F32s::splat(0.0), F32s::splat(0.0), F32s::splat(0.0));
         let mut rates = vec![vec![0u8; steps * neurons]; chunk.len()];
         let mut commands = vec![vec![0f32; steps]; chunk.len()];
         for t in 0..steps {
-            let rec = |l: usize| &records[t * n + chunk[l.min(chunk.len() - 1)]];
+            let rec = |l: usize| &kept.detail[t * d + c * LANES + l.min(chunk.len() - 1)];
             state.sensors = U32s(std::array::from_fn(|l| rec(l).sensors));
             state.message_in = U32s(std::array::from_fn(|l| (rec(l).flags >> 4) & 7));
             state.strength =
@@ -574,8 +582,9 @@ fn robot_details(
             }
         }
         for (l, &robot) in chunk.iter().enumerate() {
+            let at = c * LANES + l;
             let column = |f: &dyn Fn(&StepRecord) -> u8| -> Vec<u8> {
-                (0..steps).map(|t| f(&records[t * n + robot])).collect()
+                (0..steps).map(|t| f(&kept.detail[t * d + at])).collect()
             };
             details.push(RobotDetail {
                 robot: robot as u32,
