@@ -1,23 +1,25 @@
-"""FLOCKING.md's table of the N = 16 senses study's picks post-evaluated
-(post-n16.sh): the mean F_e over the three seeds' picks ± its standard
-error, and each pick's, per layout and N. Usage: post-table.py DIR, DIR
-holding CONDITION-seedS/scaling.csv (or post-CONDITION-seedS.csv)."""
+"""FLOCKING.md's tables of the senses studies' picks post-evaluated
+(post-n16.sh, post-n64.sh): the mean F_e over the seeds' picks ± its
+standard error, and each pick's, per layout and N. Usage: post-table.py
+DIR [LAYOUT:N ...], DIR holding CONDITION-seedS/scaling.csv (or
+post-CONDITION-seedS.csv); the cells default to grid and disc at 64 and
+256."""
 import csv
-import os
+import glob
 import statistics as st
 import sys
 
 root = sys.argv[1]
-cells = [("grid", "64"), ("grid", "256"), ("disc", "64"), ("disc", "256")]
+cells = [tuple(c.split(":")) for c in sys.argv[2:]] or [
+    ("grid", "64"), ("grid", "256"), ("disc", "64"), ("disc", "256")]
 print("| condition | " + " | ".join(f"{l} {n}" for l, n in cells) + " |")
 print("|---" * (len(cells) + 1) + "|")
 for c in ["v6", "range", "proximity", "both", "both-speed"]:
+    files = sorted(glob.glob(f"{root}/{c}-seed*/scaling.csv") + glob.glob(f"{root}/post-{c}-seed*.csv"))
     scores = {}
-    for s in (1, 2, 3):
-        for f in (f"{root}/{c}-seed{s}/scaling.csv", f"{root}/post-{c}-seed{s}.csv"):
-            if os.path.exists(f):
-                for r in csv.DictReader(open(f)):
-                    scores.setdefault((r["layout"], r["robots"]), []).append(float(r["mean_f"]))
+    for f in files:
+        for r in csv.DictReader(open(f)):
+            scores.setdefault((r["layout"], r["robots"]), []).append(float(r["mean_f"]))
     row = []
     for k in cells:
         v = scores.get(k, [])
