@@ -1,6 +1,9 @@
 //! `gpu-align lift`: genotypes of a smaller network as networks of the
 //! config's shape that behave as they did (SPEC §11;
-//! `Genotype::lifted`), to seed a run with `ga.start`.
+//! `Genotype::lifted`), to seed a run with `ga.start`. Not under the
+//! speed output: its new neuron, with no weights, fires at σ(b) of the
+//! network's one output bias, so the lifted robot drives at that share
+//! of the speed (docs/FLOCKING.md, the N = 64 stage).
 
 use std::path::PathBuf;
 
