@@ -530,7 +530,7 @@
       const headingAxis = { scale: "deg", label: "heading − group mean (°)", stroke: COMMAND_HEADING[1], grid: { show: false }, size: 50, incrs: [45, 90] };
       if (!d) {
         const kept = p.detail.map((x) => x.robot).join(", ");
-        panel.append(el("p", { class: "note", text: kept ? `No step-by-step record for robot ${robot}: the page keeps it for robots ${kept} (dashed rings).` : "The page keeps no step-by-step record at this group size: headings only." }));
+        panel.append(el("p", { class: "note", text: `No step-by-step record for robot ${robot}: the page keeps it for robots ${kept} (dashed rings).` }));
         plot = addChart(panel, {
           title: "Heading relative to the group's mean", x_label: "second", y_label: "degrees", x_integer: true, x_log2: false, x: times,
           series: [{ label: "heading − group mean (°)", values: relativeSeries, dashed: false }, { label: "heading (°, 0–360)", values: headingSeries, dashed: false }],
