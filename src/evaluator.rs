@@ -32,6 +32,19 @@ pub trait Evaluator: Send {
         genotype: &Genotype,
         key: TrialKey,
         each: &mut RecordSink,
+    ) -> Result<()> {
+        self.record_steps(genotype, key, false, &mut |t, step| each(t, step.records))
+    }
+
+    /// `record_each`, and with `potentials` each robot's network after
+    /// the step as well (`RecordedStep::potentials`): what a player shows
+    /// of a robot's neurons, computed by the backend that ran the trial.
+    fn record_steps(
+        &mut self,
+        genotype: &Genotype,
+        key: TrialKey,
+        potentials: bool,
+        each: &mut StepSink,
     ) -> Result<()>;
 
     /// One trial step by step, kept whole: `steps × N` records, step-major
@@ -65,6 +78,20 @@ pub trait Evaluator: Send {
 
 /// Where a recorded trial's steps go: step t's records, in step order.
 pub type RecordSink<'a> = dyn FnMut(u32, &[StepRecord]) -> Result<()> + 'a;
+
+/// Where `record_steps` hands each step, in step order.
+pub type StepSink<'a> = dyn FnMut(u32, RecordedStep<'_>) -> Result<()> + 'a;
+
+/// One step of a recorded trial as the evaluator hands it on.
+#[derive(Clone, Copy, Debug)]
+pub struct RecordedStep<'a> {
+    /// The N robots' records, in robot order.
+    pub records: &'a [StepRecord],
+    /// Where asked for, each robot's potentials after the step, robot-major:
+    /// the I inputs' (0 unless they integrate, `controller.input_tau_s`),
+    /// the H inters', the O outputs' (SPEC §4, §11); empty otherwise.
+    pub potentials: &'a [f32],
+}
 
 /// Steps between two samples of a trial's headings for the polarisation
 /// experiments.

@@ -15,9 +15,10 @@ pub mod trial;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::evaluator::{check_fitness, Evaluator, RecordSink, StepRecord};
-use crate::model::{Genotype, Group, Model, Network, TrialKey};
+use crate::evaluator::{check_fitness, Evaluator, RecordSink, RecordedStep, StepRecord, StepSink};
+use crate::model::{Genotype, Group, Model, Network, Shape, TrialKey};
 use lanes::{with_simd, F32s, Simd, LANES};
+use robot::RobotLanes;
 use trial::TrialLanes;
 
 pub struct CpuEvaluator {
@@ -155,11 +156,12 @@ impl Evaluator for CpuEvaluator {
 
     /// Large groups run lanes over robots on every thread, as `evaluate`
     /// does; smaller ones lanes over groups, every lane the one trial.
-    fn record_each(
+    fn record_steps(
         &mut self,
         genotype: &Genotype,
         key: TrialKey,
-        each: &mut RecordSink,
+        potentials: bool,
+        each: &mut StepSink,
     ) -> Result<()> {
         let network = self.model.decode(genotype)?;
         let mut trial: Box<dyn GroupTrial> = if self.mapping(1) == Mapping::Groups {
@@ -171,11 +173,23 @@ impl Evaluator for CpuEvaluator {
         } else {
             self.group_trial(&network, key)
         };
+        let shape = self.model.shape;
         for t in 0..self.model.steps() {
             let sent = trial.sending();
             // The fitness term is the caller's, from the records.
             self.pool.install(|| trial.step_robots(t));
-            each(t, &trial.records(&sent))?;
+            let potentials = match potentials {
+                true => trial.potentials(shape),
+                false => vec![],
+            };
+            let records = trial.records(&sent);
+            each(
+                t,
+                RecordedStep {
+                    records: &records,
+                    potentials: &potentials,
+                },
+            )?;
         }
         Ok(())
     }
@@ -194,9 +208,31 @@ pub trait GroupTrial: Send {
     /// Step `t` without it, for a caller that records the trial and
     /// computes its own metrics from the records.
     fn step_robots(&mut self, t: u32);
+    /// N.
+    fn robots(&self) -> usize;
+    /// Each robot after the last step: `f(r, place, lanes, l)` for robot
+    /// r, lane l of `lanes`, `place` its index in `sending`'s order.
+    fn each_robot(&self, f: &mut dyn FnMut(usize, usize, &RobotLanes, usize));
     /// The last step's records in robot order; `sent` as `sending` gave
     /// it before the step.
-    fn records(&self, sent: &[u32]) -> Vec<StepRecord>;
+    fn records(&self, sent: &[u32]) -> Vec<StepRecord> {
+        let mut records = vec![StepRecord::default(); self.robots()];
+        self.each_robot(&mut |r, place, lanes, l| records[r] = lanes.record(l, sent[place]));
+        records
+    }
+    /// The robots' potentials after the last step, robot-major
+    /// (`RecordedStep::potentials`).
+    fn potentials(&self, shape: Shape) -> Vec<f32> {
+        let neurons = shape.neurons();
+        let mut potentials = vec![0.0; self.robots() * neurons];
+        self.each_robot(&mut |r, _, lanes, l| {
+            let row = &mut potentials[r * neurons..(r + 1) * neurons];
+            for (y, p) in row.iter_mut().zip(lanes.potentials(l, shape)) {
+                *y = p;
+            }
+        });
+        potentials
+    }
     /// F_e of the trial.
     fn fitness(&self) -> f32;
 }
@@ -236,12 +272,14 @@ impl GroupTrial for OnLanes<'_> {
         self.0.step(t);
     }
 
-    fn records(&self, sent: &[u32]) -> Vec<StepRecord> {
-        let robots = self.0.robots().iter();
-        robots
-            .zip(sent)
-            .map(|(r, &sent)| r.record(0, sent))
-            .collect()
+    fn robots(&self) -> usize {
+        self.0.robots().len()
+    }
+
+    fn each_robot(&self, f: &mut dyn FnMut(usize, usize, &RobotLanes, usize)) {
+        for (r, robot) in self.0.robots().iter().enumerate() {
+            f(r, r, robot, 0);
+        }
     }
 
     fn fitness(&self) -> f32 {

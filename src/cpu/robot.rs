@@ -68,6 +68,17 @@ impl RobotLanes {
         }
     }
 
+    /// Lane `l`'s I input, H inter and O output potentials (SPEC §4,
+    /// §11), as `RecordedStep::potentials` holds a robot's.
+    pub fn potentials(&self, l: usize, shape: Shape) -> impl Iterator<Item = f32> + '_ {
+        let (input, inter, output) = (
+            &self.input[..shape.inputs],
+            &self.inter[..shape.inters],
+            &self.output[..shape.outputs],
+        );
+        input.iter().chain(inter).chain(output).map(move |y| y.0[l])
+    }
+
     /// SPEC §5 step 1: at `heading` and the centre (`x`, `y`), every
     /// potential 0, silent.
     pub fn at_start(heading: F32s, x: F32s, y: F32s) -> RobotLanes {

@@ -16,6 +16,9 @@ pub(super) struct Capacity {
     pub networks: u64,
     pub chunks: u64,
     pub records: u64,
+    /// Robot states read back after each step, where a recording asks for
+    /// the potentials (`RecordedStep::potentials`); 0 otherwise.
+    pub states: u64,
 }
 
 impl Capacity {
@@ -24,6 +27,7 @@ impl Capacity {
             && self.networks >= other.networks
             && self.chunks >= other.chunks
             && self.records >= other.records
+            && self.states >= other.states
     }
 
     pub fn max(&self, other: &Capacity) -> Capacity {
@@ -32,6 +36,7 @@ impl Capacity {
             networks: self.networks.max(other.networks),
             chunks: self.chunks.max(other.chunks),
             records: self.records.max(other.records),
+            states: self.states.max(other.states),
         }
     }
 }
@@ -40,6 +45,8 @@ pub(super) struct BatchBuffers {
     pub capacity: Capacity,
     pub networks: wgpu::Buffer,
     pub groups: wgpu::Buffer,
+    /// Each robot's state between dispatches (`Robot` in shaders/trial.wgsl).
+    pub robots: wgpu::Buffer,
     pub fitness_sums: wgpu::Buffer,
     pub steps_done: wgpu::Buffer,
     /// The fitness sums, then the steps done, of every group.
@@ -47,6 +54,8 @@ pub(super) struct BatchBuffers {
     pub chunks: wgpu::Buffer,
     pub records: wgpu::Buffer,
     pub records_readback: wgpu::Buffer,
+    /// The robots' states after each step of a segment (`Capacity::states`).
+    pub states_readback: Option<wgpu::Buffer>,
     pub swarm: Option<SwarmBuffers>,
     pub cells: Option<CellBuffers>,
     /// Under drive and flock, the swarm layout's rows (each robot's move
@@ -137,8 +146,12 @@ impl BatchBuffers {
                 size_of::<GroupSpec>() as u64,
                 U::STORAGE | U::COPY_DST,
             );
-            // Only the kernel touches the robots' state; the bind group keeps it alive.
-            let robots = per_group("robots", n * shape.robot_bytes, U::STORAGE);
+            // The kernel's robot states, copied out only for the potentials.
+            let robots = per_group("robots", n * shape.robot_bytes, U::STORAGE | U::COPY_SRC);
+            let states_readback = (capacity.states > 0).then(|| {
+                let bytes = capacity.states * shape.robot_bytes;
+                buffer(device, "states readback", bytes, U::MAP_READ | U::COPY_DST)
+            });
             let fitness_sums = per_group("fitness sums", 4, U::STORAGE | U::COPY_SRC | U::COPY_DST);
             let steps_done = per_group("steps done", 4, U::STORAGE | U::COPY_SRC | U::COPY_DST);
             let swarm = shape.swarm.then(|| SwarmBuffers::new(device, groups, n));
@@ -182,6 +195,8 @@ impl BatchBuffers {
                     U::MAP_READ | U::COPY_DST,
                 ),
                 records,
+                states_readback,
+                robots,
                 swarm,
                 cells,
                 moves_readback,

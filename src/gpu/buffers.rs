@@ -35,7 +35,7 @@ pub struct Chunk {
     /// 1: write a `StepRecord` of every robot and step (for traces).
     pub record: u32,
     /// The step whose records go first in the records buffer: a trace is
-    /// recorded a segment of steps at a time (`GpuEvaluator::record_each`).
+    /// recorded a segment of steps at a time (`GpuEvaluator::record_steps`).
     pub record_first: u32,
     /// The iterations of the loop that checks no loop was cut short
     /// (`report_steps` in shaders/trial.wgsl): `CANARY_LOOPS`.

@@ -14,7 +14,7 @@ use super::layouts::{swarm_phases, Phase, ThreadLayout, CPU_DRIVE_GROUPS_ROBOTS}
 use super::shaders::trial_source;
 use super::{GpuContext, MAX_NARROW_ROBOTS, WORKGROUP};
 use crate::error::{Error, Result};
-use crate::evaluator::{check_fitness, Evaluator, RecordSink, StepRecord};
+use crate::evaluator::{check_fitness, Evaluator, RecordedStep, StepRecord, StepSink};
 use crate::model::params::MEASURE_FLOCK;
 use crate::model::{motion, Genotype, Group, Model, Network, TrialKey};
 
@@ -103,6 +103,17 @@ pub struct DispatchPlan {
     pub workgroups_y: u32,
     pub steps_per_chunk: u32,
     pub chunks: u32,
+}
+
+impl DispatchPlan {
+    /// The plan with a dispatch a step, `steps` chunks.
+    fn one_step_chunks(self, steps: u32) -> DispatchPlan {
+        DispatchPlan {
+            steps_per_chunk: 1,
+            chunks: steps,
+            ..self
+        }
+    }
 }
 
 impl GpuEvaluator {
@@ -311,26 +322,34 @@ impl GpuEvaluator {
     /// step's records (the groups' robots, group-major) are handed to it in
     /// step order, a segment of chunks at a time: the device holds one
     /// segment's records, at most `RECORD_SEGMENT_BYTES` where a chunk fits.
+    /// With `potentials` too, a dispatch runs one step and the robots'
+    /// states are copied out after each.
     fn run_pass(
         &mut self,
         networks: &[Network],
         part: &[Group],
-        mut records: Option<&mut RecordSink>,
+        mut records: Option<&mut StepSink>,
+        potentials: bool,
     ) -> Result<Vec<f32>> {
         let groups = part.len() as u64;
-        let layout = self.dispatch_plan(groups);
+        let mut layout = self.dispatch_plan(groups);
         let steps = self.model.steps();
+        if potentials {
+            layout = layout.one_step_chunks(steps);
+        }
         let step_records = groups * self.model.params.robots as u64;
-        let segment = self.segment(&layout, step_records, records.is_some());
+        let recording = records.is_some();
+        let segment = self.segment(&layout, step_records, recording, potentials);
+        let held = |on: bool| match on {
+            true => segment.steps as u64 * step_records,
+            false => 0,
+        };
         self.ensure_buffers(Capacity {
             groups,
             networks: networks.len() as u64,
             chunks: layout.chunks as u64,
-            records: if records.is_some() {
-                segment.steps as u64 * step_records
-            } else {
-                1
-            },
+            records: held(recording).max(1),
+            states: held(recording && potentials),
         })?;
         let specs: Vec<GroupSpec> = part
             .iter()
@@ -339,8 +358,10 @@ impl GpuEvaluator {
                 key: g.key,
             })
             .collect();
-        let chunk_bytes = self.chunk_bytes(&layout, groups, &segment, records.is_some());
+        let chunk_bytes = self.chunk_bytes(&layout, groups, &segment, recording);
         let batch = self.batch.as_ref().expect("ensured above");
+        let state_words = robot_state_bytes(self.model.shape) as usize / 4;
+        let neurons = self.model.shape.neurons();
         let mut sums = vec![];
         for first_chunk in (0..layout.chunks).step_by(segment.chunks as usize) {
             let end_chunk = (first_chunk + segment.chunks).min(layout.chunks);
@@ -352,12 +373,22 @@ impl GpuEvaluator {
                 if first_chunk == 0 {
                     self.upload(&mut encoder, batch, networks, &specs, &chunk_bytes, groups);
                 }
-                self.encode_chunks(&mut encoder, batch, &layout, first_chunk..end_chunk);
+                match (&batch.states_readback, recording && potentials) {
+                    (Some(states), true) => {
+                        let bytes = step_records * robot_state_bytes(self.model.shape);
+                        for c in first_chunk..end_chunk {
+                            self.encode_chunks(&mut encoder, batch, &layout, c..c + 1);
+                            let at = (c - first_chunk) as u64 * bytes;
+                            encoder.copy_buffer_to_buffer(&batch.robots, 0, states, at, bytes);
+                        }
+                    }
+                    _ => self.encode_chunks(&mut encoder, batch, &layout, first_chunk..end_chunk),
+                }
                 let last = end_step == steps;
                 let readback = Readback {
                     groups,
                     moves: last.then_some(step_records * 8),
-                    records: records.is_some().then_some(recorded),
+                    records: recording.then_some(recorded),
                 };
                 readback.encode(&mut encoder, batch);
                 self.ctx.queue.submit([encoder.finish()]);
@@ -369,7 +400,29 @@ impl GpuEvaluator {
                 let bytes = recorded * size_of::<StepRecord>() as u64;
                 let got: Vec<StepRecord> =
                     bytemuck::pod_collect_to_vec(&self.ctx.read(&batch.records_readback, bytes)?);
+                // Each robot's state begins with its I + H + O potentials.
+                let states: Vec<f32> = match (&batch.states_readback, potentials) {
+                    (Some(states), true) => bytemuck::pod_collect_to_vec(
+                        &self.ctx.read(states, recorded * 4 * state_words as u64)?,
+                    ),
+                    _ => vec![],
+                };
+                let mut step_potentials = vec![];
                 for (i, step) in got.chunks(step_records as usize).enumerate() {
+                    if potentials {
+                        let at = i * step_records as usize * state_words;
+                        let step_states = &states[at..at + step_records as usize * state_words];
+                        step_potentials.clear();
+                        step_potentials.extend(
+                            step_states
+                                .chunks(state_words)
+                                .flat_map(|robot| &robot[..neurons]),
+                        );
+                    }
+                    let step = RecordedStep {
+                        records: step,
+                        potentials: &step_potentials,
+                    };
                     sink(first_step + i as u32, step)?;
                 }
             }
@@ -386,11 +439,23 @@ impl GpuEvaluator {
     }
 
     /// How many chunks a segment of a pass runs: all of them, or (when
-    /// recording) as many as `record_segment_bytes` holds the records of.
-    fn segment(&self, layout: &DispatchPlan, step_records: u64, recording: bool) -> Segment {
+    /// recording) as many as `record_segment_bytes` holds the records, and
+    /// with `potentials` the robot states, of.
+    fn segment(
+        &self,
+        layout: &DispatchPlan,
+        step_records: u64,
+        recording: bool,
+        potentials: bool,
+    ) -> Segment {
         let steps = self.model.steps();
-        let chunk_bytes =
-            layout.steps_per_chunk as u64 * step_records * size_of::<StepRecord>() as u64;
+        let per_record = size_of::<StepRecord>() as u64
+            + if potentials {
+                robot_state_bytes(self.model.shape)
+            } else {
+                0
+            };
+        let chunk_bytes = layout.steps_per_chunk as u64 * step_records * per_record;
         let chunks = match recording {
             true => (self.record_segment_bytes / chunk_bytes).clamp(1, layout.chunks as u64) as u32,
             false => layout.chunks,
@@ -602,19 +667,21 @@ impl Evaluator for GpuEvaluator {
         let per_pass = self.max_groups_per_pass() as usize;
         let mut fitness = Vec::with_capacity(groups.len());
         for part in groups.chunks(per_pass) {
-            fitness.extend(self.run_pass(&networks, part, None)?);
+            fitness.extend(self.run_pass(&networks, part, None, false)?);
         }
         check_fitness(fitness, &self.describe())
     }
 
-    fn record_each(
+    fn record_steps(
         &mut self,
         genotype: &Genotype,
         key: TrialKey,
-        each: &mut RecordSink,
+        potentials: bool,
+        each: &mut StepSink,
     ) -> Result<()> {
         let network = self.model.decode(genotype)?;
         let group = Group { genotype: 0, key };
-        self.run_pass(&[network], &[group], Some(each)).map(drop)
+        self.run_pass(&[network], &[group], Some(each), potentials)
+            .map(drop)
     }
 }

@@ -7,16 +7,14 @@
 //! which the page reads as `Uint16Array` and the like. A group too large
 //! for every step within `FRAME_BYTES` is shown every `stride` steps, and
 //! the page says so. The trial streams through the evaluator's
-//! `record_each`, which keeps only the frames' steps and the detail
-//! robots' records (`Kept`), so that a group of any size plays.
+//! `record_steps`, which keeps only the frames' steps and the detail
+//! robots' records and potentials (`Kept`), so that a group of any size
+//! plays; the firing rates shown are those of the backend that ran it.
 
 use base64::engine::general_purpose::STANDARD;
 use base64::Engine;
 use serde::Serialize;
 
-use crate::cpu::ctrnn::{update, NetworkLanes};
-use crate::cpu::lanes::{F32s, U32s, LANES};
-use crate::cpu::robot::RobotLanes;
 use crate::error::Result;
 use crate::evaluator::{Evaluator, StepRecord};
 use crate::model::flocking::largest_cluster;
@@ -235,8 +233,8 @@ pub fn player(
 }
 
 /// What the player keeps of a trial as the evaluator streams it
-/// (`record_each`): all robots' records at each frame's step, and the
-/// detail robots' records at every step.
+/// (`record_steps`): all robots' records at each frame's step, and the
+/// detail robots' records and potentials at every step.
 struct Kept {
     n: usize,
     stride: usize,
@@ -244,6 +242,9 @@ struct Kept {
     at_frames: Vec<StepRecord>,
     /// Step t's records of the detail robots, step-major.
     detail: Vec<StepRecord>,
+    /// Step t's potentials of the detail robots (I + H + O each),
+    /// step-major.
+    potentials: Vec<f32>,
 }
 
 impl Kept {
@@ -257,27 +258,29 @@ impl Kept {
         detail_robots: &[usize],
     ) -> Result<Kept> {
         let (n, steps) = (model.params.robots as usize, model.steps() as usize);
-        let kept = (steps / stride * n + steps * detail_robots.len()) as u64;
+        let neurons = model.shape.neurons();
+        let record = std::mem::size_of::<StepRecord>();
+        let per_step = n / stride * record + detail_robots.len() * (record + 4 * neurons);
         crate::memory::check(
-            kept * std::mem::size_of::<StepRecord>() as u64,
+            (steps * per_step) as u64,
             &format!(
-                "the player's records ({} frames of {n} robots, {steps} steps of {})",
+                "the player's records ({} frames of {n} robots, {steps} steps of {} with their potentials)",
                 steps / stride,
                 detail_robots.len()
             ),
-            |limit| {
-                let per_step =
-                    (n / stride + detail_robots.len()) * std::mem::size_of::<StepRecord>();
-                format!("about {} steps fit", limit / per_step.max(1) as u64)
-            },
+            |limit| format!("about {} steps fit", limit / per_step.max(1) as u64),
         )?;
         let mut at_frames = Vec::with_capacity(steps / stride * n);
         let mut detail = Vec::with_capacity(steps * detail_robots.len());
-        evaluator.record_each(genotype, key, &mut |t, step| {
+        let mut potentials = Vec::with_capacity(steps * detail_robots.len() * neurons);
+        evaluator.record_steps(genotype, key, true, &mut |t, step| {
             if (t as usize + 1).is_multiple_of(stride) {
-                at_frames.extend_from_slice(step);
+                at_frames.extend_from_slice(step.records);
             }
-            detail.extend(detail_robots.iter().map(|&r| step[r]));
+            for &r in detail_robots {
+                detail.push(step.records[r]);
+                potentials.extend_from_slice(&step.potentials[r * neurons..(r + 1) * neurons]);
+            }
             Ok(())
         })?;
         Ok(Kept {
@@ -285,6 +288,7 @@ impl Kept {
             stride,
             at_frames,
             detail,
+            potentials,
         })
     }
 
@@ -518,10 +522,9 @@ fn neuron_names(shape: Shape) -> Vec<String> {
     names
 }
 
-/// Each detail robot's network run again on its recorded inputs (SPEC §4,
-/// §11: a robot's network sees only its sensor bits or levels, its latched
-/// message and its proximity readings), LANES robots at a time; its wheel
-/// command is the one recorded.
+/// Each detail robot's firing rates from its recorded inputs and
+/// potentials (SPEC §4, §11: a robot's network sees only its sensor bits or
+/// levels, its latched message and its proximity readings).
 fn robot_details(
     model: &Model,
     genotype: &Genotype,
@@ -534,69 +537,53 @@ fn robot_details(
     let graded = model.params.sensing == SENSING_RANGE;
     let neurons = shape.neurons();
     let net = model.decode(genotype)?;
-    let lanes = NetworkLanes::new(&[&net; LANES]);
-    let mut details = vec![];
-    for (c, chunk) in robots.chunks(LANES).enumerate() {
-        let mut state = RobotLanes::at_start(F32s::splat(0.0), F32s::splat(0.0), F32s::splat(0.0));
-        let mut rates = vec![vec![0u8; steps * neurons]; chunk.len()];
-        let mut commands = vec![vec![0f32; steps]; chunk.len()];
-        for t in 0..steps {
-            let rec = |l: usize| &kept.detail[t * d + c * LANES + l.min(chunk.len() - 1)];
-            state.sensors = U32s(std::array::from_fn(|l| rec(l).sensors));
-            state.message_in = U32s(std::array::from_fn(|l| (rec(l).flags >> 4) & 7));
-            state.strength =
-                std::array::from_fn(|j| F32s(std::array::from_fn(|l| rec(l).strength[j])));
-            state.proximity =
-                std::array::from_fn(|j| F32s(std::array::from_fn(|l| rec(l).proximity[j])));
-            update(&model.params, &lanes, &mut state);
-            for (l, out) in rates.iter_mut().enumerate() {
-                let row = &mut out[t * neurons..(t + 1) * neurons];
-                let sensed = rec(l).sensors | ((rec(l).flags >> 4) & 7) << 8;
-                for (j, r) in row.iter_mut().take(shape.inputs).enumerate() {
-                    // A level (I_S under range, P1..P8) fires at σ(g·x), a bit
-                    // at σ(g) or σ(0) (SPEC §4, §11).
-                    let level = match j {
-                        0..8 if graded => Some(rec(l).strength[j]),
-                        0..11 => None,
-                        _ => Some(rec(l).proximity[j - 11]),
-                    };
-                    *r = quantised_rate(if model.params.input_rate != 0.0 {
-                        sigmoid(state.input[j].0[l])
-                    } else if let Some(x) = level {
-                        sigmoid(net.gain * x)
-                    } else if (sensed >> j) & 1 == 1 {
-                        net.input_on
-                    } else {
-                        0.5
-                    });
-                }
-                for i in 0..shape.inters {
-                    row[shape.inputs + i] =
-                        quantised_rate(sigmoid(state.inter[i].0[l] + net.inter_bias[i]));
-                }
-                for i in 0..shape.outputs {
-                    row[shape.inputs + shape.inters + i] =
-                        quantised_rate(sigmoid(state.output[i].0[l] + net.output_bias));
-                }
-                commands[l][t] = state.command.0[l];
+    let details = robots.iter().enumerate().map(|(at, &robot)| {
+        let record = |t: usize| &kept.detail[t * d + at];
+        let mut rates = vec![0u8; steps * neurons];
+        for (t, row) in rates.chunks_mut(neurons).enumerate() {
+            let rec = record(t);
+            let y = &kept.potentials[(t * d + at) * neurons..(t * d + at + 1) * neurons];
+            let sensed = rec.sensors | ((rec.flags >> 4) & 7) << 8;
+            for (j, r) in row.iter_mut().take(shape.inputs).enumerate() {
+                // A level (I_S under range, P1..P8) fires at σ(g·x), a bit
+                // at σ(g) or σ(0) (SPEC §4, §11); an integrating input at σ(y).
+                let level = match j {
+                    0..8 if graded => Some(rec.strength[j]),
+                    0..11 => None,
+                    _ => Some(rec.proximity[j - 11]),
+                };
+                *r = quantised_rate(if model.params.input_rate != 0.0 {
+                    sigmoid(y[j])
+                } else if let Some(x) = level {
+                    sigmoid(net.gain * x)
+                } else if (sensed >> j) & 1 == 1 {
+                    net.input_on
+                } else {
+                    0.5
+                });
+            }
+            let inters = shape.inputs..shape.inputs + shape.inters;
+            for (i, j) in inters.enumerate() {
+                row[j] = quantised_rate(sigmoid(y[j] + net.inter_bias[i]));
+            }
+            for j in shape.inputs + shape.inters..neurons {
+                row[j] = quantised_rate(sigmoid(y[j] + net.output_bias));
             }
         }
-        for (l, &robot) in chunk.iter().enumerate() {
-            let at = c * LANES + l;
-            let column = |f: &dyn Fn(&StepRecord) -> u8| -> Vec<u8> {
-                (0..steps).map(|t| f(&kept.detail[t * d + at])).collect()
-            };
-            details.push(RobotDetail {
-                robot: robot as u32,
-                sensors: b64(&column(&|r| r.sensors as u8)),
-                message_in: b64(&column(&|r| ((r.flags >> 4) & 7) as u8)),
-                sent: b64(&column(&|r| (r.flags & 0xF) as u8)),
-                command: b64(&commands[l]),
-                rates: b64(&rates[l]),
-            });
+        let column = |f: &dyn Fn(&StepRecord) -> u8| -> Vec<u8> {
+            (0..steps).map(|t| f(record(t))).collect()
+        };
+        let command: Vec<f32> = (0..steps).map(|t| record(t).command).collect();
+        RobotDetail {
+            robot: robot as u32,
+            sensors: b64(&column(&|r| r.sensors as u8)),
+            message_in: b64(&column(&|r| ((r.flags >> 4) & 7) as u8)),
+            sent: b64(&column(&|r| (r.flags & 0xF) as u8)),
+            command: b64(&command),
+            rates: b64(&rates),
         }
-    }
-    Ok(details)
+    });
+    Ok(details.collect())
 }
 
 fn quantised_rate(rate: f32) -> u8 {

@@ -783,13 +783,28 @@ fn a_trace_streamed_in_segments_is_the_whole_trace() {
             "N = {robots}: the streamed records differ"
         );
         if whole.exact() {
-            let cpu = CpuEvaluator::new(m.clone(), Some(1))
-                .unwrap()
-                .record(&g, key)
-                .unwrap();
+            let mut cpu = CpuEvaluator::new(m.clone(), Some(1)).unwrap();
             assert!(
-                bits(&cpu) == bits(&records),
+                bits(&cpu.record(&g, key).unwrap()) == bits(&records),
                 "N = {robots}: GPU and CPU records differ"
+            );
+            // With the potentials a dispatch runs one step, and a segment
+            // of one chunk is one step's records and robot states.
+            let with_potentials = |e: &mut dyn Evaluator| {
+                let (mut records, mut potentials) = (vec![], vec![]);
+                e.record_steps(&g, key, true, &mut |_, step| {
+                    records.extend_from_slice(step.records);
+                    potentials.extend(step.potentials.iter().map(|y| y.to_bits()));
+                    Ok(())
+                })
+                .unwrap();
+                (bits(&records).to_vec(), potentials)
+            };
+            let expected = with_potentials(&mut cpu);
+            assert_eq!(expected.0, bits(&records), "N = {robots}");
+            assert!(
+                with_potentials(&mut streamed) == expected,
+                "N = {robots}: the streamed potentials differ from the CPU's"
             );
         }
     }

@@ -1,12 +1,12 @@
 //! SPEC §11's options on both backends: range on the IR channel, a
 //! network of H inter-neurons, the proximity sensors and the speed
 //! output, each a whole trial's
-//! F_e and records bit for bit, CPU path against every GPU layout that
+//! F_e, records and network potentials bit for bit, CPU path against every GPU layout that
 //! takes the model (lavapipe in CI); and each option changes what robots do.
 
 use gpu_align::config::{Config, FitnessMeasure, Layout, Message, Sensing};
 use gpu_align::cpu::CpuEvaluator;
-use gpu_align::evaluator::{groups_on_trials, Evaluator};
+use gpu_align::evaluator::{groups_on_trials, Evaluator, StepRecord};
 use gpu_align::gpu::{GpuEvaluator, GpuOptions, ThreadLayout};
 use gpu_align::{Genotype, Model, TrialKey};
 
@@ -27,15 +27,35 @@ fn keys() -> Vec<TrialKey> {
     (0..3).map(|trial| TrialKey { seed: 47, trial }).collect()
 }
 
+/// One trial's records, and the robots' potentials after each step as bits
+/// (`record_steps`).
+fn recorded(evaluator: &mut dyn Evaluator, genotype: &Genotype) -> (Vec<StepRecord>, Vec<u32>) {
+    let (mut records, mut potentials) = (vec![], vec![]);
+    evaluator
+        .record_steps(genotype, keys()[1], true, &mut |_, step| {
+            records.extend_from_slice(step.records);
+            potentials.extend(step.potentials.iter().map(|y| y.to_bits()));
+            Ok(())
+        })
+        .unwrap();
+    (records, potentials)
+}
+
 /// F_e of the CPU path, after checking that every layout of `layouts`
-/// computes the same bits, and one trial's records with them.
+/// computes the same bits, and one trial's records and potentials with
+/// them.
 fn agree(config: Config, layouts: &[ThreadLayout], what: &str) -> Vec<u32> {
     let model = Model::new(config).unwrap();
     let genotypes = shaped_genotypes(model.shape, 5);
     let mut cpu = CpuEvaluator::new(model.clone(), Some(2)).unwrap();
     let expected = fitness(&mut cpu, &genotypes, &keys());
-    let key = keys()[1];
-    let records = cpu.record(&genotypes[1], key).unwrap();
+    let (records, potentials) = recorded(&mut cpu, &genotypes[1]);
+    let neurons = model.shape.neurons();
+    assert_eq!(potentials.len(), records.len() * neurons, "{what}");
+    assert!(
+        potentials.iter().any(|&y| y != 0),
+        "{what}: the networks move"
+    );
     assert!(expected.iter().any(|&f| f32::from_bits(f) > 0.0), "{what}");
     for &layout in layouts {
         let options = GpuOptions {
@@ -49,8 +69,12 @@ fn agree(config: Config, layouts: &[ThreadLayout], what: &str) -> Vec<u32> {
             expected,
             "{what} on {layout:?}"
         );
-        let got = gpu.record(&genotypes[1], key).unwrap();
+        let (got, got_potentials) = recorded(&mut gpu, &genotypes[1]);
         assert!(got == records, "{what} on {layout:?}: the records differ");
+        assert!(
+            got_potentials == potentials,
+            "{what} on {layout:?}: the potentials differ"
+        );
     }
     expected
 }

@@ -6,10 +6,12 @@ use base64::engine::general_purpose::STANDARD;
 use base64::Engine;
 use gpu_align::config::{Layout, Medium};
 use gpu_align::cpu::CpuEvaluator;
+use gpu_align::gpu::GpuEvaluator;
 use gpu_align::report::player::{player, DETAIL_ALL, DETAIL_SPREAD};
 use gpu_align::{Evaluator, TrialKey};
 use serde_json::Value;
 
+use crate::gpu::context;
 use crate::util::{fresh, gpu_align, model, succeeds, talkative};
 
 /// The JSON the page draws from.
@@ -182,9 +184,10 @@ fn a_file_that_is_not_a_report_is_replaced_only_with_force() {
 
 #[test]
 fn the_players_step_detail_is_the_recorded_trial() {
-    // Each detail robot's network, run again on its recorded inputs, must
-    // give the wheel command the trial recorded, bit for bit: then the
-    // firing rates the page shows are the trial's own.
+    // Each detail robot's step detail is its own records, and its firing
+    // rates are the trial's: the motor output's gives the recorded wheel
+    // command (c = 2·o19 − 1, to the rates' 1/255), and the emitter's is
+    // above one half exactly before the robot emits.
     for n in [4u32, 40] {
         let m = model(Layout::Grid, n, Medium::Slotted);
         let genotype = talkative(77);
@@ -222,6 +225,12 @@ fn the_players_step_detail_is_the_recorded_trial() {
                     "N = {n} robot {} step {t}",
                     d.robot
                 );
+                let o19 = rates[t * 23 + 18] as f32 / 255.0;
+                assert!(
+                    (2.0 * o19 - 1.0 - c).abs() <= 1.0 / 255.0 + 1e-6,
+                    "N = {n} robot {} step {t}: o19 = {o19} against c = {c}",
+                    d.robot
+                );
                 // Output 20's rate above one half at step t is emission at t + 1.
                 if let Some(next) = records.get((t + 1) * n as usize + d.robot as usize) {
                     let o20 = rates[t * 23 + 19];
@@ -237,6 +246,24 @@ fn the_players_step_detail_is_the_recorded_trial() {
             }
         }
         assert!(emitted > 0, "N = {n}: some detail robot must emit");
+    }
+}
+
+#[test]
+fn the_player_shows_the_same_trial_on_either_backend() {
+    // Its records, firing rates and F_e come from the backend that ran
+    // the trial: on the GPU's exact path the CPU's, bit for bit.
+    for (layout, n) in [(Layout::Ring, 4u32), (Layout::Grid, 40)] {
+        let m = model(layout, n, Medium::Slotted);
+        let genotype = talkative(78);
+        let key = TrialKey { seed: 5, trial: 2 };
+        let mut cpu = CpuEvaluator::new(m.clone(), Some(1)).unwrap();
+        let mut gpu = GpuEvaluator::new(context(), m.clone()).unwrap();
+        assert!(gpu.exact(), "the exact path on lavapipe");
+        let page = |e: &mut dyn Evaluator| {
+            serde_json::to_value(player("t", &m, e, &genotype, key).unwrap()).unwrap()
+        };
+        assert_eq!(page(&mut cpu), page(&mut gpu), "N = {n}");
     }
 }
 

@@ -22,7 +22,6 @@ use crate::cpu::GroupTrial;
 use crate::model::motion::{self, Cells, Point};
 use crate::model::params::MEASURE_FLOCK;
 use crate::model::random::{initial_heading, slot};
-use crate::model::record::StepRecord;
 use crate::model::{Model, Network, Params, TrialKey};
 
 /// What every robot sends and where it stands at the step's start, by
@@ -627,10 +626,14 @@ impl GroupTrial for DriveSwarm<'_> {
         self.blocks.iter().flat_map(sent).take(self.n).collect()
     }
 
-    fn records(&self, sent: &[u32]) -> Vec<StepRecord> {
-        (0..self.n)
-            .map(|i| self.blocks[i / LANES].record(i % LANES, sent[i]))
-            .collect()
+    fn robots(&self) -> usize {
+        self.n
+    }
+
+    fn each_robot(&self, f: &mut dyn FnMut(usize, usize, &RobotLanes, usize)) {
+        for r in 0..self.n {
+            f(r, r, &self.blocks[r / LANES], r % LANES);
+        }
     }
 
     fn step_robots(&mut self, t: u32) {

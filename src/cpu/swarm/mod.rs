@@ -22,7 +22,6 @@ use super::random::{robot_draws, KeyLanes};
 use super::robot::RobotLanes;
 use super::GroupTrial;
 use crate::model::random::{initial_heading, slot};
-use crate::model::record::StepRecord;
 use crate::model::{Model, Network, TrialKey};
 use earshot::{signal, BlockEarshot, BlockSenders, Broadcast};
 
@@ -152,22 +151,22 @@ impl GroupTrial for SwarmTrial<'_> {
         self.robots.blocks.iter().flat_map(sent).collect()
     }
 
-    /// In robot order, as `TrialLanes` records them; `sent` by place.
-    fn records(&self, sent: &[u32]) -> Vec<StepRecord> {
-        let n = self.robots.headings.len();
-        let mut records = vec![StepRecord::default(); n];
+    fn robots(&self) -> usize {
+        self.robots.headings.len()
+    }
+
+    /// In robot order, as `TrialLanes` records them, from the blocks'
+    /// lanes by place.
+    fn each_robot(&self, f: &mut dyn FnMut(usize, usize, &RobotLanes, usize)) {
+        let n = self.robots();
         let blocks = self.robots.blocks.iter().zip(&self.fixed.earshot.robots);
         for (b, (block, robots)) in blocks.enumerate() {
-            for (l, &r) in robots
-                .0
-                .iter()
-                .enumerate()
-                .filter(|&(_, &r)| (r as usize) < n)
-            {
-                records[r as usize] = block.record(l, sent[b * LANES + l]);
+            for (l, &r) in robots.0.iter().enumerate() {
+                if (r as usize) < n {
+                    f(r as usize, b * LANES + l, block, l);
+                }
             }
         }
-        records
     }
 
     /// F_e: the mean of the step terms over the second half.
