@@ -33,19 +33,25 @@ pub trait Evaluator: Send {
         key: TrialKey,
         each: &mut RecordSink,
     ) -> Result<()> {
-        self.record_steps(genotype, key, false, &mut |t, step| each(t, step.records))
+        let recording = Recording::default();
+        self.record_steps(genotype, key, recording, &mut |t, step| {
+            each(t, step.records)
+        })
+        .map(drop)
     }
 
-    /// `record_each`, and with `potentials` each robot's network after
-    /// the step as well (`RecordedStep::potentials`): what a player shows
-    /// of a robot's neurons, computed by the backend that ran the trial.
+    /// `record_each`, and what `recording` asks for besides: each robot's
+    /// network after every step (`RecordedStep::potentials`), what a
+    /// player shows of a robot's neurons, computed by the backend that ran
+    /// the trial; and the trial's F_e, returned, bit for bit what
+    /// `evaluate` gives for it (`None` unless asked for).
     fn record_steps(
         &mut self,
         genotype: &Genotype,
         key: TrialKey,
-        potentials: bool,
+        recording: Recording,
         each: &mut StepSink,
-    ) -> Result<()>;
+    ) -> Result<Option<f32>>;
 
     /// One trial step by step, kept whole: `steps × N` records, step-major
     /// (`check_records` counts them first).
@@ -78,6 +84,15 @@ pub trait Evaluator: Send {
 
 /// Where a recorded trial's steps go: step t's records, in step order.
 pub type RecordSink<'a> = dyn FnMut(u32, &[StepRecord]) -> Result<()> + 'a;
+
+/// What `record_steps` computes besides the records.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Recording {
+    /// Each robot's potentials after each step.
+    pub potentials: bool,
+    /// The trial's F_e.
+    pub fitness: bool,
+}
 
 /// Where `record_steps` hands each step, in step order.
 pub type StepSink<'a> = dyn FnMut(u32, RecordedStep<'_>) -> Result<()> + 'a;

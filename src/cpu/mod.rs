@@ -15,7 +15,9 @@ pub mod trial;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::evaluator::{check_fitness, Evaluator, RecordSink, RecordedStep, StepRecord, StepSink};
+use crate::evaluator::{
+    check_fitness, Evaluator, RecordSink, RecordedStep, Recording, StepRecord, StepSink,
+};
 use crate::model::{Genotype, Group, Model, Network, Shape, TrialKey};
 use lanes::{with_simd, F32s, Simd, LANES};
 use robot::RobotLanes;
@@ -160,9 +162,9 @@ impl Evaluator for CpuEvaluator {
         &mut self,
         genotype: &Genotype,
         key: TrialKey,
-        potentials: bool,
+        recording: Recording,
         each: &mut StepSink,
-    ) -> Result<()> {
+    ) -> Result<Option<f32>> {
         let network = self.model.decode(genotype)?;
         let mut trial: Box<dyn GroupTrial> = if self.mapping(1) == Mapping::Groups {
             Box::new(OnLanes(TrialLanes::new(
@@ -176,9 +178,12 @@ impl Evaluator for CpuEvaluator {
         let shape = self.model.shape;
         for t in 0..self.model.steps() {
             let sent = trial.sending();
-            // The fitness term is the caller's, from the records.
-            self.pool.install(|| trial.step_robots(t));
-            let potentials = match potentials {
+            // The fitness term only where asked for.
+            match recording.fitness {
+                true => self.pool.install(|| trial.step(t)),
+                false => self.pool.install(|| trial.step_robots(t)),
+            }
+            let potentials = match recording.potentials {
                 true => trial.potentials(shape),
                 false => vec![],
             };
@@ -191,7 +196,11 @@ impl Evaluator for CpuEvaluator {
                 },
             )?;
         }
-        Ok(())
+        let fitness = recording.fitness.then(|| trial.fitness());
+        match fitness {
+            Some(f) => Ok(Some(check_fitness(vec![f], &self.describe())?[0])),
+            None => Ok(None),
+        }
     }
 }
 

@@ -14,7 +14,7 @@ use super::layouts::{swarm_phases, Phase, ThreadLayout, CPU_DRIVE_GROUPS_ROBOTS}
 use super::shaders::trial_source;
 use super::{GpuContext, MAX_NARROW_ROBOTS, WORKGROUP};
 use crate::error::{Error, Result};
-use crate::evaluator::{check_fitness, Evaluator, RecordedStep, StepRecord, StepSink};
+use crate::evaluator::{check_fitness, Evaluator, RecordedStep, Recording, StepRecord, StepSink};
 use crate::model::params::MEASURE_FLOCK;
 use crate::model::{motion, Genotype, Group, Model, Network, TrialKey};
 
@@ -676,12 +676,15 @@ impl Evaluator for GpuEvaluator {
         &mut self,
         genotype: &Genotype,
         key: TrialKey,
-        potentials: bool,
+        recording: Recording,
         each: &mut StepSink,
-    ) -> Result<()> {
+    ) -> Result<Option<f32>> {
         let network = self.model.decode(genotype)?;
         let group = Group { genotype: 0, key };
-        self.run_pass(&[network], &[group], Some(each), potentials)
-            .map(drop)
+        let fitness = self.run_pass(&[network], &[group], Some(each), recording.potentials)?;
+        match recording.fitness {
+            true => Ok(Some(check_fitness(fitness, &self.describe())?[0])),
+            false => Ok(None),
+        }
     }
 }

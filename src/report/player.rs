@@ -16,7 +16,7 @@ use base64::Engine;
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::evaluator::{Evaluator, StepRecord};
+use crate::evaluator::{Evaluator, Recording, StepRecord};
 use crate::model::flocking::largest_cluster;
 use crate::model::genotype::Shape;
 use crate::model::metrics::{order, polarisation};
@@ -24,7 +24,6 @@ use crate::model::motion;
 use crate::model::params::SENSING_RANGE;
 use crate::model::random::initial_heading;
 use crate::model::sigmoid::sigmoid;
-use crate::model::Group;
 use crate::model::{Genotype, Model, TrialKey};
 
 /// About the most bytes of frames (3 per robot and frame, 11 under drive)
@@ -185,9 +184,6 @@ pub fn player(
             "step-by-step detail is kept for {DETAIL_SPREAD} robots spread over the swarm's area (outlined by a dashed ring)"
         ));
     }
-    // The evaluator's own F_e of this trial.
-    let group = Group { genotype: 0, key };
-    let fitness = evaluator.evaluate(std::slice::from_ref(genotype), &[group])?[0];
     let positions: Vec<f32> = model
         .geometry
         .positions
@@ -214,7 +210,7 @@ pub fn player(
         body_radius_m: model.config.arena.body_radius_m,
         stride: stride as u32,
         frames: frames as u32,
-        fitness,
+        fitness: kept.fitness,
         positions: b64(&positions),
         tracks,
         drive,
@@ -245,6 +241,8 @@ struct Kept {
     /// Step t's potentials of the detail robots (I + H + O each),
     /// step-major.
     potentials: Vec<f32>,
+    /// The trial's F_e, as the evaluator scores it.
+    fitness: f32,
 }
 
 impl Kept {
@@ -273,7 +271,11 @@ impl Kept {
         let mut at_frames = Vec::with_capacity(steps / stride * n);
         let mut detail = Vec::with_capacity(steps * detail_robots.len());
         let mut potentials = Vec::with_capacity(steps * detail_robots.len() * neurons);
-        evaluator.record_steps(genotype, key, true, &mut |t, step| {
+        let recording = Recording {
+            potentials: true,
+            fitness: true,
+        };
+        let fitness = evaluator.record_steps(genotype, key, recording, &mut |t, step| {
             if (t as usize + 1).is_multiple_of(stride) {
                 at_frames.extend_from_slice(step.records);
             }
@@ -289,6 +291,7 @@ impl Kept {
             at_frames,
             detail,
             potentials,
+            fitness: fitness.expect("asked for"),
         })
     }
 

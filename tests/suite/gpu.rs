@@ -789,16 +789,26 @@ fn a_trace_streamed_in_segments_is_the_whole_trace() {
                 "N = {robots}: GPU and CPU records differ"
             );
             // With the potentials a dispatch runs one step, and a segment
-            // of one chunk is one step's records and robot states.
+            // of one chunk is one step's records and robot states; the
+            // trial's F_e comes through the segments too.
             let with_potentials = |e: &mut dyn Evaluator| {
                 let (mut records, mut potentials) = (vec![], vec![]);
-                e.record_steps(&g, key, true, &mut |_, step| {
-                    records.extend_from_slice(step.records);
-                    potentials.extend(step.potentials.iter().map(|y| y.to_bits()));
-                    Ok(())
-                })
-                .unwrap();
-                (bits(&records).to_vec(), potentials)
+                let recording = gpu_align::evaluator::Recording {
+                    potentials: true,
+                    fitness: true,
+                };
+                let fitness = e
+                    .record_steps(&g, key, recording, &mut |_, step| {
+                        records.extend_from_slice(step.records);
+                        potentials.extend(step.potentials.iter().map(|y| y.to_bits()));
+                        Ok(())
+                    })
+                    .unwrap();
+                (
+                    bits(&records).to_vec(),
+                    potentials,
+                    fitness.unwrap().to_bits(),
+                )
             };
             let expected = with_potentials(&mut cpu);
             assert_eq!(expected.0, bits(&records), "N = {robots}");

@@ -6,7 +6,7 @@
 
 use gpu_align::config::{Config, FitnessMeasure, Layout, Message, Sensing};
 use gpu_align::cpu::CpuEvaluator;
-use gpu_align::evaluator::{groups_on_trials, Evaluator, StepRecord};
+use gpu_align::evaluator::{groups_on_trials, Evaluator, Recording, StepRecord};
 use gpu_align::gpu::{GpuEvaluator, GpuOptions, ThreadLayout};
 use gpu_align::{Genotype, Model, TrialKey};
 
@@ -27,18 +27,25 @@ fn keys() -> Vec<TrialKey> {
     (0..3).map(|trial| TrialKey { seed: 47, trial }).collect()
 }
 
-/// One trial's records, and the robots' potentials after each step as bits
-/// (`record_steps`).
-fn recorded(evaluator: &mut dyn Evaluator, genotype: &Genotype) -> (Vec<StepRecord>, Vec<u32>) {
+/// One trial's records, the robots' potentials after each step as bits
+/// and its F_e's (`record_steps`).
+fn recorded(
+    evaluator: &mut dyn Evaluator,
+    genotype: &Genotype,
+) -> (Vec<StepRecord>, Vec<u32>, u32) {
     let (mut records, mut potentials) = (vec![], vec![]);
-    evaluator
-        .record_steps(genotype, keys()[1], true, &mut |_, step| {
+    let recording = Recording {
+        potentials: true,
+        fitness: true,
+    };
+    let fitness = evaluator
+        .record_steps(genotype, keys()[1], recording, &mut |_, step| {
             records.extend_from_slice(step.records);
             potentials.extend(step.potentials.iter().map(|y| y.to_bits()));
             Ok(())
         })
         .unwrap();
-    (records, potentials)
+    (records, potentials, fitness.unwrap().to_bits())
 }
 
 /// F_e of the CPU path, after checking that every layout of `layouts`
@@ -49,7 +56,12 @@ fn agree(config: Config, layouts: &[ThreadLayout], what: &str) -> Vec<u32> {
     let genotypes = shaped_genotypes(model.shape, 5);
     let mut cpu = CpuEvaluator::new(model.clone(), Some(2)).unwrap();
     let expected = fitness(&mut cpu, &genotypes, &keys());
-    let (records, potentials) = recorded(&mut cpu, &genotypes[1]);
+    // Genotype 1 on key 1 is group 1·3 + 1 of `expected`.
+    let (records, potentials, recorded_fitness) = recorded(&mut cpu, &genotypes[1]);
+    assert_eq!(
+        recorded_fitness, expected[4],
+        "{what}: F_e of the recording"
+    );
     let neurons = model.shape.neurons();
     assert_eq!(potentials.len(), records.len() * neurons, "{what}");
     assert!(
@@ -69,7 +81,11 @@ fn agree(config: Config, layouts: &[ThreadLayout], what: &str) -> Vec<u32> {
             expected,
             "{what} on {layout:?}"
         );
-        let (got, got_potentials) = recorded(&mut gpu, &genotypes[1]);
+        let (got, got_potentials, got_fitness) = recorded(&mut gpu, &genotypes[1]);
+        assert_eq!(
+            got_fitness, expected[4],
+            "{what} on {layout:?}: F_e of the recording"
+        );
         assert!(got == records, "{what} on {layout:?}: the records differ");
         assert!(
             got_potentials == potentials,
