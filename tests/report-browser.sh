@@ -128,6 +128,20 @@ check run "$W/run/report.html" 3
 grep -q '"robots":4' "$W/run/report.html" || fail "run: the player is not the run's N = 4"
 check n1024 "$W/n1024.html" 2
 grep -q '"robots":1024' "$W/n1024.html" || fail "n1024: the player is not N = 1024"
+# Two robots picked in turn, then the window resized: the chart of the
+# first pick has left the page and must not be resized.
+python3 - "$W/run/report.html" "$W/repick.html" <<'PY'
+import sys
+page = open(sys.argv[1]).read()
+script = ('<script>addEventListener("load", () => setTimeout(() => {'
+          ' const p = window.gpuAlignReport.player; p.pick(0); p.pick(1);'
+          ' dispatchEvent(new Event("resize")); document.body.dataset.repicked = "1"; }, 200));</script>')
+open(sys.argv[2], "w").write(page.replace("</body>", script + "</body>"))
+PY
+browse "$W/repick.html" --dump-dom "$W/repick.log" > "$W/repick.dom"
+grep -q 'data-repicked="1"' "$W/repick.dom" || fail "repick: the picks did not run"
+grep -q 'data-errors="0"' "$W/repick.dom" ||
+    fail "repick: errors after a pick and a resize: $(grep -o 'This page hit an error[^<]*' "$W/repick.dom")"
 check study "$W/study/report.html" 2
 check scaling "$W/scaling/report.html" 4
 say "ok (screenshots in $SHOTS)"

@@ -153,6 +153,8 @@
   }
 
   window.addEventListener("resize", () => {
+    // A chart the page has let go (the robot panel's, on a new pick) goes.
+    state.charts = state.charts.filter((c) => c.div.isConnected);
     for (const c of state.charts) c.plot.setSize({ width: chartWidth(c.div), height: c.plot.height });
   });
 
