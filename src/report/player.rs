@@ -1,6 +1,6 @@
 //! The trial player's data: one trial of one genotype, frame by frame
 //! (headings, who emitted, who heard whom) and, for some robots, step by
-//! step (sensors, messages, wheel command and the 23 firing rates).
+//! step (sensors, messages, wheel command and the I + H + O neurons' firing rates).
 //!
 //! Frame k is the group after step k·stride (frame 0: θ(0), before any
 //! step). The bulky arrays travel as base64 of little-endian typed arrays,
