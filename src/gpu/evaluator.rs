@@ -360,8 +360,6 @@ impl GpuEvaluator {
             .collect();
         let chunk_bytes = self.chunk_bytes(&layout, groups, &segment, recording);
         let batch = self.batch.as_ref().expect("ensured above");
-        let state_words = robot_state_bytes(self.model.shape) as usize / 4;
-        let neurons = self.model.shape.neurons();
         let mut sums = vec![];
         for first_chunk in (0..layout.chunks).step_by(segment.chunks as usize) {
             let end_chunk = (first_chunk + segment.chunks).min(layout.chunks);
@@ -397,34 +395,8 @@ impl GpuEvaluator {
             let (s, done) = bytes.split_at(groups as usize * 4);
             self.check_steps_done(&bytemuck::pod_collect_to_vec(done), end_step, &layout)?;
             if let Some(sink) = records.as_mut() {
-                let bytes = recorded * size_of::<StepRecord>() as u64;
-                let got: Vec<StepRecord> =
-                    bytemuck::pod_collect_to_vec(&self.ctx.read(&batch.records_readback, bytes)?);
-                // Each robot's state begins with its I + H + O potentials.
-                let states: Vec<f32> = match (&batch.states_readback, potentials) {
-                    (Some(states), true) => bytemuck::pod_collect_to_vec(
-                        &self.ctx.read(states, recorded * 4 * state_words as u64)?,
-                    ),
-                    _ => vec![],
-                };
-                let mut step_potentials = vec![];
-                for (i, step) in got.chunks(step_records as usize).enumerate() {
-                    if potentials {
-                        let at = i * step_records as usize * state_words;
-                        let step_states = &states[at..at + step_records as usize * state_words];
-                        step_potentials.clear();
-                        step_potentials.extend(
-                            step_states
-                                .chunks(state_words)
-                                .flat_map(|robot| &robot[..neurons]),
-                        );
-                    }
-                    let step = RecordedStep {
-                        records: step,
-                        potentials: &step_potentials,
-                    };
-                    sink(first_step + i as u32, step)?;
-                }
+                let steps = first_step..end_step;
+                self.hand_on(batch, steps, step_records, potentials, &mut **sink)?;
             }
             sums = bytemuck::pod_collect_to_vec::<u8, f32>(s);
         }
@@ -436,6 +408,46 @@ impl GpuEvaluator {
             None => None,
         };
         Ok(self.finish_fitness(sums, moves))
+    }
+
+    /// A segment's steps, read back, handed to `sink` in step order: each
+    /// step's `step_records` records and, with `potentials`, the first
+    /// I + H + O words of each robot's state.
+    fn hand_on(
+        &self,
+        batch: &BatchBuffers,
+        steps: std::ops::Range<u32>,
+        step_records: u64,
+        potentials: bool,
+        sink: &mut StepSink,
+    ) -> Result<()> {
+        let recorded = steps.len() as u64 * step_records;
+        let bytes = recorded * size_of::<StepRecord>() as u64;
+        let records: Vec<StepRecord> =
+            bytemuck::pod_collect_to_vec(&self.ctx.read(&batch.records_readback, bytes)?);
+        let state_bytes = robot_state_bytes(self.model.shape);
+        let states: Vec<f32> = match (&batch.states_readback, potentials) {
+            (Some(states), true) => {
+                bytemuck::pod_collect_to_vec(&self.ctx.read(states, recorded * state_bytes)?)
+            }
+            _ => vec![],
+        };
+        let (words, neurons) = (state_bytes as usize / 4, self.model.shape.neurons());
+        let step_words = step_records as usize * words;
+        let mut step_potentials = vec![];
+        for (i, (t, step)) in steps.zip(records.chunks(step_records as usize)).enumerate() {
+            if let Some(step_states) = states.get(i * step_words..(i + 1) * step_words) {
+                step_potentials.clear();
+                let robots = step_states.chunks(words);
+                step_potentials.extend(robots.flat_map(|robot| &robot[..neurons]));
+            }
+            let step = RecordedStep {
+                records: step,
+                potentials: &step_potentials,
+            };
+            sink(t, step)?;
+        }
+        Ok(())
     }
 
     /// How many chunks a segment of a pass runs: all of them, or (when
