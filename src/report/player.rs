@@ -258,9 +258,13 @@ impl Kept {
         let (n, steps) = (model.params.robots as usize, model.steps() as usize);
         let neurons = model.shape.neurons();
         let record = std::mem::size_of::<StepRecord>();
-        let per_step = n / stride * record + detail_robots.len() * (record + 4 * neurons);
+        // A frame's records every stride steps, a detail robot's record
+        // and potentials every step.
+        let detail_bytes = detail_robots.len() * (record + 4 * neurons);
+        let kept = steps / stride * n * record + steps * detail_bytes;
+        let per_step = (n * record).div_ceil(stride) + detail_bytes;
         crate::memory::check(
-            (steps * per_step) as u64,
+            kept as u64,
             &format!(
                 "the player's records ({} frames of {n} robots, {steps} steps of {} with their potentials)",
                 steps / stride,
