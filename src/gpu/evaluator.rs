@@ -60,6 +60,13 @@ pub struct GpuEvaluator {
     record_segment_bytes: u64,
 }
 
+/// Where a pass hands on its steps: every step's records to `sink`, and
+/// with `potentials` the networks' potentials beside them.
+struct Tap<'s, 'f> {
+    sink: &'s mut StepSink<'f>,
+    potentials: bool,
+}
+
 /// The chunks a segment of a pass runs, and the steps they cover.
 struct Segment {
     chunks: u32,
@@ -318,19 +325,20 @@ impl GpuEvaluator {
         Ok(())
     }
 
-    /// Runs whole trials of `part`, F_e per group. With `records`, every
-    /// step's records (the groups' robots, group-major) are handed to it in
-    /// step order, a segment of chunks at a time: the device holds one
-    /// segment's records, at most `RECORD_SEGMENT_BYTES` where a chunk fits.
-    /// With `potentials` too, a dispatch runs one step and the robots'
-    /// states are copied out after each.
+    /// Runs whole trials of `part`, F_e per group. With a `tap`, every
+    /// step's records (the groups' robots, group-major) are handed to its
+    /// sink in step order, a segment of chunks at a time: the device holds
+    /// one segment's records, at most `RECORD_SEGMENT_BYTES` where a chunk
+    /// fits. Where the tap asks for potentials, a dispatch runs one step and
+    /// the robots' states are copied out after each.
     fn run_pass(
         &mut self,
         networks: &[Network],
         part: &[Group],
-        mut records: Option<&mut StepSink>,
-        potentials: bool,
+        mut tap: Option<Tap<'_, '_>>,
     ) -> Result<Vec<f32>> {
+        let recording = tap.is_some();
+        let potentials = tap.as_ref().is_some_and(|t| t.potentials);
         let groups = part.len() as u64;
         let mut layout = self.dispatch_plan(groups);
         let steps = self.model.steps();
@@ -338,7 +346,6 @@ impl GpuEvaluator {
             layout = layout.one_step_chunks(steps);
         }
         let step_records = groups * self.model.params.robots as u64;
-        let recording = records.is_some();
         let segment = self.segment(&layout, step_records, recording, potentials);
         let held = |on: bool| match on {
             true => segment.steps as u64 * step_records,
@@ -349,7 +356,7 @@ impl GpuEvaluator {
             networks: networks.len() as u64,
             chunks: layout.chunks as u64,
             records: held(recording).max(1),
-            states: held(recording && potentials),
+            states: held(potentials),
         })?;
         let specs: Vec<GroupSpec> = part
             .iter()
@@ -371,7 +378,7 @@ impl GpuEvaluator {
                 if first_chunk == 0 {
                     self.upload(&mut encoder, batch, networks, &specs, &chunk_bytes, groups);
                 }
-                match (&batch.states_readback, recording && potentials) {
+                match (&batch.states_readback, potentials) {
                     (Some(states), true) => {
                         let bytes = step_records * robot_state_bytes(self.model.shape);
                         for c in first_chunk..end_chunk {
@@ -394,9 +401,9 @@ impl GpuEvaluator {
             let bytes = self.ctx.read(&batch.fitness_readback, groups * 8)?;
             let (s, done) = bytes.split_at(groups as usize * 4);
             self.check_steps_done(&bytemuck::pod_collect_to_vec(done), end_step, &layout)?;
-            if let Some(sink) = records.as_mut() {
+            if let Some(tap) = tap.as_mut() {
                 let steps = first_step..end_step;
-                self.hand_on(batch, steps, step_records, potentials, &mut **sink)?;
+                self.hand_on(batch, steps, step_records, potentials, &mut *tap.sink)?;
             }
             sums = bytemuck::pod_collect_to_vec::<u8, f32>(s);
         }
@@ -679,7 +686,7 @@ impl Evaluator for GpuEvaluator {
         let per_pass = self.max_groups_per_pass() as usize;
         let mut fitness = Vec::with_capacity(groups.len());
         for part in groups.chunks(per_pass) {
-            fitness.extend(self.run_pass(&networks, part, None, false)?);
+            fitness.extend(self.run_pass(&networks, part, None)?);
         }
         check_fitness(fitness, &self.describe())
     }
@@ -693,7 +700,11 @@ impl Evaluator for GpuEvaluator {
     ) -> Result<Option<f32>> {
         let network = self.model.decode(genotype)?;
         let group = Group { genotype: 0, key };
-        let fitness = self.run_pass(&[network], &[group], Some(each), recording.potentials)?;
+        let tap = Tap {
+            sink: each,
+            potentials: recording.potentials,
+        };
+        let fitness = self.run_pass(&[network], &[group], Some(tap))?;
         match recording.fitness {
             true => Ok(Some(check_fitness(fitness, &self.describe())?[0])),
             false => Ok(None),
