@@ -1,11 +1,13 @@
 """FLOCKING.md's tables of the senses studies' picks post-evaluated
-(post-n16.sh, post-n64.sh): the mean F_e over the seeds' picks ± its
+(post-n16.sh, post-n64.sh, post-network-n16.sh): the mean F_e over the seeds' picks ± its
 standard error, and each pick's, per layout and N. Usage: post-table.py
 DIR [LAYOUT:N ...], DIR holding CONDITION-seedS/scaling.csv (or
 post-CONDITION-seedS.csv); the cells default to grid and disc at 64 and
 256."""
 import csv
 import glob
+import os
+import re
 import statistics as st
 import sys
 
@@ -14,7 +16,13 @@ cells = [tuple(c.split(":")) for c in sys.argv[2:]] or [
     ("grid", "64"), ("grid", "256"), ("disc", "64"), ("disc", "256")]
 print("| condition | " + " | ".join(f"{l} {n}" for l, n in cells) + " |")
 print("|---" * (len(cells) + 1) + "|")
-for c in ["v6", "range", "proximity", "both", "both-speed"]:
+# The conditions DIR holds, in the studies' order, then any other.
+order = ["start", "v6", "range", "proximity", "both", "both-speed", "v6-from-pick", "both-from-pick"]
+held = {re.sub(r"-seed\d+$", "", os.path.basename(os.path.dirname(f)))
+        for f in glob.glob(f"{root}/*-seed*/scaling.csv")}
+held |= {re.sub(r"^post-|-seed\d+\.csv$", "", os.path.basename(f))
+         for f in glob.glob(f"{root}/post-*-seed*.csv")}
+for c in [c for c in order if c in held] + sorted(held - set(order)):
     files = sorted(glob.glob(f"{root}/{c}-seed*/scaling.csv") + glob.glob(f"{root}/post-{c}-seed*.csv"))
     scores = {}
     for f in files:
