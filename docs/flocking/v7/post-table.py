@@ -16,16 +16,16 @@ cells = [tuple(c.split(":")) for c in sys.argv[2:]] or [
     ("grid", "64"), ("grid", "256"), ("disc", "64"), ("disc", "256")]
 print("| condition | " + " | ".join(f"{l} {n}" for l, n in cells) + " |")
 print("|---" * (len(cells) + 1) + "|")
-# The conditions DIR holds, in the studies' order, then any other.
+# Each file's condition is its name (or its directory's) less "post-" and
+# "-seedS"; the conditions in the studies' order, then any other.
+files = {}
+for f in sorted(glob.glob(f"{root}/*-seed*/scaling.csv") + glob.glob(f"{root}/post-*-seed*.csv")):
+    name = os.path.basename(os.path.dirname(f)) if f.endswith("/scaling.csv") else os.path.basename(f)
+    files.setdefault(re.sub(r"^post-|-seed\d+(\.csv)?$", "", name), []).append(f)
 order = ["start", "v6", "range", "proximity", "both", "both-speed", "v6-from-pick", "both-from-pick"]
-held = {re.sub(r"-seed\d+$", "", os.path.basename(os.path.dirname(f)))
-        for f in glob.glob(f"{root}/*-seed*/scaling.csv")}
-held |= {re.sub(r"^post-|-seed\d+\.csv$", "", os.path.basename(f))
-         for f in glob.glob(f"{root}/post-*-seed*.csv")}
-for c in [c for c in order if c in held] + sorted(held - set(order)):
-    files = sorted(glob.glob(f"{root}/{c}-seed*/scaling.csv") + glob.glob(f"{root}/post-{c}-seed*.csv"))
+for c in [c for c in order if c in files] + sorted(set(files) - set(order)):
     scores = {}
-    for f in files:
+    for f in files[c]:
         for r in csv.DictReader(open(f)):
             scores.setdefault((r["layout"], r["robots"]), []).append(float(r["mean_f"]))
     row = []
