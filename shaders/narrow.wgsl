@@ -238,6 +238,7 @@ fn drive_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id)
                 records[at].y = group[i].y;
             }
         }
+        let travels = PARAMS.fitness_measure == MEASURE_FLOCK || PARAMS.fitness_measure == MEASURE_FLOCK_CLUSTER;
         if (t >= half) {
             if (PARAMS.fitness_measure == MEASURE_FLOCK) {
                 var count = 0u;
@@ -251,18 +252,26 @@ fn drive_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id)
                     count += u32(found);
                 }
                 fitness_sum += f32(count) / f32(ROBOTS);
+            } else if (PARAMS.fitness_measure == MEASURE_FLOCK_CLUSTER) {
+                if ((t + 1u) % CLUSTER_EVERY == 0u) {
+                    fitness_sum += f32(largest_component(&group)) / f32(ROBOTS);
+                }
             } else {
                 fitness_sum += alignment_term(&headings);
             }
         }
-        if (t + 1u == chunk.steps && PARAMS.fitness_measure == MEASURE_FLOCK) {
+        if (t + 1u == chunk.steps && travels) {
             var dx = 0.0;
             var dy = 0.0;
             for (var i = 0u; i < ROBOTS; i++) {
                 dx += group[i].x - group[i].half_x;
                 dy += group[i].y - group[i].half_y;
             }
-            fitness_sum = travel(dx, dy) * (fitness_sum / f32(half));
+            var terms = half;
+            if (PARAMS.fitness_measure == MEASURE_FLOCK_CLUSTER) {
+                terms = chunk.steps / CLUSTER_EVERY - half / CLUSTER_EVERY;
+            }
+            fitness_sum = travel(dx, dy) * (fitness_sum / f32(terms));
         }
     }
 
@@ -270,6 +279,44 @@ fn drive_groups(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id)
         leave_robot(g, r, group[r]);
     }
     end_dispatch(g, fitness_sum, t - chunk.first_step, true);
+}
+
+// C's numerator under flock-cluster: the robots of the largest connected
+// component of "centres within range_m" on the group's centres, grown
+// from the lowest robot left as bit sets (N ≤ 32). Twin:
+// src/model/motion.rs `largest_cluster`.
+fn largest_component(group: ptr<function, array<Robot, ROBOTS>>) -> u32 {
+    var near: array<u32, ROBOTS>;
+    for (var i = 0u; i < ROBOTS; i++) {
+        let me = vec2<f32>((*group)[i].x, (*group)[i].y);
+        var bits = 0u;
+        for (var j = 0u; j < ROBOTS; j++) {
+            if (j != i && distance2(me, vec2<f32>((*group)[j].x, (*group)[j].y)) < PARAMS.range2_m2) {
+                bits |= 1u << j;
+            }
+        }
+        near[i] = bits;
+    }
+    var left = 0xFFFFFFFFu >> (32u - ROBOTS);
+    var largest = 0u;
+    while (left != 0u) {
+        var component = left & (~left + 1u);
+        loop {
+            var grown = component;
+            for (var i = 0u; i < ROBOTS; i++) {
+                if ((component & (1u << i)) != 0u) {
+                    grown |= near[i];
+                }
+            }
+            if (grown == component) {
+                break;
+            }
+            component = grown;
+        }
+        largest = max(largest, countOneBits(component));
+        left &= ~component;
+    }
+    return largest;
 }
 
 // SPEC §10's channel for receiver r of a group whose robots send

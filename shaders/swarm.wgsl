@@ -178,8 +178,8 @@ fn add_term(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg:
     }
     let base = g * ROBOTS;
     var term: f32;
-    if (PARAMS.fitness_measure == MEASURE_FLOCK) {
-        // K(t + 1) from swarm_drive.wgsl's count.
+    if (PARAMS.fitness_measure == MEASURE_FLOCK || PARAMS.fitness_measure == MEASURE_FLOCK_CLUSTER) {
+        // K(t + 1) from swarm_drive.wgsl's count, or C(t + 1)'s numerator.
         term = f32(atomicExchange(&spreads[g], 0u)) / f32(ROBOTS);
     } else if (PARAMS.fitness_measure == MEASURE_ORDER) {
         var sum = vec2<f32>(0.0, 0.0);

@@ -7,7 +7,8 @@
 // those of src/model/motion.rs `Cells` whatever order the atomics took.
 // Then `act_drive` (channel, network, proposal) and `settle_drive`
 // (collisions, the move) read only the robots of the 3 × 3 cells; in the
-// second half under flock `count_not_alone` counts K's robots, and after
+// second half under flock `count_not_alone` counts K's robots (under
+// flock-cluster `largest_cluster` finds C's on every fifth step), and after
 // the last step `travel_rows` leaves each robot's move over the second
 // half, which the host folds in index order into Φ.
 // Twin: src/cpu/swarm/drive.rs.
@@ -19,6 +20,9 @@
 @group(0) @binding(14) var<storage, read_write> cell_counts: array<atomic<u32>>;
 // Per group BUCKETS + 1 + N: each bucket's start, then the members.
 @group(0) @binding(15) var<storage, read_write> cell_lists: array<u32>;
+// Under flock-cluster, per group 2N: each robot's label (2gN + r), then
+// each label's robots (2gN + N + r).
+@group(0) @binding(16) var<storage, read_write> clusters: array<atomic<u32>>;
 
 fn centre_at(g: u32, r: u32) -> vec2<f32> {
     return places[2u * g * ROBOTS + r];
@@ -344,6 +348,90 @@ fn count_not_alone(@builtin(local_invocation_index) li: u32, @builtin(workgroup_
     }
     if (found) {
         atomicAdd(&spreads[g], 1u);
+    }
+}
+
+var<workgroup> cluster_changed: atomic<u32>;
+var<workgroup> cluster_more: u32;
+var<workgroup> cluster_largest: atomic<u32>;
+
+// The label of robot r, and its label's: r's component holds both.
+fn label_of(labels: u32, r: u32) -> u32 {
+    let l = atomicLoad(&clusters[labels + r]);
+    return min(l, atomicLoad(&clusters[labels + l]));
+}
+
+// C's numerator at t + 1 under flock-cluster, one workgroup per group:
+// the robots of the largest connected component of "centres within
+// range_m" (p(t + 1), the neighbours from the cells binned on p(t) as in
+// `count_not_alone`), left in `spreads` for `add_term`. Every robot's label
+// starts as its index and each round lowers it to the least label of
+// itself, its neighbours and their labels' labels; a robot's label is
+// written by its own invocation only, and only ever to a robot of its
+// component. A round that lowers none leaves every pair within range one
+// label, each component the index of its lowest robot; then each robot
+// counts itself into its label. The partition, so C, is that of
+// src/model/motion.rs `largest_cluster` whatever order the rounds take.
+@compute @workgroup_size(WORKGROUP)
+fn largest_cluster(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec3<u32>) {
+    let g = wg.y;
+    if (g >= chunk.groups) {
+        return;
+    }
+    let base = g * ROBOTS;
+    let labels = 2u * g * ROBOTS;
+    let sizes = labels + ROBOTS;
+    for (var r = li; r < ROBOTS; r += WORKGROUP) {
+        atomicStore(&clusters[labels + r], r);
+        atomicStore(&clusters[sizes + r], 0u);
+    }
+    if (li == 0u) {
+        atomicStore(&cluster_largest, 0u);
+    }
+    // A label falls at least once a round until the last: at most N rounds.
+    for (var round = 0u; round <= ROBOTS; round++) {
+        if (li == 0u) {
+            atomicStore(&cluster_changed, 0u);
+        }
+        storageBarrier();
+        workgroupBarrier();
+        for (var r = li; r < ROBOTS; r += WORKGROUP) {
+            let mine = atomicLoad(&clusters[labels + r]);
+            var least = label_of(labels, r);
+            let me = vec2<f32>(robots[base + r].x, robots[base + r].y);
+            let a = around(centre_at(g, r));
+            for (var i = 0u; i < a.count; i++) {
+                let end = bucket_start(g, a.buckets[i] + 1u);
+                for (var k = bucket_start(g, a.buckets[i]); k < end; k++) {
+                    let j = member(g, k);
+                    let other = vec2<f32>(robots[base + j].x, robots[base + j].y);
+                    if (j != r && distance2(me, other) < PARAMS.range2_m2) {
+                        least = min(least, label_of(labels, j));
+                    }
+                }
+            }
+            if (least < mine) {
+                atomicStore(&clusters[labels + r], least);
+                atomicStore(&cluster_changed, 1u);
+            }
+        }
+        storageBarrier();
+        workgroupBarrier();
+        if (li == 0u) {
+            cluster_more = atomicLoad(&cluster_changed);
+        }
+        if (workgroupUniformLoad(&cluster_more) == 0u) {
+            break;
+        }
+    }
+    for (var r = li; r < ROBOTS; r += WORKGROUP) {
+        let label = atomicLoad(&clusters[labels + r]);
+        let size = atomicAdd(&clusters[sizes + label], 1u) + 1u;
+        atomicMax(&cluster_largest, size);
+    }
+    workgroupBarrier();
+    if (li == 0u) {
+        atomicStore(&spreads[g], atomicLoad(&cluster_largest));
     }
 }
 

@@ -337,6 +337,21 @@ pub enum FitnessMeasure {
     /// half, the group's net travel times the share of robots not alone
     /// (SPEC §10; `pairs` unused).
     Flock,
+    /// Under `arena.motion = drive`: Φ × the mean of C, the largest
+    /// cluster's share, on every fifth step's centres of the second half
+    /// (`crate::model::motion::CLUSTER_EVERY`). Unlike K it sees a flock
+    /// that sheds pairs and threes (docs/FLOCKING.md, issue 48 part 2;
+    /// an addition of this program's, not in SPEC §10).
+    #[serde(alias = "flock_cluster")]
+    #[value(alias = "flock_cluster")]
+    FlockCluster,
+}
+
+impl FitnessMeasure {
+    /// Whether F_e is Φ times a share of robots, so that robots must drive.
+    pub fn travels(self) -> bool {
+        matches!(self, FitnessMeasure::Flock | FitnessMeasure::FlockCluster)
+    }
 }
 
 /// SPEC §8: the generational genetic algorithm on the host.
@@ -704,15 +719,29 @@ impl Arena {
         let drives = self.motion == Motion::Drive;
         // V = f32(f · v_max · dt), a step's forward move (SPEC §10).
         let step_m = (self.forward_speed * self.max_wheel_speed_m_s * self.dt_s) as f32;
-        if fitness.measure == FitnessMeasure::Flock && !(drives && step_m > 0.0) {
+        if fitness.measure.travels() && !(drives && step_m > 0.0) {
             return Err(Error::config(
                 "fitness.measure",
                 format!(
-                    "flock needs robots that move: arena.motion = drive and a forward move \
+                    "{} needs robots that move: arena.motion = drive and a forward move \
                      V = f32(arena.forward_speed · arena.max_wheel_speed_m_s · arena.dt_s) > 0, \
                      got motion {} and V = {}",
+                    value_name(&fitness.measure),
                     self.motion.name(),
                     step_m
+                ),
+            ));
+        }
+        if fitness.measure == FitnessMeasure::FlockCluster
+            && crate::model::motion::cluster_samples(self.steps) == 0
+        {
+            return Err(Error::config(
+                "fitness.measure",
+                format!(
+                    "flock-cluster takes C on every {}th step of the second half, and \
+                     arena.steps = {} has none: at least 6 steps",
+                    crate::model::motion::CLUSTER_EVERY,
+                    self.steps
                 ),
             ));
         }

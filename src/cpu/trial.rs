@@ -10,7 +10,7 @@ use super::lanes::{F32s, Mask, U32s, LANES};
 use super::random::{robot_draw, KeyLanes};
 use super::robot::RobotLanes;
 use crate::model::motion::{self, Point};
-use crate::model::params::{MEASURE_FLOCK, MOTION_DRIVE};
+use crate::model::params::{MEASURE_FLOCK, MEASURE_FLOCK_CLUSTER, MOTION_DRIVE};
 use crate::model::random::{initial_heading, slot};
 use crate::model::{Geometry, Model, Network, Params, TrialKey};
 
@@ -161,13 +161,25 @@ impl<'m> TrialLanes<'m> {
             self.half = Some(self.centres());
         }
         if t >= self.steps / 2 {
-            let term = if self.params.fitness_measure == MEASURE_FLOCK {
-                self.not_alone()
-            } else {
-                alignment_term(self.params, self.geometry, &self.robots)
+            let term = match self.params.fitness_measure {
+                MEASURE_FLOCK => Some(self.not_alone()),
+                MEASURE_FLOCK_CLUSTER => {
+                    motion::cluster_step(self.steps, t).then(|| self.largest_cluster())
+                }
+                _ => Some(alignment_term(self.params, self.geometry, &self.robots)),
             };
-            self.fitness_sum = self.fitness_sum + term;
+            if let Some(term) = term {
+                self.fitness_sum = self.fitness_sum + term;
+            }
         }
+    }
+
+    /// C of each lane on the current centres.
+    fn largest_cluster(&self) -> F32s {
+        let centres = self.centres();
+        F32s(std::array::from_fn(|l| {
+            motion::largest_cluster(self.params, &centres[l])
+        }))
     }
 
     /// K of each lane on the current centres.
@@ -202,16 +214,17 @@ impl<'m> TrialLanes<'m> {
     }
 
     /// F_e of each lane: the mean of the step terms over the second half;
-    /// under `measure = flock`, times Φ.
+    /// under `measure = flock` and `flock-cluster`, times Φ.
     pub fn fitness(&self) -> F32s {
-        if self.params.fitness_measure == MEASURE_FLOCK {
+        let terms = motion::fitness_terms(self.params, self.steps);
+        if self.params.travels() {
             let (half, end) = (self.half.as_ref().expect("the trial ran"), self.centres());
             return F32s(std::array::from_fn(|l| {
                 let travel = motion::travel(self.params, self.steps, &half[l], &end[l]);
-                motion::flock(travel, self.fitness_sum.0[l], self.steps)
+                motion::flock(travel, self.fitness_sum.0[l], terms)
             }));
         }
-        self.fitness_sum / (self.steps / 2) as f32
+        self.fitness_sum / terms as f32
     }
 }
 

@@ -154,8 +154,8 @@ pub fn trace_each(
         let p = polarisation(&headings);
         centres.clear();
         centres.extend(step.iter().map(StepRecord::centre));
-        if t >= steps / 2 {
-            fitness_sum += model.fitness_term(&headings, &centres);
+        if let Some(term) = model.fitness_term(t, &headings, &centres) {
+            fitness_sum += term;
         }
         if t + 1 == steps / 2 {
             half.clone_from(&centres);

@@ -78,8 +78,11 @@ pub(super) struct BatchShape {
     pub swarm: bool,
     /// Under drive on the swarm layout, the neighbour cells' buckets.
     pub cell_buckets: Option<u64>,
-    /// Under flock the host reads the swarm layout's rows for Φ.
+    /// Under flock and flock-cluster the host reads the swarm layout's
+    /// rows for Φ.
     pub flock: bool,
+    /// Under flock-cluster on the swarm layout, the cells' labels.
+    pub clusters: bool,
 }
 
 use wgpu::BufferUsages as U;
@@ -104,8 +107,15 @@ impl SwarmBuffers {
 }
 
 impl CellBuffers {
-    fn new(device: &wgpu::Device, groups: u64, n: u64, buckets: u64) -> CellBuffers {
+    fn new(
+        device: &wgpu::Device,
+        groups: u64,
+        n: u64,
+        buckets: u64,
+        clusters: bool,
+    ) -> CellBuffers {
         CellBuffers {
+            clusters: clusters.then(|| buffer(device, "clusters", groups * n * 8, U::STORAGE)),
             places: buffer(device, "places", groups * n * 16, U::STORAGE),
             counts: buffer(
                 device,
@@ -157,7 +167,7 @@ impl BatchBuffers {
             let swarm = shape.swarm.then(|| SwarmBuffers::new(device, groups, n));
             let cells = shape
                 .cell_buckets
-                .map(|b| CellBuffers::new(device, groups, n, b));
+                .map(|b| CellBuffers::new(device, groups, n, b, shape.clusters));
             let moves_readback = (swarm.is_some() && shape.flock)
                 .then(|| per_group("moves readback", n * 8, U::MAP_READ | U::COPY_DST));
             let chunks = buffer(

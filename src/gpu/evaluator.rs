@@ -15,7 +15,7 @@ use super::shaders::trial_source;
 use super::{GpuContext, MAX_NARROW_ROBOTS, WORKGROUP};
 use crate::error::{Error, Result};
 use crate::evaluator::{check_fitness, Evaluator, RecordedStep, Recording, StepRecord, StepSink};
-use crate::model::params::MEASURE_FLOCK;
+use crate::model::params::MEASURE_FLOCK_CLUSTER;
 use crate::model::{motion, Genotype, Group, Model, Network, TrialKey};
 
 /// Robot-steps one dispatch may run: ~1 ms on a large discrete GPU, well
@@ -236,12 +236,15 @@ impl GpuEvaluator {
             Some(b) => (16 * n, 4 * (b + 1 + n)),
             None => (0, 0),
         };
+        // Under flock-cluster, each robot's label and component size.
+        let cluster_bytes = if self.clusters() { 8 * n } else { 0 };
         [
             binding / (n * robot_state_bytes(self.model.shape)),
             binding / size_of::<GroupSpec>() as u64,
             binding / (n * row_bytes).max(1),
             binding / place_bytes.max(1),
             binding / cell_bytes.max(1),
+            binding / cluster_bytes.max(1),
             grid,
             self.pass_limit.unwrap_or(u64::MAX),
         ]
@@ -255,6 +258,12 @@ impl GpuEvaluator {
     fn cell_buckets(&self) -> Option<u64> {
         (self.layout == ThreadLayout::Swarm && self.model.drives())
             .then(|| crate::model::motion::buckets(self.model.params.robots) as u64)
+    }
+
+    /// Whether the swarm layout finds C on the device (`flock-cluster`,
+    /// shaders/swarm_drive.wgsl `largest_cluster`).
+    fn clusters(&self) -> bool {
+        self.cell_buckets().is_some() && self.model.params.fitness_measure == MEASURE_FLOCK_CLUSTER
     }
 
     fn pipeline(&self, entry: &str) -> &wgpu::ComputePipeline {
@@ -280,12 +289,8 @@ impl GpuEvaluator {
         let workgroups = groups.div_ceil(per_workgroup as u64);
         let dim = self.ctx.limits().max_compute_workgroups_per_dimension as u64;
         let x = workgroups.min(dim);
-        let budget = (ROBOT_STEPS_PER_DISPATCH / (groups * n as u64)).min(
-            LOOPS_PER_DISPATCH
-                / self
-                    .layout
-                    .loops_per_step(n, self.kernel.checked, self.model.drives()),
-        );
+        let budget = (ROBOT_STEPS_PER_DISPATCH / (groups * n as u64))
+            .min(LOOPS_PER_DISPATCH / self.layout.loops_per_step(&self.model, self.kernel.checked));
         let per_chunk = self
             .steps_per_dispatch
             .map_or(budget, u64::from)
@@ -317,7 +322,8 @@ impl GpuEvaluator {
             chunk_stride: self.chunk_stride(),
             swarm: self.layout == ThreadLayout::Swarm,
             cell_buckets: self.cell_buckets(),
-            flock: self.model.params.fitness_measure == MEASURE_FLOCK,
+            flock: self.model.params.travels(),
+            clusters: self.clusters(),
         };
         // The old buffers go before the new ones are allocated.
         self.batch = None;
@@ -572,14 +578,14 @@ impl GpuEvaluator {
             return sums
                 .iter()
                 .zip(moves.chunks(n))
-                .map(|(&k_sum, group)| {
+                .map(|(&term_sum, group)| {
                     let travel =
                         motion::travel_of_moves(params, steps, group.iter().map(|m| (m[0], m[1])));
-                    motion::flock(travel, k_sum, steps)
+                    motion::flock(travel, term_sum, motion::fitness_terms(params, steps))
                 })
                 .collect();
         }
-        if params.fitness_measure == MEASURE_FLOCK {
+        if params.travels() {
             return sums;
         }
         let half = (steps / 2) as f32;

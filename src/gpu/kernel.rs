@@ -9,6 +9,7 @@ use wgpu::util::DeviceExt;
 use super::buffers::Chunk;
 use super::{GpuContext, ThreadLayout, MAX_NARROW_ROBOTS};
 use crate::error::{Error, Result};
+use crate::model::params::MEASURE_FLOCK_CLUSTER;
 use crate::model::Model;
 
 pub struct Kernel {
@@ -35,7 +36,8 @@ pub struct BatchBindings<'a> {
     pub steps_done: &'a wgpu::Buffer,
     /// The swarm layout's buffers (bindings 9–11).
     pub swarm: Option<&'a SwarmBuffers>,
-    /// Under drive, its neighbour cells (bindings 13–15).
+    /// Under drive, its neighbour cells (bindings 13–15, and 16 under
+    /// flock-cluster).
     pub cells: Option<&'a CellBuffers>,
 }
 
@@ -59,6 +61,9 @@ pub struct CellBuffers {
     pub counts: wgpu::Buffer,
     /// The buckets' starts, then the robots bucket by bucket.
     pub lists: wgpu::Buffer,
+    /// Under flock-cluster, each robot's label and each label's robots
+    /// (binding 16, `largest_cluster`).
+    pub clusters: Option<wgpu::Buffer>,
 }
 
 pub(crate) fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
@@ -168,6 +173,9 @@ impl Kernel {
             entries.push(storage(centres_binding(swarm), true));
             if swarm && model.drives() {
                 entries.extend((13..=15).map(|b| storage(b, false)));
+                if model.params.fitness_measure == MEASURE_FLOCK_CLUSTER {
+                    entries.push(storage(16, false));
+                }
             }
             let centres: Vec<[f32; 2]> = model.start_centres().iter().map(|p| [p.x, p.y]).collect();
             let centres = init("centres", bytemuck::cast_slice(&centres));
@@ -288,6 +296,7 @@ impl Kernel {
                 whole(14, &cells.counts),
                 whole(15, &cells.lists),
             ]);
+            entries.extend(cells.clusters.iter().map(|c| whole(16, c)));
         }
         ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trial"),

@@ -5,7 +5,7 @@
 
 use super::{GpuContext, MAX_NARROW_ROBOTS, WORKGROUP};
 use crate::config::{FitnessMeasure, FitnessPairs};
-use crate::model::params::MEASURE_FLOCK;
+use crate::model::params::{MEASURE_FLOCK, MEASURE_FLOCK_CLUSTER};
 use crate::model::Model;
 
 /// On lavapipe the groups layout's drive kernel runs 55 to 60 times the
@@ -108,11 +108,15 @@ impl ThreadLayout {
     /// of 7 per sender received, the CTRNN's ~200. The swarm layout's
     /// dispatches are one step each; its longest loop folds N shares
     /// (`add_term` under `mean` and `order`, checked in `with_options`).
-    pub(super) fn loops_per_step(self, robots: u32, checked: bool, drives: bool) -> u64 {
-        let n = robots as u64;
-        if drives && self == ThreadLayout::Groups {
-            // Every pair, its occluders and blockers: N³ at most, as if nothing unrolled.
-            return n * (200 + 12 * n + n * n);
+    pub(super) fn loops_per_step(self, model: &Model, checked: bool) -> u64 {
+        let n = model.params.robots as u64;
+        if model.drives() && self == ThreadLayout::Groups {
+            // Every pair, its occluders and blockers: N³ at most, as if
+            // nothing unrolled; under flock-cluster as much again, the
+            // components' growth (N rounds of N robots for each of up to
+            // N components) on every fifth step taken as on every step.
+            let clusters = model.params.fitness_measure == MEASURE_FLOCK_CLUSTER;
+            return n * (200 + 12 * n + n * n * (1 + clusters as u64));
         }
         match (self, checked) {
             (ThreadLayout::Swarm, _) => n,
@@ -142,6 +146,9 @@ pub(super) enum When {
     SecondHalf,
     /// After the last step (under flock: the moves for Φ).
     LastStep,
+    /// The second half's steps whose p(t + 1) is one of C's samples
+    /// (`crate::model::motion::cluster_step`, under flock-cluster).
+    ClusterSteps,
 }
 
 /// A phase's dispatch grid, from the pass's robots along x and groups along y.
@@ -149,7 +156,7 @@ pub(super) enum When {
 pub(super) enum Grid {
     /// An invocation per robot of every group.
     Robots,
-    /// One workgroup per group (the cells' prefix scan).
+    /// One workgroup per group (the cells' prefix scan, C's components).
     Groups,
     /// An invocation per neighbour-cell bucket of every group.
     Buckets,
@@ -175,8 +182,9 @@ pub(super) const SWARM_COLUMNS: u32 = 4096;
 /// The swarm layout's step t, in order (shaders/swarm.wgsl,
 /// swarm_drive.wgsl): emit and act (under drive: the cells binned, act,
 /// the collisions), then in the second half each robot's share of the
-/// term (under flock whether it is alone) and each group's fold; under
-/// flock after the last step the moves for Φ.
+/// term (under flock whether it is alone; under flock-cluster on every
+/// fifth step C's component sizes) and each group's fold; under both
+/// after the last step the moves for Φ.
 pub(super) fn swarm_phases(model: &Model) -> Vec<Phase> {
     let phase = |entry, when, grid| Phase { entry, when, grid };
     use Grid::*;
@@ -200,6 +208,12 @@ pub(super) fn swarm_phases(model: &Model) -> Vec<Phase> {
         phases.extend([
             phase("count_not_alone", SecondHalf, Robots),
             phase("add_term", SecondHalf, Fold),
+            phase("travel_rows", LastStep, Robots),
+        ]);
+    } else if model.params.fitness_measure == MEASURE_FLOCK_CLUSTER {
+        phases.extend([
+            phase("largest_cluster", ClusterSteps, Groups),
+            phase("add_term", ClusterSteps, Fold),
             phase("travel_rows", LastStep, Robots),
         ]);
     } else {
@@ -250,6 +264,7 @@ impl When {
             When::EveryStep => true,
             When::SecondHalf => t >= steps / 2,
             When::LastStep => t + 1 == steps,
+            When::ClusterSteps => crate::model::motion::cluster_step(steps, t),
         }
     }
 }

@@ -46,7 +46,8 @@ const FOLDED_GEOMETRY_ROBOTS: u32 = 8;
 
 /// The model as WGSL, ahead of the stage files: `Params` and its
 /// selectors from src/model/params.rs, this model's values, and its
-/// network's shape (INPUTS, INTERS, OUTPUTS: SPEC §11). N fixes
+/// network's shape (INPUTS, INTERS, OUTPUTS: SPEC §11), and how often
+/// flock-cluster takes C (CLUSTER_EVERY). N fixes
 /// every loop over a group's robots to a constant bound, so it unrolls and
 /// the per-robot arrays stay in registers; the parameters fold into the
 /// code instead of being loaded at every step. WORKGROUP is the
@@ -56,7 +57,8 @@ pub fn model_constants(model: &Model) -> String {
     let p = &model.params;
     format!(
         "// The model, written by src/gpu/shaders.rs.\n{}{}const PARAMS = {};\nconst ROBOTS: u32 = {}u;\nconst WORKGROUP: u32 = {}u;\n\
-         const INPUTS: u32 = {}u;\nconst INTERS: u32 = {}u;\nconst OUTPUTS: u32 = {}u;\n",
+         const INPUTS: u32 = {}u;\nconst INTERS: u32 = {}u;\nconst OUTPUTS: u32 = {}u;\n\
+         const CLUSTER_EVERY: u32 = {}u;\n",
         Params::wgsl_struct(),
         wgsl_constants(),
         p.wgsl_value(),
@@ -65,6 +67,7 @@ pub fn model_constants(model: &Model) -> String {
         model.shape.inputs,
         model.shape.inters,
         model.shape.outputs,
+        crate::model::motion::CLUSTER_EVERY,
     )
 }
 

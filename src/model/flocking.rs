@@ -4,7 +4,7 @@
 //! half, and the blocked moves per robot-second; when a trial first
 //! flocks, and a swarm's diameter in communication hops.
 
-use super::motion::{self, Cells, Point};
+use super::motion::{self, largest_cluster, Cells, Point};
 use super::record::{StepRecord, BLOCKED};
 use super::{Model, Params};
 
@@ -130,40 +130,6 @@ impl Travel {
     fn robot_s(&self, steps_run: u32) -> f64 {
         self.last.len() as f64 * steps_run as f64 * self.dt_s
     }
-}
-
-/// C: the share of robots in the largest connected component of the graph
-/// "centres within range_m" (the Rg2 test of K), by union–find over the
-/// neighbour cells.
-pub fn largest_cluster(params: &Params, centres: &[Point]) -> f32 {
-    let n = centres.len();
-    if n == 0 {
-        return 0.0;
-    }
-    let mut cells = Cells::new(params);
-    cells.fill(centres);
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn root(parent: &mut [u32], mut i: u32) -> u32 {
-        while parent[i as usize] != i {
-            let up = parent[parent[i as usize] as usize];
-            parent[i as usize] = up;
-            i = up;
-        }
-        i
-    }
-    for (i, &p) in centres.iter().enumerate() {
-        for j in cells.around(p) {
-            if (j as usize) > i && motion::distance2(p, centres[j as usize]) < params.range2_m2 {
-                let (a, b) = (root(&mut parent, i as u32), root(&mut parent, j));
-                parent[a.max(b) as usize] = a.min(b);
-            }
-        }
-    }
-    let mut sizes = vec![0u32; n];
-    for i in 0..n as u32 {
-        sizes[root(&mut parent, i) as usize] += 1;
-    }
-    *sizes.iter().max().expect("n > 0") as f32 / n as f32
 }
 
 /// When a trial is ordered (issue 39, "time to order"): R ≥ this, and

@@ -94,27 +94,46 @@ impl Model {
             && self.config.fitness.pairs == crate::config::FitnessPairs::Max
     }
 
-    /// One step's term of F_e for one group: 1 − H_t/π, R under
-    /// `fitness.measure = order`, or K on `centres` (robot order) under
-    /// `flock` (SPEC §10). The CPU path computes the same for LANES groups
-    /// at once (src/cpu/fitness.rs).
-    pub fn fitness_term(&self, headings: &[f32], centres: &[Point]) -> f32 {
+    /// The term of the measures that read headings (SPEC §7): 1 − H_t/π,
+    /// or R under `fitness.measure = order`.
+    pub fn heading_term(&self, headings: &[f32]) -> f32 {
         match self.config.fitness.measure {
-            crate::config::FitnessMeasure::Spread => metrics::alignment(self.spread(headings)),
             crate::config::FitnessMeasure::Order => metrics::order(headings),
-            crate::config::FitnessMeasure::Flock => motion::not_alone(&self.params, centres),
+            _ => metrics::alignment(self.spread(headings)),
         }
     }
 
-    /// F_e from the sum of the second half's terms, and under `flock` the
-    /// centres at T/2 and T (SPEC §10).
-    pub fn fitness_of(&self, term_sum: f32, half: &[Point], end: &[Point]) -> f32 {
+    /// Step t's term of F_e for one group, if step t has one (t in the
+    /// second half): `heading_term`, K on `centres` (p(t + 1), robot
+    /// order) under `flock` (SPEC §10), and under `flock-cluster` C on
+    /// them at every `motion::cluster_step`. The CPU path computes the
+    /// same for LANES groups at once (src/cpu/fitness.rs).
+    pub fn fitness_term(&self, t: u32, headings: &[f32], centres: &[Point]) -> Option<f32> {
+        use crate::config::FitnessMeasure as M;
         let steps = self.steps();
-        if self.config.fitness.measure == crate::config::FitnessMeasure::Flock {
-            let travel = motion::travel(&self.params, steps, half, end);
-            return motion::flock(travel, term_sum, steps);
+        if t < steps / 2 {
+            return None;
         }
-        term_sum / (steps / 2) as f32
+        match self.config.fitness.measure {
+            M::Flock => Some(motion::not_alone(&self.params, centres)),
+            M::FlockCluster => motion::cluster_step(steps, t)
+                .then(|| motion::largest_cluster(&self.params, centres)),
+            M::Spread | M::Order => Some(self.heading_term(headings)),
+        }
+    }
+
+    /// F_e from the sum of the second half's terms, and under `flock` and
+    /// `flock-cluster` the centres at T/2 and T (SPEC §10).
+    pub fn fitness_of(&self, term_sum: f32, half: &[Point], end: &[Point]) -> f32 {
+        let (steps, terms) = (
+            self.steps(),
+            motion::fitness_terms(&self.params, self.steps()),
+        );
+        if self.config.fitness.measure.travels() {
+            let travel = motion::travel(&self.params, steps, half, end);
+            return motion::flock(travel, term_sum, terms);
+        }
+        term_sum / terms as f32
     }
 
     /// Whether robots drive (SPEC §10).

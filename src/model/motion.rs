@@ -251,10 +251,11 @@ pub fn travel_of_moves(
     ((dx * dx + dy * dy).sqrt() / most).min(1.0)
 }
 
-/// F_e under `measure = flock`: Φ times the mean of K over the second half
-/// (`k_sum`, the sum of K(t + 1) for t in T/2..T).
-pub fn flock(travel: f32, k_sum: f32, steps: u32) -> f32 {
-    travel * (k_sum / (steps / 2) as f32)
+/// F_e under `measure = flock` and `flock-cluster`: Φ times the mean of
+/// the terms (`term_sum`, the sum of K(t + 1) for t in T/2..T, or of C on
+/// the `fitness_terms` samples, in ascending t).
+pub fn flock(travel: f32, term_sum: f32, terms: u32) -> f32 {
+    travel * (term_sum / terms as f32)
 }
 
 /// K of one group: the share of robots with another within range_m.
@@ -277,6 +278,67 @@ pub fn not_alone(params: &Params, centres: &[Point]) -> f32 {
         })
         .count();
     share_not_alone(centres.len(), count)
+}
+
+/// C: the share of robots in the largest connected component of the graph
+/// "centres within range_m" (the Rg2 test of K), by union–find over the
+/// neighbour cells.
+pub fn largest_cluster(params: &Params, centres: &[Point]) -> f32 {
+    let n = centres.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let mut cells = Cells::new(params);
+    cells.fill(centres);
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn root(parent: &mut [u32], mut i: u32) -> u32 {
+        while parent[i as usize] != i {
+            let up = parent[parent[i as usize] as usize];
+            parent[i as usize] = up;
+            i = up;
+        }
+        i
+    }
+    for (i, &p) in centres.iter().enumerate() {
+        for j in cells.around(p) {
+            if (j as usize) > i && distance2(p, centres[j as usize]) < params.range2_m2 {
+                let (a, b) = (root(&mut parent, i as u32), root(&mut parent, j));
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+    }
+    let mut sizes = vec![0u32; n];
+    for i in 0..n as u32 {
+        sizes[root(&mut parent, i) as usize] += 1;
+    }
+    *sizes.iter().max().expect("n > 0") as f32 / n as f32
+}
+
+/// How often `fitness.measure = flock-cluster` takes C: on every fifth
+/// step's centres, p(5), p(10), …, as the analysis samples C (SPEC §10).
+pub const CLUSTER_EVERY: u32 = 5;
+
+/// Whether step t's term enters F_e under flock-cluster: t in the second
+/// half and p(t + 1) one of C's samples.
+#[inline(always)]
+pub fn cluster_step(steps: u32, t: u32) -> bool {
+    t >= steps / 2 && (t + 1).is_multiple_of(CLUSTER_EVERY)
+}
+
+/// The samples of C in the second half: the multiples of
+/// `CLUSTER_EVERY` in (T/2, T].
+pub fn cluster_samples(steps: u32) -> u32 {
+    steps / CLUSTER_EVERY - (steps / 2) / CLUSTER_EVERY
+}
+
+/// How many terms F_e's sum holds: the samples of C under flock-cluster,
+/// T/2 under every other measure.
+pub fn fitness_terms(params: &Params, steps: u32) -> u32 {
+    if params.fitness_measure == super::params::MEASURE_FLOCK_CLUSTER {
+        cluster_samples(steps)
+    } else {
+        steps / 2
+    }
 }
 
 /// The neighbour cells of one group at one step: a hashed grid of squares

@@ -96,7 +96,8 @@ params! {
         pub medium: u32,
         /// PAIRS_MAX, PAIRS_MEAN or PAIRS_EARSHOT.
         pub fitness_pairs: u32,
-        /// MEASURE_SPREAD (1 − H_t/π), MEASURE_ORDER (R) or MEASURE_FLOCK (Φ · K).
+        /// MEASURE_SPREAD (1 − H_t/π), MEASURE_ORDER (R), MEASURE_FLOCK (Φ · K)
+        /// or MEASURE_FLOCK_CLUSTER (Φ · C).
         pub fitness_measure: u32,
         pub range_m: f32,
         pub distance_noise_m: f32,
@@ -194,6 +195,7 @@ selectors! {
     pub const MESSAGE_NETWORK: u32 = 0;
     pub const MESSAGE_HEADING: u32 = 1;
     pub const MEASURE_FLOCK: u32 = 2;
+    pub const MEASURE_FLOCK_CLUSTER: u32 = 3;
     pub const MOTION_SPIN: u32 = 0;
     pub const MOTION_DRIVE: u32 = 1;
     pub const SENSING_BINARY: u32 = 0;
@@ -205,6 +207,11 @@ selectors! {
 pub const CUTOFF_MARGIN_M: f64 = 1e-3;
 
 impl Params {
+    /// Whether F_e is Φ times a share of robots (`flock`, `flock-cluster`).
+    pub fn travels(&self) -> bool {
+        matches!(self.fitness_measure, MEASURE_FLOCK | MEASURE_FLOCK_CLUSTER)
+    }
+
     pub fn new(config: &Config) -> Params {
         let a = &config.arena;
         let c = &config.channel;
@@ -242,6 +249,7 @@ impl Params {
                 FitnessMeasure::Spread => MEASURE_SPREAD,
                 FitnessMeasure::Order => MEASURE_ORDER,
                 FitnessMeasure::Flock => MEASURE_FLOCK,
+                FitnessMeasure::FlockCluster => MEASURE_FLOCK_CLUSTER,
             },
             range_m: c.range_m as f32,
             distance_noise_m: c.distance_noise_m as f32,

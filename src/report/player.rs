@@ -17,10 +17,10 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::evaluator::{Evaluator, Recording, StepRecord};
-use crate::model::flocking::largest_cluster;
 use crate::model::genotype::Shape;
 use crate::model::metrics::{order, polarisation};
 use crate::model::motion;
+use crate::model::motion::largest_cluster;
 use crate::model::params::SENSING_RANGE;
 use crate::model::random::initial_heading;
 use crate::model::sigmoid::sigmoid;
@@ -448,6 +448,7 @@ fn model_in_words(config: &crate::Config) -> String {
     let measure = match config.fitness.measure {
         FitnessMeasure::Order => "R".to_owned(),
         FitnessMeasure::Flock => "Φ × mean K".to_owned(),
+        FitnessMeasure::FlockCluster => "Φ × mean C".to_owned(),
         FitnessMeasure::Spread => format!(
             "1 − H_t/π ({} over pairs)",
             match config.fitness.pairs {

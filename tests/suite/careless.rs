@@ -409,6 +409,32 @@ fn body_overlap_is_part_of_config_validation() {
     );
 }
 
+/// `flock-cluster` (issue 48 part 2) is refused as `flock` is without
+/// robots that move, and where the second half holds no fifth step; the
+/// issue's spelling `flock_cluster` names it too.
+#[test]
+fn flock_cluster_is_refused_where_it_cannot_be_taken() {
+    let spin = config_file("spin-cluster", &[("fitness.measure", "flock-cluster")]);
+    refused(
+        &["config", "--config", spin.to_str().unwrap()],
+        &["fitness.measure", "flock-cluster needs robots that move"],
+    );
+    let drive = config_file(
+        "drive-cluster",
+        &[
+            ("arena.motion", "drive"),
+            ("fitness.measure", "flock_cluster"),
+        ],
+    );
+    let f = drive.to_str().unwrap();
+    succeeds(&["config", "--config", f]);
+    refused(
+        &["config", "--config", f, "--steps", "4"],
+        &["fitness.measure", "arena.steps = 4 has none"],
+    );
+    succeeds(&["config", "--config", f, "--steps", "6"]);
+}
+
 #[test]
 fn the_merged_config_is_validated_once_after_the_flags() {
     let spin_flock = config_file("spin-flock", &[("fitness.measure", "flock")]);

@@ -33,6 +33,7 @@ fn the_cells_give_the_bits_of_every_pair() {
     ] {
         for measure in [
             FitnessMeasure::Flock,
+            FitnessMeasure::FlockCluster,
             FitnessMeasure::Order,
             FitnessMeasure::Spread,
         ] {
@@ -168,4 +169,63 @@ fn drive_at_speed_zero_stands_still_and_turns_as_spin() {
             .enumerate()
             .all(|(k, r)| r.centre() == start[k % robots as usize] && r.flags & BLOCKED == 0));
     }
+}
+
+/// `flock-cluster` is Φ times the mean of C over every fifth step of the
+/// second half, C as the analysis computes it on the records' centres,
+/// on both mappings; and on a disc where groups part it scores what K
+/// does not see.
+#[test]
+fn flock_cluster_is_travel_times_the_mean_cluster_of_the_records() {
+    use gpu_align::model::motion::{self, cluster_samples, largest_cluster};
+    let mut config = drive_config(Layout::Disc, 64, FitnessMeasure::FlockCluster);
+    config.arena.steps = 240;
+    let model = Model::new(config.clone()).unwrap();
+    config.fitness.measure = FitnessMeasure::Flock;
+    let by_k = Model::new(config).unwrap();
+    let (p, steps, n) = (&model.params, model.steps(), model.params.robots as usize);
+    let mut genotypes = random_genotypes(3, 44);
+    genotypes.push(talkative(44));
+    let keys: Vec<TrialKey> = (0..2).map(|trial| TrialKey { seed: 6, trial }).collect();
+    let groups = groups_on_trials(genotypes.len(), &keys);
+    let score = |model: &Model, mapping| {
+        CpuEvaluator::new(model.clone(), Some(2))
+            .unwrap()
+            .with_mapping(mapping)
+            .evaluate(&genotypes, &groups)
+            .unwrap()
+    };
+    let by_robots = score(&model, Mapping::Robots);
+    assert_eq!(
+        by_robots.iter().map(|f| f.to_bits()).collect::<Vec<_>>(),
+        score(&model, Mapping::Groups)
+            .iter()
+            .map(|f| f.to_bits())
+            .collect::<Vec<_>>()
+    );
+    let mut cpu = CpuEvaluator::new(model.clone(), Some(2)).unwrap();
+    let mut shed = 0;
+    for (group, fitness) in groups.iter().zip(&by_robots) {
+        let records = cpu
+            .record(&genotypes[group.genotype as usize], group.key)
+            .unwrap();
+        let centres = |t: u32| -> Vec<Point> {
+            let at = t as usize * n;
+            records[at..at + n].iter().map(StepRecord::centre).collect()
+        };
+        let mut c_sum = 0.0f32;
+        for t in steps / 2..steps {
+            if (t + 1) % 5 == 0 {
+                let c = largest_cluster(p, &centres(t));
+                shed += (c < 1.0) as usize;
+                c_sum += c;
+            }
+        }
+        let travel = motion::travel(p, steps, &centres(steps / 2 - 1), &centres(steps - 1));
+        let expected = motion::flock(travel, c_sum, cluster_samples(steps));
+        assert_eq!(fitness.to_bits(), expected.to_bits(), "{group:?}");
+    }
+    // Not vacuous: some sample saw a group part, and K's measure differs.
+    assert!(shed > 0, "no sample saw a group part");
+    assert_ne!(score(&by_k, Mapping::Robots), by_robots);
 }

@@ -336,6 +336,7 @@ fn drive_value(pick: usize, number: f64) -> String {
         "\"line\"",
         "\"disc\"",
         "\"flock\"",
+        "\"flock-cluster\"",
         "\"order\"",
         "\"spread\"",
         "\"earshot\"",

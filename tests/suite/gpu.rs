@@ -382,7 +382,7 @@ fn fitness_stage_matches() {
             let headings = &headings[g * n as usize..(g + 1) * n as usize];
             assert_eq!(
                 cpu.to_bits(),
-                m.fitness_term(headings, &[]).to_bits(),
+                m.heading_term(headings).to_bits(),
                 "one group's twin"
             );
         }

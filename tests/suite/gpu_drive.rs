@@ -128,6 +128,13 @@ fn whole_drive_trials_agree_with_the_cpu() {
         ),
         (
             Layout::Ring,
+            6,
+            FitnessMeasure::FlockCluster,
+            Medium::Ideal,
+            Message::Heading,
+        ),
+        (
+            Layout::Ring,
             4,
             FitnessMeasure::Order,
             Medium::Ideal,
@@ -209,6 +216,22 @@ fn whole_swarm_drive_trials_agree_with_the_cpu() {
             120,
         ),
         (
+            Layout::Ring,
+            6,
+            FitnessMeasure::FlockCluster,
+            Medium::Ideal,
+            Message::Heading,
+            120,
+        ),
+        (
+            Layout::Disc,
+            64,
+            FitnessMeasure::FlockCluster,
+            Medium::Slotted,
+            Message::Network,
+            240,
+        ),
+        (
             Layout::Grid,
             40,
             FitnessMeasure::Spread,
@@ -223,6 +246,14 @@ fn whole_swarm_drive_trials_agree_with_the_cpu() {
             Medium::Slotted,
             Message::Heading,
             60,
+        ),
+        (
+            Layout::Grid,
+            1024,
+            FitnessMeasure::FlockCluster,
+            Medium::Slotted,
+            Message::Heading,
+            40,
         ),
     ] {
         let mut config = drive_config(layout, n, measure);

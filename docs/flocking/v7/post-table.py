@@ -22,7 +22,7 @@ files = {}
 for f in sorted(glob.glob(f"{root}/*-seed*/scaling.csv") + glob.glob(f"{root}/post-*-seed*.csv")):
     name = os.path.basename(os.path.dirname(f)) if f.endswith("/scaling.csv") else os.path.basename(f)
     files.setdefault(re.sub(r"^post-|-seed\d+(\.csv)?$", "", name), []).append(f)
-order = ["start", "v6", "range", "proximity", "both", "both-speed", "v6-from-pick", "both-from-pick"]
+order = ["start", "flock", "flock-cluster", "v6", "range", "proximity", "both", "both-speed", "v6-from-pick", "both-from-pick"]
 for c in [c for c in order if c in files] + sorted(set(files) - set(order)):
     scores = {}
     for f in files[c]:

@@ -20,7 +20,7 @@ use crate::cpu::random::{robot_draws, KeyLanes};
 use crate::cpu::robot::RobotLanes;
 use crate::cpu::GroupTrial;
 use crate::model::motion::{self, Cells, Point};
-use crate::model::params::MEASURE_FLOCK;
+use crate::model::params::{MEASURE_FLOCK, MEASURE_FLOCK_CLUSTER};
 use crate::model::random::{initial_heading, slot};
 use crate::model::{Model, Network, Params, TrialKey};
 
@@ -647,11 +647,16 @@ impl GroupTrial for DriveSwarm<'_> {
             self.half = self.centres();
         }
         if t >= steps / 2 {
-            self.fitness_sum += if self.model.params.fitness_measure == MEASURE_FLOCK {
-                self.not_alone()
-            } else {
-                self.model.fitness_term(&self.headings(), &[])
+            let params = &self.model.params;
+            let term = match params.fitness_measure {
+                MEASURE_FLOCK => Some(self.not_alone()),
+                MEASURE_FLOCK_CLUSTER => motion::cluster_step(steps, t)
+                    .then(|| motion::largest_cluster(params, &self.centres())),
+                _ => Some(self.model.heading_term(&self.headings())),
             };
+            if let Some(term) = term {
+                self.fitness_sum += term;
+            }
         }
     }
 

@@ -184,10 +184,9 @@ impl Fixed<'_> {
     /// The fitness term of headings by place.
     fn term(&self, headings: &[f32]) -> f32 {
         if self.model.term_reads_a_set() {
-            return self.model.fitness_term(headings, &[]);
+            return self.model.heading_term(headings);
         }
-        self.model
-            .fitness_term(&self.earshot.by_robot(headings), &[])
+        self.model.heading_term(&self.earshot.by_robot(headings))
     }
 }
 
