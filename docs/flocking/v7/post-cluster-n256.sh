@@ -7,7 +7,7 @@
 # study/v7-post-cluster-n256/CONDITION-seedS (each scaling.csv copied to
 # docs/flocking/v7/cluster-n256/post-CONDITION-seedS.csv); then
 #   python3 docs/flocking/v7/post-table.py docs/flocking/v7/cluster-n256 disc:256 disc:1024 grid:256 grid:1024
-#   python3 docs/flocking/v7/k-and-c.py docs/flocking/v7/cluster-n256
+#   python3 docs/flocking/v7/k-and-c.py --by-condition docs/flocking/v7/cluster-n256
 # print FLOCKING.md's tables. GPU_ALIGN names the binary (default gpu-align).
 set -euo pipefail
 bin=${GPU_ALIGN:-gpu-align}
