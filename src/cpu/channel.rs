@@ -206,7 +206,7 @@ pub(in crate::cpu) struct Receivers<'a> {
 /// MESSAGE_HEADING; `RANGE`: whether `params.sensing` is SENSING_RANGE
 /// (`receive_any` picks both).
 #[inline(always)]
-fn receive<const HEADING: bool, const RANGE: bool, S: Senders>(
+pub(in crate::cpu) fn receive<const HEADING: bool, const RANGE: bool, S: Senders>(
     params: &Params,
     at: &Receivers,
     senders: &mut S,
@@ -351,8 +351,29 @@ impl Senders for Earshot<'_> {
 /// Every robot of lanes over groups hears the signals of step `t`, from
 /// who emits (`emitting`, `message_out`) and in which slot. `scratch`
 /// holds a `Candidate` per robot.
-#[inline(always)]
 pub fn receive_each(
+    params: &Params,
+    geometry: &Geometry,
+    keys: &KeyLanes,
+    t: u32,
+    slots: &[U32s],
+    robots: &mut [RobotLanes],
+    scratch: &mut [Candidate],
+) {
+    let range = params.sensing == SENSING_RANGE;
+    let each = match (params.message == MESSAGE_HEADING, range) {
+        (false, false) => receive_each_as::<false, false>,
+        (true, false) => receive_each_as::<true, false>,
+        (false, true) => receive_each_as::<false, true>,
+        (true, true) => receive_each_as::<true, true>,
+    };
+    each(params, geometry, keys, t, slots, robots, scratch);
+}
+
+/// `receive_each` for the message kind `HEADING` and the sensing kind
+/// `RANGE` (`receive`'s), which the caller chose once for its steps.
+#[inline(always)]
+pub(in crate::cpu) fn receive_each_as<const HEADING: bool, const RANGE: bool>(
     params: &Params,
     geometry: &Geometry,
     keys: &KeyLanes,
@@ -375,8 +396,8 @@ pub fn receive_each(
             slots: slots[r],
             me: &robots[r],
         };
-        let heard = receive_any(params, &at, &mut earshot, scratch);
-        heard.write(params, &mut robots[r]);
+        let heard = receive::<HEADING, RANGE, _>(params, &at, &mut earshot, scratch);
+        heard.write_as::<RANGE>(&mut robots[r]);
     }
 }
 
@@ -486,8 +507,19 @@ impl Heard {
 
     #[inline(always)]
     pub(in crate::cpu) fn write(self, params: &Params, me: &mut RobotLanes) {
-        me.sensors = self.sensors;
         if params.sensing == SENSING_RANGE {
+            self.write_as::<true>(me)
+        } else {
+            self.write_as::<false>(me)
+        }
+    }
+
+    /// `write` where the caller knows the sensing kind (`RANGE`), so that
+    /// under binary sensing nothing of I_S is kept.
+    #[inline(always)]
+    pub(in crate::cpu) fn write_as<const RANGE: bool>(self, me: &mut RobotLanes) {
+        me.sensors = self.sensors;
+        if RANGE {
             me.strength = self.strength;
         }
         me.senders = self.senders;

@@ -141,7 +141,8 @@ unsafe fn weight(table: &[F32s], k: usize) -> F32s {
 /// and the sensing kind as constants, so that every loop unrolls over
 /// arrays of its exact length, as before the shape was a config's (SPEC
 /// §11); any other shape runs with its counts read at run time, in arrays
-/// of the largest.
+/// of the largest. A caller that steps many robots of one model chooses
+/// once and calls `step` itself (`TrialLanes::run`).
 #[inline(always)]
 pub fn update(params: &Params, net: &NetworkLanes, robot: &mut RobotLanes) {
     const P: Shape = Shape::PAPER;
@@ -149,33 +150,36 @@ pub fn update(params: &Params, net: &NetworkLanes, robot: &mut RobotLanes) {
     const L: Shape = Shape::LARGEST;
     let range = params.sensing == SENSING_RANGE;
     match (net.shape, range) {
-        (P, false) => {
-            step::<{ P.inputs }, { P.inters }, { P.outputs }, false>(params, net, robot, P)
-        }
-        (P, true) => step::<{ P.inputs }, { P.inters }, { P.outputs }, true>(params, net, robot, P),
-        (X, false) => {
-            step::<{ X.inputs }, { X.inters }, { X.outputs }, false>(params, net, robot, X)
-        }
-        (X, true) => step::<{ X.inputs }, { X.inters }, { X.outputs }, true>(params, net, robot, X),
-        (shape, false) => {
-            step::<{ L.inputs }, { L.inters }, { L.outputs }, false>(params, net, robot, shape)
-        }
-        (shape, true) => {
-            step::<{ L.inputs }, { L.inters }, { L.outputs }, true>(params, net, robot, shape)
-        }
+        (P, false) => step::<{ P.inputs }, { P.inters }, { P.outputs }, false>(params, net, robot),
+        (P, true) => step::<{ P.inputs }, { P.inters }, { P.outputs }, true>(params, net, robot),
+        (X, false) => step::<{ X.inputs }, { X.inters }, { X.outputs }, false>(params, net, robot),
+        (X, true) => step::<{ X.inputs }, { X.inters }, { X.outputs }, true>(params, net, robot),
+        (_, false) => step::<{ L.inputs }, { L.inters }, { L.outputs }, false>(params, net, robot),
+        (_, true) => step::<{ L.inputs }, { L.inters }, { L.outputs }, true>(params, net, robot),
     }
 }
 
-/// `update` for a network of `shape`, held in arrays of `I`, `H` and `O`
-/// neurons (`shape`'s own counts, or more); `RANGE`: whether
+/// `update` for a network held in arrays of `I`, `H` and `O` neurons:
+/// exactly its shape's (the counts are then constants), or the largest
+/// shape's (the network's own counts read at run time); `RANGE`: whether
 /// `params.sensing` is SENSING_RANGE.
 #[inline(always)]
-fn step<const I: usize, const H: usize, const O: usize, const RANGE: bool>(
+pub(in crate::cpu) fn step<const I: usize, const H: usize, const O: usize, const RANGE: bool>(
     params: &Params,
     net: &NetworkLanes,
     robot: &mut RobotLanes,
-    shape: Shape,
 ) {
+    let arrays = Shape {
+        inputs: I,
+        inters: H,
+        outputs: O,
+    };
+    let shape = if arrays == Shape::LARGEST {
+        net.shape
+    } else {
+        debug_assert_eq!(net.shape, arrays);
+        arrays
+    };
     // (Loops rather than closures: a closure may be compiled out of line,
     // without the caller's AVX2.)
     let (n_in, h, n_out) = (shape.inputs, shape.inters, shape.outputs);

@@ -19,7 +19,7 @@ use crate::evaluator::{
     check_fitness, Evaluator, RecordSink, RecordedStep, Recording, StepRecord, StepSink,
 };
 use crate::model::{Genotype, Group, Model, Network, Shape, TrialKey};
-use lanes::{with_simd, F32s, Simd, LANES};
+use lanes::{F32s, Simd, LANES};
 use robot::RobotLanes;
 use trial::TrialLanes;
 
@@ -314,20 +314,14 @@ pub fn record_lanes(
     Ok(())
 }
 
-with_simd!(
-    /// A whole trial of LANES groups; F_e per lane.
-    pub fn run_trial = run_trial_inline(
-        model: &Model,
-        nets: &[&Network; LANES],
-        keys: &[TrialKey; LANES]
-    ) -> F32s
-);
-
-#[inline(always)]
-fn run_trial_inline(model: &Model, nets: &[&Network; LANES], keys: &[TrialKey; LANES]) -> F32s {
+/// A whole trial of LANES groups on `simd`; F_e per lane.
+pub fn run_trial(
+    simd: Simd,
+    model: &Model,
+    nets: &[&Network; LANES],
+    keys: &[TrialKey; LANES],
+) -> F32s {
     let mut trial = TrialLanes::new(model, nets, keys);
-    for t in 0..model.steps() {
-        trial.step(t);
-    }
+    trial.run(simd, 0..model.steps());
     trial.fitness()
 }

@@ -1,16 +1,21 @@
 //! SPEC §5: one trial of LANES groups (same N and layout, each lane its own
 //! genotype and trial key), stepped in lockstep. Twin: shaders/trial.wgsl.
 
+use std::ops::Range;
+
 use super::channel::{self, Candidate};
 use super::ctrnn::{self, NetworkLanes};
 use super::drive;
 use super::fitness::alignment_term;
 use super::kinematics::turn;
-use super::lanes::{F32s, Mask, U32s, LANES};
+use super::lanes::{F32s, Mask, Simd, U32s, LANES};
 use super::random::{robot_draw, KeyLanes};
 use super::robot::RobotLanes;
+use crate::model::genotype::Shape;
 use crate::model::motion::{self, Point};
-use crate::model::params::{MEASURE_FLOCK, MEASURE_FLOCK_CLUSTER, MOTION_DRIVE};
+use crate::model::params::{
+    MEASURE_FLOCK, MEASURE_FLOCK_CLUSTER, MESSAGE_HEADING, MOTION_DRIVE, SENSING_RANGE,
+};
 use crate::model::random::{initial_heading, slot};
 use crate::model::{Geometry, Model, Network, Params, TrialKey};
 
@@ -68,11 +73,91 @@ impl<'m> TrialLanes<'m> {
     }
 
     /// Step `t` of SPEC §5; the headings afterwards are θ(t + 1).
-    #[inline(always)]
     pub fn step(&mut self, t: u32) {
-        if self.params.motion == MOTION_DRIVE {
-            return self.step_drive(t);
+        self.run(Simd::Portable, t..t + 1);
+    }
+
+    /// Steps `steps` of SPEC §5 (under drive §10's) on `simd`, in a loop
+    /// compiled for this trial's motion, message kind, sensing kind and
+    /// network shape, all chosen here once: each variant's loop is a
+    /// function of its own that holds only its own code (issue 47: one
+    /// loop holding every variant was 6–8 % slower on the paper's model).
+    pub fn run(&mut self, simd: Simd, steps: Range<u32>) {
+        const P: Shape = Shape::PAPER;
+        const X: Shape = Shape::PROXIMITY;
+        const L: Shape = Shape::LARGEST;
+        let drive = self.params.motion == MOTION_DRIVE;
+        // The loop for message kind `$h`, sensing kind `$r`, and the
+        // network's arrays under spin (`$spin`) and drive (`$drive`).
+        macro_rules! run {
+            ($h:literal, $r:literal, $spin:ident, $drive:ident) => {
+                if drive {
+                    steps_on::<$h, $r, { $drive.inputs }, { $drive.inters }, { $drive.outputs }, true>(
+                        simd, self, steps,
+                    )
+                } else {
+                    steps_on::<$h, $r, { $spin.inputs }, { $spin.inters }, { $spin.outputs }, false>(
+                        simd, self, steps,
+                    )
+                }
+            };
         }
+        // Proximity is drive's (SPEC §11): under spin its shape runs in
+        // the largest arrays, as every other shape does.
+        macro_rules! shapes {
+            ($h:literal, $r:literal) => {
+                match self.network.shape {
+                    P => run!($h, $r, P, P),
+                    X => run!($h, $r, L, X),
+                    _ => run!($h, $r, L, L),
+                }
+            };
+        }
+        let range = self.params.sensing == SENSING_RANGE;
+        match (self.params.message == MESSAGE_HEADING, range) {
+            (false, false) => shapes!(false, false),
+            (true, false) => shapes!(true, false),
+            (false, true) => shapes!(false, true),
+            (true, true) => shapes!(true, true),
+        }
+    }
+
+    /// The steps of one variant (`run`'s), `DRIVE` its motion.
+    #[inline(always)]
+    fn steps<
+        const HEADING: bool,
+        const RANGE: bool,
+        const I: usize,
+        const H: usize,
+        const O: usize,
+        const DRIVE: bool,
+    >(
+        &mut self,
+        steps: Range<u32>,
+    ) {
+        for t in steps {
+            if DRIVE {
+                self.step_drive::<HEADING, RANGE, I, H, O>(t);
+            } else {
+                self.step_spin::<HEADING, RANGE, I, H, O>(t);
+            }
+        }
+    }
+
+    /// Step `t` under spin, for message kind `HEADING`, sensing kind
+    /// `RANGE` and the network in arrays of `I`, `H` and `O` neurons
+    /// (`ctrnn::step`'s).
+    #[inline(always)]
+    fn step_spin<
+        const HEADING: bool,
+        const RANGE: bool,
+        const I: usize,
+        const H: usize,
+        const O: usize,
+    >(
+        &mut self,
+        t: u32,
+    ) {
         let n = self.robots.len();
         // 1. Who emits was set by the last step's outputs; each emitter draws its slot.
         for i in 0..n {
@@ -81,7 +166,7 @@ impl<'m> TrialLanes<'m> {
             self.slots[i] = y.map(slot);
         }
         // 2. The channel sets each robot's sensor bits and message.
-        channel::receive_each(
+        channel::receive_each_as::<HEADING, RANGE>(
             self.params,
             self.geometry,
             &self.keys,
@@ -92,7 +177,7 @@ impl<'m> TrialLanes<'m> {
         );
         // 3–4. The network, then the wheels.
         for (robot, x) in self.robots.iter_mut().zip(&self.motor_draws) {
-            ctrnn::update(self.params, &self.network, robot);
+            ctrnn::step::<I, H, O, RANGE>(self.params, &self.network, robot);
             robot.heading = turn(self.params, robot.heading, robot.command, *x);
         }
         // 5. The fitness reads the second half of the trial.
@@ -104,9 +189,18 @@ impl<'m> TrialLanes<'m> {
 
     /// Step `t` under drive (SPEC §10): the channel on the centres of
     /// the step's start, the network, the proposals, the collisions, then
-    /// the term on θ(t + 1) and p(t + 1).
+    /// the term on θ(t + 1) and p(t + 1); the constants `step_spin`'s.
     #[inline(always)]
-    fn step_drive(&mut self, t: u32) {
+    fn step_drive<
+        const HEADING: bool,
+        const RANGE: bool,
+        const I: usize,
+        const H: usize,
+        const O: usize,
+    >(
+        &mut self,
+        t: u32,
+    ) {
         let n = self.robots.len();
         for i in 0..n {
             let [x, y, _, _] = robot_draw(&self.keys, t, i as u32);
@@ -127,19 +221,24 @@ impl<'m> TrialLanes<'m> {
                 me: &self.robots[r],
             };
             let mut nearby = drive::Nearby::new(self.params, at.me, &near, &mut self.seen);
-            let heard = channel::receive_any(self.params, &at, &mut nearby, &mut self.candidates);
+            let heard = channel::receive::<HEADING, RANGE, _>(
+                self.params,
+                &at,
+                &mut nearby,
+                &mut self.candidates,
+            );
             if self.params.proximity_m > 0.0 {
                 let seen = drive::proximity(self.params, &self.keys, t, at.robots, at.me, &near);
                 self.robots[r].proximity = seen;
             }
-            heard.write(self.params, &mut self.robots[r]);
+            heard.write_as::<RANGE>(&mut self.robots[r]);
         }
         for (robot, (x, proposal)) in self
             .robots
             .iter_mut()
             .zip(self.motor_draws.iter().zip(&mut self.proposals))
         {
-            ctrnn::update(self.params, &self.network, robot);
+            ctrnn::step::<I, H, O, RANGE>(self.params, &self.network, robot);
             *proposal = drive::propose(self.params, robot, *x);
         }
         let near = GroupLanes {
@@ -258,4 +357,61 @@ impl drive::Near for GroupLanes<'_> {
             proposal_y,
         }
     }
+}
+
+/// `TrialLanes::steps` of one variant on `simd`: `lanes::with_simd`'s
+/// choice of instruction set, made per variant, so that each variant's
+/// loop is compiled as a function of its own.
+fn steps_on<
+    const HEADING: bool,
+    const RANGE: bool,
+    const I: usize,
+    const H: usize,
+    const O: usize,
+    const DRIVE: bool,
+>(
+    simd: Simd,
+    trial: &mut TrialLanes,
+    steps: Range<u32>,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2,avx512f,avx512vl,avx512bw,avx512dq")]
+        unsafe fn avx512<
+            const HEADING: bool,
+            const RANGE: bool,
+            const I: usize,
+            const H: usize,
+            const O: usize,
+            const DRIVE: bool,
+        >(
+            trial: &mut TrialLanes,
+            steps: Range<u32>,
+        ) {
+            trial.steps::<HEADING, RANGE, I, H, O, DRIVE>(steps)
+        }
+        #[target_feature(enable = "avx2")]
+        unsafe fn avx2<
+            const HEADING: bool,
+            const RANGE: bool,
+            const I: usize,
+            const H: usize,
+            const O: usize,
+            const DRIVE: bool,
+        >(
+            trial: &mut TrialLanes,
+            steps: Range<u32>,
+        ) {
+            trial.steps::<HEADING, RANGE, I, H, O, DRIVE>(steps)
+        }
+        match simd.min(Simd::detected()) {
+            // SAFETY: the CPU has these features, checked just above.
+            Simd::Avx512 => {
+                return unsafe { avx512::<HEADING, RANGE, I, H, O, DRIVE>(trial, steps) }
+            }
+            Simd::Avx2 => return unsafe { avx2::<HEADING, RANGE, I, H, O, DRIVE>(trial, steps) },
+            Simd::Portable => {}
+        }
+    }
+    trial.steps::<HEADING, RANGE, I, H, O, DRIVE>(steps)
 }
