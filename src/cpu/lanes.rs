@@ -84,30 +84,32 @@ impl Simd {
 
 /// Defines `$name(simd, …)`, which runs `$inline` (an `#[inline(always)]`
 /// function of the other arguments) compiled for `simd`, or for the widest
-/// level this CPU has if `simd` is wider.
+/// level this CPU has if `simd` is wider. With const parameters
+/// (`fn name<const A: bool, …> = inline(…)`) each instance is compiled as
+/// a function of its own, and `$inline` gets them in the same order.
 macro_rules! with_simd {
-    ($(#[$doc:meta])* $vis:vis fn $name:ident = $inline:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)?) => {
+    ($(#[$doc:meta])* $vis:vis fn $name:ident $(<$(const $c:ident: $ct:ty),+>)? = $inline:ident($($arg:ident: $ty:ty),*) $(-> $ret:ty)?) => {
         $(#[$doc])*
-        $vis fn $name(simd: $crate::cpu::lanes::Simd, $($arg: $ty),*) $(-> $ret)? {
+        $vis fn $name $(<$(const $c: $ct),+>)? (simd: $crate::cpu::lanes::Simd, $($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
             {
                 use $crate::cpu::lanes::Simd;
                 #[target_feature(enable = "avx2,avx512f,avx512vl,avx512bw,avx512dq")]
-                unsafe fn avx512($($arg: $ty),*) $(-> $ret)? {
-                    $inline($($arg),*)
+                unsafe fn avx512 $(<$(const $c: $ct),+>)? ($($arg: $ty),*) $(-> $ret)? {
+                    $inline $(::<$($c),+>)? ($($arg),*)
                 }
                 #[target_feature(enable = "avx2")]
-                unsafe fn avx2($($arg: $ty),*) $(-> $ret)? {
-                    $inline($($arg),*)
+                unsafe fn avx2 $(<$(const $c: $ct),+>)? ($($arg: $ty),*) $(-> $ret)? {
+                    $inline $(::<$($c),+>)? ($($arg),*)
                 }
                 match simd.min(Simd::detected()) {
                     // SAFETY: the CPU has these features, checked just above.
-                    Simd::Avx512 => return unsafe { avx512($($arg),*) },
-                    Simd::Avx2 => return unsafe { avx2($($arg),*) },
+                    Simd::Avx512 => return unsafe { avx512 $(::<$($c),+>)? ($($arg),*) },
+                    Simd::Avx2 => return unsafe { avx2 $(::<$($c),+>)? ($($arg),*) },
                     Simd::Portable => {}
                 }
             }
-            $inline($($arg),*)
+            $inline $(::<$($c),+>)? ($($arg),*)
         }
     };
 }

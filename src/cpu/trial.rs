@@ -8,7 +8,7 @@ use super::ctrnn::{self, NetworkLanes};
 use super::drive;
 use super::fitness::alignment_term;
 use super::kinematics::turn;
-use super::lanes::{F32s, Mask, Simd, U32s, LANES};
+use super::lanes::{with_simd, F32s, Mask, Simd, U32s, LANES};
 use super::random::{robot_draw, KeyLanes};
 use super::robot::RobotLanes;
 use crate::model::genotype::Shape;
@@ -119,28 +119,6 @@ impl<'m> TrialLanes<'m> {
             (true, false) => shapes!(true, false),
             (false, true) => shapes!(false, true),
             (true, true) => shapes!(true, true),
-        }
-    }
-
-    /// The steps of one variant (`run`'s), `DRIVE` its motion.
-    #[inline(always)]
-    fn steps<
-        const HEADING: bool,
-        const RANGE: bool,
-        const I: usize,
-        const H: usize,
-        const O: usize,
-        const DRIVE: bool,
-    >(
-        &mut self,
-        steps: Range<u32>,
-    ) {
-        for t in steps {
-            if DRIVE {
-                self.step_drive::<HEADING, RANGE, I, H, O>(t);
-            } else {
-                self.step_spin::<HEADING, RANGE, I, H, O>(t);
-            }
         }
     }
 
@@ -359,10 +337,22 @@ impl drive::Near for GroupLanes<'_> {
     }
 }
 
-/// `TrialLanes::steps` of one variant on `simd`: `lanes::with_simd`'s
-/// choice of instruction set, made per variant, so that each variant's
-/// loop is compiled as a function of its own.
-fn steps_on<
+with_simd!(
+    /// `TrialLanes::steps` of one variant on `simd`, each variant's loop
+    /// a function of its own.
+    fn steps_on<
+        const HEADING: bool,
+        const RANGE: bool,
+        const I: usize,
+        const H: usize,
+        const O: usize,
+        const DRIVE: bool
+    > = steps_inline(trial: &mut TrialLanes, steps: Range<u32>)
+);
+
+/// The steps of one variant (`TrialLanes::run`'s), `DRIVE` its motion.
+#[inline(always)]
+fn steps_inline<
     const HEADING: bool,
     const RANGE: bool,
     const I: usize,
@@ -370,48 +360,14 @@ fn steps_on<
     const O: usize,
     const DRIVE: bool,
 >(
-    simd: Simd,
     trial: &mut TrialLanes,
     steps: Range<u32>,
 ) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx2,avx512f,avx512vl,avx512bw,avx512dq")]
-        unsafe fn avx512<
-            const HEADING: bool,
-            const RANGE: bool,
-            const I: usize,
-            const H: usize,
-            const O: usize,
-            const DRIVE: bool,
-        >(
-            trial: &mut TrialLanes,
-            steps: Range<u32>,
-        ) {
-            trial.steps::<HEADING, RANGE, I, H, O, DRIVE>(steps)
-        }
-        #[target_feature(enable = "avx2")]
-        unsafe fn avx2<
-            const HEADING: bool,
-            const RANGE: bool,
-            const I: usize,
-            const H: usize,
-            const O: usize,
-            const DRIVE: bool,
-        >(
-            trial: &mut TrialLanes,
-            steps: Range<u32>,
-        ) {
-            trial.steps::<HEADING, RANGE, I, H, O, DRIVE>(steps)
-        }
-        match simd.min(Simd::detected()) {
-            // SAFETY: the CPU has these features, checked just above.
-            Simd::Avx512 => {
-                return unsafe { avx512::<HEADING, RANGE, I, H, O, DRIVE>(trial, steps) }
-            }
-            Simd::Avx2 => return unsafe { avx2::<HEADING, RANGE, I, H, O, DRIVE>(trial, steps) },
-            Simd::Portable => {}
+    for t in steps {
+        if DRIVE {
+            trial.step_drive::<HEADING, RANGE, I, H, O>(t);
+        } else {
+            trial.step_spin::<HEADING, RANGE, I, H, O>(t);
         }
     }
-    trial.steps::<HEADING, RANGE, I, H, O, DRIVE>(steps)
 }
