@@ -12,7 +12,7 @@ use std::marker::PhantomData;
 
 use super::channel::{wrap_pi, Sender, Senders};
 use super::kinematics::noisy_command;
-use super::lanes::{each, Bits, F32s, Mask, U32s, LANES};
+use super::lanes::{each, F32s, Mask, U32s, LANES};
 use super::random::{prox_draws, KeyLanes};
 use super::robot::RobotLanes;
 use crate::model::motion::{self, Offset, Point};
@@ -182,19 +182,26 @@ impl<N: Near> Senders for Nearby<'_, N> {
         let shadow = d2 * r2;
         let reach2 = (d2 + r2) * OCCLUDER_SLACK;
         let zero = F32s::splat(0.0);
-        let mut live = Bits::from_mask(mask);
+        let mut live = mask;
         for other in self.seen.iter() {
-            if !live.any() || N::NEAREST_FIRST && !(Bits::le(other.closest2, reach2) & live).any() {
+            // Nearest first, the test of the lanes still live that an
+            // entry can stand between is also the test that any is.
+            let searched = if N::NEAREST_FIRST {
+                live & other.closest2.le(reach2)
+            } else {
+                live
+            };
+            if !searched.any() {
                 break;
             }
-            let third = Bits::ne(other.index, receivers) & Bits::ne(other.index, sender);
+            let third = !other.index.eq(receivers) & !other.index.eq(sender);
             let (ex, ey) = (other.dx, other.dy);
             let p = ex * dx + ey * dy;
             let q = ex * dy - ey * dx;
-            let hidden = third & Bits::lt(zero, p) & Bits::lt(p, d2) & Bits::lt(q * q, shadow);
-            live = live.and_not(hidden);
+            let hidden = third & zero.lt(p) & p.lt(d2) & (q * q).lt(shadow);
+            live = live & !hidden;
         }
-        live.to_mask()
+        live
     }
 
     #[inline(always)]
@@ -291,7 +298,7 @@ pub fn proximity<N: Near>(
         }
         let o: [Offset; LANES] = each(|l| Offset::between(centre(me, l), j.at(l)));
         let gap = F32s(each(|l| motion::body_gap(params, &o[l])));
-        let seen = Bits::lt(gap, reach) & Bits::ne(j.index, robots);
+        let seen = gap.lt(reach) & !j.index.eq(robots);
         if !seen.any() {
             continue;
         }
@@ -300,9 +307,8 @@ pub fn proximity<N: Near>(
         for (s, g) in gaps.iter_mut().enumerate() {
             *g = F32s(each(|l| {
                 // (`&`, not `&&`: no branch.) Gaps are never NaN, so this is min.
-                let lower = (seen.0[l] != 0)
-                    & motion::in_aperture(params, phi.0[l], s)
-                    & (gap.0[l] < g.0[l]);
+                let lower =
+                    seen.0[l] & motion::in_aperture(params, phi.0[l], s) & (gap.0[l] < g.0[l]);
                 if lower {
                     gap.0[l]
                 } else {

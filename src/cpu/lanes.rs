@@ -171,55 +171,6 @@ impl F32s {
     }
 }
 
-/// Lane tests as all-ones or zero words, for a loop that combines many
-/// (the channel's occlusion test): they stay in the f32 lanes' registers,
-/// where `Mask`'s bytes are packed and unpacked at every test.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Bits(pub [u32; LANES]);
-
-impl Bits {
-    #[inline(always)]
-    fn of(f: impl Fn(usize) -> bool) -> Bits {
-        Bits(each(|l| if f(l) { u32::MAX } else { 0 }))
-    }
-    #[inline(always)]
-    pub fn from_mask(m: Mask) -> Bits {
-        Bits::of(|l| m.0[l])
-    }
-    #[inline(always)]
-    pub fn to_mask(self) -> Mask {
-        Mask(each(|l| self.0[l] != 0))
-    }
-    #[inline(always)]
-    pub fn any(self) -> bool {
-        self.0.iter().fold(0, |a, &b| a | b) != 0
-    }
-    #[inline(always)]
-    pub fn lt(a: F32s, b: F32s) -> Bits {
-        Bits::of(|l| a.0[l] < b.0[l])
-    }
-    #[inline(always)]
-    pub fn le(a: F32s, b: F32s) -> Bits {
-        Bits::of(|l| a.0[l] <= b.0[l])
-    }
-    #[inline(always)]
-    pub fn ne(a: U32s, b: U32s) -> Bits {
-        Bits::of(|l| a.0[l] != b.0[l])
-    }
-    #[inline(always)]
-    pub fn and_not(self, other: Bits) -> Bits {
-        Bits(each(|l| self.0[l] & !other.0[l]))
-    }
-}
-
-impl BitAnd for Bits {
-    type Output = Bits;
-    #[inline(always)]
-    fn bitand(self, rhs: Bits) -> Bits {
-        Bits(each(|l| self.0[l] & rhs.0[l]))
-    }
-}
-
 impl U32s {
     #[inline(always)]
     pub fn splat(x: u32) -> Self {
@@ -249,13 +200,15 @@ impl Mask {
     pub fn splat(b: bool) -> Self {
         Mask([b; LANES])
     }
+    /// (A fold, not `Iterator::any`: without the early exit it is one
+    /// vector test, `ktestw` or `vpmovmskb`, where a loop tests a mask.)
     #[inline(always)]
     pub fn any(self) -> bool {
-        self.0.iter().any(|&b| b)
+        self.0.iter().fold(false, |a, &b| a | b)
     }
     #[inline(always)]
     pub fn all(self) -> bool {
-        self.0.iter().all(|&b| b)
+        self.0.iter().fold(true, |a, &b| a & b)
     }
     #[inline(always)]
     pub fn select(self, yes: F32s, no: F32s) -> F32s {

@@ -383,13 +383,14 @@ pub fn most_around(params: &Params) -> u64 {
 
 /// The bytes a group's per-step state under drive can take at its densest
 /// (the swarm mapping's: every robot's list of the robots around it, 8
-/// bytes an entry; its snapshot (centre, what it sends, proposal: 24), its
-/// centre when the lists were built and at T/2 (16), its place in the
-/// cells (12); each bucket's start, twice while binning), so that a size
-/// that cannot fit is refused up front.
+/// bytes an entry (robot and distance); its snapshot (centre, what it
+/// sends and from where, proposal: 32), its centre when the lists were
+/// built and at T/2 (16), its place in the cells (12); each bucket's
+/// start, twice while binning), so that a size that cannot fit is refused
+/// up front.
 pub fn step_state_bytes(params: &Params) -> u64 {
     let n = params.robots as u64;
-    n * (8 * most_around(params) + 52) + 8 * buckets(params.robots) as u64
+    n * (8 * most_around(params) + 60) + 8 * buckets(params.robots) as u64
 }
 
 /// The buckets of a group of `robots`: the power of two at or above N

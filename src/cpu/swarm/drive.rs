@@ -34,10 +34,11 @@ struct Snapshot {
     proposals: Vec<Point>,
 }
 
-/// What a robot sends at a step, in one load: its heading, and
-/// `emitting | slot << 1 | message << 8`.
+/// What a robot sends at a step and from where, in one load: its centre,
+/// its heading, and `emitting | slot << 1 | message << 8`.
 #[derive(Clone, Copy)]
 struct Sent {
+    at: Point,
     heading: f32,
     signal: u32,
 }
@@ -54,8 +55,9 @@ impl Snapshot {
 }
 
 impl Sent {
-    fn new(emitting: bool, slot: u32, message: u32, heading: f32) -> Sent {
+    fn new(at: Point, emitting: bool, slot: u32, message: u32, heading: f32) -> Sent {
         Sent {
+            at,
             heading,
             signal: u32::from(emitting) | slot << 1 | message << 8,
         }
@@ -91,22 +93,30 @@ pub struct DriveSwarm<'m> {
 }
 
 /// Each lane's robots within `motion::list_reach_m` of its centre when the
-/// lists were built (none for a lane past the last robot), nearest first
-/// then: keys (D's bits, robot), D = |c_j − c_i| in f32 (`key`). While no
-/// robot has moved more than half the skin since, a robot's distance now
-/// is at least `Drift::closest(D)`, which keeps the list's order: the
-/// channel stops at the first entry past its reach in every lane by it.
-/// Of the longest lane's, `longest` can lie within `cell_m` (the reach of
-/// every stage: a sender and its occluders, a blocker, a neighbour after
-/// the move; `Params::new`), `hearing` within `motion::hearing_reach2` and
-/// `blockers` within `motion::blocker_reach2`: the prefixes K, the channel
-/// and the collisions read.
+/// lists were built, nearest first then by (D, robot), D = |c_j − c_i| in
+/// f32: row e holds every lane's e-th (`Row`), so that an entry's robots
+/// and distances load as vectors. While no robot has moved more than half
+/// the skin since, a robot's distance now is at least `Drift::closest(D)`,
+/// which keeps the order: the channel stops at the first row past its
+/// reach in every lane by it. Of the rows, `longest` can hold robots
+/// within `cell_m` (the reach of every stage: a sender and its occluders,
+/// a blocker, a neighbour after the move; `Params::new`), `hearing` within
+/// `motion::hearing_reach2` and `blockers` within `motion::blocker_reach2`:
+/// the prefixes K, the channel and the collisions read.
 #[derive(Clone, Default)]
 struct Lists {
-    lanes: [Vec<u64>; LANES],
+    rows: Vec<Row>,
     longest: usize,
     hearing: usize,
     blockers: usize,
+}
+
+/// Entry e of every lane's list: its robot and D, or (past the lane's
+/// list) u32::MAX and ∞.
+#[derive(Clone, Copy)]
+struct Row {
+    index: U32s,
+    built: F32s,
 }
 
 /// The squared reaches of `Lists`.
@@ -163,21 +173,28 @@ impl Drift {
         closest * closest
     }
 
-    /// The key past every robot that can be within `reach2` now.
-    fn limit(self, reach2: f32) -> u64 {
+    /// The D at or below which a robot can be within `reach2` now.
+    fn limit(self, reach2: f32) -> f32 {
         let d =
             (f64::from(reach2).sqrt() + f64::from(self.metres)) / (1.0 - f64::from(DRIFT_SLACK));
-        key(d as f32, u32::MAX)
+        d as f32
     }
 }
 
 impl Lists {
     /// Lists every lane's robots of the cells within the lists' reach,
-    /// nearest first.
+    /// nearest first; `sorted` holds each lane's keys (D's bits, robot)
+    /// on the way.
     #[inline(always)]
-    fn build(&mut self, cells: &Cells, centres: &[Point], block: usize, reach: &Reaches) {
-        for l in 0..LANES {
-            let list = &mut self.lanes[l];
+    fn build(
+        &mut self,
+        cells: &Cells,
+        centres: &[Point],
+        block: usize,
+        reach: &Reaches,
+        sorted: &mut [Vec<u64>; LANES],
+    ) {
+        for (l, list) in sorted.iter_mut().enumerate() {
             list.clear();
             let Some(&at) = centres.get(block * LANES + l) else {
                 continue;
@@ -196,14 +213,23 @@ impl Lists {
             list.truncate(kept);
             list.sort_unstable();
         }
+        let rows = sorted.iter().map(Vec::len).max().unwrap_or(0);
+        self.rows.clear();
+        self.rows.extend((0..rows).map(|e| {
+            let entry = |l: usize| sorted[l].get(e).copied();
+            Row {
+                index: U32s(each(|l| entry(l).map_or(u32::MAX, |k| k as u32))),
+                built: F32s(each(|l| entry(l).map_or(f32::INFINITY, key_distance))),
+            }
+        }));
     }
 
-    /// Counts the prefixes after `drift`.
+    /// Counts the prefixes after `drift`: every lane's D is in order, so
+    /// the rows with some lane within a limit come first.
     fn count(&mut self, reach: &Reaches, drift: Drift) {
         let within = |reach2: f32| {
-            let limit = drift.limit(reach2);
-            let count = |list: &Vec<u64>| list.partition_point(|&k| k < limit);
-            self.lanes.iter().map(count).max().unwrap_or(0)
+            let limit = F32s::splat(drift.limit(reach2));
+            self.rows.partition_point(|row| row.built.le(limit).any())
         };
         self.longest = within(reach.cell2);
         self.hearing = within(reach.hearing2);
@@ -211,75 +237,85 @@ impl Lists {
     }
 }
 
-/// A block's lists (or a prefix of them) as `Near` entries, the robots
-/// standing at `centres`: the step's start, or (for K) the centres after it.
-struct CellLanes<'a> {
-    lanes: &'a [Vec<u64>; LANES],
-    entries: usize,
+/// A prefix of a block's rows as `Near` entries, `read(entry, lane,
+/// robot)` filling in what a stage needs of each lane's robot.
+struct CellLanes<'a, R> {
+    rows: &'a [Row],
     drift: Drift,
-    snapshot: &'a Snapshot,
-    centres: &'a [Point],
+    read: R,
 }
 
-impl<'a> CellLanes<'a> {
-    fn lists(lists: &'a Lists, snapshot: &'a Snapshot, centres: &'a [Point]) -> Self {
-        CellLanes {
-            lanes: &lists.lanes,
-            entries: lists.longest,
-            drift: snapshot.drift,
-            snapshot,
-            centres,
-        }
-    }
-
-    fn hearing(lists: &'a Lists, snapshot: &'a Snapshot) -> Self {
-        CellLanes {
-            entries: lists.hearing,
-            ..Self::lists(lists, snapshot, &snapshot.centres)
-        }
-    }
-
-    fn blockers(lists: &'a Lists, snapshot: &'a Snapshot) -> Self {
-        CellLanes {
-            entries: lists.blockers,
-            ..Self::lists(lists, snapshot, &snapshot.centres)
-        }
-    }
-}
-
-impl Near for CellLanes<'_> {
+impl<R: Fn(&mut Entry, usize, usize)> Near for CellLanes<'_, R> {
     const NEAREST_FIRST: bool = true;
     fn entries(&self) -> usize {
-        self.entries
+        self.rows.len()
     }
 
     #[inline(always)]
     fn entry(&self, e: usize) -> Entry {
+        let row = self.rows[e];
         let mut entry = Entry::far();
-        let mut built = F32s::splat(f32::INFINITY);
-        let s = self.snapshot;
-        for l in 0..LANES {
-            let Some(&key) = self.lanes[l].get(e) else {
-                continue;
-            };
-            let j = key as u32;
-            let j_ = j as usize;
-            entry.index.0[l] = j;
-            built.0[l] = key_distance(key);
-            entry.x.0[l] = self.centres[j_].x;
-            entry.y.0[l] = self.centres[j_].y;
-            let sent = s.sent[j_];
+        entry.index = row.index;
+        entry.closest2 = self.drift.closest2(row.built);
+        for (l, &j) in row.index.0.iter().enumerate() {
+            if j != u32::MAX {
+                (self.read)(&mut entry, l, j as usize);
+            }
+        }
+        entry
+    }
+}
+
+/// The senders of a block's hearing prefix, as they send at the step's
+/// start.
+fn senders<'a>(
+    lists: &'a Lists,
+    s: &'a Snapshot,
+) -> CellLanes<'a, impl Fn(&mut Entry, usize, usize) + 'a> {
+    CellLanes {
+        rows: &lists.rows[..lists.hearing],
+        drift: s.drift,
+        read: |entry: &mut Entry, l: usize, j: usize| {
+            let sent = s.sent[j];
+            (entry.x.0[l], entry.y.0[l]) = (sent.at.x, sent.at.y);
             entry.emitting.0[l] = sent.emitting();
             entry.slot.0[l] = sent.slot();
             entry.message.0[l] = sent.message();
             entry.heading.0[l] = sent.heading;
-            if let Some(p) = s.proposals.get(j_) {
-                entry.proposal_x.0[l] = p.x;
-                entry.proposal_y.0[l] = p.y;
-            }
-        }
-        entry.closest2 = self.drift.closest2(built);
-        entry
+        },
+    }
+}
+
+/// The robots of a block's lists, standing at `centres`: the step's start
+/// (proximity), or the centres after it (K).
+fn standing<'a>(
+    lists: &'a Lists,
+    drift: Drift,
+    centres: &'a [Point],
+) -> CellLanes<'a, impl Fn(&mut Entry, usize, usize) + 'a> {
+    CellLanes {
+        rows: &lists.rows[..lists.longest],
+        drift,
+        read: |entry: &mut Entry, l: usize, j: usize| {
+            (entry.x.0[l], entry.y.0[l]) = (centres[j].x, centres[j].y);
+        },
+    }
+}
+
+/// The robots of a block's blocker prefix, at the step's start and at
+/// their proposals.
+fn blockers<'a>(
+    lists: &'a Lists,
+    s: &'a Snapshot,
+) -> CellLanes<'a, impl Fn(&mut Entry, usize, usize) + 'a> {
+    CellLanes {
+        rows: &lists.rows[..lists.blockers],
+        drift: s.drift,
+        read: |entry: &mut Entry, l: usize, j: usize| {
+            let (at, proposal) = (s.centres[j], s.proposals[j]);
+            (entry.x.0[l], entry.y.0[l]) = (at.x, at.y);
+            (entry.proposal_x.0[l], entry.proposal_y.0[l]) = (proposal.x, proposal.y);
+        },
     }
 }
 
@@ -381,7 +417,11 @@ impl<'m> DriveSwarm<'m> {
             self.motor_draws.push(x);
             s.sent.extend((0..LANES).map(|l| {
                 let (message, heading) = (block.message_out.0[l], block.heading.0[l]);
-                Sent::new(block.emitting.0[l], slot(y.0[l]), message, heading)
+                let at = Point {
+                    x: block.x.0[l],
+                    y: block.y.0[l],
+                };
+                Sent::new(at, block.emitting.0[l], slot(y.0[l]), message, heading)
             }));
         }
         s.centres = centres;
@@ -496,9 +536,10 @@ fn fill_inline(
     reach: &Reaches,
     drift: Drift,
 ) {
+    let mut sorted: [Vec<u64>; LANES] = Default::default();
     for (b, lists) in lists.iter_mut().enumerate() {
         if let Some(cells) = cells {
-            lists.build(cells, centres, first_block + b, reach);
+            lists.build(cells, centres, first_block + b, reach, &mut sorted);
         }
         lists.count(reach, drift);
     }
@@ -521,7 +562,7 @@ fn think_inline(
     let mut out = Vec::with_capacity(blocks.len());
     for (i, ((block, &x), lists)) in blocks.iter_mut().zip(draws).zip(lists).enumerate() {
         let b = first_block + i;
-        let near = CellLanes::hearing(lists, snapshot);
+        let near = senders(lists, snapshot);
         let my_slot = U32s(each(|l| {
             snapshot.sent.get(b * LANES + l).map_or(0, |s| s.slot())
         }));
@@ -535,7 +576,7 @@ fn think_inline(
         };
         let heard = channel::receive_any(params, &at, &mut nearby, &mut scratch);
         if params.proximity_m > 0.0 {
-            let all = CellLanes::lists(lists, snapshot, &snapshot.centres);
+            let all = standing(lists, snapshot.drift, &snapshot.centres);
             block.proximity = drive::proximity(params, step.keys, step.t, robots(b), block, &all);
         }
         heard.write(params, block);
@@ -559,7 +600,7 @@ fn settle_inline(
     for (i, ((block, &(px, py)), lists)) in blocks.iter_mut().zip(proposals).zip(lists).enumerate()
     {
         let b = first_block + i;
-        let near = CellLanes::blockers(lists, snapshot);
+        let near = blockers(lists, snapshot);
         let blocked = drive::blocked(params, robots(b), px, py, &near);
         let real = Mask(each(|l| b * LANES + l < snapshot.centres.len()));
         drive::settle(block, px, py, blocked & real);
@@ -579,7 +620,7 @@ fn not_alone_inline(
     let mut count = 0;
     for (i, (block, lists)) in blocks.iter().zip(lists).enumerate() {
         let b = first_block + i;
-        let cells = CellLanes::lists(lists, near.snapshot, near.centres);
+        let cells = standing(lists, near.snapshot.drift, near.centres);
         let found = drive::not_alone(params, robots(b), block.x, block.y, &cells);
         count += (0..LANES)
             .filter(|&l| found.0[l] && b * LANES + l < n)
