@@ -55,6 +55,16 @@ impl Snapshot {
 }
 
 impl Sent {
+    /// What a lane past its list reads: `Entry::far()`'s values.
+    const FAR: Sent = Sent {
+        at: Point {
+            x: f32::INFINITY,
+            y: f32::INFINITY,
+        },
+        heading: 0.0,
+        signal: 0,
+    };
+
     fn new(at: Point, emitting: bool, slot: u32, message: u32, heading: f32) -> Sent {
         Sent {
             at,
@@ -62,14 +72,14 @@ impl Sent {
             signal: u32::from(emitting) | slot << 1 | message << 8,
         }
     }
-    fn emitting(self) -> bool {
-        self.signal & 1 != 0
-    }
     fn slot(self) -> u32 {
-        (self.signal >> 1) & 0x7f
+        Sent::slot_of(self.signal)
     }
-    fn message(self) -> u32 {
-        self.signal >> 8
+    fn slot_of(signal: u32) -> u32 {
+        (signal >> 1) & 0x7f
+    }
+    fn message_of(signal: u32) -> u32 {
+        signal >> 8
     }
 }
 
@@ -267,22 +277,47 @@ impl<R: Fn(&mut Entry, usize, usize)> Near for CellLanes<'_, R> {
 }
 
 /// The senders of a block's hearing prefix, as they send at the step's
-/// start.
-fn senders<'a>(
-    lists: &'a Lists,
-    s: &'a Snapshot,
-) -> CellLanes<'a, impl Fn(&mut Entry, usize, usize) + 'a> {
-    CellLanes {
+/// start: each entry built in registers from its lanes' `Sent`s (past a
+/// lane's list, `Sent::FAR`), where `CellLanes` writes it lane by lane.
+struct SenderRows<'a> {
+    rows: &'a [Row],
+    drift: Drift,
+    sent: &'a [Sent],
+}
+
+impl Near for SenderRows<'_> {
+    const NEAREST_FIRST: bool = true;
+    fn entries(&self) -> usize {
+        self.rows.len()
+    }
+
+    #[inline(always)]
+    fn entry(&self, e: usize) -> Entry {
+        let row = self.rows[e];
+        let mut sent = [&Sent::FAR; LANES];
+        for (sent, &j) in sent.iter_mut().zip(&row.index.0) {
+            *sent = self.sent.get(j as usize).unwrap_or(&Sent::FAR);
+        }
+        let signal = U32s(each(|l| sent[l].signal));
+        Entry {
+            index: row.index,
+            closest2: self.drift.closest2(row.built),
+            x: F32s(each(|l| sent[l].at.x)),
+            y: F32s(each(|l| sent[l].at.y)),
+            emitting: signal.bit(0),
+            slot: signal.map(Sent::slot_of),
+            message: signal.map(Sent::message_of),
+            heading: F32s(each(|l| sent[l].heading)),
+            ..Entry::far()
+        }
+    }
+}
+
+fn senders<'a>(lists: &'a Lists, s: &'a Snapshot) -> SenderRows<'a> {
+    SenderRows {
         rows: &lists.rows[..lists.hearing],
         drift: s.drift,
-        read: |entry: &mut Entry, l: usize, j: usize| {
-            let sent = s.sent[j];
-            (entry.x.0[l], entry.y.0[l]) = (sent.at.x, sent.at.y);
-            entry.emitting.0[l] = sent.emitting();
-            entry.slot.0[l] = sent.slot();
-            entry.message.0[l] = sent.message();
-            entry.heading.0[l] = sent.heading;
-        },
+        sent: &s.sent,
     }
 }
 
