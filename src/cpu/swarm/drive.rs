@@ -102,10 +102,10 @@ pub struct DriveSwarm<'m> {
     fitness_sum: f32,
 }
 
-/// Each lane's robots within `motion::list_reach_m` of its centre when the
-/// lists were built, nearest first then by (D, robot), D = |c_j − c_i| in
-/// f32: row e holds every lane's e-th (`Row`), so that an entry's robots
-/// and distances load as vectors. While no robot has moved more than half
+/// Each lane's other robots within `motion::list_reach_m` of its centre
+/// when the lists were built, nearest first then by (D, robot), D =
+/// |c_j − c_i| in f32: row e holds every lane's e-th (`Row`), so that an
+/// entry's robots and distances load as vectors. While no robot has moved more than half
 /// the skin since, a robot's distance now is at least `Drift::closest(D)`,
 /// which keeps the order: the channel stops at the first row past its
 /// reach in every lane by it. Of the rows, `longest` can hold robots
@@ -206,18 +206,20 @@ impl Lists {
     ) {
         for (l, list) in sorted.iter_mut().enumerate() {
             list.clear();
-            let Some(&at) = centres.get(block * LANES + l) else {
+            let me = block * LANES + l;
+            let Some(&at) = centres.get(me) else {
                 continue;
             };
             // Every robot of the cells is written, and kept where it is
-            // within reach: no branch on the distance.
+            // within reach and not the lane's own (no stage reads a robot
+            // as its own neighbour): no branch on the distance.
             let mut kept = 0;
             for (robots, points) in cells.around_buckets(at) {
                 list.resize(kept + robots.len(), 0);
                 for (&j, &p) in robots.iter().zip(points) {
                     let d2 = motion::distance2(at, p);
                     list[kept] = key(d2.sqrt(), j);
-                    kept += usize::from(d2 < reach.built2);
+                    kept += usize::from((d2 < reach.built2) & (j != me as u32));
                 }
             }
             list.truncate(kept);
