@@ -1,10 +1,10 @@
 #!/bin/bash
-# Post-evaluates cluster-n1024.toml's picks after 100 and 200 generations
-# (run into study/v7-cluster-n1024) and the pick it started from (part 2's,
-# docs/flocking/best-flock-v7-heading.json, as "start"), at N = 256 and 1024
-# on the disc and the grid, 50 trials of keys (2026, k), all under
-# measure = flock (so F_e is comparable with FLOCKING.md's other tables;
-# C, K and Φ stand beside it), into study/v7-post-cluster-n1024/NAME (each scaling.csv copied to
+# Post-evaluates cluster-n1024.toml's pick (run into study/v7-cluster-n1024)
+# and the pick it started from (part 2's, docs/flocking/best-flock-v7-heading.json,
+# as "start"), at N = 256 and 1024 on the disc and the grid, 50 trials of
+# keys (2026, k), all under measure = flock (so F_e
+# is comparable with FLOCKING.md's other tables; C, K and Φ stand beside
+# it), into study/v7-post-cluster-n1024/NAME (each scaling.csv copied to
 # docs/flocking/v7/cluster-n1024/post-NAME.csv); then
 #   python3 docs/flocking/v7/post-table.py docs/flocking/v7/cluster-n1024 disc:256 disc:1024 grid:256 grid:1024
 #   python3 docs/flocking/v7/k-and-c.py --by-condition docs/flocking/v7/cluster-n1024
@@ -21,9 +21,4 @@ post() {
   cp study/v7-post-cluster-n1024/$2/scaling.csv $out/post-$2.csv
 }
 post docs/flocking/best-flock-v7-heading.json start-seed0
-# The pick after 100 generations (kept from the run's first part), and
-# after 200 (the run's own best-evolved.json, kept beside it).
-post docs/flocking/v7/cluster-n1024/best-evolved.json flock-cluster-seed1
-pick=study/v7-cluster-n1024/flock-cluster/seeds-1-1/best-evolved.json
-cp $pick $out/best-evolved-g200.json
-post $pick flock-cluster-g200-seed1
+post study/v7-cluster-n1024/flock-cluster/seeds-1-1/best-evolved.json flock-cluster-seed1
