@@ -105,10 +105,10 @@ pub struct DriveSwarm<'m> {
 /// Each lane's other robots within `motion::list_reach_m` of its centre
 /// when the lists were built, nearest first then by (D, robot), D =
 /// |c_j − c_i| in f32: row e holds every lane's e-th (`Row`), so that an
-/// entry's robots and distances load as vectors. While no robot has moved more than half
-/// the skin since, a robot's distance now is at least `Drift::closest(D)`,
-/// which keeps the order: the channel stops at the first row past its
-/// reach in every lane by it. Of the rows, `longest` can hold robots
+/// entry's robots and distances load as vectors. While no robot has moved
+/// more than half the skin since, a robot's distance now is at least
+/// `Drift::closest(D)`, which keeps the order: the channel stops at the
+/// first row past its reach in every lane by it. Of the rows, `longest` can hold robots
 /// within `cell_m` (the reach of every stage: a sender and its occluders,
 /// a blocker, a neighbour after the move; `Params::new`), `hearing` within
 /// `motion::hearing_reach2` and `blockers` within `motion::blocker_reach2`:
