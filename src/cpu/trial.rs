@@ -122,6 +122,16 @@ impl<'m> TrialLanes<'m> {
         }
     }
 
+    /// Each robot's motor draw and slot of step `t` (`robot_draw`'s x and y).
+    #[inline(always)]
+    fn draw(&mut self, t: u32) {
+        for (i, (x, slot_of)) in self.motor_draws.iter_mut().zip(&mut self.slots).enumerate() {
+            let [motor, y, _, _] = robot_draw(&self.keys, t, i as u32);
+            *x = motor;
+            *slot_of = y.map(slot);
+        }
+    }
+
     /// Step `t` under spin, for message kind `HEADING`, sensing kind
     /// `RANGE` and the network in arrays of `I`, `H` and `O` neurons
     /// (`ctrnn::step`'s).
@@ -136,13 +146,8 @@ impl<'m> TrialLanes<'m> {
         &mut self,
         t: u32,
     ) {
-        let n = self.robots.len();
         // 1. Who emits was set by the last step's outputs; each emitter draws its slot.
-        for i in 0..n {
-            let [x, y, _, _] = robot_draw(&self.keys, t, i as u32);
-            self.motor_draws[i] = x;
-            self.slots[i] = y.map(slot);
-        }
+        self.draw(t);
         // 2. The channel sets each robot's sensor bits and message.
         channel::receive_each_as::<HEADING, RANGE>(
             self.params,
@@ -180,11 +185,7 @@ impl<'m> TrialLanes<'m> {
         t: u32,
     ) {
         let n = self.robots.len();
-        for i in 0..n {
-            let [x, y, _, _] = robot_draw(&self.keys, t, i as u32);
-            self.motor_draws[i] = x;
-            self.slots[i] = y.map(slot);
-        }
+        self.draw(t);
         for r in 0..n {
             let near = GroupLanes {
                 robots: &self.robots,
