@@ -9,6 +9,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
+mod flags;
+pub use flags::{Flag, FlagValue, FLAGS};
+
 /// Most robots a group may have: robot indices are packed into 16 bits of the
 /// pcg4d counter (SPEC §6), and 0xFFFF marks a robot draw.
 pub const MAX_ROBOTS: u32 = 65534;

@@ -23,7 +23,7 @@ import numpy as np
 
 from . import _native
 
-__all__ = ["GENES", "Model", "SECTIONS"]
+__all__ = ["GENES", "Model", "SECTIONS", "SHORTHANDS"]
 
 #: Genes per genotype of the paper's network, each in [0, 1]; a model's
 #: own length L (SPEC §11: it follows the config's network) is ``Model.genes``.
@@ -32,16 +32,9 @@ GENES: int = _native.GENES
 #: The config's sections, as in ``gpu-align config``.
 SECTIONS = ("arena", "channel", "sensors", "controller", "fitness", "ga")
 
-# Keyword shorthands, as the command line's model flags.
-_SHORTHANDS = {
-    "robots": "arena.robots",
-    "steps": "arena.steps",
-    "layout": "arena.layout",
-    "medium": "channel.medium",
-    "sensing": "channel.sensing",
-    "inter_neurons": "controller.inter_neurons",
-    "speed_output": "controller.speed_output",
-}
+#: Keyword shorthands: N and the command line's model flags
+#: (``heading_noise`` for ``--heading-noise``), each with the key it sets.
+SHORTHANDS: Dict[str, str] = {"robots": "arena.robots", **_native.FLAGS}
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -50,14 +43,14 @@ def _dotted(name: str) -> str:
     """The config key a keyword names: see `Model`."""
     if "." in name:
         return name
-    if name in _SHORTHANDS:
-        return _SHORTHANDS[name]
+    if name in SHORTHANDS:
+        return SHORTHANDS[name]
     section, _, key = name.partition("_")
     if section in SECTIONS and key:
         return f"{section}.{key}"
     raise ValueError(
         f"{name}: not a config key; use section_key (one of {', '.join(SECTIONS)}, "
-        f"e.g. channel_medium), a dotted name, or one of {', '.join(_SHORTHANDS)}"
+        f"e.g. channel_medium), a dotted name, or one of {', '.join(SHORTHANDS)}"
     )
 
 
@@ -97,8 +90,9 @@ class Model:
     Keyword overrides apply on top. A keyword names a config key as
     ``section_key``, the section being the part before the first
     underscore (``channel_medium="ideal"``, ``ga_mutation_sigma=0.05``,
-    ``arena_steps=600``); ``robots``, ``steps``, ``layout`` and ``medium``
-    are shorthands, as the CLI's flags; and ``**{"channel.medium": "ideal"}``
+    ``arena_steps=600``); ``robots`` and the CLI's model flags
+    (``steps``, ``layout``, ``heading_noise``, ...: ``SHORTHANDS``) are
+    shorthands; and ``**{"channel.medium": "ideal"}``
     takes the TOML's dotted names as they are. A key the config does not
     have, or a value it refuses, raises ``ValueError`` naming the key.
 

@@ -434,5 +434,11 @@ fn one(mut genotypes: Vec<Genotype>) -> PyResult<Genotype> {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add("GENES", GENES)?;
+    // The CLI's model flags as keywords (`heading_noise`), each with its key.
+    let flags: std::collections::BTreeMap<String, &str> = gpu_align::config::FLAGS
+        .iter()
+        .map(|f| (f.flag.replace('-', "_"), f.key))
+        .collect();
+    m.add("FLAGS", flags)?;
     Ok(())
 }

@@ -7,6 +7,7 @@ Run from the repository root after `cargo build --release` and
 """
 
 import json
+import re
 import os
 import subprocess
 import sys
@@ -68,6 +69,18 @@ def test_overrides_reach_the_model(tmp_path):
     from_file = gpu_align.Model(config)
     for other in (as_dict, from_file):
         np.testing.assert_array_equal(other.evaluate(g, trials=2, backend="cpu"), theirs)
+
+
+def test_shorthands_are_the_cli_model_flags():
+    # One list: every model flag of `gpu-align evaluate --help` is a
+    # keyword, named as the flag with underscores, setting the flag's key.
+    help_text = subprocess.run([str(CLI), "evaluate", "--help"], capture_output=True, text=True, check=True).stdout
+    flags = set(re.findall(r"^\s+--([a-z-]+)", help_text, re.M))
+    for keyword, key in gpu_align.SHORTHANDS.items():
+        assert keyword.replace("_", "-") in flags, keyword
+        assert key.endswith("." + keyword), (keyword, key)
+    model = gpu_align.Model(message="heading", heading_noise=30, arena_steps=300)
+    assert "heading_noise = 30.0" in model.config_toml()
 
 
 def test_heading_messages_reach_both_backends_and_the_trace(tmp_path):

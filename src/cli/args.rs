@@ -3,8 +3,7 @@
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-use gpu_align::config::{value_name, Setting};
-use gpu_align::config::{Layout, Medium, Message, Motion, Sensing};
+use gpu_align::config::{Flag, FlagValue, Setting, FLAGS};
 use gpu_align::files::{check_space, StreamedFile};
 use gpu_align::gpu::{GpuOptions, ThreadLayout};
 pub use gpu_align::Backend;
@@ -19,164 +18,83 @@ pub struct ModelArgs {
     pub arena: ArenaArgs,
 }
 
-/// One model flag of `ArenaArgs`: clap's id (its field), the flag as
-/// typed, and the config key it sets.
-pub struct ModelFlag {
-    pub id: &'static str,
-    pub flag: &'static str,
-    pub key: &'static str,
-}
-
-/// Every model flag of `ArenaArgs` but `--config`, one row each:
-/// `ArenaArgs::settings` reads the flags by it, and `evolve --resume`
-/// refuses each of them (`evolve::run_flags`). A test checks that the
-/// rows and the struct's fields are the same set.
-pub const MODEL_FLAGS: [ModelFlag; 13] = [
-    ModelFlag {
-        id: "layout",
-        flag: "layout",
-        key: "arena.layout",
-    },
-    ModelFlag {
-        id: "medium",
-        flag: "medium",
-        key: "channel.medium",
-    },
-    ModelFlag {
-        id: "message",
-        flag: "message",
-        key: "channel.message",
-    },
-    ModelFlag {
-        id: "heading_noise",
-        flag: "heading-noise",
-        key: "channel.heading_noise",
-    },
-    ModelFlag {
-        id: "steps",
-        flag: "steps",
-        key: "arena.steps",
-    },
-    ModelFlag {
-        id: "motion",
-        flag: "motion",
-        key: "arena.motion",
-    },
-    ModelFlag {
-        id: "forward_speed",
-        flag: "forward-speed",
-        key: "arena.forward_speed",
-    },
-    ModelFlag {
-        id: "sensing",
-        flag: "sensing",
-        key: "channel.sensing",
-    },
-    ModelFlag {
-        id: "proximity_m",
-        flag: "proximity-m",
-        key: "sensors.proximity_m",
-    },
-    ModelFlag {
-        id: "proximity_noise_m",
-        flag: "proximity-noise-m",
-        key: "sensors.proximity_noise_m",
-    },
-    ModelFlag {
-        id: "proximity_aperture_deg",
-        flag: "proximity-aperture-deg",
-        key: "sensors.proximity_aperture_deg",
-    },
-    ModelFlag {
-        id: "inter_neurons",
-        flag: "inter-neurons",
-        key: "controller.inter_neurons",
-    },
-    ModelFlag {
-        id: "speed_output",
-        flag: "speed-output",
-        key: "controller.speed_output",
-    },
-];
-
-/// The model flags apart from N, for commands that sweep N.
-#[derive(clap::Args, Debug)]
+/// The model flags apart from N, for commands that sweep N: `--config`
+/// and one flag a row of `config::FLAGS`, built from that table (clap's
+/// id of each is its flag), each given flag read as the setting of its key.
+#[derive(Debug)]
 pub struct ArenaArgs {
     /// TOML config file (see `gpu-align config`); flags below override it.
-    #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    #[arg(long, value_enum)]
-    pub layout: Option<Layout>,
-    #[arg(long, value_enum)]
-    pub medium: Option<Medium>,
-    /// What a signal carries (config `channel.message`; SPEC §3 "Heading messages").
-    #[arg(long, value_enum)]
-    pub message: Option<Message>,
-    /// Compass noise of heading messages, ±degrees in [0, 180] (config `channel.heading_noise`).
-    #[arg(long, value_name = "DEG")]
-    pub heading_noise: Option<f64>,
-    /// Trial length T in steps (even).
-    #[arg(long)]
-    pub steps: Option<u32>,
-    /// Whether robots turn on the spot or drive while they steer (config
-    /// `arena.motion`; SPEC §10).
-    #[arg(long, value_enum)]
-    pub motion: Option<Motion>,
-    /// Under drive, the forward speed as a fraction of the wheels' top
-    /// speed, in [0, 1) (config `arena.forward_speed`).
-    #[arg(long, value_name = "F")]
-    pub forward_speed: Option<f64>,
-    /// What a sensor input says of a received signal: that one impinged,
-    /// or how near its sender sounded (config `channel.sensing`; SPEC §11).
-    #[arg(long, value_enum)]
-    pub sensing: Option<Sensing>,
-    /// How far beyond the body the proximity sensors see, metres; 0 = none
-    /// (config `sensors.proximity_m`; SPEC §11, drive only).
-    #[arg(long, value_name = "M")]
-    pub proximity_m: Option<f64>,
-    /// The proximity reading's noise, ±metres (config `sensors.proximity_noise_m`).
-    #[arg(long, value_name = "M")]
-    pub proximity_noise_m: Option<f64>,
-    /// Each proximity sensor's half aperture, degrees in (0, 90] (config
-    /// `sensors.proximity_aperture_deg`).
-    #[arg(long, value_name = "DEG")]
-    pub proximity_aperture_deg: Option<f64>,
-    /// H, the network's inter-neurons, 1..=16 (config `controller.inter_neurons`).
-    #[arg(long, value_name = "H")]
-    pub inter_neurons: Option<u32>,
-    /// A sixth output neuron sets the forward speed (config
-    /// `controller.speed_output`; drive only).
-    #[arg(long, value_name = "BOOL", num_args = 0..=1, default_missing_value = "true")]
-    pub speed_output: Option<bool>,
+    settings: Vec<Setting>,
+}
+
+impl clap::Args for ArenaArgs {
+    fn augment_args(command: clap::Command) -> clap::Command {
+        let config = clap::Arg::new("config")
+            .long("config")
+            .value_name("FILE")
+            .value_parser(clap::value_parser!(PathBuf))
+            .help("TOML config file (see `gpu-align config`); flags below override it.");
+        command.arg(config).args(FLAGS.iter().map(flag_arg))
+    }
+
+    fn augment_args_for_update(command: clap::Command) -> clap::Command {
+        Self::augment_args(command)
+    }
+}
+
+/// The clap argument of one model flag.
+fn flag_arg(f: &'static Flag) -> clap::Arg {
+    let arg = clap::Arg::new(f.flag).long(f.flag).help(f.help);
+    match f.value {
+        FlagValue::Choice(name, names) => arg
+            .value_name(name)
+            .value_parser(clap::builder::PossibleValuesParser::new(names())),
+        FlagValue::Float(name) => arg.value_name(name).value_parser(clap::value_parser!(f64)),
+        FlagValue::Count(name) => arg.value_name(name).value_parser(clap::value_parser!(u32)),
+        FlagValue::Switch => arg
+            .value_name("BOOL")
+            .value_parser(clap::value_parser!(bool))
+            .num_args(0..=1)
+            .default_missing_value("true"),
+    }
+}
+
+impl clap::FromArgMatches for ArenaArgs {
+    fn from_arg_matches(matches: &clap::ArgMatches) -> Result<Self, clap::Error> {
+        let settings = FLAGS
+            .iter()
+            .filter_map(|f| {
+                let value: toml::Value = match f.value {
+                    FlagValue::Choice(..) => matches.get_one::<String>(f.flag)?.as_str().into(),
+                    FlagValue::Float(_) => (*matches.get_one::<f64>(f.flag)?).into(),
+                    FlagValue::Count(_) => i64::from(*matches.get_one::<u32>(f.flag)?).into(),
+                    FlagValue::Switch => (*matches.get_one::<bool>(f.flag)?).into(),
+                };
+                Some(Setting::flag(f.flag, f.key, value))
+            })
+            .collect();
+        Ok(ArenaArgs {
+            config: matches.get_one::<PathBuf>("config").cloned(),
+            settings,
+        })
+    }
+
+    fn update_from_arg_matches(&mut self, matches: &clap::ArgMatches) -> Result<(), clap::Error> {
+        *self = Self::from_arg_matches(matches)?;
+        Ok(())
+    }
 }
 
 impl ArenaArgs {
     /// The flags given, each as the config key it sets.
     pub fn settings(&self) -> Vec<Setting> {
-        MODEL_FLAGS
-            .iter()
-            .filter_map(|f| self.value(f.id).map(|v| Setting::flag(f.flag, f.key, v)))
-            .collect()
+        self.settings.clone()
     }
 
-    /// The value of the flag whose clap id is `id`, where it was given.
-    fn value(&self, id: &str) -> Option<toml::Value> {
-        match id {
-            "layout" => self.layout.map(|v| value_name(&v).into()),
-            "medium" => self.medium.map(|v| value_name(&v).into()),
-            "message" => self.message.map(|v| value_name(&v).into()),
-            "heading_noise" => self.heading_noise.map(toml::Value::Float),
-            "steps" => self.steps.map(|v| toml::Value::Integer(v.into())),
-            "motion" => self.motion.map(|v| value_name(&v).into()),
-            "forward_speed" => self.forward_speed.map(toml::Value::Float),
-            "sensing" => self.sensing.map(|v| value_name(&v).into()),
-            "proximity_m" => self.proximity_m.map(toml::Value::Float),
-            "proximity_noise_m" => self.proximity_noise_m.map(toml::Value::Float),
-            "proximity_aperture_deg" => self.proximity_aperture_deg.map(toml::Value::Float),
-            "inter_neurons" => self.inter_neurons.map(|v| toml::Value::Integer(v.into())),
-            "speed_output" => self.speed_output.map(toml::Value::Boolean),
-            _ => unreachable!("MODEL_FLAGS names no flag {id}"),
-        }
+    /// Whether a flag set `key`.
+    pub fn sets(&self, key: &str) -> bool {
+        self.settings.iter().any(|s| s.key == key)
     }
 
     /// The config file (or the defaults) with these flags and N applied,
@@ -501,11 +419,10 @@ pub fn refuse_existing(paths: &[PathBuf], force: bool) -> gpu_align::Result<()> 
 mod tests {
     use clap::{Args as _, FromArgMatches};
 
-    /// `MODEL_FLAGS` and `ArenaArgs`' flags are the same set, each row
-    /// spelt as clap spells it, and each flag given becomes the setting of
-    /// its key, named by its flag.
+    /// `ArenaArgs`' flags are `--config` and the rows of `FLAGS`, and
+    /// each flag given becomes the setting of its key, named by its flag.
     #[test]
-    fn every_model_flag_is_one_row_of_model_flags() {
+    fn every_model_flag_is_one_row_of_flags() {
         let command = super::ArenaArgs::augment_args(clap::Command::new("model"));
         let mut ids: Vec<&str> = command
             .get_arguments()
@@ -513,13 +430,13 @@ mod tests {
             .filter(|&id| id != "config")
             .collect();
         ids.sort_unstable();
-        let mut rows: Vec<&str> = super::MODEL_FLAGS.iter().map(|f| f.id).collect();
+        let mut rows: Vec<&str> = super::FLAGS.iter().map(|f| f.flag).collect();
         rows.sort_unstable();
         assert_eq!(ids, rows);
-        for f in &super::MODEL_FLAGS {
+        for f in &super::FLAGS {
             let arg = command
                 .get_arguments()
-                .find(|a| a.get_id() == f.id)
+                .find(|a| a.get_id() == f.flag)
                 .unwrap();
             assert_eq!(arg.get_long(), Some(f.flag));
             let value = arg

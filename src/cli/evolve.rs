@@ -15,7 +15,7 @@ use gpu_align::{Config, Error};
 
 /// Flags that would change a run, which `--resume` takes from the run
 /// directory instead: the GA's, N, --config and every model flag of
-/// `MODEL_FLAGS` (by clap id, so that clap's refusal names it; a test
+/// `config::FLAGS` (by clap id, so that clap's refusal names it; a test
 /// walks `ModelArgs` and fails on a model flag missing here).
 /// `--generations` may come with `--resume`: it extends the run.
 fn run_flags() -> Vec<&'static str> {
@@ -31,7 +31,7 @@ fn run_flags() -> Vec<&'static str> {
         "config",
     ];
     run.into_iter()
-        .chain(super::args::MODEL_FLAGS.iter().map(|f| f.id))
+        .chain(gpu_align::config::FLAGS.iter().map(|f| f.flag))
         .collect()
 }
 

@@ -37,7 +37,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let out = args.run.out("scaling");
     let genotype = args.genotypes.load_one()?;
     let threshold = args.curve.threshold()?;
-    if args.arena.layout.is_some() {
+    if args.arena.sets("arena.layout") {
         return Err(Error::Config {
             key: "layout".into(),
             message: "scaling runs every layout of --layouts".into(),
