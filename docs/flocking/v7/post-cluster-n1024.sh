@@ -1,6 +1,7 @@
 #!/bin/bash
-# Post-evaluates cluster-n1024.toml's pick (run into study/v7-cluster-n1024)
-# and the pick it started from (part 2's, docs/flocking/best-flock-v7-heading.json,
+# Post-evaluates cluster-n1024.toml's pick (run into study/v7-cluster-n1024),
+# cluster-n1024-t4.toml's (study/v7-cluster-n1024-t4, as "t4-flock-cluster")
+# and the pick they started from (part 2's, docs/flocking/best-flock-v7-heading.json,
 # as "start"), at N = 256 and 1024 on the disc and the grid, 50 trials of
 # keys (2026, k), all under measure = flock (so F_e
 # is comparable with FLOCKING.md's other tables; C, K and Φ stand beside
@@ -22,3 +23,4 @@ post() {
 }
 post docs/flocking/best-flock-v7-heading.json start-seed0
 post study/v7-cluster-n1024/flock-cluster/seeds-1-1/best-evolved.json flock-cluster-seed1
+post study/v7-cluster-n1024-t4/flock-cluster/seeds-1-1/best-evolved.json t4-flock-cluster-seed1
