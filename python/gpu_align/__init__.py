@@ -176,8 +176,11 @@ class Model:
         """One trial of one genotype, a row per robot and step: the columns
         of ``gpu-align trace`` (step, robot, heading, emitted, m1..m3,
         s1..s8, in1..in3, senders, command, spread, polarisation, under
-        ``channel.message = "heading"`` the latched sector 0–7, and under
-        ``arena.motion = "drive"`` the centre x, y and blocked) as
+        ``channel.message = "heading"`` the latched sector 0–7, under
+        ``arena.motion = "drive"`` the centre x, y and blocked, and the
+        inputs of SPEC §11 where the config has them: i_s1..i_s8 under
+        range sensing, p1..p8 with proximity sensors, speed with the
+        speed output) as
         NumPy arrays. A pandas DataFrame when pandas is installed (or
         ``frame=True``); ``frame=False`` gives the dict of arrays."""
         array, _ = _genes(genes, self.genes)

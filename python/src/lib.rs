@@ -348,19 +348,21 @@ impl Model {
         }
         column!(step, robot, heading, emitted, m1, m2, m3, s1, s2, s3, s4, s5, s6, s7, s8);
         column!(in1, in2, in3, senders, command, spread, polarisation);
-        if self.model.params.message == gpu_align::model::params::MESSAGE_HEADING {
-            let sector = rows.iter().map(|r| r.sector.unwrap_or_default());
-            out.set_item("sector", sector.collect::<Vec<_>>().into_pyarray(py))?;
+        // The columns a config has, as the CLI's trace writes them: the
+        // latched sector (heading messages), the centre and blocked
+        // (drive, SPEC §10), I_S (range sensing), P (proximity) and o_s
+        // (the speed output; SPEC §11).
+        macro_rules! present {
+            ($($name:ident),*) => {$(
+                if rows.first().is_some_and(|r| r.$name.is_some()) {
+                    let values = rows.iter().map(|r| r.$name.unwrap_or_default());
+                    out.set_item(stringify!($name), values.collect::<Vec<_>>().into_pyarray(py))?;
+                }
+            )*};
         }
-        if self.model.drives() {
-            // SPEC §10: the centre p(t + 1) and whether the move was blocked.
-            let x = rows.iter().map(|r| r.x.unwrap_or_default());
-            let y = rows.iter().map(|r| r.y.unwrap_or_default());
-            let blocked = rows.iter().map(|r| r.blocked.unwrap_or_default());
-            out.set_item("x", x.collect::<Vec<_>>().into_pyarray(py))?;
-            out.set_item("y", y.collect::<Vec<_>>().into_pyarray(py))?;
-            out.set_item("blocked", blocked.collect::<Vec<_>>().into_pyarray(py))?;
-        }
+        present!(sector, x, y, blocked);
+        present!(i_s1, i_s2, i_s3, i_s4, i_s5, i_s6, i_s7, i_s8);
+        present!(p1, p2, p3, p4, p5, p6, p7, p8, speed);
         Ok(out)
     }
 

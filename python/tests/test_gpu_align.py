@@ -300,24 +300,30 @@ def test_cma_es_example_runs(tmp_path):
 
 
 def test_trace_under_drive_has_the_cli_columns(tmp_path):
-    """Under drive the trace carries the centre x, y and blocked, as the
-    CLI's does, row for row; a key that changes nothing is refused."""
-    model = gpu_align.Model(arena_motion="drive", arena_steps=40)
-    g = genes(1)[0]
+    """Under drive, with SPEC §11's options on, the trace carries the
+    centre x, y and blocked, I_S, P and o_s, as the CLI's does, row for
+    row; a key that changes nothing is refused."""
+    options = {"sensing": "range", "sensors_proximity_m": 0.03, "speed_output": True}
+    model = gpu_align.Model(arena_motion="drive", arena_steps=40, **options)
+    g = np.random.default_rng(7).random(model.genes)
     trace = model.trace(g, seed=3, trial=1, backend="cpu", frame=False)
-    for column in ("x", "y", "blocked"):
+    columns = ["x", "y", "blocked", "speed"] + [f"i_s{j}" for j in range(1, 9)] + [f"p{j}" for j in range(1, 9)]
+    for column in columns:
         assert len(trace[column]) == model.robots * model.steps, column
     genotype = tmp_path / "g.json"
     genotype.write_text(json.dumps({"genes": [float(x) for x in g]}))
     csv = tmp_path / "trace.csv"
     subprocess.run(
         [CLI, "trace", "--genotype", genotype, "--motion", "drive", "--steps", "40",
+         "--sensing", "range", "--proximity-m", "0.03", "--speed-output",
          "--seed", "3", "--trial", "1", "--backend", "cpu", "-o", csv],
         check=True, capture_output=True,
     )
     header, *rows = csv.read_text().splitlines()
     names = header.split(",")
-    for column in ("x", "y", "blocked"):
+    # Every column but the CLI's sector, which is empty under the network's messages.
+    assert set(trace) == set(names) - {"sector"}, (names, sorted(trace))
+    for column in columns:
         cli = np.array([float(r.split(",")[names.index(column)]) for r in rows], dtype=np.float32)
         np.testing.assert_array_equal(cli, trace[column].astype(np.float32), err_msg=column)
     with pytest.raises(ValueError, match="arena.forward_speed.*no effect"):

@@ -2,7 +2,8 @@
 """What a v7 flock's network does with range and proximity (docs/FLOCKING.md,
 "What the v7 controllers do with range and proximity"; issue 48 part 4).
 
-Runs `gpu-align trace` on trials 0..K-1 of keys (seed, k) and reads the
+Traces trials 0..K-1 of keys (seed, k) with the Python module (the
+columns of `gpu-align trace`; `pip install ./python`) and reads the
 robot-steps in which exactly one of the eight IR sensors received a
 signal (range sensing: I_S, the largest q = 1 - d'/(2 range_m) of the
 signals on it; binary sensing: S, one bin), and, with proximity sensors, those in which exactly one
@@ -18,7 +19,7 @@ the network reads (q, or x_j):
   heading.
 
   docs/flocking/v7/senses-use.py --genotype G --config C [--robots N]
-      [--layout L] [--trials K] [--seed S] [--gpu-align PATH] [--label X]
+      [--layout L] [--trials K] [--seed S] [--label X]
       [--csv OUT.csv]
 
 Prints one table; --csv appends its rows (label, input, bin, n, toward,
@@ -26,44 +27,27 @@ a, b) for docs/flocking/v7/senses-use.csv.
 """
 import argparse
 import csv
+import json
 import math
 import os
-import subprocess
-import sys
-import tempfile
 
 import numpy as np
+
+import gpu_align
 
 SENSORS_DEG = np.array([-17.0, -50.0, -90.0, -150.0, 150.0, 90.0, 50.0, 17.0])
 RANGE_BINS = [0.0, 0.6, 0.7, 0.8, 0.9, 1.0001]
 PROXIMITY_BINS = [0.0, 0.25, 0.5, 0.75, 1.0001]
 
 
-def trace(binary, args, trial):
-    """One trial's trace as a dict of numpy columns."""
-    with tempfile.TemporaryDirectory() as tmp:
-        out = os.path.join(tmp, "trace.csv")
-        command = [binary, "trace", "--genotype", args.genotype, "--config", args.config,
-                   "--seed", str(args.seed), "--trial", str(trial), "--output", out,
-                   "--threads", "1", "--backend", "cpu"]
-        if args.robots:
-            command += ["--robots", str(args.robots)]
-        if args.layout:
-            command += ["--layout", args.layout]
-        run = subprocess.run(command, capture_output=True, text=True)
-        if run.returncode != 0:
-            sys.exit(f"senses-use: {' '.join(command)} failed:\n{run.stderr}")
-        with open(out) as f:
-            header = f.readline().strip().split(",")
-            wanted = ["command", "sector"] + [f"i_s{j}" for j in range(1, 9)]
-            wanted += [f"s{j}" for j in range(1, 9)]
-            wanted += [f"p{j}" for j in range(1, 9) if f"p{j}" in header]
-            index = [header.index(w) for w in wanted if w in header]
-            rows = [line.rstrip("\n").split(",") for line in f]
-    columns = {}
-    for name, i in zip([w for w in wanted if w in header], index):
-        columns[name] = np.array([float(r[i]) if r[i] != "" else np.nan for r in rows])
-    return columns
+def trace(args, trial):
+    """One trial's trace, a dict of NumPy columns (the Python module's)."""
+    overrides = {k: v for k, v in (("robots", args.robots), ("layout", args.layout)) if v}
+    model = gpu_align.Model(args.config, **overrides)
+    with open(args.genotype) as f:
+        genes = json.load(f)["genes"]
+    columns = model.trace(genes, seed=args.seed, trial=trial, backend="cpu", frame=False)
+    return {k: np.asarray(v, dtype=np.float64) for k, v in columns.items()}
 
 
 def one_lit(levels):
@@ -113,14 +97,14 @@ def main():
     p.add_argument("--layout")
     p.add_argument("--trials", type=int, default=2)
     p.add_argument("--seed", type=int, default=2026)
-    p.add_argument("--gpu-align", default=os.environ.get("GPU_ALIGN", "gpu-align"))
     p.add_argument("--label", default="")
     p.add_argument("--csv")
     args = p.parse_args()
 
-    parts = [trace(args.gpu_align, args, k) for k in range(args.trials)]
+    parts = [trace(args, k) for k in range(args.trials)]
     cols = {k: np.concatenate([t[k] for t in parts]) for k in parts[0]}
-    c, sector = cols["command"], cols["sector"]
+    c = cols["command"]
+    sector = cols.get("sector", np.full_like(c, np.nan))  # heading messages only
     if "i_s1" in cols:
         rows = rows_for("range q", np.column_stack([cols[f"i_s{j}"] for j in range(1, 9)]), c, sector, RANGE_BINS)
     else:
