@@ -19,6 +19,9 @@ mod signals;
 mod study;
 mod trace;
 
+#[cfg(test)]
+mod docs_commands;
+
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
