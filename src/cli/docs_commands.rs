@@ -93,7 +93,18 @@ fn the_docs_commands_parse() {
 #[test]
 fn words_are_split_as_a_shell_would() {
     let split = words(r#"gpu-align x --label "v6 pick, disc 256" --a 'b c' """#);
-    assert_eq!(split, ["gpu-align", "x", "--label", "v6 pick, disc 256", "--a", "b c", ""]);
+    assert_eq!(
+        split,
+        [
+            "gpu-align",
+            "x",
+            "--label",
+            "v6 pick, disc 256",
+            "--a",
+            "b c",
+            ""
+        ]
+    );
     let text = "```sh\ngpu-align a \\\n    --b 1  # c\nGPU=1 gpu-align d\n```\ngpu-align e\n";
     assert_eq!(commands(text), ["gpu-align a     --b 1"]);
 }
