@@ -5,7 +5,7 @@
 // The loops index several arrays by the spec's neuron numbers, as the shader does.
 #![allow(clippy::needless_range_loop)]
 
-use super::lanes::{each, F32s, Mask};
+use super::lanes::{each, F32s, Mask, LANES};
 use super::robot::RobotLanes;
 use crate::model::genotype::{Shape, MESSAGE_NEURONS, SENSOR_NEURONS};
 use crate::model::params::{EMIT_ON_POTENTIAL, SENSING_RANGE};
@@ -201,9 +201,17 @@ pub(in crate::cpu) fn step<const I: usize, const H: usize, const O: usize, const
         input_rates::<I, RANGE, true>(params, net, robot, n_in)
     };
     // Synchronous: every right-hand side sees the inter potentials from before the update.
+    // The inter rates in two passes of half the lanes: with AVX2 an
+    // `F32s` is two registers, and the sigmoids of both halves at once
+    // with their constants do not fit 16 (PERFORMANCE.md, issue 47).
     let mut inter_rate = [half; H];
-    for j in 0..h {
-        inter_rate[j] = sigmoids(robot.inter[j] + net.inter_bias[j]);
+    for part in 0..2 {
+        let lanes = part * LANES / 2..(part + 1) * LANES / 2;
+        for j in 0..h {
+            for l in lanes.clone() {
+                inter_rate[j].0[l] = sigmoid(robot.inter[j].0[l] + net.inter_bias[j].0[l]);
+            }
+        }
     }
 
     // SAFETY (every `weight` below): the index is j·h + i (or j·n_out + i)
