@@ -23,7 +23,7 @@ pub struct ModelArgs {
 /// id of each is its flag), each given flag read as the setting of its key.
 #[derive(Debug)]
 pub struct ArenaArgs {
-    /// TOML config file (see `gpu-align config`); flags below override it.
+    /// `--config`, the file the flags change.
     pub config: Option<PathBuf>,
     settings: Vec<Setting>,
 }

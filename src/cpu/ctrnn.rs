@@ -205,10 +205,9 @@ pub(in crate::cpu) fn step<const I: usize, const H: usize, const O: usize, const
     // `F32s` is two registers, and the sigmoids of both halves at once
     // with their constants do not fit 16 (PERFORMANCE.md, issue 47).
     let mut inter_rate = [half; H];
-    for part in 0..2 {
-        let lanes = part * LANES / 2..(part + 1) * LANES / 2;
+    for first in [0, LANES / 2] {
         for j in 0..h {
-            for l in lanes.clone() {
+            for l in first..first + LANES / 2 {
                 inter_rate[j].0[l] = sigmoid(robot.inter[j].0[l] + net.inter_bias[j].0[l]);
             }
         }

@@ -108,11 +108,12 @@ pub struct DriveSwarm<'m> {
 /// entry's robots and distances load as vectors. While no robot has moved
 /// more than half the skin since, a robot's distance now is at least
 /// `Drift::closest(D)`, which keeps the order: the channel stops at the
-/// first row past its reach in every lane by it. Of the rows, `longest` can hold robots
-/// within `cell_m` (the reach of every stage: a sender and its occluders,
-/// a blocker, a neighbour after the move; `Params::new`), `hearing` within
-/// `motion::hearing_reach2` and `blockers` within `motion::blocker_reach2`:
-/// the prefixes K, the channel and the collisions read.
+/// first row past its reach in every lane by it. Of the rows, `longest`
+/// can hold robots within `cell_m` (the reach of every stage: a sender
+/// and its occluders, a blocker, a neighbour after the move;
+/// `Params::new`), `hearing` within `motion::hearing_reach2` and
+/// `blockers` within `motion::blocker_reach2`: the prefixes K, the
+/// channel and the collisions read.
 #[derive(Clone, Default)]
 struct Lists {
     rows: Vec<Row>,
